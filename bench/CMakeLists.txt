@@ -1,0 +1,1 @@
+# Benchmarks (Google Benchmark or benchmark programs). Not run by the test suite.

@@ -1,0 +1,1 @@
+# Sources of calib/detect are added here with target_sources(spancal_calib PRIVATE ...).

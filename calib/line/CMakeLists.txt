@@ -1,0 +1,1 @@
+# Sources of calib/line are added here with target_sources(spancal_calib PRIVATE ...).

@@ -1,0 +1,2 @@
+# daemon/: the spancald service and the spancal command-line client.
+add_subdirectory(cli)

@@ -1,0 +1,1 @@
+# spancal command-line tool (offline simulate/solve now; daemon client later).

@@ -1,0 +1,10 @@
+# tests/ mirrors the component folders. spancal_add_test(NAME SOURCES ... LIBS ...) builds one
+# GoogleTest executable and registers its tests with CTest.
+function(spancal_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main spancal_warnings)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 600)
+endfunction()
+
+add_subdirectory(calib)

@@ -1,0 +1,5 @@
+foreach(part core target render detect geometry optim rod io intrinsics line)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_core SOURCES test_camera.cpp test_pose.cpp LIBS spancal_calib)

@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_target SOURCES test_circle_grid_target.cpp LIBS spancal_calib)
