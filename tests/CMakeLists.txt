@@ -8,3 +8,8 @@ function(spancal_add_test name)
 endfunction()
 
 add_subdirectory(calib)
+foreach(part acquire daemon systemd)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
