@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_geometry SOURCES test_disc_projection.cpp LIBS spancal_calib)
