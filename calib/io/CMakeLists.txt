@@ -1,1 +1,2 @@
-# Sources of calib/io are added here with target_sources(spancal_calib PRIVATE ...).
+target_sources(spancal_calib PRIVATE atomic_file.cpp intrinsics_file.cpp json_file.cpp session.cpp
+                                     extrinsics_file.cpp)

@@ -1,0 +1,149 @@
+#include "calib/io/extrinsics_file.hpp"
+
+#include <chrono>
+#include <ctime>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
+#include "calib/io/json_file.hpp"
+
+namespace spancal {
+
+namespace {
+
+nlohmann::json vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+nlohmann::json matrixRows(const Eigen::MatrixXd& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < m.rows(); ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+Eigen::Vector3d rotationVector(const Pose& T) {
+  const Eigen::AngleAxisd aa(T.rotation());
+  return aa.axis() * aa.angle();
+}
+
+}  // namespace
+
+std::string utcNowIso8601() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta) {
+  nlohmann::json j;
+  j["format"] = "spancal-extrinsics";
+  j["version"] = kExtrinsicsFormatVersion;
+  j["revision"] = meta.revision;
+  j["created"] = meta.created;
+  j["session_id"] = meta.session_id;
+  j["method"] = s.method;
+  j["base_camera"] = s.base_camera;
+  j["sigma0_px"] = s.sigma0_px;
+  j["dof"] = s.dof;
+  j["cameras"] = nlohmann::json::array();
+  for (const auto& c : s.cameras) {
+    j["cameras"].push_back({{"name", c.camera},
+                            {"T_base_cam", matrixRows(c.T_base_cam.matrix())},
+                            {"rotation_vector_rad", vec3(rotationVector(c.T_base_cam))},
+                            {"translation_mm", vec3(c.T_base_cam.translation())},
+                            {"sigma_rotation_arcsec", vec3(c.sigma_rotation_arcsec)},
+                            {"sigma_translation_mm", vec3(c.sigma_translation_mm)},
+                            {"covariance", matrixRows(c.covariance)},
+                            {"points", c.points},
+                            {"rms_px", c.rms_px}});
+  }
+  j["views"] = nlohmann::json::array();
+  for (const auto& v : s.views)
+    j["views"].push_back({{"placement", v.placement},
+                          {"camera", v.camera},
+                          {"points", v.points},
+                          {"rms_px", v.rms_px},
+                          {"max_px", v.max_px}});
+  return j;
+}
+
+std::string extrinsicsToYaml(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta) {
+  cv::FileStorage fs("extrinsics.yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  fs << "format"
+     << "spancal-extrinsics"
+     << "version" << kExtrinsicsFormatVersion;
+  fs << "revision" << meta.revision << "created" << meta.created << "session_id" << meta.session_id;
+  fs << "method" << s.method << "base_camera" << s.base_camera << "sigma0_px" << s.sigma0_px
+     << "dof" << s.dof;
+  fs << "cameras"
+     << "[";
+  for (const auto& c : s.cameras) {
+    cv::Mat T, cov, sr, st;
+    cv::eigen2cv(Eigen::Matrix4d(c.T_base_cam.matrix()), T);
+    cv::eigen2cv(c.covariance, cov);
+    cv::eigen2cv(c.sigma_rotation_arcsec, sr);
+    cv::eigen2cv(c.sigma_translation_mm, st);
+    fs << "{"
+       << "name" << c.camera << "T_base_cam" << T << "sigma_rotation_arcsec" << sr
+       << "sigma_translation_mm" << st << "covariance" << cov << "points" << c.points << "rms_px"
+       << c.rms_px << "}";
+  }
+  fs << "]";
+  return fs.releaseAndGetString();
+}
+
+void writeExtrinsics(const std::filesystem::path& dir, const ExtrinsicsSolution& s,
+                     const ExtrinsicsMetadata& meta, unsigned mode) {
+  writeFileAtomically(dir / kExtrinsicsYaml, extrinsicsToYaml(s, meta), mode);
+  writeFileAtomically(dir / kExtrinsicsJson, extrinsicsToJson(s, meta).dump(2) + "\n", mode);
+}
+
+ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file, ExtrinsicsMetadata* meta) {
+  const nlohmann::json doc = readJsonFile(file);
+  const JsonNode root(doc, file.string(), "");
+  if (root.at("format").string() != "spancal-extrinsics")
+    root.at("format").fail("expected \"spancal-extrinsics\"");
+  ExtrinsicsSolution s;
+  s.method = root.at("method").string();
+  s.base_camera = root.at("base_camera").string();
+  s.sigma0_px = root.numberOr("sigma0_px", 0);
+  if (meta) {
+    meta->session_id = root.stringOr("session_id", "");
+    meta->created = root.stringOr("created", "");
+    meta->revision = root.integerOr("revision", 0);
+  }
+  const JsonNode cams = root.at("cameras");
+  for (size_t i = 0; i < cams.size(); ++i) {
+    const JsonNode c = cams.at(i);
+    CameraExtrinsics e;
+    e.camera = c.at("name").string();
+    const JsonNode T = c.at("T_base_cam");
+    if (T.size() != 4) T.fail("expected a 4x4 matrix");
+    Eigen::Matrix4d m;
+    for (size_t r = 0; r < 4; ++r) {
+      const JsonNode row = T.at(r);
+      if (row.size() != 4) row.fail("expected 4 numbers");
+      for (size_t k = 0; k < 4; ++k)
+        m(static_cast<int>(r), static_cast<int>(k)) = row.at(k).number();
+    }
+    e.T_base_cam.matrix() = m;
+    const JsonNode sr = c.at("sigma_rotation_arcsec"), st = c.at("sigma_translation_mm");
+    for (size_t k = 0; k < 3; ++k) {
+      e.sigma_rotation_arcsec(static_cast<int>(k)) = sr.at(k).number();
+      e.sigma_translation_mm(static_cast<int>(k)) = st.at(k).number();
+    }
+    e.rms_px = c.numberOr("rms_px", 0);
+    e.points = c.integerOr("points", 0);
+    s.cameras.push_back(e);
+  }
+  return s;
+}
+
+}  // namespace spancal

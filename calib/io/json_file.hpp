@@ -1,0 +1,49 @@
+#pragma once
+// Reading JSON documents with errors a person can act on: parse errors carry the file, line
+// and column; missing or mistyped keys carry the file and the key's path
+// ("placements[2].views[0].camera").
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace spancal {
+
+// A JSON value together with where it came from, for error messages.
+class JsonNode {
+ public:
+  JsonNode(const nlohmann::json& value, std::string file, std::string path)
+      : value_(&value), file_(std::move(file)), path_(std::move(path)) {}
+
+  const nlohmann::json& value() const { return *value_; }
+  const std::string& path() const { return path_; }
+  bool has(const std::string& key) const;
+  JsonNode at(const std::string& key) const;  // required key
+  JsonNode at(size_t index) const;
+  size_t size() const;  // array length; throws if not an array
+
+  std::string string() const;
+  double number() const;
+  int integer() const;
+  bool boolean() const;
+
+  std::string stringOr(const std::string& key, const std::string& fallback) const;
+  double numberOr(const std::string& key, double fallback) const;
+  int integerOr(const std::string& key, int fallback) const;
+
+  // Throws InputError if the object has a key outside `allowed` (a misspelt key must not be
+  // silently ignored).
+  void onlyKeys(std::initializer_list<const char*> allowed) const;
+
+  [[noreturn]] void fail(const std::string& what) const;
+
+ private:
+  const nlohmann::json* value_;
+  std::string file_;
+  std::string path_;
+};
+
+// Parses a whole file; throws InputError "FILE:LINE:COL: ..." on syntax errors.
+nlohmann::json readJsonFile(const std::filesystem::path& file);
+
+}  // namespace spancal

@@ -1,0 +1,247 @@
+#include "calib/io/session.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+
+#include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
+#include "calib/io/intrinsics_file.hpp"
+#include "calib/io/json_file.hpp"
+
+namespace spancal {
+
+namespace {
+
+Polarity parsePolarity(const JsonNode& n) {
+  const std::string s = n.string();
+  if (s == "white_on_black") return Polarity::WhiteOnBlack;
+  if (s == "black_on_white") return Polarity::BlackOnWhite;
+  n.fail("expected \"white_on_black\" or \"black_on_white\", got \"" + s + "\"");
+}
+
+CircleGridTargetConfig parseGrid(const JsonNode& t) {
+  t.onlyKeys({"type", "cols", "rows", "pitch_x_mm", "pitch_y_mm", "large_diameter_mm",
+              "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
+  CircleGridTargetConfig c;
+  c.cols = t.integerOr("cols", c.cols);
+  c.rows = t.integerOr("rows", c.rows);
+  c.pitch_x_mm = t.numberOr("pitch_x_mm", c.pitch_x_mm);
+  c.pitch_y_mm = t.numberOr("pitch_y_mm", c.pitch_y_mm);
+  c.large_diameter_mm = t.numberOr("large_diameter_mm", c.large_diameter_mm);
+  c.normal_diameter_mm = t.numberOr("normal_diameter_mm", c.normal_diameter_mm);
+  c.small_diameter_mm = t.numberOr("small_diameter_mm", c.small_diameter_mm);
+  c.plate_margin_mm = t.numberOr("plate_margin_mm", c.plate_margin_mm);
+  if (t.has("polarity")) c.polarity = parsePolarity(t.at("polarity"));
+  try {
+    CircleGridTarget check(c);
+  } catch (const InputError& e) {
+    t.fail(e.what());
+  }
+  return c;
+}
+
+RodSpec parseRod(const JsonNode& r, const Session& s) {
+  r.onlyKeys({"direction_target", "groups"});
+  RodSpec rod;
+  if (r.has("direction_target")) {
+    const JsonNode d = r.at("direction_target");
+    if (d.size() != 3) d.fail("expected 3 numbers");
+    rod.direction_target = Eigen::Vector3d(d.at(0).number(), d.at(1).number(), d.at(2).number());
+    if (rod.direction_target.norm() < 1e-9) d.fail("direction must not be zero");
+    rod.direction_target.normalize();
+  }
+  const JsonNode groups = r.at("groups");
+  if (groups.size() < 2) groups.fail("a rod needs at least 2 pin groups");
+  std::set<std::string> names;
+  for (size_t i = 0; i < groups.size(); ++i) {
+    const JsonNode g = groups.at(i);
+    g.onlyKeys({"name", "offset_mm", "cameras"});
+    RodGroupSpec spec;
+    spec.name = g.at("name").string();
+    if (!names.insert(spec.name).second) g.at("name").fail("duplicate group name");
+    spec.offset_mm = g.at("offset_mm").number();
+    const JsonNode cams = g.at("cameras");
+    for (size_t k = 0; k < cams.size(); ++k) {
+      const std::string cam = cams.at(k).string();
+      if (s.cameraIndex(cam) < 0) cams.at(k).fail("unknown camera '" + cam + "'");
+      spec.cameras.push_back(cam);
+    }
+    rod.groups.push_back(spec);
+  }
+  return rod;
+}
+
+}  // namespace
+
+std::string methodName(Method m) { return m == Method::R ? "R" : "L"; }
+
+int Session::cameraIndex(const std::string& name) const {
+  for (size_t i = 0; i < cameras.size(); ++i)
+    if (cameras[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+const SessionCamera& Session::camera(const std::string& name) const {
+  const int i = cameraIndex(name);
+  if (i < 0) throw InputError("session " + dir.string() + ": unknown camera '" + name + "'");
+  return cameras[static_cast<size_t>(i)];
+}
+
+Session loadSession(const std::filesystem::path& dir) {
+  const std::filesystem::path file = dir / kSessionFile;
+  if (!std::filesystem::is_directory(dir))
+    throw InputError(dir.string() + ": session directory not found");
+  const nlohmann::json doc = readJsonFile(file);
+  const JsonNode root(doc, file.string(), "");
+  root.onlyKeys({"format", "version", "id", "created", "method", "base_camera", "cameras", "target",
+                 "rod", "placements", "notes"});
+  if (root.at("format").string() != "spancal-session")
+    root.at("format").fail("expected \"spancal-session\"");
+  const int version = root.at("version").integer();
+  if (version != kSessionFormatVersion)
+    root.at("version").fail("unsupported version " + std::to_string(version) +
+                            " (this build reads " + std::to_string(kSessionFormatVersion) + ")");
+  Session s;
+  s.dir = dir;
+  s.id = root.at("id").string();
+  s.created = root.stringOr("created", "");
+  const std::string method = root.at("method").string();
+  if (method == "R") {
+    s.method = Method::R;
+  } else if (method == "L") {
+    s.method = Method::L;
+  } else {
+    root.at("method").fail("expected \"R\" or \"L\", got \"" + method + "\"");
+  }
+
+  const JsonNode cams = root.at("cameras");
+  if (cams.size() < 2) cams.fail("at least 2 cameras are needed");
+  for (size_t i = 0; i < cams.size(); ++i) {
+    const JsonNode c = cams.at(i);
+    c.onlyKeys({"name", "intrinsics"});
+    SessionCamera cam;
+    cam.name = c.at("name").string();
+    if (s.cameraIndex(cam.name) >= 0) c.at("name").fail("duplicate camera name");
+    cam.intrinsics_file = c.at("intrinsics").string();
+    try {
+      cam.intrinsics = loadIntrinsics(dir / cam.intrinsics_file);
+    } catch (const InputError& e) {
+      throw InputError("camera '" + cam.name + "': " + e.what());
+    }
+    s.cameras.push_back(cam);
+  }
+  s.base_camera = root.stringOr("base_camera", s.cameras.front().name);
+  if (s.cameraIndex(s.base_camera) < 0)
+    root.at("base_camera").fail("unknown camera '" + s.base_camera + "'");
+
+  const JsonNode target = root.at("target");
+  const std::string type = target.at("type").string();
+  if (s.method == Method::R) {
+    if (type != "circle_grid") target.at("type").fail("method R needs a \"circle_grid\" target");
+    s.grid = parseGrid(target);
+    s.rod = parseRod(root.at("rod"), s);
+  } else {
+    if (type != "bar") target.at("type").fail("method L needs a \"bar\" target");
+    s.line_target = target.value();
+  }
+
+  const JsonNode placements = root.at("placements");
+  for (size_t i = 0; i < placements.size(); ++i) {
+    const JsonNode p = placements.at(i);
+    p.onlyKeys({"index", "views"});
+    SessionPlacement placement;
+    placement.index = p.integerOr("index", static_cast<int>(i));
+    const JsonNode views = p.at("views");
+    for (size_t k = 0; k < views.size(); ++k) {
+      const JsonNode v = views.at(k);
+      v.onlyKeys({"camera", "group", "image"});
+      SessionView view;
+      view.camera = v.at("camera").string();
+      if (s.cameraIndex(view.camera) < 0)
+        v.at("camera").fail("unknown camera '" + view.camera + "'");
+      view.image = v.at("image").string();
+      if (s.method == Method::R) {
+        view.group = v.at("group").string();
+        bool known = false;
+        for (const auto& g : s.rod.groups) known = known || g.name == view.group;
+        if (!known) v.at("group").fail("unknown rod group '" + view.group + "'");
+      }
+      placement.views.push_back(view);
+    }
+    s.placements.push_back(placement);
+  }
+  return s;
+}
+
+nlohmann::json sessionToJson(const Session& s) {
+  nlohmann::json j;
+  j["format"] = "spancal-session";
+  j["version"] = kSessionFormatVersion;
+  j["id"] = s.id;
+  j["created"] = s.created;
+  j["method"] = methodName(s.method);
+  j["base_camera"] = s.base_camera;
+  for (const auto& c : s.cameras)
+    j["cameras"].push_back({{"name", c.name}, {"intrinsics", c.intrinsics_file.string()}});
+  if (s.method == Method::R) {
+    const auto& g = s.grid;
+    j["target"] = {
+        {"type", "circle_grid"},
+        {"cols", g.cols},
+        {"rows", g.rows},
+        {"pitch_x_mm", g.pitch_x_mm},
+        {"pitch_y_mm", g.pitch_y_mm},
+        {"large_diameter_mm", g.large_diameter_mm},
+        {"normal_diameter_mm", g.normal_diameter_mm},
+        {"small_diameter_mm", g.small_diameter_mm},
+        {"plate_margin_mm", g.plate_margin_mm},
+        {"polarity", g.polarity == Polarity::WhiteOnBlack ? "white_on_black" : "black_on_white"}};
+    const auto& d = s.rod.direction_target;
+    j["rod"]["direction_target"] = {d.x(), d.y(), d.z()};
+    for (const auto& grp : s.rod.groups)
+      j["rod"]["groups"].push_back(
+          {{"name", grp.name}, {"offset_mm", grp.offset_mm}, {"cameras", grp.cameras}});
+  } else {
+    j["target"] = s.line_target;
+  }
+  j["placements"] = nlohmann::json::array();
+  for (const auto& p : s.placements) {
+    nlohmann::json pj{{"index", p.index}, {"views", nlohmann::json::array()}};
+    for (const auto& v : p.views) {
+      nlohmann::json vj{{"camera", v.camera}, {"image", v.image.string()}};
+      if (s.method == Method::R) vj["group"] = v.group;
+      pj["views"].push_back(vj);
+    }
+    j["placements"].push_back(pj);
+  }
+  return j;
+}
+
+void saveSession(const Session& s) {
+  std::filesystem::create_directories(s.dir);
+  for (const auto& c : s.cameras) {
+    const auto path = s.dir / c.intrinsics_file;
+    std::filesystem::create_directories(path.parent_path());
+    saveIntrinsics(path, c.intrinsics);
+  }
+  writeFileAtomically(s.dir / kSessionFile, sessionToJson(s).dump(2) + "\n");
+}
+
+cv::Mat loadViewImage(const Session& s, const SessionView& view) {
+  const std::filesystem::path file = s.dir / view.image;
+  const std::string who = file.string() + " (camera '" + view.camera + "')";
+  if (!std::filesystem::exists(file)) throw InputError(who + ": image file not found");
+  cv::Mat img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+  if (img.empty()) throw InputError(who + ": not a readable image");
+  if (img.channels() != 1 || (img.depth() != CV_8U && img.depth() != CV_16U))
+    throw InputError(who + ": expected a one-channel 8- or 16-bit image, got " +
+                     std::to_string(img.channels()) + " channels");
+  const auto& cam = s.camera(view.camera).intrinsics;
+  if (img.cols != cam.width || img.rows != cam.height)
+    throw InputError(who + ": image is " + std::to_string(img.cols) + "x" +
+                     std::to_string(img.rows) + " but the camera's intrinsics are for " +
+                     std::to_string(cam.width) + "x" + std::to_string(cam.height));
+  return img;
+}
+
+}  // namespace spancal

@@ -1,0 +1,81 @@
+#pragma once
+// A calibration session on disk (docs/session-format.md): one directory with session.json
+// (target, rod, cameras, placements), the intrinsics files and the images. The daemon records
+// sessions in this format and `spancal solve DIR` re-solves any of them.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "calib/core/camera.hpp"
+#include "calib/target/circle_grid_target.hpp"
+
+namespace spancal {
+
+inline constexpr const char* kSessionFile = "session.json";
+inline constexpr int kSessionFormatVersion = 1;
+
+struct SessionCamera {
+  std::string name;
+  std::filesystem::path intrinsics_file;  // relative to the session directory
+  CameraIntrinsics intrinsics;
+};
+
+// Method R's rod: pin groups at offsets along the translation direction (target frame).
+struct RodGroupSpec {
+  std::string name;
+  double offset_mm = 0;
+  std::vector<std::string> cameras;  // cameras that see the target when it sits on this group
+};
+struct RodSpec {
+  Eigen::Vector3d direction_target = Eigen::Vector3d::UnitX();
+  std::vector<RodGroupSpec> groups;
+};
+
+struct SessionView {
+  std::string camera;
+  std::string group;            // method R: the pin group the target sat on; empty for L
+  std::filesystem::path image;  // relative to the session directory
+};
+
+struct SessionPlacement {
+  int index = 0;
+  std::vector<SessionView> views;
+};
+
+enum class Method { R, L };
+
+struct Session {
+  std::filesystem::path dir;
+  std::string id;
+  std::string created;  // ISO 8601 UTC
+  Method method = Method::R;
+  std::string base_camera;
+  std::vector<SessionCamera> cameras;
+  CircleGridTargetConfig grid;  // method R target
+  RodSpec rod;                  // method R
+  nlohmann::json line_target;   // method L target, parsed by calib/line
+  std::vector<SessionPlacement> placements;
+
+  // Index into `cameras`, or -1.
+  int cameraIndex(const std::string& name) const;
+  const SessionCamera& camera(const std::string& name) const;  // throws InputError
+};
+
+// Reads and checks session.json and every intrinsics file it names. Throws InputError naming the
+// file and key (or camera) at fault. Images are not read here.
+Session loadSession(const std::filesystem::path& dir);
+// Writes session.json (atomically) and the intrinsics files into session.dir.
+void saveSession(const Session& session);
+nlohmann::json sessionToJson(const Session& session);
+
+// Reads one view's image (8- or 16-bit, one channel) and checks it against the camera's
+// intrinsics; throws InputError naming the file and the camera.
+cv::Mat loadViewImage(const Session& session, const SessionView& view);
+
+std::string methodName(Method m);
+
+}  // namespace spancal

@@ -1,0 +1,126 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "calib/core/error.hpp"
+#include "calib/io/json_file.hpp"
+#include "calib/io/session.hpp"
+#include "temp_dir.hpp"
+
+namespace spancal {
+namespace {
+
+Session twoCameraRodSession(const std::filesystem::path& dir) {
+  Session s;
+  s.dir = dir;
+  s.id = "test-session";
+  s.created = "2026-12-12T12:00:00Z";
+  s.method = Method::R;
+  for (const char* name : {"cam1", "cam2"}) {
+    SessionCamera c;
+    c.name = name;
+    c.intrinsics_file = std::string("cameras/") + name + ".yaml";
+    c.intrinsics.fx = c.intrinsics.fy = 1601;
+    c.intrinsics.cx = 32;
+    c.intrinsics.cy = 24;
+    c.intrinsics.width = 64;
+    c.intrinsics.height = 48;
+    s.cameras.push_back(c);
+  }
+  s.base_camera = "cam1";
+  s.rod.groups = {{"A", 0, {"cam1"}}, {"B", 2340, {"cam2"}}};
+  s.placements.push_back(
+      {0, {{"cam1", "A", "images/p000_cam1.png"}, {"cam2", "B", "images/p000_cam2.png"}}});
+  return s;
+}
+
+std::string loadError(const std::filesystem::path& dir) {
+  try {
+    loadSession(dir);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void editSessionJson(const std::filesystem::path& dir,
+                     const std::function<void(nlohmann::json&)>& edit) {
+  nlohmann::json j = readJsonFile(dir / kSessionFile);
+  edit(j);
+  std::ofstream(dir / kSessionFile) << j.dump(2);
+}
+
+TEST(Session, SaveLoadRoundTrip) {
+  testing::TempDir dir;
+  const Session s = twoCameraRodSession(dir.path());
+  saveSession(s);
+  const Session r = loadSession(dir.path());
+  EXPECT_EQ(r.id, s.id);
+  ASSERT_EQ(r.cameras.size(), 2u);
+  EXPECT_EQ(r.cameras[1].intrinsics.width, 64);
+  ASSERT_EQ(r.rod.groups.size(), 2u);
+  EXPECT_EQ(r.rod.groups[1].offset_mm, 2340);
+  ASSERT_EQ(r.placements.size(), 1u);
+  EXPECT_EQ(r.placements[0].views[1].group, "B");
+  EXPECT_EQ(sessionToJson(r), sessionToJson(s));
+}
+
+TEST(Session, UnknownCameraInAViewNamesThePath) {
+  testing::TempDir dir;
+  saveSession(twoCameraRodSession(dir.path()));
+  editSessionJson(dir.path(),
+                  [](nlohmann::json& j) { j["placements"][0]["views"][1]["camera"] = "cam9"; });
+  const std::string msg = loadError(dir.path());
+  EXPECT_NE(msg.find("placements[0].views[1].camera: unknown camera 'cam9'"), std::string::npos)
+      << msg;
+}
+
+TEST(Session, MisspeltKeyIsRefused) {
+  testing::TempDir dir;
+  saveSession(twoCameraRodSession(dir.path()));
+  editSessionJson(dir.path(), [](nlohmann::json& j) { j["rod"]["grups"] = 1; });
+  EXPECT_NE(loadError(dir.path()).find("rod.grups: unknown key"), std::string::npos);
+}
+
+TEST(Session, MissingIntrinsicsNamesTheCamera) {
+  testing::TempDir dir;
+  saveSession(twoCameraRodSession(dir.path()));
+  std::filesystem::remove(dir.path() / "cameras" / "cam2.yaml");
+  const std::string msg = loadError(dir.path());
+  EXPECT_NE(msg.find("camera 'cam2'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cam2.yaml"), std::string::npos) << msg;
+}
+
+TEST(Session, MissingDirectoryAndBrokenTargetAreRefused) {
+  EXPECT_NE(loadError("/nonexistent/session").find("not found"), std::string::npos);
+  testing::TempDir dir;
+  saveSession(twoCameraRodSession(dir.path()));
+  editSessionJson(dir.path(), [](nlohmann::json& j) { j["target"]["cols"] = 6; });
+  EXPECT_NE(loadError(dir.path()).find("odd"), std::string::npos);
+}
+
+TEST(Session, ImageOfWrongSizeNamesFileAndCamera) {
+  testing::TempDir dir;
+  const Session s = twoCameraRodSession(dir.path());
+  saveSession(s);
+  std::filesystem::create_directories(dir.path() / "images");
+  cv::imwrite((dir.path() / "images/p000_cam1.png").string(),
+              cv::Mat(48, 64, CV_8U, cv::Scalar(0)));
+  cv::imwrite((dir.path() / "images/p000_cam2.png").string(),
+              cv::Mat(40, 64, CV_8U, cv::Scalar(0)));
+  const Session r = loadSession(dir.path());
+  EXPECT_EQ(loadViewImage(r, r.placements[0].views[0]).cols, 64);
+  try {
+    loadViewImage(r, r.placements[0].views[1]);
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("p000_cam2.png"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("camera 'cam2'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("64x40"), std::string::npos) << msg;
+  }
+}
+
+}  // namespace
+}  // namespace spancal
