@@ -1,2 +1,11 @@
 # spancal_acquire: cameras (Aravis), triggering and GPIO. Never includes calib/ or daemon/.
-# Sources are added by the acquire work (issue 4).
+add_library(spancal_acquire STATIC
+  action_command.cpp
+  camera.cpp
+  frame.cpp
+  frame_set.cpp
+  rig.cpp)
+target_include_directories(spancal_acquire PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(spancal_acquire
+  PUBLIC spdlog::spdlog PkgConfig::ARAVIS
+  PRIVATE PkgConfig::GPIODCXX spancal_warnings)

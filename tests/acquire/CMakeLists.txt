@@ -1,0 +1,1 @@
+spancal_add_test(test_acquire_fake SOURCES test_fake_rig.cpp LIBS spancal_acquire)
