@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_render SOURCES test_render.cpp LIBS spancal_calib)
