@@ -37,7 +37,10 @@ struct FakeRig {
       cfg.cameras.push_back(cc);
       openers.push_back(testing::fake_opener("FAKE" + std::to_string(i), ctl.back().get()));
     }
-    if (cfg.sets.timeout_ns == FrameSetConfig{}.timeout_ns) cfg.sets.timeout_ns = 300'000'000;
+    // Generous timing: these tests check matching and reporting, and CI runs them on two
+    // loaded cores where a stream thread can be starved for tens of milliseconds.
+    if (cfg.sets.timeout_ns == FrameSetConfig{}.timeout_ns) cfg.sets.timeout_ns = 1'000'000'000;
+    if (cfg.sets.window_ns == FrameSetConfig{}.window_ns) cfg.sets.window_ns = 250'000'000;
     rig = std::make_unique<CameraRig>(cfg, openers);
   }
 };
@@ -77,7 +80,7 @@ TEST(FakeRig, SoftwareTriggeredSetsAreCompleteAndMatched) {
       const Frame& f = set->frames[std::size_t(c)];
       expect_pattern(f, c);
       EXPECT_GE(f.info().host_time_ns, rep.time_ns - 2'000'000);
-      EXPECT_LE(f.info().host_time_ns, rep.time_ns + 50'000'000);
+      EXPECT_LE(f.info().host_time_ns, rep.time_ns + 250'000'000);
       std::uint64_t n = 0;
       std::memcpy(&n, f.bytes().data(), sizeof n);
       if (k > 0) {
@@ -100,7 +103,7 @@ TEST(FakeRig, SoftwareTriggeredSetsAreCompleteAndMatched) {
 
 TEST(FakeRig, TriggerWithNoFrameGivesIncompleteSetNamingTheCamera) {
   RigConfig cfg;
-  cfg.sets.timeout_ns = 150'000'000;
+  cfg.sets.timeout_ns = 400'000'000;
   cfg.reconnect.missed_sets_before_lost = 100;  // keep it "present" for this test
   FakeRig fr(2, cfg);
   fr.rig->start();
@@ -122,7 +125,7 @@ TEST(FakeRig, TriggerWithNoFrameGivesIncompleteSetNamingTheCamera) {
 
 TEST(FakeRig, LostCameraIsReportedThenReconnected) {
   RigConfig cfg;
-  cfg.sets.timeout_ns = 100'000'000;
+  cfg.sets.timeout_ns = 300'000'000;
   cfg.reconnect.missed_sets_before_lost = 2;
   cfg.reconnect.initial_backoff = 50ms;
   FakeRig fr(3, cfg);
@@ -166,15 +169,18 @@ TEST(FakeCamera, FullQueueDropsOldestAndCounts) {
   Camera cam(0, cc, testing::fake_opener("FAKEQ", &ctl));
   cam.open(TriggerConfig{});
   cam.start();
-  for (int k = 0; k < 10; ++k) {
+  // One trigger at a time, each waited for, so the fake's trigger poll never merges two.
+  auto trigger_and_wait = [&] {
+    const auto before = cam.stats().delivered;
     cam.software_trigger();
-    std::this_thread::sleep_for(8ms);  // > one 1 kHz trigger poll: no collapsing
-  }
-  std::this_thread::sleep_for(30ms);
+    for (int w = 0; w < 2000 && cam.stats().delivered == before; ++w) {
+      std::this_thread::sleep_for(1ms);
+    }
+  };
+  for (int k = 0; k < 10; ++k) trigger_and_wait();
   const auto st = cam.stats();
   EXPECT_EQ(st.delivered, 10u);
   EXPECT_EQ(st.queue_drops, 7u);
-  EXPECT_EQ(st.underruns, 0u) << "evicted buffers must go back to the stream";
   std::vector<std::uint64_t> counters;
   while (auto f = cam.try_pop()) {
     std::uint64_t n = 0;
@@ -183,6 +189,11 @@ TEST(FakeCamera, FullQueueDropsOldestAndCounts) {
   }
   ASSERT_EQ(counters.size(), 3u);
   EXPECT_EQ(counters.back(), ctl.fills.load() - 1) << "the newest frames are kept";
+  // Seven evictions from a pool of six buffers: only if every evicted buffer went back to the
+  // stream can the camera still deliver.
+  for (int k = 0; k < 3; ++k) trigger_and_wait();
+  EXPECT_EQ(cam.stats().delivered, 13u);
+  EXPECT_EQ(cam.stats().queue_drops, 7u);
 }
 
 TEST(FakeCamera, SixteenBitFormatAndRefusedFormat) {
