@@ -1,4 +1,4 @@
-foreach(part core target render detect geometry optim rod io intrinsics line)
+foreach(part core target render detect geometry optim rod io intrinsics line sim)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -5,7 +5,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 
 namespace spancal {
 namespace {

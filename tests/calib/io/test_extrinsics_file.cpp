@@ -3,7 +3,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/io/extrinsics_file.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 
 namespace spancal {
 namespace {

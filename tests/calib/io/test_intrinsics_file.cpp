@@ -2,7 +2,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/intrinsics_file.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 
 namespace spancal {
 namespace {

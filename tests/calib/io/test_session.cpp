@@ -6,7 +6,7 @@
 #include "calib/core/error.hpp"
 #include "calib/io/json_file.hpp"
 #include "calib/io/session.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 
 namespace spancal {
 namespace {
