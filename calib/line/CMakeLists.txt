@@ -1,1 +1,3 @@
-# Sources of calib/line are added here with target_sources(spancal_calib PRIVATE ...).
+# Method L: one-dimensional target (Liu, Zhang, Wei 2008).
+target_sources(spancal_calib PRIVATE bar_target.cpp line_map.cpp essential.cpp line_linear.cpp
+                                     line_simulation.cpp)

@@ -1,0 +1,60 @@
+#pragma once
+// Data of a method-L session: what the detector hands the solver, and the bar placements
+// the solver estimates. Pure data; no behaviour beyond the paper's eq. (7).
+#include <Eigen/Core>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "calib/core/camera.hpp"
+#include "calib/line/bar_target.hpp"
+
+namespace spancal {
+
+// One detected bar point: its 0-based id and the measured centre (area centroid, px).
+struct BarPointObservation {
+  int id = 0;
+  Eigen::Vector2d px = Eigen::Vector2d::Zero();
+};
+
+// What one camera saw of one placement (only the points it uses, see BarTargetConfig).
+struct BarView {
+  int placement = 0;
+  std::string camera;
+  std::vector<BarPointObservation> points;
+};
+
+struct LineCamera {
+  std::string name;
+  CameraIntrinsics intrinsics;
+};
+
+// The input of solveLine(): the bar, the cameras with known intrinsics, the detections.
+struct LineSolveInput {
+  BarTargetConfig target = paperBarConfig();
+  std::vector<LineCamera> cameras;
+  std::vector<BarView> views;
+};
+
+// One placement of the bar in the base camera frame, parametrised as the paper's eq. (7):
+// P_k = P_f + L_k1 (cos b sin a, cos b cos a, sin b). alpha is the angle of the bar's
+// projection on the base camera's x-y plane from its y axis, beta the angle of the bar with
+// that plane. (The chart is singular only for a bar along the optical axis, beta = +-90 deg.)
+struct BarPlacement {
+  int placement = 0;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();  // P_f, mm, base frame
+  double alpha = 0, beta = 0;                       // rad
+
+  Eigen::Vector3d direction() const {
+    return {std::cos(beta) * std::sin(alpha), std::cos(beta) * std::cos(alpha), std::sin(beta)};
+  }
+  Eigen::Vector3d point(double s_mm) const { return first + s_mm * direction(); }
+  // The angles of a (not necessarily unit) direction.
+  void setDirection(const Eigen::Vector3d& d) {
+    const Eigen::Vector3d u = d.normalized();
+    beta = std::asin(std::clamp(u.z(), -1.0, 1.0));
+    alpha = std::atan2(u.x(), u.y());
+  }
+};
+
+}  // namespace spancal
