@@ -1,1 +1,1 @@
-target_sources(spancal_calib PRIVATE rod_rig.cpp rod_session.cpp)
+target_sources(spancal_calib PRIVATE rod_session.cpp)

@@ -1,5 +1,6 @@
 #include "calib/sim/rod_session.hpp"
 
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 
 #include "calib/core/error.hpp"
@@ -32,12 +33,13 @@ char groupName(size_t k) { return static_cast<char>('A' + k); }
 
 }  // namespace
 
-Session writeSimulatedRodSession(const std::filesystem::path& dir, const RodRig& rig,
+Session writeSimulatedRodSession(const std::filesystem::path& dir, const RodSimulation& sim,
                                  const RenderOptions& render_options) {
   if (std::filesystem::exists(dir) && !std::filesystem::is_empty(dir))
     throw InputError(dir.string() + ": output directory exists and is not empty");
   std::filesystem::create_directories(dir / "images");
-  const CircleGridTarget target(rig.target);
+  const RodInput& in = sim.input;
+  const CircleGridTarget target(in.target);
   const PlanarScene scene = sceneFromCircleGrid(target);
 
   Session s;
@@ -45,36 +47,46 @@ Session writeSimulatedRodSession(const std::filesystem::path& dir, const RodRig&
   s.id = "sim-rod-" + std::to_string(render_options.seed);
   s.created = utcNowIso8601();
   s.method = Method::R;
-  s.grid = rig.target;
-  for (size_t k = 0; k < rig.camera_names.size(); ++k) {
-    s.cameras.push_back(
-        {rig.camera_names[k], "cameras/" + rig.camera_names[k] + ".yaml", rig.intrinsics[k]});
-    s.rod.groups.push_back(
-        {std::string(1, groupName(k)), rig.group_offsets_mm[k], {rig.camera_names[k]}});
+  s.grid = in.target;
+  s.rod.direction_target = in.rod.direction_target;
+  for (size_t g = 0; g < in.rod.group_offsets_mm.size(); ++g) {
+    RodGroupSpec spec{std::string(1, groupName(g)), in.rod.group_offsets_mm[g], {}};
+    for (const auto& [camera, group] : in.rod.camera_group)
+      if (group == static_cast<int>(g)) spec.cameras.push_back(camera);
+    s.rod.groups.push_back(spec);
   }
-  s.base_camera = rig.camera_names.front();
-  for (size_t p = 0; p < rig.T_base_rod.size(); ++p) {
-    SessionPlacement placement;
-    placement.index = static_cast<int>(p);
-    for (size_t k = 0; k < rig.camera_names.size(); ++k) {
-      char name[64];
-      std::snprintf(name, sizeof name, "images/p%03zu_%s.png", p, rig.camera_names[k].c_str());
-      RenderOptions ro = render_options;
-      ro.seed = render_options.seed * 1000003u + p * 101u + k;
-      const cv::Mat img = render(
-          rig.intrinsics[k], rig.T_cam_target(static_cast<int>(k), static_cast<int>(p)), scene, ro);
-      if (!cv::imwrite((dir / name).string(), img))
-        throw InputError((dir / name).string() + ": cannot write image");
-      placement.views.push_back({rig.camera_names[k], std::string(1, groupName(k)), name});
-    }
-    s.placements.push_back(placement);
+  for (const auto& c : in.cameras)
+    s.cameras.push_back({c.name, "cameras/" + c.name + ".yaml", c.intrinsics});
+  s.base_camera = baseCameraName(in);
+
+  std::map<int, SessionPlacement> placements;
+  for (const RodView& v : in.views) {
+    const int cam = s.cameraIndex(v.camera);
+    const int group = v.group >= 0 ? v.group : in.rod.camera_group.at(v.camera);
+    const Pose T_cam_target = sim.truth.T_base_cam[static_cast<size_t>(cam)].inverse() *
+                              sim.truth.T_base_rod.at(v.placement) *
+                              Pose(Eigen::Translation3d(in.rod.offset(group)));
+    char name[96];
+    std::snprintf(name, sizeof name, "images/p%03d_%s.png", v.placement, v.camera.c_str());
+    RenderOptions ro = render_options;
+    ro.seed = render_options.seed * 1000003u + static_cast<uint64_t>(v.placement) * 101u +
+              static_cast<uint64_t>(cam);
+    const cv::Mat img =
+        render(in.cameras[static_cast<size_t>(cam)].intrinsics, T_cam_target, scene, ro);
+    if (!cv::imwrite((dir / name).string(), img))
+      throw InputError((dir / name).string() + ": cannot write image");
+    auto& placement = placements[v.placement];
+    placement.index = v.placement;
+    placement.views.push_back(
+        {v.camera, std::string(1, groupName(static_cast<size_t>(group))), name});
   }
+  for (auto& [index, placement] : placements) s.placements.push_back(placement);
   saveSession(s);
 
   GroundTruth truth;
-  truth.cameras = rig.camera_names;
-  truth.T_base_cam = rig.T_base_cam;
-  truth.T_base_rod = rig.T_base_rod;
+  for (const auto& c : in.cameras) truth.cameras.push_back(c.name);
+  truth.T_base_cam = sim.truth.T_base_cam;
+  for (const auto& [p, T] : sim.truth.T_base_rod) truth.T_base_rod.push_back(T);
   truth.extra = {{"blur_sigma_px", render_options.blur_sigma_px},
                  {"noise_sigma", render_options.noise_sigma},
                  {"bit_depth", render_options.bit_depth},

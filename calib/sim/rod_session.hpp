@@ -5,7 +5,7 @@
 
 #include "calib/io/session.hpp"
 #include "calib/render/render.hpp"
-#include "calib/sim/rod_rig.hpp"
+#include "calib/rod/rod_simulation.hpp"
 
 namespace spancal {
 
@@ -13,7 +13,9 @@ inline constexpr const char* kGroundTruthFile = "ground_truth.json";
 
 // Renders every camera's view of every placement and writes the session into `dir` (which
 // must not exist or be empty). Seeds of the images derive from options.seed.
-Session writeSimulatedRodSession(const std::filesystem::path& dir, const RodRig& rig,
+// The rig comes from simulateRodRig() (calib/rod/rod_simulation.hpp); its views say which
+// camera sees which group in which placement.
+Session writeSimulatedRodSession(const std::filesystem::path& dir, const RodSimulation& sim,
                                  const RenderOptions& render_options);
 
 // Ground truth: T_base_cam per camera (and T_base_rod per placement for method R).

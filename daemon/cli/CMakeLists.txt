@@ -1,1 +1,3 @@
-# spancal command-line tool (offline simulate/solve now; daemon client later).
+# spancal: the command-line tool (offline simulate / solve / compare; later the daemon client).
+add_executable(spancal main.cpp simulate_command.cpp)
+target_link_libraries(spancal PRIVATE spancal_calib CLI11::CLI11 spancal_warnings)

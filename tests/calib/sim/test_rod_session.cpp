@@ -10,9 +10,9 @@ namespace {
 
 TEST(RodSession, WritesALoadableSessionWithImagesAndTruth) {
   testing::TempDir dir;
-  RodRigOptions o;
+  RodSimOptions o;
   o.placements = 2;
-  const RodRig rig = simulateRodRig(o);
+  const RodSimulation rig = simulateRodRig(o);
   RenderOptions ro;
   ro.noise_sigma = 1.0;
   ro.blur_sigma_px = 0.7;
@@ -27,14 +27,15 @@ TEST(RodSession, WritesALoadableSessionWithImagesAndTruth) {
   EXPECT_GT(hi - lo, 150);  // the target is in the picture, not a blank frame
   const GroundTruth t = readGroundTruth(dir.path() / "s" / kGroundTruthFile);
   ASSERT_EQ(t.T_base_cam.size(), 2u);
-  EXPECT_TRUE(t.T_base_cam[1].isApprox(rig.T_base_cam[1], 1e-12));
-  EXPECT_TRUE(t.T_base_rod[1].isApprox(rig.T_base_rod[1], 1e-12));
+  EXPECT_TRUE(t.T_base_cam[1].isApprox(rig.truth.T_base_cam[1], 1e-12));
+  EXPECT_TRUE(t.T_base_rod[1].isApprox(rig.truth.T_base_rod.at(1), 1e-12));
 }
 
 TEST(RodSession, RefusesANonEmptyDirectory) {
   testing::TempDir dir;
   dir.write("s/x.txt", "occupied");
-  EXPECT_THROW(writeSimulatedRodSession(dir.path() / "s", simulateRodRig({}), {}), InputError);
+  EXPECT_THROW(writeSimulatedRodSession(dir.path() / "s", simulateRodRig(RodSimOptions{}), {}),
+               InputError);
 }
 
 }  // namespace

@@ -1,0 +1,15 @@
+#pragma once
+// Sub-commands of the spancal tool. Each registers its options on the CLI11 app and returns
+// the exit code when run (0 success, 1 failure with a message on stderr, 2 usage).
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace spancal::cli {
+
+using Runner = std::function<int()>;
+
+Runner addSimulateCommand(CLI::App& app);
+Runner addSolveCommand(CLI::App& app);
+Runner addCompareCommand(CLI::App& app);
+
+}  // namespace spancal::cli
