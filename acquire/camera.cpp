@@ -86,6 +86,9 @@ class StreamOwner : public FrameOwner, public std::enable_shared_from_this<Strea
     stream_ = arv_camera_create_stream(camera_, nullptr, nullptr, &err);
     check(err, who, "create stream");
     if (ARV_IS_GV_STREAM(stream_)) {
+      // AUTO sizes the socket buffer to the payload. Aravis applies it when the first packet
+      // of a frame arrives, so a first frame larger than net.core.rmem_default that arrives
+      // as one burst (loopback) can still lose packets: raise rmem_default on the appliance.
       g_object_set(
           stream_, "socket-buffer",
           socket_buffer_auto ? ARV_GV_STREAM_SOCKET_BUFFER_AUTO : ARV_GV_STREAM_SOCKET_BUFFER_FIXED,
@@ -180,7 +183,7 @@ class StreamOwner : public FrameOwner, public std::enable_shared_from_this<Strea
     std::lock_guard lock(self->mutex_);
     if (!self->active_) return;
     self->lost_->store(true);
-    spdlog::error("camera {}: control lost (heartbeat failed)", self->index_);
+    spdlog::error("camera #{}: control lost (heartbeat failed)", self->index_);
     if (self->notify_) self->notify_();
   }
 

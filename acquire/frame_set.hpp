@@ -58,6 +58,8 @@ class FrameSetAssembler {
   // Earliest deadline among pending sets (INT64_MAX when none): when to call collect() next.
   std::int64_t next_deadline_ns() const;
 
+  // Drops every pending set (their frames go back to their streams).
+  void clear() { pending_.clear(); }
   std::uint64_t unmatched_frames() const { return unmatched_; }
   std::size_t pending() const { return pending_.size(); }
 

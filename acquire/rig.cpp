@@ -39,6 +39,7 @@ void CameraRig::start() {
     std::lock_guard lock(slots_[i]->mutex);
     cams_[i]->open(config_.trigger);
     cams_[i]->start();
+    slots_[i]->available_since_ns = realtime_ns();
     slots_[i]->available = true;
   }
   {
@@ -63,6 +64,11 @@ void CameraRig::stop() {
   reconnect_cv_.notify_all();
   if (worker_.joinable()) worker_.join();
   if (reconnector_.joinable()) reconnector_.join();
+  // Frames still held here keep their streams and devices alive: let them go before the
+  // cameras close, so each device is released while it can still be told so.
+  assembler_.clear();
+  while (out_.try_pop()) {
+  }
   for (std::size_t i = 0; i < cams_.size(); ++i) {
     std::lock_guard lock(slots_[i]->mutex);
     cams_[i]->close();
@@ -117,6 +123,7 @@ TriggerReport CameraRig::trigger() {
           cams_[std::size_t(i)]->software_trigger();
         } catch (const DeviceError& e) {
           spdlog::error("rig: {}", e.what());
+          slot.trigger_failed = true;  // the worker declares it lost
           r.skipped.push_back(i);
           continue;
         }
@@ -195,6 +202,9 @@ void CameraRig::worker_loop() {
       auto& cam = *cams_[std::size_t(i)];
       while (auto f = cam.try_pop()) assembler_.add_frame(std::move(*f));
       if (cam.control_lost()) declare_lost(i, "control lost (no heartbeat answer)");
+      if (slots_[std::size_t(i)]->trigger_failed.exchange(false)) {
+        declare_lost(i, "software trigger not acknowledged");
+      }
       if (!slots_[std::size_t(i)]->available) {
         assembler_.mark_camera_unavailable(
             i, "camera " + cam.label() + " lost: " + slots_[std::size_t(i)]->lost_reason);
@@ -203,7 +213,7 @@ void CameraRig::worker_loop() {
     for (auto& s : assembler_.collect(realtime_ns())) {
       for (int i = 0; i < n; ++i) {
         auto& slot = *slots_[std::size_t(i)];
-        if (!slot.available) continue;
+        if (!slot.available || s.trigger_time_ns < slot.available_since_ns) continue;
         if (s.frames[std::size_t(i)].valid()) {
           slot.consecutive_misses = 0;
         } else if (++slot.consecutive_misses >= config_.reconnect.missed_sets_before_lost) {
@@ -253,12 +263,12 @@ void CameraRig::reconnect_loop() {
     }
     auto& slot = *slots_[std::size_t(target)];
     auto& cam = *cams_[std::size_t(target)];
+    const std::int64_t t0 = monotonic_ns();
     {
       std::lock_guard lock(slot.mutex);
-      cam.close();
+      cam.close();  // may block for the GVCP timeouts of a camera that is gone
     }
     auto backoff = config_.reconnect.initial_backoff;
-    const std::int64_t t0 = monotonic_ns();
     for (int attempt = 1;; ++attempt) {
       {
         std::lock_guard l2(mutex_);
@@ -270,6 +280,7 @@ void CameraRig::reconnect_loop() {
         cam.start();
         cam.note_reconnect();
         slot.reconnect_wanted = false;
+        slot.available_since_ns = realtime_ns();
         slot.available = true;
         spdlog::info("rig: camera {} reconnected after {} attempt(s), {:.1f} s", cam.label(),
                      attempt, double(monotonic_ns() - t0) * 1e-9);

@@ -91,8 +91,10 @@ class CameraRig {
     std::mutex mutex;  // guards the Camera object against the reconnect thread
     std::atomic<bool> available{false};
     std::atomic<bool> reconnect_wanted{false};
-    int consecutive_misses = 0;  // worker only
-    std::string lost_reason;     // worker writes before reconnect_wanted
+    std::atomic<bool> trigger_failed{false};          // set by trigger(), acted on by the worker
+    std::atomic<std::int64_t> available_since_ns{0};  // sets triggered earlier do not count
+    int consecutive_misses = 0;                       // worker only
+    std::string lost_reason;                          // worker writes before reconnect_wanted
   };
   void wake();
   void worker_loop();
