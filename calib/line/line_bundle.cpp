@@ -1,0 +1,243 @@
+#include "calib/line/line_bundle.hpp"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+#include <memory>
+#include <set>
+
+#include "calib/core/error.hpp"
+#include "calib/optim/covariance.hpp"
+#include "calib/optim/pose_math.hpp"
+
+namespace spancal {
+
+namespace {
+
+// bar5 = [P_f (3), alpha, beta]: eq. (7).
+template <typename T>
+void barPoint(const T* bar5, double s, T* P) {
+  const T cb = cos(bar5[4]);
+  P[0] = bar5[0] + s * cb * sin(bar5[3]);
+  P[1] = bar5[1] + s * cb * cos(bar5[3]);
+  P[2] = bar5[2] + s * sin(bar5[4]);
+}
+
+struct Observed {
+  std::array<double, 5> lin{}, dist{};
+  double s = 0;         // position along the bar, mm
+  double u = 0, v = 0;  // measured centre, px
+
+  template <typename T>
+  bool residual(const T* p_cam, T* r) const {
+    T l[5], d[5], px[2];
+    for (size_t i = 0; i < 5; ++i) l[i] = T(lin[i]), d[i] = T(dist[i]);
+    projectToPixel(l, d, p_cam, px);
+    r[0] = px[0] - u;
+    r[1] = px[1] - v;
+    return true;
+  }
+};
+
+// Base camera: p_cam = P (eq. 8, first line).
+struct LineBaseCost {
+  Observed o;
+  template <typename T>
+  bool operator()(const T* bar5, T* r) const {
+    T P[3];
+    barPoint(bar5, o.s, P);
+    return o.residual(P, r);
+  }
+};
+
+// Other camera: p_cam = R_base_cam^T (P - t_base_cam) (eq. 8, second line).
+struct LineCameraCost {
+  Observed o;
+  template <typename T>
+  bool operator()(const T* base_cam6, const T* bar5, T* r) const {
+    T R[9], t[3], P[3];
+    pose6ToRt(base_cam6, R, t);
+    barPoint(bar5, o.s, P);
+    const T q[3] = {P[0] - t[0], P[1] - t[1], P[2] - t[2]};
+    T pc[3];
+    for (int i = 0; i < 3; ++i) pc[i] = R[i] * q[0] + R[3 + i] * q[1] + R[6 + i] * q[2];
+    return o.residual(pc, r);
+  }
+};
+
+struct Built {
+  std::unique_ptr<ceres::Problem> problem;
+  std::map<std::string, Pose6> cams;                // non-base
+  std::map<int, std::array<double, 5>> placements;  // used ones
+  std::vector<const BarView*> views;                // used ones
+  int observations = 0;
+};
+
+std::array<double, 5> toBar5(const BarPlacement& b) {
+  return {b.first.x(), b.first.y(), b.first.z(), b.alpha, b.beta};
+}
+BarPlacement fromBar5(int placement, const std::array<double, 5>& a) {
+  BarPlacement b;
+  b.placement = placement;
+  b.first = {a[0], a[1], a[2]};
+  b.alpha = a[3];
+  b.beta = a[4];
+  return b;
+}
+
+// `exact`: replace each observation by the model's prediction (for the Cramer-Rao bound).
+Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
+            const std::string& base, const std::vector<BarView>& views,
+            const std::map<std::string, Pose>& T_base_cam,
+            const std::vector<BarPlacement>& placements, double huber_px, bool exact) {
+  std::map<std::string, const CameraIntrinsics*> intr;
+  for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
+  if (!intr.count(base))
+    throw InputError("method L: base camera " + base + " is not in the session");
+  // Placements seen by two or more cameras.
+  std::map<int, std::set<std::string>> seen;
+  for (const auto& v : views) {
+    if (!intr.count(v.camera))
+      throw InputError("method L: view of placement " + std::to_string(v.placement) +
+                       " names unknown camera " + v.camera);
+    if (!v.points.empty()) seen[v.placement].insert(v.camera);
+  }
+  Built b;
+  b.problem = std::make_unique<ceres::Problem>();
+  std::map<int, const BarPlacement*> init;
+  for (const auto& p : placements) init[p.placement] = &p;
+  for (const auto& [pl, cams] : seen)
+    if (cams.size() >= 2) {
+      if (!init.count(pl))
+        throw InputError("method L: no initial value for placement " + std::to_string(pl));
+      b.placements[pl] = toBar5(*init[pl]);
+    }
+  for (const auto& c : cameras)
+    if (c.name != base) {
+      const auto it = T_base_cam.find(c.name);
+      if (it == T_base_cam.end())
+        throw SolveError("method L: camera " + c.name +
+                         " shares no two placements with the cameras already placed");
+      b.cams[c.name] = pose6FromPose(it->second);
+    }
+  ceres::LossFunction* loss = huber_px > 0 ? new ceres::HuberLoss(huber_px) : nullptr;
+  std::map<std::string, int> per_cam;
+  for (const auto& v : views) {
+    if (!b.placements.count(v.placement) || v.points.empty()) continue;
+    double* bar5 = b.placements[v.placement].data();
+    const CameraIntrinsics& K = *intr[v.camera];
+    const Pose T = v.camera == base ? Pose::Identity() : poseFromPose6(b.cams[v.camera]);
+    const BarPlacement bp = fromBar5(v.placement, b.placements[v.placement]);
+    for (const auto& p : v.points) {
+      Observed o{K.linearArray(), K.dist.asArray(), target.position(p.id), p.px.x(), p.px.y()};
+      if (exact) {
+        const Eigen::Vector2d pred = K.project(T.inverse() * bp.point(o.s));
+        o.u = pred.x(), o.v = pred.y();
+      }
+      if (v.camera == base)
+        b.problem->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<LineBaseCost, 2, 5>(new LineBaseCost{o}), loss, bar5);
+      else
+        b.problem->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<LineCameraCost, 2, 6, 5>(new LineCameraCost{o}), loss,
+            b.cams[v.camera].data(), bar5);
+      ++b.observations;
+      ++per_cam[v.camera];
+    }
+    b.views.push_back(&v);
+  }
+  for (const auto& [name, pose] : b.cams)
+    if (!per_cam.count(name))
+      throw SolveError("method L: camera " + name +
+                       " has no observation in a placement seen by two or more cameras");
+  return b;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const CameraIntrinsics& cam,
+                                               const Pose& T_base_cam,
+                                               const BarPlacement& placement, const BarView& view) {
+  std::vector<Eigen::Vector2d> r;
+  const Pose T_cam_base = T_base_cam.inverse();
+  for (const auto& p : view.points)
+    r.push_back(cam.project(T_cam_base * placement.point(target.position(p.id))) - p.px);
+  return r;
+}
+
+LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamera>& cameras,
+                            const std::string& base, const std::vector<BarView>& views,
+                            const std::map<std::string, Pose>& initial_T_base_cam,
+                            const std::vector<BarPlacement>& initial_placements,
+                            const LineBundleOptions& options) {
+  Built b = build(target, cameras, base, views, initial_T_base_cam, initial_placements,
+                  options.huber_px, false);
+  if (options.fix_cameras)
+    for (auto& [name, p6] : b.cams) b.problem->SetParameterBlockConstant(p6.data());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.max_num_iterations = options.max_iterations;
+  so.num_threads = 1;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-14;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, b.problem.get(), &summary);
+  if (!summary.IsSolutionUsable())
+    throw SolveError("method L: bundle adjustment failed: " + summary.message);
+
+  LineBundleResult out;
+  out.T_base_cam[base] = Pose::Identity();
+  for (const auto& [name, p6] : b.cams) out.T_base_cam[name] = poseFromPose6(p6);
+  for (const auto& [pl, a] : b.placements) out.placements.push_back(fromBar5(pl, a));
+  out.observations = b.observations;
+  out.parameters = (options.fix_cameras ? 0 : 6 * static_cast<int>(b.cams.size())) +
+                   5 * static_cast<int>(b.placements.size());
+  out.dof = 2 * out.observations - out.parameters;
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  if (out.dof <= 0)
+    throw SolveError("method L: " + std::to_string(2 * out.observations) + " residuals for " +
+                     std::to_string(out.parameters) + " unknowns; add placements or points");
+  std::map<std::string, const CameraIntrinsics*> intr;
+  for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
+  double ssr = 0;
+  for (const BarView* v : b.views) {
+    const auto r = lineViewResiduals(target, *intr[v->camera], out.T_base_cam[v->camera],
+                                     fromBar5(v->placement, b.placements[v->placement]), *v);
+    ViewResidual vr{v->placement, v->camera, static_cast<int>(r.size()), 0, 0};
+    for (const auto& e : r) {
+      vr.rms_px += e.squaredNorm();
+      vr.max_px = std::max(vr.max_px, e.norm());
+    }
+    ssr += vr.rms_px;
+    vr.rms_px = std::sqrt(vr.rms_px / std::max<int>(1, vr.points));
+    out.views.push_back(vr);
+  }
+  out.sigma0_px = std::sqrt(ssr / out.dof);
+  if (options.covariance && !options.fix_cameras && !b.cams.empty()) {
+    std::vector<double*> blocks;
+    for (auto& [name, p6] : b.cams) blocks.push_back(p6.data());
+    const auto covs = poseCovariances(*b.problem, blocks, "method L bundle adjustment");
+    size_t i = 0;
+    for (const auto& [name, p6] : b.cams)
+      out.covariance[name] = covs[i++] * (out.sigma0_px * out.sigma0_px);
+  }
+  return out;
+}
+
+std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
+    const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
+    const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
+    const std::vector<BarPlacement>& placements, double sigma_px) {
+  Built b = build(target, cameras, base, views, T_base_cam, placements, 0, true);
+  std::vector<double*> blocks;
+  for (auto& [name, p6] : b.cams) blocks.push_back(p6.data());
+  const auto covs = poseCovariances(*b.problem, blocks, "method L Cramer-Rao bound");
+  std::map<std::string, Eigen::Matrix<double, 6, 6>> out;
+  size_t i = 0;
+  for (const auto& [name, p6] : b.cams) out[name] = covs[i++] * (sigma_px * sigma_px);
+  return out;
+}
+
+}  // namespace spancal

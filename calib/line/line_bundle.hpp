@@ -1,0 +1,67 @@
+#pragma once
+// Bundle adjustment of method L (Liu, Zhang, Wei 2008, sections 2.4-2.5, eqs. 7-9), extended
+// to any number of cameras: unknowns are T_base_cam of every non-base camera and, per
+// placement, the bar's first point P_f and its two angles (alpha, beta) of eq. (7); the cost
+// is the pixel reprojection error of the VISIBLE points only (eq. 9), through the full camera
+// model (distortion included), optionally under a Huber loss. A placement may be seen by any
+// subset of two or more cameras. With two cameras this is exactly the paper's eq. (9).
+//
+// Measurement model: the projected circle centre. The area-centroid (perspective) bias of
+// the LCD's discs is NOT modelled here: it needs the orientation of the display plane about
+// the bar, which eq. (7) does not carry; bench/line/study_line measures its size.
+//
+// Covariance: (J^T J)^-1 of the extrinsics (placements marginalised) scaled by
+// sigma0^2 = SSR / dof, in the convention of calib/core/extrinsics.hpp (calib/optim).
+#include <map>
+#include <string>
+#include <vector>
+
+#include "calib/core/extrinsics.hpp"
+#include "calib/line/line_types.hpp"
+
+namespace spancal {
+
+struct LineBundleOptions {
+  double huber_px = 0;  // > 0: Huber loss with this scale (px); 0: plain least squares
+  int max_iterations = 100;
+  bool covariance = true;
+  bool fix_cameras = false;  // hold T_base_cam at the initial values (fit placements only)
+};
+
+struct LineBundleResult {
+  std::map<std::string, Pose> T_base_cam;  // every camera, the base at identity
+  std::map<std::string, Eigen::Matrix<double, 6, 6>> covariance;  // non-base, scaled by sigma0^2
+  std::vector<BarPlacement> placements;
+  std::vector<ViewResidual> views;
+  int observations = 0;  // scalar residuals / 2
+  int parameters = 0;
+  int dof = 0;
+  double sigma0_px = 0;
+  int iterations = 0;
+  bool converged = false;
+};
+
+// cameras[0..]: the cameras (with intrinsics) that appear in `views`; `base`: the base camera's
+// name (held at identity). initial_T_base_cam: every non-base camera; initial_placements: every
+// placement that has views of two or more cameras (others are ignored). Throws SolveError
+// when a camera has no observation, or the problem does not determine the extrinsics.
+LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamera>& cameras,
+                            const std::string& base, const std::vector<BarView>& views,
+                            const std::map<std::string, Pose>& initial_T_base_cam,
+                            const std::vector<BarPlacement>& initial_placements,
+                            const LineBundleOptions& options = {});
+
+// Residuals (px) of one view under given extrinsics and placement: predicted - observed.
+std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const CameraIntrinsics& cam,
+                                               const Pose& T_base_cam,
+                                               const BarPlacement& placement, const BarView& view);
+
+// Cramer-Rao bound of the extrinsics for the given design (views' ids and cameras, not their
+// measured values) at the true parameters and Gaussian noise sigma_px per coordinate: the
+// covariance (J^T J)^-1 sigma^2 in the convention of extrinsics.hpp, per non-base camera.
+std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
+    const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
+    const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
+    const std::vector<BarPlacement>& placements, double sigma_px);
+
+}  // namespace spancal
