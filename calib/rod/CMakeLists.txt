@@ -1,1 +1,2 @@
-# Sources of calib/rod are added here with target_sources(spancal_calib PRIVATE ...).
+# Sources of calib/rod (method R) are added here with target_sources(spancal_calib PRIVATE ...).
+target_sources(spancal_calib PRIVATE rod_problem.cpp rod_simulation.cpp rod_solver.cpp)

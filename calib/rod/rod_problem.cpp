@@ -1,0 +1,97 @@
+#include "calib/rod/rod_problem.hpp"
+
+#include <cmath>
+#include <set>
+
+#include "calib/core/error.hpp"
+#include "calib/optim/pose_refinement.hpp"
+
+namespace spancal {
+
+std::string baseCameraName(const RodInput& input) {
+  if (!input.base_camera.empty()) return input.base_camera;
+  if (input.cameras.empty()) throw InputError("method R: no cameras given");
+  return input.cameras.front().name;
+}
+
+std::vector<RodView> validateRodInput(const RodInput& in) {
+  const CircleGridTarget target(in.target);  // throws InputError on a bad target
+  if (in.cameras.size() < 2)
+    throw InputError("method R: at least 2 cameras are needed, got " +
+                     std::to_string(in.cameras.size()));
+  if (in.rod.group_offsets_mm.empty()) throw InputError("method R: the rod has no pin groups");
+  for (double o : in.rod.group_offsets_mm)
+    if (!std::isfinite(o)) throw InputError("method R: a rod group offset is not finite");
+  if (!in.rod.direction_target.allFinite() || std::abs(in.rod.direction_target.norm() - 1) > 1e-9)
+    throw InputError(
+        "method R: the rod direction must be a finite unit vector in the target frame");
+
+  std::map<std::string, int> cam_index;
+  for (const auto& c : in.cameras) {
+    if (c.name.empty()) throw InputError("method R: a camera has no name");
+    if (!cam_index.emplace(c.name, static_cast<int>(cam_index.size())).second)
+      throw InputError("method R: camera " + c.name + " is listed twice");
+    c.intrinsics.validate("camera " + c.name);
+  }
+  const std::string base = baseCameraName(in);
+  if (!cam_index.count(base)) throw InputError("method R: base camera " + base + " is not listed");
+  for (const auto& [name, g] : in.rod.camera_group) {
+    if (!cam_index.count(name))
+      throw InputError("method R: rod configuration names unknown camera " + name);
+    if (g < 0 || g >= static_cast<int>(in.rod.group_offsets_mm.size()))
+      throw InputError("method R: camera " + name + " is assigned to group " + std::to_string(g) +
+                       ", but the rod has " + std::to_string(in.rod.group_offsets_mm.size()) +
+                       " groups");
+  }
+
+  std::vector<RodView> views = in.views;
+  std::set<std::pair<int, std::string>> seen;
+  std::map<int, std::set<std::string>> placement_cams;
+  for (auto& v : views) {
+    const std::string who = "camera " + v.camera + ", placement " + std::to_string(v.placement);
+    if (!cam_index.count(v.camera)) throw InputError(who + ": unknown camera");
+    if (!seen.emplace(v.placement, v.camera).second)
+      throw InputError(who + ": two views of the same camera in one placement");
+    const auto cg = in.rod.camera_group.find(v.camera);
+    if (v.group < 0) {
+      if (cg == in.rod.camera_group.end())
+        throw InputError(who +
+                         ": the view names no rod group and the rod configuration "
+                         "assigns none to this camera");
+      v.group = cg->second;
+    } else if (cg != in.rod.camera_group.end() && cg->second != v.group) {
+      throw InputError(who + ": view on group " + std::to_string(v.group) +
+                       ", but the rod configuration puts this camera at group " +
+                       std::to_string(cg->second));
+    }
+    if (v.group >= static_cast<int>(in.rod.group_offsets_mm.size()))
+      throw InputError(who + ": group " + std::to_string(v.group) + " is not on the rod");
+    checkViewObservations(target, v.circles, who);
+    placement_cams[v.placement].insert(v.camera);
+  }
+  for (const auto& c : in.cameras) {
+    bool any = false;
+    for (const auto& v : views) any = any || v.camera == c.name;
+    if (!any) throw SolveError("method R: camera " + c.name + " has no views");
+  }
+
+  // Connectivity: cameras are linked when they share a placement (the rod relates them).
+  std::set<std::string> reached = {base};
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (const auto& [p, cams] : placement_cams) {
+      bool touches = false;
+      for (const auto& c : cams) touches = touches || reached.count(c);
+      if (!touches) continue;
+      for (const auto& c : cams) grew = reached.insert(c).second || grew;
+    }
+  }
+  for (const auto& c : in.cameras)
+    if (!reached.count(c.name))
+      throw SolveError("method R: camera " + c.name +
+                       " shares no placement chain with the base camera " + base +
+                       "; the rod never links them");
+  return views;
+}
+
+}  // namespace spancal

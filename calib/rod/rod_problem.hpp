@@ -1,0 +1,74 @@
+#pragma once
+// Input of method R (Wu et al. 2018): a planar circle target translated along a rod by known
+// offsets, seen by cameras without a common field of view.
+//
+// The rod carries pin groups at known offsets along a direction fixed in the target frame
+// (default +X, the paper's set-up: two groups W = 2340 mm apart). A *placement* is one attitude
+// of the rod; the target sits in exactly one pose at each group, so
+//   T_cam_target(placement, group) = T_cam_base · T_base_rod(placement) · Trans(offset_g · d),
+// the rod frame being the target frame at offset 0 (docs/conventions.md). Every camera sees
+// the target at one group; a view is what one camera observed in one placement.
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/core/camera.hpp"
+#include "calib/core/pose.hpp"
+#include "calib/optim/observation.hpp"
+#include "calib/target/circle_grid_target.hpp"
+
+namespace spancal {
+
+struct RodConfig {
+  std::vector<double> group_offsets_mm = {0.0, 2340.0};         // along direction_target
+  Eigen::Vector3d direction_target = Eigen::Vector3d::UnitX();  // unit, target frame
+  // Which group each camera sees. Optional: a view may name its group instead; when both
+  // are given they must agree.
+  std::map<std::string, int> camera_group;
+
+  // Target origin in the rod frame when the target sits on group g, mm.
+  Eigen::Vector3d offset(int group) const {
+    return group_offsets_mm.at(static_cast<size_t>(group)) * direction_target;
+  }
+};
+
+struct RodCamera {
+  std::string name;
+  CameraIntrinsics intrinsics;
+};
+
+struct RodView {
+  int placement = 0;
+  int group = -1;  // -1: take it from RodConfig::camera_group
+  std::string camera;
+  CircleObservations circles;
+};
+
+struct RodInput {
+  CircleGridTargetConfig target;
+  RodConfig rod;
+  std::vector<RodCamera> cameras;
+  std::string base_camera;  // empty: the first camera
+  std::vector<RodView> views;
+};
+
+// The unknowns of method R: T_base_cam per camera (input order; the base camera's is the
+// identity) and T_base_rod per placement. Used for ground truth and initial values.
+struct RodParameters {
+  std::vector<Pose> T_base_cam;
+  std::map<int, Pose> T_base_rod;
+};
+
+// Checks the input and resolves groups. Throws SolveError (or InputError for a malformed
+// configuration) naming the camera / placement: a camera with no views, fewer than 4 circles
+// in a view, unknown circle ids, non-finite data, a camera seen twice in one placement, a
+// group out of range, a camera not connected to the base through shared placements.
+// Returns the views with every group resolved.
+std::vector<RodView> validateRodInput(const RodInput& input);
+
+// Name of the base camera (input.base_camera or the first camera).
+std::string baseCameraName(const RodInput& input);
+
+}  // namespace spancal

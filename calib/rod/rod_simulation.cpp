@@ -1,0 +1,166 @@
+#include "calib/rod/rod_simulation.hpp"
+
+#include <cmath>
+#include <random>
+
+#include <Eigen/SVD>
+
+#include "calib/core/error.hpp"
+#include "calib/geometry/disc_projection.hpp"
+
+namespace spancal {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+Pose poseFromPrinted(const double (&R)[9], const Eigen::Vector3d& t) {
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> m(R);
+  // Printed to 6 digits: take the nearest rotation.
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(Eigen::Matrix3d(m),
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Pose T = Pose::Identity();
+  T.linear() = svd.matrixU() * svd.matrixV().transpose();
+  T.translation() = t;
+  return T;
+}
+
+// Wu et al. 2018 eq. (7): target 1 in camera 1; eq. (8): target 2 in camera 2.
+Pose paperView(int k) {
+  const double R1[9] = {0.998559, -0.050244, -0.018862, 0.051312, 0.996807,
+                        0.061178, 0.014728,  -0.062058, 0.997949};
+  const double R2[9] = {0.993216, 0.019574,  0.114624,  -0.022938, 0.999342,
+                        0.028099, -0.113999, -0.030537, 0.993011};
+  return k == 0 ? poseFromPrinted(R1, {-36.182964, -69.930122, 852.774170})
+                : poseFromPrinted(R2, {-36.864429, -18.533442, 857.684631});
+}
+
+bool circleVisible(const CameraIntrinsics& cam, const Pose& T_cam_target, const TargetCircle& c) {
+  const double r = 0.5 * c.diameter_mm;
+  for (int k = 0; k < 16; ++k) {
+    const double a = 2 * M_PI * k / 16;
+    const Eigen::Vector3d p =
+        T_cam_target * (c.centre_target + Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0));
+    if (p.z() <= 0 || !cam.inImage(cam.project(p), 2.0)) return false;
+  }
+  return true;
+}
+
+Pose camTarget(const RodInput& in, const RodTruth& truth, int cam, int placement, int group) {
+  return truth.T_base_cam[static_cast<size_t>(cam)].inverse() * truth.T_base_rod.at(placement) *
+         Pose(Eigen::Translation3d(in.rod.offset(group)));
+}
+
+}  // namespace
+
+CameraIntrinsics paperIntrinsics(int index) {
+  CameraIntrinsics c;
+  c.width = 1282;
+  c.height = 1026;
+  if (index % 2 == 0) {
+    c.fx = 1601.632, c.fy = 1601.947, c.cx = 622.954, c.cy = 541.844;
+    c.dist.k1 = -0.07064, c.dist.p1 = 0.00813;
+  } else {
+    c.fx = 1605.286, c.fy = 1605.115, c.cx = 635.909, c.cy = 524.713;
+    c.dist.k1 = -0.07848, c.dist.p1 = 0.00838;
+  }
+  return c;
+}
+
+RodSimulation simulateRodRig(const RodSimOptions& o) {
+  if (o.cameras < 2 || o.placements < 1)
+    throw InputError("rod simulation: needs >= 2 cameras and >= 1 placement");
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  auto axis = [&] { return Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized(); };
+
+  RodSimulation sim;
+  RodInput& in = sim.input;
+  in.rod.group_offsets_mm.clear();
+  for (int k = 0; k < o.cameras; ++k) {
+    const std::string name = "cam" + std::to_string(k + 1);
+    in.cameras.push_back({name, paperIntrinsics(k)});
+    in.rod.group_offsets_mm.push_back(k * o.spacing_mm);
+    in.rod.camera_group[name] = k;
+  }
+  in.base_camera = "cam1";
+  const CircleGridTarget target(in.target);
+
+  const Pose T_base_rod0 = paperView(0);
+  for (int k = 0; k < o.cameras; ++k) {
+    Pose view = paperView(k == 0 ? 0 : 1);
+    if (k > 0)
+      view = makePose(axis() * o.view_jitter_deg * kDeg * U(rng),
+                      Eigen::Vector3d(U(rng), U(rng), U(rng)) * o.view_jitter_mm) *
+             view;
+    sim.truth.T_base_cam.push_back(
+        k == 0 ? Pose::Identity()
+               : T_base_rod0 * Pose(Eigen::Translation3d(in.rod.offset(k))) * view.inverse());
+  }
+
+  const Eigen::Vector3d middle = 0.5 * in.rod.offset(o.cameras - 1);
+  for (int p = 0; p < o.placements; ++p) {
+    bool found = false;
+    for (int attempt = 0; attempt < 1000 && !found; ++attempt) {
+      Pose T = T_base_rod0;
+      if (p > 0) {
+        const Pose roll = makePose(Eigen::Vector3d::UnitX() * o.roll_max_deg * kDeg * U(rng),
+                                   Eigen::Vector3d::Zero());
+        const Pose tilt = Pose(Eigen::Translation3d(middle)) *
+                          makePose(Eigen::Vector3d(0, U(rng), U(rng)).normalized() *
+                                       o.tilt_max_deg * kDeg * U(rng),
+                                   Eigen::Vector3d::Zero()) *
+                          Pose(Eigen::Translation3d(-middle));
+        const Eigen::Vector3d shift(0, U(rng), U(rng));
+        T = T_base_rod0 * Pose(Eigen::Translation3d(shift * o.shift_max_mm)) * tilt * roll;
+      }
+      sim.truth.T_base_rod[p] = T;
+      found = true;
+      for (int k = 0; k < o.cameras && found; ++k) {
+        const Pose Tct = camTarget(in, sim.truth, k, p, k);
+        int visible = 0;
+        for (const auto& c : target.circles())
+          visible += circleVisible(in.cameras[static_cast<size_t>(k)].intrinsics, Tct, c);
+        found = visible >= o.min_visible;
+      }
+    }
+    if (!found)
+      throw InputError("rod simulation: no rod attitude for placement " + std::to_string(p) +
+                       " keeps the target in view of every camera");
+    for (int k = 0; k < o.cameras; ++k)
+      in.views.push_back({p, k, in.cameras[static_cast<size_t>(k)].name, {}});
+  }
+  return sim;
+}
+
+void simulateRodObservations(RodInput& in, const RodTruth& truth, CentreModel model,
+                             double noise_px, uint64_t noise_seed) {
+  const CircleGridTarget target(in.target);
+  std::mt19937_64 rng(noise_seed);
+  std::normal_distribution<double> N(0, 1);
+  for (auto& v : in.views) {
+    int cam = -1;
+    for (size_t k = 0; k < in.cameras.size(); ++k)
+      if (in.cameras[k].name == v.camera) cam = static_cast<int>(k);
+    if (cam < 0) throw InputError("rod simulation: unknown camera " + v.camera);
+    const int group = v.group >= 0 ? v.group : in.rod.camera_group.at(v.camera);
+    const CameraIntrinsics& K = in.cameras[static_cast<size_t>(cam)].intrinsics;
+    const Pose T = camTarget(in, truth, cam, v.placement, group);
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
+    const Eigen::Vector3d t = T.translation();
+    const auto lin = K.linearArray();
+    const auto dist = K.dist.asArray();
+    v.circles.clear();
+    for (const auto& c : target.circles()) {
+      if (!circleVisible(K, T, c)) continue;
+      Eigen::Vector2d px;
+      if (model == CentreModel::AreaCentroid)
+        discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
+                          c.centre_target.y(), c.diameter_mm, px.data());
+      else
+        px = K.project(T * c.centre_target);
+      v.circles.push_back({c.id, px + noise_px * Eigen::Vector2d(N(rng), N(rng))});
+    }
+  }
+}
+
+}  // namespace spancal

@@ -1,0 +1,88 @@
+#pragma once
+// Method R solvers (Wu et al. 2018, "calibration of camera arrays without a common field of
+// view by a target translated along a rod").
+//
+// Closed form — the paper's path, eqs. (1)-(6):
+//   1. per view: homography + LM pose T_cam_target (eqs. 1-4; calib/optim/pose_refinement.hpp);
+//   2. the known translation along the rod puts the target points of one group into the
+//      frame of the target at another group (eq. 5), hence into the other camera;
+//   3. 3-D point-set alignment between the two cameras' point sets (eq. 6,
+//      calib/geometry/point_set_alignment.hpp), pooled over the placements the two share.
+//   With 3+ cameras each camera is aligned to its parent in a breadth-first tree of cameras
+//   linked by shared placements, rooted at the base (directly to the base when they share a
+//   placement; chained through intermediate cameras otherwise).
+//   The closed form carries no covariance (zero): it is not a least-squares estimate of the
+//   image data. Its residuals are those of the image data with the extrinsics held fixed and
+//   the rod pose of each placement fitted.
+//
+// Joint adjustment — beyond the paper: one Levenberg-Marquardt over ALL cameras and ALL
+// placements (unknowns T_base_cam for every non-base camera and T_base_rod per placement),
+// minimising the image residual of every observed circle, with the bias-corrected centroid
+// model by default and an optional Huber loss. Started from the closed form; LM never
+// increases the cost, so the joint fit is never worse than the closed form on the image data.
+// Covariance: (J^T J)^-1 σ0², σ0² = SSR / dof, in the convention of calib/core/extrinsics.hpp.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "calib/core/extrinsics.hpp"
+#include "calib/optim/covariance.hpp"
+#include "calib/optim/extrinsics_solver.hpp"
+#include "calib/rod/rod_problem.hpp"
+
+namespace spancal {
+
+struct RodSolveOptions {
+  CentreModel centre_model = CentreModel::AreaCentroid;  // also used for the per-view poses
+  double huber_px = 0;  // > 0: Huber loss with this scale in the joint fit; 0: least squares
+  int max_iterations = 200;
+  bool covariance = true;  // joint fit only
+};
+
+// Step-1 pose of one view, independent of every other view (the paper's eqs. 7, 8).
+struct RodViewPose {
+  int placement = 0;
+  std::string camera;
+  int group = 0;
+  Pose T_cam_target = Pose::Identity();
+  int points = 0;
+  double rms_px = 0;
+};
+
+struct RodSolution {
+  ExtrinsicsSolution extrinsics;
+  RodParameters parameters;             // T_base_cam (input camera order), T_base_rod
+  std::vector<RodViewPose> view_poses;  // per view, input order
+};
+
+// Throws SolveError / InputError (rod_problem.hpp: validateRodInput) naming camera/placement.
+RodSolution solveRodClosedForm(const RodInput& input, const RodSolveOptions& options = {});
+// Closed form, then the joint adjustment.
+RodSolution solveRodJoint(const RodInput& input, const RodSolveOptions& options = {});
+// Joint adjustment from given initial parameters (the view poses are carried over).
+RodSolution refineRodJoint(const RodInput& input, const RodSolution& initial,
+                           const RodSolveOptions& options = {});
+
+// Cramér-Rao bound: covariance of every camera's T_base_cam (convention of extrinsics.hpp,
+// base camera zero) at the parameters `at` for i.i.d. N(0, sigma_px²) noise on every observed
+// circle of input.views (only which circles are observed matters, not their values).
+std::vector<Matrix6d> rodCramerRaoBound(const RodInput& input, const RodParameters& at,
+                                        double sigma_px,
+                                        CentreModel model = CentreModel::AreaCentroid);
+
+// The ExtrinsicsSolver interface for method R.
+class RodSolver : public ExtrinsicsSolver {
+ public:
+  enum class Stage { ClosedForm, Joint };
+  RodSolver(RodInput input, RodSolveOptions options, Stage stage = Stage::Joint)
+      : input_(std::move(input)), options_(options), stage_(stage) {}
+  std::string method() const override;
+  ExtrinsicsSolution solve() const override;
+
+ private:
+  RodInput input_;
+  RodSolveOptions options_;
+  Stage stage_;
+};
+
+}  // namespace spancal

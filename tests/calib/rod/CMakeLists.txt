@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_rod SOURCES test_rod_solver.cpp LIBS spancal_calib)
