@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "calib/core/error.hpp"
+#include "calib/line/line_checks.hpp"
 #include "calib/line/line_simulation.hpp"
 #include "calib/line/line_solver.hpp"
 
@@ -60,6 +61,46 @@ TEST(LineSolver, ThreeCamerasJointAndPairwise) {
       EXPECT_LT(ea.rotation_arcsec, 60);
     }
   }
+}
+
+}  // namespace
+}  // namespace spancal
+
+namespace spancal {
+namespace {
+
+TEST(LineChecks, PaperDistanceMetricAndLeaveOneOut) {
+  LineSimConfig cfg;
+  cfg.noise_px = 0.05;
+  cfg.seed = 11;
+  const LineSimSession sim = simulateLineSession(cfg);
+  const LineSolveReport rep = solveLineDetailed(sim.input);
+  const BarTarget target(sim.input.target);
+  const DistanceCheck d =
+      checkPointDistances(target, sim.input.cameras, posesOf(rep.adjusted), sim.evaluation_views);
+  // With the true extrinsics the same metric is pure triangulation noise.
+  std::map<std::string, Pose> T_true;
+  for (const auto& c : sim.truth) T_true[c.name] = c.T_base_cam;
+  const DistanceCheck d0 =
+      checkPointDistances(target, sim.input.cameras, T_true, sim.evaluation_views);
+  std::printf("paper metric: %.4f mm over %d pairs (true extrinsics: %.4f mm)\n", d.rms_mm, d.pairs,
+              d0.rms_mm);
+  EXPECT_EQ(d.pairs, 3 * 21);
+  EXPECT_LT(d.rms_mm, 0.2);
+  // A wrong calibration (1 deg off) is clearly worse.
+  auto T_bad = posesOf(rep.adjusted);
+  T_bad["cam2"].linear() = T_bad["cam2"].linear() *
+                           Eigen::AngleAxisd(0.0175, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  EXPECT_GT(checkPointDistances(target, sim.input.cameras, T_bad, sim.evaluation_views).rms_mm,
+            3 * d.rms_mm);
+
+  const LeaveOneOutCheck loo = leaveOnePlacementOut(sim.input, {}, rep, 4);
+  ASSERT_EQ(loo.placements.size(), 4u);
+  std::printf("leave-one-out: predicted %.4f px, fitted %.4f px\n", loo.predicted_rms_px,
+              loo.fitted_rms_px);
+  EXPECT_GT(loo.predicted_rms_px, 0.5 * cfg.noise_px);
+  EXPECT_LT(loo.predicted_rms_px, 2 * cfg.noise_px);
+  EXPECT_LT(loo.placements[0].translation_change_mm, 0.1);
 }
 
 }  // namespace

@@ -1,0 +1,99 @@
+#include "calib/line/line_checks.hpp"
+
+#include <cmath>
+#include <set>
+
+#include "calib/core/error.hpp"
+#include "calib/line/essential.hpp"
+
+namespace spancal {
+
+DistanceCheck checkPointDistances(const BarTarget& target, const std::vector<LineCamera>& cameras,
+                                  const std::map<std::string, Pose>& T_base_cam,
+                                  const std::vector<BarView>& views) {
+  std::map<std::string, const CameraIntrinsics*> intr;
+  for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
+  // placement -> id -> (T_cam_base, xn) of each camera that saw it
+  std::map<int, std::map<int, std::pair<std::vector<Pose>, std::vector<Eigen::Vector2d>>>> obs;
+  for (const auto& v : views) {
+    if (!intr.count(v.camera) || !T_base_cam.count(v.camera))
+      throw InputError("distance check: unknown camera " + v.camera);
+    const Pose T_cam_base = T_base_cam.at(v.camera).inverse();
+    for (const auto& p : v.points) {
+      auto& o = obs[v.placement][p.id];
+      o.first.push_back(T_cam_base);
+      o.second.push_back(intr[v.camera]->pixelToNormalised(p.px));
+    }
+  }
+  DistanceCheck out;
+  double ss_all = 0;
+  for (const auto& [pl, ids] : obs) {
+    std::vector<std::pair<int, Eigen::Vector3d>> X;
+    for (const auto& [id, o] : ids)
+      if (o.first.size() >= 2) X.emplace_back(id, triangulate(o.first, o.second));
+    if (X.size() < 2) continue;
+    DistanceCheck::Placement r{pl, 0, 0, 0};
+    for (size_t i = 0; i < X.size(); ++i)
+      for (size_t j = i + 1; j < X.size(); ++j) {
+        const double truth = std::abs(target.position(X[i].first) - target.position(X[j].first));
+        const double e = (X[i].second - X[j].second).norm() - truth;
+        r.rms_mm += e * e;
+        r.max_abs_mm = std::max(r.max_abs_mm, std::abs(e));
+        ++r.pairs;
+      }
+    ss_all += r.rms_mm;
+    out.pairs += r.pairs;
+    r.rms_mm = std::sqrt(r.rms_mm / r.pairs);
+    out.placements.push_back(r);
+  }
+  if (out.pairs == 0)
+    throw SolveError("distance check: no placement has two points seen by two or more cameras");
+  out.rms_mm = std::sqrt(ss_all / out.pairs);
+  return out;
+}
+
+LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSolveOptions& options,
+                                      const LineSolveReport& report, int max_placements) {
+  const BarTarget target(input.target);
+  const std::string base = report.adjusted.base_camera;
+  const auto T_full = posesOf(report.adjusted);
+  LeaveOneOutCheck out;
+  double ss_fit = 0, n_fit = 0;
+  for (const auto& v : report.adjusted.views)
+    ss_fit += v.rms_px * v.rms_px * v.points, n_fit += v.points;
+  out.fitted_rms_px = n_fit > 0 ? std::sqrt(ss_fit / n_fit) : 0;
+  double ss = 0, n = 0;
+  int done = 0;
+  for (const auto& left : report.placements) {
+    if (max_placements > 0 && done >= max_placements) break;
+    ++done;
+    std::vector<BarView> rest, held;
+    for (const auto& v : input.views) (v.placement == left.placement ? held : rest).push_back(v);
+    std::vector<BarPlacement> init;
+    for (const auto& p : report.placements)
+      if (p.placement != left.placement) init.push_back(p);
+    LineBundleOptions bo = options.bundle;
+    bo.covariance = false;
+    const LineBundleResult b = adjustLine(target, input.cameras, base, rest, T_full, init, bo);
+    // Fit the held-out bar with the extrinsics of the others held fixed.
+    LineBundleOptions fo = bo;
+    fo.fix_cameras = true;
+    const LineBundleResult f =
+        adjustLine(target, input.cameras, base, held, b.T_base_cam, {left}, fo);
+    LeaveOneOutCheck::Placement r{left.placement, 0, 0, 0};
+    double ssp = 0, np = 0;
+    for (const auto& v : f.views) ssp += v.rms_px * v.rms_px * v.points, np += v.points;
+    r.predicted_rms_px = std::sqrt(ssp / np);
+    ss += ssp, n += np;
+    for (const auto& [name, T] : b.T_base_cam) {
+      const auto d = poseDifference(T_full.at(name), T);
+      r.rotation_change_arcsec = std::max(r.rotation_change_arcsec, d.rotation_arcsec);
+      r.translation_change_mm = std::max(r.translation_change_mm, d.translation_mm);
+    }
+    out.placements.push_back(r);
+  }
+  out.predicted_rms_px = n > 0 ? std::sqrt(ss / n) : 0;
+  return out;
+}
+
+}  // namespace spancal
