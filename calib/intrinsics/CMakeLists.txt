@@ -1,1 +1,1 @@
-# Sources of calib/intrinsics are added here with target_sources(spancal_calib PRIVATE ...).
+target_sources(spancal_calib PRIVATE intrinsics_calibration.cpp)

@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_intrinsics SOURCES test_intrinsics_calibration.cpp LIBS spancal_calib)

@@ -1,0 +1,99 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "calib/core/error.hpp"
+#include "calib/geometry/disc_projection.hpp"
+#include "calib/intrinsics/intrinsics_calibration.hpp"
+
+namespace spancal {
+namespace {
+
+CameraIntrinsics truthCamera() {
+  CameraIntrinsics c;
+  c.fx = 1601.632;
+  c.fy = 1601.947;
+  c.cx = 622.954;
+  c.cy = 541.844;
+  c.dist.k1 = -0.07064;
+  c.dist.k2 = 0.05;
+  c.dist.p1 = 0.00813;
+  c.width = 1282;
+  c.height = 1026;
+  return c;
+}
+
+// Views of the target at 700-900 mm, tilted up to ~40°, observed as disc area centroids
+// (what a blob detector measures) plus Gaussian noise.
+std::vector<CircleObservations> simulateViews(const CircleGridTarget& target,
+                                              const CameraIntrinsics& cam, int n, double noise_px,
+                                              uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::normal_distribution<double> noise(0, noise_px);
+  std::vector<CircleObservations> views;
+  while (static_cast<int>(views.size()) < n) {
+    const Eigen::Vector3d axis(u(rng), u(rng), 0.2 * u(rng));
+    const double angle = (0.15 + 0.55 * std::abs(u(rng)));
+    const Pose T = makePose(axis.normalized() * angle,
+                            Eigen::Vector3d(60 * u(rng), 50 * u(rng), 800 + 100 * u(rng)));
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
+    const Eigen::Vector3d t = T.translation();
+    const auto lin = cam.linearArray();
+    const auto dist = cam.dist.asArray();
+    CircleObservations obs;
+    for (const auto& c : target.circles()) {
+      double px[2];
+      discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
+                        c.centre_target.y(), c.diameter_mm, px);
+      const Eigen::Vector2d p(px[0] + noise(rng), px[1] + noise(rng));
+      if (cam.inImage(p, 40)) obs.push_back({c.id, p});
+    }
+    if (obs.size() >= 30) views.push_back(obs);
+  }
+  return views;
+}
+
+TEST(IntrinsicsCalibration, RecoversTheCameraAndBeatsTheCentreModel) {
+  const CircleGridTarget target{CircleGridTargetConfig{}};
+  const CameraIntrinsics truth = truthCamera();
+  const auto views = simulateViews(target, truth, 12, 0.03, 5);
+  const IntrinsicsCalibration r = calibrateIntrinsics(target, views, truth.width, truth.height);
+  EXPECT_NEAR(r.intrinsics.fx, truth.fx, 1.0);
+  EXPECT_NEAR(r.intrinsics.fy, truth.fy, 1.0);
+  EXPECT_NEAR(r.intrinsics.cx, truth.cx, 1.0);
+  EXPECT_NEAR(r.intrinsics.cy, truth.cy, 1.0);
+  EXPECT_NEAR(r.intrinsics.dist.k1, truth.dist.k1, 0.003);
+  EXPECT_NEAR(r.intrinsics.dist.p1, truth.dist.p1, 3e-4);
+  // RMS of the residual vector (both axes): sqrt(2) x the per-axis noise, nothing more.
+  EXPECT_NEAR(r.rms_px, 0.03 * std::sqrt(2.0), 0.006);
+  ASSERT_EQ(r.views.size(), 12u);
+  // The predicted 1σ covers the actual error of fx within a few σ.
+  EXPECT_GT(r.sigma[0], 0);
+  EXPECT_LT(std::abs(r.intrinsics.fx - truth.fx), 4 * r.sigma[0] + 1e-3);
+
+  // The same data through the centre-point model (cv::calibrateCamera's) fits worse: the
+  // perspective bias does not fit a pinhole model.
+  IntrinsicsOptions centre;
+  centre.centre_model = CentreModel::ProjectedCentre;
+  const IntrinsicsCalibration rc =
+      calibrateIntrinsics(target, views, truth.width, truth.height, centre);
+  EXPECT_GT(rc.rms_px, 1.5 * r.rms_px);
+}
+
+TEST(IntrinsicsCalibration, RefusesTooFewViewsAndSparseViews) {
+  const CircleGridTarget target{CircleGridTargetConfig{}};
+  const auto views = simulateViews(target, truthCamera(), 9, 0.05, 1);
+  EXPECT_THROW(calibrateIntrinsics(target, views, 1282, 1026), InputError);
+  auto more = simulateViews(target, truthCamera(), 10, 0.05, 2);
+  more[3].resize(5);
+  try {
+    calibrateIntrinsics(target, more, 1282, 1026);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("view 3"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace spancal
