@@ -51,8 +51,8 @@ Pose rodOffset(const RodInput& in, int group) {
 // The joint least-squares problem over camera and rod poses.
 struct JointProblem {
   std::unique_ptr<ceres::LossFunction> loss;  // shared by all residual blocks; outlives problem
-  std::vector<Pose6> cam;    // per camera (the base's is unused)
-  std::map<int, Pose6> rod;  // per placement
+  std::vector<Pose6> cam;                     // per camera (the base's is unused)
+  std::map<int, Pose6> rod;                   // per placement
   ceres::Problem problem;
   int residuals = 0;
 };
@@ -328,6 +328,54 @@ std::vector<Matrix6d> rodCramerRaoBound(const RodInput& in, const RodParameters&
   std::vector<Matrix6d> out;
   for (const auto& c : s.cameras) out.push_back(c.covariance);
   return out;
+}
+
+Pose fitRodPose(const RodInput& in, const std::vector<RodView>& views,
+                const std::vector<Pose>& T_base_cam, const Pose& initial, CentreModel model) {
+  if (views.empty()) throw SolveError("method R rod pose: no views to fit");
+  const int placement = views.front().placement;
+  const CircleGridTarget target(in.target);
+  Pose6 rod = pose6FromPose(initial);
+  std::vector<Pose6> cams;
+  for (const auto& T : T_base_cam) cams.push_back(pose6FromPose(T));
+  ceres::Problem problem;
+  for (const auto& v : views) {
+    if (v.placement != placement)
+      throw SolveError("method R rod pose: views of placements " + std::to_string(placement) +
+                       " and " + std::to_string(v.placement) + " mixed");
+    size_t c = 0;
+    while (c < in.cameras.size() && in.cameras[c].name != v.camera) ++c;
+    if (c == in.cameras.size()) throw InputError(viewName(v) + ": unknown camera");
+    const int group = v.group >= 0 ? v.group : in.rod.camera_group.at(v.camera);
+    const Eigen::Vector3d s = in.rod.offset(group);
+    checkViewObservations(target, v.circles, viewName(v));
+    for (const auto& o : v.circles) {
+      const TargetCircle& tc = target.circle(o.id);
+      auto add = [&](auto model_value) {
+        using Model = decltype(model_value);
+        const Model m = makeModel<Model>(in.cameras[c].intrinsics, tc.centre_target.x(),
+                                         tc.centre_target.y(), tc.diameter_mm, o.centre_px);
+        using Cost = RodCameraCost<Model>;
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<Cost, 2, 6, 6>(new Cost{m, {s.x(), s.y(), s.z()}}),
+            nullptr, cams[c].data(), rod.data());
+        problem.SetParameterBlockConstant(cams[c].data());
+      };
+      if (model == CentreModel::AreaCentroid)
+        add(DiscCentroidReprojection{});
+      else
+        add(PointReprojection{});
+    }
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = 100;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable())
+    throw SolveError("method R rod pose, placement " + std::to_string(placement) + ": " +
+                     summary.message);
+  return poseFromPose6(rod);
 }
 
 std::string RodSolver::method() const {

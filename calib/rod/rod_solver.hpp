@@ -70,6 +70,13 @@ std::vector<Matrix6d> rodCramerRaoBound(const RodInput& input, const RodParamete
                                         double sigma_px,
                                         CentreModel model = CentreModel::AreaCentroid);
 
+// Rod pose of one placement fitted to the given views (all of that placement) with the
+// extrinsics T_base_cam (input camera order) held fixed, from `initial`. Used to predict a
+// view from the others (leave-one-out, rod_checks.hpp).
+Pose fitRodPose(const RodInput& input, const std::vector<RodView>& views,
+                const std::vector<Pose>& T_base_cam, const Pose& initial,
+                CentreModel model = CentreModel::AreaCentroid);
+
 // The ExtrinsicsSolver interface for method R.
 class RodSolver : public ExtrinsicsSolver {
  public:

@@ -1,1 +1,1 @@
-spancal_add_test(test_calib_rod SOURCES test_rod_solver.cpp LIBS spancal_calib)
+spancal_add_test(test_calib_rod SOURCES test_rod_solver.cpp test_rod_checks.cpp LIBS spancal_calib)
