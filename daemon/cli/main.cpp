@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
     runners[app.get_subcommands({}).back()] = std::move(r);
   };
   add(spancal::cli::addSimulateCommand(app));
-
+  add(spancal::cli::addSolveCommand(app));
+  add(spancal::cli::addCompareCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,1 @@
+target_sources(spancal_calib PRIVATE rod_pipeline.cpp)

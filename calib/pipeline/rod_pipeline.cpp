@@ -1,0 +1,92 @@
+#include "calib/pipeline/rod_pipeline.hpp"
+
+#include <algorithm>
+
+#include "calib/core/error.hpp"
+
+namespace spancal {
+
+RodInput rodInputFromSession(const Session& s) {
+  if (s.method != Method::R)
+    throw InputError(s.dir.string() + ": session is for method " + methodName(s.method) +
+                     ", not R");
+  RodInput in;
+  in.target = s.grid;
+  in.base_camera = s.base_camera;
+  for (const auto& c : s.cameras) in.cameras.push_back({c.name, c.intrinsics});
+  in.rod.direction_target = s.rod.direction_target;
+  in.rod.group_offsets_mm.clear();
+  for (size_t g = 0; g < s.rod.groups.size(); ++g) {
+    in.rod.group_offsets_mm.push_back(s.rod.groups[g].offset_mm);
+    for (const auto& cam : s.rod.groups[g].cameras) in.rod.camera_group[cam] = static_cast<int>(g);
+  }
+  return in;
+}
+
+CircleObservations observationsOf(const CircleGridDetection& d) {
+  CircleObservations obs;
+  obs.reserve(d.circles.size());
+  for (const auto& c : d.circles) obs.push_back({c.id, c.centre_px});
+  return obs;
+}
+
+namespace {
+
+int groupIndex(const Session& s, const std::string& name) {
+  for (size_t g = 0; g < s.rod.groups.size(); ++g)
+    if (s.rod.groups[g].name == name) return static_cast<int>(g);
+  throw InputError(s.dir.string() + ": unknown rod group '" + name + "'");
+}
+
+}  // namespace
+
+RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& options) {
+  RodPipelineResult out;
+  out.input = rodInputFromSession(s);
+  const CircleGridTarget target(s.grid);
+  for (const auto& placement : s.placements) {
+    for (const auto& view : placement.views) {
+      const cv::Mat image = loadViewImage(s, view);
+      CircleGridDetectorOptions det = options.detector;
+      det.camera = s.camera(view.camera).intrinsics;
+      const CircleGridDetection d = detectCircleGrid(image, target, det);
+      ViewDetectionReport rep;
+      rep.placement = placement.index;
+      rep.camera = view.camera;
+      rep.image = view.image.string();
+      rep.found = d.found();
+      rep.reason = d.reason;
+      rep.circles = static_cast<int>(d.circles.size());
+      if (d.found()) {
+        std::vector<double> sig;
+        for (const auto& c : d.circles) sig.push_back(c.centre_sigma_px);
+        std::nth_element(sig.begin(), sig.begin() + static_cast<long>(sig.size() / 2), sig.end());
+        rep.centre_sigma_px = sig.empty() ? 0 : sig[sig.size() / 2];
+        out.input.views.push_back(
+            {placement.index, groupIndex(s, view.group), view.camera, observationsOf(d)});
+      }
+      out.detections.push_back(rep);
+    }
+  }
+  // A camera whose every view was refused cannot be calibrated: say which views and why.
+  for (const auto& cam : s.cameras) {
+    const bool any = std::any_of(out.input.views.begin(), out.input.views.end(),
+                                 [&](const RodView& v) { return v.camera == cam.name; });
+    if (!any) {
+      std::string why;
+      for (const auto& r : out.detections)
+        if (r.camera == cam.name)
+          why += "\n  placement " + std::to_string(r.placement) + " (" + r.image + "): " + r.reason;
+      throw SolveError("camera '" + cam.name + "': the target was not found in any of its views" +
+                       (why.empty() ? std::string(" (it has no views)") : why));
+    }
+  }
+  out.closed_form = solveRodClosedForm(out.input, options.solver);
+  out.joint = refineRodJoint(out.input, out.closed_form, options.solver);
+  out.reverse = reverseCalculation(out.input, out.joint);
+  if (options.leave_one_out && s.placements.size() >= 2)
+    out.leave_one_out = leaveOnePlacementOut(out.input, out.joint, options.solver);
+  return out;
+}
+
+}  // namespace spancal

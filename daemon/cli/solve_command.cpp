@@ -1,0 +1,106 @@
+#include <cstdio>
+#include <iostream>
+
+#include "calib/core/error.hpp"
+#include "calib/io/extrinsics_file.hpp"
+#include "calib/pipeline/rod_pipeline.hpp"
+#include "daemon/cli/commands.hpp"
+
+namespace spancal::cli {
+
+namespace {
+
+struct SolveArgs {
+  std::string dir;
+  double max_rms_px = 1.0;
+  bool no_leave_one_out = false;
+  bool centre_model = false;
+};
+
+void printSummary(const RodPipelineResult& r) {
+  std::printf("detections:\n");
+  for (const auto& d : r.detections) {
+    if (d.found)
+      std::printf("  placement %3d  %-8s %2d circles  (centre 1σ %.3f px)\n", d.placement,
+                  d.camera.c_str(), d.circles, d.centre_sigma_px);
+    else
+      std::printf("  placement %3d  %-8s REFUSED: %s\n", d.placement, d.camera.c_str(),
+                  d.reason.c_str());
+  }
+  std::printf("\nextrinsics T_base_cam (base %s), joint adjustment over %zu views:\n",
+              r.joint.extrinsics.base_camera.c_str(), r.input.views.size());
+  std::printf("  %-8s %28s %22s %22s %8s %10s\n", "camera", "translation mm", "1σ mm", "1σ arcsec",
+              "rms px", "vs closed");
+  for (size_t k = 0; k < r.joint.extrinsics.cameras.size(); ++k) {
+    const auto& c = r.joint.extrinsics.cameras[k];
+    const auto& cf = r.closed_form.extrinsics.cameras[k];
+    const Eigen::Vector3d t = c.T_base_cam.translation();
+    const PoseDifference moved = poseDifference(cf.T_base_cam, c.T_base_cam);
+    std::printf(
+        "  %-8s (%9.3f %8.3f %8.3f) (%6.3f %6.3f %6.3f) (%6.2f %6.2f %6.2f) %8.4f %7.3f mm\n",
+        c.camera.c_str(), t.x(), t.y(), t.z(), c.sigma_translation_mm.x(),
+        c.sigma_translation_mm.y(), c.sigma_translation_mm.z(), c.sigma_rotation_arcsec.x(),
+        c.sigma_rotation_arcsec.y(), c.sigma_rotation_arcsec.z(), c.rms_px, moved.translation_mm);
+  }
+  std::printf("  sigma0 %.4f px, dof %d; closed form rms:", r.joint.extrinsics.sigma0_px,
+              r.joint.extrinsics.dof);
+  for (const auto& c : r.closed_form.extrinsics.cameras)
+    std::printf(" %s %.4f px", c.camera.c_str(), c.rms_px);
+  std::printf("\n");
+  if (!r.reverse.empty()) {
+    std::printf(
+        "\nreverse calculation (paper sec. 4.3; distance of corresponding points vs rod "
+        "offset):\n");
+    for (const auto& p : r.reverse)
+      std::printf(
+          "  placement %3d  %s-%s  %2d points  expected %.1f mm  mean %+.4f  rms %.4f  max %.4f "
+          "mm\n",
+          p.placement, p.camera_a.c_str(), p.camera_b.c_str(), p.points, p.expected_mm,
+          p.mean_deviation_mm, p.rms_deviation_mm, p.max_abs_deviation_mm);
+  }
+  if (!r.leave_one_out.placements.empty()) {
+    const auto& l = r.leave_one_out;
+    std::printf(
+        "\nleave-one-placement-out: prediction rms %.4f px over %d points; extrinsics move "
+        "up to %.2f arcsec / %.4f mm\n",
+        l.prediction_rms_px, l.predicted_points, l.max_shift_arcsec, l.max_shift_mm);
+    for (const auto& p : l.placements)
+      if (!p.skipped.empty())
+        std::printf("  placement %d not checked: %s\n", p.placement, p.skipped.c_str());
+  }
+}
+
+}  // namespace
+
+Runner addSolveCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("solve", "Detect, solve and write DIR/extrinsics.{yaml,json}");
+  auto args = std::make_shared<SolveArgs>();
+  cmd->add_option("DIR", args->dir, "Session directory (docs/session-format.md)")->required();
+  cmd->add_option("--max-rms-px", args->max_rms_px,
+                  "Refuse (write nothing) when a camera's reprojection RMS exceeds this");
+  cmd->add_flag("--no-leave-one-out", args->no_leave_one_out, "Skip the leave-one-out check");
+  cmd->add_flag("--centre-model", args->centre_model,
+                "Model centres as projected circle centres (the papers' biased model)");
+  return [args]() {
+    const Session s = loadSession(args->dir);
+    if (s.method != Method::R)
+      throw InputError(args->dir + ": method " + methodName(s.method) +
+                       " sessions are not solved by this build yet");
+    RodPipelineOptions o;
+    o.leave_one_out = !args->no_leave_one_out;
+    if (args->centre_model) o.solver.centre_model = CentreModel::ProjectedCentre;
+    const RodPipelineResult r = solveRodSession(s, o);
+    printSummary(r);
+    for (const auto& c : r.joint.extrinsics.cameras)
+      if (c.rms_px > args->max_rms_px)
+        throw SolveError("camera '" + c.camera + "': reprojection RMS " + std::to_string(c.rms_px) +
+                         " px exceeds --max-rms-px " + std::to_string(args->max_rms_px) +
+                         "; nothing written");
+    writeExtrinsics(s.dir, r.joint.extrinsics, {s.id, utcNowIso8601(), 1});
+    std::printf("\nwrote %s and %s\n", (s.dir / kExtrinsicsYaml).c_str(),
+                (s.dir / kExtrinsicsJson).c_str());
+    return 0;
+  };
+}
+
+}  // namespace spancal::cli
