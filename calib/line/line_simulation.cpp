@@ -74,6 +74,49 @@ Eigen::Vector2d discAreaCentroid(const CameraIntrinsics& intrinsics, const Eigen
   return o + c / (3.0 * area2);
 }
 
+PlanarScene barScene(const BarTarget& target, const LineSimPlacement& placement, int clutter,
+                     std::uint64_t seed, Pose* T_base_target) {
+  const Eigen::Vector3d x = placement.truth.direction();
+  const Eigen::Vector3d z =
+      (placement.plane_normal - placement.plane_normal.dot(x) * x).normalized();
+  Pose T = Pose::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = placement.truth.first;
+  if (T_base_target) *T_base_target = T;
+  const auto& cfg = target.config();
+  PlanarScene s;
+  for (int k = 0; k < target.size(); ++k)
+    s.discs.push_back({Eigen::Vector3d(target.position(k), 0, 0), target.diameter(k)});
+  const double margin = 2 * cfg.spacing_mm;
+  s.plate_mm = Eigen::AlignedBox2d(Eigen::Vector2d(-margin, -60),
+                                   Eigen::Vector2d(target.length() + margin, 60));
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(-margin + 8, target.length() + margin - 8), uy(12, 52),
+      ud(0.4 * cfg.diameter_mm, 1.8 * cfg.diameter_mm);
+  for (int i = 0, tries = 0; i < clutter && tries < 1000; ++tries) {
+    const Disc d{Eigen::Vector3d(ux(rng), (rng() & 1) ? uy(rng) : -uy(rng), 0), ud(rng)};
+    bool free = true;
+    for (const auto& o : s.discs)
+      free = free &&
+             (o.centre_target - d.centre_target).norm() > 0.5 * (o.diameter_mm + d.diameter_mm) + 3;
+    if (free) s.discs.push_back(d), ++i;
+  }
+  const bool white_on_black = cfg.polarity == Polarity::WhiteOnBlack;
+  s.plate_level = white_on_black ? 0.08 : 0.85;
+  s.disc_level = white_on_black ? 0.85 : 0.08;
+  return s;
+}
+
+cv::Mat renderBarImage(const BarTarget& target, const LineSimCamera& camera,
+                       const LineSimPlacement& placement, const RenderOptions& options, int clutter,
+                       std::uint64_t seed) {
+  Pose T_base_target;
+  const PlanarScene scene = barScene(target, placement, clutter, seed, &T_base_target);
+  return render(camera.intrinsics, camera.T_base_cam.inverse() * T_base_target, scene, options);
+}
+
 namespace {
 
 struct Sampler {
@@ -216,6 +259,23 @@ LineSimSession simulateLineSession(const LineSimConfig& config) {
     out.evaluation_views.push_back(s.observe(base, pl, r, pl.truth.placement));
     out.evaluation_views.push_back(s.observe(other, pl, r, pl.truth.placement));
     out.evaluation_placements.push_back(pl);
+  }
+  if (config.render) {
+    auto draw = [&](const LineSimPlacement& pl) {
+      for (const auto& name : pl.cameras)
+        for (const auto& c : config.cameras)
+          if (c.name == name) {
+            RenderOptions ro = config.render_options;
+            ro.seed = config.seed * 7919 + static_cast<std::uint64_t>(pl.truth.placement) * 31 +
+                      static_cast<std::uint64_t>(&c - config.cameras.data());
+            out.images.push_back(
+                {pl.truth.placement, name,
+                 renderBarImage(target, c, pl, ro, config.clutter_discs,
+                                config.seed + static_cast<std::uint64_t>(pl.truth.placement))});
+          }
+    };
+    for (const auto& pl : out.placements) draw(pl);
+    for (const auto& pl : out.evaluation_placements) draw(pl);
   }
   return out;
 }

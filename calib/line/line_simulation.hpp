@@ -19,8 +19,11 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core.hpp>
+
 #include "calib/core/pose.hpp"
 #include "calib/line/line_types.hpp"
+#include "calib/render/render.hpp"
 
 namespace spancal {
 
@@ -51,12 +54,23 @@ struct LineSimConfig {
   double margin_px = 30;                           // points stay this far inside the image
   double max_plane_tilt_deg = 30;  // LCD plane tilt about the bar from facing the cameras
   std::uint64_t seed = 1;
+  // Images: when true, every view (calibration and evaluation) is also rendered exactly
+  // (calib/render) with `clutter_discs` stray circles of random size on the LCD off the bar.
+  bool render = false;
+  RenderOptions render_options{8, 0.7, 1.0, 8, 1, 0, 0};
+  int clutter_discs = 8;
 };
 
 struct LineSimPlacement {
   BarPlacement truth;                                       // base frame
   Eigen::Vector3d plane_normal = Eigen::Vector3d::UnitZ();  // LCD plane, base frame
   std::vector<std::string> cameras;                         // cameras with a view of it
+};
+
+struct LineSimImage {
+  int placement = 0;
+  std::string camera;
+  cv::Mat image;
 };
 
 struct LineSimSession {
@@ -66,11 +80,22 @@ struct LineSimSession {
   // The paper's check: new placements whose evaluation points both cameras of a pair see.
   std::vector<BarView> evaluation_views;
   std::vector<LineSimPlacement> evaluation_placements;
+  std::vector<LineSimImage> images;  // with config.render
 };
 
 // Throws InputError when the configuration is unusable and SolveError when no placement
 // satisfying the visibility constraints is found.
 LineSimSession simulateLineSession(const LineSimConfig& config);
+
+// The LCD of one placement as a renderer scene: the bar's circles along the target X axis
+// (point id k at X = k * spacing), `clutter` stray discs off the bar, frame X = bar direction,
+// Z = plane normal; T_base_target returned.
+PlanarScene barScene(const BarTarget& target, const LineSimPlacement& placement, int clutter,
+                     std::uint64_t seed, Pose* T_base_target);
+// One rendered view of a placement.
+cv::Mat renderBarImage(const BarTarget& target, const LineSimCamera& camera,
+                       const LineSimPlacement& placement, const RenderOptions& options, int clutter,
+                       std::uint64_t seed);
 
 // Area centroid (px) of the image of a disc (centre, unit normal, radius, camera frame),
 // through the full camera model, from a 720-gon of the projected boundary.

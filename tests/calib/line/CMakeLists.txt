@@ -1,2 +1,5 @@
-spancal_add_test(test_calib_line SOURCES test_line_completion.cpp test_line_linear.cpp test_line_solver.cpp
-                 LIBS spancal_calib)
+set(_line_tests test_line_completion.cpp test_line_linear.cpp test_line_solver.cpp)
+if(EXISTS ${PROJECT_SOURCE_DIR}/calib/line/line_detector.cpp AND EXISTS ${PROJECT_SOURCE_DIR}/calib/detect/blob.hpp)
+  list(APPEND _line_tests test_line_detector.cpp)
+endif()
+spancal_add_test(test_calib_line SOURCES ${_line_tests} LIBS spancal_calib)
