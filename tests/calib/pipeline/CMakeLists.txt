@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_pipeline SOURCES test_rod_pipeline.cpp LIBS spancal_calib)
