@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_optim SOURCES test_optim.cpp LIBS spancal_calib)
