@@ -3,11 +3,20 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "calib/core/error.hpp"
 
 namespace spancal {
+
+namespace {
+std::string sci(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2g", v);
+  return b;
+}
+}  // namespace
 
 CompletedView completeView(const BarTarget& target, const CameraIntrinsics& intrinsics,
                            const BarView& view, CompletionMethod method) {
@@ -95,8 +104,7 @@ PairLinearResult solvePairLinear(const BarTarget& target, const std::vector<Comp
     throw SolveError(
         cams + ": the " + std::to_string(common.size()) +
         " placements do not determine the essential matrix (second-smallest singular value " +
-        std::to_string(conditioning) + " of the largest, below " +
-        std::to_string(options.min_design_conditioning) +
+        sci(conditioning) + " of the largest, below " + sci(options.min_design_conditioning) +
         "): the bars lie in one plane (e.g. parallel placements) or in planes through the "
         "baseline; place the bar in more orientations, tilted towards and away from the "
         "cameras");

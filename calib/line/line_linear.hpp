@@ -23,7 +23,7 @@ struct LineLinearOptions {
   CompletionMethod completion = CompletionMethod::AllPointFit;
   // Refuse when the second-smallest singular value of the conditioned eight-point design
   // matrix is below this fraction of the largest (no unique E).
-  double min_design_conditioning = 1e-4;
+  double min_design_conditioning = 1e-3;
   // Refuse when every placement's direction is within this angle of every other's.
   double min_direction_spread_deg = 3.0;
 };

@@ -140,7 +140,8 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
   if (!missing.empty())
     throw SolveError("method L: camera(s) " + missing +
                      " share fewer than 2 placements with the base camera " + base +
-                     " or any camera linked to it; place the bar where they see it together");
+                     " or any camera linked to it (method L needs at least 2 non-parallel "
+                     "placements per pair); place the bar where they see it together");
 
   // Initial placements from the linear poses.
   const auto by_pl = camerasByPlacement(used);

@@ -1,4 +1,4 @@
-set(_line_tests test_line_completion.cpp test_line_linear.cpp test_line_solver.cpp)
+set(_line_tests test_line_completion.cpp test_line_linear.cpp test_line_solver.cpp test_line_degenerate.cpp)
 if(EXISTS ${PROJECT_SOURCE_DIR}/calib/line/line_detector.cpp AND EXISTS ${PROJECT_SOURCE_DIR}/calib/detect/blob.hpp)
   list(APPEND _line_tests test_line_detector.cpp)
 endif()
