@@ -6,14 +6,14 @@
 #include <thread>
 
 #include "acquire/errors.hpp"
+#include "acquire/fake_camera.hpp"
 #include "acquire/rig.hpp"
-#include "tests/acquire/fake_cameras.hpp"
 
 namespace spancal::acquire {
 namespace {
 
 using namespace std::chrono_literals;
-using testing::FakeCameraControl;
+using fake::FakeCameraControl;
 
 constexpr int kW = 320, kH = 240;
 
@@ -35,7 +35,7 @@ struct FakeRig {
       cc.roi = Roi{0, 0, kW, kH};
       cc.exposure_us = 1000;
       cfg.cameras.push_back(cc);
-      openers.push_back(testing::fake_opener("FAKE" + std::to_string(i), ctl.back().get()));
+      openers.push_back(fake::fake_opener("FAKE" + std::to_string(i), ctl.back().get()));
     }
     // Generous timing: these tests check matching and reporting, and CI runs them on two
     // loaded cores where a stream thread can be starved for tens of milliseconds.
@@ -54,7 +54,7 @@ void expect_pattern(const Frame& f, int camera) {
   int bad = 0;
   for (int y = 0; y < kH; ++y) {
     for (int x = (y == 0 ? 8 : 0); x < kW; ++x) {
-      bad += p[y * kW + x] != testing::pattern_pixel(camera, x, y);
+      bad += p[y * kW + x] != fake::pattern_pixel(camera, x, y);
     }
   }
   EXPECT_EQ(bad, 0) << "camera " << camera;
@@ -166,7 +166,7 @@ TEST(FakeCamera, FullQueueDropsOldestAndCounts) {
   cc.roi = Roi{0, 0, kW, kH};
   cc.queue_depth = 3;
   cc.buffer_count = 6;
-  Camera cam(0, cc, testing::fake_opener("FAKEQ", &ctl));
+  Camera cam(0, cc, fake::fake_opener("FAKEQ", &ctl));
   cam.open(TriggerConfig{});
   cam.start();
   // One trigger at a time, each waited for, so the fake's trigger poll never merges two.
@@ -204,7 +204,7 @@ TEST(FakeCamera, SixteenBitFormatAndRefusedFormat) {
   cc.label = "m16";
   cc.roi = Roi{0, 0, 64, 48};
   cc.pixel_format = PixelFormat::Mono16;
-  Camera cam(0, cc, testing::fake_opener("FAKE16", &ctl));
+  Camera cam(0, cc, fake::fake_opener("FAKE16", &ctl));
   cam.open(TriggerConfig{});
   EXPECT_EQ(cam.accepted().pixel_format, "Mono16");
   cam.start();
@@ -215,7 +215,7 @@ TEST(FakeCamera, SixteenBitFormatAndRefusedFormat) {
   EXPECT_EQ(f->stride_bytes(), 128u);
 
   cc.pixel_format = PixelFormat::Mono12;
-  Camera cam12(0, cc, testing::fake_opener("FAKE12", &ctl));
+  Camera cam12(0, cc, fake::fake_opener("FAKE12", &ctl));
   try {
     cam12.open(TriggerConfig{});
     FAIL() << "the fake camera has no Mono12";
@@ -231,7 +231,7 @@ TEST(FakeCamera, ActionModeRefusedWhereCameraHasNoActionKeys) {
   ctl.height = 48;
   CameraConfig cc;
   cc.label = "act";
-  Camera cam(0, cc, testing::fake_opener("FAKEA", &ctl));
+  Camera cam(0, cc, fake::fake_opener("FAKEA", &ctl));
   TriggerConfig t;
   t.mode = TriggerMode::Action;
   try {

@@ -7,11 +7,11 @@
 
 #include "acquire/clock.hpp"
 #include "acquire/errors.hpp"
+#include "acquire/fake_camera.hpp"
 #include "acquire/gpio_controller.hpp"
 #include "acquire/gpio_libgpiod.hpp"
 #include "acquire/gpio_pipe_backend.hpp"
 #include "acquire/rig.hpp"
-#include "tests/acquire/fake_cameras.hpp"
 
 namespace spancal::acquire {
 namespace {
@@ -175,11 +175,11 @@ TEST(LibgpiodBackend, MissingChipIsADeviceErrorNamingIt) {
 // in-process fake cannot do itself).
 TEST(HardwareTrigger, GpioPulseTriggersEveryCamera) {
   Panel p;
-  std::vector<std::unique_ptr<testing::FakeCameraControl>> ctl;
+  std::vector<std::unique_ptr<fake::FakeCameraControl>> ctl;
   RigConfig cfg;
   std::vector<CameraOpener> openers;
   for (int i = 0; i < 2; ++i) {
-    ctl.push_back(std::make_unique<testing::FakeCameraControl>());
+    ctl.push_back(std::make_unique<fake::FakeCameraControl>());
     ctl.back()->camera = i;
     ctl.back()->width = 160;
     ctl.back()->height = 120;
@@ -187,7 +187,7 @@ TEST(HardwareTrigger, GpioPulseTriggersEveryCamera) {
     cc.label = "hw" + std::to_string(i);
     cc.roi = Roi{0, 0, 160, 120};
     cfg.cameras.push_back(cc);
-    openers.push_back(testing::fake_opener("HW" + std::to_string(i), ctl.back().get()));
+    openers.push_back(fake::fake_opener("HW" + std::to_string(i), ctl.back().get()));
   }
   p.pipe->set_output_observer([&](int output, bool level, std::int64_t) {
     if (output == 0 && level) {

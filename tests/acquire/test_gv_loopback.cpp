@@ -7,8 +7,8 @@
 #include <thread>
 
 #include "acquire/clock.hpp"
+#include "acquire/fake_camera.hpp"
 #include "acquire/rig.hpp"
-#include "tests/acquire/fake_cameras.hpp"
 #include "tests/acquire/netns.hpp"
 
 namespace spancal::acquire {
@@ -29,7 +29,7 @@ void gv_fill(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat) {
   auto* p = static_cast<std::uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, &size)));
   const std::uint64_t n = f->fills++;
   for (int y = 0; y < kH; ++y) {
-    for (int x = 0; x < kW; ++x) p[y * kW + x] = testing::pattern_pixel(f->camera, x, y);
+    for (int x = 0; x < kW; ++x) p[y * kW + x] = fake::pattern_pixel(f->camera, x, y);
   }
   std::memcpy(p, &n, sizeof n);
 }
@@ -66,7 +66,7 @@ std::string check_pattern(const Frame& f, int camera) {
   const auto* p = reinterpret_cast<const std::uint8_t*>(f.bytes().data());
   for (int y = 0; y < kH; ++y) {
     for (int x = (y == 0 ? 8 : 0); x < kW; ++x) {
-      if (p[y * kW + x] != testing::pattern_pixel(camera, x, y)) {
+      if (p[y * kW + x] != fake::pattern_pixel(camera, x, y)) {
         return "pixel (" + std::to_string(x) + "," + std::to_string(y) + ") differs";
       }
     }

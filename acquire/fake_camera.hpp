@@ -1,5 +1,5 @@
 #pragma once
-// In-process Aravis fake cameras for tests and the benchmark: each opener builds a fresh
+// In-process Aravis fake cameras for tests, the benchmark and the demo: each opener builds a fresh
 // arv_fake_device (so a "reconnect" gets a new device), installs a fill callback and sets the
 // fake's trigger poll to 1000 Hz (the 25 Hz default makes every frame ~40 ms late).
 #include <arv.h>
@@ -15,7 +15,7 @@
 #include "acquire/camera.hpp"
 #include "acquire/errors.hpp"
 
-namespace spancal::acquire::testing {
+namespace spancal::acquire::fake {
 
 // Deterministic content: pixel (x, y) of camera c = (x + 3 y + 17 c) mod 256; the first 8
 // bytes carry the fill counter so a test can tell frames apart.
@@ -136,4 +136,4 @@ inline CameraOpener fake_opener(std::string serial, FakeCameraControl* ctl) {
   };
 }
 
-}  // namespace spancal::acquire::testing
+}  // namespace spancal::acquire::fake

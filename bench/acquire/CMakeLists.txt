@@ -1,0 +1,2 @@
+add_executable(bench_acquire bench_acquire.cpp)
+target_link_libraries(bench_acquire PRIVATE spancal_acquire spancal_warnings)
