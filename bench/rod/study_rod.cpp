@@ -121,16 +121,16 @@ int main(int argc, char** argv) {
         crb.addPredicted(rodCramerRaoBound(sim.input, sim.truth, noise)[k]);
       }
       auto row = [&](const char* name, const Accumulator& a, bool predicted) {
+        char pr[32] = "—", pt[32] = "—", ratio[48] = "—";
+        if (predicted) {
+          std::snprintf(pr, sizeof pr, "%.2f", a.predRot());
+          std::snprintf(pt, sizeof pt, "%.4f", a.predTr());
+          std::snprintf(ratio, sizeof ratio, "%.2f / %.2f", a.predRot() / a.rotRms(),
+                        a.predTr() / a.trRms());
+        }
         std::printf("| %d | %s | %.2f | %s | %.2f | %.2f | %.4f | %s | %.4f | %.2f | %s |\n", P,
-                    name, a.rotRms(),
-                    predicted ? std::to_string(a.predRot()).substr(0, 5).c_str() : "—",
-                    crb.predRot(), a.rotRms() / crb.predRot(), a.trRms(),
-                    predicted ? std::to_string(a.predTr()).substr(0, 6).c_str() : "—", crb.predTr(),
-                    a.trRms() / crb.predTr(),
-                    predicted ? (std::to_string(a.predRot() / a.rotRms()).substr(0, 4) + " / " +
-                                 std::to_string(a.predTr() / a.trRms()).substr(0, 4))
-                                    .c_str()
-                              : "—");
+                    name, a.rotRms(), pr, crb.predRot(), a.rotRms() / crb.predRot(), a.trRms(), pt,
+                    crb.predTr(), a.trRms() / crb.predTr(), ratio);
       };
       row("closed form (paper)", cf, false);
       row("joint, centroid model", joint, true);

@@ -228,3 +228,24 @@ TEST(RodSolver, RefusesDegenerateInput) {
 
 }  // namespace
 }  // namespace spancal
+
+namespace spancal {
+namespace {
+
+TEST(RodSolver, CramerRaoBoundMatchesSolverCovarianceScale) {
+  const auto sim = makeRodCase(2, 3, 9, 0.05);
+  const auto sol = solveRodJoint(sim.input);
+  const auto crb = rodCramerRaoBound(sim.input, sim.truth, 0.05);
+  ASSERT_EQ(crb.size(), 2u);
+  EXPECT_EQ(crb[0].norm(), 0.0);  // base camera
+  // At σ0 ≈ σ and parameters near the truth the solver's covariance is the bound.
+  const double ratio = sol.extrinsics.cameras[1].covariance.trace() / crb[1].trace();
+  const double expect = std::pow(sol.extrinsics.sigma0_px / 0.05, 2);
+  EXPECT_NEAR(ratio / expect, 1.0, 0.02);
+  // The bound scales with σ².
+  const auto crb2 = rodCramerRaoBound(sim.input, sim.truth, 0.1);
+  EXPECT_NEAR(crb2[1].trace() / crb[1].trace(), 4.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace spancal
