@@ -132,7 +132,7 @@ int main(int argc, char** argv) {
                     name, a.rotRms(), pr, crb.predRot(), a.rotRms() / crb.predRot(), a.trRms(), pt,
                     crb.predTr(), a.trRms() / crb.predTr(), ratio);
       };
-      row("closed form (paper)", cf, false);
+      row("closed form (paper's path)", cf, false);
       row("joint, centroid model", joint, true);
       row("joint, projected-centre model", biased, true);
       joint_rot.push_back(joint.rotRms());

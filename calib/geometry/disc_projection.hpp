@@ -18,11 +18,12 @@
 //
 // Accuracy, measured (tests/calib/geometry/test_disc_projection.cpp) against a shoelace
 // polygon of 200 000 rim points, over Ø15-Ø60 discs on method R's rig at tilts up to 50°,
-// anywhere in the 1282×1026 image, f = 1601 px, k1 = -0.07, p1 = 0.008:
-//   K = 8: 6e-7 px max;  K = 16, 24, 32: < 3e-10 px (the reference's own error floor).
+// anywhere in the 1282×1026 image, the paper's Table 1 camera 1 (f = 1601.6 px, k1 = -0.0706,
+// p1 = 0.0081):
+//   K = 8: 8e-7 px max;  K = 16, 24, 32: < 3e-10 px (the reference's own error floor).
 //   (A 48-point shoelace polygon of rim points, for comparison: 4e-3 px max.)
 // kDefaultRimSamples = 16 is therefore exact for every purpose here (detector noise
-// 0.005-0.1 px). The modelled bias itself on those cases: 0.5 px RMS, 1.8 px max (Ø60).
+// 0.005-0.1 px). The modelled bias itself on those cases: 0.5 px RMS, 1.5 px max (Ø60).
 //
 // Templated on the scalar so Ceres' Jets flow through (pose or intrinsics derivatives).
 #include <cmath>

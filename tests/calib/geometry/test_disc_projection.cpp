@@ -10,7 +10,7 @@
 
 #include "calib/core/pose.hpp"
 #include "calib/geometry/disc_projection.hpp"
-#include "tests/calib/geometry/paper_camera.hpp"
+#include "calib/rod/rod_simulation.hpp"
 
 namespace spancal {
 namespace {
@@ -58,7 +58,7 @@ struct Case {
 // Random disc placements on the paper's rig: target 740-850 mm away, tilted up to 50°, the
 // disc anywhere that projects inside the image.
 std::vector<Case> randomCases(int n, unsigned seed) {
-  const CameraIntrinsics cam = paperCamera();
+  const CameraIntrinsics cam = paperIntrinsics(0);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(-1, 1);
   const double diams[] = {15, 30, 60};
@@ -78,7 +78,7 @@ std::vector<Case> randomCases(int n, unsigned seed) {
 }
 
 TEST(DiscProjection, ConvergesToDenseReference) {
-  const CameraIntrinsics cam = paperCamera();
+  const CameraIntrinsics cam = paperIntrinsics(0);
   const auto cases = randomCases(60, 7);
   double max_err[4] = {0, 0, 0, 0};
   const int Ks[4] = {8, 16, 24, 32};
@@ -103,7 +103,7 @@ TEST(DiscProjection, ConvergesToDenseReference) {
 
 TEST(DiscProjection, BiasIsLargeOnPaperRig) {
   // The modelled effect is real: centroid minus projected centre, over the cases above.
-  const CameraIntrinsics cam = paperCamera();
+  const CameraIntrinsics cam = paperIntrinsics(0);
   const auto cases = randomCases(300, 11);
   double ss = 0, max60 = 0;
   for (const auto& cs : cases) {
@@ -121,7 +121,7 @@ TEST(DiscProjection, BiasIsLargeOnPaperRig) {
 }
 
 TEST(DiscProjection, ZeroDiameterIsProjectedCentreAndJetsWork) {
-  const CameraIntrinsics cam = paperCamera();
+  const CameraIntrinsics cam = paperIntrinsics(0);
   const auto cs = randomCases(1, 3).front();
   // A tiny disc has its centroid at the projected centre (bias ~ diameter²).
   const Eigen::Vector2d proj = cam.project(cs.T * Eigen::Vector3d(cs.centre.x(), cs.centre.y(), 0));

@@ -7,7 +7,7 @@
 #include "calib/geometry/homography.hpp"
 #include "calib/geometry/planar_pose.hpp"
 #include "calib/geometry/point_set_alignment.hpp"
-#include "tests/calib/geometry/paper_camera.hpp"
+#include "calib/rod/rod_simulation.hpp"
 
 namespace spancal {
 namespace {
@@ -52,7 +52,7 @@ TEST(Homography, RefusesTooFewOrCollinear) {
 }
 
 TEST(PlanarPose, InitialValueWithDistortionAndNoise) {
-  const CameraIntrinsics cam = paperCamera();
+  const CameraIntrinsics cam = paperIntrinsics(0);
   const Pose T = paperPose1();
   std::mt19937 rng(5);
   std::normal_distribution<double> N(0, 0.05);
