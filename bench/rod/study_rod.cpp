@@ -7,6 +7,7 @@
 //   study_rod [--trials 20] [--noise 0.05] [--placements 1,5] [--cameras 2] [--seed 1]
 //
 // Prints a Markdown table. Each trial draws its own rig (seeded) and its own noise.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "calib/core/error.hpp"
+#include "calib/optim/pose_refinement.hpp"
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 
@@ -94,9 +96,12 @@ int main(int argc, char** argv) {
       "predicted/observed |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::vector<double> joint_tr, joint_rot;
+  std::vector<std::pair<double, double>> biases;
   try {
     for (int P : placements) {
       Accumulator cf, joint, biased, crb;
+      double bias_ss = 0, bias_max = 0;
+      int bias_n = 0;
       for (int t = 0; t < trials; ++t) {
         RodSimOptions o;
         o.cameras = cameras;
@@ -105,6 +110,24 @@ int main(int argc, char** argv) {
         RodSimulation sim = simulateRodRig(o);
         simulateRodObservations(sim.input, sim.truth, CentreModel::AreaCentroid, noise,
                                 o.seed * 7 + 3);
+        // Size of the perspective bias on this rig: area centroid vs projected centre.
+        const CircleGridTarget target(sim.input.target);
+        for (const auto& v : sim.input.views) {
+          size_t c = 0;
+          while (sim.input.cameras[c].name != v.camera) ++c;
+          const Pose T = sim.truth.T_base_cam[c].inverse() * sim.truth.T_base_rod.at(v.placement) *
+                         Pose(Eigen::Translation3d(sim.input.rod.offset(v.group)));
+          for (const auto& obs : v.circles) {
+            const TargetCircle& tc = target.circle(obs.id);
+            const CameraIntrinsics& K = sim.input.cameras[c].intrinsics;
+            const double b = (predictCircleCentre(K, tc, T, CentreModel::AreaCentroid) -
+                              predictCircleCentre(K, tc, T, CentreModel::ProjectedCentre))
+                                 .norm();
+            bias_ss += b * b;
+            bias_max = std::max(bias_max, b);
+            ++bias_n;
+          }
+        }
         const size_t k = static_cast<size_t>(cameras - 1);
         const Pose& truth = sim.truth.T_base_cam[k];
         const RodSolution c = solveRodClosedForm(sim.input);
@@ -135,6 +158,7 @@ int main(int argc, char** argv) {
       row("closed form (paper's path)", cf, false);
       row("joint, centroid model", joint, true);
       row("joint, projected-centre model", biased, true);
+      biases.push_back({std::sqrt(bias_ss / bias_n), bias_max});
       joint_rot.push_back(joint.rotRms());
       joint_tr.push_back(joint.trRms());
     }
@@ -149,6 +173,12 @@ int main(int argc, char** argv) {
         placements.front(), placements.back(), joint_rot.front() / joint_rot.back(),
         joint_tr.front() / joint_tr.back(), placements.back(), placements.front(),
         std::sqrt(static_cast<double>(placements.back()) / placements.front()));
+  for (size_t i = 0; i < biases.size(); ++i)
+    std::printf(
+        "\nPerspective bias on the %d-placement rigs (true area centroid - projected "
+        "centre): RMS %.3f px, max %.3f px",
+        placements[i], biases[i].first, biases[i].second);
+  std::printf("\n");
   std::printf(
       "\npredicted/observed: rotation / translation. CRB: sqrt(mean trace) of the "
       "Cramér–Rao covariance at the truth; errors: sqrt(mean squared norm).\n");
