@@ -2,6 +2,8 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Cholesky>
+
 #include <cmath>
 #include <memory>
 #include <set>
@@ -153,6 +155,43 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
   return b;
 }
 
+// (J^T J)^-1 of the camera blocks, from the dense normal matrix of all blocks (cameras first):
+// a few hundred unknowns, so a dense Cholesky is ~1 ms where ceres::Covariance's SVD is ~80.
+// Converted to the perturbation convention of extrinsics.hpp (calib/optim).
+std::map<std::string, Eigen::Matrix<double, 6, 6>> cameraCovariances(Built& b,
+                                                                     const std::string& who) {
+  ceres::Problem::EvaluateOptions eo;
+  for (auto& [name, p6] : b.cams) eo.parameter_blocks.push_back(p6.data());
+  for (auto& [pl, a] : b.placements) eo.parameter_blocks.push_back(a.data());
+  eo.apply_loss_function = true;
+  ceres::CRSMatrix J;
+  b.problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
+  for (int r = 0; r < J.num_rows; ++r)
+    for (int i = J.rows[static_cast<size_t>(r)]; i < J.rows[static_cast<size_t>(r) + 1]; ++i)
+      for (int k = J.rows[static_cast<size_t>(r)]; k < J.rows[static_cast<size_t>(r) + 1]; ++k)
+        H(J.cols[static_cast<size_t>(i)], J.cols[static_cast<size_t>(k)]) +=
+            J.values[static_cast<size_t>(i)] * J.values[static_cast<size_t>(k)];
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
+  const double dmax = ldlt.vectorD().cwiseAbs().maxCoeff();
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-14 * dmax))
+    throw SolveError(who +
+                     ": the observations do not determine every unknown (singular normal "
+                     "matrix); check that each camera sees each of its placements with 3 or "
+                     "more points and that the placements are not all parallel");
+  const int nc = 6 * static_cast<int>(b.cams.size());
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(J.num_cols, nc);
+  E.topRows(nc).setIdentity();
+  const Eigen::MatrixXd C = ldlt.solve(E).topRows(nc);
+  std::map<std::string, Eigen::Matrix<double, 6, 6>> out;
+  int i = 0;
+  for (const auto& [name, p6] : b.cams) {
+    out[name] = pose6CovarianceToPerturbation(p6, C.block<6, 6>(6 * i, 6 * i));
+    ++i;
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const CameraIntrinsics& cam,
@@ -216,12 +255,8 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
   }
   out.sigma0_px = std::sqrt(ssr / out.dof);
   if (options.covariance && !options.fix_cameras && !b.cams.empty()) {
-    std::vector<double*> blocks;
-    for (auto& [name, p6] : b.cams) blocks.push_back(p6.data());
-    const auto covs = poseCovariances(*b.problem, blocks, "method L bundle adjustment");
-    size_t i = 0;
-    for (const auto& [name, p6] : b.cams)
-      out.covariance[name] = covs[i++] * (out.sigma0_px * out.sigma0_px);
+    for (const auto& [name, C] : cameraCovariances(b, "method L bundle adjustment"))
+      out.covariance[name] = C * (out.sigma0_px * out.sigma0_px);
   }
   return out;
 }
@@ -231,12 +266,8 @@ std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
     const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
     const std::vector<BarPlacement>& placements, double sigma_px) {
   Built b = build(target, cameras, base, views, T_base_cam, placements, 0, true);
-  std::vector<double*> blocks;
-  for (auto& [name, p6] : b.cams) blocks.push_back(p6.data());
-  const auto covs = poseCovariances(*b.problem, blocks, "method L Cramer-Rao bound");
-  std::map<std::string, Eigen::Matrix<double, 6, 6>> out;
-  size_t i = 0;
-  for (const auto& [name, p6] : b.cams) out[name] = covs[i++] * (sigma_px * sigma_px);
+  auto out = cameraCovariances(b, "method L Cramer-Rao bound");
+  for (auto& [name, C] : out) C *= sigma_px * sigma_px;
   return out;
 }
 

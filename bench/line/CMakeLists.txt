@@ -1,0 +1,6 @@
+# Method L: accuracy study (a program that prints Markdown) and Google Benchmark.
+add_executable(study_line study_line.cpp)
+target_link_libraries(study_line PRIVATE spancal_calib spancal_warnings)
+
+add_executable(bench_line bench_line.cpp)
+target_link_libraries(bench_line PRIVATE spancal_calib benchmark::benchmark spancal_warnings)
