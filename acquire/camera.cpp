@@ -81,9 +81,11 @@ class StreamOwner : public FrameOwner, public std::enable_shared_from_this<Strea
     g_object_unref(camera_);
   }
 
-  void create(const std::string& who, bool socket_buffer_auto) {
+  void create(const std::string& who, bool socket_buffer_auto,
+              CameraConfig::ThreadPriority priority) {
     GError* err = nullptr;
-    stream_ = arv_camera_create_stream(camera_, nullptr, nullptr, &err);
+    priority_ = priority;
+    stream_ = arv_camera_create_stream(camera_, &on_stream_event, this, &err);
     check(err, who, "create stream");
     if (ARV_IS_GV_STREAM(stream_)) {
       // AUTO sizes the socket buffer to the payload. Aravis applies it when the first packet
@@ -179,6 +181,21 @@ class StreamOwner : public FrameOwner, public std::enable_shared_from_this<Strea
     if (self->notify_) self->notify_();
   }
 
+  // Runs on the stream thread; INIT comes once, before any frame.
+  static void on_stream_event(void* data, ArvStreamCallbackType type, ArvBuffer*) {
+    auto* self = static_cast<StreamOwner*>(data);
+    if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
+    bool ok = true;
+    if (self->priority_ == CameraConfig::ThreadPriority::High)
+      ok = arv_make_thread_high_priority(-10);
+    if (self->priority_ == CameraConfig::ThreadPriority::Realtime)
+      ok = arv_make_thread_realtime(10);
+    if (!ok) {
+      spdlog::warn("camera #{}: could not raise the stream thread's priority (no permission?)",
+                   self->index_);
+    }
+  }
+
   static void on_control_lost(ArvDevice*, StreamOwner* self) {
     std::lock_guard lock(self->mutex_);
     if (!self->active_) return;
@@ -193,6 +210,7 @@ class StreamOwner : public FrameOwner, public std::enable_shared_from_this<Strea
   PixelFormat format_;
   Roi roi_;
   std::size_t payload_ = 0;
+  CameraConfig::ThreadPriority priority_ = CameraConfig::ThreadPriority::Normal;
   std::shared_ptr<BoundedQueue<Frame>> queue_;
   std::shared_ptr<std::atomic<bool>> lost_;
   std::function<void()> notify_;
@@ -482,7 +500,7 @@ void Camera::start() {
   if (stream_) return;
   stream_ = std::make_shared<StreamOwner>(camera_, index_, config_.pixel_format, accepted_.roi,
                                           queue_, lost_, notify_);
-  stream_->create(who(), config_.socket_buffer_auto);
+  stream_->create(who(), config_.socket_buffer_auto, config_.stream_priority);
   stream_->allocate(accepted_.payload_bytes, config_.buffer_count);
   GError* err = nullptr;
   arv_camera_start_acquisition(camera_, &err);

@@ -59,8 +59,12 @@ struct CameraConfig {
   std::optional<std::int64_t> packet_delay_ns;  // GigE inter-packet delay (several cameras)
   bool socket_buffer_auto = true;               // GigE: socket buffer sized to the payload
   bool packet_socket = true;  // GigE: packet socket (needs CAP_NET_RAW; off for loopback)
-  int buffer_count = 8;       // fixed stream buffer pool
-  int queue_depth = 4;        // bounded delivery queue (< buffer_count)
+  // Stream (receive) thread priority: under load a starved stream thread loses packets (GigE)
+  // or merges triggers (fakes). High = nice -10, Realtime = SCHED_RR (needs the rights).
+  enum class ThreadPriority { Normal, High, Realtime };
+  ThreadPriority stream_priority = ThreadPriority::Normal;
+  int buffer_count = 8;  // fixed stream buffer pool
+  int queue_depth = 4;   // bounded delivery queue (< buffer_count)
 };
 
 // What the camera reports back after configuration.

@@ -29,9 +29,10 @@ struct FakeCameraControl {
   std::atomic<std::uint64_t> fills{0};
   std::atomic<int> fail_opens{0};  // the next N opens throw (camera "still gone")
   std::atomic<int> opens{0};
-  std::atomic<bool> dead{false};             // produce nothing until reopened
-  std::atomic<std::uint64_t> line_edges{0};  // edges on the emulated trigger wire (Line0)
-  std::uint64_t edges_used = 0;              // stream thread only
+  std::atomic<bool> dead{false};                 // produce nothing until reopened
+  std::atomic<std::uint64_t> line_edges{0};      // edges on the emulated trigger wire (Line0)
+  std::uint64_t edges_used = 0;                  // stream thread only
+  std::atomic<std::int64_t> max_poll_gap_us{0};  // longest wait between two trigger polls
   std::mutex mutex;
   ArvFakeCamera* fake = nullptr;  // of the latest device (owned by it)
   // Optional custom fill (e.g. a rendered view); default is the pattern above.
@@ -49,7 +50,11 @@ struct FakeCameraControl {
 // such frames reach no consumer (the camera has stopped listening).
 inline bool wait_until_due(FakeCameraControl* ctl, ArvFakeCamera* fake) {
   int idle_ms = 0;
+  std::int64_t last = g_get_monotonic_time();
   for (;;) {
+    const std::int64_t now = g_get_monotonic_time();
+    if (now - last > ctl->max_poll_gap_us) ctl->max_poll_gap_us = now - last;
+    last = now;
     const bool running = arv_fake_camera_get_acquisition_status(fake) != 0;
     if (!running) {
       if (++idle_ms > 20) return false;
@@ -66,7 +71,7 @@ inline bool wait_until_due(FakeCameraControl* ctl, ArvFakeCamera* fake) {
         return true;
       }
     }
-    g_usleep(200);
+    g_usleep(1000);
   }
 }
 

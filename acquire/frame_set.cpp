@@ -37,19 +37,32 @@ void FrameSetAssembler::add_frame(Frame frame) {
     return;  // released by the destructor
   }
   const std::int64_t h = frame.info().host_time_ns;
-  for (auto& p : pending_) {
+  // The frame belongs to the latest trigger issued before it was received (a frame cannot
+  // precede its trigger; it must arrive within window_ns, i.e. before the next trigger).
+  std::size_t k = pending_.size();
+  while (k > 0 && pending_[k - 1].set.trigger_time_ns - cfg_.early_ns > h) --k;
+  if (k > 0) {
+    auto& p = pending_[k - 1];
     auto& slot = p.set.frames[std::size_t(c)];
-    if (slot.valid() || !p.reasons[std::size_t(c)].empty()) continue;
-    const std::int64_t t = p.set.trigger_time_ns;
-    if (h < t - cfg_.early_ns) break;  // older than every later trigger too
-    if (h > t + cfg_.window_ns) {
-      // This trigger's frame from c never came in time; the slot stays empty and the set
-      // closes on timeout with that reason. Try the next trigger.
-      continue;
+    const bool open = !slot.valid() && p.reasons[std::size_t(c)].empty();
+    if (open && h <= p.set.trigger_time_ns + cfg_.window_ns) {
+      slot = std::move(frame);
+      ++p.filled;
+      // Cameras deliver in order: this frame proves that c's frames for earlier pending
+      // triggers will never come, so those sets need not wait for their timeout (and hold
+      // every other camera's buffers meanwhile).
+      for (std::size_t j = 0; j + 1 < k; ++j) {
+        auto& q = pending_[j];
+        if (!q.set.frames[std::size_t(c)].valid() && q.reasons[std::size_t(c)].empty()) {
+          q.reasons[std::size_t(c)] =
+              "no frame for this trigger (the camera's next frame "
+              "belongs to trigger " +
+              std::to_string(p.set.sequence) + ")";
+          ++q.filled;
+        }
+      }
+      return;
     }
-    slot = std::move(frame);
-    ++p.filled;
-    return;
   }
   if (free_running_) {
     add_trigger(next_auto_sequence_++, h);

@@ -2,14 +2,18 @@
 // Frame sets: one trigger -> one frame from every camera of the rig.
 //
 // Matching. Each trigger opens a pending set at its host issue time t. A frame from camera c
-// with host receive time h joins the oldest pending set that has no frame from c yet and
-// t - early_ns <= h <= t + window_ns. Cameras deliver in order, so "oldest open slot" is the
-// trigger sequence and the window guards against a late frame being pinned on the next
-// trigger. A frame that fits no set is counted as unmatched and released.
+// with host receive time h belongs to the latest trigger with t - early_ns <= h (a frame
+// cannot precede its trigger), and joins that set if it has no frame from c yet and
+// h <= t + window_ns. This needs frames to arrive before the next trigger is issued (receive
+// latency < trigger interval), which holds for any sustainable set rate; pinning frames on
+// the oldest open slot instead shifts a camera by one trigger for good after a single lost
+// frame. A frame that fits no set is counted as unmatched and released.
 // Emission. Sets leave in trigger order: the oldest pending set leaves once every camera has
 // delivered (complete if every frame is Ok), or when timeout_ns has passed since its trigger
-// (incomplete; each missing camera listed with the reason). An incomplete set is never
-// reported complete.
+// (incomplete; each missing camera listed with the reason). Because a camera delivers in
+// order, its frame for a later trigger closes its empty slots in earlier sets at once, so one
+// lost frame does not hold every other camera's buffers until the timeout. An incomplete set
+// is never reported complete.
 // Free-running (no triggers): a frame that fits no pending set opens one at its own receive
 // time, so sets gather frames received within window_ns of each other.
 #include <cstdint>

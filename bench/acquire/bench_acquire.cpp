@@ -2,6 +2,7 @@
 // Aravis fake cameras (default 4 at 1282x1026 Mono8), software-triggered through CameraRig.
 //
 //   bench_acquire [--cameras N] [--seconds S] [--fps F] [--width W] [--height H]
+//                 [--high-priority]   (stream threads at nice -10, as on the appliance)
 //
 // Two runs: "max" triggers the next set as soon as the previous one is out (sustained rate);
 // "paced" triggers at F Hz (default 60) and counts dropped and incomplete sets. CPU per frame
@@ -32,12 +33,18 @@ namespace {
 struct Args {
   int cameras = 4, width = 1282, height = 1026;
   double seconds = 5, fps = 60;
+  bool high_priority = false;
 };
 
 Args parse(int argc, char** argv) {
   Args a;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
+    if (k == "--high-priority") {
+      a.high_priority = true;
+      --i;
+      continue;
+    }
     const double v = std::stod(argv[i + 1]);
     if (k == "--cameras")
       a.cameras = int(v);
@@ -69,8 +76,16 @@ std::atomic<std::int64_t> g_fill_ns{0};
 struct Result {
   double seconds = 0;
   std::uint64_t triggers = 0, complete = 0, incomplete = 0, dropped = 0, frames = 0;
-  std::vector<double> latency_ms;
+  std::vector<double> latency_ms;  // trigger -> set in the consumer's hands
+  std::vector<double> close_ms;    // trigger -> set closed by the assembler
+  std::vector<double> frame_ms;    // trigger -> last frame of the set received
+  std::vector<double> trigger_ms;  // duration of CameraRig::trigger()
   double cpu_s = 0, fill_cpu_s = 0;
+  std::string per_camera;
+  std::uint64_t unmatched = 0;
+  double max_poll_gap_ms = 0;
+  std::uint64_t delivered = 0;     // frames the cameras handed to acquisition
+  std::uint64_t not_produced = 0;  // triggers a fake camera produced no frame for
 };
 
 double pct(std::vector<double> v, double p) {
@@ -98,6 +113,8 @@ Result run(const Args& a, bool paced) {
     cc.label = "bench" + std::to_string(i);
     cc.roi = Roi{0, 0, a.width, a.height};
     cc.buffer_count = 8;
+    cc.stream_priority =
+        a.high_priority ? CameraConfig::ThreadPriority::High : CameraConfig::ThreadPriority::Normal;
     cc.queue_depth = 4;
     cfg.cameras.push_back(cc);
     openers.push_back(fake::fake_opener("BENCH" + std::to_string(i), ctl.back().get()));
@@ -118,6 +135,12 @@ Result run(const Args& a, bool paced) {
         continue;
       }
       r.latency_ms.push_back(double(realtime_ns() - s->trigger_time_ns) * 1e-6);
+      r.close_ms.push_back(double(s->completed_time_ns - s->trigger_time_ns) * 1e-6);
+      std::int64_t last = 0;
+      for (const auto& f : s->frames) {
+        if (f.valid()) last = std::max(last, f.info().host_time_ns);
+      }
+      if (last) r.frame_ms.push_back(double(last - s->trigger_time_ns) * 1e-6);
       for (const auto& f : s->frames) r.frames += f.valid();
     }
   });
@@ -139,7 +162,9 @@ Result run(const Args& a, bool paced) {
         std::this_thread::sleep_for(50us);
       }
     }
+    const std::int64_t tt = monotonic_ns();
     rig.trigger();
+    r.trigger_ms.push_back(double(monotonic_ns() - tt) * 1e-6);
     ++r.triggers;
     ++seen;
   }
@@ -152,7 +177,18 @@ Result run(const Args& a, bool paced) {
   r.complete = st.sets_complete;
   r.incomplete = st.sets_incomplete;
   r.dropped = st.sets_dropped;
-  for (const auto& c : st.cameras) r.dropped += c.queue_drops;
+  for (const auto& c : st.cameras) {
+    r.dropped += c.queue_drops;
+    r.delivered += c.delivered;
+    r.not_produced += r.triggers > c.completed ? r.triggers - c.completed : 0;
+    r.per_camera += "    camera: completed " + std::to_string(c.completed) + " failed " +
+                    std::to_string(c.failed) + " underruns " + std::to_string(c.underruns) +
+                    " delivered " + std::to_string(c.delivered) + " queue drops " +
+                    std::to_string(c.queue_drops) + "\n";
+  }
+  r.unmatched = st.unmatched_frames;
+  for (const auto& c : ctl)
+    r.max_poll_gap_ms = std::max(r.max_poll_gap_ms, 1e-3 * double(c->max_poll_gap_us));
   rig.stop();
   return r;
 }
@@ -167,6 +203,21 @@ void report(const char* name, const Args& a, const Result& r) {
   std::printf("  trigger-to-set latency ms: p50 %.2f  p95 %.2f  p99 %.2f  max %.2f\n",
               pct(r.latency_ms, 0.50), pct(r.latency_ms, 0.95), pct(r.latency_ms, 0.99),
               pct(r.latency_ms, 1.0));
+  std::printf("  of which: last frame received p50 %.2f ms, set closed p50 %.2f ms\n",
+              pct(r.frame_ms, 0.5), pct(r.close_ms, 0.5));
+  std::printf("  trigger() call p50 %.3f ms max %.3f ms\n", pct(r.trigger_ms, 0.5),
+              pct(r.trigger_ms, 1.0));
+  std::printf(
+      "  frames: %llu triggered, %llu never produced by the fake cameras (merged "
+      "triggers), %llu delivered, %llu of them in sets handed out, %llu lost inside "
+      "acquisition\n",
+      static_cast<unsigned long long>(r.triggers * std::uint64_t(a.cameras)),
+      static_cast<unsigned long long>(r.not_produced), static_cast<unsigned long long>(r.delivered),
+      static_cast<unsigned long long>(r.frames),
+      static_cast<unsigned long long>(r.delivered - std::min(r.delivered, r.frames)));
+  std::printf("  fake cameras' longest gap between trigger polls %.1f ms\n", r.max_poll_gap_ms);
+  std::printf("  unmatched frames %llu\n%s", static_cast<unsigned long long>(r.unmatched),
+              r.per_camera.c_str());
   const double n = double(std::max<std::uint64_t>(1, r.frames));
   std::printf("  CPU per frame: %.3f ms total, of which fake-camera fill %.3f ms (%llu frames)\n",
               1e3 * r.cpu_s / n, 1e3 * r.fill_cpu_s / n, static_cast<unsigned long long>(r.frames));

@@ -91,10 +91,13 @@ TEST(FrameSetAssembler, LateFrameIsNotPinnedOnTheWrongTrigger) {
   a.add_frame(m.make(0, 1 * ms));
   a.add_frame(m.make(0, 51 * ms));
   a.add_frame(m.make(1, 52 * ms));  // camera 1 missed trigger 0: this frame belongs to 1
-  auto sets = a.collect(150 * ms);
+  // Camera 1's frame for trigger 1 proves its frame for trigger 0 is lost: both sets close
+  // now, long before the 100 ms timeout.
+  auto sets = a.collect(53 * ms);
   ASSERT_EQ(sets.size(), 2u);
   EXPECT_FALSE(sets[0].complete);
   EXPECT_EQ(sets[0].missing[0].camera, 1);
+  EXPECT_NE(sets[0].missing[0].reason.find("trigger 1"), std::string::npos);
   EXPECT_TRUE(sets[1].complete);
 }
 
