@@ -19,7 +19,9 @@ Polarity parsePolarity(const JsonNode& n) {
   n.fail("expected \"white_on_black\" or \"black_on_white\", got \"" + s + "\"");
 }
 
-CircleGridTargetConfig parseGrid(const JsonNode& t) {
+}  // namespace
+
+CircleGridTargetConfig parseCircleGridTarget(const JsonNode& t) {
   t.onlyKeys({"type", "cols", "rows", "pitch_x_mm", "pitch_y_mm", "large_diameter_mm",
               "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
   CircleGridTargetConfig c;
@@ -39,6 +41,8 @@ CircleGridTargetConfig parseGrid(const JsonNode& t) {
   }
   return c;
 }
+
+namespace {
 
 RodSpec parseRod(const JsonNode& r, const Session& s) {
   r.onlyKeys({"direction_target", "groups"});
@@ -138,7 +142,7 @@ Session loadSession(const std::filesystem::path& dir) {
   const std::string type = target.at("type").string();
   if (s.method == Method::R) {
     if (type != "circle_grid") target.at("type").fail("method R needs a \"circle_grid\" target");
-    s.grid = parseGrid(target);
+    s.grid = parseCircleGridTarget(target);
     s.rod = parseRod(root.at("rod"), s);
   } else {
     if (type != "bar") target.at("type").fail("method L needs a \"bar\" target");

@@ -78,4 +78,8 @@ cv::Mat loadViewImage(const Session& session, const SessionView& view);
 
 std::string methodName(Method m);
 
+class JsonNode;
+// The "target" object of a method-R session (docs/session-format.md); throws InputError.
+CircleGridTargetConfig parseCircleGridTarget(const JsonNode& target);
+
 }  // namespace spancal

@@ -11,5 +11,6 @@ using Runner = std::function<int()>;
 Runner addSimulateCommand(CLI::App& app);
 Runner addSolveCommand(CLI::App& app);
 Runner addCompareCommand(CLI::App& app);
+Runner addIntrinsicsCommand(CLI::App& app);
 
 }  // namespace spancal::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   add(spancal::cli::addSimulateCommand(app));
   add(spancal::cli::addSolveCommand(app));
   add(spancal::cli::addCompareCommand(app));
+  add(spancal::cli::addIntrinsicsCommand(app));
 
   try {
     app.parse(argc, argv);

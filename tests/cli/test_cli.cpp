@@ -8,6 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/io/intrinsics_file.hpp"
+#include "calib/render/render.hpp"
+#include "calib/rod/rod_simulation.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal {
@@ -124,6 +127,39 @@ TEST_F(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run("simulate rod").exit_code, 2);  // --out missing
   EXPECT_EQ(run("solve").exit_code, 2);         // DIR missing
   EXPECT_EQ(run("simulate rod --out x --cameras 1").exit_code, 2);
+}
+
+TEST_F(Cli, IntrinsicsFromImagesWritesAFileTheSessionLoaderReads) {
+  const CircleGridTarget target{CircleGridTargetConfig{}};
+  const CameraIntrinsics truth = paperIntrinsics(0);
+  const PlanarScene scene = sceneFromCircleGrid(target);
+  std::string images;
+  for (int k = 0; k < 11; ++k) {
+    const double a = 0.25 + 0.03 * k;
+    const Eigen::Vector3d axis(std::cos(k * 2.4), std::sin(k * 2.4), 0);
+    RenderOptions ro;
+    ro.seed = static_cast<uint64_t>(k) + 1;
+    ro.noise_sigma = 1.5;
+    ro.blur_sigma_px = 0.7;
+    const auto file = dir_->path() / ("view" + std::to_string(k) + ".png");
+    cv::imwrite(file.string(),
+                render(truth, makePose(axis * a, Eigen::Vector3d(0, 0, 920)), scene, ro));
+    images += " " + file.string();
+  }
+  const auto out = dir_->path() / "cam.yaml";
+  const CliRun r = run("intrinsics" + images + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const CameraIntrinsics c = loadIntrinsics(out);
+  EXPECT_NEAR(c.fx, truth.fx, 2.0);
+  EXPECT_NEAR(c.dist.k1, truth.dist.k1, 0.01);
+}
+
+TEST_F(Cli, IntrinsicsRefusesTooFewViews) {
+  const CliRun r = run("intrinsics " + (dir_->path() / "good/images/p000_cam1.png").string() +
+                       " --out " + (dir_->path() / "x.yaml").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("at least 10"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir_->path() / "x.yaml"));
 }
 
 }  // namespace

@@ -3,8 +3,10 @@
 #include <random>
 
 #include "calib/core/error.hpp"
+#include "calib/detect/circle_grid_detector.hpp"
 #include "calib/geometry/disc_projection.hpp"
 #include "calib/intrinsics/intrinsics_calibration.hpp"
+#include "calib/render/render.hpp"
 
 namespace spancal {
 namespace {
@@ -93,6 +95,38 @@ TEST(IntrinsicsCalibration, RefusesTooFewViewsAndSparseViews) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("view 3"), std::string::npos) << e.what();
   }
+}
+
+TEST(IntrinsicsCalibration, FromRenderedImagesThroughOurDetector) {
+  const CircleGridTarget target{CircleGridTargetConfig{}};
+  const CameraIntrinsics truth = truthCamera();
+  const PlanarScene scene = sceneFromCircleGrid(target);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<CircleObservations> views;
+  for (int k = 0; views.size() < 10 && k < 40; ++k) {
+    const Eigen::Vector3d axis(u(rng), u(rng), 0.2 * u(rng));
+    const Pose T = makePose(axis.normalized() * (0.2 + 0.4 * std::abs(u(rng))),
+                            Eigen::Vector3d(40 * u(rng), 30 * u(rng), 900 + 80 * u(rng)));
+    RenderOptions ro;
+    ro.seed = static_cast<uint64_t>(k) + 1;
+    ro.noise_sigma = 2.0;
+    ro.blur_sigma_px = 0.8;
+    const CircleGridDetection d = detectCircleGrid(render(truth, T, scene, ro), target, {});
+    if (!d.found() || d.circles.size() < 40) continue;
+    CircleObservations obs;
+    for (const auto& c : d.circles) obs.push_back({c.id, c.centre_px});
+    views.push_back(obs);
+  }
+  ASSERT_EQ(views.size(), 10u);
+  const IntrinsicsCalibration r = calibrateIntrinsics(target, views, truth.width, truth.height);
+  EXPECT_NEAR(r.intrinsics.fx, truth.fx, 1.5);
+  EXPECT_NEAR(r.intrinsics.cx, truth.cx, 1.5);
+  EXPECT_NEAR(r.intrinsics.cy, truth.cy, 1.5);
+  EXPECT_NEAR(r.intrinsics.dist.k1, truth.dist.k1, 0.005);
+  EXPECT_LT(r.rms_px, 0.05);
+  // Per-view errors are reported for every view.
+  for (const auto& v : r.views) EXPECT_LT(v.rms_px, 0.08) << "view " << v.view;
 }
 
 }  // namespace
