@@ -22,6 +22,9 @@ if ((${#missing[@]})); then
   apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
+# ccache: key on paths relative to the checkout, so a fresh clone elsewhere (CI) reuses the cache.
+export CCACHE_BASEDIR="$top" CCACHE_NOHASHDIR=true
+
 jobs=$(nproc)
 cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo ${SPANCAL_CMAKE_ARGS:-}
 cmake --build "$build" -j "$jobs"
