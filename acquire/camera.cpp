@@ -340,7 +340,10 @@ Camera::Camera(int index, CameraConfig config, CameraOpener opener)
   }
 }
 
-Camera::~Camera() { close(); }
+Camera::~Camera() {
+  close();
+  if (retired_ != nullptr) g_object_unref(retired_);
+}
 
 std::string Camera::who() const {
   return "camera " + config_.label + " (" + config_.selector.describe() + ")";
@@ -529,12 +532,20 @@ void Camera::stop() {
   }  // queued frames go back to their (retired) stream
 }
 
-void Camera::close() {
+void Camera::close(bool gone) {
+  const bool lost = gone || lost_->load();
   stop();
-  if (camera_ != nullptr) {
-    g_object_unref(camera_);
-    camera_ = nullptr;
+  if (camera_ == nullptr) return;
+  if (retired_ != nullptr) {
+    g_object_unref(retired_);  // its control-lost emission is long over
+    retired_ = nullptr;
   }
+  if (lost) {
+    retired_ = camera_;
+  } else {
+    g_object_unref(camera_);
+  }
+  camera_ = nullptr;
 }
 
 void Camera::software_trigger() {

@@ -106,7 +106,9 @@ class Camera {
   void open(const TriggerConfig& trigger);
   void start();  // allocates the buffer pool once per open, starts acquisition
   void stop();
-  void close();  // stop, drop the stream; frames still held stay valid until released
+  // Stop, drop the stream; frames still held stay valid until released. `gone`: the camera
+  // stopped answering (its control-lost may still be on the way), see retired_.
+  void close(bool gone = false);
   bool is_open() const { return camera_ != nullptr; }
 
   void software_trigger();  // throws DeviceError
@@ -134,6 +136,11 @@ class Camera {
   CameraConfig config_;
   CameraOpener opener_;
   ArvCamera* camera_ = nullptr;
+  // A camera closed after losing contact is kept one reconnect longer: Aravis emits
+  // control-lost from the device's heartbeat thread while holding a reference, and if our
+  // unref were the second-to-last the emission's would finalize the device on that very
+  // thread (pthread_join on itself; GLib aborts).
+  ArvCamera* retired_ = nullptr;
   std::shared_ptr<StreamOwner> stream_;
   std::shared_ptr<BoundedQueue<Frame>> queue_;
   std::shared_ptr<std::atomic<bool>> lost_;

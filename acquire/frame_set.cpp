@@ -83,6 +83,18 @@ void FrameSetAssembler::mark_camera_unavailable(int camera, const std::string& r
   }
 }
 
+void FrameSetAssembler::mark_not_triggered(std::uint64_t sequence, int camera,
+                                           const std::string& reason) {
+  if (camera < 0 || camera >= n_) return;
+  for (auto& p : pending_) {
+    if (p.set.sequence != sequence) continue;
+    if (!p.set.frames[std::size_t(camera)].valid() && p.reasons[std::size_t(camera)].empty()) {
+      p.reasons[std::size_t(camera)] = reason;
+      ++p.filled;
+    }
+  }
+}
+
 FrameSet FrameSetAssembler::close(Pending& p, std::int64_t now_ns) {
   FrameSet s = std::move(p.set);
   s.completed_time_ns = now_ns;

@@ -57,6 +57,8 @@ class FrameSetAssembler {
   void add_frame(Frame frame);
   // Frames can no longer come from this camera for pending sets: mark its empty slots.
   void mark_camera_unavailable(int camera, const std::string& reason);
+  // This camera was not triggered for this sequence (lost, or its trigger failed).
+  void mark_not_triggered(std::uint64_t sequence, int camera, const std::string& reason);
   // Sets ready at host time now, in trigger order.
   std::vector<FrameSet> collect(std::int64_t now_ns);
   // Earliest deadline among pending sets (INT64_MAX when none): when to call collect() next.

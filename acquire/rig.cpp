@@ -151,7 +151,10 @@ TriggerReport CameraRig::trigger() {
   {
     std::lock_guard lock(mutex_);
     for (auto& t : trigger_inbox_) {
-      if (t.sequence == r.sequence) t.skew_ns = r.skew_ns;
+      if (t.sequence == r.sequence) {
+        t.skew_ns = r.skew_ns;
+        t.skipped = r.skipped;
+      }
     }
     counters_.triggers++;
     counters_.max_skew_ns = std::max(counters_.max_skew_ns, r.skew_ns);
@@ -197,7 +200,14 @@ void CameraRig::worker_loop() {
       woken_ = false;
       triggers.swap(trigger_inbox_);
     }
-    for (const auto& t : triggers) assembler_.add_trigger(t.sequence, t.time_ns, t.skew_ns);
+    for (const auto& t : triggers) {
+      assembler_.add_trigger(t.sequence, t.time_ns, t.skew_ns);
+      for (int i : t.skipped) {
+        assembler_.mark_not_triggered(t.sequence, i,
+                                      "camera " + cams_[std::size_t(i)]->label() +
+                                          " not triggered (lost, or its trigger failed)");
+      }
+    }
     for (int i = 0; i < n; ++i) {
       auto& cam = *cams_[std::size_t(i)];
       while (auto f = cam.try_pop()) assembler_.add_frame(std::move(*f));
@@ -266,7 +276,7 @@ void CameraRig::reconnect_loop() {
     const std::int64_t t0 = monotonic_ns();
     {
       std::lock_guard lock(slot.mutex);
-      cam.close();  // may block for the GVCP timeouts of a camera that is gone
+      cam.close(true);  // may block for the GVCP timeouts of a camera that is gone
     }
     auto backoff = config_.reconnect.initial_backoff;
     for (int attempt = 1;; ++attempt) {
