@@ -73,6 +73,12 @@ double cpu_seconds() {
 
 std::atomic<std::int64_t> g_fill_ns{0};
 
+std::int64_t thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+}
+
 struct Result {
   double seconds = 0;
   std::uint64_t triggers = 0, complete = 0, incomplete = 0, dropped = 0, frames = 0;
@@ -104,10 +110,10 @@ Result run(const Args& a, bool paced) {
     ctl.back()->width = a.width;
     ctl.back()->height = a.height;
     ctl.back()->fill = [](std::uint8_t* data, int w, int h, std::uint64_t n) {
-      const std::int64_t t0 = monotonic_ns();
+      const std::int64_t t0 = thread_cpu_ns();  // CPU, not wall: preemption is not fill cost
       std::memset(data, int(n & 0xff), std::size_t(w) * std::size_t(h));
       std::memcpy(data, &n, sizeof n);
-      g_fill_ns += monotonic_ns() - t0;
+      g_fill_ns += thread_cpu_ns() - t0;
     };
     CameraConfig cc;
     cc.label = "bench" + std::to_string(i);
