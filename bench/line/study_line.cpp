@@ -1,5 +1,6 @@
 // Method L accuracy study: seeded trials of the paper's set-up (2 cameras, 40 placements),
 // printed as Markdown. Usage: study_line [trials=20] [noise_px=0.02] [placements=40]
+// [diameter_mm=6]
 //
 // Reports: linear vs adjusted error against the truth, 3-point cross-ratio vs all-point
 // completion, predicted 1 sigma vs observed scatter vs the Cramer-Rao bound, the paper's
@@ -41,8 +42,9 @@ int main(int argc, char** argv) {
   const int trials = argc > 1 ? std::atoi(argv[1]) : 20;
   const double noise = argc > 2 ? std::atof(argv[2]) : 0.02;
   const int placements = argc > 3 ? std::atoi(argv[3]) : 40;
+  const double diameter = argc > 4 ? std::atof(argv[4]) : 6.0;  // circle diameter, mm
 
-  ErrAcc lin_all, lin_cr, adj_all, adj_cr, adj_bias, adj_huber;
+  ErrAcc lin_all, lin_cr, adj_all, adj_cr, adj_bias, adj_disc, adj_huber;
   Acc pred_rot, pred_tr, crb_rot, crb_tr, metric, metric_true, metric_bias, bias_px, solve_ms;
   Acc sigma0;
   for (int t = 0; t < trials; ++t) {
@@ -50,6 +52,8 @@ int main(int argc, char** argv) {
     cfg.seed = 1000 + static_cast<std::uint64_t>(t);
     cfg.noise_px = noise;
     cfg.placements = placements;
+    cfg.target.diameter_mm = diameter;
+    cfg.target.marker_diameter_mm = 1.5 * diameter;
     const LineSimSession sim = simulateLineSession(cfg);
     const BarTarget target(sim.input.target);
 
@@ -105,6 +109,9 @@ int main(int argc, char** argv) {
     }
     const LineSolveReport biased = solveLineDetailed(bsim.input);
     adj_bias.add(err(biased.adjusted, bsim));
+    LineSolveOptions dm;
+    dm.bundle.disc_centroid_model = true;
+    adj_disc.add(err(solveLineDetailed(bsim.input, dm).adjusted, bsim));
     metric_bias.add(checkPointDistances(target, bsim.input.cameras, posesOf(biased.adjusted),
                                         bsim.evaluation_views)
                         .rms_mm);
@@ -156,6 +163,11 @@ int main(int argc, char** argv) {
       "Adjusted error with area-centroid measurements, bias not modelled: %.3f\" %.5f mm (vs "
       "%.3f\" %.5f mm unbiased).\n\n",
       adj_bias.rot.rms(), adj_bias.tr.rms(), adj_all.rot.rms(), adj_all.tr.rms());
+
+  std::printf(
+      "Adjusted error with area-centroid measurements and the disc-centroid model (roll per "
+      "placement): %.3f\" %.5f mm.\n\n",
+      adj_disc.rot.rms(), adj_disc.tr.rms());
 
   LineSimConfig cfg;
   cfg.seed = 1000;

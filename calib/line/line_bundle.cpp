@@ -9,6 +9,7 @@
 #include <set>
 
 #include "calib/core/error.hpp"
+#include "calib/geometry/disc_projection.hpp"
 #include "calib/optim/covariance.hpp"
 #include "calib/optim/pose_math.hpp"
 
@@ -67,10 +68,79 @@ struct LineCameraCost {
   }
 };
 
+// The display frame of a placement, row-major: columns d (the bar), n x d, n (plane normal,
+// BarPlacement::planeNormal()).
+template <typename T>
+void barFrame(const T* bar5, const T* roll, T* R) {
+  const T cb = cos(bar5[4]);
+  const T d[3] = {cb * sin(bar5[3]), cb * cos(bar5[3]), sin(bar5[4])};
+  T n0[3] = {d[2] * d[0], d[2] * d[1], T(-1) + d[2] * d[2]};
+  const T len = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]);
+  for (auto& v : n0) v /= len;
+  const T e[3] = {d[1] * n0[2] - d[2] * n0[1], d[2] * n0[0] - d[0] * n0[2],
+                  d[0] * n0[1] - d[1] * n0[0]};
+  const T c = cos(roll[0]), s = sin(roll[0]);
+  const T n[3] = {c * n0[0] + s * e[0], c * n0[1] + s * e[1], c * n0[2] + s * e[2]};
+  const T y[3] = {n[1] * d[2] - n[2] * d[1], n[2] * d[0] - n[0] * d[2], n[0] * d[1] - n[1] * d[0]};
+  for (int i = 0; i < 3; ++i) R[3 * i] = d[i], R[3 * i + 1] = y[i], R[3 * i + 2] = n[i];
+}
+
+// Area-centroid model (calib/geometry/disc_projection.hpp) of one bar circle.
+struct DiscObserved {
+  Observed o;
+  double diameter = 0;
+  template <typename T>
+  bool residual(const T* R, const T* t, T* r) const {
+    T l[5], d[5], px[2];
+    for (size_t i = 0; i < 5; ++i) l[i] = T(o.lin[i]), d[i] = T(o.dist[i]);
+    discImageCentroid(l, d, R, t, T(o.s), T(0), T(diameter), px);
+    r[0] = px[0] - o.u;
+    r[1] = px[1] - o.v;
+    return true;
+  }
+};
+
+struct LineDiscBaseCost {
+  DiscObserved m;
+  template <typename T>
+  bool operator()(const T* bar5, const T* roll, T* r) const {
+    T R[9];
+    barFrame(bar5, roll, R);
+    return m.residual(R, bar5, r);  // t = P_f
+  }
+};
+
+struct LineDiscCameraCost {
+  DiscObserved m;
+  template <typename T>
+  bool operator()(const T* base_cam6, const T* bar5, const T* roll, T* r) const {
+    T Rbc[9], tbc[3], Rbt[9], R[9], t[3];
+    pose6ToRt(base_cam6, Rbc, tbc);
+    barFrame(bar5, roll, Rbt);
+    mulTransposeA(Rbc, Rbt, R);
+    const T q[3] = {bar5[0] - tbc[0], bar5[1] - tbc[1], bar5[2] - tbc[2]};
+    for (int i = 0; i < 3; ++i) t[i] = Rbc[i] * q[0] + Rbc[3 + i] * q[1] + Rbc[6 + i] * q[2];
+    return m.residual(R, t, r);
+  }
+};
+
+// Weak prior on a display roll: (roll - roll0) / sigma. The bias pattern alone hardly
+// determines the roll at the detection noise; the prior keeps it near a display facing the
+// cameras.
+struct RollPrior {
+  double roll0 = 0, sigma = 1;
+  template <typename T>
+  bool operator()(const T* roll, T* r) const {
+    r[0] = (roll[0] - T(roll0)) / T(sigma);
+    return true;
+  }
+};
+
 struct Built {
   std::unique_ptr<ceres::Problem> problem;
   std::map<std::string, Pose6> cams;                // non-base
   std::map<int, std::array<double, 5>> placements;  // used ones
+  std::map<int, double> rolls;                      // with the disc-centroid model
   std::vector<const BarView*> views;                // used ones
   int observations = 0;
 };
@@ -78,8 +148,9 @@ struct Built {
 std::array<double, 5> toBar5(const BarPlacement& b) {
   return {b.first.x(), b.first.y(), b.first.z(), b.alpha, b.beta};
 }
-BarPlacement fromBar5(int placement, const std::array<double, 5>& a) {
+BarPlacement fromBar5(int placement, const std::array<double, 5>& a, double roll = 0) {
   BarPlacement b;
+  b.roll = roll;
   b.placement = placement;
   b.first = {a[0], a[1], a[2]};
   b.alpha = a[3];
@@ -91,7 +162,8 @@ BarPlacement fromBar5(int placement, const std::array<double, 5>& a) {
 Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
             const std::string& base, const std::vector<BarView>& views,
             const std::map<std::string, Pose>& T_base_cam,
-            const std::vector<BarPlacement>& placements, double huber_px, bool exact) {
+            const std::vector<BarPlacement>& placements, double huber_px, bool exact, bool disc,
+            double roll_prior_rad) {
   std::map<std::string, const CameraIntrinsics*> intr;
   for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
   if (!intr.count(base))
@@ -113,6 +185,13 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
       if (!init.count(pl))
         throw InputError("method L: no initial value for placement " + std::to_string(pl));
       b.placements[pl] = toBar5(*init[pl]);
+      if (disc) {
+        b.rolls[pl] = init[pl]->roll;
+        if (roll_prior_rad > 0)
+          b.problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RollPrior, 1, 1>(
+                                          new RollPrior{init[pl]->roll, roll_prior_rad}),
+                                      nullptr, &b.rolls[pl]);
+      }
     }
   for (const auto& c : cameras)
     if (c.name != base) {
@@ -136,7 +215,28 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
         const Eigen::Vector2d pred = K.project(T.inverse() * bp.point(o.s));
         o.u = pred.x(), o.v = pred.y();
       }
-      if (v.camera == base)
+      if (disc) {
+        double* roll = &b.rolls[v.placement];
+        DiscObserved m{o, target.diameter(p.id)};
+        if (exact) {  // the model's own prediction
+          m.o.u = m.o.v = 0;
+          double r[2];
+          if (v.camera == base)
+            LineDiscBaseCost{m}(bar5, roll, r);
+          else
+            LineDiscCameraCost{m}(b.cams[v.camera].data(), bar5, roll, r);
+          m.o.u = r[0], m.o.v = r[1];
+        }
+        if (v.camera == base)
+          b.problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<LineDiscBaseCost, 2, 5, 1>(new LineDiscBaseCost{m}),
+              loss, bar5, roll);
+        else
+          b.problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<LineDiscCameraCost, 2, 6, 5, 1>(
+                  new LineDiscCameraCost{m}),
+              loss, b.cams[v.camera].data(), bar5, roll);
+      } else if (v.camera == base)
         b.problem->AddResidualBlock(
             new ceres::AutoDiffCostFunction<LineBaseCost, 2, 5>(new LineBaseCost{o}), loss, bar5);
       else
@@ -163,6 +263,7 @@ std::map<std::string, Eigen::Matrix<double, 6, 6>> cameraCovariances(Built& b,
   ceres::Problem::EvaluateOptions eo;
   for (auto& [name, p6] : b.cams) eo.parameter_blocks.push_back(p6.data());
   for (auto& [pl, a] : b.placements) eo.parameter_blocks.push_back(a.data());
+  for (auto& [pl, r] : b.rolls) eo.parameter_blocks.push_back(&r);
   eo.apply_loss_function = true;
   ceres::CRSMatrix J;
   b.problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
@@ -210,7 +311,7 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
                             const std::vector<BarPlacement>& initial_placements,
                             const LineBundleOptions& options) {
   Built b = build(target, cameras, base, views, initial_T_base_cam, initial_placements,
-                  options.huber_px, false);
+                  options.huber_px, false, options.disc_centroid_model, options.roll_prior_rad);
   if (options.fix_cameras)
     for (auto& [name, p6] : b.cams) b.problem->SetParameterBlockConstant(p6.data());
   ceres::Solver::Options so;
@@ -228,11 +329,14 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
   LineBundleResult out;
   out.T_base_cam[base] = Pose::Identity();
   for (const auto& [name, p6] : b.cams) out.T_base_cam[name] = poseFromPose6(p6);
-  for (const auto& [pl, a] : b.placements) out.placements.push_back(fromBar5(pl, a));
+  for (const auto& [pl, a] : b.placements)
+    out.placements.push_back(fromBar5(pl, a, b.rolls.count(pl) ? b.rolls.at(pl) : 0.0));
   out.observations = b.observations;
   out.parameters = (options.fix_cameras ? 0 : 6 * static_cast<int>(b.cams.size())) +
-                   5 * static_cast<int>(b.placements.size());
-  out.dof = 2 * out.observations - out.parameters;
+                   5 * static_cast<int>(b.placements.size()) + static_cast<int>(b.rolls.size());
+  // A roll prior is one more residual per roll: it cancels the roll's unknown in the count.
+  out.dof = 2 * out.observations - out.parameters +
+            (options.roll_prior_rad > 0 ? static_cast<int>(b.rolls.size()) : 0);
   out.iterations = static_cast<int>(summary.iterations.size());
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   if (out.dof <= 0)
@@ -242,8 +346,26 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
   for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
   double ssr = 0;
   for (const BarView* v : b.views) {
-    const auto r = lineViewResiduals(target, *intr[v->camera], out.T_base_cam[v->camera],
-                                     fromBar5(v->placement, b.placements[v->placement]), *v);
+    std::vector<Eigen::Vector2d> r;
+    if (options.disc_centroid_model) {
+      double* cam6 = v->camera == base ? nullptr : b.cams[v->camera].data();
+      for (const auto& p : v->points) {
+        const CameraIntrinsics& K = *intr[v->camera];
+        const DiscObserved m{
+            {K.linearArray(), K.dist.asArray(), target.position(p.id), p.px.x(), p.px.y()},
+            target.diameter(p.id)};
+        Eigen::Vector2d e;
+        if (cam6)
+          LineDiscCameraCost{m}(cam6, b.placements[v->placement].data(), &b.rolls[v->placement],
+                                e.data());
+        else
+          LineDiscBaseCost{m}(b.placements[v->placement].data(), &b.rolls[v->placement], e.data());
+        r.push_back(e);
+      }
+    } else {
+      r = lineViewResiduals(target, *intr[v->camera], out.T_base_cam[v->camera],
+                            fromBar5(v->placement, b.placements[v->placement]), *v);
+    }
     ViewResidual vr{v->placement, v->camera, static_cast<int>(r.size()), 0, 0};
     for (const auto& e : r) {
       vr.rms_px += e.squaredNorm();
@@ -264,8 +386,10 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
 std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
     const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
     const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
-    const std::vector<BarPlacement>& placements, double sigma_px) {
-  Built b = build(target, cameras, base, views, T_base_cam, placements, 0, true);
+    const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model) {
+  Built b =
+      build(target, cameras, base, views, T_base_cam, placements, 0, true, disc_centroid_model,
+            disc_centroid_model ? LineBundleOptions{}.roll_prior_rad : 0.0);
   auto out = cameraCovariances(b, "method L Cramer-Rao bound");
   for (auto& [name, C] : out) C *= sigma_px * sigma_px;
   return out;

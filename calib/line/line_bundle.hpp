@@ -6,9 +6,16 @@
 // model (distortion included), optionally under a Huber loss. A placement may be seen by any
 // subset of two or more cameras. With two cameras this is exactly the paper's eq. (9).
 //
-// Measurement model: the projected circle centre. The area-centroid (perspective) bias of
-// the LCD's discs is NOT modelled here: it needs the orientation of the display plane about
-// the bar, which eq. (7) does not carry; bench/line/study_line measures its size.
+// Measurement model: by default the projected circle centre (the paper). The area centroid
+// a blob detector measures is not that point (perspective bias of the LCD's discs, sized by
+// bench/line/study_line). With disc_centroid_model the adjustment predicts the area centroid
+// instead (calib/geometry/disc_projection.hpp), which needs the display plane: it contains
+// the bar, so one more unknown per placement, its roll about the bar
+// (BarPlacement::planeNormal(); started at `roll` of the initial placement, 0 = facing the
+// base camera), determined by the bias pattern itself only weakly, so it carries a weak prior
+// (roll_prior_rad about its start). solveLine runs the point model first and starts the
+// disc model from it. Off by default: bench/line/study_line shows the bias hardly moves the
+// extrinsics for the paper's small discs.
 //
 // Covariance: (J^T J)^-1 of the extrinsics (placements marginalised) scaled by
 // sigma0^2 = SSR / dof, in the convention of calib/core/extrinsics.hpp (calib/optim).
@@ -25,7 +32,10 @@ struct LineBundleOptions {
   double huber_px = 0;  // > 0: Huber loss with this scale (px); 0: plain least squares
   int max_iterations = 100;
   bool covariance = true;
-  bool fix_cameras = false;  // hold T_base_cam at the initial values (fit placements only)
+  bool fix_cameras = false;
+  bool disc_centroid_model = false;  // predict area centroids (adds a roll per placement)
+  double roll_prior_rad = 0.35;  // 1 sigma of the prior on each roll about its start (0: none)  //
+                                 // hold T_base_cam at the initial values (fit placements only)
 };
 
 struct LineBundleResult {
@@ -62,6 +72,6 @@ std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const Ca
 std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
     const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
     const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
-    const std::vector<BarPlacement>& placements, double sigma_px);
+    const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model = false);
 
 }  // namespace spancal

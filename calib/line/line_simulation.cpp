@@ -186,6 +186,7 @@ struct Sampler {
     v = (v - v.dot(d) * d).normalized();
     const double tilt = uniform(-cfg.max_plane_tilt_deg, cfg.max_plane_tilt_deg) * M_PI / 180;
     pl.plane_normal = Eigen::AngleAxisd(tilt, d) * v;
+    pl.truth.setPlaneNormal(pl.plane_normal);
     for (const auto* c : {&a, &b})
       if (pl.plane_normal.dot((c->T_base_cam.translation() - mid).normalized()) < 0.3)
         return std::nullopt;

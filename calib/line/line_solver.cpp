@@ -180,9 +180,19 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
                             dof > 0 ? std::sqrt(ssr / dof) : 0, dof);
   }
 
+  // With the disc-centroid model, the point model first (a well-conditioned start).
+  auto adjust = [&](const std::vector<LineCamera>& cams, const std::vector<BarView>& vs,
+                    const std::map<std::string, Pose>& T0, const std::vector<BarPlacement>& P0) {
+    if (!options.bundle.disc_centroid_model)
+      return adjustLine(target, cams, base, vs, T0, P0, options.bundle);
+    LineBundleOptions point = options.bundle;
+    point.disc_centroid_model = false;
+    point.covariance = false;
+    const LineBundleResult first = adjustLine(target, cams, base, vs, T0, P0, point);
+    return adjustLine(target, cams, base, vs, first.T_base_cam, first.placements, options.bundle);
+  };
   if (options.scheme == LineScheme::Joint) {
-    const LineBundleResult b =
-        adjustLine(target, input.cameras, base, used, T_lin, init, options.bundle);
+    const LineBundleResult b = adjust(input.cameras, used, T_lin, init);
     rep.adjusted = toSolution("L-bundle", base, input.cameras, b.T_base_cam, b.covariance, b.views,
                               b.sigma0_px, b.dof);
     rep.placements = b.placements;
@@ -210,8 +220,8 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
       if (both.count(v.placement) && (v.camera == base || v.camera == c.name)) pv.push_back(v);
     const std::vector<LineCamera> pair{{base, *intr[base]}, c};
     const LineBundleResult b =
-        adjustLine(target, pair, base, pv, {{c.name, T_lin[c.name]}},
-                   pair_placements.count(c.name) ? pair_placements[c.name] : init, options.bundle);
+        adjust(pair, pv, {{c.name, T_lin[c.name]}},
+               pair_placements.count(c.name) ? pair_placements[c.name] : init);
     T[c.name] = b.T_base_cam.at(c.name);
     if (b.covariance.count(c.name)) cov[c.name] = b.covariance.at(c.name);
     for (const auto& v : b.views) {

@@ -2,6 +2,7 @@
 // Data of a method-L session: what the detector hands the solver, and the bar placements
 // the solver estimates. Pure data; no behaviour beyond the paper's eq. (7).
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -44,11 +45,30 @@ struct BarPlacement {
   int placement = 0;
   Eigen::Vector3d first = Eigen::Vector3d::Zero();  // P_f, mm, base frame
   double alpha = 0, beta = 0;                       // rad
+  // Beyond the paper: the plane the circles are drawn on (the LCD) contains the bar; `roll`
+  // turns its normal about the bar from referenceNormal() (rad). Only the area-centroid
+  // measurement model (line_bundle.hpp) uses it.
+  double roll = 0;
 
   Eigen::Vector3d direction() const {
     return {std::cos(beta) * std::sin(alpha), std::cos(beta) * std::cos(alpha), std::sin(beta)};
   }
   Eigen::Vector3d point(double s_mm) const { return first + s_mm * direction(); }
+  // The plane normal at roll 0: -z of the base camera made perpendicular to the bar (a
+  // display facing the base camera).
+  Eigen::Vector3d referenceNormal() const {
+    const Eigen::Vector3d d = direction();
+    return (-Eigen::Vector3d::UnitZ() + d.z() * d).normalized();
+  }
+  Eigen::Vector3d planeNormal() const {
+    const Eigen::Vector3d n0 = referenceNormal();
+    return std::cos(roll) * n0 + std::sin(roll) * direction().cross(n0);
+  }
+  // The roll that gives plane normal n (projected perpendicular to the bar).
+  void setPlaneNormal(const Eigen::Vector3d& n) {
+    const Eigen::Vector3d d = direction(), n0 = referenceNormal();
+    roll = std::atan2(d.cross(n0).dot(n), n0.dot(n));
+  }
   // The angles of a (not necessarily unit) direction.
   void setDirection(const Eigen::Vector3d& d) {
     const Eigen::Vector3d u = d.normalized();

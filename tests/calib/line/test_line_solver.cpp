@@ -105,3 +105,30 @@ TEST(LineChecks, PaperDistanceMetricAndLeaveOneOut) {
 
 }  // namespace
 }  // namespace spancal
+
+namespace spancal {
+namespace {
+
+TEST(LineSolver, DiscCentroidModelRemovesTheAreaCentroidBias) {
+  LineSimConfig cfg;
+  cfg.noise_px = 0;  // the bias alone
+  cfg.centre = SimCentreModel::AreaCentroid;
+  cfg.placements = 12;
+  cfg.target.diameter_mm = 12;  // large discs: a bias well above numerical noise
+  cfg.target.marker_diameter_mm = 15;
+  const LineSimSession sim = simulateLineSession(cfg);
+  const auto point = errorOf(solveLine(sim.input), sim, "cam2");
+  LineSolveOptions opt;
+  opt.bundle.disc_centroid_model = true;
+  opt.bundle.roll_prior_rad = 0;  // noise-free: the bias pattern fixes the roll
+  const ExtrinsicsSolution s = solveLine(sim.input, opt);
+  const auto disc = errorOf(s, sim, "cam2");
+  std::printf("bias only: point model %.3f\" %.5f mm, disc model %.3f\" %.5f mm, sigma0 %.2g px\n",
+              point.rotation_arcsec, point.translation_mm, disc.rotation_arcsec,
+              disc.translation_mm, s.sigma0_px);
+  EXPECT_LT(disc.translation_mm, 0.3 * point.translation_mm);
+  EXPECT_LT(s.sigma0_px, 1e-3);
+}
+
+}  // namespace
+}  // namespace spancal
