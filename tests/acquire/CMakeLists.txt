@@ -1,5 +1,5 @@
 spancal_add_test(test_acquire_fake SOURCES test_fake_rig.cpp LIBS spancal_acquire)
-spancal_add_test(test_acquire_pure SOURCES test_action_command.cpp test_frame_set.cpp LIBS spancal_acquire)
+spancal_add_test(test_acquire_pure SOURCES test_action_command.cpp test_frame_set.cpp test_config_parse.cpp LIBS spancal_acquire)
 spancal_add_test(test_acquire_gpio SOURCES test_gpio.cpp LIBS spancal_acquire)
 spancal_add_test(test_acquire_gv SOURCES test_gv_loopback.cpp LIBS spancal_acquire)
 spancal_add_test(test_acquire_rendered SOURCES test_rendered_views.cpp LIBS spancal_acquire spancal_calib)
