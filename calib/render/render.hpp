@@ -19,7 +19,10 @@
 namespace spancal {
 
 struct RenderOptions {
-  int supersample = 8;       // S: S×S sub-samples in edge pixels (1..64)
+  // S×S sub-samples in edge pixels (1..64). A pixel's coverage error is up to ~1/S for an
+  // edge along the sample rows; over a rim that leaves centroid errors up to ~0.04 px at
+  // S = 8 and < 0.003 px at S = 16 (measured, Ø15–Ø60 discs at f = 1600 px).
+  int supersample = 16;
   double blur_sigma_px = 0;  // Gaussian blur after integration, px (0 = none)
   double noise_sigma = 0;    // Gaussian noise, grey levels at the output depth
   int bit_depth = 8;         // 8 (CV_8U) or 16 (CV_16U)

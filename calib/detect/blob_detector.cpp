@@ -1,0 +1,112 @@
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "calib/core/error.hpp"
+#include "calib/detect/blob.hpp"
+#include "calib/detect/blob_measure.hpp"
+#include "calib/detect/segmentation.hpp"
+
+namespace spancal {
+
+namespace detail {
+
+namespace {
+constexpr int kTile = 16;  // half-resolution pixels per threshold tile
+}
+
+Segmentation segment(const cv::Mat& image, Polarity polarity, const BlobOptions& o) {
+  if (image.empty() || image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U))
+    throw InputError("blob detection: the image must be 8- or 16-bit single-channel (got type " +
+                     std::to_string(image.type()) + ", " + std::to_string(image.cols) + "x" +
+                     std::to_string(image.rows) + ")");
+  Segmentation s;
+  s.full_scale = image.depth() == CV_8U ? 255.0 : 65535.0;
+  const cv::Mat even = image(cv::Rect(0, 0, image.cols & ~1, image.rows & ~1));
+  cv::Mat half;
+  cv::resize(even, half, cv::Size(even.cols / 2, even.rows / 2), 0, 0, cv::INTER_AREA);
+  half.convertTo(half, CV_32F);
+
+  // Tile minima / maxima, then over a neighbourhood reaching half the largest blob.
+  const int tx = (half.cols + kTile - 1) / kTile, ty = (half.rows + kTile - 1) / kTile;
+  cv::Mat tmin(ty, tx, CV_32F, cv::Scalar(std::numeric_limits<float>::max())),
+      tmax(ty, tx, CV_32F, cv::Scalar(std::numeric_limits<float>::lowest()));
+  for (int y = 0; y < half.rows; ++y) {
+    const float* hv = half.ptr<float>(y);
+    float* lo = tmin.ptr<float>(y / kTile);
+    float* hi = tmax.ptr<float>(y / kTile);
+    for (int x = 0; x < half.cols; ++x) {
+      lo[x / kTile] = std::min(lo[x / kTile], hv[x]);
+      hi[x / kTile] = std::max(hi[x / kTile], hv[x]);
+    }
+  }
+  const int reach = static_cast<int>(std::ceil(o.max_diameter_px / 4.0 / kTile)) + 1;
+  const cv::Mat kern = cv::getStructuringElement(cv::MORPH_RECT, {2 * reach + 1, 2 * reach + 1});
+  cv::erode(tmin, tmin, kern, {-1, -1}, 1, cv::BORDER_REPLICATE);
+  cv::dilate(tmax, tmax, kern, {-1, -1}, 1, cv::BORDER_REPLICATE);
+  s.tile_threshold.create(ty, tx, CV_32F);
+  const float none = polarity == Polarity::WhiteOnBlack ? std::numeric_limits<float>::max()
+                                                        : std::numeric_limits<float>::lowest();
+  for (int j = 0; j < ty; ++j)
+    for (int i = 0; i < tx; ++i) {
+      const float lo = tmin.at<float>(j, i), hi = tmax.at<float>(j, i);
+      s.tile_threshold.at<float>(j, i) =
+          hi - lo >= o.min_contrast * s.full_scale ? 0.5f * (lo + hi) : none;
+    }
+
+  cv::Mat bin(half.size(), CV_8U);
+  for (int y = 0; y < half.rows; ++y) {
+    const float* hv = half.ptr<float>(y);
+    const float* tv = s.tile_threshold.ptr<float>(y / kTile);
+    uint8_t* bv = bin.ptr<uint8_t>(y);
+    for (int x = 0; x < half.cols; ++x) {
+      const float t = tv[x / kTile];
+      bv[x] = (polarity == Polarity::WhiteOnBlack ? hv[x] > t : hv[x] < t) ? 255 : 0;
+    }
+  }
+  s.components = cv::connectedComponentsWithStats(bin, s.labels, s.stats, s.centroids, 8, CV_32S);
+  return s;
+}
+
+double Segmentation::thresholdAtHalf(double x, double y) const {
+  const int i = std::clamp(static_cast<int>(x) / kTile, 0, tile_threshold.cols - 1);
+  const int j = std::clamp(static_cast<int>(y) / kTile, 0, tile_threshold.rows - 1);
+  return tile_threshold.at<float>(j, i);
+}
+
+std::vector<BlobSeed> seeds(const Segmentation& s, const BlobOptions& o) {
+  std::vector<BlobSeed> out;
+  for (int l = 1; l < s.components; ++l) {
+    const int* st = s.stats.ptr<int>(l);
+    const double area_full = 4.0 * st[cv::CC_STAT_AREA];
+    if (area_full < o.min_area_px || area_full > o.max_area_px) continue;
+    BlobSeed seed;
+    seed.bbox_half = cv::Rect(st[cv::CC_STAT_LEFT], st[cv::CC_STAT_TOP], st[cv::CC_STAT_WIDTH],
+                              st[cv::CC_STAT_HEIGHT]);
+    seed.label = l;
+    seed.threshold = s.thresholdAtHalf(s.centroids.at<double>(l, 0), s.centroids.at<double>(l, 1));
+    out.push_back(seed);
+  }
+  return out;
+}
+
+}  // namespace detail
+
+std::vector<Blob> detectBlobs(const cv::Mat& image, Polarity polarity, const BlobOptions& o) {
+  const detail::Segmentation seg = detail::segment(image, polarity, o);
+  std::vector<Blob> blobs;
+  for (const auto& seed : detail::seeds(seg, o)) {
+    Blob b;
+    if (detail::measureBlob(image, seg.labels, seed, polarity, o, seg.full_scale, b))
+      blobs.push_back(b);
+  }
+  std::sort(blobs.begin(), blobs.end(),
+            [](const Blob& a, const Blob& b) { return a.area_px > b.area_px; });
+  return blobs;
+}
+
+}  // namespace spancal

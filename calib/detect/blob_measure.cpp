@@ -1,0 +1,349 @@
+#include "calib/detect/blob_measure.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "calib/detect/ellipse_fit.hpp"
+
+namespace spancal::detail {
+
+namespace {
+
+// Least-squares plane a + b·x + c·y over pixels (x, y relative to the window centre), from
+// running sums.
+struct PlaneFit {
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0, si = 0, sxi = 0, syi = 0, sii = 0;
+  void add(double x, double y, double i) {
+    n += 1;
+    sx += x;
+    sy += y;
+    sxx += x * x;
+    sxy += x * y;
+    syy += y * y;
+    si += i;
+    sxi += x * i;
+    syi += y * i;
+    sii += i * i;
+  }
+  Eigen::Matrix3d normal() const {
+    Eigen::Matrix3d N;
+    N << n, sx, sy, sx, sxx, sxy, sy, sxy, syy;
+    return N;
+  }
+  // Plane when it is well conditioned, otherwise the mean (a flat fit).
+  Eigen::Vector3d solve() const {
+    if (n >= 30) {
+      const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal());
+      if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-9)
+        return ldlt.solve(Eigen::Vector3d(si, sxi, syi));
+    }
+    return Eigen::Vector3d(si / n, 0, 0);
+  }
+  double rms(const Eigen::Vector3d& p) const {  // residual RMS via the normal equations
+    const double ss = sii - 2 * p.dot(Eigen::Vector3d(si, sxi, syi)) + p.dot(normal() * p);
+    return std::sqrt(std::max(0.0, ss) / std::max(1.0, n - 3));
+  }
+};
+
+double bilinear(const cv::Mat& f, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const double ax = x - x0, ay = y - y0;
+  const float* r0 = f.ptr<float>(y0);
+  const float* r1 = f.ptr<float>(y0 + 1);
+  return (1 - ay) * ((1 - ax) * r0[x0] + ax * r0[x0 + 1]) +
+         ay * ((1 - ax) * r1[x0] + ax * r1[x0 + 1]);
+}
+
+}  // namespace
+
+namespace {
+
+// The moment measurement for one band half-width.
+struct BandMoments {
+  int band = 0;
+  cv::Mat cls;           // 1 core (coverage 1), 2 band (measured), 3 background ring, 0 ignored
+  Eigen::Vector3d B, F;  // background / foreground planes in window coordinates
+  double noise = 0;      // robust RMS residual of the background plane
+  double s0 = 0;         // Σ coverage
+  Eigen::Vector2d c;     // centroid (window coordinates relative to the window centre)
+  Eigen::Matrix2d S;     // central second moments
+};
+
+// Rim model for the classification: the ellipse f(d) = d^T Q d − 1 = 0 around c (window
+// coordinates relative to the window centre), d = p − c. The distance of a pixel to the rim is
+// taken to first order, f / |∇f| (Sampson): exact on the rim, and off it too large inside and
+// too small outside by (R ± δ)/(2R ∓ …) — a fraction of a pixel across the band, always
+// erring towards measuring a pixel rather than assuming its coverage. Compared squared, so no
+// square root per pixel.
+struct RimEllipse {
+  Eigen::Vector2d c;
+  Eigen::Matrix2d Q;
+};
+
+bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, int band, int ring,
+                 BandMoments& r) {
+  const double xc = I.cols / 2.0, yc = I.rows / 2.0;  // local origin (conditioning)
+  r.band = band;
+  r.cls.create(I.size(), CV_8U);
+  PlaneFit ff;
+  std::vector<Eigen::Vector3f> ring_px;  // (x, y, I) for the robust background fit
+  const double q00 = rim.Q(0, 0), q01 = rim.Q(0, 1), q11 = rim.Q(1, 1);
+  const double b2 = double(band) * band, r2 = double(band + ring) * (band + ring);
+  for (int y = 0; y < I.rows; ++y) {
+    const float* iv = I.ptr<float>(y);
+    const uint8_t* tv = other.ptr<uint8_t>(y);
+    uint8_t* kv = r.cls.ptr<uint8_t>(y);
+    const double dy = y - yc - rim.c.y();
+    for (int x = 0; x < I.cols; ++x) {
+      const double dx = x - xc - rim.c.x();
+      const double gx = q00 * dx + q01 * dy, gy = q01 * dx + q11 * dy;
+      const double f = dx * gx + dy * gy - 1;
+      const double f2 = f * f, g2 = 4 * (gx * gx + gy * gy);  // |∇f|²
+      uint8_t c = 0;
+      if (tv[x]) {
+        c = 0;
+      } else if (f2 <= b2 * g2) {
+        c = 2;
+      } else if (f < 0) {
+        c = 1;
+        ff.add(x - xc, y - yc, iv[x]);
+      } else if (f2 <= r2 * g2) {
+        c = 3;
+        ring_px.emplace_back(static_cast<float>(x - xc), static_cast<float>(y - yc), iv[x]);
+      }
+      kv[x] = c;
+    }
+  }
+  if (ring_px.size() < 12 || ff.n < 4) return false;
+  r.F = ff.solve();
+  // Background: least squares, then twice more without the pixels beyond 4σ (a plate edge, the
+  // off-plate background or a foreign object inside the ring would otherwise tilt the plane).
+  PlaneFit fb;
+  for (const auto& q : ring_px) fb.add(q.x(), q.y(), q.z());
+  r.B = fb.solve();
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<float> res;
+    res.reserve(ring_px.size());
+    for (const auto& q : ring_px)
+      res.push_back(std::abs(q.z() - static_cast<float>(r.B(0) + r.B(1) * q.x() + r.B(2) * q.y())));
+    std::vector<float> sorted = res;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double mad = 1.4826 * sorted[sorted.size() / 2];
+    const double lim = 4 * std::max(mad, 0.5);  // ≥ 2 grey levels: quantisation-only images
+    PlaneFit g;
+    for (size_t i = 0; i < ring_px.size(); ++i)
+      if (res[i] <= lim) g.add(ring_px[i].x(), ring_px[i].y(), ring_px[i].z());
+    if (g.n < 12) return false;
+    fb = g;
+    r.B = fb.solve();
+  }
+  r.noise = fb.rms(r.B);
+
+  double s0 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+  for (int y = 0; y < I.rows; ++y) {
+    const float* iv = I.ptr<float>(y);
+    const uint8_t* kv = r.cls.ptr<uint8_t>(y);
+    const double dy = y - yc;
+    const double b0 = r.B(0) + r.B(2) * dy, f0 = r.F(0) + r.F(2) * dy;
+    for (int x = 0; x < I.cols; ++x) {
+      double w;
+      const double dx = x - xc;
+      if (kv[x] == 1) {
+        w = 1;
+      } else if (kv[x] == 2) {
+        const double bl = b0 + r.B(1) * dx;
+        w = (iv[x] - bl) / (f0 + r.F(1) * dx - bl);
+      } else {
+        continue;
+      }
+      s0 += w;
+      sx += w * dx;
+      sy += w * dy;
+      sxx += w * dx * dx;
+      sxy += w * dx * dy;
+      syy += w * dy * dy;
+    }
+  }
+  if (!(s0 > 0)) return false;
+  r.s0 = s0;
+  r.c = Eigen::Vector2d(sx / s0, sy / s0);
+  r.S << sxx / s0 - r.c.x() * r.c.x(), sxy / s0 - r.c.x() * r.c.y(), sxy / s0 - r.c.x() * r.c.y(),
+      syy / s0 - r.c.y() * r.c.y();
+  return true;
+}
+
+// Blur of the blob from its moments: the image of a disc is (nearly) an ellipse, whose
+// moments Σ_d satisfy det Σ_d = (A / 4π)²; blur σ and the pixel box (1/12) add s = σ² + 1/12
+// to both eigenvalues, so s is the smaller root of (λ1 − s)(λ2 − s) = (A / 4π)².
+double blurSigmaFromMoments(const Eigen::Matrix2d& S, double area) {
+  const double tr = S.trace(), det = S.determinant(), q = area / (4 * M_PI);
+  const double disc = tr * tr - 4 * (det - q * q);
+  if (!(disc >= 0)) return 0;
+  const double s = (tr - std::sqrt(disc)) / 2;
+  return std::sqrt(std::max(0.0, s - 1.0 / 12));
+}
+
+}  // namespace
+
+bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& seed,
+                 Polarity polarity, const BlobOptions& o, double full_scale, Blob& out) {
+  const int band_max = o.edge_band_px, ring = o.background_ring_px;
+  const int m = band_max + ring + 1;
+  const cv::Rect bb(2 * seed.bbox_half.x - 1, 2 * seed.bbox_half.y - 1,
+                    2 * seed.bbox_half.width + 2, 2 * seed.bbox_half.height + 2);
+  // The rim band must lie inside the image (a cut rim has no centroid); the background ring
+  // may be clipped by the border.
+  const cv::Rect inner(bb.x - 1, bb.y - 1, bb.width + 2, bb.height + 2);
+  const cv::Rect img_rect(0, 0, image.cols, image.rows);
+  if ((inner & img_rect) != inner) return false;
+  const cv::Rect win = cv::Rect(bb.x - m, bb.y - m, bb.width + 2 * m, bb.height + 2 * m) & img_rect;
+  cv::Mat I;
+  image(win).convertTo(I, CV_32F);
+  const double sign = polarity == Polarity::WhiteOnBlack ? 1.0 : -1.0;
+
+  // Other components are excluded from every fit. The rim ellipse to start from: moments of
+  // the pixels beyond the threshold (the mid level, so its boundary is near the rim).
+  cv::Mat other(win.size(), CV_8U);
+  const double xc0 = win.width / 2.0, yc0 = win.height / 2.0;
+  double n = 0, mx = 0, my = 0, mxx = 0, mxy = 0, myy = 0;
+  for (int y = 0; y < win.height; ++y) {
+    const float* iv = I.ptr<float>(y);
+    const int* lv = labels.ptr<int>(std::min(labels.rows - 1, (win.y + y) / 2));
+    uint8_t* ov = other.ptr<uint8_t>(y);
+    const double dy = y - yc0;
+    for (int x = 0; x < win.width; ++x) {
+      const int lab = lv[std::min(labels.cols - 1, (win.x + x) / 2)];
+      const bool oth = lab != 0 && lab != seed.label;
+      ov[x] = oth ? 255 : 0;
+      if (!oth && sign * (iv[x] - seed.threshold) > 0) {
+        const double dx = x - xc0;
+        n += 1;
+        mx += dx;
+        my += dy;
+        mxx += dx * dx;
+        mxy += dx * dy;
+        myy += dy * dy;
+      }
+    }
+  }
+  if (n < 6) return false;
+  auto rimFrom = [](const Eigen::Vector2d& c, const Eigen::Matrix2d& S) {
+    return RimEllipse{c, (4 * S).inverse()};
+  };
+  const Eigen::Vector2d c0(mx / n, my / n);
+  Eigen::Matrix2d S0;
+  S0 << mxx / n - c0.x() * c0.x(), mxy / n - c0.x() * c0.y(), mxy / n - c0.x() * c0.y(),
+      myy / n - c0.y() * c0.y();
+  if (!(S0.determinant() > 0)) return false;
+
+  // First pass with the widest band, then — the band only has to hold the blurred rim,
+  // 0.5 + 3σ, and every extra pixel adds noise — again with the band the blur needs, around
+  // the rim the first pass measured (its moments with the blur removed).
+  BandMoments bm;
+  if (!bandMoments(I, other, rimFrom(c0, S0), band_max, ring, bm)) return false;
+  const double blur = blurSigmaFromMoments(bm.S, bm.s0);
+  const int band = std::clamp(static_cast<int>(std::ceil(1.0 + 3 * blur)), 2, band_max);
+  const double s_blur = blur * blur + 1.0 / 12;
+  const Eigen::Matrix2d S1 = bm.S - s_blur * Eigen::Matrix2d::Identity();
+  const RimEllipse rim1 = S1.determinant() > 0 ? rimFrom(bm.c, S1) : rimFrom(c0, S0);
+  // The blurred rim (rim ellipse ± (0.5 + 2.5σ): beyond, coverage < 1 %) must lie inside the
+  // image.
+  const Eigen::Vector2d rim_c = Eigen::Vector2d(win.x + xc0, win.y + yc0) + rim1.c;
+  const Eigen::Matrix2d S_rim = rim1.Q.inverse() / 4;
+  const double skirt = 0.5 + 2.5 * blur;
+  const double ex = 2 * std::sqrt(S_rim(0, 0)) + skirt, ey = 2 * std::sqrt(S_rim(1, 1)) + skirt;
+  if (rim_c.x() - ex < -0.5 || rim_c.y() - ey < -0.5 || rim_c.x() + ex > image.cols - 0.5 ||
+      rim_c.y() + ey > image.rows - 0.5)
+    return false;
+  if (band < band_max && !bandMoments(I, other, rim1, band, ring, bm)) return false;
+
+  const double xc = win.width / 2.0, yc = win.height / 2.0;
+  const Eigen::Vector3d& B = bm.B;
+  const Eigen::Vector3d& F = bm.F;
+  const Eigen::Vector2d& c = bm.c;
+  const double contrast =
+      std::abs((F(0) + F(1) * c.x() + F(2) * c.y()) - (B(0) + B(1) * c.x() + B(2) * c.y()));
+  if (contrast < o.min_contrast * full_scale) return false;
+
+  Blob& b = out;
+  b = Blob{};
+  b.area_px = bm.s0;
+  b.centre_px = Eigen::Vector2d(win.x + xc, win.y + yc) + c;
+  b.second_moments_px = bm.S;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(bm.S);
+  const Eigen::Vector2d lam = es.eigenvalues().cwiseMax(0.0);
+  b.semi_major_px = 2 * std::sqrt(lam(1));
+  b.semi_minor_px = 2 * std::sqrt(lam(0));
+  b.angle_rad = std::atan2(es.eigenvectors()(1, 1), es.eigenvectors()(0, 1));
+  b.fill = b.area_px / (M_PI * b.semi_major_px * b.semi_minor_px);
+  b.contrast = contrast;
+  b.noise_sigma = bm.noise;
+  b.blur_sigma_px = blur;
+  b.bbox_px = bb;
+
+  // Predicted centre noise: only band pixels carry noise, var(cx) = σ²/(F−B)² Σ (x−cx)² / A².
+  double vx = 0, vy = 0;
+  for (int y = 0; y < win.height; ++y) {
+    const uint8_t* kv = bm.cls.ptr<uint8_t>(y);
+    for (int x = 0; x < win.width; ++x)
+      if (kv[x] == 2) {
+        vx += (x - xc - c.x()) * (x - xc - c.x());
+        vy += (y - yc - c.y()) * (y - yc - c.y());
+      }
+  }
+  b.centre_sigma_px = bm.noise / contrast / bm.s0 * std::sqrt((vx + vy) / 2);
+
+  const bool ellipse_centre = o.method == CentreMethod::EdgeEllipse;
+  if (!(o.fit_ellipse || ellipse_centre)) return true;
+
+  // Edge points: mid-level crossings along rays from the moment centre, searched ±band around
+  // the moment ellipse x^T (4Σ)^-1 x = 1 (a shape check needs few rays; the centre many).
+  if (!(lam(0) > 0)) return !ellipse_centre;
+  const Eigen::Matrix2d Sinv = (4 * bm.S).inverse();
+  const double perim =
+      2 * M_PI *
+      std::sqrt((b.semi_major_px * b.semi_major_px + b.semi_minor_px * b.semi_minor_px) / 2);
+  const int rays = ellipse_centre ? std::clamp(static_cast<int>(perim), 32, 720) : 48;
+  std::vector<Eigen::Vector2d> pts;
+  pts.reserve(static_cast<size_t>(rays));
+  const Eigen::Vector2d cl(xc + c.x(), yc + c.y());  // centre in window pixels
+  for (int r = 0; r < rays; ++r) {
+    const double phi = 2 * M_PI * (r + 0.5) / rays;
+    const Eigen::Vector2d d(std::cos(phi), std::sin(phi));
+    const double rp = 1 / std::sqrt(d.dot(Sinv * d));
+    double prev_s = -1, prev_w = 0, best_s = -1;
+    for (double s = std::max(0.0, rp - band); s <= rp + band; s += 0.5) {
+      const Eigen::Vector2d p = cl + s * d;
+      if (p.x() < 0 || p.y() < 0 || p.x() >= win.width - 1 || p.y() >= win.height - 1) break;
+      if (bm.cls.at<uint8_t>(static_cast<int>(p.y()), static_cast<int>(p.x())) == 0) break;
+      const double dx = p.x() - xc, dy = p.y() - yc;
+      const double bl = B(0) + B(1) * dx + B(2) * dy, fl = F(0) + F(1) * dx + F(2) * dy;
+      const double w = (bilinear(I, p.x(), p.y()) - bl) / (fl - bl);
+      if (prev_s >= 0 && prev_w >= 0.5 && w < 0.5) {
+        const double sc = prev_s + (prev_w - 0.5) / (prev_w - w) * (s - prev_s);
+        if (best_s < 0 || std::abs(sc - rp) < std::abs(best_s - rp)) best_s = sc;
+      }
+      prev_s = s;
+      prev_w = w;
+    }
+    if (best_s >= 0) pts.push_back(Eigen::Vector2d(win.x, win.y) + cl + best_s * d);
+  }
+  const auto fit = pts.size() >= static_cast<size_t>(rays) / 2 ? fitEllipse(pts) : std::nullopt;
+  if (fit) {
+    b.ellipse_centre_px = fit->centre;
+    b.ellipse_residual_px = fit->rms_residual;
+    b.edge_coverage = static_cast<double>(pts.size()) / rays;
+  }
+  if (ellipse_centre) {
+    if (!fit) return false;
+    b.centre_px = fit->centre;
+  }
+  return true;
+}
+
+}  // namespace spancal::detail

@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_detect SOURCES test_blob.cpp test_circle_grid.cpp LIBS spancal_calib)
