@@ -2,12 +2,9 @@
 // the whole solve (linear + joint adjustment + covariance) for the paper's 40 placements.
 #include <benchmark/benchmark.h>
 
+#include "calib/line/line_detector.hpp"
 #include "calib/line/line_simulation.hpp"
 #include "calib/line/line_solver.hpp"
-#if __has_include("calib/line/line_detector.hpp")
-#include "calib/line/line_detector.hpp"
-#define SPANCAL_HAVE_LINE_DETECTOR 1
-#endif
 
 using namespace spancal;
 
@@ -52,7 +49,6 @@ void BM_LineSolve40NoCovariance(benchmark::State& state) {
 }
 BENCHMARK(BM_LineSolve40NoCovariance)->Unit(benchmark::kMillisecond);
 
-#ifdef SPANCAL_HAVE_LINE_DETECTOR
 void BM_LineDetector(benchmark::State& state) {
   static const LineSimSession s = [] {
     LineSimConfig cfg;
@@ -68,7 +64,6 @@ void BM_LineDetector(benchmark::State& state) {
         detectBar(im.image, target, s.input.cameras[0].intrinsics, im.camera, 0));
 }
 BENCHMARK(BM_LineDetector)->Unit(benchmark::kMillisecond);
-#endif
 
 }  // namespace
 

@@ -1,5 +1,4 @@
-set(_line_tests test_line_completion.cpp test_line_linear.cpp test_line_solver.cpp test_line_degenerate.cpp)
-if(EXISTS ${PROJECT_SOURCE_DIR}/calib/line/line_detector.cpp AND EXISTS ${PROJECT_SOURCE_DIR}/calib/detect/blob.hpp)
-  list(APPEND _line_tests test_line_detector.cpp)
-endif()
-spancal_add_test(test_calib_line SOURCES ${_line_tests} LIBS spancal_calib)
+spancal_add_test(test_calib_line
+                 SOURCES test_line_completion.cpp test_line_linear.cpp test_line_solver.cpp
+                         test_line_degenerate.cpp test_line_detector.cpp
+                 LIBS spancal_calib)
