@@ -3,3 +3,4 @@ spancal_add_test(test_acquire_pure SOURCES test_action_command.cpp test_frame_se
 spancal_add_test(test_acquire_gpio SOURCES test_gpio.cpp LIBS spancal_acquire)
 spancal_add_test(test_acquire_gv SOURCES test_gv_loopback.cpp LIBS spancal_acquire)
 spancal_add_test(test_acquire_rendered SOURCES test_rendered_views.cpp LIBS spancal_acquire spancal_calib)
+spancal_add_test(test_acquire_action SOURCES test_action_rig.cpp LIBS spancal_acquire)
