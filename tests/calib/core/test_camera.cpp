@@ -2,22 +2,13 @@
 
 #include "calib/core/camera.hpp"
 #include "calib/core/error.hpp"
+#include "calib/rod/rod_simulation.hpp"
 
 namespace spancal {
 namespace {
 
-CameraIntrinsics paperCamera() {
-  CameraIntrinsics c;
-  c.fx = 1601.632;
-  c.fy = 1601.947;
-  c.cx = 622.954;
-  c.cy = 541.844;
-  c.dist.k1 = -0.07064;
-  c.dist.p1 = 0.00813;
-  c.width = 1282;
-  c.height = 1026;
-  return c;
-}
+// Wu et al. 2018 Table 1, camera 1.
+CameraIntrinsics paperCamera() { return paperIntrinsics(0); }
 
 TEST(Camera, ProjectsOpticalAxisToPrincipalPoint) {
   const auto c = paperCamera();

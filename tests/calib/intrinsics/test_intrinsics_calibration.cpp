@@ -7,21 +7,15 @@
 #include "calib/geometry/disc_projection.hpp"
 #include "calib/intrinsics/intrinsics_calibration.hpp"
 #include "calib/render/render.hpp"
+#include "calib/rod/rod_simulation.hpp"
 
 namespace spancal {
 namespace {
 
+// The paper's camera 1 with some k2, so that the fit has a second radial term to find.
 CameraIntrinsics truthCamera() {
-  CameraIntrinsics c;
-  c.fx = 1601.632;
-  c.fy = 1601.947;
-  c.cx = 622.954;
-  c.cy = 541.844;
-  c.dist.k1 = -0.07064;
+  CameraIntrinsics c = paperIntrinsics(0);
   c.dist.k2 = 0.05;
-  c.dist.p1 = 0.00813;
-  c.width = 1282;
-  c.height = 1026;
   return c;
 }
 
