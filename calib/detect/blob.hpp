@@ -13,8 +13,14 @@
 //  - EdgeEllipse: points where the grey profile along rays from the moment centre crosses the
 //    mid level (B + F)/2, then a direct least-squares ellipse (Fitzgibbon, Pilu & Fisher 1999,
 //    in the numerically stable form of Halíř & Flusser 1998); centre of the ellipse.
-// Which is better was measured (tests/calib/detect/test_centre_accuracy.cpp, report of
-// issue 2): GreyMoments is the default.
+// Which is better was measured (bench/detect/detect_accuracy.cpp; figures in the report of
+// issue 2 / docs/accuracy.md): over noise 0.5-3 grey levels, blur 0.5-1.5 px, 8 and 16 bit,
+// tilts 17° and 46°, gain 0.65-1.35 across the image, both polarities, the edge ellipse has
+// the lower RMS error overall (0.0066 px vs 0.0083 px) and wins at noise ≥ 1 and blur ≥ 1;
+// the grey moments win at noise 0.5 (0.0026 vs 0.0043 px) and have the smaller systematic
+// error on noise-free images (the mid-level contour of a blurred, distorted disc image is not
+// quite an ellipse about the area centroid). EdgeEllipse is the default; GreyMoments is
+// ~2.5 ms per frame cheaper.
 //
 // Segmentation: half-resolution image, local threshold midway between the local minimum and
 // maximum over tiles (uneven light), 8-connected components.
@@ -31,7 +37,7 @@ namespace spancal {
 enum class CentreMethod { GreyMoments, EdgeEllipse };
 
 struct BlobOptions {
-  CentreMethod method = CentreMethod::GreyMoments;
+  CentreMethod method = CentreMethod::EdgeEllipse;
   double min_area_px = 30;       // full-resolution area limits
   double max_area_px = 120000;   // a Ø60 circle at 600 mm is ~25 000 px
   double min_contrast = 0.06;    // |F − B| as a fraction of full scale (255 or 65535)

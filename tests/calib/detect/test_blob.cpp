@@ -96,6 +96,7 @@ Frame renderFrame(Polarity pol, int bits, double noise, double blur, double tilt
 TEST(DetectBlobs, GreyMomentsAreExactOnANoiseFreeImageAndBeatTheEdgeEllipse) {
   const Frame f = renderFrame(Polarity::WhiteOnBlack, 16, 0, 1.0, 0.8);
   BlobOptions mo, eo;
+  mo.method = CentreMethod::GreyMoments;
   eo.method = CentreMethod::EdgeEllipse;
   const Scores m = score(detectBlobs(f.image, Polarity::WhiteOnBlack, mo), f.target, f.T);
   const Scores e = score(detectBlobs(f.image, Polarity::WhiteOnBlack, eo), f.target, f.T);
@@ -113,7 +114,7 @@ TEST(DetectBlobs, NoisyBlurredUnevenlyLitFramesStayWithinAHundredthOfAPixel) {
   for (Polarity pol : {Polarity::WhiteOnBlack, Polarity::BlackOnWhite}) {
     for (int bits : {8, 16}) {
       const Frame f = renderFrame(pol, bits, 2.0, 1.5, 0.8);
-      const auto blobs = detectBlobs(f.image, pol, BlobOptions{});
+      const auto blobs = detectBlobs(f.image, pol, BlobOptions{});  // default: EdgeEllipse
       const Scores s = score(blobs, f.target, f.T);
       EXPECT_EQ(s.matched, 49) << "bits " << bits;
       EXPECT_LT(s.rms, 0.015) << "bits " << bits;
