@@ -156,9 +156,9 @@ int main(int argc, char** argv) {
       metric.rms(), metric_true.rms());
   std::printf("| calibrated from area centroids (bias unmodelled) | %.4f |\n\n", metric_bias.rms());
   std::printf(
-      "Area-centroid (perspective) bias of the LCD discs (6 mm, markers 9 mm, plane tilted up to "
-      "30 deg about the bar): %.4f px RMS.\n",
-      bias_px.rms());
+      "Area-centroid (perspective) bias of the LCD discs (%.1f mm, markers %.1f mm, plane tilted "
+      "up to 30 deg about the bar): %.4f px RMS.\n",
+      diameter, 1.5 * diameter, bias_px.rms());
   std::printf(
       "Adjusted error with area-centroid measurements, bias not modelled: %.3f\" %.5f mm (vs "
       "%.3f\" %.5f mm unbiased).\n\n",

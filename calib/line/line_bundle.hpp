@@ -14,8 +14,8 @@
 // (BarPlacement::planeNormal(); started at `roll` of the initial placement, 0 = facing the
 // base camera), determined by the bias pattern itself only weakly, so it carries a weak prior
 // (roll_prior_rad about its start). solveLine runs the point model first and starts the
-// disc model from it. Off by default: bench/line/study_line shows the bias hardly moves the
-// extrinsics for the paper's small discs.
+// disc model from it, each display facing the cameras that saw it. Off by default:
+// bench/line/study_line shows the bias hardly moves the extrinsics for the paper's small discs.
 //
 // Covariance: (J^T J)^-1 of the extrinsics (placements marginalised) scaled by
 // sigma0^2 = SSR / dof, in the convention of calib/core/extrinsics.hpp (calib/optim).

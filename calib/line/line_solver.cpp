@@ -189,7 +189,17 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
     point.disc_centroid_model = false;
     point.covariance = false;
     const LineBundleResult first = adjustLine(target, cams, base, vs, T0, P0, point);
-    return adjustLine(target, cams, base, vs, first.T_base_cam, first.placements, options.bundle);
+    // Start (and centre the prior of) each display roll facing the cameras that saw it.
+    std::vector<BarPlacement> P1 = first.placements;
+    const auto seen = camerasByPlacement(vs);
+    for (auto& p : P1) {
+      const Eigen::Vector3d mid = p.point(0.5 * target.length());
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      for (const auto& name : seen.at(p.placement))
+        n += (first.T_base_cam.at(name).translation() - mid).normalized();
+      p.setPlaneNormal(n);
+    }
+    return adjustLine(target, cams, base, vs, first.T_base_cam, P1, options.bundle);
   };
   if (options.scheme == LineScheme::Joint) {
     const LineBundleResult b = adjust(input.cameras, used, T_lin, init);
