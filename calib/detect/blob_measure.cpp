@@ -72,6 +72,7 @@ struct BandMoments {
   double s0 = 0;         // Σ coverage
   Eigen::Vector2d c;     // centroid (window coordinates relative to the window centre)
   Eigen::Matrix2d S;     // central second moments
+  std::vector<Eigen::Vector3f> band_px;  // (x, y, I) of the measured band pixels
 };
 
 // Rim model for the classification: the ellipse f(d) = d^T Q d − 1 = 0 around c (window
@@ -90,6 +91,7 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
   const double xc = I.cols / 2.0, yc = I.rows / 2.0;  // local origin (conditioning)
   r.band = band;
   r.cls.create(I.size(), CV_8U);
+  r.band_px.clear();
   PlaneFit ff;
   std::vector<Eigen::Vector3f> ring_px;  // (x, y, I) for the robust background fit
   const double q00 = rim.Q(0, 0), q01 = rim.Q(0, 1), q11 = rim.Q(1, 1);
@@ -109,9 +111,11 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
         c = 0;
       } else if (f2 <= b2 * g2) {
         c = 2;
+        r.band_px.emplace_back(static_cast<float>(x - xc), static_cast<float>(y - yc), iv[x]);
       } else if (f < 0) {
         c = 1;
-        ff.add(x - xc, y - yc, iv[x]);
+        const double px = x - xc, py = y - yc;
+        ff.add(px, py, iv[x]);
       } else if (f2 <= r2 * g2) {
         c = 3;
         ring_px.emplace_back(static_cast<float>(x - xc), static_cast<float>(y - yc), iv[x]);
@@ -144,30 +148,18 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
   }
   r.noise = fb.rms(r.B);
 
-  double s0 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-  for (int y = 0; y < I.rows; ++y) {
-    const float* iv = I.ptr<float>(y);
-    const uint8_t* kv = r.cls.ptr<uint8_t>(y);
-    const double dy = y - yc;
-    const double b0 = r.B(0) + r.B(2) * dy, f0 = r.F(0) + r.F(2) * dy;
-    for (int x = 0; x < I.cols; ++x) {
-      double w;
-      const double dx = x - xc;
-      if (kv[x] == 1) {
-        w = 1;
-      } else if (kv[x] == 2) {
-        const double bl = b0 + r.B(1) * dx;
-        w = (iv[x] - bl) / (f0 + r.F(1) * dx - bl);
-      } else {
-        continue;
-      }
-      s0 += w;
-      sx += w * dx;
-      sy += w * dy;
-      sxx += w * dx * dx;
-      sxy += w * dx * dy;
-      syy += w * dy * dy;
-    }
+  // Core pixels count 1: their moments are the plane fit's coordinate sums.
+  double s0 = ff.n, sx = ff.sx, sy = ff.sy, sxx = ff.sxx, sxy = ff.sxy, syy = ff.syy;
+  for (const auto& q : r.band_px) {
+    const double dx = q.x(), dy = q.y();
+    const double bl = r.B(0) + r.B(1) * dx + r.B(2) * dy;
+    const double w = (q.z() - bl) / (r.F(0) + r.F(1) * dx + r.F(2) * dy - bl);
+    s0 += w;
+    sx += w * dx;
+    sy += w * dy;
+    sxx += w * dx * dx;
+    sxy += w * dx * dy;
+    syy += w * dy * dy;
   }
   if (!(s0 > 0)) return false;
   r.s0 = s0;
@@ -288,13 +280,9 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
 
   // Predicted centre noise: only band pixels carry noise, var(cx) = σ²/(F−B)² Σ (x−cx)² / A².
   double vx = 0, vy = 0;
-  for (int y = 0; y < win.height; ++y) {
-    const uint8_t* kv = bm.cls.ptr<uint8_t>(y);
-    for (int x = 0; x < win.width; ++x)
-      if (kv[x] == 2) {
-        vx += (x - xc - c.x()) * (x - xc - c.x());
-        vy += (y - yc - c.y()) * (y - yc - c.y());
-      }
+  for (const auto& q : bm.band_px) {
+    vx += (q.x() - c.x()) * (q.x() - c.x());
+    vy += (q.y() - c.y()) * (q.y() - c.y());
   }
   b.centre_sigma_px = bm.noise / contrast / bm.s0 * std::sqrt((vx + vy) / 2);
 
