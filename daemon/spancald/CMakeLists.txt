@@ -1,0 +1,23 @@
+# spancald: the calibration service. spancald_core holds everything but main(), so tests link
+# the same code the service runs.
+add_library(spancald_core STATIC
+  commit_store.cpp
+  config.cpp
+  control_server.cpp
+  notify.cpp
+  quality_gates.cpp
+  real_seams.cpp
+  service.cpp
+  service_report.cpp
+  session_recorder.cpp
+  session_machine.cpp
+  toml_node.cpp)
+target_include_directories(spancald_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(spancald_core
+  PUBLIC spancal_calib spancal_acquire PkgConfig::TOMLPP nlohmann_json::nlohmann_json
+         spdlog::spdlog PkgConfig::SYSTEMD
+  PRIVATE spancal_warnings)
+
+add_executable(spancald main.cpp)
+target_link_libraries(spancald PRIVATE spancald_core CLI11::CLI11 spancal_warnings)
+install(TARGETS spancald DESTINATION bin)

@@ -1,0 +1,446 @@
+#include "daemon/spancald/config.hpp"
+
+#include <grp.h>
+#include <pwd.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "acquire/errors.hpp"
+#include "calib/core/error.hpp"
+#include "calib/io/intrinsics_file.hpp"
+#include "daemon/spancald/toml_node.hpp"
+
+namespace spancal::daemon {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path resolve(const fs::path& p, const fs::path& config_file) {
+  if (p.is_absolute() || p.empty()) return p;
+  return config_file.parent_path() / p;
+}
+
+// acquire/ reports with its own ConfigError; re-raise at the key that carried the value.
+template <typename F>
+auto atKey(const TomlNode& n, F&& f) {
+  try {
+    return f();
+  } catch (const acquire::ConfigError& e) {
+    n.fail(e.what());
+  }
+}
+
+int positive(const TomlNode& t, const std::string& key, int fallback, int min = 1) {
+  if (!t.has(key)) return fallback;
+  const std::int64_t v = t.at(key).integer();
+  if (v < min || v > 1'000'000)
+    t.at(key).fail("must be between " + std::to_string(min) + " and 1000000");
+  return static_cast<int>(v);
+}
+
+double positiveNumber(const TomlNode& t, const std::string& key, double fallback) {
+  if (!t.has(key)) return fallback;
+  const double v = t.at(key).number();
+  if (!(v > 0)) t.at(key).fail("must be > 0");
+  return v;
+}
+
+std::uint32_t groupId(const TomlNode& n) {
+  if (n.isInteger()) {
+    if (n.integer() < 0) n.fail("gid must be >= 0");
+    return static_cast<std::uint32_t>(n.integer());
+  }
+  const std::string name = n.string();
+  const ::group* g = ::getgrnam(name.c_str());
+  if (!g) n.fail("no group named '" + name + "' on this system");
+  return g->gr_gid;
+}
+
+std::uint32_t userId(const TomlNode& n) {
+  if (n.isInteger()) {
+    if (n.integer() < 0) n.fail("uid must be >= 0");
+    return static_cast<std::uint32_t>(n.integer());
+  }
+  const std::string name = n.string();
+  const ::passwd* p = ::getpwnam(name.c_str());
+  if (!p) n.fail("no user named '" + name + "' on this system");
+  return p->pw_uid;
+}
+
+CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
+  c.onlyKeys({"name", "serial", "selector", "role", "intrinsics", "pixel_format", "exposure_us",
+              "gain", "packet_size", "packet_delay_ns", "packet_socket", "buffer_count"});
+  CameraEntry e;
+  e.name = c.at("name").string();
+  if (e.name.empty() || e.name.find_first_of("/ \t") != std::string::npos)
+    c.at("name").fail("a camera name must be non-empty, without '/' or spaces");
+  if (c.has("serial") == c.has("selector"))
+    c.fail("camera '" + e.name + "': give exactly one of 'serial' or 'selector'");
+  e.selector = c.has("serial") ? "serial:" + c.at("serial").string() : c.at("selector").string();
+  const std::string role = c.stringOr("role", "member");
+  if (role != "base" && role != "member") c.at("role").fail("expected \"base\" or \"member\"");
+  e.base = role == "base";
+  e.intrinsics_file = resolve(c.at("intrinsics").string(), file);
+  try {
+    e.intrinsics = loadIntrinsics(e.intrinsics_file);
+  } catch (const InputError& err) {
+    c.at("intrinsics").fail(err.what());
+  }
+  auto& a = e.acquisition;
+  a.label = e.name;
+  a.selector = acquire::CameraSelector::parse(e.selector);
+  if (c.has("pixel_format"))
+    a.pixel_format = atKey(c.at("pixel_format"), [&] {
+      return acquire::pixel_format_from_string(c.at("pixel_format").string());
+    });
+  if (c.has("exposure_us")) a.exposure_us = positiveNumber(c, "exposure_us", 0);
+  if (c.has("gain")) a.gain = c.at("gain").number();
+  if (c.has("packet_size")) a.packet_size = positive(c, "packet_size", 0, 576);
+  if (c.has("packet_delay_ns")) a.packet_delay_ns = c.at("packet_delay_ns").integer();
+  a.packet_socket = c.booleanOr("packet_socket", a.packet_socket);
+  a.buffer_count = positive(c, "buffer_count", a.buffer_count, 2);
+  a.queue_depth = std::min(a.queue_depth, a.buffer_count - 1);
+  return e;
+}
+
+acquire::TriggerConfig parseTrigger(const TomlNode& t) {
+  t.onlyKeys({"mode", "line", "activation", "action_device_key", "action_group_key",
+              "action_group_mask", "free_run_fps"});
+  acquire::TriggerConfig c;
+  if (t.has("mode"))
+    c.mode = atKey(t.at("mode"),
+                   [&] { return acquire::trigger_mode_from_string(t.at("mode").string()); });
+  c.line = t.stringOr("line", c.line);
+  c.activation = t.stringOr("activation", c.activation);
+  c.action_device_key =
+      static_cast<std::uint32_t>(t.integerOr("action_device_key", c.action_device_key));
+  c.action_group_key =
+      static_cast<std::uint32_t>(t.integerOr("action_group_key", c.action_group_key));
+  c.action_group_mask =
+      static_cast<std::uint32_t>(t.integerOr("action_group_mask", c.action_group_mask));
+  c.free_run_fps = positiveNumber(t, "free_run_fps", c.free_run_fps);
+  return c;
+}
+
+void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
+  g.onlyKeys({"backend", "chip", "debounce_ms", "trigger_pulse_us", "input", "output"});
+  cfg.gpio_backend = g.stringOr("backend", "libgpiod");
+  if (cfg.gpio_backend != "libgpiod" && cfg.gpio_backend != "pipe" && cfg.gpio_backend != "none")
+    g.at("backend").fail("expected \"libgpiod\", \"pipe\" or \"none\"");
+  const std::string chip = g.stringOr("chip", "gpiochip0");
+  const double debounce_ms = g.numberOr("debounce_ms", 10);
+  if (debounce_ms < 0 || debounce_ms > 1000) g.at("debounce_ms").fail("must be 0..1000 ms");
+  cfg.gpio.trigger_pulse_width = std::chrono::microseconds(positive(g, "trigger_pulse_us", 1000));
+  static const std::set<std::string> input_roles_fixed = {"foot_switch", "confirm", "start",
+                                                          "abort", "retry"};
+  static const std::set<std::string> output_roles = {"trigger",   "lamp_ready", "lamp_busy",
+                                                     "lamp_good", "lamp_bad",   "buzzer"};
+  std::set<std::string> seen;
+  auto lineOf = [](const TomlNode& n) {
+    const TomlNode l = n.at("line");
+    return l.isInteger() ? std::to_string(l.integer()) : l.string();
+  };
+  if (g.has("input")) {
+    const TomlNode ins = g.at("input");
+    for (std::size_t i = 0; i < ins.size(); ++i) {
+      const TomlNode in = ins.at(i);
+      in.onlyKeys({"role", "chip", "line", "active_low", "bias", "debounce_ms"});
+      acquire::GpioInputConfig c;
+      c.role = in.at("role").string();
+      if (!input_roles_fixed.count(c.role) && c.role.rfind("seated_", 0) != 0)
+        in.at("role").fail("unknown input role '" + c.role +
+                           "' (foot_switch, confirm, start, abort, retry, seated_<group>)");
+      if (!seen.insert(c.role).second) in.at("role").fail("role '" + c.role + "' given twice");
+      c.chip = in.stringOr("chip", chip);
+      c.line = lineOf(in);
+      c.active_low = in.booleanOr("active_low", false);
+      if (in.has("bias"))
+        c.bias =
+            atKey(in.at("bias"), [&] { return acquire::bias_from_string(in.at("bias").string()); });
+      c.debounce = std::chrono::microseconds(
+          static_cast<std::int64_t>(in.numberOr("debounce_ms", debounce_ms) * 1000));
+      cfg.gpio.inputs.push_back(c);
+    }
+  }
+  if (g.has("output")) {
+    const TomlNode outs = g.at("output");
+    for (std::size_t i = 0; i < outs.size(); ++i) {
+      const TomlNode out = outs.at(i);
+      out.onlyKeys({"role", "chip", "line", "active_low", "initial"});
+      acquire::GpioOutputConfig c;
+      c.role = out.at("role").string();
+      if (!output_roles.count(c.role))
+        out.at("role").fail("unknown output role '" + c.role +
+                            "' (trigger, lamp_ready, lamp_busy, lamp_good, lamp_bad, buzzer)");
+      if (!seen.insert(c.role).second) out.at("role").fail("role '" + c.role + "' given twice");
+      c.chip = out.stringOr("chip", chip);
+      c.line = lineOf(out);
+      c.active_low = out.booleanOr("active_low", false);
+      c.initial = out.booleanOr("initial", false);
+      cfg.gpio.outputs.push_back(c);
+    }
+  }
+}
+
+Polarity parsePolarity(const TomlNode& n) {
+  const std::string s = n.string();
+  if (s == "white_on_black") return Polarity::WhiteOnBlack;
+  if (s == "black_on_white") return Polarity::BlackOnWhite;
+  n.fail("expected \"white_on_black\" or \"black_on_white\"");
+}
+
+void parseMethod(const TomlNode& m, DaemonConfig& cfg) {
+  m.onlyKeys({"type", "target", "rod"});
+  const std::string type = m.at("type").string();
+  if (type == "R") {
+    cfg.method = Method::R;
+  } else if (type == "L") {
+    cfg.method = Method::L;
+    m.at("type").fail("method L is not available in the service yet (no daemon pipeline)");
+  } else {
+    m.at("type").fail("expected \"R\" or \"L\"");
+  }
+  if (m.has("target")) {
+    const TomlNode t = m.at("target");
+    t.onlyKeys({"type", "cols", "rows", "pitch_x_mm", "pitch_y_mm", "large_diameter_mm",
+                "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
+    if (t.stringOr("type", "circle_grid") != "circle_grid")
+      t.at("type").fail("method R needs \"circle_grid\"");
+    auto& g = cfg.grid;
+    g.cols = positive(t, "cols", g.cols);
+    g.rows = positive(t, "rows", g.rows);
+    g.pitch_x_mm = positiveNumber(t, "pitch_x_mm", g.pitch_x_mm);
+    g.pitch_y_mm = positiveNumber(t, "pitch_y_mm", g.pitch_y_mm);
+    g.large_diameter_mm = positiveNumber(t, "large_diameter_mm", g.large_diameter_mm);
+    g.normal_diameter_mm = positiveNumber(t, "normal_diameter_mm", g.normal_diameter_mm);
+    g.small_diameter_mm = positiveNumber(t, "small_diameter_mm", g.small_diameter_mm);
+    g.plate_margin_mm = positiveNumber(t, "plate_margin_mm", g.plate_margin_mm);
+    if (t.has("polarity")) g.polarity = parsePolarity(t.at("polarity"));
+    try {
+      CircleGridTarget check(g);
+    } catch (const InputError& e) {
+      t.fail(e.what());
+    }
+  }
+  const TomlNode r = m.at("rod");
+  r.onlyKeys({"direction_target", "group"});
+  if (r.has("direction_target")) {
+    const TomlNode d = r.at("direction_target");
+    const auto v = d.numbers();
+    if (v.size() != 3) d.fail("expected 3 numbers");
+    cfg.rod.direction_target = Eigen::Vector3d(v[0], v[1], v[2]);
+    if (cfg.rod.direction_target.norm() < 1e-9) d.fail("direction must not be zero");
+    cfg.rod.direction_target.normalize();
+  }
+  const TomlNode groups = r.at("group");
+  if (groups.size() < 2) groups.fail("a rod needs at least 2 pin groups");
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    const TomlNode g = groups.at(i);
+    g.onlyKeys({"name", "offset_mm", "cameras"});
+    RodGroupSpec spec;
+    spec.name = g.at("name").string();
+    if (!names.insert(spec.name).second) g.at("name").fail("duplicate group '" + spec.name + "'");
+    spec.offset_mm = g.at("offset_mm").number();
+    spec.cameras = g.at("cameras").strings();
+    for (std::size_t k = 0; k < spec.cameras.size(); ++k)
+      if (cfg.cameraIndex(spec.cameras[k]) < 0)
+        g.at("cameras").at(k).fail("unknown camera '" + spec.cameras[k] + "' (not in [[camera]])");
+    cfg.rod.groups.push_back(spec);
+  }
+}
+
+void parsePlan(const TomlNode& p, DaemonConfig& cfg) {
+  p.onlyKeys({"placements", "prompt", "placement"});
+  if (p.has("placements") == p.has("placement"))
+    p.fail("give either 'placements' (a count) or [[plan.placement]] entries");
+  const std::string default_prompt =
+      p.stringOr("prompt", "Set the rod to attitude {k} of {n} and seat the target on each group");
+  // Method R: every placement visits every pin group, in rod order.
+  std::vector<PlanShot> all_groups;
+  for (const auto& g : cfg.rod.groups) all_groups.push_back({g.name, g.cameras});
+  if (p.has("placements")) {
+    const int n = positive(p, "placements", 0, 1);
+    for (int k = 0; k < n; ++k) cfg.plan.push_back({default_prompt, all_groups});
+  } else {
+    const TomlNode list = p.at("placement");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const TomlNode e = list.at(i);
+      e.onlyKeys({"prompt", "groups"});
+      PlanPlacement pl{e.stringOr("prompt", default_prompt), {}};
+      if (!e.has("groups")) {
+        pl.shots = all_groups;
+      } else {
+        const auto names = e.at("groups").strings();
+        for (std::size_t k = 0; k < names.size(); ++k) {
+          const auto it = std::find_if(cfg.rod.groups.begin(), cfg.rod.groups.end(),
+                                       [&](const RodGroupSpec& g) { return g.name == names[k]; });
+          if (it == cfg.rod.groups.end())
+            e.at("groups").at(k).fail("unknown pin group '" + names[k] + "'");
+          pl.shots.push_back({it->name, it->cameras});
+        }
+      }
+      cfg.plan.push_back(pl);
+    }
+  }
+}
+
+void parseGates(const TomlNode& g, QualityGates& q) {
+  g.onlyKeys({"max_rms_px", "max_camera_rms_px", "max_sigma_rotation_arcsec",
+              "max_sigma_translation_mm", "min_views_per_camera", "min_points_per_view",
+              "max_leave_one_out_arcsec", "max_leave_one_out_mm"});
+  q.max_rms_px = positiveNumber(g, "max_rms_px", q.max_rms_px);
+  q.max_camera_rms_px = positiveNumber(g, "max_camera_rms_px", q.max_camera_rms_px);
+  q.max_sigma_rotation_arcsec =
+      positiveNumber(g, "max_sigma_rotation_arcsec", q.max_sigma_rotation_arcsec);
+  q.max_sigma_translation_mm =
+      positiveNumber(g, "max_sigma_translation_mm", q.max_sigma_translation_mm);
+  q.min_views_per_camera = positive(g, "min_views_per_camera", q.min_views_per_camera);
+  q.min_points_per_view = positive(g, "min_points_per_view", q.min_points_per_view, 4);
+  q.max_leave_one_out_arcsec =
+      positiveNumber(g, "max_leave_one_out_arcsec", q.max_leave_one_out_arcsec);
+  q.max_leave_one_out_mm = positiveNumber(g, "max_leave_one_out_mm", q.max_leave_one_out_mm);
+}
+
+unsigned parseMode(const TomlNode& n) {
+  const std::string s = n.string();
+  std::size_t used = 0;
+  unsigned long v = 0;
+  try {
+    v = std::stoul(s, &used, 8);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != s.size() || s.empty() || v > 0777)
+    n.fail("expected an octal file mode as a string, e.g. \"0640\"");
+  if (v & 0002) n.fail("world-writable output files are refused");
+  return static_cast<unsigned>(v);
+}
+
+}  // namespace
+
+const CameraEntry& DaemonConfig::baseCamera() const {
+  for (const auto& c : cameras)
+    if (c.base) return c;
+  return cameras.front();
+}
+
+int DaemonConfig::cameraIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < cameras.size(); ++i)
+    if (cameras[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, file.string());
+  } catch (const toml::parse_error& e) {
+    throw InputError(file.string() + ":" + std::to_string(e.source().begin.line) + ":" +
+                     std::to_string(e.source().begin.column) + ": " + std::string(e.description()));
+  }
+  const TomlNode root(&doc, file.string(), "");
+  root.onlyKeys({"camera", "trigger", "gpio", "method", "plan", "gates", "control", "output",
+                 "sessions", "session"});
+  DaemonConfig cfg;
+  cfg.file = file;
+
+  const TomlNode cams = root.at("camera");
+  if (cams.size() < 2) cams.fail("at least 2 [[camera]] entries are needed");
+  for (std::size_t i = 0; i < cams.size(); ++i) {
+    CameraEntry e = parseCamera(cams.at(i), file);
+    if (cfg.cameraIndex(e.name) >= 0)
+      cams.at(i).at("name").fail("camera name '" + e.name + "' given twice");
+    for (const auto& other : cfg.cameras)
+      if (other.selector == e.selector)
+        cams.at(i).fail("cameras '" + other.name + "' and '" + e.name +
+                        "' select the same device '" + e.selector + "'");
+    cfg.cameras.push_back(std::move(e));
+  }
+  int bases = 0;
+  for (const auto& c : cfg.cameras) bases += c.base ? 1 : 0;
+  if (bases > 1) cams.fail("more than one camera has role = \"base\"");
+
+  if (root.has("trigger")) cfg.trigger = parseTrigger(root.at("trigger"));
+  if (root.has("gpio"))
+    parseGpio(root.at("gpio"), cfg);
+  else
+    cfg.gpio_backend = "none";
+  if (cfg.trigger.mode == acquire::TriggerMode::Hardware &&
+      std::none_of(cfg.gpio.outputs.begin(), cfg.gpio.outputs.end(),
+                   [](const auto& o) { return o.role == "trigger"; }))
+    root.at("trigger").at("mode").fail(
+        "hardware trigger needs a [[gpio.output]] with role \"trigger\"");
+  parseMethod(root.at("method"), cfg);
+  // Every camera must be seen from some pin group, or it cannot be calibrated.
+  for (const auto& c : cfg.cameras) {
+    bool seen = false;
+    for (const auto& g : cfg.rod.groups)
+      seen = seen || std::find(g.cameras.begin(), g.cameras.end(), c.name) != g.cameras.end();
+    if (!seen)
+      root.at("method").at("rod").fail("camera '" + c.name + "' is in no pin group's cameras");
+  }
+  for (const auto& in : cfg.gpio.inputs) {
+    if (in.role.rfind("seated_", 0) != 0) continue;
+    const std::string g = in.role.substr(7);
+    if (std::none_of(cfg.rod.groups.begin(), cfg.rod.groups.end(),
+                     [&](const RodGroupSpec& s) { return s.name == g; }))
+      root.at("gpio").fail("input role '" + in.role + "' names no pin group '" + g + "'");
+  }
+  parsePlan(root.at("plan"), cfg);
+  if (root.has("gates")) parseGates(root.at("gates"), cfg.gates);
+
+  if (root.has("control")) {
+    const TomlNode c = root.at("control");
+    c.onlyKeys({"socket", "allowed_users", "allowed_groups", "max_message_bytes"});
+    cfg.control.socket = c.stringOr("socket", cfg.control.socket.string());
+    if (c.has("allowed_users"))
+      for (std::size_t i = 0; i < c.at("allowed_users").size(); ++i)
+        cfg.control.allowed_uids.push_back(userId(c.at("allowed_users").at(i)));
+    if (c.has("allowed_groups"))
+      for (std::size_t i = 0; i < c.at("allowed_groups").size(); ++i)
+        cfg.control.allowed_gids.push_back(groupId(c.at("allowed_groups").at(i)));
+    cfg.control.max_message_bytes = static_cast<std::size_t>(
+        positive(c, "max_message_bytes", static_cast<int>(cfg.control.max_message_bytes), 256));
+  }
+  if (root.has("output")) {
+    const TomlNode o = root.at("output");
+    o.onlyKeys({"dir", "mode", "group", "history"});
+    cfg.output.dir = resolve(o.stringOr("dir", cfg.output.dir.string()), file);
+    if (o.has("mode")) cfg.output.mode = parseMode(o.at("mode"));
+    if (o.has("group")) {
+      cfg.output.gid = groupId(o.at("group"));
+      cfg.output.group_name =
+          o.at("group").isInteger() ? std::to_string(*cfg.output.gid) : o.at("group").string();
+    }
+    cfg.output.history = positive(o, "history", cfg.output.history, 0);
+  }
+  if (root.has("sessions")) {
+    const TomlNode s = root.at("sessions");
+    s.onlyKeys({"dir", "keep"});
+    cfg.sessions.dir = resolve(s.stringOr("dir", cfg.sessions.dir.string()), file);
+    cfg.sessions.keep = positive(s, "keep", cfg.sessions.keep);
+  }
+  if (root.has("session")) {
+    const TomlNode s = root.at("session");
+    s.onlyKeys({"auto_commit", "confirm_holdoff_ms", "frame_timeout_ms"});
+    cfg.behaviour.auto_commit = s.booleanOr("auto_commit", cfg.behaviour.auto_commit);
+    cfg.behaviour.confirm_holdoff =
+        std::chrono::milliseconds(positive(s, "confirm_holdoff_ms", 500, 0));
+    cfg.behaviour.frame_timeout = std::chrono::milliseconds(positive(s, "frame_timeout_ms", 2000));
+  }
+  return cfg;
+}
+
+DaemonConfig loadConfig(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(file.string() + ": cannot open the configuration file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parseConfig(ss.str(), file);
+}
+
+}  // namespace spancal::daemon

@@ -1,0 +1,103 @@
+#pragma once
+// spancald's configuration (TOML; commented example: docs/spancald.example.toml). Loading
+// checks everything before the service starts: an unknown key, a wrong type, a camera that
+// the plan or the rod names but that is not configured, an unreadable intrinsics file — each
+// is an InputError naming the file, the line and the key. The service never starts
+// half-configured.
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "acquire/camera.hpp"
+#include "acquire/gpio_backend.hpp"
+#include "calib/core/camera.hpp"
+#include "calib/io/session.hpp"
+#include "calib/target/circle_grid_target.hpp"
+
+namespace spancal::daemon {
+
+struct CameraEntry {
+  std::string name;                       // as in sessions and extrinsics files
+  std::string selector;                   // "serial:…", "name:…", "ip:…", "id:…"
+  bool base = false;                      // role = "base": the frame of the extrinsics
+  std::filesystem::path intrinsics_file;  // absolute (resolved against the config's folder)
+  CameraIntrinsics intrinsics;
+  acquire::CameraConfig acquisition;  // selector, pixel format, exposure, packets
+};
+
+// One shot of a placement: the target seated where `cameras` see it (method R: on pin group
+// `group`; method L: the bar, group empty), confirmed, then one frame set.
+struct PlanShot {
+  std::string group;
+  std::vector<std::string> cameras;
+};
+struct PlanPlacement {
+  std::string prompt;  // what the operator is told to do
+  std::vector<PlanShot> shots;
+};
+
+struct QualityGates {
+  double max_rms_px = 0.5;                // reprojection RMS of the whole fit
+  double max_camera_rms_px = 0.8;         // of any one camera
+  double max_sigma_rotation_arcsec = 30;  // 1σ, any axis, any camera
+  double max_sigma_translation_mm = 1.0;  // 1σ, any axis, any camera
+  int min_views_per_camera = 3;           // accepted views per camera (coverage)
+  int min_points_per_view = 20;           // circles a view needs to be accepted
+  double max_leave_one_out_arcsec = 60;   // worst rotation change leaving one placement out
+  double max_leave_one_out_mm = 2.0;      // worst translation change leaving one placement out
+};
+
+struct ControlConfig {
+  std::filesystem::path socket = "/run/spancald/control.sock";
+  std::vector<std::uint32_t> allowed_uids;  // besides the service's own uid
+  std::vector<std::uint32_t> allowed_gids;  // a peer whose primary gid is listed is allowed
+  std::size_t max_message_bytes = 64 * 1024;
+};
+
+struct OutputConfig {
+  std::filesystem::path dir = "/var/lib/spancald/extrinsics";
+  unsigned mode = 0640;
+  std::optional<std::uint32_t> gid;  // group given to the files (measurement software's)
+  std::string group_name;            // as written in the file, for messages
+  int history = 20;                  // previous versions kept
+};
+
+struct SessionStorage {
+  std::filesystem::path dir = "/var/lib/spancald/sessions";
+  int keep = 20;  // most recent sessions kept; older ones removed after each session
+};
+
+struct SessionBehaviour {
+  bool auto_commit = true;  // commit when the gates pass (else: `spancal commit`)
+  std::chrono::milliseconds confirm_holdoff{500};  // a second confirm this soon is a bounce
+  std::chrono::milliseconds frame_timeout{2000};
+};
+
+struct DaemonConfig {
+  std::filesystem::path file;  // where it was read from
+  std::vector<CameraEntry> cameras;
+  acquire::TriggerConfig trigger;
+  acquire::GpioConfig gpio;
+  std::string gpio_backend = "none";  // "libgpiod", "pipe" (tests, demo), "none"
+  Method method = Method::R;
+  CircleGridTargetConfig grid;  // method R
+  RodSpec rod;                  // method R
+  std::vector<PlanPlacement> plan;
+  QualityGates gates;
+  ControlConfig control;
+  OutputConfig output;
+  SessionStorage sessions;
+  SessionBehaviour behaviour;
+
+  const CameraEntry& baseCamera() const;
+  int cameraIndex(const std::string& name) const;  // -1 if absent
+};
+
+// Throws InputError "FILE:LINE: key.path: what is wrong".
+DaemonConfig parseConfig(const std::string& text, const std::filesystem::path& file);
+DaemonConfig loadConfig(const std::filesystem::path& file);
+
+}  // namespace spancal::daemon

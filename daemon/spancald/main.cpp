@@ -1,0 +1,93 @@
+// spancald — the headless calibration service. See docs/daemon.md.
+//   spancald --config /etc/spancald/spancald.toml [--gpio-fifo PATH] [--log-level info]
+//   spancald --config FILE --check      (validate the configuration and exit)
+#include <fcntl.h>
+#include <signal.h>
+
+#include <atomic>
+#include <iostream>
+
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "acquire/gpio_libgpiod.hpp"
+#include "acquire/gpio_pipe_backend.hpp"
+#include "acquire/rig.hpp"
+#include "calib/core/error.hpp"
+#include "daemon/spancald/config.hpp"
+#include "daemon/spancald/real_seams.hpp"
+#include "daemon/spancald/service.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spancald: calibration service for cameras without a common field of view"};
+  std::string config_file = "/etc/spancald/spancald.toml", fifo, level = "info";
+  bool check = false;
+  app.add_option("--config,-c", config_file, "configuration file (TOML)");
+  app.add_option("--gpio-fifo", fifo, "pipe GPIO backend: read input edges from this FIFO");
+  app.add_option("--log-level", level, "trace, debug, info, warn, error");
+  app.add_flag("--check", check, "check the configuration and exit");
+  CLI11_PARSE(app, argc, argv);
+  spancal::daemon::setupLogging(level);
+
+  using namespace spancal;
+  std::unique_ptr<daemon::DaemonConfig> config;
+  try {
+    config = std::make_unique<daemon::DaemonConfig>(daemon::loadConfig(config_file));
+  } catch (const std::exception& e) {
+    spdlog::critical("configuration refused, not starting: {}", e.what());
+    return 1;
+  }
+  if (check) {
+    std::cout << config_file << ": OK (" << config->cameras.size() << " cameras, "
+              << config->plan.size() << " placements)\n";
+    return 0;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  try {
+    std::unique_ptr<acquire::GpioController> gpio;
+    if (config->gpio_backend == "libgpiod") {
+      gpio = std::make_unique<acquire::GpioController>(
+          config->gpio, std::make_unique<acquire::LibgpiodBackend>(config->gpio));
+    } else if (config->gpio_backend == "pipe") {
+      const int fd = fifo.empty() ? -1 : ::open(fifo.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+      if (!fifo.empty() && fd < 0) throw InputError(fifo + ": cannot open the GPIO FIFO");
+      auto backend = fd >= 0 ? std::make_unique<acquire::PipeGpioBackend>(config->gpio, fd)
+                             : std::make_unique<acquire::PipeGpioBackend>(config->gpio);
+      gpio = std::make_unique<acquire::GpioController>(config->gpio, std::move(backend));
+    }
+    acquire::RigConfig rc;
+    std::vector<std::string> names;
+    for (const auto& c : config->cameras) {
+      rc.cameras.push_back(c.acquisition);
+      names.push_back(c.name);
+    }
+    rc.trigger = config->trigger;
+    if (gpio && gpio->has_output("trigger"))
+      rc.hardware_pulse = [g = gpio.get()] { g->trigger_pulse(); };
+    acquire::CameraRig rig(rc);
+    rig.start();  // a camera missing at start: refuse to start, naming it
+    daemon::ServiceParts parts;
+    parts.frames =
+        std::make_unique<daemon::RigFrameSource>(rig, names, config->behaviour.frame_timeout);
+    parts.detector = std::make_unique<daemon::GridDetector>(*config);
+    parts.solver = std::make_unique<daemon::RodSessionSolver>();
+    parts.gpio = gpio.get();
+    daemon::Service service(*config, std::move(parts));
+    service.run(g_stop);
+    spdlog::info("stopping");
+  } catch (const std::exception& e) {
+    spdlog::critical("not starting: {}", e.what());
+    return 1;
+  }
+  return 0;
+}

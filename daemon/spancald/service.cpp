@@ -1,0 +1,417 @@
+#include "daemon/spancald/service.hpp"
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <future>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "calib/core/error.hpp"
+
+namespace spancal::daemon {
+
+namespace {
+
+template <class... F>
+struct Overload : F... {
+  using F::operator()...;
+};
+template <class... F>
+Overload(F...) -> Overload<F...>;
+
+std::int64_t monotonicNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return std::int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+nlohmann::json viewsJson(const std::vector<ViewOutcome>& views) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& v : views)
+    a.push_back(
+        {{"camera", v.camera}, {"found", v.found}, {"points", v.points}, {"reason", v.reason}});
+  return a;
+}
+
+nlohmann::json gatesJson(const GateReport& g) {
+  nlohmann::json checks = nlohmann::json::array();
+  for (const auto& c : g.checks)
+    checks.push_back({{"gate", c.gate},
+                      {"subject", c.subject},
+                      {"value", c.value},
+                      {"limit", c.limit},
+                      {"pass", c.pass}});
+  return {{"pass", g.pass}, {"failures", g.failures}, {"checks", checks}};
+}
+
+std::vector<std::string> cameraNames(const DaemonConfig& c) {
+  std::vector<std::string> n;
+  for (const auto& cam : c.cameras) n.push_back(cam.name);
+  return n;
+}
+
+CommitStoreOptions storeOptions(const DaemonConfig& c) {
+  return {c.output.dir, c.output.mode, c.output.gid, c.output.history};
+}
+
+}  // namespace
+
+Worker::Worker(std::string name) : name_(std::move(name)) {
+  thread_ = std::thread([this] {
+    for (;;) {
+      std::function<void()> job;
+      {
+        std::unique_lock lock(mutex_);
+        cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
+        if (jobs_.empty()) return;
+        job = std::move(jobs_.front());
+        jobs_.pop_front();
+      }
+      try {
+        job();
+      } catch (const std::exception& e) {
+        spdlog::error("{} worker: {}", name_, e.what());
+      }
+    }
+  });
+}
+
+Worker::~Worker() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void Worker::post(std::function<void()> job) {
+  {
+    std::lock_guard lock(mutex_);
+    jobs_.push_back(std::move(job));
+  }
+  cv_.notify_one();
+}
+
+Service::Service(DaemonConfig config, ServiceParts parts)
+    : config_(std::move(config)),
+      parts_(std::move(parts)),
+      store_(storeOptions(config_)),
+      machine_(config_.plan, cameraNames(config_), config_.gates, config_.behaviour) {
+  if (!parts_.frames || !parts_.detector || !parts_.solver)
+    throw InputError("service: frame source, detector and solver are all required");
+  if (store_.staleRemoved() > 0)
+    spdlog::warn("removed {} stale temporary file(s) from an interrupted commit in {}",
+                 store_.staleRemoved(), config_.output.dir.string());
+  if (store_.repaired()) spdlog::warn("finished an interrupted commit from history");
+  std::filesystem::create_directories(config_.sessions.dir);
+  acquisition_ = std::make_unique<Worker>("acquisition");
+  detection_ = std::make_unique<Worker>("detection");
+  solving_ = std::make_unique<Worker>("solver");
+  control_ = std::make_unique<ControlServer>(
+      config_.control,
+      [this](const nlohmann::json& req, const PeerCredentials&) { return request(req); });
+  if (parts_.gpio) gpio_thread_ = std::thread([this] { gpioLoop(); });
+  const auto cur = store_.current();
+  spdlog::info("spancald: {} cameras, method {}, {} placements; committed revision {}; control {}",
+               config_.cameras.size(), methodName(config_.method), config_.plan.size(),
+               cur ? std::to_string(cur->revision) : "none", config_.control.socket.string());
+}
+
+Service::~Service() {
+  stop();
+  stop_gpio_ = true;
+  if (gpio_thread_.joinable()) gpio_thread_.join();
+  control_.reset();  // no more requests
+  solving_.reset();
+  detection_.reset();
+  acquisition_.reset();
+}
+
+void Service::postJob(std::function<void()> job) {
+  {
+    std::lock_guard lock(mutex_);
+    jobs_.push_back(std::move(job));
+  }
+  cv_.notify_one();
+}
+
+void Service::post(Event e) {
+  postJob([this, e = std::move(e)]() mutable { handle(std::move(e)); });
+}
+
+nlohmann::json Service::request(const nlohmann::json& req) {
+  auto promise = std::make_shared<std::promise<nlohmann::json>>();
+  auto future = promise->get_future();
+  postJob([this, req, promise] {
+    try {
+      promise->set_value(answer(req));
+    } catch (const std::exception& e) {
+      promise->set_value({{"ok", false}, {"error", e.what()}});
+    }
+  });
+  if (future.wait_for(std::chrono::seconds(5)) != std::future_status::ready)
+    return {{"ok", false}, {"error", "the service did not answer within 5 s"}};
+  return future.get();
+}
+
+void Service::loopOnce(std::chrono::microseconds max_wait) {
+  std::function<void()> job;
+  {
+    std::unique_lock lock(mutex_);
+    cv_.wait_for(lock, max_wait, [&] { return !jobs_.empty(); });
+    if (jobs_.empty()) return;
+    job = std::move(jobs_.front());
+    jobs_.pop_front();
+  }
+  job();
+}
+
+void Service::run(const std::atomic<bool>& stop) {
+  notifier_.ready("idle; " + std::to_string(config_.cameras.size()) + " cameras");
+  while (!stop.load()) {
+    const auto wait = std::min<std::chrono::microseconds>(notifier_.watchdogIfDue(),
+                                                          std::chrono::milliseconds(200));
+    loopOnce(wait);
+  }
+  notifier_.stopping();
+}
+
+void Service::start() {
+  stop_loop_ = false;
+  loop_thread_ = std::thread([this] { run(stop_loop_); });
+}
+
+void Service::stop() {
+  stop_loop_ = true;
+  cv_.notify_all();
+  if (loop_thread_.joinable()) loop_thread_.join();
+}
+
+void Service::publish(nlohmann::json event) { control_->broadcast(event); }
+
+void Service::handle(Event e) {
+  events_.push_back(std::move(e));
+  while (!events_.empty()) {
+    Event ev = std::move(events_.front());
+    events_.pop_front();
+    const std::size_t accepted_before = machine_.acceptedShots().size();
+    const ev::Detected* detected = std::get_if<ev::Detected>(&ev);
+    const Reply r = machine_.handle(ev);
+    if (detected) {
+      // Keep the images of an accepted shot for the session record.
+      const auto st = machine_.acceptedShots();
+      auto key = st.size() > accepted_before ? st.back() : std::pair<int, int>{-1, -1};
+      for (auto it = pending_images_.begin(); it != pending_images_.end();) {
+        if (it->first == key && recorder_) {
+          for (const auto& img : it->second)
+            if (!img.image.empty()) {
+              std::string group;
+              const auto& shots = config_.plan[static_cast<std::size_t>(key.first)].shots;
+              group = shots[static_cast<std::size_t>(key.second)].group;
+              recorder_->keep(key.first, key.second, group, img.camera, img.image);
+            }
+        }
+        it = pending_images_.erase(it);
+      }
+      publish({{"event", "shot"},
+               {"accepted", r.accepted},
+               {"message", r.message},
+               {"views", viewsJson(detected->views)}});
+    }
+    for (const auto& a : r.actions) act(a);
+  }
+}
+
+void Service::act(const Action& a) {
+  std::visit(
+      Overload{
+          [&](const act::Say& s) {
+            if (s.level == act::Say::Warn)
+              spdlog::warn("{}", s.text);
+            else
+              spdlog::info("{}", s.text);
+            notifier_.status(s.text.substr(0, 200));
+            if (recorder_)
+              recorder_->event(
+                  {{"say", s.text}, {"level", s.level == act::Say::Warn ? "warn" : "info"}});
+            publish({{"event", "say"},
+                     {"level", s.level == act::Say::Warn ? "warn" : "info"},
+                     {"text", s.text}});
+          },
+          [&](const act::SetLamp& l) {
+            if (!parts_.gpio) return;
+            const acquire::Lamp map[] = {acquire::Lamp::Ready, acquire::Lamp::Busy,
+                                         acquire::Lamp::Good, acquire::Lamp::Bad};
+            parts_.gpio->show(map[static_cast<int>(l.lamp)]);
+          },
+          [&](const act::Beep& b) {
+            if (parts_.gpio && parts_.gpio->has_output("buzzer"))
+              parts_.gpio->beep(std::chrono::milliseconds(b.ms));
+          },
+          [&](const act::Capture& c) {
+            publish({{"event", "capture"},
+                     {"placement", c.placement},
+                     {"shot", c.shot},
+                     {"group", c.group}});
+            // Acquisition takes the frame set; detection runs on its own worker, one task per
+            // camera, and answers with ev::Detected.
+            acquisition_->post([this, c] {
+              auto images = std::make_shared<std::vector<CapturedImage>>(parts_.frames->capture(c));
+              detection_->post([this, c, images] {
+                std::vector<std::future<ViewOutcome>> tasks;
+                for (const auto& img : *images) {
+                  if (!img.missing.empty() || img.image.empty()) continue;
+                  tasks.push_back(std::async(std::launch::async, [this, &img] {
+                    return parts_.detector->detect(img.camera, img.image);
+                  }));
+                }
+                ev::Detected d{c.serial, {}};
+                std::size_t t = 0;
+                for (const auto& img : *images) {
+                  if (!img.missing.empty() || img.image.empty())
+                    d.views.push_back(
+                        {img.camera, false, 0, img.missing.empty() ? "no image" : img.missing});
+                  else
+                    d.views.push_back(tasks[t++].get());
+                }
+                postJob([this, c, images, d]() mutable {
+                  pending_images_[{c.placement, c.shot}] = *images;
+                  handle(std::move(d));
+                });
+              });
+            });
+          },
+          [&](const act::Discard& d) {
+            if (recorder_) recorder_->discard(d.placement, d.shot);
+          },
+          [&](const act::Solve& s) {
+            auto rec = recorder_;
+            solving_->post([this, s, rec] {
+              SolveOutcome o;
+              try {
+                const Session session = rec->write();
+                o = parts_.solver->solve(session);
+              } catch (const std::exception& e) {
+                o.error = std::string("cannot record the session: ") + e.what();
+              }
+              post(ev::Solved{s.job, o});
+            });
+          },
+          [&](const act::Commit& c) {
+            try {
+              const CommitRecord r = store_.commit(machine_.lastSolve()->solution, c.session_id);
+              events_.push_back(ev::Committed{r.revision});
+            } catch (const std::exception& e) {
+              events_.push_back(ev::CommitFailed{e.what()});
+            }
+          },
+          [&](const act::SessionEnded& e) {
+            const auto cur = store_.current();
+            nlohmann::json result{{"session_id", e.session_id},
+                                  {"outcome", e.outcome},
+                                  {"message", machine_.status().last_message},
+                                  {"committed_revision", cur ? cur->revision : 0}};
+            if (const auto g = machine_.status().last_gates) result["gates"] = gatesJson(*g);
+            if (recorder_) {
+              try {
+                recorder_->event({{"ended", e.outcome}});
+                recorder_->result(result);
+              } catch (const std::exception& x) {
+                spdlog::warn("session {}: cannot write result.json: {}", e.session_id, x.what());
+              }
+            }
+            recorder_.reset();
+            pending_images_.clear();
+            const int removed = pruneSessions(config_.sessions.dir, config_.sessions.keep);
+            if (removed > 0)
+              spdlog::info("removed {} old session(s) (keep {})", removed, config_.sessions.keep);
+            result["event"] = "ended";
+            publish(result);
+          }},
+      a);
+}
+
+nlohmann::json Service::answer(const nlohmann::json& req) {
+  const std::string cmd = req["cmd"];
+  auto reply = [&](const Reply& r) {
+    return nlohmann::json{{"ok", r.accepted}, {"message", r.message}, {"status", statusJson()}};
+  };
+  auto run = [&](Event e) {
+    // Handle now, on this (the service) thread, and answer with the machine's reply.
+    const Reply r = machine_.handle(e);
+    for (const auto& a : r.actions) act(a);
+    // Events raised by the actions (commit answers) are processed before answering.
+    while (!events_.empty()) {
+      Event next = std::move(events_.front());
+      events_.pop_front();
+      handle(std::move(next));
+    }
+    return reply(r);
+  };
+  if (cmd == "ping") return {{"ok", true}};
+  if (cmd == "status") return {{"ok", true}, {"status", statusJson()}};
+  if (cmd == "start") {
+    if (machine_.phase() != Phase::Idle) return run(ev::Start{"client", ""});
+    const std::string id = newSessionId(config_.sessions.dir);
+    recorder_ = std::make_shared<SessionRecorder>(config_, id);
+    const auto r = run(ev::Start{"client", id});
+    if (!r["ok"].get<bool>()) recorder_.reset();
+    return r;
+  }
+  if (cmd == "confirm") return run(ev::Confirm{"client", monotonicNs()});
+  if (cmd == "abort") return run(ev::Abort{"client"});
+  if (cmd == "retry") return run(ev::Retry{"client"});
+  if (cmd == "commit") return run(ev::CommitRequest{"client"});
+  if (cmd == "history") {
+    nlohmann::json h = nlohmann::json::array();
+    for (const auto& r : store_.history())
+      h.push_back({{"revision", r.revision},
+                   {"created", r.created},
+                   {"session_id", r.session_id},
+                   {"method", r.method},
+                   {"checksum", r.checksum},
+                   {"verified", !r.checksum.empty()}});
+    return {{"ok", true}, {"history", h}};
+  }
+  if (cmd == "export") return exportJson(req.value("format", "yaml"));
+  return {{"ok", false},
+          {"error",
+           "unknown command '" + cmd +
+               "' (status, start, confirm, abort, retry, commit, history, export, watch, ping)"}};
+}
+
+void Service::gpioLoop() {
+  auto& g = *parts_.gpio;
+  while (!stop_gpio_.load()) {
+    pollfd p{g.event_fd(), POLLIN, 0};
+    if (::poll(&p, 1, 200) <= 0) continue;
+    while (auto e = g.next_event()) {
+      if (!e->active) continue;  // releases carry no meaning here
+      spdlog::info("input {} pressed", e->role);
+      if (e->role == "start") {
+        postJob([this] {
+          if (machine_.phase() == Phase::Idle) {
+            const std::string id = newSessionId(config_.sessions.dir);
+            recorder_ = std::make_shared<SessionRecorder>(config_, id);
+            handle(ev::Start{"start", id});
+            if (machine_.phase() == Phase::Idle) recorder_.reset();
+          } else {
+            handle(ev::Start{"start", ""});
+          }
+        });
+      } else if (e->role == "abort") {
+        post(ev::Abort{"abort"});
+      } else if (e->role == "retry") {
+        post(ev::Retry{"retry"});
+      } else {
+        post(ev::Confirm{e->role, e->time_ns});
+      }
+    }
+  }
+}
+
+}  // namespace spancal::daemon

@@ -1,0 +1,117 @@
+#pragma once
+// spancald's core: the session machine on one service thread, fed by the control socket, the
+// GPIO inputs and its workers, and carrying out the machine's actions.
+//
+// Threads: the service thread owns the SessionMachine, the CommitStore and the session
+// recorder, and never waits on a device or a computation; acquisition (frame sets), detection
+// (one task per camera, never on the acquisition thread) and solving each run on their own
+// worker and answer with events. So the service stays responsive — status, abort — while a
+// frame set is taken or a session is solved. The control socket and the GPIO poll loop post
+// events; their answers come back through a future.
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "acquire/gpio_controller.hpp"
+#include "daemon/spancald/commit_store.hpp"
+#include "daemon/spancald/config.hpp"
+#include "daemon/spancald/control_server.hpp"
+#include "daemon/spancald/notify.hpp"
+#include "daemon/spancald/seams.hpp"
+#include "daemon/spancald/session_machine.hpp"
+#include "daemon/spancald/session_recorder.hpp"
+
+namespace spancal::daemon {
+
+// A thread running queued jobs in order.
+class Worker {
+ public:
+  explicit Worker(std::string name);
+  ~Worker();
+  void post(std::function<void()> job);
+
+ private:
+  std::string name_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> jobs_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+struct ServiceParts {
+  std::unique_ptr<FrameSource> frames;
+  std::unique_ptr<TargetDetector> detector;
+  std::unique_ptr<SessionSolver> solver;
+  acquire::GpioController* gpio = nullptr;  // optional; not owned
+};
+
+class Service {
+ public:
+  // Opens the commit store (cleans stale temporaries, repairs) and the control socket.
+  // Throws InputError naming what cannot be used.
+  Service(DaemonConfig config, ServiceParts parts);
+  ~Service();
+  Service(const Service&) = delete;
+  Service& operator=(const Service&) = delete;
+
+  // Runs the service loop on the calling thread until `stop`; sends READY, STATUS and the
+  // watchdog pings.
+  void run(const std::atomic<bool>& stop);
+  // The same loop on a thread of its own (tests, demo).
+  void start();
+  void stop();
+
+  // What a control client gets for a request (thread-safe; waits for the service thread).
+  nlohmann::json request(const nlohmann::json& req);
+  // Posts an event as if it came from an input (thread-safe).
+  void post(Event e);
+
+  const CommitStore& store() const { return store_; }
+  const DaemonConfig& config() const { return config_; }
+  ControlServer& control() { return *control_; }
+
+ private:
+  void postJob(std::function<void()> job);
+  void loopOnce(std::chrono::microseconds max_wait);
+  void handle(Event e);
+  void act(const Action& a);
+  nlohmann::json answer(const nlohmann::json& req);
+  nlohmann::json statusJson() const;
+  nlohmann::json exportJson(const std::string& format) const;
+  void gpioLoop();
+  void publish(nlohmann::json event);
+
+  DaemonConfig config_;
+  ServiceParts parts_;
+  CommitStore store_;
+  SessionMachine machine_;
+  SystemdNotifier notifier_;
+  std::shared_ptr<SessionRecorder> recorder_;  // the running session
+  std::map<std::pair<int, int>, std::vector<CapturedImage>>
+      pending_images_;  // by (placement, shot)
+
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> jobs_;
+  std::deque<Event> events_;  // raised while handling, processed before the next job
+
+  std::unique_ptr<Worker> acquisition_, detection_, solving_;
+  std::unique_ptr<ControlServer> control_;
+  std::atomic<bool> stop_gpio_{false};
+  std::thread gpio_thread_;
+  std::atomic<bool> stop_loop_{false};
+  std::thread loop_thread_;
+};
+
+// Kalibr-style camchain YAML of committed extrinsics: camN with intrinsics, distortion,
+// resolution and T_cn_cnm1 (camera n-1 into camera n).
+std::string kalibrCamchain(const ExtrinsicsSolution& s, const DaemonConfig& config);
+
+}  // namespace spancal::daemon

@@ -1,0 +1,121 @@
+// Service answers that only read state: status, export (YAML, JSON, Kalibr camchain).
+#include <fstream>
+#include <sstream>
+
+#include "calib/core/error.hpp"
+#include "daemon/spancald/service.hpp"
+
+namespace spancal::daemon {
+
+namespace {
+
+std::string readText(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+nlohmann::json Service::statusJson() const {
+  const SessionStatus s = machine_.status();
+  nlohmann::json j{{"phase", phaseName(s.phase)},
+                   {"session_id", s.session_id},
+                   {"placement", s.placement + 1},
+                   {"placements", s.placements},
+                   {"shot", s.shot + 1},
+                   {"shots", s.shots},
+                   {"group", s.group},
+                   {"prompt", s.prompt},
+                   {"expected_cameras", s.expected_cameras},
+                   {"message", s.last_message}};
+  nlohmann::json views = nlohmann::json::array();
+  for (const auto& v : s.last_views)
+    views.push_back(
+        {{"camera", v.camera}, {"found", v.found}, {"points", v.points}, {"reason", v.reason}});
+  j["last_views"] = views;
+  nlohmann::json acc = nlohmann::json::object();
+  for (const auto& [cam, n] : s.accepted_views) acc[cam] = n;
+  j["accepted_views"] = acc;
+  if (s.last_gates) {
+    j["gates"] = {{"pass", s.last_gates->pass}, {"failures", s.last_gates->failures}};
+  }
+  try {
+    const auto cur = store_.current();
+    j["committed"] = cur ? nlohmann::json{{"revision", cur->revision},
+                                          {"session_id", cur->session_id},
+                                          {"created", cur->created},
+                                          {"method", cur->method}}
+                         : nlohmann::json(nullptr);
+  } catch (const InputError& e) {
+    j["committed"] = {{"error", e.what()}};
+  }
+  nlohmann::json unavailable = nlohmann::json::object();
+  for (const auto& [cam, why] : parts_.frames->unavailable()) unavailable[cam] = why;
+  j["unavailable_cameras"] = unavailable;
+  return j;
+}
+
+nlohmann::json Service::exportJson(const std::string& format) const {
+  const auto dir = config_.output.dir;
+  const auto cur = store_.current();
+  if (!cur) return {{"ok", false}, {"error", "nothing committed yet"}};
+  if (format == "yaml")
+    return {{"ok", true},
+            {"format", "yaml"},
+            {"revision", cur->revision},
+            {"content", readText(dir / kExtrinsicsYaml)}};
+  if (format == "json")
+    return {{"ok", true},
+            {"format", "json"},
+            {"revision", cur->revision},
+            {"content", readText(dir / kExtrinsicsJson)}};
+  if (format == "kalibr") {
+    try {
+      return {{"ok", true},
+              {"format", "kalibr"},
+              {"revision", cur->revision},
+              {"content", kalibrCamchain(readExtrinsicsJson(dir / kExtrinsicsJson), config_)}};
+    } catch (const InputError& e) {
+      return {{"ok", false}, {"error", e.what()}};
+    }
+  }
+  return {{"ok", false}, {"error", "unknown export format '" + format + "' (yaml, json, kalibr)"}};
+}
+
+std::string kalibrCamchain(const ExtrinsicsSolution& s, const DaemonConfig& config) {
+  std::ostringstream y;
+  y.precision(12);
+  y << "# Kalibr camchain exported by spancald (T_cn_cnm1 maps camera n-1 into camera n, m)\n";
+  const Pose* previous = nullptr;
+  for (std::size_t n = 0; n < s.cameras.size(); ++n) {
+    const auto& c = s.cameras[n];
+    const int idx = config.cameraIndex(c.camera);
+    if (idx < 0) throw InputError("export: camera '" + c.camera + "' is not in the configuration");
+    const CameraIntrinsics& k = config.cameras[static_cast<std::size_t>(idx)].intrinsics;
+    if (k.dist.k3 != 0 || k.skew != 0)
+      throw InputError("export: camera '" + c.camera +
+                       "' has k3 or skew, which Kalibr's pinhole-radtan model cannot express");
+    y << "cam" << n << ":\n";
+    y << "  camera_model: pinhole\n";
+    y << "  intrinsics: [" << k.fx << ", " << k.fy << ", " << k.cx << ", " << k.cy << "]\n";
+    y << "  distortion_model: radtan\n";
+    y << "  distortion_coeffs: [" << k.dist.k1 << ", " << k.dist.k2 << ", " << k.dist.p1 << ", "
+      << k.dist.p2 << "]\n";
+    y << "  resolution: [" << k.width << ", " << k.height << "]\n";
+    y << "  rostopic: /" << c.camera << "/image_raw\n";
+    if (previous) {
+      // T_cn_cnm1 = T_cn_base * T_base_cnm1; translations in metres as Kalibr expects.
+      Eigen::Matrix4d T = (c.T_base_cam.inverse() * *previous).matrix();
+      T.block<3, 1>(0, 3) /= 1000.0;
+      y << "  T_cn_cnm1:\n";
+      for (int r = 0; r < 4; ++r)
+        y << "  - [" << T(r, 0) << ", " << T(r, 1) << ", " << T(r, 2) << ", " << T(r, 3) << "]\n";
+    }
+    previous = &c.T_base_cam;
+  }
+  return y.str();
+}
+
+}  // namespace spancal::daemon

@@ -1,0 +1,351 @@
+#include "daemon/spancald/session_machine.hpp"
+
+#include <algorithm>
+#include <map>
+
+namespace spancal::daemon {
+
+namespace {
+
+std::string replaceAll(std::string s, const std::string& from, const std::string& to) {
+  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+    s.replace(at, from.size(), to);
+  return s;
+}
+
+template <class... F>
+struct Overload : F... {
+  using F::operator()...;
+};
+template <class... F>
+Overload(F...) -> Overload<F...>;
+
+}  // namespace
+
+std::string phaseName(Phase p) {
+  switch (p) {
+    case Phase::Idle:
+      return "idle";
+    case Phase::WaitingConfirm:
+      return "waiting-confirm";
+    case Phase::Capturing:
+      return "capturing";
+    case Phase::Solving:
+      return "solving";
+    case Phase::AwaitingCommit:
+      return "awaiting-commit";
+  }
+  return "?";
+}
+
+SessionMachine::SessionMachine(std::vector<PlanPlacement> plan, std::vector<std::string> cameras,
+                               QualityGates gates, SessionBehaviour behaviour)
+    : plan_(std::move(plan)), cameras_(std::move(cameras)), gates_(gates), behaviour_(behaviour) {}
+
+Reply SessionMachine::handle(const Event& e) {
+  Reply r = std::visit(Overload{[&](const ev::Start& x) { return onStart(x); },
+                                [&](const ev::Confirm& x) { return onConfirm(x); },
+                                [&](const ev::Abort& x) { return onAbort(x); },
+                                [&](const ev::Retry& x) { return onRetry(x); },
+                                [&](const ev::CommitRequest& x) { return onCommitRequest(x); },
+                                [&](const ev::Detected& x) { return onDetected(x); },
+                                [&](const ev::Solved& x) { return onSolved(x); },
+                                [&](const ev::Committed& x) { return onCommitted(x); },
+                                [&](const ev::CommitFailed& x) { return onCommitFailed(x); }},
+                       e);
+  if (!r.message.empty()) last_message_ = r.message;
+  return r;
+}
+
+Reply SessionMachine::refuse(const std::string& why) const {
+  Reply r;
+  r.accepted = false;
+  r.message = why;
+  r.actions.push_back(act::Say{act::Say::Warn, why});
+  return r;
+}
+
+const PlanShot& SessionMachine::currentShot() const {
+  return plan_[static_cast<std::size_t>(placement_)].shots[static_cast<std::size_t>(shot_)];
+}
+
+std::string SessionMachine::where() const {
+  const auto& pl = plan_[static_cast<std::size_t>(placement_)];
+  std::string s =
+      "placement " + std::to_string(placement_ + 1) + " of " + std::to_string(plan_.size());
+  if (pl.shots.size() > 1 || !currentShot().group.empty())
+    s += ", group " + currentShot().group + " (" + std::to_string(shot_ + 1) + " of " +
+         std::to_string(pl.shots.size()) + ")";
+  return s;
+}
+
+void SessionMachine::prompt(Reply& r) {
+  std::string text = plan_[static_cast<std::size_t>(placement_)].prompt;
+  text = replaceAll(text, "{k}", std::to_string(placement_ + 1));
+  text = replaceAll(text, "{n}", std::to_string(plan_.size()));
+  std::string cams;
+  for (const auto& c : currentShot().cameras) cams += (cams.empty() ? "" : ", ") + c;
+  const std::string msg = where() + ": " + text + ". Seat the target" +
+                          (currentShot().group.empty() ? "" : " on group " + currentShot().group) +
+                          " (seen by " + cams + ") and confirm.";
+  r.actions.push_back(act::Say{act::Say::Info, msg});
+  r.actions.push_back(act::SetLamp{Lamp::Ready});
+  if (r.message.empty()) r.message = msg;
+}
+
+void SessionMachine::end(Reply& r, const std::string& outcome, const std::string& why) {
+  r.actions.push_back(act::Say{outcome == "committed" ? act::Say::Info : act::Say::Warn, why});
+  r.actions.push_back(act::SessionEnded{session_id_, outcome});
+  r.actions.push_back(act::SetLamp{outcome == "committed" ? Lamp::Good : Lamp::Bad});
+  r.message = why;
+  phase_ = Phase::Idle;
+  ++serial_;  // anything still in flight is stale from now on
+}
+
+Reply SessionMachine::onStart(const ev::Start& e) {
+  if (phase_ != Phase::Idle)
+    return refuse("start ignored (from " + e.source + "): session " + session_id_ +
+                  " is running (" + phaseName(phase_) + ", " + where() + "); abort it first");
+  if (plan_.empty()) return refuse("start refused: the placement plan is empty");
+  phase_ = Phase::WaitingConfirm;
+  session_id_ = e.session_id;
+  placement_ = shot_ = 0;
+  accepted_.clear();
+  accepted_views_.clear();
+  last_views_.clear();
+  solve_.reset();
+  gates_report_.reset();
+  have_last_confirm_ = false;
+  Reply r;
+  r.actions.push_back(act::Say{act::Say::Info, "session " + session_id_ + " started by " +
+                                                   e.source + ": " + std::to_string(plan_.size()) +
+                                                   " placements"});
+  prompt(r);
+  return r;
+}
+
+Reply SessionMachine::onConfirm(const ev::Confirm& e) {
+  const std::string who = "confirm from " + e.source;
+  switch (phase_) {
+    case Phase::Idle:
+      return refuse(who + " ignored: no session is running (start one first)");
+    case Phase::Capturing:
+      return refuse(who + " ignored: " + where() + " is being captured (double confirm?)");
+    case Phase::Solving:
+      return refuse(who + " ignored: the session is being solved");
+    case Phase::AwaitingCommit:
+      return refuse(who + " ignored: the plan is complete; commit or abort");
+    case Phase::WaitingConfirm:
+      break;
+  }
+  const auto holdoff_ns = std::chrono::nanoseconds(behaviour_.confirm_holdoff).count();
+  if (have_last_confirm_ && e.time_ns - last_confirm_ns_ < holdoff_ns)
+    return refuse(who + " ignored: bounce, " +
+                  std::to_string((e.time_ns - last_confirm_ns_) / 1'000'000) +
+                  " ms after the previous confirm (hold-off " +
+                  std::to_string(behaviour_.confirm_holdoff.count()) + " ms)");
+  if (e.source.rfind("seated_", 0) == 0 && e.source.substr(7) != currentShot().group)
+    return refuse(who + " ignored: the target should be seated on group " + currentShot().group +
+                  ", not " + e.source.substr(7));
+  have_last_confirm_ = true;
+  last_confirm_ns_ = e.time_ns;
+  phase_ = Phase::Capturing;
+  Reply r;
+  r.message = where() + ": capturing";
+  r.actions.push_back(act::SetLamp{Lamp::Busy});
+  r.actions.push_back(
+      act::Capture{++serial_, placement_, shot_, currentShot().group, currentShot().cameras});
+  return r;
+}
+
+Reply SessionMachine::onDetected(const ev::Detected& e) {
+  if (phase_ != Phase::Capturing || e.capture != serial_) {
+    Reply r;
+    r.actions.push_back(act::Say{act::Say::Info, "stale detection result ignored"});
+    return r;
+  }
+  last_views_ = e.views;
+  std::vector<std::string> problems;
+  for (const auto& cam : currentShot().cameras) {
+    const auto it = std::find_if(e.views.begin(), e.views.end(),
+                                 [&](const ViewOutcome& v) { return v.camera == cam; });
+    if (it == e.views.end())
+      problems.push_back(cam + ": no result");
+    else if (!it->found)
+      problems.push_back(cam + ": " + it->reason);
+    else if (it->points < gates_.min_points_per_view)
+      problems.push_back(cam + ": only " + std::to_string(it->points) + " circles (need " +
+                         std::to_string(gates_.min_points_per_view) + ")");
+  }
+  Reply r;
+  std::string found;
+  for (const auto& v : e.views)
+    found += (found.empty() ? "" : ", ") + v.camera + " " + std::to_string(v.points);
+  if (!problems.empty()) {
+    std::string why;
+    for (const auto& p : problems) why += (why.empty() ? "" : "; ") + p;
+    r.accepted = false;
+    r.message = where() + " rejected: " + why;
+    r.actions.push_back(act::Say{act::Say::Warn, r.message});
+    r.actions.push_back(act::SetLamp{Lamp::Bad});
+    r.actions.push_back(act::Beep{600});
+    r.actions.push_back(act::Discard{placement_, shot_});
+    phase_ = Phase::WaitingConfirm;
+    return r;
+  }
+  accepted_.emplace_back(placement_, shot_);
+  accepted_views_.push_back(e.views);
+  const std::string done = where() + " accepted (circles: " + found + ")";
+  r.actions.push_back(act::Say{act::Say::Info, done});
+  r.actions.push_back(act::SetLamp{Lamp::Good});
+  r.actions.push_back(act::Beep{80});
+  if (++shot_ >= static_cast<int>(plan_[static_cast<std::size_t>(placement_)].shots.size())) {
+    shot_ = 0;
+    ++placement_;
+  }
+  if (placement_ >= static_cast<int>(plan_.size())) {
+    placement_ = static_cast<int>(plan_.size()) - 1;
+    shot_ = static_cast<int>(plan_.back().shots.size()) - 1;
+    phase_ = Phase::Solving;
+    r.actions.push_back(act::Say{act::Say::Info, "plan complete: solving"});
+    r.actions.push_back(act::SetLamp{Lamp::Busy});
+    r.actions.push_back(act::Solve{++serial_});
+    r.message = done + "; plan complete: solving";
+    return r;
+  }
+  phase_ = Phase::WaitingConfirm;
+  prompt(r);
+  r.message = done + ". Next: " + r.message;
+  return r;
+}
+
+Reply SessionMachine::onSolved(const ev::Solved& e) {
+  if (phase_ != Phase::Solving || e.job != serial_) {
+    Reply r;
+    r.actions.push_back(act::Say{act::Say::Info, "stale solve result ignored"});
+    return r;
+  }
+  Reply r;
+  solve_ = e.outcome;
+  if (!e.outcome.ok) {
+    end(r, "failed",
+        "session " + session_id_ + ": solve failed: " + e.outcome.error +
+            "; the committed extrinsics are unchanged");
+    r.accepted = false;
+    return r;
+  }
+  std::map<std::string, int> views;
+  for (const auto& shot : accepted_views_)
+    for (const auto& v : shot)
+      if (v.found) ++views[v.camera];
+  gates_report_ = evaluateGates(gates_, e.outcome.solution, views, cameras_, e.outcome.diagnostics);
+  if (!gates_report_->pass) {
+    std::string why;
+    for (const auto& f : gates_report_->failures) why += (why.empty() ? "" : "; ") + f;
+    end(r, "rejected",
+        "session " + session_id_ + " rejected by the quality gates: " + why +
+            "; the committed extrinsics are unchanged");
+    r.accepted = false;
+    return r;
+  }
+  if (behaviour_.auto_commit) {
+    r.actions.push_back(act::Commit{session_id_});
+    r.message = "every quality gate passed: committing";
+  } else {
+    phase_ = Phase::AwaitingCommit;
+    r.message = "every quality gate passed: `spancal commit` to make it the calibration in force";
+    r.actions.push_back(act::Say{act::Say::Info, r.message});
+  }
+  return r;
+}
+
+Reply SessionMachine::onCommitRequest(const ev::CommitRequest& e) {
+  if (phase_ != Phase::AwaitingCommit)
+    return refuse("commit from " + e.source + " refused: no solved session passed its gates (" +
+                  phaseName(phase_) + ")");
+  phase_ = Phase::Solving;  // until the commit answer
+  Reply r;
+  r.actions.push_back(act::Commit{session_id_});
+  r.message = "committing session " + session_id_;
+  return r;
+}
+
+Reply SessionMachine::onCommitted(const ev::Committed& e) {
+  Reply r;
+  end(r, "committed",
+      "session " + session_id_ + " committed as revision " + std::to_string(e.revision));
+  return r;
+}
+
+Reply SessionMachine::onCommitFailed(const ev::CommitFailed& e) {
+  Reply r;
+  end(r, "failed",
+      "session " + session_id_ + ": commit failed: " + e.reason +
+          "; the committed extrinsics are unchanged");
+  r.accepted = false;
+  return r;
+}
+
+Reply SessionMachine::onAbort(const ev::Abort& e) {
+  if (phase_ == Phase::Idle)
+    return refuse("abort from " + e.source + " ignored: no session is running");
+  Reply r;
+  end(r, "aborted",
+      "session " + session_id_ + " aborted by " + e.source + " at " + where() +
+          "; the committed extrinsics are unchanged");
+  return r;
+}
+
+Reply SessionMachine::onRetry(const ev::Retry& e) {
+  if (phase_ != Phase::WaitingConfirm && phase_ != Phase::Capturing)
+    return refuse("retry from " + e.source + " ignored: no placement to redo (" +
+                  phaseName(phase_) + ")");
+  Reply r;
+  if (phase_ == Phase::Capturing) {
+    ++serial_;  // the capture in flight is dropped when it answers
+    r.actions.push_back(act::Discard{placement_, shot_});
+    r.actions.push_back(
+        act::Say{act::Say::Info, "capture of " + where() + " cancelled by " + e.source});
+  } else if (!accepted_.empty()) {
+    // Redo the last accepted shot.
+    std::tie(placement_, shot_) = accepted_.back();
+    accepted_.pop_back();
+    accepted_views_.pop_back();
+    r.actions.push_back(act::Discard{placement_, shot_});
+    r.actions.push_back(
+        act::Say{act::Say::Info, where() + " discarded by " + e.source + ": redo it"});
+  }
+  phase_ = Phase::WaitingConfirm;
+  have_last_confirm_ = false;
+  prompt(r);
+  return r;
+}
+
+SessionStatus SessionMachine::status() const {
+  SessionStatus s;
+  s.phase = phase_;
+  s.session_id = session_id_;
+  s.placements = static_cast<int>(plan_.size());
+  s.placement = placement_;
+  if (!plan_.empty()) {
+    const auto& pl = plan_[static_cast<std::size_t>(placement_)];
+    s.shots = static_cast<int>(pl.shots.size());
+    s.shot = shot_;
+    s.group = currentShot().group;
+    s.expected_cameras = currentShot().cameras;
+    s.prompt = replaceAll(replaceAll(pl.prompt, "{k}", std::to_string(placement_ + 1)), "{n}",
+                          std::to_string(plan_.size()));
+  }
+  s.last_views = last_views_;
+  std::map<std::string, int> views;
+  for (const auto& c : cameras_) views[c] = 0;
+  for (const auto& shot : accepted_views_)
+    for (const auto& v : shot)
+      if (v.found) ++views[v.camera];
+  for (const auto& c : cameras_) s.accepted_views.emplace_back(c, views[c]);
+  s.last_gates = gates_report_;
+  s.last_message = last_message_;
+  return s;
+}
+
+}  // namespace spancal::daemon

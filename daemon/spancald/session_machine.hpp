@@ -1,0 +1,192 @@
+#pragma once
+// The calibration session as a pure state machine: events in, actions out. It reads no clock,
+// touches no device and no file; the service (service.hpp) turns its actions into lamps,
+// frame sets, detection and solving jobs, commits and messages, and feeds the results back
+// as events. Tests drive it directly.
+//
+//   Idle --start--> WaitingConfirm(placement k, shot j) --confirm--> Capturing
+//   Capturing --detected: every camera of the shot sees the target--> accept, next shot
+//                        (or Solving after the last shot of the last placement)
+//   Capturing --detected: some camera does not--> reject with the reason, same shot again
+//   Solving --solved + every gate passes--> commit (auto) or AwaitingCommit
+//   Solving --solve failed / a gate fails--> Idle; the committed extrinsics stay
+//   any --abort--> Idle (the committed extrinsics stay); retry redoes the last shot.
+// Inputs in the wrong order (confirm before start, a second confirm while capturing, a
+// bounce within the hold-off, the seated contact of another group, commit with nothing to
+// commit) are refused with the reason, and nothing changes.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "calib/core/extrinsics.hpp"
+#include "daemon/spancald/config.hpp"
+#include "daemon/spancald/quality_gates.hpp"
+
+namespace spancal::daemon {
+
+enum class Phase { Idle, WaitingConfirm, Capturing, Solving, AwaitingCommit };
+std::string phaseName(Phase p);
+
+// Detection of one camera in one shot.
+struct ViewOutcome {
+  std::string camera;
+  bool found = false;
+  int points = 0;
+  std::string reason;  // why not found (camera lost, no frame, target not found, …)
+};
+
+struct SolveOutcome {
+  bool ok = false;
+  std::string error;  // when !ok: why the solve failed
+  ExtrinsicsSolution solution;
+  SolveDiagnostics diagnostics;  // leave-one-out etc., for the gates
+};
+
+namespace ev {
+struct Start {
+  std::string source;      // "client", "start" (GPIO)
+  std::string session_id;  // chosen by the service
+};
+struct Confirm {
+  std::string source;  // "client", "foot_switch", "confirm", "seated_<group>"
+  std::int64_t time_ns = 0;
+};
+struct Abort {
+  std::string source;
+};
+struct Retry {
+  std::string source;
+};
+struct CommitRequest {
+  std::string source;
+};
+struct Detected {
+  std::uint64_t capture = 0;  // the Capture action's serial
+  std::vector<ViewOutcome> views;
+};
+struct Solved {
+  std::uint64_t job = 0;
+  SolveOutcome outcome;
+};
+struct Committed {
+  int revision = 0;
+};
+struct CommitFailed {
+  std::string reason;
+};
+}  // namespace ev
+using Event = std::variant<ev::Start, ev::Confirm, ev::Abort, ev::Retry, ev::CommitRequest,
+                           ev::Detected, ev::Solved, ev::Committed, ev::CommitFailed>;
+
+enum class Lamp { Ready, Busy, Good, Bad };
+
+namespace act {
+struct Say {
+  enum Level { Info, Warn } level = Info;
+  std::string text;
+};
+struct SetLamp {
+  Lamp lamp;
+};
+struct Beep {
+  int ms = 0;
+};
+// Trigger one frame set and detect the target in `cameras`; answer with ev::Detected.
+struct Capture {
+  std::uint64_t serial = 0;
+  int placement = 0;
+  int shot = 0;
+  std::string group;
+  std::vector<std::string> cameras;
+};
+// Forget the images of a shot that is being redone.
+struct Discard {
+  int placement = 0;
+  int shot = 0;
+};
+// Solve from every accepted shot; answer with ev::Solved.
+struct Solve {
+  std::uint64_t job = 0;
+};
+// Commit the last solve; answer with ev::Committed or ev::CommitFailed.
+struct Commit {
+  std::string session_id;
+};
+struct SessionEnded {
+  std::string session_id;
+  std::string outcome;  // "committed", "rejected", "aborted", "failed"
+};
+}  // namespace act
+using Action = std::variant<act::Say, act::SetLamp, act::Beep, act::Capture, act::Discard,
+                            act::Solve, act::Commit, act::SessionEnded>;
+
+struct Reply {
+  bool accepted = true;  // false: the input was refused (message says why)
+  std::string message;
+  std::vector<Action> actions;
+};
+
+struct SessionStatus {
+  Phase phase = Phase::Idle;
+  std::string session_id;
+  int placement = 0, placements = 0;  // 0-based current placement, plan size
+  int shot = 0, shots = 0;
+  std::string group;
+  std::string prompt;
+  std::vector<std::string> expected_cameras;
+  std::vector<ViewOutcome> last_views;                      // of the last capture
+  std::vector<std::pair<std::string, int>> accepted_views;  // per camera, this session
+  std::optional<GateReport> last_gates;
+  std::string last_message;
+};
+
+class SessionMachine {
+ public:
+  SessionMachine(std::vector<PlanPlacement> plan, std::vector<std::string> cameras,
+                 QualityGates gates, SessionBehaviour behaviour);
+
+  Reply handle(const Event& e);
+  SessionStatus status() const;
+  Phase phase() const { return phase_; }
+  const SolveOutcome* lastSolve() const { return solve_ ? &*solve_ : nullptr; }
+  // Accepted shots as (placement, shot) pairs, in order: what the session record holds.
+  const std::vector<std::pair<int, int>>& acceptedShots() const { return accepted_; }
+
+ private:
+  Reply onStart(const ev::Start& e);
+  Reply onConfirm(const ev::Confirm& e);
+  Reply onAbort(const ev::Abort& e);
+  Reply onRetry(const ev::Retry& e);
+  Reply onCommitRequest(const ev::CommitRequest& e);
+  Reply onDetected(const ev::Detected& e);
+  Reply onSolved(const ev::Solved& e);
+  Reply onCommitted(const ev::Committed& e);
+  Reply onCommitFailed(const ev::CommitFailed& e);
+  Reply refuse(const std::string& why) const;
+  void prompt(Reply& r);
+  void end(Reply& r, const std::string& outcome, const std::string& why);
+  const PlanShot& currentShot() const;
+  std::string where() const;  // "placement 2 of 6, group B"
+
+  std::vector<PlanPlacement> plan_;
+  std::vector<std::string> cameras_;
+  QualityGates gates_;
+  SessionBehaviour behaviour_;
+
+  Phase phase_ = Phase::Idle;
+  std::string session_id_;
+  int placement_ = 0, shot_ = 0;
+  std::uint64_t serial_ = 0;  // of the capture or solve in flight
+  std::int64_t last_confirm_ns_ = 0;
+  bool have_last_confirm_ = false;
+  std::vector<std::pair<int, int>> accepted_;
+  std::vector<std::vector<ViewOutcome>> accepted_views_;  // parallel to accepted_
+  std::vector<ViewOutcome> last_views_;
+  std::optional<SolveOutcome> solve_;
+  std::optional<GateReport> gates_report_;
+  std::string last_message_;
+};
+
+}  // namespace spancal::daemon

@@ -1,0 +1,103 @@
+#include "daemon/spancald/session_recorder.hpp"
+
+#include <chrono>
+#include <ctime>
+#include <fstream>
+#include <set>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
+#include "calib/io/extrinsics_file.hpp"
+
+namespace spancal::daemon {
+
+namespace fs = std::filesystem;
+
+SessionRecorder::SessionRecorder(const DaemonConfig& config, std::string id)
+    : config_(config), id_(std::move(id)), dir_(config.sessions.dir / id_) {
+  std::error_code ec;
+  fs::create_directories(dir_ / "images", ec);
+  if (ec) throw InputError(dir_.string() + ": cannot create the session folder: " + ec.message());
+}
+
+void SessionRecorder::event(const nlohmann::json& e) {
+  nlohmann::json line = e;
+  line["time"] = utcNowIso8601();
+  std::ofstream(dir_ / "events.jsonl", std::ios::app) << line.dump() << "\n";
+}
+
+void SessionRecorder::keep(int placement, int shot, const std::string& group,
+                           const std::string& camera, const cv::Mat& image) {
+  views_[{placement, shot, camera}] = {group, image};
+}
+
+void SessionRecorder::discard(int placement, int shot) {
+  for (auto it = views_.begin(); it != views_.end();) {
+    if (std::get<0>(it->first) == placement && std::get<1>(it->first) == shot)
+      it = views_.erase(it);
+    else
+      ++it;
+  }
+}
+
+Session SessionRecorder::write() {
+  Session s;
+  s.dir = dir_;
+  s.id = id_;
+  s.created = utcNowIso8601();
+  s.method = config_.method;
+  s.base_camera = config_.baseCamera().name;
+  for (const auto& c : config_.cameras)
+    s.cameras.push_back({c.name, fs::path("cameras") / (c.name + ".yaml"), c.intrinsics});
+  s.grid = config_.grid;
+  s.rod = config_.rod;
+  std::map<int, SessionPlacement> placements;
+  for (const auto& [key, view] : views_) {
+    const auto& [placement, shot, camera] = key;
+    char name[64];
+    std::snprintf(name, sizeof name, "p%03d_%s.png", placement, camera.c_str());
+    const fs::path rel = fs::path("images") / name;
+    if (!cv::imwrite((dir_ / rel).string(), view.image))
+      throw InputError((dir_ / rel).string() + ": cannot write the image");
+    auto& p = placements[placement];
+    p.index = placement;
+    p.views.push_back({camera, view.group, rel});
+  }
+  for (auto& [k, p] : placements) s.placements.push_back(p);
+  saveSession(s);
+  return s;
+}
+
+void SessionRecorder::result(const nlohmann::json& r) {
+  writeFileAtomically(dir_ / "result.json", r.dump(2) + "\n", 0640);
+}
+
+int pruneSessions(const fs::path& dir, int keep) {
+  std::set<fs::path> sessions;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_directory()) sessions.insert(e.path());
+  int removed = 0;
+  while (static_cast<int>(sessions.size()) > keep) {
+    fs::remove_all(*sessions.begin(), ec);
+    sessions.erase(sessions.begin());
+    ++removed;
+  }
+  return removed;
+}
+
+std::string newSessionId(const fs::path& sessions_dir) {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
+  std::string id = buf;
+  for (int k = 2; fs::exists(sessions_dir / id); ++k)
+    id = std::string(buf) + "-" + std::to_string(k);
+  return id;
+}
+
+}  // namespace spancal::daemon

@@ -1,0 +1,50 @@
+#pragma once
+// Records a session in the session format (docs/session-format.md) as it runs: the images of
+// accepted shots, session.json, the intrinsics, events.jsonl (one JSON line per event, with
+// time) and result.json at the end; keeps the newest `keep` sessions.
+#include <filesystem>
+#include <map>
+#include <string>
+#include <tuple>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "calib/io/session.hpp"
+#include "daemon/spancald/config.hpp"
+
+namespace spancal::daemon {
+
+class SessionRecorder {
+ public:
+  SessionRecorder(const DaemonConfig& config, std::string id);
+  const std::filesystem::path& dir() const { return dir_; }
+  const std::string& id() const { return id_; }
+
+  void event(const nlohmann::json& e);  // appended to events.jsonl with the time
+  void keep(int placement, int shot, const std::string& group, const std::string& camera,
+            const cv::Mat& image);
+  void discard(int placement, int shot);
+  // Writes the images and session.json of the shots kept so far; returns the session.
+  Session write();
+  void result(const nlohmann::json& r);  // result.json
+
+ private:
+  const DaemonConfig& config_;
+  std::string id_;
+  std::filesystem::path dir_;
+  struct View {
+    std::string group;
+    cv::Mat image;
+  };
+  std::map<std::tuple<int, int, std::string>, View> views_;  // (placement, shot, camera)
+};
+
+// Removes the oldest session folders beyond `keep` (by name: ids sort by time). Returns how
+// many were removed.
+int pruneSessions(const std::filesystem::path& dir, int keep);
+
+// "20261212T130501Z" plus a suffix when that id exists already.
+std::string newSessionId(const std::filesystem::path& sessions_dir);
+
+}  // namespace spancal::daemon

@@ -1,0 +1,12 @@
+# Tests of the spancald service (daemon/spancald).
+spancal_add_test(test_daemon_config SOURCES test_config.cpp LIBS spancald_core)
+target_compile_definitions(test_daemon_config PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+spancal_add_test(test_daemon_commit SOURCES test_commit_store.cpp LIBS spancald_core)
+add_executable(commit_writer commit_writer.cpp)
+target_link_libraries(commit_writer PRIVATE spancald_core spancal_warnings)
+target_include_directories(commit_writer PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+spancal_add_test(test_daemon_commit_crash SOURCES test_commit_crash.cpp LIBS spancald_core)
+target_compile_definitions(test_daemon_commit_crash PRIVATE COMMIT_WRITER="$<TARGET_FILE:commit_writer>")
+add_dependencies(test_daemon_commit_crash commit_writer)
+spancal_add_test(test_daemon_session SOURCES test_session_machine.cpp LIBS spancald_core)
+spancal_add_test(test_daemon_control SOURCES test_control.cpp LIBS spancald_core)

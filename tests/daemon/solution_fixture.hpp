@@ -1,0 +1,34 @@
+#pragma once
+// A plausible three-camera extrinsics solution, varied by `k` so successive commits differ.
+#include <string>
+
+#include "calib/core/extrinsics.hpp"
+#include "calib/core/pose.hpp"
+
+namespace spancal::testing {
+
+inline ExtrinsicsSolution testSolution(int k = 0) {
+  ExtrinsicsSolution s;
+  s.method = "R-joint";
+  s.base_camera = "cam1";
+  s.sigma0_px = 0.05 + 1e-4 * k;
+  s.dof = 1000 + k;
+  for (int i = 0; i < 3; ++i) {
+    CameraExtrinsics c;
+    c.camera = "cam" + std::to_string(i + 1);
+    if (i > 0) {
+      c.T_base_cam = makePose(Eigen::Vector3d(0, 0.1 * i + 1e-5 * k, 0),
+                              Eigen::Vector3d(2340.0 * i + 0.01 * k, 5.0, -3.0));
+      c.covariance = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
+      c.sigma_rotation_arcsec.setConstant(2.0);
+      c.sigma_translation_mm.setConstant(0.05);
+    }
+    c.points = 300;
+    c.rms_px = 0.04;
+    s.cameras.push_back(c);
+    for (int p = 0; p < 6; ++p) s.views.push_back({p, c.camera, 49, 0.04, 0.12});
+  }
+  return s;
+}
+
+}  // namespace spancal::testing

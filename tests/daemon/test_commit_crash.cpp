@@ -1,0 +1,153 @@
+// Crash consistency of the commit store: a writer process is killed with SIGKILL at random
+// moments while committing, ≥100 times, while a reader thread parses every version of the
+// current files it can open. Every file the reader opens must verify (complete, checksum
+// right). The negative control rewrites the file in place and must be caught.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
+#include "daemon/spancald/commit_store.hpp"
+
+namespace spancal::daemon {
+namespace {
+
+// A fresh folder on tmpfs (/dev/shm) when there is one: kill -9 tests the process dying, not
+// power loss, and fsync there costs nothing, which keeps the loop to seconds.
+class ShmDir {
+ public:
+  ShmDir() {
+    std::random_device rd;
+    const std::filesystem::path base = std::filesystem::is_directory("/dev/shm")
+                                           ? "/dev/shm"
+                                           : std::filesystem::temp_directory_path();
+    path_ = base / ("spancal-crash-" + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~ShmDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct ReaderCounts {
+  std::atomic<int> opened{0}, verified{0}, corrupt{0};
+  int interrupted = 0;  // kills that left a temporary file: the writer died mid-write
+  std::atomic<int> max_revision{0};
+  std::string first_error;
+};
+
+// Starts the writer and returns its pid once it is about to write.
+pid_t startWriter(const std::filesystem::path& dir, const char* mode) {
+  int p[2];
+  if (::pipe(p) != 0) return -1;
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(p[1], 1);
+    ::close(p[0]);
+    ::execl(COMMIT_WRITER, COMMIT_WRITER, dir.c_str(), mode, static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(p[1]);
+  char c = 0;
+  const bool ok = ::read(p[0], &c, 1) == 1;
+  ::close(p[0]);
+  return ok ? pid : -1;
+}
+
+void readLoop(const std::filesystem::path& dir, const std::atomic<bool>& stop, ReaderCounts& n,
+              std::mutex& m) {
+  while (!stop.load()) {
+    for (const char* name : {"extrinsics.json", "extrinsics.yaml"}) {
+      std::ifstream in(dir / name);
+      if (!in) continue;
+      std::stringstream ss;
+      ss << in.rdbuf();
+      ++n.opened;
+      try {
+        const CommitRecord r = std::string(name).ends_with("json")
+                                   ? verifyCommittedJson(ss.str(), name)
+                                   : verifyCommittedYaml(ss.str(), name);
+        ++n.verified;
+        if (r.revision > n.max_revision) n.max_revision = r.revision;
+      } catch (const InputError& e) {
+        ++n.corrupt;
+        std::lock_guard lock(m);
+        if (n.first_error.empty()) n.first_error = e.what();
+      }
+    }
+  }
+}
+
+// Counts what the reader saw during `kills` kill -9 of the writer in `mode`.
+void runKillLoop(const std::filesystem::path& dir, const char* mode, int kills, ReaderCounts& n) {
+  std::mutex m;
+  std::atomic<bool> stop{false};
+  std::thread reader([&] { readLoop(dir, stop, n, m); });
+  std::mt19937 rng(42);
+  std::uniform_int_distribution<int> delay_us(0, 20000);
+  for (int k = 0; k < kills; ++k) {
+    const pid_t pid = startWriter(dir, mode);
+    EXPECT_GT(pid, 0) << "writer did not start: " << COMMIT_WRITER;
+    if (pid <= 0) break;
+    std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    EXPECT_TRUE(WIFSIGNALED(status)) << "writer exited by itself (status " << status << ")";
+    std::error_code ec;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(dir, ec))
+      if (e.path().filename().string().rfind(kAtomicTempPrefix, 0) == 0) {
+        ++n.interrupted;
+        break;
+      }
+  }
+  stop = true;
+  reader.join();
+}
+
+TEST(CommitCrash, KillNineDuringCommitsNeverLeavesAPartialFile) {
+  ShmDir dir;
+  ReaderCounts n;
+  runKillLoop(dir.path(), "atomic", 120, n);
+  EXPECT_EQ(n.corrupt, 0) << n.first_error;
+  EXPECT_GT(n.verified, 100) << "the reader saw too few versions for the test to mean much";
+  EXPECT_GE(n.max_revision, 5) << "the writers committed too little before being killed";
+  EXPECT_GE(n.interrupted, 1) << "no kill landed in the middle of a write";
+  // The next start cleans what the kills left and the pair agrees.
+  CommitStore store({dir.path(), 0640, std::nullopt, 5});
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir.path()))
+    EXPECT_EQ(e.path().filename().string().find(kAtomicTempPrefix), std::string::npos);
+  EXPECT_EQ(verifyCommittedFile(dir.path() / "extrinsics.json").revision,
+            verifyCommittedFile(dir.path() / "extrinsics.yaml").revision);
+  std::printf(
+      "atomic: 120 kills (%d mid-write), %d versions read, %d verified, %d corrupt, "
+      "last revision %d\n",
+      n.interrupted, n.opened.load(), n.verified.load(), n.corrupt.load(),
+      store.current()->revision);
+}
+
+TEST(CommitCrash, NegativeControlWriteInPlaceIsCaught) {
+  ShmDir dir;
+  ReaderCounts n;
+  runKillLoop(dir.path(), "inplace", 30, n);
+  std::printf("in place: 30 kills, %d versions read, %d corrupt (%s)\n", n.opened.load(),
+              n.corrupt.load(), n.first_error.c_str());
+  EXPECT_GT(n.corrupt, 0) << "the reader never saw a partial file: the test could not catch one";
+}
+
+}  // namespace
+}  // namespace spancal::daemon

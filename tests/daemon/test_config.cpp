@@ -1,0 +1,135 @@
+// Configuration: a valid file loads completely; every kind of defect is an InputError that
+// names the file, the line and the key.
+#include <gtest/gtest.h>
+
+#include <regex>
+
+#include "calib/core/error.hpp"
+#include "daemon/spancald/config.hpp"
+#include "daemon_fixture.hpp"
+
+namespace spancal::daemon {
+namespace {
+
+using spancal::testing::TempDir;
+
+std::string errorOf(const TempDir& dir, const std::string& text) {
+  try {
+    parseConfig(text, dir.path() / "spancald.toml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+TEST(Config, ValidFileLoadsEverything) {
+  TempDir dir;
+  const DaemonConfig c = parseConfig(spancal::testing::validConfigText(dir), dir.path() / "s.toml");
+  ASSERT_EQ(c.cameras.size(), 3u);
+  EXPECT_EQ(c.baseCamera().name, "cam1");
+  EXPECT_EQ(c.cameras[1].acquisition.selector.value, "S2");
+  EXPECT_DOUBLE_EQ(c.cameras[2].intrinsics.fx, 2400);
+  EXPECT_EQ(c.cameras[0].intrinsics_file, dir.path() / "cam1.yaml");
+  EXPECT_EQ(c.gpio_backend, "pipe");
+  ASSERT_EQ(c.gpio.inputs.size(), 2u);
+  EXPECT_EQ(c.gpio.inputs[0].line, "3");
+  EXPECT_EQ(c.rod.groups.size(), 2u);
+  EXPECT_EQ(c.rod.groups[1].cameras, (std::vector<std::string>{"cam2", "cam3"}));
+  ASSERT_EQ(c.plan.size(), 4u);
+  ASSERT_EQ(c.plan[0].shots.size(), 2u);
+  EXPECT_EQ(c.plan[0].shots[1].group, "B");
+  EXPECT_DOUBLE_EQ(c.gates.max_rms_px, 0.4);
+  EXPECT_EQ(c.control.max_message_bytes, 4096u);
+  EXPECT_EQ(c.output.mode, 0640u);
+  EXPECT_EQ(c.output.dir, dir.path() / "out");
+  EXPECT_EQ(c.sessions.keep, 3);
+}
+
+struct Defect {
+  const char* what;
+  const char* from;
+  const char* to;
+  const char* expect;  // regex the message must match
+};
+
+TEST(Config, EveryDefectNamesFileLineAndKey) {
+  const Defect defects[] = {
+      {"unknown key", "[gates]\nmax_rms_px = 0.4", "[gates]\nmax_rms_pix = 0.4",
+       R"(spancald\.toml:\d+: gates\.max_rms_pix: unknown key 'max_rms_pix')"},
+      {"wrong type", "max_message_bytes = 4096", "max_message_bytes = \"big\"",
+       R"(spancald\.toml:\d+: control\.max_message_bytes: expected an integer, got a string)"},
+      {"missing camera in rod", "cameras = [\"cam2\", \"cam3\"]", "cameras = [\"cam2\", \"cam9\"]",
+       R"(spancald\.toml:\d+: method\.rod\.group\[1\]\.cameras\[1\]: unknown camera 'cam9')"},
+      {"camera in no group", "cameras = [\"cam2\", \"cam3\"]", "cameras = [\"cam2\"]",
+       R"(method\.rod: camera 'cam3' is in no pin group's cameras)"},
+      {"unreadable intrinsics", "intrinsics = \"cam2.yaml\"", "intrinsics = \"nope.yaml\"",
+       R"(spancald\.toml:\d+: camera\[1\]\.intrinsics: .*nope\.yaml)"},
+      {"duplicate camera", "name = \"cam3\"", "name = \"cam2\"",
+       R"(camera\[2\]\.name: camera name 'cam2' given twice)"},
+      {"same device twice", "serial = \"S3\"", "serial = \"S2\"",
+       R"(camera\[2\]: cameras 'cam2' and 'cam3' select the same device)"},
+      {"syntax", "[plan]", "[plan", R"(spancald\.toml:\d+:\d+: )"},
+      {"bad mode", "mode = \"0640\"", "mode = \"0666\"", R"(output\.mode: world-writable)"},
+      {"seated role of no group", "role = \"seated_A\"", "role = \"seated_Z\"",
+       R"(input role 'seated_Z' names no pin group 'Z')"},
+      {"unknown trigger mode", "mode = \"software\"", "mode = \"sometimes\"",
+       R"(spancald\.toml:\d+: trigger\.mode: unknown trigger mode 'sometimes')"},
+      {"bad target", "cols = 7", "cols = 6", R"(method\.target: )"},
+      {"method L refused", "type = \"R\"", "type = \"L\"",
+       R"(method\.type: method L is not available)"},
+  };
+  for (const Defect& d : defects) {
+    TempDir dir;
+    const std::string text = replaced(spancal::testing::validConfigText(dir), d.from, d.to);
+    const std::string msg = errorOf(dir, text);
+    EXPECT_TRUE(std::regex_search(msg, std::regex(d.expect))) << d.what << ": " << msg;
+  }
+}
+
+TEST(Config, LineNumberIsTheLineOfTheKey) {
+  TempDir dir;
+  std::string text = spancal::testing::validConfigText(dir);
+  text = replaced(text, "[sessions]\n", "[sessions]\nkeeep = 4\n");
+  int line = 1;
+  for (char ch : text.substr(0, text.find("keeep"))) line += ch == '\n';
+  const std::string msg = errorOf(dir, text);
+  EXPECT_NE(msg.find("spancald.toml:" + std::to_string(line) + ": sessions.keeep"),
+            std::string::npos)
+      << msg;
+}
+
+TEST(Config, MissingSectionIsNamed) {
+  TempDir dir;
+  std::string text = spancal::testing::validConfigText(dir);
+  text = replaced(text, "[plan]\nplacements = 4\n", "");
+  EXPECT_NE(errorOf(dir, text).find("(top level): missing required key 'plan'"), std::string::npos)
+      << errorOf(dir, text);
+}
+
+TEST(Config, ExampleFileInDocsLoads) {
+  // docs/spancald.example.toml must stay valid; its intrinsics paths are absolute, so copy it
+  // with the paths pointed at test files.
+  TempDir dir;
+  spancal::testing::validConfigText(dir);  // writes cam1..3.yaml
+  std::ifstream in(SPANCAL_SOURCE_DIR "/docs/spancald.example.toml");
+  ASSERT_TRUE(in) << "docs/spancald.example.toml missing";
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text =
+      std::regex_replace(ss.str(), std::regex("/etc/spancald/"), dir.path().string() + "/");
+  text =
+      std::regex_replace(text, std::regex("allowed_groups = \\[[^\\]]*\\]"), "allowed_groups = []");
+  text = std::regex_replace(text, std::regex("\ngroup = \"spancal-read\""), "\n");
+  const DaemonConfig c = parseConfig(text, dir.path() / "example.toml");
+  EXPECT_GE(c.cameras.size(), 2u);
+  EXPECT_FALSE(c.plan.empty());
+}
+
+}  // namespace
+}  // namespace spancal::daemon

@@ -1,0 +1,278 @@
+// The session state machine, driven event by event: a whole session, rejections with their
+// reason, inputs in the wrong order, abort and retry, gates, stale results.
+#include <gtest/gtest.h>
+
+#include "daemon/spancald/session_machine.hpp"
+#include "solution_fixture.hpp"
+
+namespace spancal::daemon {
+namespace {
+
+constexpr std::int64_t kSec = 1'000'000'000;
+
+std::vector<PlanPlacement> plan(int n) {
+  std::vector<PlanPlacement> p;
+  for (int k = 0; k < n; ++k)
+    p.push_back({"attitude {k} of {n}", {{"A", {"cam1"}}, {"B", {"cam2", "cam3"}}}});
+  return p;
+}
+
+SessionMachine machine(int placements = 3, bool auto_commit = true) {
+  QualityGates g;
+  g.min_views_per_camera = placements;
+  SessionBehaviour b;
+  b.auto_commit = auto_commit;
+  b.confirm_holdoff = std::chrono::milliseconds(500);
+  return SessionMachine(plan(placements), {"cam1", "cam2", "cam3"}, g, b);
+}
+
+template <class A>
+const A* find(const Reply& r) {
+  for (const auto& a : r.actions)
+    if (const A* x = std::get_if<A>(&a)) return x;
+  return nullptr;
+}
+
+std::vector<ViewOutcome> seen(const std::vector<std::string>& cams, int points = 49) {
+  std::vector<ViewOutcome> v;
+  for (const auto& c : cams) v.push_back({c, true, points, ""});
+  return v;
+}
+
+// Confirms and answers every capture with a full detection until the machine asks to solve.
+std::uint64_t runToSolve(SessionMachine& m, std::int64_t& t) {
+  for (int guard = 0; guard < 100; ++guard) {
+    t += kSec;
+    const Reply c = m.handle(ev::Confirm{"foot_switch", t});
+    const auto* cap = find<act::Capture>(c);
+    if (!cap) ADD_FAILURE() << "no capture: " << c.message;
+    if (!cap) return 0;
+    const Reply d = m.handle(ev::Detected{cap->serial, seen(cap->cameras)});
+    if (const auto* s = find<act::Solve>(d)) return s->job;
+  }
+  ADD_FAILURE() << "never solved";
+  return 0;
+}
+
+SolveOutcome goodSolve() {
+  SolveOutcome o;
+  o.ok = true;
+  o.solution = spancal::testing::testSolution(1);
+  return o;
+}
+
+TEST(SessionMachine, WholeSessionToCommit) {
+  SessionMachine m = machine(3);
+  const Reply s = m.handle(ev::Start{"client", "sess-1"});
+  ASSERT_TRUE(s.accepted) << s.message;
+  EXPECT_NE(s.message.find("placement 1 of 3, group A"), std::string::npos) << s.message;
+  EXPECT_NE(s.message.find("attitude 1 of 3"), std::string::npos) << s.message;
+  EXPECT_EQ(m.phase(), Phase::WaitingConfirm);
+  std::int64_t t = 0;
+  const std::uint64_t job = runToSolve(m, t);
+  EXPECT_EQ(m.phase(), Phase::Solving);
+  EXPECT_EQ(m.acceptedShots().size(), 6u);
+  const Reply solved = m.handle(ev::Solved{job, goodSolve()});
+  ASSERT_NE(find<act::Commit>(solved), nullptr) << solved.message;
+  const Reply done = m.handle(ev::Committed{7});
+  EXPECT_NE(done.message.find("committed as revision 7"), std::string::npos);
+  ASSERT_NE(find<act::SessionEnded>(done), nullptr);
+  EXPECT_EQ(find<act::SessionEnded>(done)->outcome, "committed");
+  EXPECT_EQ(m.phase(), Phase::Idle);
+  const auto st = m.status();
+  EXPECT_EQ(st.accepted_views[1], (std::pair<std::string, int>{"cam2", 3}));
+}
+
+TEST(SessionMachine, ManualCommitWaitsForTheClient) {
+  SessionMachine m = machine(3, false);
+  m.handle(ev::Start{"client", "s"});
+  std::int64_t t = 0;
+  const auto job = runToSolve(m, t);
+  const Reply solved = m.handle(ev::Solved{job, goodSolve()});
+  EXPECT_EQ(find<act::Commit>(solved), nullptr);
+  EXPECT_EQ(m.phase(), Phase::AwaitingCommit);
+  EXPECT_NE(find<act::Commit>(m.handle(ev::CommitRequest{"client"})), nullptr);
+}
+
+TEST(SessionMachine, ShotWithACameraThatDoesNotSeeTheTargetIsRejectedWithTheReason) {
+  SessionMachine m = machine(3);
+  m.handle(ev::Start{"client", "s"});
+  const Reply c1 = m.handle(ev::Confirm{"client", kSec});
+  m.handle(ev::Detected{find<act::Capture>(c1)->serial, seen({"cam1"})});
+  // Group B: cam3 sees nothing.
+  const Reply c2 = m.handle(ev::Confirm{"client", 2 * kSec});
+  const auto* cap = find<act::Capture>(c2);
+  ASSERT_NE(cap, nullptr);
+  EXPECT_EQ(cap->group, "B");
+  auto views = seen({"cam2"});
+  views.push_back({"cam3", false, 0, "target not found"});
+  const Reply d = m.handle(ev::Detected{cap->serial, views});
+  EXPECT_FALSE(d.accepted);
+  EXPECT_NE(d.message.find("rejected: cam3: target not found"), std::string::npos) << d.message;
+  ASSERT_NE(find<act::SetLamp>(d), nullptr);
+  EXPECT_EQ(find<act::SetLamp>(d)->lamp, Lamp::Bad);
+  EXPECT_NE(find<act::Beep>(d), nullptr);
+  EXPECT_EQ(m.phase(), Phase::WaitingConfirm);
+  EXPECT_EQ(m.status().group, "B");  // same shot again
+  // Too few circles is a rejection too.
+  const Reply c3 = m.handle(ev::Confirm{"client", 3 * kSec});
+  const Reply d3 =
+      m.handle(ev::Detected{find<act::Capture>(c3)->serial, seen({"cam2", "cam3"}, 12)});
+  EXPECT_NE(d3.message.find("only 12 circles (need 20)"), std::string::npos) << d3.message;
+  // A lost camera's reason is passed on.
+  const Reply c4 = m.handle(ev::Confirm{"client", 4 * kSec});
+  auto lost = seen({"cam2"});
+  lost.push_back({"cam3", false, 0, "camera lost (control-lost)"});
+  EXPECT_NE(m.handle(ev::Detected{find<act::Capture>(c4)->serial, lost})
+                .message.find("cam3: camera lost"),
+            std::string::npos);
+}
+
+TEST(SessionMachine, InputsInTheWrongOrderAreRefusedAndChangeNothing) {
+  SessionMachine m = machine(3);
+  Reply r = m.handle(ev::Confirm{"client", kSec});
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.message.find("no session is running (start one first)"), std::string::npos);
+  EXPECT_FALSE(m.handle(ev::Abort{"client"}).accepted);
+  EXPECT_FALSE(m.handle(ev::Retry{"client"}).accepted);
+  EXPECT_FALSE(m.handle(ev::CommitRequest{"client"}).accepted);
+  EXPECT_EQ(m.phase(), Phase::Idle);
+
+  m.handle(ev::Start{"client", "s"});
+  r = m.handle(ev::Start{"start", "s2"});
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.message.find("is running"), std::string::npos);
+  EXPECT_EQ(m.status().session_id, "s");
+
+  // Wrong pin group's contact.
+  r = m.handle(ev::Confirm{"seated_B", kSec});
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.message.find("should be seated on group A, not B"), std::string::npos) << r.message;
+  EXPECT_EQ(m.phase(), Phase::WaitingConfirm);
+
+  // Double confirm while capturing.
+  r = m.handle(ev::Confirm{"seated_A", 2 * kSec});
+  ASSERT_TRUE(r.accepted) << r.message;
+  const auto serial = find<act::Capture>(r)->serial;
+  r = m.handle(ev::Confirm{"foot_switch", 3 * kSec});
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.message.find("being captured (double confirm?)"), std::string::npos);
+  EXPECT_EQ(find<act::Capture>(r), nullptr);
+  m.handle(ev::Detected{serial, seen({"cam1"})});
+
+  // Bounce: a confirm 120 ms after the accepted one.
+  r = m.handle(ev::Confirm{"foot_switch", 2 * kSec + 120'000'000});
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.message.find("bounce, 120 ms after the previous confirm"), std::string::npos)
+      << r.message;
+  EXPECT_EQ(m.phase(), Phase::WaitingConfirm);
+  EXPECT_TRUE(m.handle(ev::Confirm{"foot_switch", 3 * kSec}).accepted);
+}
+
+TEST(SessionMachine, AbortAtAnyTimeEndsTheSessionWithoutCommitting) {
+  for (int stage = 0; stage < 3; ++stage) {
+    SessionMachine m = machine(2);
+    m.handle(ev::Start{"client", "s"});
+    std::uint64_t job = 0;
+    std::uint64_t cap = 0;
+    if (stage == 1) cap = find<act::Capture>(m.handle(ev::Confirm{"client", kSec}))->serial;
+    std::int64_t t = 0;
+    if (stage == 2) job = runToSolve(m, t);
+    const Reply a = m.handle(ev::Abort{"client"});
+    EXPECT_TRUE(a.accepted);
+    EXPECT_NE(a.message.find("committed extrinsics are unchanged"), std::string::npos);
+    EXPECT_EQ(find<act::SessionEnded>(a)->outcome, "aborted");
+    EXPECT_EQ(m.phase(), Phase::Idle);
+    // Results of work started before the abort are ignored.
+    const Reply late = stage == 1 ? m.handle(ev::Detected{cap, seen({"cam1"})})
+                                  : m.handle(ev::Solved{job, goodSolve()});
+    EXPECT_EQ(find<act::Commit>(late), nullptr);
+    EXPECT_EQ(m.phase(), Phase::Idle);
+  }
+}
+
+TEST(SessionMachine, RetryRedoesTheLastShotOrCancelsTheCapture) {
+  SessionMachine m = machine(2);
+  m.handle(ev::Start{"client", "s"});
+  const auto c = find<act::Capture>(m.handle(ev::Confirm{"client", kSec}))->serial;
+  m.handle(ev::Detected{c, seen({"cam1"})});
+  EXPECT_EQ(m.status().group, "B");
+  Reply r = m.handle(ev::Retry{"retry"});
+  ASSERT_NE(find<act::Discard>(r), nullptr);
+  EXPECT_EQ(find<act::Discard>(r)->shot, 0);
+  EXPECT_EQ(m.status().group, "A");
+  EXPECT_TRUE(m.acceptedShots().empty());
+  // Retry while capturing: the capture's answer is stale.
+  const auto c2 = find<act::Capture>(m.handle(ev::Confirm{"client", 2 * kSec}))->serial;
+  m.handle(ev::Retry{"client"});
+  EXPECT_EQ(m.phase(), Phase::WaitingConfirm);
+  m.handle(ev::Detected{c2, seen({"cam1"})});
+  EXPECT_TRUE(m.acceptedShots().empty());
+  EXPECT_EQ(m.status().group, "A");
+}
+
+TEST(SessionMachine, FailingGateOrFailedSolveKeepsThePreviousExtrinsics) {
+  {
+    SessionMachine m = machine(3);
+    m.handle(ev::Start{"client", "s"});
+    std::int64_t t = 0;
+    const auto job = runToSolve(m, t);
+    SolveOutcome o = goodSolve();
+    o.solution.cameras[2].rms_px = 2.5;
+    const Reply r = m.handle(ev::Solved{job, o});
+    EXPECT_FALSE(r.accepted);
+    EXPECT_EQ(find<act::Commit>(r), nullptr);
+    EXPECT_NE(r.message.find("cam3: max_camera_rms_px 2.5 px > 0.8 px"), std::string::npos)
+        << r.message;
+    EXPECT_EQ(find<act::SessionEnded>(r)->outcome, "rejected");
+    ASSERT_TRUE(m.status().last_gates);
+    EXPECT_FALSE(m.status().last_gates->pass);
+  }
+  {
+    SessionMachine m = machine(3);
+    m.handle(ev::Start{"client", "s"});
+    std::int64_t t = 0;
+    const auto job = runToSolve(m, t);
+    SolveOutcome o;
+    o.error = "camera cam3 shares no placement with the base";
+    const Reply r = m.handle(ev::Solved{job, o});
+    EXPECT_EQ(find<act::Commit>(r), nullptr);
+    EXPECT_NE(r.message.find("solve failed: camera cam3"), std::string::npos);
+  }
+}
+
+TEST(QualityGates, EachGateCanFailAndSaysWhy) {
+  const auto s = spancal::testing::testSolution(1);
+  const std::vector<std::string> cams{"cam1", "cam2", "cam3"};
+  std::map<std::string, int> views{{"cam1", 6}, {"cam2", 6}, {"cam3", 6}};
+  QualityGates g;
+  SolveDiagnostics d;
+  EXPECT_TRUE(evaluateGates(g, s, views, cams, d).pass);
+  auto failsWith = [&](QualityGates gg, std::map<std::string, int> vv, SolveDiagnostics dd,
+                       const std::string& text) {
+    const GateReport r = evaluateGates(gg, s, vv, cams, dd);
+    EXPECT_FALSE(r.pass) << text;
+    std::string all;
+    for (const auto& f : r.failures) all += f + "\n";
+    EXPECT_NE(all.find(text), std::string::npos) << all;
+  };
+  QualityGates tight = g;
+  tight.max_rms_px = 0.01;
+  failsWith(tight, views, d, "fit: max_rms_px 0.04 px > 0.01 px");
+  tight = g;
+  tight.max_sigma_rotation_arcsec = 1;
+  failsWith(tight, views, d, "cam2: max_sigma_rotation_arcsec 2\" > 1\"");
+  tight = g;
+  tight.max_sigma_translation_mm = 0.01;
+  failsWith(tight, views, d, "cam3: max_sigma_translation_mm 0.05 mm > 0.01 mm");
+  auto few = views;
+  few["cam2"] = 1;
+  failsWith(g, few, d, "cam2: min_views_per_camera 1 < 3");
+  SolveDiagnostics loo{90, 0.1, true};
+  failsWith(g, views, loo, "fit: max_leave_one_out_arcsec 90\" > 60\"");
+  SolveDiagnostics loo2{1, 5, true};
+  failsWith(g, views, loo2, "fit: max_leave_one_out_mm 5 mm > 2 mm");
+}
+
+}  // namespace
+}  // namespace spancal::daemon
