@@ -132,3 +132,46 @@ TEST(LineSolver, DiscCentroidModelRemovesTheAreaCentroidBias) {
 
 }  // namespace
 }  // namespace spancal
+
+namespace spancal {
+namespace {
+
+// Placements seen by cameras 2 and 3 but not the base camera: only the joint adjustment can
+// use them, and its predicted uncertainty is smaller than the pair-wise one.
+TEST(LineSolver, JointUsesPlacementsTheBaseCameraDoesNotSee) {
+  LineSimConfig cfg;
+  cfg.cameras = paperRig(true);
+  cfg.target.camera_ranges = {{"cam1", {7, 13}}, {"cam2", {11, 20}}, {"cam3", {0, 9}}};
+  cfg.placements = 30;
+  cfg.evaluation_placements = 0;
+  cfg.noise_px = 0.05;
+  cfg.min_depth_mm = 800;
+  cfg.max_depth_mm = 1000;
+  LineSimSession sim = simulateLineSession(cfg);
+  // Hide the base camera's view of every placement the three cameras saw, but two.
+  int all_three = 0;
+  std::vector<BarView> views;
+  for (const auto& p : sim.placements) {
+    const bool three = p.cameras.size() == 3 && all_three++ >= 2;
+    for (const auto& v : sim.input.views)
+      if (v.placement == p.truth.placement && !(three && v.camera == "cam1")) views.push_back(v);
+  }
+  ASSERT_GE(all_three, 6) << "the rig should see some placements with all three cameras";
+  sim.input.views = views;
+  LineSolveOptions pw;
+  pw.scheme = LineScheme::PairwiseToBase;
+  const ExtrinsicsSolution joint = solveLine(sim.input), pair = solveLine(sim.input, pw);
+  for (size_t c = 1; c < 3; ++c) {
+    const double sj = joint.cameras[c].sigma_translation_mm.norm();
+    const double sp = pair.cameras[c].sigma_translation_mm.norm();
+    const auto ej = errorOf(joint, sim, joint.cameras[c].camera);
+    const auto ep = errorOf(pair, sim, pair.cameras[c].camera);
+    std::printf("%s: joint %.4f mm (1 sigma %.4f), pair-wise %.4f mm (1 sigma %.4f)\n",
+                joint.cameras[c].camera.c_str(), ej.translation_mm, sj, ep.translation_mm, sp);
+    EXPECT_LT(sj, 0.9 * sp);
+    EXPECT_LT(ej.translation_mm, 4 * sj);
+  }
+}
+
+}  // namespace
+}  // namespace spancal
