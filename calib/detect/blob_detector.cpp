@@ -17,7 +17,72 @@ namespace detail {
 
 namespace {
 constexpr int kTile = 16;  // half-resolution pixels per threshold tile
+
+// Tile minima / maxima, then over a neighbourhood reaching half the largest blob; threshold
+// midway (s.tile_threshold), binary image of the pixels beyond it. Integer grey levels, so
+// "v > t" is "v > floor(t)" and "v < t" is "v < ceil(t)": one integer compare per pixel.
+template <typename T>
+cv::Mat thresholdTiles(const cv::Mat& half, Polarity polarity, double min_range,
+                       const BlobOptions& o, Segmentation& s) {
+  const int tx = (half.cols + kTile - 1) / kTile, ty = (half.rows + kTile - 1) / kTile;
+  cv::Mat tmin(ty, tx, CV_32F), tmax(ty, tx, CV_32F);
+  std::vector<T> lo(static_cast<size_t>(tx)), hi(static_cast<size_t>(tx));
+  for (int j = 0; j < ty; ++j) {
+    std::fill(lo.begin(), lo.end(), std::numeric_limits<T>::max());
+    std::fill(hi.begin(), hi.end(), std::numeric_limits<T>::lowest());
+    for (int y = j * kTile; y < std::min(half.rows, (j + 1) * kTile); ++y) {
+      const T* hv = half.ptr<T>(y);
+      for (int i = 0; i < tx; ++i) {
+        T a = lo[static_cast<size_t>(i)], b = hi[static_cast<size_t>(i)];
+        for (int x = i * kTile; x < std::min(half.cols, (i + 1) * kTile); ++x) {
+          a = std::min(a, hv[x]);
+          b = std::max(b, hv[x]);
+        }
+        lo[static_cast<size_t>(i)] = a;
+        hi[static_cast<size_t>(i)] = b;
+      }
+    }
+    for (int i = 0; i < tx; ++i) {
+      tmin.at<float>(j, i) = lo[static_cast<size_t>(i)];
+      tmax.at<float>(j, i) = hi[static_cast<size_t>(i)];
+    }
+  }
+  const int reach = static_cast<int>(std::ceil(o.max_diameter_px / 4.0 / kTile)) + 1;
+  const cv::Mat kern = cv::getStructuringElement(cv::MORPH_RECT, {2 * reach + 1, 2 * reach + 1});
+  cv::erode(tmin, tmin, kern, {-1, -1}, 1, cv::BORDER_REPLICATE);
+  cv::dilate(tmax, tmax, kern, {-1, -1}, 1, cv::BORDER_REPLICATE);
+  s.tile_threshold.create(ty, tx, CV_32F);
+  const bool bright = polarity == Polarity::WhiteOnBlack;
+  const float none =
+      bright ? std::numeric_limits<float>::max() : std::numeric_limits<float>::lowest();
+  cv::Mat ithr(ty, tx, CV_32S);  // bright: v > ithr; dark: v < ithr
+  for (int j = 0; j < ty; ++j)
+    for (int i = 0; i < tx; ++i) {
+      const float a = tmin.at<float>(j, i), b = tmax.at<float>(j, i);
+      const bool flat = !(b - a >= min_range);
+      const float t = flat ? none : 0.5f * (a + b);
+      s.tile_threshold.at<float>(j, i) = t;
+      ithr.at<int>(j, i) =
+          flat ? (bright ? std::numeric_limits<int>::max() : std::numeric_limits<int>::lowest())
+               : static_cast<int>(bright ? std::floor(t) : std::ceil(t));
+    }
+  cv::Mat bin(half.size(), CV_8U);
+  for (int y = 0; y < half.rows; ++y) {
+    const T* hv = half.ptr<T>(y);
+    const int* tv = ithr.ptr<int>(y / kTile);
+    uint8_t* bv = bin.ptr<uint8_t>(y);
+    for (int i = 0; i < tx; ++i) {
+      const int t = tv[i];
+      const int x1 = std::min(half.cols, (i + 1) * kTile);
+      if (bright)
+        for (int x = i * kTile; x < x1; ++x) bv[x] = static_cast<int>(hv[x]) > t ? 255 : 0;
+      else
+        for (int x = i * kTile; x < x1; ++x) bv[x] = static_cast<int>(hv[x]) < t ? 255 : 0;
+    }
+  }
+  return bin;
 }
+}  // namespace
 
 Segmentation segment(const cv::Mat& image, Polarity polarity, const BlobOptions& o) {
   if (image.empty() || image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U))
@@ -27,47 +92,13 @@ Segmentation segment(const cv::Mat& image, Polarity polarity, const BlobOptions&
   Segmentation s;
   s.full_scale = image.depth() == CV_8U ? 255.0 : 65535.0;
   const cv::Mat even = image(cv::Rect(0, 0, image.cols & ~1, image.rows & ~1));
-  cv::Mat half;
+  cv::Mat half;  // INTER_AREA on the native type (its 2×2 mean, rounded), no float image
   cv::resize(even, half, cv::Size(even.cols / 2, even.rows / 2), 0, 0, cv::INTER_AREA);
-  half.convertTo(half, CV_32F);
-
-  // Tile minima / maxima, then over a neighbourhood reaching half the largest blob.
-  const int tx = (half.cols + kTile - 1) / kTile, ty = (half.rows + kTile - 1) / kTile;
-  cv::Mat tmin(ty, tx, CV_32F, cv::Scalar(std::numeric_limits<float>::max())),
-      tmax(ty, tx, CV_32F, cv::Scalar(std::numeric_limits<float>::lowest()));
-  for (int y = 0; y < half.rows; ++y) {
-    const float* hv = half.ptr<float>(y);
-    float* lo = tmin.ptr<float>(y / kTile);
-    float* hi = tmax.ptr<float>(y / kTile);
-    for (int x = 0; x < half.cols; ++x) {
-      lo[x / kTile] = std::min(lo[x / kTile], hv[x]);
-      hi[x / kTile] = std::max(hi[x / kTile], hv[x]);
-    }
-  }
-  const int reach = static_cast<int>(std::ceil(o.max_diameter_px / 4.0 / kTile)) + 1;
-  const cv::Mat kern = cv::getStructuringElement(cv::MORPH_RECT, {2 * reach + 1, 2 * reach + 1});
-  cv::erode(tmin, tmin, kern, {-1, -1}, 1, cv::BORDER_REPLICATE);
-  cv::dilate(tmax, tmax, kern, {-1, -1}, 1, cv::BORDER_REPLICATE);
-  s.tile_threshold.create(ty, tx, CV_32F);
-  const float none = polarity == Polarity::WhiteOnBlack ? std::numeric_limits<float>::max()
-                                                        : std::numeric_limits<float>::lowest();
-  for (int j = 0; j < ty; ++j)
-    for (int i = 0; i < tx; ++i) {
-      const float lo = tmin.at<float>(j, i), hi = tmax.at<float>(j, i);
-      s.tile_threshold.at<float>(j, i) =
-          hi - lo >= o.min_contrast * s.full_scale ? 0.5f * (lo + hi) : none;
-    }
-
-  cv::Mat bin(half.size(), CV_8U);
-  for (int y = 0; y < half.rows; ++y) {
-    const float* hv = half.ptr<float>(y);
-    const float* tv = s.tile_threshold.ptr<float>(y / kTile);
-    uint8_t* bv = bin.ptr<uint8_t>(y);
-    for (int x = 0; x < half.cols; ++x) {
-      const float t = tv[x / kTile];
-      bv[x] = (polarity == Polarity::WhiteOnBlack ? hv[x] > t : hv[x] < t) ? 255 : 0;
-    }
-  }
+  cv::Mat bin;
+  if (half.depth() == CV_8U)
+    bin = thresholdTiles<uint8_t>(half, polarity, o.min_contrast * s.full_scale, o, s);
+  else
+    bin = thresholdTiles<uint16_t>(half, polarity, o.min_contrast * s.full_scale, o, s);
   s.components = cv::connectedComponentsWithStats(bin, s.labels, s.stats, s.centroids, 8, CV_32S);
   return s;
 }

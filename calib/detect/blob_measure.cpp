@@ -50,8 +50,9 @@ struct PlaneFit {
   }
 };
 
+// x, y ≥ 0 (callers check), so truncation is the floor.
 double bilinear(const cv::Mat& f, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
   const double ax = x - x0, ay = y - y0;
   const float* r0 = f.ptr<float>(y0);
   const float* r1 = f.ptr<float>(y0 + 1);
@@ -101,6 +102,9 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
     const uint8_t* tv = other.ptr<uint8_t>(y);
     uint8_t* kv = r.cls.ptr<uint8_t>(y);
     const double dy = y - yc - rim.c.y();
+    // Core pixels enter the foreground plane through row sums (x half-integer, I integer: the
+    // sums are exact, so the result equals the per-pixel accumulation).
+    double cn = 0, cx = 0, cxx = 0, ci = 0, cxi = 0, cii = 0;
     for (int x = 0; x < I.cols; ++x) {
       const double dx = x - xc - rim.c.x();
       const double gx = q00 * dx + q01 * dy, gy = q01 * dx + q11 * dy;
@@ -114,14 +118,30 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
         r.band_px.emplace_back(static_cast<float>(x - xc), static_cast<float>(y - yc), iv[x]);
       } else if (f < 0) {
         c = 1;
-        const double px = x - xc, py = y - yc;
-        ff.add(px, py, iv[x]);
+        const double px = x - xc, v = iv[x];
+        cn += 1;
+        cx += px;
+        cxx += px * px;
+        ci += v;
+        cxi += px * v;
+        cii += v * v;
       } else if (f2 <= r2 * g2) {
         c = 3;
         ring_px.emplace_back(static_cast<float>(x - xc), static_cast<float>(y - yc), iv[x]);
       }
       kv[x] = c;
     }
+    const double py = y - yc;
+    ff.n += cn;
+    ff.sx += cx;
+    ff.sy += cn * py;
+    ff.sxx += cxx;
+    ff.sxy += py * cx;
+    ff.syy += cn * py * py;
+    ff.si += ci;
+    ff.sxi += cxi;
+    ff.syi += py * ci;
+    ff.sii += cii;
   }
   if (ring_px.size() < 12 || ff.n < 4) return false;
   r.F = ff.solve();
@@ -202,26 +222,33 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
   // the pixels beyond the threshold (the mid level, so its boundary is near the rim).
   cv::Mat other(win.size(), CV_8U);
   const double xc0 = win.width / 2.0, yc0 = win.height / 2.0;
+  std::vector<int> label_col(static_cast<size_t>(win.width));
+  for (int x = 0; x < win.width; ++x)
+    label_col[static_cast<size_t>(x)] = std::min(labels.cols - 1, (win.x + x) / 2);
   double n = 0, mx = 0, my = 0, mxx = 0, mxy = 0, myy = 0;
   for (int y = 0; y < win.height; ++y) {
     const float* iv = I.ptr<float>(y);
     const int* lv = labels.ptr<int>(std::min(labels.rows - 1, (win.y + y) / 2));
     uint8_t* ov = other.ptr<uint8_t>(y);
     const double dy = y - yc0;
+    double rn = 0, rx = 0, rxx = 0;  // row sums (half-integer coordinates: exact)
     for (int x = 0; x < win.width; ++x) {
-      const int lab = lv[std::min(labels.cols - 1, (win.x + x) / 2)];
+      const int lab = lv[label_col[static_cast<size_t>(x)]];
       const bool oth = lab != 0 && lab != seed.label;
       ov[x] = oth ? 255 : 0;
       if (!oth && sign * (iv[x] - seed.threshold) > 0) {
         const double dx = x - xc0;
-        n += 1;
-        mx += dx;
-        my += dy;
-        mxx += dx * dx;
-        mxy += dx * dy;
-        myy += dy * dy;
+        rn += 1;
+        rx += dx;
+        rxx += dx * dx;
       }
     }
+    n += rn;
+    mx += rx;
+    my += rn * dy;
+    mxx += rxx;
+    mxy += rx * dy;
+    myy += rn * dy * dy;
   }
   if (n < 6) return false;
   auto rimFrom = [](const Eigen::Vector2d& c, const Eigen::Matrix2d& S) {
