@@ -42,6 +42,53 @@ CircleGridTargetConfig parseCircleGridTarget(const JsonNode& t) {
   return c;
 }
 
+BarTargetConfig parseBarTarget(const JsonNode& t) {
+  t.onlyKeys({"type", "num_points", "spacing_mm", "diameter_mm", "marker_points",
+              "marker_diameter_mm", "polarity", "camera_ranges"});
+  BarTargetConfig c;
+  c.num_points = t.integerOr("num_points", c.num_points);
+  c.spacing_mm = t.numberOr("spacing_mm", c.spacing_mm);
+  c.diameter_mm = t.numberOr("diameter_mm", c.diameter_mm);
+  c.marker_diameter_mm = t.numberOr("marker_diameter_mm", c.marker_diameter_mm);
+  if (t.has("polarity")) c.polarity = parsePolarity(t.at("polarity"));
+  if (t.has("marker_points")) {
+    const JsonNode m = t.at("marker_points");
+    c.marker_ids.clear();
+    for (size_t k = 0; k < m.size(); ++k) c.marker_ids.push_back(m.at(k).integer() - 1);
+  }
+  if (t.has("camera_ranges")) {
+    const JsonNode r = t.at("camera_ranges");
+    if (!r.value().is_object()) r.fail("expected an object {camera: [first, last]}");
+    for (const auto& [camera, range] : r.value().items()) {
+      const JsonNode n = r.at(camera);
+      if (n.size() != 2) n.fail("expected [first, last] point numbers (1-based)");
+      c.camera_ranges[camera] = {n.at(0).integer() - 1, n.at(1).integer() - 1};
+    }
+  }
+  try {
+    BarTarget check(c);
+  } catch (const InputError& e) {
+    t.fail(e.what());
+  }
+  return c;
+}
+
+nlohmann::json barTargetToJson(const BarTargetConfig& c) {
+  nlohmann::json j{
+      {"type", "bar"},
+      {"num_points", c.num_points},
+      {"spacing_mm", c.spacing_mm},
+      {"diameter_mm", c.diameter_mm},
+      {"marker_diameter_mm", c.marker_diameter_mm},
+      {"polarity", c.polarity == Polarity::WhiteOnBlack ? "white_on_black" : "black_on_white"}};
+  j["marker_points"] = nlohmann::json::array();
+  for (int id : c.marker_ids) j["marker_points"].push_back(id + 1);
+  j["camera_ranges"] = nlohmann::json::object();
+  for (const auto& [camera, r] : c.camera_ranges)
+    j["camera_ranges"][camera] = {r.first + 1, r.last + 1};
+  return j;
+}
+
 namespace {
 
 RodSpec parseRod(const JsonNode& r, const Session& s) {
@@ -146,7 +193,10 @@ Session loadSession(const std::filesystem::path& dir) {
     s.rod = parseRod(root.at("rod"), s);
   } else {
     if (type != "bar") target.at("type").fail("method L needs a \"bar\" target");
-    s.line_target = target.value();
+    s.bar = parseBarTarget(target);
+    for (const auto& [camera, range] : s.bar.camera_ranges)
+      if (s.cameraIndex(camera) < 0)
+        target.at("camera_ranges").at(camera).fail("unknown camera '" + camera + "'");
   }
 
   const JsonNode placements = root.at("placements");
@@ -206,7 +256,7 @@ nlohmann::json sessionToJson(const Session& s) {
       j["rod"]["groups"].push_back(
           {{"name", grp.name}, {"offset_mm", grp.offset_mm}, {"cameras", grp.cameras}});
   } else {
-    j["target"] = s.line_target;
+    j["target"] = barTargetToJson(s.bar);
   }
   j["placements"] = nlohmann::json::array();
   for (const auto& p : s.placements) {

@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/core/camera.hpp"
+#include "calib/line/bar_target.hpp"
 #include "calib/target/circle_grid_target.hpp"
 
 namespace spancal {
@@ -57,7 +58,7 @@ struct Session {
   std::vector<SessionCamera> cameras;
   CircleGridTargetConfig grid;  // method R target
   RodSpec rod;                  // method R
-  nlohmann::json line_target;   // method L target, parsed by calib/line
+  BarTargetConfig bar;          // method L target
   std::vector<SessionPlacement> placements;
 
   // Index into `cameras`, or -1.
@@ -81,5 +82,9 @@ std::string methodName(Method m);
 class JsonNode;
 // The "target" object of a method-R session (docs/session-format.md); throws InputError.
 CircleGridTargetConfig parseCircleGridTarget(const JsonNode& target);
+// The "target" object of a method-L session. Point numbers in the file are 1-based, as in the
+// paper and in operator messages; BarTargetConfig holds 0-based ids.
+BarTargetConfig parseBarTarget(const JsonNode& target);
+nlohmann::json barTargetToJson(const BarTargetConfig& bar);
 
 }  // namespace spancal

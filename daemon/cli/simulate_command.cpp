@@ -1,5 +1,6 @@
 #include <iostream>
 
+#include "calib/sim/line_session.hpp"
 #include "calib/sim/rod_session.hpp"
 #include "daemon/cli/commands.hpp"
 
@@ -32,7 +33,36 @@ Runner addSimulateCommand(CLI::App& app) {
       ->check(CLI::Range(0.0, 50.0));
   rod->add_option("--blur", args->blur, "Gaussian blur sigma, px")->check(CLI::Range(0.0, 5.0));
   rod->add_option("--bit-depth", args->bit_depth, "8 or 16")->check(CLI::IsMember({8, 16}));
-  return [args, rod]() {
+  auto largs = std::make_shared<SimulateArgs>();
+  largs->placements = 40;
+  largs->noise = 1.0;
+  auto* line = sim->add_subcommand(
+      "line", "Method L: one-dimensional bar target (the paper's LCD bar, 1392x1040 cameras)");
+  line->add_option("--out", largs->out, "Session directory to create")->required();
+  line->add_option("--seed", largs->seed, "Seed of the placements and image noise");
+  line->add_option("--cameras", largs->cameras, "2 (the paper's rig) or 3")
+      ->check(CLI::Range(2, 3));
+  line->add_option("--placements", largs->placements, "Bar placements")->check(CLI::Range(2, 200));
+  line->add_option("--noise", largs->noise, "Image noise sigma, grey levels")
+      ->check(CLI::Range(0.0, 50.0));
+  line->add_option("--blur", largs->blur, "Gaussian blur sigma, px")->check(CLI::Range(0.0, 5.0));
+  return [args, rod, largs, line]() {
+    if (line->parsed()) {
+      LineSimConfig c;
+      c.cameras = paperRig(largs->cameras == 3);
+      c.placements = largs->placements;
+      c.seed = largs->seed;
+      c.centre = SimCentreModel::AreaCentroid;
+      c.render_options.noise_sigma = largs->noise;
+      c.render_options.blur_sigma_px = largs->blur;
+      c.render_options.supersample = 16;
+      c.render_options.seed = largs->seed;
+      const Session s = writeSimulatedLineSession(largs->out, c);
+      std::cout << "wrote session " << s.id << " to " << largs->out << ": " << s.cameras.size()
+                << " cameras, " << s.placements.size() << " placements (ground truth in "
+                << kGroundTruthFile << ")\n";
+      return 0;
+    }
     if (!rod->parsed()) return 2;
     RodSimOptions o;
     o.cameras = args->cameras;

@@ -3,6 +3,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "daemon/cli/commands.hpp"
 
@@ -17,9 +18,9 @@ struct SolveArgs {
   bool centre_model = false;
 };
 
-void printSummary(const RodPipelineResult& r) {
+void printDetections(const std::vector<ViewDetectionReport>& detections) {
   std::printf("detections:\n");
-  for (const auto& d : r.detections) {
+  for (const auto& d : detections) {
     if (d.found)
       std::printf("  placement %3d  %-8s %2d circles  (centre 1σ %.3f px)\n", d.placement,
                   d.camera.c_str(), d.circles, d.centre_sigma_px);
@@ -27,13 +28,14 @@ void printSummary(const RodPipelineResult& r) {
       std::printf("  placement %3d  %-8s REFUSED: %s\n", d.placement, d.camera.c_str(),
                   d.reason.c_str());
   }
-  std::printf("\nextrinsics T_base_cam (base %s), joint adjustment over %zu views:\n",
-              r.joint.extrinsics.base_camera.c_str(), r.input.views.size());
+}
+
+void printCameras(const ExtrinsicsSolution& sol, const ExtrinsicsSolution& initial) {
   std::printf("  %-8s %28s %22s %22s %8s %10s\n", "camera", "translation mm", "1σ mm", "1σ arcsec",
-              "rms px", "vs closed");
-  for (size_t k = 0; k < r.joint.extrinsics.cameras.size(); ++k) {
-    const auto& c = r.joint.extrinsics.cameras[k];
-    const auto& cf = r.closed_form.extrinsics.cameras[k];
+              "rms px", "vs initial");
+  for (size_t k = 0; k < sol.cameras.size(); ++k) {
+    const auto& c = sol.cameras[k];
+    const auto& cf = initial.cameras[k];
     const Eigen::Vector3d t = c.T_base_cam.translation();
     const PoseDifference moved = poseDifference(cf.T_base_cam, c.T_base_cam);
     std::printf(
@@ -42,8 +44,32 @@ void printSummary(const RodPipelineResult& r) {
         c.sigma_translation_mm.y(), c.sigma_translation_mm.z(), c.sigma_rotation_arcsec.x(),
         c.sigma_rotation_arcsec.y(), c.sigma_rotation_arcsec.z(), c.rms_px, moved.translation_mm);
   }
-  std::printf("  sigma0 %.4f px, dof %d; closed form rms:", r.joint.extrinsics.sigma0_px,
-              r.joint.extrinsics.dof);
+  std::printf("  sigma0 %.4f px, dof %d\n", sol.sigma0_px, sol.dof);
+}
+
+void printSummary(const LinePipelineResult& r) {
+  printDetections(r.detections);
+  std::printf(
+      "\nextrinsics T_base_cam (base %s), bundle adjustment over %zu views (vs the linear "
+      "solution):\n",
+      r.report.adjusted.base_camera.c_str(), r.input.views.size());
+  printCameras(r.report.adjusted, r.report.linear);
+  if (!r.leave_one_out.placements.empty())
+    std::printf(
+        "\nleave-one-placement-out: prediction rms %.4f px (fitted %.4f px) over %zu "
+        "placements\n",
+        r.leave_one_out.predicted_rms_px, r.leave_one_out.fitted_rms_px,
+        r.leave_one_out.placements.size());
+}
+
+void printSummary(const RodPipelineResult& r) {
+  printDetections(r.detections);
+  std::printf(
+      "\nextrinsics T_base_cam (base %s), joint adjustment over %zu views (vs the "
+      "closed form):\n",
+      r.joint.extrinsics.base_camera.c_str(), r.input.views.size());
+  printCameras(r.joint.extrinsics, r.closed_form.extrinsics);
+  std::printf("  closed form rms:");
   for (const auto& c : r.closed_form.extrinsics.cameras)
     std::printf(" %s %.4f px", c.camera.c_str(), c.rms_px);
   std::printf("\n");
@@ -83,20 +109,27 @@ Runner addSolveCommand(CLI::App& app) {
                 "Model centres as projected circle centres (the papers' biased model)");
   return [args]() {
     const Session s = loadSession(args->dir);
-    if (s.method != Method::R)
-      throw InputError(args->dir + ": method " + methodName(s.method) +
-                       " sessions are not solved by this build yet");
-    RodPipelineOptions o;
-    o.leave_one_out = !args->no_leave_one_out;
-    if (args->centre_model) o.solver.centre_model = CentreModel::ProjectedCentre;
-    const RodPipelineResult r = solveRodSession(s, o);
-    printSummary(r);
-    for (const auto& c : r.joint.extrinsics.cameras)
+    ExtrinsicsSolution result;
+    if (s.method == Method::R) {
+      RodPipelineOptions o;
+      o.leave_one_out = !args->no_leave_one_out;
+      if (args->centre_model) o.solver.centre_model = CentreModel::ProjectedCentre;
+      const RodPipelineResult r = solveRodSession(s, o);
+      printSummary(r);
+      result = r.joint.extrinsics;
+    } else {
+      LinePipelineOptions o;
+      o.leave_one_out = !args->no_leave_one_out;
+      const LinePipelineResult r = solveLineSession(s, o);
+      printSummary(r);
+      result = r.report.adjusted;
+    }
+    for (const auto& c : result.cameras)
       if (c.rms_px > args->max_rms_px)
         throw SolveError("camera '" + c.camera + "': reprojection RMS " + std::to_string(c.rms_px) +
                          " px exceeds --max-rms-px " + std::to_string(args->max_rms_px) +
                          "; nothing written");
-    writeExtrinsics(s.dir, r.joint.extrinsics, {s.id, utcNowIso8601(), 1});
+    writeExtrinsics(s.dir, result, {s.id, utcNowIso8601(), 1});
     std::printf("\nwrote %s and %s\n", (s.dir / kExtrinsicsYaml).c_str(),
                 (s.dir / kExtrinsicsJson).c_str());
     return 0;

@@ -123,6 +123,31 @@ TEST_F(Cli, DegenerateDataIsRefused) {
   EXPECT_FALSE(wroteExtrinsics(d));
 }
 
+TEST_F(Cli, MethodLSimulateSolveCompare) {
+  const auto d = dir_->path() / "line";
+  const CliRun sim = run("simulate line --out " + d.string() + " --placements 6 --seed 3");
+  ASSERT_EQ(sim.exit_code, 0) << sim.output;
+  const CliRun solve = run("solve " + d.string());
+  ASSERT_EQ(solve.exit_code, 0) << solve.output;
+  EXPECT_NE(solve.output.find("bundle adjustment"), std::string::npos) << solve.output;
+  EXPECT_TRUE(wroteExtrinsics(d));
+  const CliRun cmp = run("compare " + d.string() + " --max-translation-mm 0.2");
+  EXPECT_EQ(cmp.exit_code, 0) << cmp.output;
+}
+
+TEST_F(Cli, MethodLWithOnePlacementIsRefusedAndWritesNothing) {
+  const auto d = dir_->path() / "line1";
+  ASSERT_EQ(run("simulate line --out " + d.string() + " --placements 2 --seed 5").exit_code, 0);
+  // Drop the second placement: one bar position cannot determine the essential matrix.
+  nlohmann::json j = nlohmann::json::parse(std::ifstream(d / "session.json"));
+  j["placements"].erase(1);
+  std::ofstream(d / "session.json") << j.dump(2);
+  const CliRun r = run("solve " + d.string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("placement"), std::string::npos) << r.output;
+  EXPECT_FALSE(wroteExtrinsics(d));
+}
+
 TEST_F(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run("simulate rod").exit_code, 2);  // --out missing
   EXPECT_EQ(run("solve").exit_code, 2);         // DIR missing

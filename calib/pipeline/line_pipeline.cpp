@@ -1,0 +1,56 @@
+#include "calib/pipeline/line_pipeline.hpp"
+
+#include <algorithm>
+
+#include "calib/core/error.hpp"
+
+namespace spancal {
+
+LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions& options) {
+  if (s.method != Method::L)
+    throw InputError(s.dir.string() + ": session is for method " + methodName(s.method) +
+                     ", not L");
+  LinePipelineResult out;
+  out.input.target = s.bar;
+  for (const auto& c : s.cameras) out.input.cameras.push_back({c.name, c.intrinsics});
+  const BarTarget target(s.bar);
+  for (const auto& placement : s.placements) {
+    for (const auto& view : placement.views) {
+      const cv::Mat image = loadViewImage(s, view);
+      ViewDetectionReport rep;
+      rep.placement = placement.index;
+      rep.camera = view.camera;
+      rep.image = view.image.string();
+      try {
+        const LineDetection d = detectBar(image, target, s.camera(view.camera).intrinsics,
+                                          view.camera, placement.index, options.detector);
+        rep.found = true;
+        rep.circles = static_cast<int>(d.view.points.size());
+        out.input.views.push_back(d.view);
+      } catch (const SolveError& e) {
+        rep.reason = e.what();  // the detector's refusal: this view is left out
+      }
+      out.detections.push_back(rep);
+    }
+  }
+  for (const auto& cam : s.cameras) {
+    const bool any = std::any_of(out.input.views.begin(), out.input.views.end(),
+                                 [&](const BarView& v) { return v.camera == cam.name; });
+    if (!any) {
+      std::string why;
+      for (const auto& r : out.detections)
+        if (r.camera == cam.name)
+          why += "\n  placement " + std::to_string(r.placement) + " (" + r.image + "): " + r.reason;
+      throw SolveError("camera '" + cam.name + "': the bar was not found in any of its views" +
+                       (why.empty() ? std::string(" (it has no views)") : why));
+    }
+  }
+  LineSolveOptions so = options.solver;
+  if (so.base_camera.empty()) so.base_camera = s.base_camera;
+  out.report = solveLineDetailed(out.input, so);
+  if (options.leave_one_out && s.placements.size() >= 3)
+    out.leave_one_out = leaveOnePlacementOut(out.input, so, out.report);
+  return out;
+}
+
+}  // namespace spancal

@@ -1,0 +1,34 @@
+#pragma once
+// Method L from a session on disk to extrinsics: detect the bar in every image (refused views
+// reported with the reason), solve (linear, then the bundle adjustment of every camera and
+// placement), and the leave-one-placement-out check.
+#include <string>
+#include <vector>
+
+#include "calib/io/session.hpp"
+#include "calib/line/line_checks.hpp"
+#include "calib/line/line_detector.hpp"
+#include "calib/line/line_solver.hpp"
+#include "calib/pipeline/rod_pipeline.hpp"  // ViewDetectionReport
+
+namespace spancal {
+
+struct LinePipelineOptions {
+  LineDetectorOptions detector;
+  LineSolveOptions solver;
+  bool leave_one_out = true;
+};
+
+struct LinePipelineResult {
+  std::vector<ViewDetectionReport> detections;
+  LineSolveInput input;
+  LineSolveReport report;  // linear and adjusted solutions
+  LeaveOneOutCheck leave_one_out;
+};
+
+// Throws InputError (session, images) or SolveError (what is left cannot determine the
+// extrinsics; the message names the camera and lists its refused views).
+LinePipelineResult solveLineSession(const Session& session,
+                                    const LinePipelineOptions& options = {});
+
+}  // namespace spancal
