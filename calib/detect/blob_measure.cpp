@@ -18,17 +18,17 @@ namespace {
 // running sums.
 struct PlaneFit {
   double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0, si = 0, sxi = 0, syi = 0, sii = 0;
-  void add(double x, double y, double i) {
-    n += 1;
-    sx += x;
-    sy += y;
-    sxx += x * x;
-    sxy += x * y;
-    syy += y * y;
-    si += i;
-    sxi += x * i;
-    syi += y * i;
-    sii += i * i;
+  void add(double x, double y, double i, double w = 1) {  // w = −1 removes a pixel
+    n += w;
+    sx += w * x;
+    sy += w * y;
+    sxx += w * (x * x);
+    sxy += w * (x * y);
+    syy += w * (y * y);
+    si += w * i;
+    sxi += w * (x * i);
+    syi += w * (y * i);
+    sii += w * (i * i);
   }
   Eigen::Matrix3d normal() const {
     Eigen::Matrix3d N;
@@ -87,6 +87,81 @@ struct RimEllipse {
   Eigen::Matrix2d Q;
 };
 
+// Core pixels of one row: Σ1, Σx, Σx², ΣI, ΣxI, ΣI² (x half-integer, I integer: exact sums).
+struct RowSums {
+  double n = 0, x = 0, xx = 0, i = 0, xi = 0, ii = 0;
+};
+
+struct RowGeometry {
+  double q00, q01, q11, b2, r2;  // rim ellipse matrix, squared band and band + ring widths
+  double xc, rim_cx, dy;         // window centre column, rim centre x, row offset from the rim
+  float py;                      // row offset from the window centre
+};
+
+// Columns [xa, xb) known to be core unless another component covers them.
+void coreRun(int xa, int xb, double xc, const float* iv, const uint8_t* tv, uint8_t* kv,
+             RowSums& out) {
+  RowSums s;
+  for (int x = xa; x < xb; ++x) {
+    const bool mine = tv[x] == 0;
+    kv[x] = mine ? 1 : 0;
+    if (!mine) continue;
+    const double px = x - xc, v = iv[x];
+    s.n += 1;
+    s.x += px;
+    s.xx += px * px;
+    s.i += v;
+    s.xi += px * v;
+    s.ii += v * v;
+  }
+  out.n += s.n;
+  out.x += s.x;
+  out.xx += s.xx;
+  out.i += s.i;
+  out.xi += s.xi;
+  out.ii += s.ii;
+}
+
+// Exact classification of columns [xa, xb) of one row (Sampson distance to the rim ellipse).
+void classifyRun(int xa, int xb, const RowGeometry& geo, const float* iv, const uint8_t* tv,
+                 uint8_t* kv, RowSums& core, std::vector<Eigen::Vector3f>& band_px,
+                 std::vector<Eigen::Vector3f>& ring_px) {
+  const RowGeometry g = geo;  // locals: the uint8 stores below cannot alias them
+  RowSums s;
+  for (int x = xa; x < xb; ++x) {
+    const double dx = x - g.xc - g.rim_cx;
+    const double gx = g.q00 * dx + g.q01 * g.dy, gy = g.q01 * dx + g.q11 * g.dy;
+    const double f = dx * gx + g.dy * gy - 1;
+    const double f2 = f * f, g2 = 4 * (gx * gx + gy * gy);  // |∇f|²
+    uint8_t c = 0;
+    if (tv[x]) {
+      c = 0;
+    } else if (f2 <= g.b2 * g2) {
+      c = 2;
+      band_px.emplace_back(static_cast<float>(x - g.xc), g.py, iv[x]);
+    } else if (f < 0) {
+      c = 1;
+      const double px = x - g.xc, v = iv[x];
+      s.n += 1;
+      s.x += px;
+      s.xx += px * px;
+      s.i += v;
+      s.xi += px * v;
+      s.ii += v * v;
+    } else if (f2 <= g.r2 * g2) {
+      c = 3;
+      ring_px.emplace_back(static_cast<float>(x - g.xc), g.py, iv[x]);
+    }
+    kv[x] = c;
+  }
+  core.n += s.n;
+  core.x += s.x;
+  core.xx += s.xx;
+  core.i += s.i;
+  core.xi += s.xi;
+  core.ii += s.ii;
+}
+
 bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, int band, int ring,
                  BandMoments& r) {
   const double xc = I.cols / 2.0, yc = I.rows / 2.0;  // local origin (conditioning)
@@ -97,6 +172,31 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
   std::vector<Eigen::Vector3f> ring_px;  // (x, y, I) for the robust background fit
   const double q00 = rim.Q(0, 0), q01 = rim.Q(0, 1), q11 = rim.Q(1, 1);
   const double b2 = double(band) * band, r2 = double(band + ring) * (band + ring);
+  // Rows are classified exactly only where the class is in doubt. With u = Q^½ d and λmax the
+  // larger eigenvalue of Q, |∇f| = 2|Q d| ≤ 2√λmax |u|, so the Sampson distance is at least
+  // (|u|² − 1) / (2√λmax |u|) outside and (1 − |u|²) / (2√λmax |u|) inside: pixels with
+  // |u| beyond ρ_out are certainly ignored (0), pixels with |u| within ρ_in certainly core (1),
+  // unless another component covers them. One pixel of margin absorbs rounding, so the result
+  // equals classifying every pixel.
+  const double tr = q00 + q11, dq = std::sqrt((q00 - q11) * (q00 - q11) + 4 * q01 * q01);
+  const bool bounded = (tr - dq) / 2 > 0;
+  const double sl = std::sqrt(std::max(0.0, (tr + dq) / 2));
+  const double ko = (band + ring) * sl, ki = band * sl;
+  const double rho_out = (ko + std::sqrt(ko * ko + 1)) * (1 + 1e-6);
+  const double rho_in = (std::sqrt(ki * ki + 1) - ki) * (1 - 1e-6);
+  // Pixel columns where d^T Q d < ρ² on the row at dy (x0 > x1 when none).
+  auto span = [&](double dy, double rho, bool inwards, int& x0, int& x1) {
+    const double disc = (q01 * dy) * (q01 * dy) - q00 * (q11 * dy * dy - rho * rho);
+    if (!(disc > 0)) {
+      x0 = 0;
+      x1 = -1;
+      return;
+    }
+    const double sq = std::sqrt(disc), off = xc + rim.c.x();
+    const double a = (-q01 * dy - sq) / q00 + off, b = (-q01 * dy + sq) / q00 + off;
+    x0 = inwards ? static_cast<int>(std::ceil(a)) + 1 : static_cast<int>(std::floor(a)) - 1;
+    x1 = inwards ? static_cast<int>(std::floor(b)) - 1 : static_cast<int>(std::ceil(b)) + 1;
+  };
   for (int y = 0; y < I.rows; ++y) {
     const float* iv = I.ptr<float>(y);
     const uint8_t* tv = other.ptr<uint8_t>(y);
@@ -104,64 +204,68 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
     const double dy = y - yc - rim.c.y();
     // Core pixels enter the foreground plane through row sums (x half-integer, I integer: the
     // sums are exact, so the result equals the per-pixel accumulation).
-    double cn = 0, cx = 0, cxx = 0, ci = 0, cxi = 0, cii = 0;
-    for (int x = 0; x < I.cols; ++x) {
-      const double dx = x - xc - rim.c.x();
-      const double gx = q00 * dx + q01 * dy, gy = q01 * dx + q11 * dy;
-      const double f = dx * gx + dy * gy - 1;
-      const double f2 = f * f, g2 = 4 * (gx * gx + gy * gy);  // |∇f|²
-      uint8_t c = 0;
-      if (tv[x]) {
-        c = 0;
-      } else if (f2 <= b2 * g2) {
-        c = 2;
-        r.band_px.emplace_back(static_cast<float>(x - xc), static_cast<float>(y - yc), iv[x]);
-      } else if (f < 0) {
-        c = 1;
-        const double px = x - xc, v = iv[x];
-        cn += 1;
-        cx += px;
-        cxx += px * px;
-        ci += v;
-        cxi += px * v;
-        cii += v * v;
-      } else if (f2 <= r2 * g2) {
-        c = 3;
-        ring_px.emplace_back(static_cast<float>(x - xc), static_cast<float>(y - yc), iv[x]);
+    RowSums cs;
+    int xo0 = 0, xo1 = I.cols - 1, xi0 = 0, xi1 = -1;
+    if (bounded) {
+      span(dy, rho_out, false, xo0, xo1);
+      span(dy, rho_in, true, xi0, xi1);
+      xo0 = std::max(xo0, 0);
+      xo1 = std::min(xo1, I.cols - 1);
+      xi0 = std::max(xi0, xo0);
+      xi1 = std::min(xi1, xo1);
+    }
+    const RowGeometry g{q00, q01, q11, b2, r2, xc, rim.c.x(), dy, static_cast<float>(y - yc)};
+    auto classify = [&](int xa, int xb) {
+      classifyRun(xa, xb, g, iv, tv, kv, cs, r.band_px, ring_px);
+    };
+    if (xo0 > xo1) {
+      std::fill(kv, kv + I.cols, uint8_t{0});
+    } else {
+      std::fill(kv, kv + xo0, uint8_t{0});
+      std::fill(kv + xo1 + 1, kv + I.cols, uint8_t{0});
+      if (xi0 > xi1) {
+        classify(xo0, xo1 + 1);
+      } else {
+        classify(xo0, xi0);
+        coreRun(xi0, xi1 + 1, xc, iv, tv, kv, cs);
+        classify(xi1 + 1, xo1 + 1);
       }
-      kv[x] = c;
     }
     const double py = y - yc;
-    ff.n += cn;
-    ff.sx += cx;
-    ff.sy += cn * py;
-    ff.sxx += cxx;
-    ff.sxy += py * cx;
-    ff.syy += cn * py * py;
-    ff.si += ci;
-    ff.sxi += cxi;
-    ff.syi += py * ci;
-    ff.sii += cii;
+    ff.n += cs.n;
+    ff.sx += cs.x;
+    ff.sy += cs.n * py;
+    ff.sxx += cs.xx;
+    ff.sxy += py * cs.x;
+    ff.syy += cs.n * py * py;
+    ff.si += cs.i;
+    ff.sxi += cs.xi;
+    ff.syi += py * cs.i;
+    ff.sii += cs.ii;
   }
   if (ring_px.size() < 12 || ff.n < 4) return false;
   r.F = ff.solve();
   // Background: least squares, then twice more without the pixels beyond 4σ (a plate edge, the
   // off-plate background or a foreign object inside the ring would otherwise tilt the plane).
+  // The sums are exact (half-integer coordinates, integer grey levels), so the fit without the
+  // rejected pixels is the full fit minus theirs.
   PlaneFit fb;
   for (const auto& q : ring_px) fb.add(q.x(), q.y(), q.z());
+  const PlaneFit all = fb;
   r.B = fb.solve();
+  std::vector<float> res(ring_px.size()), sorted(ring_px.size());
   for (int pass = 0; pass < 2; ++pass) {
-    std::vector<float> res;
-    res.reserve(ring_px.size());
-    for (const auto& q : ring_px)
-      res.push_back(std::abs(q.z() - static_cast<float>(r.B(0) + r.B(1) * q.x() + r.B(2) * q.y())));
-    std::vector<float> sorted = res;
+    for (size_t i = 0; i < ring_px.size(); ++i) {
+      const auto& q = ring_px[i];
+      res[i] = std::abs(q.z() - static_cast<float>(r.B(0) + r.B(1) * q.x() + r.B(2) * q.y()));
+    }
+    std::copy(res.begin(), res.end(), sorted.begin());
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     const double mad = 1.4826 * sorted[sorted.size() / 2];
     const double lim = 4 * std::max(mad, 0.5);  // ≥ 2 grey levels: quantisation-only images
-    PlaneFit g;
+    PlaneFit g = all;
     for (size_t i = 0; i < ring_px.size(); ++i)
-      if (res[i] <= lim) g.add(ring_px[i].x(), ring_px[i].y(), ring_px[i].z());
+      if (!(res[i] <= lim)) g.add(ring_px[i].x(), ring_px[i].y(), ring_px[i].z(), -1);
     if (g.n < 12) return false;
     fb = g;
     r.B = fb.solve();
