@@ -431,18 +431,21 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
   std::vector<Eigen::Vector2d> pts;
   pts.reserve(static_cast<size_t>(rays));
   const Eigen::Vector2d cl(xc + c.x(), yc + c.y());  // centre in window pixels
+  const double x_end = win.width - 1, y_end = win.height - 1;
+  const double B0 = B(0), B1 = B(1), B2 = B(2), F0 = F(0), F1 = F(1), F2 = F(2);
+  const cv::Mat& cls = bm.cls;
   for (int r = 0; r < rays; ++r) {
     const double phi = 2 * M_PI * (r + 0.5) / rays;
     const Eigen::Vector2d d(std::cos(phi), std::sin(phi));
     const double rp = 1 / std::sqrt(d.dot(Sinv * d));
     double prev_s = -1, prev_w = 0, best_s = -1;
     for (double s = std::max(0.0, rp - band); s <= rp + band; s += 0.5) {
-      const Eigen::Vector2d p = cl + s * d;
-      if (p.x() < 0 || p.y() < 0 || p.x() >= win.width - 1 || p.y() >= win.height - 1) break;
-      if (bm.cls.at<uint8_t>(static_cast<int>(p.y()), static_cast<int>(p.x())) == 0) break;
-      const double dx = p.x() - xc, dy = p.y() - yc;
-      const double bl = B(0) + B(1) * dx + B(2) * dy, fl = F(0) + F(1) * dx + F(2) * dy;
-      const double w = (bilinear(I, p.x(), p.y()) - bl) / (fl - bl);
+      const double px = cl.x() + s * d.x(), py = cl.y() + s * d.y();
+      if (px < 0 || py < 0 || px >= x_end || py >= y_end) break;
+      if (cls.ptr<uint8_t>(static_cast<int>(py))[static_cast<int>(px)] == 0) break;
+      const double dx = px - xc, dy = py - yc;
+      const double bl = B0 + B1 * dx + B2 * dy, fl = F0 + F1 * dx + F2 * dy;
+      const double w = (bilinear(I, px, py) - bl) / (fl - bl);
       if (prev_s >= 0 && prev_w >= 0.5 && w < 0.5) {
         const double sc = prev_s + (prev_w - 0.5) / (prev_w - w) * (s - prev_s);
         if (best_s < 0 || std::abs(sc - rp) < std::abs(best_s - rp)) best_s = sc;
