@@ -10,3 +10,4 @@ target_compile_definitions(test_daemon_commit_crash PRIVATE COMMIT_WRITER="$<TAR
 add_dependencies(test_daemon_commit_crash commit_writer)
 spancal_add_test(test_daemon_session SOURCES test_session_machine.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_control SOURCES test_control.cpp LIBS spancald_core)
+spancal_add_test(test_daemon_e2e SOURCES test_service_e2e.cpp LIBS spancald_core)
