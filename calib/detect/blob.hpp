@@ -20,7 +20,7 @@
 // the grey moments win at noise 0.5 (0.0026 vs 0.0043 px) and have the smaller systematic
 // error on noise-free images (the mid-level contour of a blurred, distorted disc image is not
 // quite an ellipse about the area centroid). EdgeEllipse is the default; GreyMoments is
-// ~2.5 ms per frame cheaper.
+// ~1.2 ms per frame cheaper (bench/detect/bench_detect: 7.2 vs 6.0 ms CPU, one core).
 //
 // Segmentation: half-resolution image, local threshold midway between the local minimum and
 // maximum over tiles (uneven light), 8-connected components.
