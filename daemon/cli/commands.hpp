@@ -3,6 +3,8 @@
 // the exit code when run (0 success, 1 failure with a message on stderr, 2 usage).
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <utility>
+#include <vector>
 
 namespace spancal::cli {
 
@@ -12,5 +14,7 @@ Runner addSimulateCommand(CLI::App& app);
 Runner addSolveCommand(CLI::App& app);
 Runner addCompareCommand(CLI::App& app);
 Runner addIntrinsicsCommand(CLI::App& app);
+// The daemon client: status, start, confirm, abort, retry, commit, history, export, watch.
+std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app);
 
 }  // namespace spancal::cli

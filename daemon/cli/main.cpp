@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   add(spancal::cli::addSolveCommand(app));
   add(spancal::cli::addCompareCommand(app));
   add(spancal::cli::addIntrinsicsCommand(app));
+  for (auto& [sub, run] : spancal::cli::addClientCommands(app)) runners[sub] = std::move(run);
 
   try {
     app.parse(argc, argv);

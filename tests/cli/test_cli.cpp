@@ -2,10 +2,17 @@
 // no extrinsics file.
 #include <gtest/gtest.h>
 
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
 #include <array>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
@@ -146,6 +153,93 @@ TEST_F(Cli, MethodLWithOnePlacementIsRefusedAndWritesNothing) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("placement"), std::string::npos) << r.output;
   EXPECT_FALSE(wroteExtrinsics(d));
+}
+
+// A stand-in for spancald's control socket: answers each request line with `answer(request)`.
+class FakeControlSocket {
+ public:
+  FakeControlSocket(std::filesystem::path path,
+                    std::function<nlohmann::json(const nlohmann::json&)> answer)
+      : path_(std::move(path)) {
+    fd_ = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, path_.c_str(), sizeof addr.sun_path - 1);
+    if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd_, 4) != 0)
+      throw std::runtime_error("fake control socket: bind/listen failed");
+    thread_ = std::thread([this, answer] {
+      for (;;) {
+        const int c = ::accept(fd_, nullptr, nullptr);
+        if (c < 0) return;
+        std::string line;
+        char ch = 0;
+        while (::read(c, &ch, 1) == 1 && ch != '\n') line += ch;
+        if (line == "quit") {
+          ::close(c);
+          return;
+        }
+        requests_.push_back(line);
+        const std::string reply = answer(nlohmann::json::parse(line)).dump() + "\n";
+        if (::write(c, reply.data(), reply.size()) < 0) return;
+        ::close(c);
+      }
+    });
+  }
+  ~FakeControlSocket() {
+    // Wake the accept loop with a last connection that tells it to stop.
+    const int c = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, path_.c_str(), sizeof addr.sun_path - 1);
+    if (::connect(c, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
+        ::write(c, "quit\n", 5) > 0) {
+    }
+    ::close(c);
+    thread_.join();
+    ::close(fd_);
+  }
+  const std::vector<std::string>& requests() const { return requests_; }
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  std::thread thread_;
+  std::vector<std::string> requests_;
+};
+
+TEST_F(Cli, ClientSpeaksJsonLinesAndReportsRefusals) {
+  const auto sock = dir_->path() / "control.sock";
+  {
+    FakeControlSocket server(sock, [](const nlohmann::json& req) -> nlohmann::json {
+      const std::string cmd = req.at("cmd");
+      if (cmd == "start")
+        return {{"ok", true},
+                {"message", "session started"},
+                {"status",
+                 {{"phase", "waiting"},
+                  {"placement", 1},
+                  {"placements", 3},
+                  {"prompt", "seat the target on group A"}}}};
+      if (cmd == "export")
+        return {{"ok", true}, {"content", "format: " + req.at("format").get<std::string>() + "\n"}};
+      return {{"ok", false}, {"error", "confirm before start"}};
+    });
+    const CliRun start = run("start --socket " + sock.string());
+    EXPECT_EQ(start.exit_code, 0) << start.output;
+    EXPECT_NE(start.output.find("placement 1 of 3"), std::string::npos) << start.output;
+    EXPECT_NE(start.output.find("seat the target on group A"), std::string::npos) << start.output;
+    const CliRun confirm = run("confirm --socket " + sock.string());
+    EXPECT_EQ(confirm.exit_code, 1);
+    EXPECT_NE(confirm.output.find("confirm before start"), std::string::npos) << confirm.output;
+    const CliRun exp = run("export --format kalibr --socket " + sock.string());
+    EXPECT_EQ(exp.exit_code, 0);
+    EXPECT_NE(exp.output.find("format: kalibr"), std::string::npos) << exp.output;
+    ASSERT_EQ(server.requests().size(), 3u);
+    EXPECT_EQ(nlohmann::json::parse(server.requests()[0]), nlohmann::json({{"cmd", "start"}}));
+  }
+  const CliRun gone = run("status --socket " + sock.string());
+  EXPECT_EQ(gone.exit_code, 1);
+  EXPECT_NE(gone.output.find("cannot connect"), std::string::npos) << gone.output;
 }
 
 TEST_F(Cli, UsageErrorsExitWithTwo) {
