@@ -1,9 +1,9 @@
 #pragma once
 // The result every extrinsics solver returns (method R and method L alike), so that output
 // writers, quality gates and reports need not know which method produced it.
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-#include <Eigen/Core>
 
 #include "calib/core/pose.hpp"
 
@@ -27,7 +27,7 @@ struct CameraExtrinsics {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Vector3d sigma_rotation_arcsec = Eigen::Vector3d::Zero();  // sqrt(diag), about base x y z
   Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();   // sqrt(diag), base x y z
-  int points = 0;     // observations used
+  int points = 0;                                                   // observations used
   double rms_px = 0;  // reprojection RMS over this camera's observations
 };
 

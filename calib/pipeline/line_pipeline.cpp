@@ -33,18 +33,7 @@ LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions&
       out.detections.push_back(rep);
     }
   }
-  for (const auto& cam : s.cameras) {
-    const bool any = std::any_of(out.input.views.begin(), out.input.views.end(),
-                                 [&](const BarView& v) { return v.camera == cam.name; });
-    if (!any) {
-      std::string why;
-      for (const auto& r : out.detections)
-        if (r.camera == cam.name)
-          why += "\n  placement " + std::to_string(r.placement) + " (" + r.image + "): " + r.reason;
-      throw SolveError("camera '" + cam.name + "': the bar was not found in any of its views" +
-                       (why.empty() ? std::string(" (it has no views)") : why));
-    }
-  }
+  requireEveryCameraDetected(s, out.detections, "the bar");
   LineSolveOptions so = options.solver;
   if (so.base_camera.empty()) so.base_camera = s.base_camera;
   out.report = solveLineDetailed(out.input, so);

@@ -40,6 +40,22 @@ int groupIndex(const Session& s, const std::string& name) {
 
 }  // namespace
 
+void requireEveryCameraDetected(const Session& s,
+                                const std::vector<ViewDetectionReport>& detections,
+                                const std::string& what) {
+  for (const auto& cam : s.cameras) {
+    const bool any = std::any_of(detections.begin(), detections.end(),
+                                 [&](const auto& r) { return r.camera == cam.name && r.found; });
+    if (any) continue;
+    std::string why;
+    for (const auto& r : detections)
+      if (r.camera == cam.name)
+        why += "\n  placement " + std::to_string(r.placement) + " (" + r.image + "): " + r.reason;
+    throw SolveError("camera '" + cam.name + "': " + what + " was not found in any of its views" +
+                     (why.empty() ? std::string(" (it has no views)") : why));
+  }
+}
+
 RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& options) {
   RodPipelineResult out;
   out.input = rodInputFromSession(s);
@@ -69,18 +85,7 @@ RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& op
     }
   }
   // A camera whose every view was refused cannot be calibrated: say which views and why.
-  for (const auto& cam : s.cameras) {
-    const bool any = std::any_of(out.input.views.begin(), out.input.views.end(),
-                                 [&](const RodView& v) { return v.camera == cam.name; });
-    if (!any) {
-      std::string why;
-      for (const auto& r : out.detections)
-        if (r.camera == cam.name)
-          why += "\n  placement " + std::to_string(r.placement) + " (" + r.image + "): " + r.reason;
-      throw SolveError("camera '" + cam.name + "': the target was not found in any of its views" +
-                       (why.empty() ? std::string(" (it has no views)") : why));
-    }
-  }
+  requireEveryCameraDetected(s, out.detections, "the target");
   out.closed_form = solveRodClosedForm(out.input, options.solver);
   out.joint = refineRodJoint(out.input, out.closed_form, options.solver);
   out.reverse = reverseCalculation(out.input, out.joint);

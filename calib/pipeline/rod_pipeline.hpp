@@ -46,6 +46,12 @@ RodPipelineResult solveRodSession(const Session& session, const RodPipelineOptio
 // The solver input of a session without observations: cameras, target, rod (groups resolved
 // by name). The daemon, which detects as it goes, fills the views itself.
 RodInput rodInputFromSession(const Session& session);
+// Throws SolveError naming the first camera with no found view, listing each of its views
+// and why it was refused (`what` names the target: "the target", "the bar").
+void requireEveryCameraDetected(const Session& session,
+                                const std::vector<ViewDetectionReport>& detections,
+                                const std::string& what);
+
 // One view's detection as solver observations.
 CircleObservations observationsOf(const CircleGridDetection& detection);
 
