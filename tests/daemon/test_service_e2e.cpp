@@ -9,6 +9,7 @@
 #include <fstream>
 #include <thread>
 
+#include "acquire/clock.hpp"
 #include "acquire/gpio_controller.hpp"
 #include "acquire/gpio_pipe_backend.hpp"
 #include "calib/io/extrinsics_file.hpp"
@@ -123,10 +124,13 @@ struct Running {
     service->start();
   }
   ~Running() { service.reset(); }
+  // Edges carry the time they happened, as the kernel stamps real GPIO edges: without it the
+  // backend stamps them when it reads them, and a loaded machine that reads press and release
+  // together would see a 0 ms press and debounce it away.
   void footSwitch() {
-    pipe->inject("foot_switch", true);
+    pipe->inject("foot_switch", true, acquire::monotonic_ns());
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
-    pipe->inject("foot_switch", false);
+    pipe->inject("foot_switch", false, acquire::monotonic_ns());
   }
 };
 
