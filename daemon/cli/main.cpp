@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   add(spancal::cli::addSolveCommand(app));
   add(spancal::cli::addCompareCommand(app));
   add(spancal::cli::addIntrinsicsCommand(app));
+  add(spancal::cli::addReportCommand(app));
+  add(spancal::cli::addFocusCommand(app));
   for (auto& [sub, run] : spancal::cli::addClientCommands(app)) runners[sub] = std::move(run);
 
   try {

@@ -1,0 +1,1 @@
+target_sources(spancal_calib PRIVATE guidance.cpp image_figures.cpp)

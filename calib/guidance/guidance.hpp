@@ -1,0 +1,111 @@
+#pragma once
+// Operator guidance while a session runs: is the placement just taken good, and what is still
+// missing for a well-conditioned solve. Pure functions: detections (and, where known, the
+// target's pose in each camera) in, findings with a reason a person can act on out. The daemon
+// wires these into its status; `spancal focus` uses the image figures (sharpness, exposure).
+// Rules and thresholds, and why: docs/report.md.
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calib/core/pose.hpp"
+
+namespace spancal::guidance {
+
+// Limits of the rules; defaults argued in docs/report.md.
+struct GuidanceLimits {
+  int min_points = 20;                    // detected points a view needs to count
+  double max_obliquity_deg = 55;          // target normal vs viewing ray
+  double max_edge_sigma_px = 2.0;         // blur (Gaussian σ of an edge) above this: blurred
+  double min_rotation_change_deg = 5;     // a placement closer than this in attitude…
+  double min_translation_change_mm = 30;  // …and this in position is too close
+  double min_image_shift_px = 25;       // without poses: RMS shift of the same points in the image
+  int grid = 3;                         // coverage grid (grid × grid cells per image)
+  double min_attitude_spread_deg = 10;  // attitudes of all placements should span this
+};
+
+// One camera's view of one placement, as the detector and (optionally) a pose fit saw it.
+struct ViewObservation {
+  std::string camera;
+  int width = 0, height = 0;  // image size, px
+  bool found = false;
+  std::string detector_reason;             // why the detector refused the image (when !found)
+  std::vector<int> ids;                    // detected point ids
+  std::vector<Eigen::Vector2d> points_px;  // their image positions (same order as ids)
+  std::optional<Pose> T_cam_target;        // planar target pose (Z = plate normal), when fitted
+  std::optional<double> edge_sigma_px;     // blur figure of the image (measureSharpness)
+};
+
+struct PlacementObservation {
+  int placement = 0;
+  std::vector<ViewObservation> views;
+};
+
+enum class FindingKind { NotSeen, TooFewPoints, TooOblique, Blurred, TooClose, Missing };
+std::string toString(FindingKind k);
+
+struct Finding {
+  FindingKind kind = FindingKind::NotSeen;
+  std::string camera;  // empty: the placement as a whole
+  double value = 0, limit = 0;
+  std::string reason;  // one sentence for the operator
+};
+
+struct PlacementAssessment {
+  bool accept = true;  // no finding
+  std::vector<Finding> findings;
+  // Per camera of the expected list: figures measured (NaN when not measurable).
+  struct ViewFigures {
+    std::string camera;
+    int points = 0;
+    double obliquity_deg = 0;  // NaN without a pose
+    double edge_sigma_px = 0;  // NaN without a figure
+  };
+  std::vector<ViewFigures> views;
+  // The closest earlier placement and how close (rotation deg, translation mm, image shift px).
+  int closest_placement = -1;
+  double closest_rotation_deg = 0, closest_translation_mm = 0, closest_image_shift_px = 0;
+  std::string summary() const;  // "good" or the reasons joined by "; "
+};
+
+// `expected`: the cameras that should see the target in this placement (method R: those of
+// the pin group; method L: the pair). Earlier placements are the accepted ones only.
+PlacementAssessment assessPlacement(const PlacementObservation& current,
+                                    const std::vector<PlacementObservation>& accepted,
+                                    const std::vector<std::string>& expected,
+                                    const GuidanceLimits& limits = {});
+
+// Angle between the plate normal and the ray to the target origin, degrees (0 = face on).
+double obliquityDeg(const Pose& T_cam_target);
+
+// Coverage of the accepted placements in one camera: points per grid cell (row-major, top row
+// first), the cells still empty, and the spread of the target attitudes.
+struct CameraCoverage {
+  std::string camera;
+  int grid = 3;
+  std::vector<int> counts;               // grid × grid
+  std::vector<std::string> empty_cells;  // "top left", "middle centre", …
+  double attitude_spread_deg = 0;        // largest angle between two placements' attitudes
+  bool attitude_from_pose = false;       // else from the image direction of the points
+  std::vector<std::string> hints;        // what to do next, for the operator
+};
+struct CoverageReport {
+  std::vector<CameraCoverage> cameras;
+  bool complete = true;            // no hint
+  std::vector<std::string> hints;  // all cameras' hints, camera named
+};
+// cameras: names with image sizes (width, height) — from the session's intrinsics.
+struct CameraFrame {
+  std::string camera;
+  int width = 0, height = 0;
+};
+CoverageReport assessCoverage(const std::vector<PlacementObservation>& accepted,
+                              const std::vector<CameraFrame>& cameras,
+                              const GuidanceLimits& limits = {});
+// The grid cell (row-major) of a pixel, and its name ("top left" … "bottom right" for 3×3,
+// "row r col c" otherwise).
+int gridCell(const Eigen::Vector2d& px, int width, int height, int grid);
+std::string cellName(int cell, int grid);
+
+}  // namespace spancal::guidance

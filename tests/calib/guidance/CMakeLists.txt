@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_guidance SOURCES test_guidance.cpp LIBS spancal_calib)

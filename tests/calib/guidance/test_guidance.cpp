@@ -1,0 +1,224 @@
+// Operator guidance: placement findings (not seen, too few points, oblique, blurred, too
+// close), coverage hints, and the image figures measured on rendered images of known blur.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "calib/core/error.hpp"
+#include "calib/guidance/guidance.hpp"
+#include "calib/guidance/image_figures.hpp"
+#include "calib/render/planar_scene.hpp"
+#include "calib/render/render.hpp"
+#include "calib/target/circle_grid_target.hpp"
+
+namespace spancal::guidance {
+namespace {
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180;
+
+// A 7x7 grid of image points around (u0, v0) with the given pitch.
+ViewObservation gridView(const std::string& cam, double u0, double v0, double pitch = 40,
+                         std::optional<Pose> pose = {}) {
+  ViewObservation v;
+  v.camera = cam;
+  v.width = 1280;
+  v.height = 1024;
+  v.found = true;
+  for (int j = 0; j < 7; ++j)
+    for (int i = 0; i < 7; ++i) {
+      v.ids.push_back(j * 7 + i);
+      v.points_px.push_back({u0 + (i - 3) * pitch, v0 + (j - 3) * pitch});
+    }
+  v.T_cam_target = pose;
+  return v;
+}
+
+Pose facing(double tilt_deg, double x_mm = 0) {
+  return makePose({0, tilt_deg * kDegToRad, 0}, {x_mm, 0, 1000});
+}
+
+bool has(const PlacementAssessment& a, FindingKind k, const std::string& cam = "") {
+  for (const auto& f : a.findings)
+    if (f.kind == k && (cam.empty() || f.camera == cam)) return true;
+  return false;
+}
+
+TEST(Guidance, ObliquityIsTheAngleBetweenNormalAndRay) {
+  EXPECT_NEAR(obliquityDeg(facing(0)), 0, 1e-9);
+  EXPECT_NEAR(obliquityDeg(facing(60)), 60, 1e-9);
+  EXPECT_NEAR(obliquityDeg(facing(-30)), 30, 1e-9);
+  // Off-axis target facing the camera's z axis: the ray is oblique, the plate is not facing it.
+  EXPECT_NEAR(obliquityDeg(makePose({0, 0, 0}, {1000, 0, 1000})), 45, 1e-9);
+}
+
+TEST(Guidance, AGoodPlacementHasNoFinding) {
+  PlacementObservation p{
+      0, {gridView("cam1", 640, 512, 40, facing(10)), gridView("cam2", 640, 512, 40, facing(5))}};
+  p.views[0].edge_sigma_px = 0.8;
+  const auto a = assessPlacement(p, {}, {"cam1", "cam2"});
+  EXPECT_TRUE(a.accept) << a.summary();
+  EXPECT_EQ(a.summary(), "good");
+  ASSERT_EQ(a.views.size(), 2u);
+  EXPECT_NEAR(a.views[0].obliquity_deg, 10, 1e-9);
+  EXPECT_EQ(a.views[0].points, 49);
+}
+
+TEST(Guidance, NotSeenNamesTheCameraAndTheDetectorsReason) {
+  ViewObservation refused;
+  refused.camera = "cam2";
+  refused.detector_reason = "only 12 blobs";
+  PlacementObservation p{3, {gridView("cam1", 640, 512), refused}};
+  const auto a = assessPlacement(p, {}, {"cam1", "cam2", "cam3"});
+  EXPECT_FALSE(a.accept);
+  EXPECT_TRUE(has(a, FindingKind::NotSeen, "cam2"));
+  EXPECT_TRUE(has(a, FindingKind::NotSeen, "cam3"));  // no view at all
+  EXPECT_FALSE(has(a, FindingKind::NotSeen, "cam1"));
+  EXPECT_NE(a.summary().find("target not seen by camera cam2 (only 12 blobs)"), std::string::npos)
+      << a.summary();
+}
+
+TEST(Guidance, TooFewPointsTooObliqueAndBlurred) {
+  ViewObservation v = gridView("cam1", 640, 512, 40, facing(70));
+  v.ids.resize(10);
+  v.points_px.resize(10);
+  v.edge_sigma_px = 3.1;
+  const auto a = assessPlacement({0, {v}}, {}, {"cam1"});
+  EXPECT_TRUE(has(a, FindingKind::TooFewPoints, "cam1"));
+  EXPECT_TRUE(has(a, FindingKind::TooOblique, "cam1"));
+  EXPECT_TRUE(has(a, FindingKind::Blurred, "cam1"));
+  EXPECT_NE(a.summary().find("too oblique for camera cam1"), std::string::npos);
+  EXPECT_NE(a.summary().find("blurred in camera cam1"), std::string::npos);
+  // Just inside the limits: nothing.
+  ViewObservation ok = gridView("cam1", 640, 512, 40, facing(54));
+  ok.edge_sigma_px = 1.9;
+  EXPECT_TRUE(assessPlacement({0, {ok}}, {}, {"cam1"}).accept);
+}
+
+TEST(Guidance, TooCloseToAnEarlierPlacementByPose) {
+  const PlacementObservation first{
+      0, {gridView("cam1", 640, 512, 40, facing(0)), gridView("cam2", 640, 512, 40, facing(0))}};
+  const PlacementObservation again{1,
+                                   {gridView("cam1", 645, 512, 40, facing(2, 10)),
+                                    gridView("cam2", 640, 515, 40, facing(1, 5))}};
+  const auto a = assessPlacement(again, {first}, {"cam1", "cam2"});
+  EXPECT_TRUE(has(a, FindingKind::TooClose)) << a.summary();
+  EXPECT_EQ(a.closest_placement, 0);
+  EXPECT_NEAR(a.closest_rotation_deg, 2, 1e-6);
+  EXPECT_NE(a.summary().find("too close to placement 0"), std::string::npos);
+  // Turned by 15 degrees in one camera: a new attitude, not too close.
+  const PlacementObservation turned{
+      2, {gridView("cam1", 645, 512, 40, facing(15)), gridView("cam2", 640, 515, 40, facing(1))}};
+  EXPECT_FALSE(has(assessPlacement(turned, {first}, {"cam1", "cam2"}), FindingKind::TooClose));
+}
+
+TEST(Guidance, TooCloseWithoutPosesUsesTheImageShift) {
+  const PlacementObservation first{0, {gridView("cam1", 640, 512)}};
+  EXPECT_TRUE(has(assessPlacement({1, {gridView("cam1", 650, 505)}}, {first}, {"cam1"}),
+                  FindingKind::TooClose));
+  const auto moved = assessPlacement({1, {gridView("cam1", 800, 505)}}, {first}, {"cam1"});
+  EXPECT_FALSE(has(moved, FindingKind::TooClose));
+  EXPECT_NEAR(moved.closest_image_shift_px, std::hypot(160, 7), 1e-9);
+}
+
+TEST(Guidance, CoverageNamesEmptyCellsAndAMissingAttitudeSpread) {
+  // Two placements, both in the left third of the image, the same attitude.
+  const std::vector<PlacementObservation> acc{{0, {gridView("cam1", 200, 512, 25, facing(0))}},
+                                              {1, {gridView("cam1", 210, 400, 25, facing(3, 50))}}};
+  const auto c = assessCoverage(acc, {{"cam1", 1280, 1024}, {"cam2", 1280, 1024}});
+  ASSERT_EQ(c.cameras.size(), 2u);
+  const auto& c1 = c.cameras[0];
+  EXPECT_EQ(c1.counts.size(), 9u);
+  EXPECT_EQ(c1.counts[3] + c1.counts[0] + c1.counts[6], 98);  // the left column has them all
+  EXPECT_NE(std::find(c1.empty_cells.begin(), c1.empty_cells.end(), "top right"),
+            c1.empty_cells.end());
+  EXPECT_TRUE(c1.attitude_from_pose);
+  EXPECT_NEAR(c1.attitude_spread_deg, 3, 1e-6);
+  EXPECT_FALSE(c.complete);
+  bool attitude_hint = false, cam2_hint = false;
+  for (const auto& h : c.hints) {
+    attitude_hint |= h.find("attitudes so far differ by only 3°") != std::string::npos;
+    cam2_hint |= h.find("camera cam2 has no accepted view") != std::string::npos;
+  }
+  EXPECT_TRUE(attitude_hint);
+  EXPECT_TRUE(cam2_hint);
+
+  // Spread over the image and turned: complete.
+  std::vector<PlacementObservation> good;
+  int k = 0;
+  for (double v : {150.0, 512.0, 880.0})
+    for (double u : {200.0, 640.0, 1080.0}) {
+      good.push_back({k, {gridView("cam1", u, v, 20, facing(-20 + 5 * k))}});
+      ++k;
+    }
+  const auto g = assessCoverage(good, {{"cam1", 1280, 1024}});
+  EXPECT_TRUE(g.complete) << (g.hints.empty() ? "" : g.hints[0]);
+  EXPECT_TRUE(g.cameras[0].empty_cells.empty());
+}
+
+TEST(Guidance, CellNames) {
+  EXPECT_EQ(cellName(0, 3), "top left");
+  EXPECT_EQ(cellName(4, 3), "middle centre");
+  EXPECT_EQ(cellName(8, 3), "bottom right");
+  EXPECT_EQ(gridCell({-0.5, -0.5}, 1280, 1024, 3), 0);
+  EXPECT_EQ(gridCell({1279.4, 1023.4}, 1280, 1024, 3), 8);
+  EXPECT_EQ(gridCell({640, 512}, 1280, 1024, 3), 4);
+}
+
+cv::Mat renderedTarget(double blur_sigma_px, double noise = 1.0) {
+  const CircleGridTarget target{CircleGridTargetConfig{}};
+  CameraIntrinsics K;
+  K.fx = K.fy = 800;
+  K.cx = 319.5;
+  K.cy = 239.5;
+  K.width = 640;
+  K.height = 480;
+  RenderOptions o;
+  o.supersample = 8;
+  o.blur_sigma_px = blur_sigma_px;
+  o.noise_sigma = noise;
+  return render(K, makePose({0.2, -0.1, 0.05}, {0, 0, 1300}), sceneFromCircleGrid(target), o);
+}
+
+TEST(ImageFigures, SharpnessFollowsTheRenderedBlur) {
+  double last = 0;
+  for (const double sigma : {0.5, 1.0, 1.5, 2.5}) {
+    const SharpnessFigure s = measureSharpness(renderedTarget(sigma));
+    ASSERT_TRUE(s.measurable) << s.reason;
+    EXPECT_GT(s.edge_sigma_px, last) << "blur " << sigma;
+    // Within 0.25 px or 20 % of the blur it was rendered with (pixel integration adds ~0.3 px
+    // in quadrature at the sharp end).
+    EXPECT_NEAR(s.edge_sigma_px, sigma, std::max(0.25, 0.2 * sigma)) << "blur " << sigma;
+    EXPECT_GT(s.contrast, 100);
+    last = s.edge_sigma_px;
+  }
+}
+
+TEST(ImageFigures, SharpnessOf16BitImagesAndUnmeasurableImages) {
+  cv::Mat img8 = renderedTarget(1.0), img16;
+  img8.convertTo(img16, CV_16U, 257);
+  const SharpnessFigure a = measureSharpness(img8), b = measureSharpness(img16);
+  ASSERT_TRUE(b.measurable);
+  EXPECT_NEAR(a.edge_sigma_px, b.edge_sigma_px, 0.02);
+  const SharpnessFigure flat = measureSharpness(cv::Mat(480, 640, CV_8U, cv::Scalar(90)));
+  EXPECT_FALSE(flat.measurable);
+  EXPECT_NE(flat.reason.find("too few edges"), std::string::npos);
+  EXPECT_THROW(measureSharpness(cv::Mat(10, 10, CV_32F)), InputError);
+}
+
+TEST(ImageFigures, ExposureHints) {
+  cv::Mat img = renderedTarget(1.0);
+  EXPECT_EQ(measureExposure(img).hint, "ok");
+  cv::Mat bright;
+  img.convertTo(bright, CV_8U, 3.0, 30);
+  const ExposureFigure b = measureExposure(bright);
+  EXPECT_GT(b.saturated_fraction, 0.01);
+  EXPECT_NE(b.hint.find("saturated"), std::string::npos);
+  cv::Mat dark;
+  img.convertTo(dark, CV_8U, 0.2);
+  EXPECT_NE(measureExposure(dark).hint.find("underexposed"), std::string::npos);
+  EXPECT_NEAR(measureExposure(cv::Mat(4, 4, CV_8U, cv::Scalar(51))).mean_fraction, 0.2, 1e-12);
+}
+
+}  // namespace
+}  // namespace spancal::guidance
