@@ -1,3 +1,6 @@
 spancal_add_test(test_cli SOURCES test_cli.cpp LIBS spancal_calib)
 target_compile_definitions(test_cli PRIVATE SPANCAL_CLI="$<TARGET_FILE:spancal>")
 add_dependencies(test_cli spancal)
+spancal_add_test(test_cli_report SOURCES test_report.cpp LIBS spancal_calib)
+target_compile_definitions(test_cli_report PRIVATE SPANCAL_CLI="$<TARGET_FILE:spancal>")
+add_dependencies(test_cli_report spancal)

@@ -1,0 +1,111 @@
+// spancal report and spancal focus as a user runs them: the report file for a simulated
+// session (with a diff against a previous extrinsics file and the daemon's gates), refusals
+// with a message, and the focus helper on in-process fake cameras.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "calib/io/extrinsics_file.hpp"
+#include "support/temp_dir.hpp"
+
+namespace spancal {
+namespace {
+
+struct CliRun {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+CliRun run(const std::string& args) {
+  const std::string cmd = std::string(SPANCAL_CLI) + " " + args + " 2>&1";
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+size_t count(const std::string& s, const std::string& what) {
+  size_t n = 0;
+  for (size_t i = s.find(what); i != std::string::npos; i = s.find(what, i + 1)) ++n;
+  return n;
+}
+
+TEST(CliReport, WritesASelfContainedReportWithTheDiffAndTheGates) {
+  testing::TempDir dir;
+  const auto s = dir.path() / "s";
+  ASSERT_EQ(run("simulate rod --out " + s.string() + " --placements 2 --seed 6").exit_code, 0);
+  // A previous calibration: solve, then move cam2 by 2 mm along x in the file.
+  ASSERT_EQ(run("solve " + s.string()).exit_code, 0);
+  ExtrinsicsMetadata meta;
+  ExtrinsicsSolution prev = readExtrinsicsJson(s / kExtrinsicsJson, &meta);
+  prev.cameras[1].T_base_cam.translation().x() += 2.0;
+  std::filesystem::create_directories(dir.path() / "prev");
+  writeExtrinsics(dir.path() / "prev", prev, {"old", "2026-01-01T00:00:00Z", 3});
+  const auto out = dir.path() / "r.html";
+  const CliRun r = run("report " + s.string() + " --out " + out.string() + " --previous " +
+                       (dir.path() / "prev" / kExtrinsicsJson).string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("quality gates: FAIL"), std::string::npos) << r.output;
+  // Two placements: fewer views per camera than the daemon's default gate (3) wants.
+  EXPECT_NE(r.output.find("cam2 min_views_per_camera: 2 (limit 3)"), std::string::npos) << r.output;
+  const std::string html = slurp(out);
+  EXPECT_EQ(count(html, "<svg "), 11u);  // 2 rig views, placements, 4 per camera
+  EXPECT_EQ(count(html, "data:image/png;base64,"), 2u);
+  for (const char* external : {"href=\"http", "src=", "<link", "url("})
+    EXPECT_EQ(html.find(external), std::string::npos)
+        << "refers to something outside: " << external;
+  EXPECT_NE(html.find("data-key=\"diff.cam2.mm\">2.0000<"), std::string::npos);
+  EXPECT_NE(html.find("data-key=\"committed_revision\">revision 1<"), std::string::npos);
+  EXPECT_NE(html.find("data-key=\"verdict\">FAIL<"), std::string::npos);
+}
+
+TEST(CliReport, RefusesAMissingSessionWithAMessage) {
+  const CliRun r = run("report /nonexistent/session");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("/nonexistent/session"), std::string::npos) << r.output;
+}
+
+TEST(CliFocus, PrintsLiveFiguresForFakeCameras) {
+  const CliRun r = run("focus --fake 3 --frames 3 --fps 10");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(count(r.output, "focus update "), 3u) << r.output;
+  // Camera 0 shows the sharp target, camera 1 the blurred one, camera 2 a flat grey image.
+  const auto line = [&](const std::string& cam) {
+    const size_t at = r.output.rfind("  " + cam + " ");
+    return at == std::string::npos ? std::string()
+                                   : r.output.substr(at, r.output.find('\n', at) - at);
+  };
+  const std::string f0 = line("fake0"), f1 = line("fake1"), f2 = line("fake2");
+  EXPECT_NE(f0.find("found (49)"), std::string::npos) << f0;
+  EXPECT_NE(f2.find("not found"), std::string::npos) << f2;
+  EXPECT_NE(f2.find("underexposed"), std::string::npos) << f2;
+  double s0 = 0, s1 = 0;
+  ASSERT_EQ(std::sscanf(f0.c_str(), " fake0 %lf", &s0), 1) << f0;
+  ASSERT_EQ(std::sscanf(f1.c_str(), " fake1 %lf", &s1), 1) << f1;
+  EXPECT_LT(s0, 1.0);
+  EXPECT_GT(s1, 2.0);  // rendered with σ = 3 px
+}
+
+TEST(CliFocus, NeedsCamerasToLookAt) {
+  const CliRun r = run("focus --frames 1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("--config FILE"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace spancal
