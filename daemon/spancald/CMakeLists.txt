@@ -21,3 +21,7 @@ target_link_libraries(spancald_core
 add_executable(spancald main.cpp)
 target_link_libraries(spancald PRIVATE spancald_core CLI11::CLI11 spancal_warnings)
 install(TARGETS spancald DESTINATION bin)
+
+# A known rig on in-process fake cameras: end-to-end tests, the latency benchmark, the demo.
+add_library(spancald_demo STATIC demo_rig.cpp)
+target_link_libraries(spancald_demo PUBLIC spancald_core PRIVATE spancal_warnings)

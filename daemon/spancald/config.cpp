@@ -10,6 +10,7 @@
 #include "acquire/errors.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/intrinsics_file.hpp"
+#include "calib/line/bar_target.hpp"
 #include "daemon/spancald/toml_node.hpp"
 
 namespace spancal::daemon {
@@ -192,40 +193,70 @@ Polarity parsePolarity(const TomlNode& n) {
   n.fail("expected \"white_on_black\" or \"black_on_white\"");
 }
 
-void parseMethod(const TomlNode& m, DaemonConfig& cfg) {
-  m.onlyKeys({"type", "target", "rod"});
-  const std::string type = m.at("type").string();
-  if (type == "R") {
-    cfg.method = Method::R;
-  } else if (type == "L") {
-    cfg.method = Method::L;
-    m.at("type").fail("method L is not available in the service yet (no daemon pipeline)");
-  } else {
-    m.at("type").fail("expected \"R\" or \"L\"");
+void parseGridTarget(const TomlNode& t, CircleGridTargetConfig& g) {
+  t.onlyKeys({"type", "cols", "rows", "pitch_x_mm", "pitch_y_mm", "large_diameter_mm",
+              "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
+  if (t.stringOr("type", "circle_grid") != "circle_grid")
+    t.at("type").fail("method R needs \"circle_grid\"");
+  g.cols = positive(t, "cols", g.cols);
+  g.rows = positive(t, "rows", g.rows);
+  g.pitch_x_mm = positiveNumber(t, "pitch_x_mm", g.pitch_x_mm);
+  g.pitch_y_mm = positiveNumber(t, "pitch_y_mm", g.pitch_y_mm);
+  g.large_diameter_mm = positiveNumber(t, "large_diameter_mm", g.large_diameter_mm);
+  g.normal_diameter_mm = positiveNumber(t, "normal_diameter_mm", g.normal_diameter_mm);
+  g.small_diameter_mm = positiveNumber(t, "small_diameter_mm", g.small_diameter_mm);
+  g.plate_margin_mm = positiveNumber(t, "plate_margin_mm", g.plate_margin_mm);
+  if (t.has("polarity")) g.polarity = parsePolarity(t.at("polarity"));
+  try {
+    CircleGridTarget check(g);
+  } catch (const InputError& e) {
+    t.fail(e.what());
   }
-  if (m.has("target")) {
-    const TomlNode t = m.at("target");
-    t.onlyKeys({"type", "cols", "rows", "pitch_x_mm", "pitch_y_mm", "large_diameter_mm",
-                "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
-    if (t.stringOr("type", "circle_grid") != "circle_grid")
-      t.at("type").fail("method R needs \"circle_grid\"");
-    auto& g = cfg.grid;
-    g.cols = positive(t, "cols", g.cols);
-    g.rows = positive(t, "rows", g.rows);
-    g.pitch_x_mm = positiveNumber(t, "pitch_x_mm", g.pitch_x_mm);
-    g.pitch_y_mm = positiveNumber(t, "pitch_y_mm", g.pitch_y_mm);
-    g.large_diameter_mm = positiveNumber(t, "large_diameter_mm", g.large_diameter_mm);
-    g.normal_diameter_mm = positiveNumber(t, "normal_diameter_mm", g.normal_diameter_mm);
-    g.small_diameter_mm = positiveNumber(t, "small_diameter_mm", g.small_diameter_mm);
-    g.plate_margin_mm = positiveNumber(t, "plate_margin_mm", g.plate_margin_mm);
-    if (t.has("polarity")) g.polarity = parsePolarity(t.at("polarity"));
-    try {
-      CircleGridTarget check(g);
-    } catch (const InputError& e) {
-      t.fail(e.what());
+}
+
+// Method L's bar, as in session.json (docs/session-format.md): point numbers 1-based.
+void parseBarTarget(const TomlNode& t, DaemonConfig& cfg) {
+  t.onlyKeys({"type", "num_points", "spacing_mm", "diameter_mm", "marker_points",
+              "marker_diameter_mm", "polarity", "camera_ranges"});
+  if (t.stringOr("type", "bar") != "bar") t.at("type").fail("method L needs \"bar\"");
+  auto& b = cfg.bar;
+  b.num_points = positive(t, "num_points", b.num_points, 3);
+  b.spacing_mm = positiveNumber(t, "spacing_mm", b.spacing_mm);
+  b.diameter_mm = positiveNumber(t, "diameter_mm", b.diameter_mm);
+  b.marker_diameter_mm = positiveNumber(t, "marker_diameter_mm", b.marker_diameter_mm);
+  if (t.has("polarity")) b.polarity = parsePolarity(t.at("polarity"));
+  auto point = [&](const TomlNode& n) {
+    const std::int64_t v = n.integer();
+    if (v < 1 || v > b.num_points)
+      n.fail("point " + std::to_string(v) + " is not on the bar (1.." +
+             std::to_string(b.num_points) + ")");
+    return static_cast<int>(v - 1);
+  };
+  if (t.has("marker_points")) {
+    const TomlNode m = t.at("marker_points");
+    b.marker_ids.clear();
+    for (std::size_t i = 0; i < m.size(); ++i) b.marker_ids.push_back(point(m.at(i)));
+  }
+  if (t.has("camera_ranges")) {
+    const TomlNode r = t.at("camera_ranges");
+    b.camera_ranges.clear();
+    for (const auto& cam : r.keys()) {
+      const TomlNode range = r.at(cam);
+      if (cfg.cameraIndex(cam) < 0) range.fail("unknown camera '" + cam + "' (not in [[camera]])");
+      if (range.size() != 2) range.fail("expected [first, last] point numbers");
+      const int first = point(range.at(std::size_t{0})), last = point(range.at(std::size_t{1}));
+      if (last - first < 2) range.fail("a camera needs a range of at least 3 points");
+      b.camera_ranges[cam] = {first, last};
     }
   }
-  const TomlNode r = m.at("rod");
+  try {
+    BarTarget check(b);
+  } catch (const InputError& e) {
+    t.fail(e.what());
+  }
+}
+
+void parseRod(const TomlNode& r, DaemonConfig& cfg) {
   r.onlyKeys({"direction_target", "group"});
   if (r.has("direction_target")) {
     const TomlNode d = r.at("direction_target");
@@ -253,24 +284,55 @@ void parseMethod(const TomlNode& m, DaemonConfig& cfg) {
   }
 }
 
+void parseMethod(const TomlNode& m, DaemonConfig& cfg) {
+  m.onlyKeys({"type", "target", "rod"});
+  const std::string type = m.at("type").string();
+  if (type == "R") {
+    cfg.method = Method::R;
+    if (m.has("target")) parseGridTarget(m.at("target"), cfg.grid);
+    parseRod(m.at("rod"), cfg);
+  } else if (type == "L") {
+    cfg.method = Method::L;
+    if (m.has("rod")) m.at("rod").fail("method L has no rod (the bar is placed freely)");
+    if (m.has("target")) parseBarTarget(m.at("target"), cfg);
+    cfg.gates.min_points_per_view = 6;  // the bar's points in one camera's range, not a grid
+  } else {
+    m.at("type").fail("expected \"R\" or \"L\"");
+  }
+}
+
+// Method R: each placement visits pin groups (default every group, in rod order).
+// Method L: each placement is one shot of the bar where a set of cameras (a pair: the base and
+// one other) sees it; `placements = N` takes the pairs in turn.
 void parsePlan(const TomlNode& p, DaemonConfig& cfg) {
   p.onlyKeys({"placements", "prompt", "placement"});
   if (p.has("placements") == p.has("placement"))
     p.fail("give either 'placements' (a count) or [[plan.placement]] entries");
-  const std::string default_prompt =
-      p.stringOr("prompt", "Set the rod to attitude {k} of {n} and seat the target on each group");
-  // Method R: every placement visits every pin group, in rod order.
+  const bool rod = cfg.method == Method::R;
+  const std::string default_prompt = p.stringOr(
+      "prompt", rod ? "Set the rod to attitude {k} of {n} and seat the target on each group"
+                    : "Place the bar freely in a new attitude ({k} of {n})");
   std::vector<PlanShot> all_groups;
   for (const auto& g : cfg.rod.groups) all_groups.push_back({g.name, g.cameras});
+  std::vector<PlanShot> pairs;
+  const std::string base = cfg.baseCamera().name;
+  for (const auto& c : cfg.cameras)
+    if (c.name != base) pairs.push_back({"", {base, c.name}});
   if (p.has("placements")) {
     const int n = positive(p, "placements", 0, 1);
-    for (int k = 0; k < n; ++k) cfg.plan.push_back({default_prompt, all_groups});
-  } else {
-    const TomlNode list = p.at("placement");
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      const TomlNode e = list.at(i);
-      e.onlyKeys({"prompt", "groups"});
-      PlanPlacement pl{e.stringOr("prompt", default_prompt), {}};
+    for (int k = 0; k < n; ++k)
+      cfg.plan.push_back(
+          {default_prompt, rod ? all_groups : std::vector<PlanShot>{pairs[k % pairs.size()]}});
+    return;
+  }
+  const TomlNode list = p.at("placement");
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const TomlNode e = list.at(i);
+    e.onlyKeys({"prompt", "groups", "cameras"});
+    PlanPlacement pl{e.stringOr("prompt", default_prompt), {}};
+    if (rod) {
+      if (e.has("cameras"))
+        e.at("cameras").fail("method R: a placement names pin groups ('groups'), not cameras");
       if (!e.has("groups")) {
         pl.shots = all_groups;
       } else {
@@ -283,8 +345,20 @@ void parsePlan(const TomlNode& p, DaemonConfig& cfg) {
           pl.shots.push_back({it->name, it->cameras});
         }
       }
-      cfg.plan.push_back(pl);
+    } else {
+      if (e.has("groups")) e.at("groups").fail("method L has no pin groups; give 'cameras'");
+      const TomlNode cams = e.at("cameras");
+      const auto names = cams.strings();
+      if (names.size() < 2) cams.fail("the bar must be seen by at least 2 cameras at once");
+      std::set<std::string> seen;
+      for (std::size_t k = 0; k < names.size(); ++k) {
+        if (cfg.cameraIndex(names[k]) < 0)
+          cams.at(k).fail("unknown camera '" + names[k] + "' (not in [[camera]])");
+        if (!seen.insert(names[k]).second) cams.at(k).fail("camera '" + names[k] + "' twice");
+      }
+      pl.shots.push_back({"", names});
     }
+    cfg.plan.push_back(pl);
   }
 }
 
@@ -375,8 +449,9 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
     root.at("trigger").at("mode").fail(
         "hardware trigger needs a [[gpio.output]] with role \"trigger\"");
   parseMethod(root.at("method"), cfg);
-  // Every camera must be seen from some pin group, or it cannot be calibrated.
+  // Method R: every camera must be seen from some pin group, or it cannot be calibrated.
   for (const auto& c : cfg.cameras) {
+    if (cfg.method != Method::R) break;
     bool seen = false;
     for (const auto& g : cfg.rod.groups)
       seen = seen || std::find(g.cameras.begin(), g.cameras.end(), c.name) != g.cameras.end();
@@ -391,6 +466,15 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
       root.at("gpio").fail("input role '" + in.role + "' names no pin group '" + g + "'");
   }
   parsePlan(root.at("plan"), cfg);
+  // And in some shot of the plan.
+  for (const auto& c : cfg.cameras) {
+    bool seen = false;
+    for (const auto& pl : cfg.plan)
+      for (const auto& shot : pl.shots)
+        seen = seen ||
+               std::find(shot.cameras.begin(), shot.cameras.end(), c.name) != shot.cameras.end();
+    if (!seen) root.at("plan").fail("camera '" + c.name + "' is in no placement of the plan");
+  }
   if (root.has("gates")) parseGates(root.at("gates"), cfg.gates);
 
   if (root.has("control")) {

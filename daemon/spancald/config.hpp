@@ -29,7 +29,8 @@ struct CameraEntry {
 };
 
 // One shot of a placement: the target seated where `cameras` see it (method R: on pin group
-// `group`; method L: the bar, group empty), confirmed, then one frame set.
+// `group`; method L: the bar placed freely where a pair of cameras sees it, group empty),
+// confirmed, then one frame set.
 struct PlanShot {
   std::string group;
   std::vector<std::string> cameras;
@@ -55,6 +56,9 @@ struct ControlConfig {
   std::vector<std::uint32_t> allowed_uids;  // besides the service's own uid
   std::vector<std::uint32_t> allowed_gids;  // a peer whose primary gid is listed is allowed
   std::size_t max_message_bytes = 64 * 1024;
+  // The uid counted as the service's own; unset: geteuid(). Not in the file: a seam for tests
+  // that run as one user and need a peer the rule refuses.
+  std::optional<std::uint32_t> service_uid;
 };
 
 struct OutputConfig {
@@ -85,6 +89,7 @@ struct DaemonConfig {
   Method method = Method::R;
   CircleGridTargetConfig grid;  // method R
   RodSpec rod;                  // method R
+  BarTargetConfig bar;          // method L
   std::vector<PlanPlacement> plan;
   QualityGates gates;
   ControlConfig control;

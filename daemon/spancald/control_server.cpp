@@ -35,7 +35,9 @@ bool peerAllowed(const PeerCredentials& p, const ControlConfig& cfg, uid_t servi
 }
 
 ControlServer::ControlServer(ControlConfig config, Handler handler)
-    : config_(std::move(config)), handler_(std::move(handler)), service_uid_(::geteuid()) {
+    : config_(std::move(config)),
+      handler_(std::move(handler)),
+      service_uid_(config_.service_uid ? *config_.service_uid : ::geteuid()) {
   const std::string path = config_.socket.string();
   sockaddr_un addr{};
   if (path.size() >= sizeof addr.sun_path)

@@ -74,13 +74,13 @@ int main(int argc, char** argv) {
     rc.trigger = config->trigger;
     if (gpio && gpio->has_output("trigger"))
       rc.hardware_pulse = [g = gpio.get()] { g->trigger_pulse(); };
-    acquire::CameraRig rig(rc);
-    rig.start();  // a camera missing at start: refuse to start, naming it
+    // A camera missing at start does not stop the service: it is reported (status, log) and
+    // sessions are refused naming it until the rig starts.
     daemon::ServiceParts parts;
     parts.frames =
-        std::make_unique<daemon::RigFrameSource>(rig, names, config->behaviour.frame_timeout);
-    parts.detector = std::make_unique<daemon::GridDetector>(*config);
-    parts.solver = std::make_unique<daemon::RodSessionSolver>();
+        std::make_unique<daemon::RigFrameSource>(rc, names, config->behaviour.frame_timeout);
+    parts.detector = daemon::makeDetector(*config);
+    parts.solver = daemon::makeSolver(*config);
     parts.gpio = gpio.get();
     daemon::Service service(*config, std::move(parts));
     service.run(g_stop);

@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include <spdlog/spdlog.h>
+
 #include "calib/core/error.hpp"
 
 namespace spancal::daemon {
@@ -16,22 +18,115 @@ cv::Mat frameToMat(const acquire::Frame& f) {
   return m;
 }
 
-RigFrameSource::RigFrameSource(acquire::CameraRig& rig, std::vector<std::string> names,
-                               std::chrono::milliseconds timeout)
-    : rig_(rig), names_(std::move(names)), timeout_(timeout) {}
+RigFrameSource::RigFrameSource(acquire::RigConfig rig, std::vector<std::string> names,
+                               std::chrono::milliseconds timeout,
+                               std::vector<acquire::CameraOpener> openers, RigStartRetry retry)
+    : config_(std::move(rig)),
+      names_(std::move(names)),
+      timeout_(timeout),
+      openers_(std::move(openers)),
+      retry_(retry) {
+  if (names_.size() != config_.cameras.size())
+    throw InputError("rig: " + std::to_string(names_.size()) + " names for " +
+                     std::to_string(config_.cameras.size()) + " cameras");
+  openers_.resize(config_.cameras.size());
+  if (!tryStart()) retry_thread_ = std::thread([this] { retryLoop(); });
+}
+
+RigFrameSource::~RigFrameSource() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (retry_thread_.joinable()) retry_thread_.join();
+  std::shared_ptr<acquire::CameraRig> rig;
+  {
+    std::lock_guard lock(mutex_);
+    rig = std::move(rig_);
+  }
+  if (rig) rig->stop();
+}
+
+bool RigFrameSource::tryStart() {
+  std::string error;
+  try {
+    auto rig = std::make_shared<acquire::CameraRig>(config_, openers_);
+    rig->start();
+    std::lock_guard lock(mutex_);
+    rig_ = std::move(rig);
+    missing_.clear();
+    return true;
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  // Which cameras? Open each alone (the rig names only the first that failed).
+  std::map<std::string, std::string> missing;
+  for (std::size_t i = 0; i < config_.cameras.size(); ++i) {
+    try {
+      acquire::Camera cam(static_cast<int>(i), config_.cameras[i], openers_[i]);
+      cam.open(config_.trigger);
+      cam.close();
+    } catch (const std::exception& e) {
+      missing[names_[i]] = std::string("missing at start: ") + e.what();
+    }
+  }
+  if (missing.empty())
+    for (const auto& n : names_) missing[n] = "the rig did not start: " + error;
+  for (const auto& [cam, why] : missing) spdlog::error("camera {}: {}", cam, why);
+  std::lock_guard lock(mutex_);
+  missing_ = std::move(missing);
+  return false;
+}
+
+void RigFrameSource::retryLoop() {
+  auto backoff = retry_.initial;
+  for (;;) {
+    {
+      std::unique_lock lock(mutex_);
+      if (cv_.wait_for(lock, backoff, [&] { return stop_; })) return;
+    }
+    spdlog::info("rig: trying to start the cameras again");
+    if (tryStart()) {
+      spdlog::info("rig: every camera is back; sessions can start");
+      return;
+    }
+    backoff = std::min(backoff * 2, retry_.max);
+  }
+}
+
+bool RigFrameSource::running() const {
+  std::lock_guard lock(mutex_);
+  return rig_ != nullptr;
+}
+
+std::shared_ptr<acquire::CameraRig> RigFrameSource::rig() const {
+  std::lock_guard lock(mutex_);
+  return rig_;
+}
 
 std::vector<CapturedImage> RigFrameSource::capture(const act::Capture& shot) {
-  // Sets left from an earlier (cancelled) capture are not this shot's.
-  while (rig_.next_set(std::chrono::nanoseconds(0))) {
+  const std::shared_ptr<acquire::CameraRig> rig_ptr = rig();
+  std::vector<CapturedImage> out;
+  if (!rig_ptr) {
+    const auto missing = unavailable();
+    for (const auto& name : shot.cameras) {
+      const auto it = missing.find(name);
+      out.push_back({name, {}, it != missing.end() ? it->second : "the rig is not running"});
+    }
+    return out;
   }
-  const acquire::TriggerReport report = rig_.trigger();
+  acquire::CameraRig& rig = *rig_ptr;
+  // Sets left from an earlier (cancelled) capture are not this shot's.
+  while (rig.next_set(std::chrono::nanoseconds(0))) {
+  }
+  const acquire::TriggerReport report = rig.trigger();
   std::optional<acquire::FrameSet> set;
   const auto deadline = std::chrono::steady_clock::now() + timeout_;
   while (std::chrono::steady_clock::now() < deadline) {
-    set = rig_.next_set(deadline - std::chrono::steady_clock::now());
+    set = rig.next_set(deadline - std::chrono::steady_clock::now());
     if (!set || set->sequence >= report.sequence) break;
   }
-  std::vector<CapturedImage> out;
   for (const auto& name : shot.cameras) {
     CapturedImage img{name, {}, {}};
     int i = -1;
@@ -54,9 +149,11 @@ std::vector<CapturedImage> RigFrameSource::capture(const act::Capture& shot) {
 }
 
 std::map<std::string, std::string> RigFrameSource::unavailable() const {
+  std::lock_guard lock(mutex_);
+  if (!rig_) return missing_;
   std::map<std::string, std::string> out;
   for (std::size_t k = 0; k < names_.size(); ++k)
-    if (!rig_.camera_available(static_cast<int>(k))) out[names_[k]] = "lost, reconnecting";
+    if (!rig_->camera_available(static_cast<int>(k))) out[names_[k]] = "lost, reconnecting";
   return out;
 }
 
@@ -102,6 +199,68 @@ SolveOutcome RodSessionSolver::solve(const Session& session) const {
     o.error = e.what();
   }
   return o;
+}
+
+}  // namespace spancal::daemon
+
+namespace spancal::daemon {
+
+BarDetector::BarDetector(const DaemonConfig& config) : target_(config.bar) {
+  for (const auto& c : config.cameras) intrinsics_[c.name] = c.intrinsics;
+}
+
+ViewOutcome BarDetector::detect(const std::string& camera, const cv::Mat& image) const {
+  ViewOutcome v{camera, false, 0, ""};
+  const auto it = intrinsics_.find(camera);
+  if (it == intrinsics_.end()) {
+    v.reason = "no intrinsics for camera '" + camera + "'";
+    return v;
+  }
+  if (image.cols != it->second.width || image.rows != it->second.height) {
+    v.reason = "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+               ", the intrinsics are for " + std::to_string(it->second.width) + "x" +
+               std::to_string(it->second.height);
+    return v;
+  }
+  try {
+    const LineDetection d = detectBar(image, target_, it->second, camera, 0);
+    v.found = true;
+    v.points = static_cast<int>(d.view.points.size());
+  } catch (const std::exception& e) {  // SolveError: no consistent bar; InputError: bad image
+    v.reason = std::string("bar not found: ") + e.what();
+  }
+  return v;
+}
+
+SolveOutcome LineSessionSolver::solve(const Session& session) const {
+  SolveOutcome o;
+  try {
+    const LinePipelineResult r = solveLineSession(session, options_);
+    o.solution = r.report.adjusted;
+    o.ok = true;
+    if (!r.leave_one_out.placements.empty()) {
+      o.diagnostics.leave_one_out_run = true;
+      for (const auto& p : r.leave_one_out.placements) {
+        o.diagnostics.leave_one_out_arcsec =
+            std::max(o.diagnostics.leave_one_out_arcsec, p.rotation_change_arcsec);
+        o.diagnostics.leave_one_out_mm =
+            std::max(o.diagnostics.leave_one_out_mm, p.translation_change_mm);
+      }
+    }
+  } catch (const std::exception& e) {
+    o.error = e.what();
+  }
+  return o;
+}
+
+std::unique_ptr<TargetDetector> makeDetector(const DaemonConfig& config) {
+  if (config.method == Method::L) return std::make_unique<BarDetector>(config);
+  return std::make_unique<GridDetector>(config);
+}
+
+std::unique_ptr<SessionSolver> makeSolver(const DaemonConfig& config) {
+  if (config.method == Method::L) return std::make_unique<LineSessionSolver>();
+  return std::make_unique<RodSessionSolver>();
 }
 
 }  // namespace spancal::daemon

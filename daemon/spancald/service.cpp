@@ -335,6 +335,38 @@ void Service::act(const Action& a) {
       a);
 }
 
+Reply Service::startSession(const std::string& source) {
+  ev::Start start{source, "", parts_.frames->unavailable()};
+  if (machine_.phase() == Phase::Idle) start.session_id = newSessionId(config_.sessions.dir);
+  Reply r = machine_.handle(start);
+  if (r.accepted) {
+    // The record exists only for a session that started (a refused start leaves no folder).
+    try {
+      recorder_ = std::make_shared<SessionRecorder>(config_, start.session_id);
+    } catch (const std::exception& e) {
+      for (const auto& a : r.actions) act(a);
+      const Reply aborted = machine_.handle(ev::Abort{"the service"});
+      for (const auto& a : aborted.actions) act(a);
+      Reply refused;
+      refused.accepted = false;
+      refused.message = std::string("start failed: ") + e.what();
+      spdlog::error("{}", refused.message);
+      return refused;
+    }
+  }
+  for (const auto& a : r.actions) act(a);
+  return r;
+}
+
+void Service::drainEvents() {
+  // Events raised by actions (commit answers) are processed before answering.
+  while (!events_.empty()) {
+    Event next = std::move(events_.front());
+    events_.pop_front();
+    handle(std::move(next));
+  }
+}
+
 nlohmann::json Service::answer(const nlohmann::json& req) {
   const std::string cmd = req["cmd"];
   auto reply = [&](const Reply& r) {
@@ -344,23 +376,15 @@ nlohmann::json Service::answer(const nlohmann::json& req) {
     // Handle now, on this (the service) thread, and answer with the machine's reply.
     const Reply r = machine_.handle(e);
     for (const auto& a : r.actions) act(a);
-    // Events raised by the actions (commit answers) are processed before answering.
-    while (!events_.empty()) {
-      Event next = std::move(events_.front());
-      events_.pop_front();
-      handle(std::move(next));
-    }
+    drainEvents();
     return reply(r);
   };
   if (cmd == "ping") return {{"ok", true}};
   if (cmd == "status") return {{"ok", true}, {"status", statusJson()}};
   if (cmd == "start") {
-    if (machine_.phase() != Phase::Idle) return run(ev::Start{"client", ""});
-    const std::string id = newSessionId(config_.sessions.dir);
-    recorder_ = std::make_shared<SessionRecorder>(config_, id);
-    const auto r = run(ev::Start{"client", id});
-    if (!r["ok"].get<bool>()) recorder_.reset();
-    return r;
+    const Reply r = startSession("client");
+    drainEvents();
+    return reply(r);
   }
   if (cmd == "confirm") return run(ev::Confirm{"client", monotonicNs()});
   if (cmd == "abort") return run(ev::Abort{"client"});
@@ -394,14 +418,8 @@ void Service::gpioLoop() {
       spdlog::info("input {} pressed", e->role);
       if (e->role == "start") {
         postJob([this] {
-          if (machine_.phase() == Phase::Idle) {
-            const std::string id = newSessionId(config_.sessions.dir);
-            recorder_ = std::make_shared<SessionRecorder>(config_, id);
-            handle(ev::Start{"start", id});
-            if (machine_.phase() == Phase::Idle) recorder_.reset();
-          } else {
-            handle(ev::Start{"start", ""});
-          }
+          startSession("start");
+          drainEvents();
         });
       } else if (e->role == "abort") {
         post(ev::Abort{"abort"});

@@ -81,6 +81,9 @@ class Service {
   void postJob(std::function<void()> job);
   void loopOnce(std::chrono::microseconds max_wait);
   void handle(Event e);
+  // Starts a session (refused with the reason, e.g. a camera unavailable); creates its record.
+  Reply startSession(const std::string& source);
+  void drainEvents();
   void act(const Action& a);
   nlohmann::json answer(const nlohmann::json& req);
   nlohmann::json statusJson() const;

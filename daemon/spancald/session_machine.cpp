@@ -85,9 +85,13 @@ void SessionMachine::prompt(Reply& r) {
   text = replaceAll(text, "{n}", std::to_string(plan_.size()));
   std::string cams;
   for (const auto& c : currentShot().cameras) cams += (cams.empty() ? "" : ", ") + c;
-  const std::string msg = where() + ": " + text + ". Seat the target" +
-                          (currentShot().group.empty() ? "" : " on group " + currentShot().group) +
-                          " (seen by " + cams + ") and confirm.";
+  // Method R seats the target on a pin group; method L places the bar where the cameras of
+  // the shot (a pair) both see it.
+  const std::string msg =
+      where() + ": " + text + ". " +
+      (currentShot().group.empty() ? "Place the target where " + cams + " see it and confirm."
+                                   : "Seat the target on group " + currentShot().group +
+                                         " (seen by " + cams + ") and confirm.");
   r.actions.push_back(act::Say{act::Say::Info, msg});
   r.actions.push_back(act::SetLamp{Lamp::Ready});
   if (r.message.empty()) r.message = msg;
@@ -107,6 +111,13 @@ Reply SessionMachine::onStart(const ev::Start& e) {
     return refuse("start ignored (from " + e.source + "): session " + session_id_ +
                   " is running (" + phaseName(phase_) + ", " + where() + "); abort it first");
   if (plan_.empty()) return refuse("start refused: the placement plan is empty");
+  if (!e.unavailable.empty()) {
+    std::string why;
+    for (const auto& [cam, reason] : e.unavailable)
+      why += (why.empty() ? "" : "; ") + cam + ": " + reason;
+    return refuse("start refused (from " + e.source + "): camera" +
+                  (e.unavailable.size() > 1 ? "s" : "") + " unavailable: " + why);
+  }
   phase_ = Phase::WaitingConfirm;
   session_id_ = e.session_id;
   placement_ = shot_ = 0;

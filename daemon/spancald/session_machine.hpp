@@ -11,10 +11,12 @@
 //   Solving --solved + every gate passes--> commit (auto) or AwaitingCommit
 //   Solving --solve failed / a gate fails--> Idle; the committed extrinsics stay
 //   any --abort--> Idle (the committed extrinsics stay); retry redoes the last shot.
+// Start is refused while a camera of the plan is unavailable (named with the reason).
 // Inputs in the wrong order (confirm before start, a second confirm while capturing, a
 // bounce within the hold-off, the seated contact of another group, commit with nothing to
 // commit) are refused with the reason, and nothing changes.
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <variant>
@@ -48,6 +50,9 @@ namespace ev {
 struct Start {
   std::string source;      // "client", "start" (GPIO)
   std::string session_id;  // chosen by the service
+  // Cameras that cannot deliver frames now (missing at start, lost), with the reason: a
+  // session is not started with any of them missing.
+  std::map<std::string, std::string> unavailable{};
 };
 struct Confirm {
   std::string source;  // "client", "foot_switch", "confirm", "seated_<group>"

@@ -53,6 +53,7 @@ Session SessionRecorder::write() {
     s.cameras.push_back({c.name, fs::path("cameras") / (c.name + ".yaml"), c.intrinsics});
   s.grid = config_.grid;
   s.rod = config_.rod;
+  s.bar = config_.bar;
   std::map<int, SessionPlacement> placements;
   for (const auto& [key, view] : views_) {
     const auto& [placement, shot, camera] = key;

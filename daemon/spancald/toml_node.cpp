@@ -55,6 +55,14 @@ TomlNode TomlNode::at(const std::string& key) const {
   return TomlNode(n, file_, child(key));
 }
 
+std::vector<std::string> TomlNode::keys() const {
+  const toml::table* t = node_ ? node_->as_table() : nullptr;
+  if (!t) fail(std::string("expected a table, got ") + typeName(node_));
+  std::vector<std::string> k;
+  for (const auto& [key, value] : *t) k.emplace_back(key.str());
+  return k;
+}
+
 TomlNode TomlNode::at(std::size_t index) const {
   const toml::array* a = node_ ? node_->as_array() : nullptr;
   if (!a) fail(std::string("expected an array, got ") + typeName(node_));

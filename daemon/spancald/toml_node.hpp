@@ -21,7 +21,8 @@ class TomlNode {
   bool has(const std::string& key) const;
   TomlNode at(const std::string& key) const;  // required
   TomlNode at(std::size_t index) const;
-  std::size_t size() const;  // array length; throws if not an array
+  std::size_t size() const;               // array length; throws if not an array
+  std::vector<std::string> keys() const;  // of a table (sorted); throws if not a table
   bool isTable() const { return node_ && node_->is_table(); }
   bool isArray() const { return node_ && node_->is_array(); }
   bool isInteger() const { return node_ && node_->is_integer(); }

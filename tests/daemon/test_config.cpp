@@ -81,13 +81,78 @@ TEST(Config, EveryDefectNamesFileLineAndKey) {
       {"unknown trigger mode", "mode = \"software\"", "mode = \"sometimes\"",
        R"(spancald\.toml:\d+: trigger\.mode: unknown trigger mode 'sometimes')"},
       {"bad target", "cols = 7", "cols = 6", R"(method\.target: )"},
-      {"method L refused", "type = \"R\"", "type = \"L\"",
-       R"(method\.type: method L is not available)"},
+      {"method L with a rod", "type = \"R\"", "type = \"L\"",
+       R"(method\.rod: method L has no rod)"},
   };
   for (const Defect& d : defects) {
     TempDir dir;
     const std::string text = replaced(spancal::testing::validConfigText(dir), d.from, d.to);
     const std::string msg = errorOf(dir, text);
+    EXPECT_TRUE(std::regex_search(msg, std::regex(d.expect))) << d.what << ": " << msg;
+  }
+}
+
+// Method L: the bar target (1-based point numbers, as in session.json), pairs in turn.
+std::string methodLText(const TempDir& dir) {
+  std::string text = spancal::testing::validConfigText(dir);
+  const auto a = text.find("[method]"), b = text.find("[gates]");
+  text.replace(a, b - a, R"([method]
+type = "L"
+[method.target]
+type = "bar"
+num_points = 21
+spacing_mm = 15.84
+marker_points = [1, 21]
+[method.target.camera_ranges]
+cam1 = [1, 10]
+cam2 = [12, 21]
+cam3 = [12, 21]
+
+[plan]
+placements = 5
+
+)");
+  return replaced(text, "role = \"seated_A\"", "role = \"confirm\"");
+}
+
+TEST(Config, MethodLLoadsTheBarAndTakesThePairsInTurn) {
+  TempDir dir;
+  const DaemonConfig c = parseConfig(methodLText(dir), dir.path() / "spancald.toml");
+  EXPECT_EQ(c.method, Method::L);
+  EXPECT_EQ(c.bar.num_points, 21);
+  EXPECT_EQ(c.bar.camera_ranges.at("cam2").first, 11);  // 0-based in code
+  EXPECT_EQ(c.bar.camera_ranges.at("cam2").last, 20);
+  EXPECT_EQ(c.bar.marker_ids, (std::vector<int>{0, 20}));
+  ASSERT_EQ(c.plan.size(), 5u);
+  for (std::size_t k = 0; k < c.plan.size(); ++k) {
+    ASSERT_EQ(c.plan[k].shots.size(), 1u);
+    EXPECT_EQ(c.plan[k].shots[0].group, "");
+    EXPECT_EQ(c.plan[k].shots[0].cameras,
+              (std::vector<std::string>{"cam1", k % 2 ? "cam3" : "cam2"}));
+  }
+  EXPECT_EQ(c.gates.min_points_per_view, 6);
+}
+
+TEST(Config, MethodLDefectsAreNamed) {
+  const Defect defects[] = {
+      {"point off the bar", "cam2 = [12, 21]", "cam2 = [12, 22]",
+       R"(method\.target\.camera_ranges\.cam2\[1\]: point 22 is not on the bar)"},
+      {"unknown camera in a range", "cam3 = [12, 21]", "cam9 = [12, 21]",
+       R"(method\.target\.camera_ranges\.cam9: unknown camera 'cam9')"},
+      {"grid key in a bar", "spacing_mm = 15.84", "pitch_x_mm = 15.84",
+       R"(method\.target\.pitch_x_mm: unknown key)"},
+      {"groups in an L plan", "placements = 5", "[[plan.placement]]\ngroups = [\"A\"]",
+       R"(plan\.placement\[0\]\.groups: method L has no pin groups)"},
+      {"a placement seen by one camera", "placements = 5",
+       "[[plan.placement]]\ncameras = [\"cam1\"]",
+       R"(plan\.placement\[0\]\.cameras: the bar must be seen by at least 2 cameras)"},
+      {"camera in no placement", "placements = 5",
+       "[[plan.placement]]\ncameras = [\"cam1\", \"cam2\"]",
+       R"(plan: camera 'cam3' is in no placement of the plan)"},
+  };
+  for (const Defect& d : defects) {
+    TempDir dir;
+    const std::string msg = errorOf(dir, replaced(methodLText(dir), d.from, d.to));
     EXPECT_TRUE(std::regex_search(msg, std::regex(d.expect))) << d.what << ": " << msg;
   }
 }

@@ -7,52 +7,21 @@
 
 #include <chrono>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
-#include "acquire/clock.hpp"
-#include "acquire/gpio_controller.hpp"
-#include "acquire/gpio_pipe_backend.hpp"
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/sim/rod_session.hpp"
-#include "control_client.hpp"
 #include "daemon/spancald/real_seams.hpp"
-#include "daemon/spancald/service.hpp"
+#include "service_harness.hpp"
+#include "solution_fixture.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal::daemon {
 namespace {
 
 using nlohmann::json;
-using spancal::testing::ControlClient;
-using spancal::testing::TempDir;
-
-// Serves the rendered images of a session as frame sets; `lost` cameras deliver nothing.
-class SessionFrames : public FrameSource {
- public:
-  explicit SessionFrames(Session s) : s_(std::move(s)) {}
-  std::vector<CapturedImage> capture(const act::Capture& shot) override {
-    std::vector<CapturedImage> out;
-    const auto& p = s_.placements[static_cast<std::size_t>(shot.placement) % s_.placements.size()];
-    for (const auto& cam : shot.cameras) {
-      CapturedImage img{cam, {}, {}};
-      if (lost.count(cam)) img.missing = "camera lost (control-lost)";
-      for (const auto& v : p.views)
-        if (v.camera == cam && img.missing.empty()) img.image = loadViewImage(s_, v);
-      if (img.image.empty() && img.missing.empty()) img.missing = "no frame";
-      out.push_back(img);
-    }
-    return out;
-  }
-  std::map<std::string, std::string> unavailable() const override {
-    std::map<std::string, std::string> m;
-    for (const auto& c : lost) m[c] = "lost";
-    return m;
-  }
-  std::set<std::string> lost;
-
- private:
-  Session s_;
-};
+using namespace spancal::testing;
 
 struct Rig {
   TempDir dir;
@@ -101,79 +70,22 @@ struct Rig {
   }
 };
 
-struct Running {
-  DaemonConfig config;
-  acquire::PipeGpioBackend* pipe = nullptr;
-  SessionFrames* frames = nullptr;
-  std::unique_ptr<acquire::GpioController> gpio;
-  std::unique_ptr<Service> service;
-  Running(const Rig& rig, const std::string& gates) {
-    config = parseConfig(rig.configText(gates), rig.dir.path() / "spancald.toml");
-    auto backend = std::make_unique<acquire::PipeGpioBackend>(config.gpio);
-    pipe = backend.get();
-    gpio = std::make_unique<acquire::GpioController>(config.gpio, std::move(backend));
-    ServiceParts parts;
-    auto f = std::make_unique<SessionFrames>(rig.session);
-    frames = f.get();
-    parts.frames = std::move(f);
-    parts.detector = std::make_unique<GridDetector>(config);
-    RodPipelineOptions po;
-    parts.solver = std::make_unique<RodSessionSolver>(po);
-    parts.gpio = gpio.get();
-    service = std::make_unique<Service>(config, std::move(parts));
-    service->start();
-  }
-  ~Running() { service.reset(); }
-  // Edges carry the time they happened, as the kernel stamps real GPIO edges: without it the
-  // backend stamps them when it reads them, and a loaded machine that reads press and release
-  // together would see a 0 ms press and debounce it away.
-  void footSwitch() {
-    pipe->inject("foot_switch", true, acquire::monotonic_ns());
-    std::this_thread::sleep_for(std::chrono::milliseconds(30));
-    pipe->inject("foot_switch", false, acquire::monotonic_ns());
-  }
-};
-
-json request(ControlClient& c, const std::string& line) {
-  const auto a = c.request(line, 10000);
-  EXPECT_TRUE(a.has_value()) << line;
-  return a ? json::parse(*a) : json();
-}
-
-// Waits until status satisfies `pred` (status polled through the socket: the service must
-// answer while it captures and solves).
-json waitStatus(ControlClient& c, const std::function<bool(const json&)>& pred, int seconds = 30) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-  json s;
-  while (std::chrono::steady_clock::now() < end) {
-    s = request(c, R"({"cmd":"status"})")["status"];
-    if (pred(s)) return s;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ADD_FAILURE() << "timed out; last status " << s.dump();
-  return s;
-}
-
-// Confirms every shot with the foot switch until the session leaves the capture phases.
-void runPlan(Running& r, ControlClient& c) {
-  for (int guard = 0; guard < 40; ++guard) {
-    json s = waitStatus(c, [](const json& j) { return j["phase"] != "capturing"; });
-    if (s["phase"] != "waiting-confirm") return;
-    const std::string before = s["message"];
-    r.footSwitch();
-    const json after = waitStatus(
-        c, [&](const json& j) { return j["phase"] != "waiting-confirm" || j["message"] != before; },
-        20);
-    if (after["message"].get<std::string>().find("rejected") != std::string::npos) {
-      ADD_FAILURE() << "shot rejected: " << after["message"];
-      return;
-    }
-  }
+Running startService(const Rig& rig, const std::string& gates, SessionFrames** frames = nullptr,
+                     const std::function<void(const DaemonConfig&)>& before_start = {}) {
+  DaemonConfig config = parseConfig(rig.configText(gates), rig.dir.path() / "spancald.toml");
+  if (before_start) before_start(config);
+  ServiceParts parts;
+  auto f = std::make_unique<SessionFrames>(rig.session);
+  if (frames) *frames = f.get();
+  parts.frames = std::move(f);
+  parts.detector = std::make_unique<GridDetector>(config);
+  parts.solver = std::make_unique<RodSessionSolver>();
+  return Running(std::move(config), std::move(parts));
 }
 
 TEST(ServiceEndToEnd, ScriptedSessionCommitsTheRenderedRig) {
   Rig rig;
-  Running r(rig, "max_rms_px = 0.5\nmin_views_per_camera = 3\n");
+  Running r = startService(rig, "max_rms_px = 0.5\nmin_views_per_camera = 3\n");
   ControlClient c(r.config.control.socket.string());
   ASSERT_TRUE(c.connected());
   // Wrong order first: confirm before start is refused, nothing changes.
@@ -214,36 +126,57 @@ TEST(ServiceEndToEnd, ScriptedSessionCommitsTheRenderedRig) {
   EXPECT_NE(k["content"].get<std::string>().find("T_cn_cnm1"), std::string::npos) << k.dump();
 }
 
-// DISABLED: fails at the time of writing — after the lost camera returns, the next foot-switch
-// press is not acted on within 20 s (cause not yet found; the rejection itself works).
-TEST(ServiceEndToEnd, DISABLED_CameraLostMidSessionAndFailingGateKeepTheCommittedFile) {
+std::string readText(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Found disabled: after the lost camera came back, the next press was never acted on. The
+// test's press came ~2 ms after its previous release, which the debouncer (10 ms) rightly
+// merges into one contact bounce: the line never settled released, so no new press. The
+// service was right; the script pressed faster than a person can. Running::press now waits for
+// each edge to settle, as a person's hand does.
+TEST(ServiceEndToEnd, CameraLostMidSessionAndFailingGateKeepTheCommittedFile) {
   Rig rig;
-  // A gate no real calibration meets.
-  Running r(rig, "max_rms_px = 0.0001\nmin_views_per_camera = 3\n");
-  // A committed calibration to protect.
-  { CommitStore store({r.config.output.dir, r.config.output.mode, std::nullopt, 5}); }
+  SessionFrames* frames = nullptr;
+  // A committed calibration to protect, then a gate no real calibration meets.
+  Running r = startService(rig, "max_rms_px = 0.0001\nmin_views_per_camera = 3\n", &frames,
+                           [](const DaemonConfig& c) {
+                             CommitStore store({c.output.dir, c.output.mode, std::nullopt, 5});
+                             ExtrinsicsSolution sol = testSolution(3);
+                             sol.cameras.resize(2);
+                             sol.cameras[0].camera = "cam1";
+                             sol.cameras[1].camera = "cam2";
+                             store.commit(sol, "earlier-session");
+                           });
+  const std::string committed = readText(r.config.output.dir / kExtrinsicsJson);
+  ASSERT_NE(committed.find("earlier-session"), std::string::npos);
   ControlClient c(r.config.control.socket.string());
   ASSERT_EQ(request(c, R"({"cmd":"start"})")["ok"], true);
   // First shot fine, then camera 2 (group B) is lost: the shot is rejected with the reason.
-  r.footSwitch();
+  r.press();
   waitStatus(c, [](const json& j) { return j["phase"] == "waiting-confirm" && j["shot"] == 2; });
-  r.frames->lost.insert(rig.session.cameras[1].name);
+  frames->lose(rig.session.cameras[1].name);
   const std::string before = request(c, R"({"cmd":"status"})")["status"]["message"];
-  r.footSwitch();
+  r.press();
   json s = waitStatus(
       c, [&](const json& j) { return j["message"] != before && j["phase"] == "waiting-confirm"; });
   EXPECT_NE(s["message"].get<std::string>().find("rejected"), std::string::npos) << s.dump();
   EXPECT_NE(s["message"].get<std::string>().find("camera lost"), std::string::npos) << s.dump();
   EXPECT_EQ(s["shot"], 2);
   EXPECT_TRUE(s["unavailable_cameras"].contains(rig.session.cameras[1].name));
-  // It comes back; the session completes, and the gate rejects the result.
-  r.frames->lost.clear();
+  // It comes back; the same shot is taken again, the session completes, the gate rejects it.
+  frames->restore();
   runPlan(r, c);
   s = waitStatus(
       c, [](const json& j) { return j["phase"] == "idle"; }, 120);
   EXPECT_EQ(s["gates"]["pass"], false) << s.dump();
-  EXPECT_TRUE(s["committed"].is_null()) << "a rejected calibration was committed";
-  EXPECT_FALSE(std::filesystem::exists(r.config.output.dir / kExtrinsicsJson));
+  EXPECT_NE(s["message"].get<std::string>().find("max_rms_px"), std::string::npos) << s.dump();
+  EXPECT_EQ(s["accepted_views"][rig.session.cameras[1].name], 3) << s.dump();
+  EXPECT_EQ(s["committed"]["session_id"], "earlier-session") << s.dump();
+  EXPECT_EQ(readText(r.config.output.dir / kExtrinsicsJson), committed);
   EXPECT_EQ(request(c, R"({"cmd":"ping"})")["ok"], true);
 }
 

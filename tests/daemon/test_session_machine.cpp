@@ -169,6 +169,16 @@ TEST(SessionMachine, InputsInTheWrongOrderAreRefusedAndChangeNothing) {
   EXPECT_TRUE(m.handle(ev::Confirm{"foot_switch", 3 * kSec}).accepted);
 }
 
+TEST(SessionMachine, StartIsRefusedWhileACameraIsUnavailableNamingIt) {
+  SessionMachine m = machine(3);
+  const Reply r = m.handle(ev::Start{"client", "s", {{"cam2", "missing at start: not answering"}}});
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.message.find("cam2: missing at start: not answering"), std::string::npos)
+      << r.message;
+  EXPECT_EQ(m.phase(), Phase::Idle);
+  EXPECT_TRUE(m.handle(ev::Start{"client", "s"}).accepted);  // once it is back
+}
+
 TEST(SessionMachine, AbortAtAnyTimeEndsTheSessionWithoutCommitting) {
   for (int stage = 0; stage < 3; ++stage) {
     SessionMachine m = machine(2);

@@ -1,0 +1,165 @@
+#include "daemon/spancald/demo_rig.hpp"
+
+#include <cstring>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "calib/core/error.hpp"
+#include "calib/sim/line_session.hpp"
+
+namespace spancal::daemon {
+
+namespace fs = std::filesystem;
+
+DemoRig::DemoRig(const fs::path& dir, const DemoRigOptions& o) {
+  const fs::path rendered = dir / "rendered";
+  if (o.method == Method::R) {
+    RodSimOptions so;
+    so.cameras = o.cameras;
+    so.placements = o.placements;
+    so.seed = o.seed;
+    so.spacing_mm = o.rod_spacing_mm;
+    RenderOptions ro;
+    ro.seed = o.seed;
+    ro.blur_sigma_px = o.blur_sigma_px;
+    ro.noise_sigma = o.noise_sigma;
+    writeSimulatedRodSession(rendered, simulateRodRig(so), ro);
+  } else {
+    if (o.cameras != 2 && o.cameras != 3)
+      throw InputError("demo rig: method L simulates 2 or 3 cameras, not " +
+                       std::to_string(o.cameras));
+    LineSimConfig c;
+    c.cameras = paperRig(o.cameras == 3);
+    if (o.cameras == 3) c.target.camera_ranges["cam3"] = {11, 20};  // as cam2, mirrored
+    c.placements = o.placements;
+    c.seed = o.seed;
+    c.centre = SimCentreModel::AreaCentroid;
+    c.render_options.noise_sigma = o.noise_sigma;
+    c.render_options.blur_sigma_px = o.blur_sigma_px;
+    c.render_options.seed = o.seed;
+    writeSimulatedLineSession(rendered, c);
+  }
+  session_ = loadSession(rendered);
+  truth_ = readGroundTruth(rendered / kGroundTruthFile);
+  for (std::size_t k = 0; k < session_.placements.size(); ++k)
+    for (const auto& v : session_.placements[k].views)
+      views_[{static_cast<int>(k), session_.cameraIndex(v.camera)}] = {loadViewImage(session_, v),
+                                                                       v.group};
+  for (std::size_t i = 0; i < session_.cameras.size(); ++i) {
+    auto c = std::make_unique<acquire::fake::FakeCameraControl>();
+    c->camera = static_cast<int>(i);
+    c->width = session_.cameras[i].intrinsics.width;
+    c->height = session_.cameras[i].intrinsics.height;
+    c->fill = [this, i](std::uint8_t* data, int w, int h, std::uint64_t) {
+      fill(static_cast<int>(i), data, w, h);
+    };
+    ctl_.push_back(std::move(c));
+  }
+}
+
+std::string DemoRig::configText(const fs::path& dir, const std::string& extra) const {
+  std::ostringstream t;
+  t << "# spancald configuration for a rendered rig on in-process fake cameras\n";
+  for (const auto& c : session_.cameras)
+    t << "[[camera]]\nname = \"" << c.name << "\"\nserial = \"SN-" << c.name
+      << "\"\nintrinsics = \"" << (session_.dir / c.intrinsics_file).string() << "\"\n"
+      << (c.name == session_.base_camera ? "role = \"base\"\n" : "") << "\n";
+  t << "[trigger]\nmode = \"software\"\n\n";
+  t << "[gpio]\nbackend = \"pipe\"\ndebounce_ms = 10\n";
+  for (const char* in : {"start", "foot_switch"})
+    t << "[[gpio.input]]\nrole = \"" << in << "\"\nline = \"" << in << "\"\n";
+  int line = 10;
+  for (const char* out : {"lamp_ready", "lamp_busy", "lamp_good", "lamp_bad", "buzzer"})
+    t << "[[gpio.output]]\nrole = \"" << out << "\"\nline = " << line++ << "\n";
+  t << "\n[method]\ntype = \"" << methodName(session_.method) << "\"\n";
+  if (session_.method == Method::R) {
+    t << "[method.rod]\n";
+    for (const auto& g : session_.rod.groups) {
+      t << "[[method.rod.group]]\nname = \"" << g.name << "\"\noffset_mm = " << g.offset_mm
+        << "\ncameras = [";
+      for (std::size_t k = 0; k < g.cameras.size(); ++k)
+        t << (k ? ", " : "") << "\"" << g.cameras[k] << "\"";
+      t << "]\n";
+    }
+    t << "\n[plan]\nplacements = " << session_.placements.size() << "\n\n";
+  } else {
+    const BarTargetConfig& b = session_.bar;
+    t << "[method.target]\ntype = \"bar\"\nnum_points = " << b.num_points
+      << "\nspacing_mm = " << b.spacing_mm << "\ndiameter_mm = " << b.diameter_mm
+      << "\nmarker_diameter_mm = " << b.marker_diameter_mm << "\nmarker_points = [";
+    for (std::size_t k = 0; k < b.marker_ids.size(); ++k)
+      t << (k ? ", " : "") << b.marker_ids[k] + 1;
+    t << "]\n[method.target.camera_ranges]\n";
+    for (const auto& [cam, r] : b.camera_ranges)
+      t << cam << " = [" << r.first + 1 << ", " << r.last + 1 << "]\n";
+    // The placements as rendered: each one seen by the cameras that have a view of it.
+    t << "\n[plan]\n";
+    for (const auto& p : session_.placements) {
+      t << "[[plan.placement]]\ncameras = [";
+      for (std::size_t k = 0; k < p.views.size(); ++k)
+        t << (k ? ", " : "") << "\"" << p.views[k].camera << "\"";
+      t << "]\n";
+    }
+    t << "\n";
+  }
+  t << "[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n\n";
+  t << "[output]\ndir = \"" << (dir / "extrinsics").string() << "\"\n\n";
+  t << "[sessions]\ndir = \"" << (dir / "sessions").string() << "\"\nkeep = 3\n\n";
+  t << "[session]\nconfirm_holdoff_ms = 50\n\n";
+  t << extra;
+  return t.str();
+}
+
+acquire::RigConfig DemoRig::rigConfig(const DaemonConfig& config) const {
+  acquire::RigConfig rc;
+  for (const auto& c : config.cameras) {
+    acquire::CameraConfig cc = c.acquisition;
+    cc.roi = acquire::Roi{0, 0, c.intrinsics.width, c.intrinsics.height};
+    rc.cameras.push_back(cc);
+  }
+  rc.trigger = config.trigger;
+  // The fakes render inside this process: on a loaded machine a frame can be late.
+  rc.sets.window_ns = 500'000'000;
+  rc.sets.timeout_ns = 1'500'000'000;
+  return rc;
+}
+
+std::vector<acquire::CameraOpener> DemoRig::openers() {
+  std::vector<acquire::CameraOpener> o;
+  for (std::size_t i = 0; i < ctl_.size(); ++i)
+    o.push_back(acquire::fake::fake_opener("SN-" + session_.cameras[i].name, ctl_[i].get()));
+  return o;
+}
+
+void DemoRig::show(int placement, const std::string& group, bool all) {
+  std::lock_guard lock(mutex_);
+  shown_ = {placement, group, all};
+}
+
+void DemoRig::showNothing() {
+  std::lock_guard lock(mutex_);
+  shown_ = {};
+}
+
+void DemoRig::fill(int camera, std::uint8_t* data, int width, int height) const {
+  Shown s;
+  {
+    std::lock_guard lock(mutex_);
+    s = shown_;
+  }
+  const cv::Mat* view = nullptr;
+  if (s.placement >= 0) {
+    const auto it = views_.find({s.placement % placements(), camera});
+    if (it != views_.end() && (s.all || it->second.second == s.group)) view = &it->second.first;
+  }
+  if (!view || view->type() != CV_8UC1 || view->cols != width || view->rows != height) {
+    std::memset(data, 8, static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+    return;
+  }
+  for (int y = 0; y < height; ++y)
+    std::memcpy(data + static_cast<std::ptrdiff_t>(y) * width, view->ptr<std::uint8_t>(y),
+                static_cast<std::size_t>(width));
+}
+
+}  // namespace spancal::daemon

@@ -1,0 +1,84 @@
+#pragma once
+// A known rig on in-process Aravis fake cameras (acquire/fake_camera.hpp), for the end-to-end
+// tests, the latency benchmark and the demo: every camera's view of every placement is rendered
+// once (calib/sim: method R's circle grid on a rod, or method L's bar), and a camera's fake
+// delivers its view of the target while the target is where that camera sees it (`show`), a
+// blank frame otherwise. Frames go through the real acquisition path (CameraRig, triggers,
+// frame sets, RigFrameSource); only the sensor is simulated.
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "acquire/fake_camera.hpp"
+#include "acquire/rig.hpp"
+#include "calib/io/session.hpp"
+#include "calib/sim/rod_session.hpp"
+#include "daemon/spancald/config.hpp"
+
+namespace spancal::daemon {
+
+struct DemoRigOptions {
+  Method method = Method::R;
+  int cameras = 3;
+  int placements = 3;
+  std::uint64_t seed = 11;
+  double rod_spacing_mm = 2340;  // method R: distance between neighbouring pin groups
+  double blur_sigma_px = 0.8;
+  double noise_sigma = 2.0;
+};
+
+class DemoRig {
+ public:
+  // Renders the rig into `dir`/rendered (a session directory with ground_truth.json). Throws
+  // InputError / SolveError when the simulation cannot place the target.
+  DemoRig(const std::filesystem::path& dir, const DemoRigOptions& options);
+  DemoRig(const DemoRig&) = delete;
+  DemoRig& operator=(const DemoRig&) = delete;
+
+  const Session& session() const { return session_; }
+  const GroundTruth& truth() const { return truth_; }
+  // The plan placement k shows session placement k (as many plan placements as rendered).
+  int placements() const { return static_cast<int>(session_.placements.size()); }
+
+  // A spancald configuration for this rig: cameras (serial "SN-<name>", the rendered
+  // intrinsics), trigger software, GPIO pipe backend (inputs start, foot_switch; outputs
+  // lamps and buzzer), the method's target and rod or pairs, the plan, and every path under
+  // `dir`. `extra` is appended verbatim (e.g. "[gates]\n…").
+  std::string configText(const std::filesystem::path& dir, const std::string& extra = {}) const;
+
+  // The rig configuration and fake openers for a loaded configuration (camera i of the
+  // configuration is fake camera i; ROI = the intrinsics' image size).
+  acquire::RigConfig rigConfig(const DaemonConfig& config) const;
+  std::vector<acquire::CameraOpener> openers();
+
+  // What the cameras see from now on: the target at plan placement `placement` where the shot
+  // `group` puts it (method R: that pin group; method L: ""). `all` shows every camera its
+  // view of the placement (benchmarks: detection on every camera in every shot).
+  void show(int placement, const std::string& group, bool all = false);
+  void showNothing();
+
+  acquire::fake::FakeCameraControl& camera(int i) { return *ctl_[static_cast<std::size_t>(i)]; }
+
+ private:
+  void fill(int camera, std::uint8_t* data, int width, int height) const;
+
+  Session session_;
+  GroundTruth truth_;
+  // view image and group per (placement index in session order, camera index)
+  std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>> views_;
+  std::vector<std::unique_ptr<acquire::fake::FakeCameraControl>> ctl_;
+  struct Shown {
+    int placement = -1;
+    std::string group;
+    bool all = false;
+  };
+  mutable std::mutex mutex_;  // guards shown_: written by the script, read on the fakes' threads
+  Shown shown_;
+};
+
+}  // namespace spancal::daemon

@@ -1,0 +1,97 @@
+// End to end on the real acquisition path: three in-process Aravis fake cameras
+// (acquire/fake_camera.hpp) deliver their rendered views through CameraRig and RigFrameSource,
+// triggered in software, as the rendered rig would be seen (daemon/spancald/demo_rig.hpp).
+// A session scripted through the control socket (start) and the pipe GPIO backend (foot
+// switch), real detection, the method's real pipeline: the committed extrinsics must be within
+// tolerance of the rendered rig, and the recorded session must re-solve offline to the same.
+#include <gtest/gtest.h>
+
+#include "calib/io/extrinsics_file.hpp"
+#include "calib/pipeline/line_pipeline.hpp"
+#include "calib/pipeline/rod_pipeline.hpp"
+#include "daemon/spancald/demo_rig.hpp"
+#include "daemon/spancald/real_seams.hpp"
+#include "service_harness.hpp"
+#include "support/temp_dir.hpp"
+
+namespace spancal::daemon {
+namespace {
+
+using namespace spancal::testing;
+
+struct Result {
+  ExtrinsicsSolution committed;
+  Session recorded;
+};
+
+// Runs a whole session on the fakes; the fakes show, for each prompt, the placement and group
+// the service asks for (the operator put the target there).
+Result runSession(DemoRig& rig, const TempDir& dir, const std::string& extra) {
+  const DaemonConfig config =
+      parseConfig(rig.configText(dir.path(), extra), dir.path() / "spancald.toml");
+  ServiceParts parts;
+  std::vector<std::string> names;
+  for (const auto& c : config.cameras) names.push_back(c.name);
+  parts.frames = std::make_unique<RigFrameSource>(rig.rigConfig(config), names,
+                                                  std::chrono::milliseconds(5000), rig.openers());
+  parts.detector = makeDetector(config);
+  parts.solver = makeSolver(config);
+  Running r(config, std::move(parts));
+  ControlClient c(r.config.control.socket.string());
+  EXPECT_TRUE(c.connected());
+  const json a = request(c, R"({"cmd":"start"})");
+  EXPECT_EQ(a["ok"], true) << a.dump();
+  const int confirms = runPlan(r, c, [&](const json& s) {
+    rig.show(s["placement"].get<int>() - 1, s["group"].get<std::string>());
+  });
+  const json s = waitStatus(
+      c, [](const json& j) { return j["phase"] == "idle"; }, 120);
+  EXPECT_TRUE(s["committed"].is_object()) << s.dump();
+  int shots = 0;
+  for (const auto& p : config.plan) shots += static_cast<int>(p.shots.size());
+  EXPECT_EQ(confirms, shots) << "every shot accepted at the first try";
+  Result out;
+  if (!s["committed"].is_object()) return out;
+  out.committed = readExtrinsicsJson(config.output.dir / kExtrinsicsJson);
+  out.recorded = loadSession(config.sessions.dir / s["committed"]["session_id"].get<std::string>());
+  return out;
+}
+
+void expectNear(const GroundTruth& truth, const ExtrinsicsSolution& got, double mm, double arcsec) {
+  ASSERT_EQ(got.cameras.size(), truth.cameras.size());
+  for (std::size_t k = 1; k < truth.cameras.size(); ++k) {
+    const CameraExtrinsics* e = nullptr;
+    for (const auto& x : got.cameras)
+      if (x.camera == truth.cameras[k]) e = &x;
+    ASSERT_NE(e, nullptr) << truth.cameras[k];
+    const PoseDifference d = poseDifference(truth.T_base_cam[k], e->T_base_cam);
+    std::printf("%s: error %.4f mm, %.2f arcsec (1 sigma %.4f mm)\n", e->camera.c_str(),
+                d.translation_mm, d.rotation_arcsec, e->sigma_translation_mm.norm());
+    EXPECT_LT(d.translation_mm, mm) << e->camera;
+    EXPECT_LT(d.rotation_arcsec, arcsec) << e->camera;
+  }
+}
+
+TEST(ServiceFakeCameras, MethodRThreeCamerasAlongALongerRod) {
+  TempDir dir;
+  DemoRigOptions o;
+  o.method = Method::R;
+  o.cameras = 3;  // groups A, B, C: a 4680 mm rod
+  o.placements = 3;
+  o.seed = 3;
+  DemoRig rig(dir.path(), o);
+  ASSERT_EQ(rig.session().rod.groups.size(), 3u);
+  EXPECT_DOUBLE_EQ(rig.session().rod.groups[2].offset_mm, 4680);
+  const Result r = runSession(rig, dir, "[gates]\nmin_views_per_camera = 3\n");
+  expectNear(rig.truth(), r.committed, 0.3, 15.0);
+  // The record re-solves offline (what `spancal solve` does) to the committed calibration.
+  const RodPipelineResult offline = solveRodSession(r.recorded);
+  for (std::size_t k = 0; k < r.committed.cameras.size(); ++k) {
+    const PoseDifference d = poseDifference(r.committed.cameras[k].T_base_cam,
+                                            offline.joint.extrinsics.cameras[k].T_base_cam);
+    EXPECT_LT(d.translation_mm, 1e-6) << k;
+  }
+}
+
+}  // namespace
+}  // namespace spancal::daemon
