@@ -1,5 +1,6 @@
 #include "calib/report/html_report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -153,20 +154,26 @@ std::string previous(const CalibrationReport& r) {
   const auto& d = *r.previous;
   h += "<p class=\"note\">Previous: " + esc(d.source) + " (revision " + std::to_string(d.revision) +
        ", " + esc(d.created) +
-       "). A move much larger than the 1σ means the rig moved (or one of "
-       "the two calibrations is wrong).</p><table><tr>" +
+       "). A move of more than ~3σ means the rig moved (or one of the two calibrations is "
+       "wrong); below that it is within the noise.</p><table><tr>" +
        th("camera", true) + th("moved (mm)") + th("Δ x, y, z (mm)") + th("turned (arcsec)") +
-       th("1σ now (mm / arcsec)") + "</tr>";
+       th("1σ now (mm / arcsec)") + th("moved / 1σ") + "</tr>";
   for (const auto& m : d.cameras) {
     const std::string k = "diff." + m.camera + ".";
     if (!m.in_previous) {
       h += "<tr>" + td(m.camera, true) +
-           "<td colspan=\"4\" class=\"l\">not in the previous file</td></tr>";
+           "<td colspan=\"5\" class=\"l\">not in the previous file</td></tr>";
       continue;
     }
     h += "<tr>" + td(m.camera, true) + keyed(k + "mm", num(m.translation_mm, 4)) +
          td(vec(m.translation_delta_mm, 4)) + keyed(k + "arcsec", num(m.rotation_arcsec, 2)) +
-         td(num(m.sigma_translation_mm, 4) + " / " + num(m.sigma_rotation_arcsec, 2)) + "</tr>";
+         td(num(m.sigma_translation_mm, 4) + " / " + num(m.sigma_rotation_arcsec, 2)) +
+         td(m.sigma_translation_mm > 0
+                ? num(std::max(m.translation_mm / m.sigma_translation_mm,
+                               m.rotation_arcsec / std::max(m.sigma_rotation_arcsec, 1e-12)),
+                      1)
+                : "base") +
+         "</tr>";
   }
   return h + "</table>";
 }
@@ -205,11 +212,13 @@ std::string placements(const CalibrationReport& r) {
       const std::string k = "placement." + std::to_string(p.placement) + "." + v.camera + ".";
       h += "<tr>" + td(first ? std::to_string(p.placement) : "") + td(v.camera, true);
       if (!v.used) {
-        h += "<td class=\"l refused\" colspan=\"4\">refused: " + esc(v.reason) + "</td>";
+        h += "<td class=\"l refused\" colspan=\"5\">refused: " + esc(v.reason) + "</td>";
       } else {
         h += td("used", true) + td(std::to_string(v.points)) +
              keyed(k + "rms_px", num(v.rms_px, 4)) + td(num(v.max_px, 4)) +
-             td(v.loo_rms_px >= 0 ? num(v.loo_rms_px, 4) : "–");
+             td(v.loo_rms_px >= 0        ? num(v.loo_rms_px, 4)
+                : first && p.loo_checked ? num(p.loo_rms_px, 4) + " (placement)"
+                                         : "–");
       }
       if (first) {
         const std::string pk = "placement." + std::to_string(p.placement) + ".";

@@ -20,6 +20,16 @@ double roundNice(double v) {
   return 10 * mag;
 }
 
+// The smallest round number (1, 1.5, 2, 2.5, 3, 4, 5, 6, 8 × 10^k) not below v: an axis limit that
+// keeps every point inside.
+double ceilNice(double v) {
+  if (!(v > 0) || !std::isfinite(v)) return 1;
+  const double mag = std::pow(10.0, std::floor(std::log10(v)));
+  for (const double m : {1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0})
+    if (m * mag >= v) return m * mag;
+  return 10 * mag;
+}
+
 void noData(Svg& s, const std::string& what) {
   s.text(s.width() / 2, s.height() / 2, what, 12, Svg::Anchor::Middle, "#999");
 }
@@ -36,7 +46,7 @@ std::string residualScatterSvg(const CameraSection& c) {
   Svg s(340, 320, "scatter-" + c.name);
   double lim = 0;
   for (const auto& p : c.residuals) lim = std::max(lim, p.residual_px.cwiseAbs().maxCoeff());
-  lim = roundNice(std::max(lim, 1e-3) * 1.05);
+  lim = ceilNice(std::max(lim, 1e-3) * 1.05);
   Axes ax(s, 58, 28, 260, 250, {-lim, lim}, {-lim, lim}, false, true);
   ax.draw("du (px)", "dv (px, down)", "Residuals " + c.name + " (predicted − observed)");
   if (c.residuals.empty()) {
@@ -60,7 +70,7 @@ std::string residualScatterSvg(const CameraSection& c) {
 std::string residualHistogramSvg(const CameraSection& c) {
   Svg s(340, 320, "histogram-" + c.name);
   double mx = std::max(c.max_px, 1e-3);
-  const double top = roundNice(mx * 1.05);
+  const double top = ceilNice(mx * 1.05);
   const int bins = 20;
   std::vector<int> h(bins, 0);
   for (const auto& p : c.residuals)
@@ -111,7 +121,8 @@ std::string residualVectorSvg(const CameraSection& c) {
   s.text(x0 + len + 6, sy + 4,
          "= " + num(ref, ref < 0.1 ? 3 : 2) + " px residual (arrows × " + num(gain, 0) + ")", 10);
   if (c.image_placement >= 0)
-    s.text(x0 + W, sy + 4, "image: placement " + std::to_string(c.image_placement), 10,
+    s.text(x0 + W, sy + 4,
+           "image: placement " + std::to_string(c.image_placement) + "; arrows: all placements", 10,
            Svg::Anchor::End, "#555");
   return s.str();
 }
@@ -119,7 +130,7 @@ std::string residualVectorSvg(const CameraSection& c) {
 std::string coverageSvg(const CameraSection& c) {
   const double k = frameScale(c, 360, 290);
   const double W = c.intrinsics.width * k, H = c.intrinsics.height * k;
-  Svg s(W + 70, H + 76, "coverage-" + c.name);
+  Svg s(W + 70, H + 100, "coverage-" + c.name);
   const double x0 = 50, y0 = 28;
   Axes ax(s, x0, y0, W, H, {-0.5, c.intrinsics.width - 0.5}, {-0.5, c.intrinsics.height - 0.5},
           false);
@@ -144,7 +155,7 @@ std::string coverageSvg(const CameraSection& c) {
     s.text(cx, cy + 5, std::to_string(cov.counts[static_cast<size_t>(cell)]), 14,
            Svg::Anchor::Middle, "#111", 0, true);
   }
-  s.text(x0, y0 + H + 58,
+  s.text(x0, y0 + H + 62,
          std::to_string(cov.empty_cells.size()) + " empty cells (shaded); attitude spread " +
              num(cov.attitude_spread_deg, 1) + "°",
          10, Svg::Anchor::Start, "#333");
@@ -154,14 +165,14 @@ std::string coverageSvg(const CameraSection& c) {
 std::string placementSvg(const CalibrationReport& r) {
   const int n = std::max<int>(1, static_cast<int>(r.placements.size()));
   const int ncam = std::max<int>(1, static_cast<int>(r.cameras.size()));
-  const double w = std::clamp(60.0 + n * (14.0 * ncam + 22), 420.0, 1100.0);
+  const double w = std::clamp(60.0 + n * (14.0 * ncam + 22), 480.0, 1100.0);
   Svg s(w, 300, "placements");
   double top = 0;
   for (const auto& p : r.placements) {
     top = std::max(top, p.loo_checked ? p.loo_rms_px : 0.0);
     for (const auto& v : p.views) top = std::max(top, v.rms_px);
   }
-  top = roundNice(std::max(top, 1e-3) * 1.1);
+  top = ceilNice(std::max(top, 1e-3) * 1.1);
   const double L = 58, T = 30, PW = w - L - 130, PH = 210;
   Axes ax(s, L, T, PW, PH, {0, double(n)}, {0, top});
   // No x ticks: placements are categories.
@@ -171,7 +182,7 @@ std::string placementSvg(const CalibrationReport& r) {
     s.text(L - 4, q.y() + 3.5, num(v, v < 0.1 ? 3 : 2), 10, Svg::Anchor::End, "#444");
   }
   s.rect(L, T, PW, PH, "none", {"#777", 1, {}});
-  s.text(L, T - 10, "Per placement: fitted rms per camera, leave-one-out prediction rms", 12,
+  s.text(L, T - 10, "Fitted rms per camera and leave-one-out prediction rms", 12,
          Svg::Anchor::Start, "#111", 0, true);
   s.text(L - 40, T + PH / 2, "rms (px)", 11, Svg::Anchor::Middle, "#222", -90);
   const double slot = PW / n;
@@ -278,7 +289,8 @@ std::string rigSvg(const CalibrationReport& r, RigView view) {
     s.polyline({c, a, b}, {"#555", 1, {}}, true, "#999", 0.25);
     s.line(c.x(), c.y(), m.x(), m.y(), {"#555", 1, "4 3"});
     s.rect(c.x() - 5, c.y() - 5, 10, 10, r.cameras[k].base ? "#000" : "#1f77b4");
-    s.text(c.x() + 8, c.y() + (top ? 14 : -8),
+    // Cameras can sit close together in one view: stagger the labels.
+    s.text(c.x() + 8, c.y() + (top ? 14.0 : -8.0) + (top ? 1 : -1) * 13.0 * double(k % 3),
            r.cameras[k].name + (r.cameras[k].base ? " (base)" : ""), 11, Svg::Anchor::Start, "#000",
            0, true);
   }
