@@ -5,9 +5,11 @@
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "calib/core/error.hpp"
 #include "calib/line/line_bundle.hpp"
+#include "calib/line/line_map.hpp"
 #include "calib/optim/reprojection_costs.hpp"
 #include "calib/report/svg.hpp"
 
@@ -125,6 +127,34 @@ CameraSection& sectionOf(CalibrationReport& r, const std::string& name) {
 }
 
 }  // namespace
+
+std::vector<BarView> completedBarViews(const BarTarget& target, const Session& s,
+                                       const std::vector<BarView>& views, int extend, int* added) {
+  std::vector<BarView> out;
+  for (const auto& v : views) {
+    out.push_back(v);
+    if (v.points.size() < 3) continue;
+    const CameraIntrinsics& K = s.camera(v.camera).intrinsics;
+    std::vector<double> pos;
+    std::vector<Eigen::Vector2d> xn;
+    int lo = target.size(), hi = -1;
+    std::set<int> seen;
+    for (const auto& p : v.points) {
+      pos.push_back(target.position(p.id));
+      xn.push_back(K.pixelToNormalised(p.px));
+      lo = std::min(lo, p.id);
+      hi = std::max(hi, p.id);
+      seen.insert(p.id);
+    }
+    const LineImageMap map = fitLineMap(CompletionMethod::AllPointFit, pos, xn);
+    for (int id = std::max(0, lo - extend); id <= std::min(target.size() - 1, hi + extend); ++id) {
+      if (seen.count(id)) continue;
+      out.back().points.push_back({id, K.normalisedToPixel(map(target.position(id)))});
+      if (added) ++*added;
+    }
+  }
+  return out;
+}
 
 std::vector<unsigned char> thumbnailPng(const cv::Mat& image, int width_px) {
   cv::Mat g = image;
@@ -293,24 +323,42 @@ CalibrationReport buildLineReport(const Session& s, const LinePipelineResult& re
   if (!r.loo_run) r.notes.push_back("leave-one-placement-out not run (needs 3 or more placements)");
   CheckTable& t = r.method_check;
   t.title = "Distance check (Liu, Zhang, Wei 2008, sec. 3, Table 3)";
-  t.explanation =
-      "Points seen by two cameras are triangulated with the calibrated extrinsics and the "
-      "distance of every pair compared with the known spacing. The paper uses new placements; "
-      "here the session's own placements (in-sample).";
   t.columns = {"placement", "pairs", "rms mm", "max |dev.| mm"};
   std::vector<LineCamera> cams;
   for (const auto& c : s.cameras) cams.push_back({c.name, c.intrinsics});
-  try {
-    const DistanceCheck d = checkPointDistances(target, cams, poses, res.input.views);
+  auto fill = [&](const DistanceCheck& d, const std::string& what) {
     for (const auto& p : d.placements)
       t.rows.push_back({std::to_string(p.placement), std::to_string(p.pairs), f(p.rms_mm, 4),
                         f(p.max_abs_mm, 4)});
-    t.headline = "rms " + f(d.rms_mm, 4) + " mm over " + std::to_string(d.pairs) + " pairs";
+    t.headline = "rms " + f(d.rms_mm, 4) + " mm over " + std::to_string(d.pairs) + " pairs" + what;
+  };
+  try {
+    fill(checkPointDistances(target, cams, poses, res.input.views), "");
+    t.explanation =
+        "Points seen by two cameras are triangulated with the calibrated extrinsics and the "
+        "distance of every pair compared with the known spacing. The paper uses new placements; "
+        "here the session's own placements (in-sample).";
   } catch (const SolveError& e) {
-    t.unavailable = std::string(e.what()) +
-                    ". The cameras' point ranges do not overlap (camera_ranges in session.json), "
-                    "so no point is seen by two cameras; the paper's check needs placements where "
-                    "both see the same points (their 8–14).";
+    // No point seen by two cameras (their point ranges do not overlap): complete each camera's
+    // image of the bar by the paper's own eq. (1) a few points beyond what it saw.
+    int added = 0;
+    const auto completed =
+        completedBarViews(target, s, res.input.views, o.bar_completion_points, &added);
+    t.explanation =
+        "The cameras' point ranges do not overlap, so no point is measured by two cameras. As in "
+        "the paper's step 1 (sec. 2.2, eq. 1), each camera's image of the bar is completed by the "
+        "1-D projective map through its own points, here up to " +
+        std::to_string(o.bar_completion_points) + " points beyond the ones it saw (" +
+        std::to_string(added) +
+        " completed points); the points then imaged by two cameras are triangulated with the "
+        "calibrated extrinsics and every pair's distance compared with the known spacing (the "
+        "paper's points 8–14 in its rig). In-sample (the session's own placements, the paper "
+        "uses new ones), and it checks the calibration and the completion together.";
+    try {
+      fill(checkPointDistances(target, cams, poses, completed), ", points completed by eq. (1)");
+    } catch (const SolveError& e2) {
+      t.unavailable = std::string(e.what()) + "; with completion: " + e2.what();
+    }
   }
   return r;
 }

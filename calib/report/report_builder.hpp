@@ -19,6 +19,9 @@ struct ReportOptions {
   int image_width_px = 360;                              // width of that image
   CentreModel centre_model = CentreModel::AreaCentroid;  // method R: as the solve used
   guidance::GuidanceLimits guidance;                     // coverage grid
+  // Method L's distance check, when no point is measured by two cameras: each camera's bar
+  // image is completed (the paper's eq. 1) this many points beyond the ones it saw.
+  int bar_completion_points = 4;
 };
 
 CalibrationReport buildRodReport(const Session& session, const RodPipelineResult& result,
@@ -30,6 +33,12 @@ CalibrationReport buildLineReport(const Session& session, const LinePipelineResu
 // listed with in_previous = false).
 PreviousDiff diffExtrinsics(const ExtrinsicsSolution& previous, const ExtrinsicsMetadata& meta,
                             const std::string& source, const ExtrinsicsSolution& current);
+
+// Method L views completed by the 1-D projective map through each view's own points (the
+// paper's eq. 1) to `extend` points beyond its first and last; `added` counts the new points.
+std::vector<BarView> completedBarViews(const BarTarget& target, const Session& session,
+                                       const std::vector<BarView>& views, int extend,
+                                       int* added = nullptr);
 
 // A PNG (8-bit, at most `width_px` wide) of an 8- or 16-bit image, for embedding.
 std::vector<unsigned char> thumbnailPng(const cv::Mat& image, int width_px);

@@ -199,9 +199,24 @@ TEST(Report, MethodLSessionRendersAndShowsTheSolveResult) {
   expectPlotsAndImages(d, r);
   expectSolutionNumbers(d, r, res.report.adjusted, 3);
   EXPECT_NEAR(value(d, "loo_rms_px"), res.leave_one_out.predicted_rms_px, 5e-5);
-  // The paper's rig: the cameras' point ranges do not overlap, so the distance check says why
-  // it cannot run instead of showing a number.
-  EXPECT_NE(d.key("check.unavailable").find("no point is seen by two cameras"), std::string::npos);
+  // The paper's rig: the cameras' point ranges do not overlap, so the distance check completes
+  // each camera's bar image (eq. 1) and compares the distances of points 8-14 (7 points: 21
+  // pairs per placement).
+  const std::string headline = d.key("check.headline");
+  EXPECT_NE(headline.find("completed by eq. (1)"), std::string::npos) << headline;
+  EXPECT_NE(headline.find("over 63 pairs"), std::string::npos) << headline;
+  const double rms_mm = std::stod(headline.substr(4));
+  EXPECT_LT(rms_mm, 0.05);
+  // With cam2 moved by 2 mm and turned by 60 arcsec the check must see it.
+  LinePipelineResult bad = res;
+  auto& T = bad.report.adjusted.cameras[1].T_base_cam;
+  T.translation() += Eigen::Vector3d(2, 0, 0);
+  T.linear() = T.linear() *
+               Eigen::AngleAxisd(60 / kRadToArcsec, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const testing::XmlDoc db(renderHtml(buildLineReport(s, bad)));
+  ASSERT_TRUE(db.ok()) << db.error();
+  const double bad_mm = std::stod(db.key("check.headline").substr(4));
+  EXPECT_GT(bad_mm, 5 * rms_mm) << db.key("check.headline");
   EXPECT_EQ(r.targets.size(), 3u);  // one bar per placement in the rig views
   EXPECT_EQ(d.strings("//h:h2[@id='diff']").size(), 1u);
   EXPECT_FALSE(d.key("diff.none").empty());
