@@ -235,19 +235,34 @@ ViewOutcome BarDetector::detect(const std::string& camera, const cv::Mat& image)
 SolveOutcome LineSessionSolver::solve(const Session& session) const {
   SolveOutcome o;
   try {
-    const LinePipelineResult r = solveLineSession(session, options_);
+    // calib/line's leaveOnePlacementOut fits the held-out placement with every camera of the
+    // input, so with three or more cameras in pairs it throws (the held-out pair lacks the
+    // third camera). The gate needs only how far the extrinsics move without each placement:
+    // re-solve without it, here.
+    LinePipelineOptions po = options_;
+    po.leave_one_out = false;
+    const LinePipelineResult r = solveLineSession(session, po);
     o.solution = r.report.adjusted;
     o.ok = true;
-    if (!r.leave_one_out.placements.empty()) {
+    if (options_.leave_one_out && session.placements.size() >= 3) {
+      LineSolveOptions so = po.solver;
+      if (so.base_camera.empty()) so.base_camera = session.base_camera;
+      const auto full = posesOf(r.report.adjusted);
       o.diagnostics.leave_one_out_run = true;
-      for (const auto& p : r.leave_one_out.placements) {
-        o.diagnostics.leave_one_out_arcsec =
-            std::max(o.diagnostics.leave_one_out_arcsec, p.rotation_change_arcsec);
-        o.diagnostics.leave_one_out_mm =
-            std::max(o.diagnostics.leave_one_out_mm, p.translation_change_mm);
+      for (const auto& left : session.placements) {
+        LineSolveInput rest = r.input;
+        std::erase_if(rest.views, [&](const BarView& v) { return v.placement == left.index; });
+        for (const auto& [name, T] : posesOf(solveLineDetailed(rest, so).adjusted)) {
+          const PoseDifference d = poseDifference(full.at(name), T);
+          o.diagnostics.leave_one_out_arcsec =
+              std::max(o.diagnostics.leave_one_out_arcsec, d.rotation_arcsec);
+          o.diagnostics.leave_one_out_mm =
+              std::max(o.diagnostics.leave_one_out_mm, d.translation_mm);
+        }
       }
     }
   } catch (const std::exception& e) {
+    o.ok = false;
     o.error = e.what();
   }
   return o;

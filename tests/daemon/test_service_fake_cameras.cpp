@@ -93,5 +93,36 @@ TEST(ServiceFakeCameras, MethodRThreeCamerasAlongALongerRod) {
   }
 }
 
+// Method L with three cameras: the bar is placed freely where the base camera and one other
+// see it (pairs in turn), and the joint adjustment solves every camera at once.
+TEST(ServiceFakeCameras, MethodLThreeCamerasInPairs) {
+  TempDir dir;
+  DemoRigOptions o;
+  o.method = Method::L;
+  o.cameras = 3;
+  o.placements = 8;
+  o.seed = 2;
+  o.blur_sigma_px = 0.7;
+  o.noise_sigma = 1.0;
+  DemoRig rig(dir.path(), o);
+  const Result r = runSession(rig, dir, "[gates]\nmin_views_per_camera = 3\n");
+  expectNear(rig.truth(), r.committed, 0.5, 30.0);
+  EXPECT_EQ(r.committed.method.rfind("L", 0), 0u) << r.committed.method;
+  // The record is a method-L session that re-solves offline to the committed calibration.
+  ASSERT_EQ(r.recorded.method, Method::L);
+  EXPECT_EQ(r.recorded.placements.size(), 8u);
+  EXPECT_EQ(r.recorded.bar.camera_ranges.size(), 3u);
+  // (Without calib/line's leave-one-out, which throws for three cameras in pairs: `spancal
+  // solve --no-leave-one-out`; the daemon runs its own, see LineSessionSolver.)
+  LinePipelineOptions po;
+  po.leave_one_out = false;
+  const LinePipelineResult offline = solveLineSession(r.recorded, po);
+  for (std::size_t k = 0; k < r.committed.cameras.size(); ++k) {
+    const PoseDifference d = poseDifference(r.committed.cameras[k].T_base_cam,
+                                            offline.report.adjusted.cameras[k].T_base_cam);
+    EXPECT_LT(d.translation_mm, 1e-6) << k;
+  }
+}
+
 }  // namespace
 }  // namespace spancal::daemon
