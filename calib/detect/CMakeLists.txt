@@ -4,3 +4,8 @@ target_sources(spancal_calib PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/blob_measure.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/blob_detector.cpp)
 target_sources(spancal_calib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/circle_grid_detector.cpp)
+# The per-pixel loops of segmentation and measurement are written element-wise so that they
+# vectorise; GCC 12 does so at -O3 (its -O2 cost model rarely does). See docs/performance.md.
+set_source_files_properties(
+  ${CMAKE_CURRENT_SOURCE_DIR}/blob_measure.cpp ${CMAKE_CURRENT_SOURCE_DIR}/blob_detector.cpp
+  TARGET_DIRECTORY spancal_calib PROPERTIES COMPILE_OPTIONS "-O3")

@@ -27,25 +27,26 @@ cv::Mat thresholdTiles(const cv::Mat& half, Polarity polarity, double min_range,
                        const BlobOptions& o, Segmentation& s) {
   const int tx = (half.cols + kTile - 1) / kTile, ty = (half.rows + kTile - 1) / kTile;
   cv::Mat tmin(ty, tx, CV_32F), tmax(ty, tx, CV_32F);
-  std::vector<T> lo(static_cast<size_t>(tx)), hi(static_cast<size_t>(tx));
+  // Per column over the rows of one band of tiles (element-wise: the compiler vectorises
+  // it), then per tile over its columns.
+  const int cols = half.cols, rows = half.rows;  // locals: the uint8 stores cannot alias them
+  std::vector<T> col_lo(static_cast<size_t>(cols)), col_hi(col_lo.size());
   for (int j = 0; j < ty; ++j) {
-    std::fill(lo.begin(), lo.end(), std::numeric_limits<T>::max());
-    std::fill(hi.begin(), hi.end(), std::numeric_limits<T>::lowest());
-    for (int y = j * kTile; y < std::min(half.rows, (j + 1) * kTile); ++y) {
+    std::fill(col_lo.begin(), col_lo.end(), std::numeric_limits<T>::max());
+    std::fill(col_hi.begin(), col_hi.end(), std::numeric_limits<T>::lowest());
+    T* lo = col_lo.data();
+    T* hi = col_hi.data();
+    for (int y = j * kTile; y < std::min(rows, (j + 1) * kTile); ++y) {
       const T* hv = half.ptr<T>(y);
-      for (int i = 0; i < tx; ++i) {
-        T a = lo[static_cast<size_t>(i)], b = hi[static_cast<size_t>(i)];
-        for (int x = i * kTile; x < std::min(half.cols, (i + 1) * kTile); ++x) {
-          a = std::min(a, hv[x]);
-          b = std::max(b, hv[x]);
-        }
-        lo[static_cast<size_t>(i)] = a;
-        hi[static_cast<size_t>(i)] = b;
+      for (int x = 0; x < cols; ++x) {
+        lo[x] = hv[x] < lo[x] ? hv[x] : lo[x];
+        hi[x] = hv[x] > hi[x] ? hv[x] : hi[x];
       }
     }
     for (int i = 0; i < tx; ++i) {
-      tmin.at<float>(j, i) = lo[static_cast<size_t>(i)];
-      tmax.at<float>(j, i) = hi[static_cast<size_t>(i)];
+      const int x0 = i * kTile, x1 = std::min(cols, (i + 1) * kTile);
+      tmin.at<float>(j, i) = *std::min_element(lo + x0, lo + x1);
+      tmax.at<float>(j, i) = *std::max_element(hi + x0, hi + x1);
     }
   }
   const int reach = static_cast<int>(std::ceil(o.max_diameter_px / 4.0 / kTile)) + 1;
@@ -67,19 +68,24 @@ cv::Mat thresholdTiles(const cv::Mat& half, Polarity polarity, double min_range,
           flat ? (bright ? std::numeric_limits<int>::max() : std::numeric_limits<int>::lowest())
                : static_cast<int>(bright ? std::floor(t) : std::ceil(t));
     }
+  // The tile thresholds spread over the columns (clamped to T: "never" stays never), so the
+  // compare is element-wise and vectorises.
   cv::Mat bin(half.size(), CV_8U);
-  for (int y = 0; y < half.rows; ++y) {
-    const T* hv = half.ptr<T>(y);
-    const int* tv = ithr.ptr<int>(y / kTile);
-    uint8_t* bv = bin.ptr<uint8_t>(y);
-    for (int i = 0; i < tx; ++i) {
-      const int t = tv[i];
-      const int x1 = std::min(half.cols, (i + 1) * kTile);
-      if (bright)
-        for (int x = i * kTile; x < x1; ++x) bv[x] = static_cast<int>(hv[x]) > t ? 255 : 0;
-      else
-        for (int x = i * kTile; x < x1; ++x) bv[x] = static_cast<int>(hv[x]) < t ? 255 : 0;
+  std::vector<T> thr(static_cast<size_t>(cols));
+  for (int y = 0; y < rows; ++y) {
+    if (y % kTile == 0) {
+      const int* tv = ithr.ptr<int>(y / kTile);
+      for (int x = 0; x < cols; ++x)
+        thr[static_cast<size_t>(x)] = static_cast<T>(std::clamp<int>(
+            tv[x / kTile], std::numeric_limits<T>::lowest(), std::numeric_limits<T>::max()));
     }
+    const T* hv = half.ptr<T>(y);
+    const T* t = thr.data();
+    uint8_t* bv = bin.ptr<uint8_t>(y);
+    if (bright)
+      for (int x = 0; x < cols; ++x) bv[x] = hv[x] > t[x] ? 255 : 0;
+    else
+      for (int x = 0; x < cols; ++x) bv[x] = hv[x] < t[x] ? 255 : 0;
   }
   return bin;
 }

@@ -2,9 +2,11 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -49,6 +51,56 @@ struct PlaneFit {
     return std::sqrt(std::max(0.0, ss) / std::max(1.0, n - 3));
   }
 };
+
+// Count, Σ x and Σ x² of the columns x of one row whose grey level lies beyond the threshold
+// and which no other component covers. Integer sums: the compiler vectorises an integer
+// reduction (a floating-point one it may not reorder); Acc = int32_t while Σ x² < 2³¹.
+struct RunSums {
+  int64_t n = 0, x = 0, xx = 0;
+};
+template <typename Acc>
+RunSums beyondThreshold(const float* iv, const uint8_t* ov, int width, float thr, bool bright) {
+  Acc n = 0, sx = 0, sxx = 0;
+  if (bright) {
+    for (int x = 0; x < width; ++x) {
+      const Acc on = static_cast<Acc>((ov[x] == 0) & (iv[x] > thr));
+      n += on;
+      sx += on * x;
+      sxx += on * x * x;
+    }
+  } else {
+    for (int x = 0; x < width; ++x) {
+      const Acc on = static_cast<Acc>((ov[x] == 0) & (iv[x] < thr));
+      n += on;
+      sx += on * x;
+      sxx += on * x * x;
+    }
+  }
+  return {n, sx, sxx};
+}
+
+// The element of rank k (0-based) of non-negative values: what std::nth_element puts at k,
+// found in linear time by first counting the values into bins (monotone in the value), then
+// selecting among the few in the bin that holds rank k. The background fit takes a median of
+// ~1000 residuals per blob and pass; this is ~3× cheaper than nth_element over all of them.
+float elementOfRank(const std::vector<float>& v, size_t k, std::vector<float>& scratch) {
+  constexpr int kBins = 256;
+  const float top = *std::max_element(v.begin(), v.end());
+  if (!(top > 0)) return top;
+  const float scale = static_cast<float>(kBins) / top;
+  auto bin = [&](float x) { return std::min(kBins - 1, static_cast<int>(x * scale)); };
+  std::array<size_t, kBins> count{};
+  for (const float x : v) ++count[static_cast<size_t>(bin(x))];
+  size_t below = 0;
+  int b = 0;
+  while (below + count[static_cast<size_t>(b)] <= k) below += count[static_cast<size_t>(b++)];
+  scratch.clear();
+  for (const float x : v)
+    if (bin(x) == b) scratch.push_back(x);
+  const auto kth = scratch.begin() + static_cast<std::ptrdiff_t>(k - below);
+  std::nth_element(scratch.begin(), kth, scratch.end());
+  return *kth;
+}
 
 // x, y ≥ 0 (callers check), so truncation is the floor.
 double bilinear(const cv::Mat& f, double x, double y) {
@@ -99,27 +151,33 @@ struct RowGeometry {
 };
 
 // Columns [xa, xb) known to be core unless another component covers them.
+// Columns [xa, xb) known to be core unless another component covers them. Integer sums in
+// column indices (grey levels are integers; the compiler vectorises integer reductions),
+// moved to coordinates about the window centre: exact, as the per-pixel sums were.
+// Acc = int32_t is enough for 8-bit images in windows narrower than 1800 px.
+template <typename Acc>
 void coreRun(int xa, int xb, double xc, const float* iv, const uint8_t* tv, uint8_t* kv,
              RowSums& out) {
-  RowSums s;
+  Acc n = 0, sx = 0, sxx = 0, si = 0, sxi = 0, sii = 0;
   for (int x = xa; x < xb; ++x) {
-    const bool mine = tv[x] == 0;
-    kv[x] = mine ? 1 : 0;
-    if (!mine) continue;
-    const double px = x - xc, v = iv[x];
-    s.n += 1;
-    s.x += px;
-    s.xx += px * px;
-    s.i += v;
-    s.xi += px * v;
-    s.ii += v * v;
+    const Acc mine = tv[x] == 0;
+    kv[x] = static_cast<uint8_t>(mine);
+    const Acc v = static_cast<Acc>(iv[x]) * mine;
+    n += mine;
+    sx += mine * x;
+    sxx += mine * x * x;
+    si += v;
+    sxi += v * x;
+    sii += v * v;
   }
-  out.n += s.n;
-  out.x += s.x;
-  out.xx += s.xx;
-  out.i += s.i;
-  out.xi += s.xi;
-  out.ii += s.ii;
+  const auto dn = static_cast<double>(n), dsx = static_cast<double>(sx);
+  const auto dsi = static_cast<double>(si);
+  out.n += dn;
+  out.x += dsx - dn * xc;
+  out.xx += static_cast<double>(sxx) - 2 * xc * dsx + dn * xc * xc;
+  out.i += dsi;
+  out.xi += static_cast<double>(sxi) - xc * dsi;
+  out.ii += static_cast<double>(sii);
 }
 
 // Exact classification of columns [xa, xb) of one row (Sampson distance to the rim ellipse).
@@ -128,10 +186,13 @@ void classifyRun(int xa, int xb, const RowGeometry& geo, const float* iv, const 
                  std::vector<Eigen::Vector3f>& ring_px) {
   const RowGeometry g = geo;  // locals: the uint8 stores below cannot alias them
   RowSums s;
-  for (int x = xa; x < xb; ++x) {
-    const double dx = x - g.xc - g.rim_cx;
-    const double gx = g.q00 * dx + g.q01 * g.dy, gy = g.q01 * dx + g.q11 * g.dy;
-    const double f = dx * gx + g.dy * gy - 1;
+  // f and ∇f/2 along the row by differences: f is quadratic in x, ∇f linear.
+  const double dx0 = xa - g.xc - g.rim_cx;
+  double gx = g.q00 * dx0 + g.q01 * g.dy, gy = g.q01 * dx0 + g.q11 * g.dy;
+  double f = dx0 * gx + g.dy * gy - 1;
+  double df = 2 * gx + g.q00;  // f(x + 1) − f(x)
+  const double ddf = 2 * g.q00;
+  for (int x = xa; x < xb; ++x, f += df, df += ddf, gx += g.q00, gy += g.q01) {
     const double f2 = f * f, g2 = 4 * (gx * gx + gy * gy);  // |∇f|²
     uint8_t c = 0;
     if (tv[x]) {
@@ -163,13 +224,20 @@ void classifyRun(int xa, int xb, const RowGeometry& geo, const float* iv, const 
 }
 
 bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, int band, int ring,
-                 BandMoments& r) {
+                 double full_scale, BandMoments& r) {
+  const bool narrow_sums = full_scale <= 255 && I.cols < 1800;
   const double xc = I.cols / 2.0, yc = I.rows / 2.0;  // local origin (conditioning)
   r.band = band;
   r.cls.create(I.size(), CV_8U);
+  // The band and ring hold about perimeter × width pixels: reserve that (growing the vectors
+  // pixel by pixel cost ~5 % of the detection).
+  const double semi_sum = std::sqrt(rim.Q.inverse().trace());  // √(a² + b²)
+  const auto perimeter = static_cast<size_t>(2 * M_PI * semi_sum / std::sqrt(2.0)) + 8;
   r.band_px.clear();
+  r.band_px.reserve(perimeter * static_cast<size_t>(2 * band + 2));
   PlaneFit ff;
   std::vector<Eigen::Vector3f> ring_px;  // (x, y, I) for the robust background fit
+  ring_px.reserve(perimeter * static_cast<size_t>(ring + 2));
   const double q00 = rim.Q(0, 0), q01 = rim.Q(0, 1), q11 = rim.Q(1, 1);
   const double b2 = double(band) * band, r2 = double(band + ring) * (band + ring);
   // Rows are classified exactly only where the class is in doubt. With u = Q^½ d and λmax the
@@ -227,7 +295,10 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
         classify(xo0, xo1 + 1);
       } else {
         classify(xo0, xi0);
-        coreRun(xi0, xi1 + 1, xc, iv, tv, kv, cs);
+        if (narrow_sums)
+          coreRun<int32_t>(xi0, xi1 + 1, xc, iv, tv, kv, cs);
+        else
+          coreRun<int64_t>(xi0, xi1 + 1, xc, iv, tv, kv, cs);
         classify(xi1 + 1, xo1 + 1);
       }
     }
@@ -253,15 +324,13 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
   for (const auto& q : ring_px) fb.add(q.x(), q.y(), q.z());
   const PlaneFit all = fb;
   r.B = fb.solve();
-  std::vector<float> res(ring_px.size()), sorted(ring_px.size());
+  std::vector<float> res(ring_px.size()), sorted;
   for (int pass = 0; pass < 2; ++pass) {
     for (size_t i = 0; i < ring_px.size(); ++i) {
       const auto& q = ring_px[i];
       res[i] = std::abs(q.z() - static_cast<float>(r.B(0) + r.B(1) * q.x() + r.B(2) * q.y()));
     }
-    std::copy(res.begin(), res.end(), sorted.begin());
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double mad = 1.4826 * sorted[sorted.size() / 2];
+    const double mad = 1.4826 * elementOfRank(res, res.size() / 2, sorted);
     const double lim = 4 * std::max(mad, 0.5);  // ≥ 2 grey levels: quantisation-only images
     PlaneFit g = all;
     for (size_t i = 0; i < ring_px.size(); ++i)
@@ -320,33 +389,43 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
   const cv::Rect win = cv::Rect(bb.x - m, bb.y - m, bb.width + 2 * m, bb.height + 2 * m) & img_rect;
   cv::Mat I;
   image(win).convertTo(I, CV_32F);
-  const double sign = polarity == Polarity::WhiteOnBlack ? 1.0 : -1.0;
 
   // Other components are excluded from every fit. The rim ellipse to start from: moments of
   // the pixels beyond the threshold (the mid level, so its boundary is near the rim).
   cv::Mat other(win.size(), CV_8U);
   const double xc0 = win.width / 2.0, yc0 = win.height / 2.0;
-  std::vector<int> label_col(static_cast<size_t>(win.width));
-  for (int x = 0; x < win.width; ++x)
+  const int W = win.width;  // local: the uint8 stores below cannot alias it
+  std::vector<int> label_col(static_cast<size_t>(W));
+  for (int x = 0; x < W; ++x)
     label_col[static_cast<size_t>(x)] = std::min(labels.cols - 1, (win.x + x) / 2);
+  const bool bright = polarity == Polarity::WhiteOnBlack;
+  // The tile threshold is a float, so comparing the (integer) grey levels in float is exact.
+  const auto thr = static_cast<float>(seed.threshold);
   double n = 0, mx = 0, my = 0, mxx = 0, mxy = 0, myy = 0;
+  int label_row = -1;
   for (int y = 0; y < win.height; ++y) {
     const float* iv = I.ptr<float>(y);
-    const int* lv = labels.ptr<int>(std::min(labels.rows - 1, (win.y + y) / 2));
     uint8_t* ov = other.ptr<uint8_t>(y);
-    const double dy = y - yc0;
-    double rn = 0, rx = 0, rxx = 0;  // row sums (half-integer coordinates: exact)
-    for (int x = 0; x < win.width; ++x) {
-      const int lab = lv[label_col[static_cast<size_t>(x)]];
-      const bool oth = lab != 0 && lab != seed.label;
-      ov[x] = oth ? 255 : 0;
-      if (!oth && sign * (iv[x] - seed.threshold) > 0) {
-        const double dx = x - xc0;
-        rn += 1;
-        rx += dx;
-        rxx += dx * dx;
+    // Labels are at half resolution: two rows share one label row.
+    const int ly = std::min(labels.rows - 1, (win.y + y) / 2);
+    if (ly == label_row) {
+      std::copy(other.ptr<uint8_t>(y - 1), other.ptr<uint8_t>(y - 1) + W, ov);
+    } else {
+      const int* lv = labels.ptr<int>(ly);
+      for (int x = 0; x < W; ++x) {
+        const int lab = lv[label_col[static_cast<size_t>(x)]];
+        ov[x] = lab != 0 && lab != seed.label ? 255 : 0;
       }
+      label_row = ly;
     }
+    // Row sums in integer column indices, moved to coordinates about the window centre: exact,
+    // as per-pixel sums of the half-integer coordinates were.
+    const RunSums rs = W < 1800 ? beyondThreshold<int32_t>(iv, ov, W, thr, bright)
+                                : beyondThreshold<int64_t>(iv, ov, W, thr, bright);
+    const auto cn = rs.n, cx = rs.x, cxx = rs.xx;
+    const double dy = y - yc0, rn = static_cast<double>(cn), sx = static_cast<double>(cx);
+    const double rx = sx - rn * xc0;
+    const double rxx = static_cast<double>(cxx) - 2 * xc0 * sx + rn * xc0 * xc0;
     n += rn;
     mx += rx;
     my += rn * dy;
@@ -366,9 +445,14 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
 
   // First pass with the widest band, then — the band only has to hold the blurred rim,
   // 0.5 + 3σ, and every extra pixel adds noise — again with the band the blur needs, around
-  // the rim the first pass measured (its moments with the blur removed).
+  // the rim the first pass measured (its moments with the blur removed). The edge ellipse
+  // needs no second pass: its centre comes from the rim crossings, and of the moments it only
+  // uses the levels B and F (fitted on the core and the ring, which the band width hardly
+  // moves) and the moment ellipse to search around; the noise the wider band adds to the
+  // moment centre does not reach it. Skipping the pass saves ~40 % of the measurement.
+  const bool ellipse_centre = o.method == CentreMethod::EdgeEllipse;
   BandMoments bm;
-  if (!bandMoments(I, other, rimFrom(c0, S0), band_max, ring, bm)) return false;
+  if (!bandMoments(I, other, rimFrom(c0, S0), band_max, ring, full_scale, bm)) return false;
   const double blur = blurSigmaFromMoments(bm.S, bm.s0);
   const int band = std::clamp(static_cast<int>(std::ceil(1.0 + 3 * blur)), 2, band_max);
   const double s_blur = blur * blur + 1.0 / 12;
@@ -383,7 +467,9 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
   if (rim_c.x() - ex < -0.5 || rim_c.y() - ey < -0.5 || rim_c.x() + ex > image.cols - 0.5 ||
       rim_c.y() + ey > image.rows - 0.5)
     return false;
-  if (band < band_max && !bandMoments(I, other, rim1, band, ring, bm)) return false;
+  if (!ellipse_centre && band < band_max &&
+      !bandMoments(I, other, rim1, band, ring, full_scale, bm))
+    return false;
 
   const double xc = win.width / 2.0, yc = win.height / 2.0;
   const Eigen::Vector3d& B = bm.B;
@@ -410,14 +496,24 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
   b.bbox_px = bb;
 
   // Predicted centre noise: only band pixels carry noise, var(cx) = σ²/(F−B)² Σ (x−cx)² / A².
+  // After the single (widest-band) pass of the edge ellipse, over the pixels of the band the
+  // blur needs, as the second pass would have measured them.
+  const bool narrow = ellipse_centre && band < bm.band;
+  const double band2 = static_cast<double>(band) * band;
+  const Eigen::Matrix2d& Q1 = rim1.Q;
   double vx = 0, vy = 0;
   for (const auto& q : bm.band_px) {
+    if (narrow) {
+      const Eigen::Vector2d dq = Eigen::Vector2d(q.x(), q.y()) - rim1.c;
+      const Eigen::Vector2d g = Q1 * dq;
+      const double f = dq.dot(g) - 1;
+      if (f * f > band2 * 4 * g.squaredNorm()) continue;  // Sampson distance beyond the band
+    }
     vx += (q.x() - c.x()) * (q.x() - c.x());
     vy += (q.y() - c.y()) * (q.y() - c.y());
   }
   b.centre_sigma_px = bm.noise / contrast / bm.s0 * std::sqrt((vx + vy) / 2);
 
-  const bool ellipse_centre = o.method == CentreMethod::EdgeEllipse;
   if (!(o.fit_ellipse || ellipse_centre)) return true;
 
   // Edge points: mid-level crossings along rays from the moment centre, searched ±band around
@@ -434,24 +530,60 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
   const double x_end = win.width - 1, y_end = win.height - 1;
   const double B0 = B(0), B1 = B(1), B2 = B(2), F0 = F(0), F1 = F(1), F2 = F(2);
   const cv::Mat& cls = bm.cls;
-  for (int r = 0; r < rays; ++r) {
-    const double phi = 2 * M_PI * (r + 0.5) / rays;
-    const Eigen::Vector2d d(std::cos(phi), std::sin(phi));
+  std::vector<double> w(static_cast<size_t>(4 * band + 2));  // ≥ n_samples of any ray
+  std::vector<int8_t> state(w.size());                       // 0 unknown, 1 valid, −1 invalid
+  // Ray directions by rotation (no sine per ray); the drift over ≤ 720 steps is ~1e-13.
+  const double step = 2 * M_PI / rays;
+  const Eigen::Rotation2Dd turn(step);
+  Eigen::Vector2d d(std::cos(step / 2), std::sin(step / 2));
+  for (int r = 0; r < rays; ++r, d = turn * d) {
     const double rp = 1 / std::sqrt(d.dot(Sinv * d));
-    double prev_s = -1, prev_w = 0, best_s = -1;
-    for (double s = std::max(0.0, rp - band); s <= rp + band; s += 0.5) {
-      const double px = cl.x() + s * d.x(), py = cl.y() + s * d.y();
-      if (px < 0 || py < 0 || px >= x_end || py >= y_end) break;
-      if (cls.ptr<uint8_t>(static_cast<int>(py))[static_cast<int>(px)] == 0) break;
-      const double dx = px - xc, dy = py - yc;
-      const double bl = B0 + B1 * dx + B2 * dy, fl = F0 + F1 * dx + F2 * dy;
-      const double w = (bilinear(I, px, py) - bl) / (fl - bl);
-      if (prev_s >= 0 && prev_w >= 0.5 && w < 0.5) {
-        const double sc = prev_s + (prev_w - 0.5) / (prev_w - w) * (s - prev_s);
-        if (best_s < 0 || std::abs(sc - rp) < std::abs(best_s - rp)) best_s = sc;
+    // Samples every 0.5 px over [rp − band, rp + band]; the edge point is the downward
+    // mid-level crossing nearest rp. Walk out from rp and stop once no unseen interval can
+    // hold a nearer crossing: ~5 samples a ray instead of 4·band + 1. The stretch searched
+    // ends, in each direction, at the first sample off the image or outside the measured
+    // region.
+    const double s_first = std::max(0.0, rp - band);
+    const int n_samples = static_cast<int>((rp + band - s_first) / 0.5) + 1;
+    std::fill(state.begin(), state.end(), int8_t{0});
+    auto valid = [&](int k) {
+      if (k < 0 || k >= n_samples) return false;
+      auto& st = state[static_cast<size_t>(k)];
+      if (st == 0) {
+        const double sk = s_first + 0.5 * k;
+        const double px = cl.x() + sk * d.x(), py = cl.y() + sk * d.y();
+        st = -1;
+        if (px >= 0 && py >= 0 && px < x_end && py < y_end &&
+            cls.ptr<uint8_t>(static_cast<int>(py))[static_cast<int>(px)] != 0) {
+          const double dx = px - xc, dy = py - yc;
+          const double bl = B0 + B1 * dx + B2 * dy, fl = F0 + F1 * dx + F2 * dy;
+          w[static_cast<size_t>(k)] = (bilinear(I, px, py) - bl) / (fl - bl);
+          st = 1;
+        }
       }
-      prev_s = s;
-      prev_w = w;
+      return st > 0;
+    };
+    double best_s = -1, best_d = std::numeric_limits<double>::infinity();
+    // Interval k is [s_k, s_k+1]; test it and say whether the walk may go on past it.
+    auto interval = [&](int k) {
+      const double sa = s_first + 0.5 * k, sb = sa + 0.5;
+      if (std::max({0.0, sa - rp, rp - sb}) > best_d) return false;  // nothing nearer beyond
+      if (!valid(k) || !valid(k + 1)) return false;
+      const double wa = w[static_cast<size_t>(k)], wb = w[static_cast<size_t>(k + 1)];
+      if (wa >= 0.5 && wb < 0.5) {
+        const double sc = sa + (wa - 0.5) / (wa - wb) * 0.5;
+        if (std::abs(sc - rp) < best_d) {
+          best_d = std::abs(sc - rp);
+          best_s = sc;
+        }
+      }
+      return true;
+    };
+    const int k0 = std::clamp(static_cast<int>((rp - s_first) / 0.5), 0, n_samples - 1);
+    bool up = true, down = true;
+    for (int j = 0; up || down; ++j) {
+      if (up) up = interval(k0 + j);
+      if (down && j > 0) down = interval(k0 - j);
     }
     if (best_s >= 0) pts.push_back(Eigen::Vector2d(win.x, win.y) + cl + best_s * d);
   }
