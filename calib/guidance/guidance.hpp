@@ -16,14 +16,18 @@ namespace spancal::guidance {
 // Limits of the rules; defaults argued in docs/report.md.
 struct GuidanceLimits {
   int min_points = 20;                    // detected points a view needs to count
-  double max_obliquity_deg = 55;          // target normal vs viewing ray
-  double max_edge_sigma_px = 2.0;         // blur (Gaussian σ of an edge) above this: blurred
+  double max_obliquity_deg = 50;          // target normal vs viewing ray
+  double max_edge_sigma_px = 1.5;         // blur (Gaussian σ of an edge) above this: blurred
   double min_rotation_change_deg = 5;     // a placement closer than this in attitude…
   double min_translation_change_mm = 30;  // …and this in position is too close
   double min_image_shift_px = 25;       // without poses: RMS shift of the same points in the image
   int grid = 3;                         // coverage grid (grid × grid cells per image)
   double min_attitude_spread_deg = 10;  // attitudes of all placements should span this
 };
+
+// Method L's bar: a camera sees only its range of points (the paper: 10 of 21), so a view counts
+// from 5 points (the detector needs 3; 5 leave the 1-D projective map a check of 2).
+GuidanceLimits barLimits(GuidanceLimits limits = {});
 
 // One camera's view of one placement, as the detector and (optionally) a pose fit saw it.
 struct ViewObservation {

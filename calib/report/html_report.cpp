@@ -232,6 +232,12 @@ std::string placements(const CalibrationReport& r) {
       first = false;
     }
   }
+  h += "</table><h3>Operator guidance, replayed</h3><p class=\"note\">What calib/guidance "
+       "says of each placement against the ones before it (docs/report.md).</p><table><tr>" +
+       th("placement") + th("guidance", true) + "</tr>";
+  for (const auto& p : r.placements)
+    h += "<tr>" + td(std::to_string(p.placement)) +
+         keyed("placement." + std::to_string(p.placement) + ".guidance", p.guidance, "l") + "</tr>";
   return h + "</table>";
 }
 

@@ -58,6 +58,25 @@ void finish(CalibrationReport& r, const Session& s,
     }
     accepted.push_back(po);
   }
+  // What the operator would have been told after each placement.
+  for (size_t i = 0; i < accepted.size(); ++i) {
+    std::vector<std::string> expected;
+    for (const auto& v : s.placements[i].views) expected.push_back(v.camera);
+    for (auto& v : accepted[i].views)
+      for (const auto& d : detections)
+        if (d.placement == accepted[i].placement && d.camera == v.camera) v.found = d.found;
+    guidance::PlacementObservation cur = accepted[i];
+    for (const auto& d : detections)
+      if (d.placement == cur.placement && !d.found)
+        cur.views.push_back({d.camera, 0, 0, false, d.reason, {}, {}, {}, {}});
+    const std::vector<guidance::PlacementObservation> earlier(accepted.begin(),
+                                                              accepted.begin() + long(i));
+    const auto a = guidance::assessPlacement(
+        cur, earlier, expected,
+        s.method == Method::L ? guidance::barLimits(o.guidance) : o.guidance);
+    for (auto& p : r.placements)
+      if (p.placement == cur.placement) p.guidance = a.summary();
+  }
   std::vector<guidance::CameraFrame> frames;
   for (const auto& c : s.cameras)
     frames.push_back({c.name, c.intrinsics.width, c.intrinsics.height});

@@ -52,6 +52,8 @@ struct PlacementSection {
   std::string loo_skipped;                        // why not
   double loo_rms_px = 0;                          // prediction RMS of the left-out placement
   double loo_shift_arcsec = 0, loo_shift_mm = 0;  // largest move of any camera without it
+  // The operator guidance replayed on it (calib/guidance: against the placements before it).
+  std::string guidance = "good";
 };
 
 // One quality gate, evaluated: value against limit.

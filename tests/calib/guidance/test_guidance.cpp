@@ -90,8 +90,8 @@ TEST(Guidance, TooFewPointsTooObliqueAndBlurred) {
   EXPECT_NE(a.summary().find("too oblique for camera cam1"), std::string::npos);
   EXPECT_NE(a.summary().find("blurred in camera cam1"), std::string::npos);
   // Just inside the limits: nothing.
-  ViewObservation ok = gridView("cam1", 640, 512, 40, facing(54));
-  ok.edge_sigma_px = 1.9;
+  ViewObservation ok = gridView("cam1", 640, 512, 40, facing(49));
+  ok.edge_sigma_px = 1.4;
   EXPECT_TRUE(assessPlacement({0, {ok}}, {}, {"cam1"}).accept);
 }
 
@@ -154,6 +154,15 @@ TEST(Guidance, CoverageNamesEmptyCellsAndAMissingAttitudeSpread) {
   const auto g = assessCoverage(good, {{"cam1", 1280, 1024}});
   EXPECT_TRUE(g.complete) << (g.hints.empty() ? "" : g.hints[0]);
   EXPECT_TRUE(g.cameras[0].empty_cells.empty());
+}
+
+TEST(Guidance, BarViewsCountFromFivePoints) {
+  ViewObservation v = gridView("cam1", 640, 512);
+  v.ids.resize(6);
+  v.points_px.resize(6);
+  EXPECT_FALSE(assessPlacement({0, {v}}, {}, {"cam1"}).accept);
+  EXPECT_TRUE(assessPlacement({0, {v}}, {}, {"cam1"}, barLimits()).accept);
+  EXPECT_EQ(barLimits().max_obliquity_deg, GuidanceLimits{}.max_obliquity_deg);
 }
 
 TEST(Guidance, CellNames) {

@@ -149,6 +149,8 @@ TEST(Report, MethodRSessionRendersAndShowsTheSolveResult) {
   EXPECT_EQ(r.method_check.rows.size(), res.reverse.size());
   EXPECT_NE(d.key("check.headline").find("rms deviation"), std::string::npos);
   EXPECT_EQ(d.key("committed_revision"), "none in the session directory");
+  EXPECT_EQ(d.key("placement.0.guidance"), "good");  // the first placement has nothing to repeat
+  EXPECT_FALSE(d.key("placement.1.guidance").empty());
   for (const auto& p : r.placements)
     for (const auto& v : p.views)
       EXPECT_NEAR(value(d, "placement." + std::to_string(p.placement) + "." + v.camera + ".rms_px"),
