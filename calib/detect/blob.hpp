@@ -16,11 +16,12 @@
 // Which is better was measured (bench/detect/detect_accuracy.cpp; figures in the report of
 // issue 2 / docs/accuracy.md): over noise 0.5-3 grey levels, blur 0.5-1.5 px, 8 and 16 bit,
 // tilts 17° and 46°, gain 0.65-1.35 across the image, both polarities, the edge ellipse has
-// the lower RMS error overall (0.0066 px vs 0.0083 px) and wins at noise ≥ 1 and blur ≥ 1;
+// the lower RMS error overall (0.0065 px vs 0.0083 px) and wins at noise ≥ 1 and blur ≥ 1;
 // the grey moments win at noise 0.5 (0.0026 vs 0.0043 px) and have the smaller systematic
 // error on noise-free images (the mid-level contour of a blurred, distorted disc image is not
-// quite an ellipse about the area centroid). EdgeEllipse is the default; GreyMoments is
-// ~1.2 ms per frame cheaper (bench/detect/bench_detect: 7.2 vs 6.0 ms CPU, one core).
+// quite an ellipse about the area centroid). EdgeEllipse is the default. Both take ~4.5 ms
+// per 1282×1026 frame on one core (bench/detect/bench_detect; docs/performance.md): the edge
+// ellipse needs one measuring pass where the moments need two, and spends it on the rays.
 //
 // Segmentation: half-resolution image, local threshold midway between the local minimum and
 // maximum over tiles (uneven light), 8-connected components.
