@@ -569,7 +569,7 @@ bool measureBlob(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& se
       const double sa = s_first + 0.5 * k, sb = sa + 0.5;
       if (std::max({0.0, sa - rp, rp - sb}) > best_d) return false;  // nothing nearer beyond
       if (!valid(k) || !valid(k + 1)) return false;
-      const double wa = w[static_cast<size_t>(k)], wb = w[static_cast<size_t>(k + 1)];
+      const double wa = w[static_cast<size_t>(k)], wb = w[static_cast<size_t>(k) + 1];
       if (wa >= 0.5 && wb < 0.5) {
         const double sc = sa + (wa - 0.5) / (wa - wb) * 0.5;
         if (std::abs(sc - rp) < best_d) {
