@@ -5,6 +5,7 @@
 // others no target) so the helper can be tried and tested without hardware.
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -81,7 +82,7 @@ void printUpdate(int update, double fps, const acquire::FrameSet& set,
                  const std::vector<std::string>& labels, const CircleGridTarget& target, bool tty) {
   if (tty) std::printf("\033[H\033[J");
   std::printf("focus update %d  (%.1f sets/s)%s\n", update, fps, tty ? "  — Ctrl-C to stop" : "");
-  std::printf("  %-10s %10s %-16s %12s %10s  %s\n", "camera", "edge σ px", "target", "mean grey",
+  std::printf("  %-10s %11s %-16s %12s %10s  %s\n", "camera", "edge σ px", "target", "mean grey",
               "saturated", "exposure");
   for (size_t c = 0; c < labels.size(); ++c) {
     const acquire::Frame& f = set.frames[c];
@@ -152,8 +153,14 @@ Runner addFocusCommand(CLI::App& app) {
     rc.set_queue_depth = 2;  // a preview wants the newest frames, not every frame
     std::vector<std::string> labels;
     for (const auto& c : rc.cameras) labels.push_back(c.label);
+    // The rig logs every camera's accepted settings; printed once here instead, so the live
+    // display is not interleaved with log lines.
+    spdlog::set_level(spdlog::level::warn);
     acquire::CameraRig rig(rc, openers);
     rig.start();
+    for (int i = 0; i < rig.size(); ++i)
+      std::printf("%s: %s\n", labels[static_cast<size_t>(i)].c_str(),
+                  rig.camera(i).accepted().summary().c_str());
     const bool tty = ::isatty(STDOUT_FILENO) != 0;
     const auto t0 = std::chrono::steady_clock::now();
     int updates = 0, waits = 0;
