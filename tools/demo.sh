@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
-# The main job on the embedded default: install, build, then run a full calibration session
-# on simulated cameras and print the error against the known rig.
+# The main job on the embedded default: install what is missing, build, then run the
+# calibration service (spancald's code, in one process: spancald-demo) on in-process Aravis fake
+# cameras rendering a known rig, through a whole session driven by a scripted GPIO sequence
+# (start button, foot switch) to a committed extrinsics file, and print the error of every
+# camera against the rig it rendered (mm and arcsec). No systemd, no /run: everything is written
+# under out/demo-daemon/. Extra arguments go to spancald-demo, e.g. `--method L`,
+# `--cameras 4 --seed 1`, `--placements 5`.
 set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 "$top/tools/bootstrap.sh"
 build=${SPANCAL_BUILD_DIR:-$top/build}
-out=${SPANCAL_DEMO_DIR:-$top/out/demo-session}
+out=${SPANCAL_DEMO_DIR:-$top/out/demo-daemon}
 rm -rf "$out"
-"$build/daemon/cli/spancal" simulate rod --out "$out" --seed 1 --cameras 2 --placements 3
-"$build/daemon/cli/spancal" solve "$out"
-"$build/daemon/cli/spancal" compare "$out"
+"$build/daemon/spancald/spancald-demo" --out "$out" "$@"

@@ -25,3 +25,7 @@ install(TARGETS spancald DESTINATION bin)
 # A known rig on in-process fake cameras: end-to-end tests, the latency benchmark, the demo.
 add_library(spancald_demo STATIC demo_rig.cpp)
 target_link_libraries(spancald_demo PUBLIC spancald_core PRIVATE spancal_warnings)
+
+# tools/demo.sh: the service on fake cameras through a scripted session (docs/daemon.md).
+add_executable(spancald-demo demo_main.cpp)
+target_link_libraries(spancald-demo PRIVATE spancald_demo CLI11::CLI11 spancal_warnings)

@@ -2,9 +2,11 @@
 
 #include <cstring>
 #include <sstream>
+#include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "acquire/clock.hpp"
 #include "calib/core/error.hpp"
 #include "calib/sim/line_session.hpp"
 
@@ -160,6 +162,23 @@ void DemoRig::fill(int camera, std::uint8_t* data, int width, int height) const 
   for (int y = 0; y < height; ++y)
     std::memcpy(data + static_cast<std::ptrdiff_t>(y) * width, view->ptr<std::uint8_t>(y),
                 static_cast<std::size_t>(width));
+}
+
+bool pressInput(acquire::PipeGpioBackend& pipe, const acquire::GpioController& gpio,
+                const std::string& role, std::chrono::milliseconds hold) {
+  auto settled = [&](bool level) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (gpio.input_active(role) != level) {
+      if (std::chrono::steady_clock::now() > end) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return true;
+  };
+  pipe.inject(role, true, acquire::monotonic_ns());
+  if (!settled(true)) return false;
+  std::this_thread::sleep_for(hold);
+  pipe.inject(role, false, acquire::monotonic_ns());
+  return settled(false);
 }
 
 }  // namespace spancal::daemon

@@ -5,6 +5,7 @@
 // delivers its view of the target while the target is where that camera sees it (`show`), a
 // blank frame otherwise. Frames go through the real acquisition path (CameraRig, triggers,
 // frame sets, RigFrameSource); only the sensor is simulated.
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -15,6 +16,8 @@
 #include <opencv2/core.hpp>
 
 #include "acquire/fake_camera.hpp"
+#include "acquire/gpio_controller.hpp"
+#include "acquire/gpio_pipe_backend.hpp"
 #include "acquire/rig.hpp"
 #include "calib/io/session.hpp"
 #include "calib/sim/rod_session.hpp"
@@ -80,5 +83,13 @@ class DemoRig {
   mutable std::mutex mutex_;  // guards shown_: written by the script, read on the fakes' threads
   Shown shown_;
 };
+
+// One press and release of a pipe-GPIO input as a person makes it: each edge stamped with the
+// time it is written (as the kernel stamps real edges), held `hold`, and the next edge only
+// after the controller settled the previous one (a release followed within the debounce time
+// by a press is one bounce to the debouncer). False when an edge never settled.
+bool pressInput(acquire::PipeGpioBackend& pipe, const acquire::GpioController& gpio,
+                const std::string& role,
+                std::chrono::milliseconds hold = std::chrono::milliseconds(30));
 
 }  // namespace spancal::daemon
