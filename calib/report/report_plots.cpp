@@ -221,7 +221,7 @@ std::string placementSvg(const CalibrationReport& r) {
 
 std::string rigSvg(const CalibrationReport& r, RigView view) {
   const bool top = view == RigView::Top;
-  Svg s(520, 400, top ? "rig-top" : "rig-side");
+  Svg s(520, 410, top ? "rig-top" : "rig-side");
   // Plane coordinates: top (x, z), side (z, y).
   auto plane = [&](const Eigen::Vector3d& p) {
     return top ? Eigen::Vector2d(p.x(), p.z()) : Eigen::Vector2d(p.z(), p.y());
@@ -282,20 +282,43 @@ std::string rigSvg(const CalibrationReport& r, RigView view) {
     s.polyline(pts, {paletteColour(t.placement), 1.5, {}}, t.closed, paletteColour(t.placement),
                t.closed ? 0.35 : 0.9);
   }
+  std::vector<Eigen::Vector3d> labels;  // x, baseline y, width of each label placed
   for (size_t k = 0; k < fovs.size(); ++k) {
     const auto& f = fovs[k];
     const auto c = ax.map(f.c.x(), f.c.y()), a = ax.map(f.a.x(), f.a.y()),
                b = ax.map(f.b.x(), f.b.y()), m = ax.map(f.axis.x(), f.axis.y());
     s.polyline({c, a, b}, {"#555", 1, {}}, true, "#999", 0.25);
     s.line(c.x(), c.y(), m.x(), m.y(), {"#555", 1, "4 3"});
-    s.rect(c.x() - 5, c.y() - 5, 10, 10, r.cameras[k].base ? "#000" : "#1f77b4");
-    // Cameras can sit close together in one view: stagger the labels.
-    s.text(c.x() + 8, c.y() + (top ? 14.0 : -8.0) + (top ? 1 : -1) * 13.0 * double(k % 3),
-           r.cameras[k].name + (r.cameras[k].base ? " (base)" : ""), 11, Svg::Anchor::Start, "#000",
-           0, true);
+    // Numbered markers: the legend below resolves cameras drawn close together.
+    s.rect(c.x() - 6, c.y() - 6, 12, 12, r.cameras[k].base ? "#000" : "#1f77b4");
+    s.text(c.x(), c.y() + 3.5, std::to_string(k + 1), 9, Svg::Anchor::Middle, "#fff", 0, true);
+    // Cameras can sit close together in one view: the first label position (below, above,
+    // further out) that overlaps no label placed before.
+    const std::string label = r.cameras[k].name + (r.cameras[k].base ? " (base)" : "");
+    const double lw = 7.0 * double(label.size()), lh = 12;
+    double ly = c.y() + 16;
+    for (const double dy : {16.0, -8.0, 29.0, -21.0, 42.0, -34.0, 55.0}) {
+      const double y = c.y() + dy;
+      bool free = true;
+      for (const auto& q : labels)
+        free = free && (c.x() + 8 + lw < q.x() || q.x() + q.z() < c.x() + 8 || y < q.y() - lh ||
+                        y - lh > q.y());
+      if (free) {
+        ly = y;
+        break;
+      }
+    }
+    labels.push_back({c.x() + 8, ly, lw});
+    if (ly != c.y() + 16)  // moved away from its marker: a leader line says whose it is
+      s.line(c.x() + 5, c.y(), c.x() + 10, ly - 4, {"#000", 0.8, {}});
+    s.text(c.x() + 12, ly, label, 11, Svg::Anchor::Start, "#000", 0, true);
   }
-  s.text(70, 390,
-         "cameras ■, field of view to " + num(D, 0) +
+  std::string legend;
+  for (size_t k = 0; k < r.cameras.size(); ++k)
+    legend += (legend.empty() ? "" : ", ") + std::to_string(k + 1) + " = " + r.cameras[k].name;
+  s.text(70, 388, "cameras: " + legend, 10, Svg::Anchor::Start, "#000");
+  s.text(70, 402,
+         "field of view to " + num(D, 0) +
              " mm (shaded), targets: " + std::to_string(r.targets.size()) + " (colour = placement)",
          10, Svg::Anchor::Start, "#444");
   return s.str();
