@@ -74,6 +74,33 @@ TEST(CliReport, WritesASelfContainedReportWithTheDiffAndTheGates) {
   EXPECT_NE(html.find("data-key=\"verdict\">FAIL<"), std::string::npos);
 }
 
+TEST(CliReport, ADaemonSessionGivesTheCommittedRevisionAndItsHistoryTheDiff) {
+  testing::TempDir dir;
+  const auto s = dir.path() / "s";
+  ASSERT_EQ(run("simulate rod --out " + s.string() + " --placements 2 --seed 8").exit_code, 0);
+  ASSERT_EQ(run("solve " + s.string()).exit_code, 0);
+  ExtrinsicsMetadata meta;
+  ExtrinsicsSolution prev = readExtrinsicsJson(s / kExtrinsicsJson, &meta);
+  prev.cameras[1].T_base_cam.translation().z() -= 0.5;
+  // Older and newer history entries: the newest is the previous calibration.
+  std::filesystem::create_directories(dir.path() / "h7");
+  std::filesystem::create_directories(dir.path() / "h8");
+  writeExtrinsics(dir.path() / "h7", prev, {"older", "2026-01-01T00:00:00Z", 7});
+  prev.cameras[1].T_base_cam.translation().z() -= 0.5;
+  writeExtrinsics(dir.path() / "h8", prev, {"old", "2026-01-02T00:00:00Z", 8});
+  std::filesystem::create_directories(s / "history");
+  std::filesystem::copy_file(dir.path() / "h7" / kExtrinsicsJson, s / "history" / "r000007.json");
+  std::filesystem::copy_file(dir.path() / "h8" / kExtrinsicsJson, s / "history" / "r000008.json");
+  std::ofstream(s / "result.json") << R"({"session_id": "x", "outcome": "committed",
+                                          "committed_revision": 9})";
+  const CliRun r = run("report " + s.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string html = slurp(s / "report.html");
+  EXPECT_NE(html.find("data-key=\"committed_revision\">revision 9<"), std::string::npos);
+  EXPECT_NE(html.find("data-key=\"diff.cam2.mm\">1.0000<"), std::string::npos);
+  EXPECT_NE(html.find("r000008.json (revision 8"), std::string::npos);
+}
+
 TEST(CliReport, RefusesAMissingSessionWithAMessage) {
   const CliRun r = run("report /nonexistent/session");
   EXPECT_EQ(r.exit_code, 1);
