@@ -124,5 +124,64 @@ TEST(ServiceFakeCameras, MethodLThreeCamerasInPairs) {
   }
 }
 
+// Faults on the real path: the target not where the camera looks (the shot is rejected with
+// the detector's reason and taken again), a double confirm (refused, nothing changes), abort.
+TEST(ServiceFakeCameras, TargetNotVisibleAndDoubleConfirmAreRefusedWithTheReason) {
+  TempDir dir;
+  DemoRigOptions o;
+  o.cameras = 3;
+  o.placements = 1;
+  o.seed = 3;
+  DemoRig rig(dir.path(), o);
+  std::string text = rig.configText(dir.path());
+  text.replace(text.find("confirm_holdoff_ms = 50"), 23, "confirm_holdoff_ms = 300");
+  const DaemonConfig config = parseConfig(text, dir.path() / "spancald.toml");
+  std::vector<std::string> names;
+  for (const auto& c : config.cameras) names.push_back(c.name);
+  ServiceParts parts;
+  parts.frames = std::make_unique<RigFrameSource>(rig.rigConfig(config), names,
+                                                  std::chrono::milliseconds(5000), rig.openers());
+  parts.detector = makeDetector(config);
+  parts.solver = makeSolver(config);
+  Running r(config, std::move(parts));
+  ControlClient c(r.config.control.socket.string());
+  ASSERT_EQ(request(c, R"({"cmd":"start"})")["ok"], true);
+
+  // Nothing in view: rejected, the reason is the detector's, the same shot is asked again.
+  rig.showNothing();
+  std::string before = request(c, R"({"cmd":"status"})")["status"]["message"];
+  r.press();
+  json s = waitStatus(
+      c, [&](const json& j) { return j["phase"] == "waiting-confirm" && j["message"] != before; });
+  EXPECT_NE(s["message"].get<std::string>().find("rejected: cam1: target not found"),
+            std::string::npos)
+      << s.dump();
+  EXPECT_EQ(s["shot"], 1);
+  EXPECT_EQ(s["accepted_views"]["cam1"], 0);
+
+  // In view now; two confirms in one write: the first captures, the second is refused.
+  rig.show(0, "A");
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));  // past the hold-off
+  ASSERT_TRUE(c.send("{\"cmd\":\"confirm\"}\n{\"cmd\":\"confirm\"}\n"));
+  const json first = json::parse(c.line(10000).value_or("{}"));
+  const json second = json::parse(c.line(10000).value_or("{}"));
+  EXPECT_EQ(first["ok"], true) << first.dump();
+  EXPECT_EQ(second["ok"], false) << second.dump();
+  EXPECT_NE(second["message"].get<std::string>().find("ignored"), std::string::npos)
+      << second.dump();
+  s = waitStatus(c, [](const json& j) { return j["shot"] == 2; });
+  EXPECT_EQ(s["accepted_views"]["cam1"], 1) << s.dump();
+
+  // Abort: nothing committed, the record says why it ended.
+  const json ab = request(c, R"({"cmd":"abort"})");
+  EXPECT_EQ(ab["ok"], true) << ab.dump();
+  EXPECT_EQ(ab["status"]["phase"], "idle");
+  EXPECT_FALSE(std::filesystem::exists(r.config.output.dir / kExtrinsicsJson));
+  const std::string id = ab["status"]["session_id"];
+  EXPECT_TRUE(
+      waitFor([&] { return std::filesystem::exists(r.config.sessions.dir / id / "result.json"); },
+              std::chrono::seconds(5)));
+}
+
 }  // namespace
 }  // namespace spancal::daemon
