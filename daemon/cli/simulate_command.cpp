@@ -50,6 +50,9 @@ Runner addSimulateCommand(CLI::App& app) {
     if (line->parsed()) {
       LineSimConfig c;
       c.cameras = paperRig(largs->cameras == 3);
+      // The third camera mirrors camera 2 and sees the same points (paperRig); without its
+      // range the detector could not tell the bar's two ends apart in its images.
+      if (largs->cameras == 3) c.target.camera_ranges["cam3"] = c.target.camera_ranges.at("cam2");
       c.placements = largs->placements;
       c.seed = largs->seed;
       c.centre = SimCentreModel::AreaCentroid;
