@@ -68,19 +68,53 @@ LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSol
     if (max_placements > 0 && done >= max_placements) break;
     ++done;
     std::vector<BarView> rest, held;
-    for (const auto& v : input.views) (v.placement == left.placement ? held : rest).push_back(v);
+    for (const auto& v : input.views) {
+      if (v.points.empty()) continue;  // not seen
+      (v.placement == left.placement ? held : rest).push_back(v);
+    }
+    std::set<std::string> saw;
+    for (const auto& v : held) saw.insert(v.camera);
+    if (saw.size() < 2) {
+      out.skipped.push_back({left.placement, "placement " + std::to_string(left.placement) +
+                                                 " is seen by " + std::to_string(saw.size()) +
+                                                 " camera(s) of the input; a prediction needs 2"});
+      continue;
+    }
+    // Without the placement, every non-base camera still needs 2 placements it shares with
+    // another camera: with one, its rotation about that bar is not determined.
+    std::map<std::string, std::set<int>> shared;
+    {
+      std::map<int, int> n_cams;
+      for (const auto& v : rest) ++n_cams[v.placement];
+      for (const auto& v : rest)
+        if (n_cams[v.placement] >= 2) shared[v.camera].insert(v.placement);
+    }
+    std::string why;
+    for (const auto& c : input.cameras)
+      if (c.name != base && shared[c.name].size() < 2)
+        why += std::string(why.empty() ? "" : "; ") + "camera " + c.name + " would keep " +
+               std::to_string(shared[c.name].size()) +
+               " placement(s) seen with another camera, method L needs 2";
+    if (!why.empty()) {
+      out.skipped.push_back(
+          {left.placement, "without placement " + std::to_string(left.placement) + ": " + why});
+      continue;
+    }
     std::vector<BarPlacement> init;
     for (const auto& p : report.placements)
       if (p.placement != left.placement) init.push_back(p);
     LineBundleOptions bo = options.bundle;
     bo.covariance = false;
     const LineBundleResult b = adjustLine(target, input.cameras, base, rest, T_full, init, bo);
-    // Fit the held-out bar with the extrinsics of the others held fixed.
+    // Fit the held-out bar with the extrinsics of the others held fixed, through the cameras
+    // that saw it (the base camera is listed for its frame even when it did not).
+    std::vector<LineCamera> held_cams;
+    for (const auto& c : input.cameras)
+      if (c.name == base || saw.count(c.name)) held_cams.push_back(c);
     LineBundleOptions fo = bo;
     fo.fix_cameras = true;
-    const LineBundleResult f =
-        adjustLine(target, input.cameras, base, held, b.T_base_cam, {left}, fo);
-    LeaveOneOutCheck::Placement r{left.placement, 0, 0, 0};
+    const LineBundleResult f = adjustLine(target, held_cams, base, held, b.T_base_cam, {left}, fo);
+    LeaveOneOutCheck::Placement r{left.placement, 0, 0, 0, {saw.begin(), saw.end()}};
     double ssp = 0, np = 0;
     for (const auto& v : f.views) ssp += v.rms_px * v.rms_px * v.points, np += v.points;
     r.predicted_rms_px = std::sqrt(ssp / np);

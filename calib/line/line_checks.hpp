@@ -7,8 +7,11 @@
 //   (|i - j| x spacing); RMS per placement and over all (their figure: 0.041 mm). They picked
 //   20 pairs per placement; here all pairs are used (21 for 7 points).
 // - Leave-one-placement-out: each placement in turn is left out, the extrinsics adjusted on
-//   the rest, the left-out placement's bar fitted with those extrinsics held fixed, and its
-//   reprojection residual reported: a prediction error, next to the in-sample residual.
+//   the rest, the left-out placement's bar fitted with those extrinsics held fixed (with the
+//   cameras that saw it only), and its reprojection residual reported: a prediction error,
+//   next to the in-sample residual. A placement without which some camera would keep fewer
+//   than 2 placements shared with another camera (too few for method L to place it) cannot be
+//   left out: it is listed as skipped, with the reason.
 #include <map>
 #include <string>
 #include <vector>
@@ -41,15 +44,21 @@ struct LeaveOneOutCheck {
     double predicted_rms_px = 0;        // left-out placement, extrinsics from the others
     double rotation_change_arcsec = 0;  // largest over cameras, vs the full solution
     double translation_change_mm = 0;
+    std::vector<std::string> cameras;  // the cameras that saw it (its prediction uses these)
+  };
+  struct Skipped {
+    int placement = 0;
+    std::string reason;
   };
   std::vector<Placement> placements;
-  double predicted_rms_px = 0;  // over all left-out placements
-  double fitted_rms_px = 0;     // in-sample residual RMS of the full solution
+  std::vector<Skipped> skipped;  // placements that could not be left out, and why
+  double predicted_rms_px = 0;   // over all left-out placements
+  double fitted_rms_px = 0;      // in-sample residual RMS of the full solution
 };
 
 // report: the full solve of `input` with `options` (its adjusted solution and placements are
 // the starting point of each leave-one-out adjustment). max_placements > 0 limits the number of
-// placements left out (the first ones), for quick tests.
+// placements tried (the first ones, skipped ones included), for quick tests.
 LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSolveOptions& options,
                                       const LineSolveReport& report, int max_placements = 0);
 
