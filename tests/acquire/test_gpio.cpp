@@ -2,6 +2,7 @@
 // hardware-trigger path (a GPIO trigger pulse wired to fake cameras' Line0).
 #include <gtest/gtest.h>
 #include <poll.h>
+#include <unistd.h>
 
 #include <thread>
 
@@ -48,6 +49,39 @@ TEST(Debouncer, GlitchShorterThanWindowIsSwallowed) {
   EXPECT_FALSE(d.poll(50 * ms));
   EXPECT_FALSE(d.level());
   EXPECT_EQ(d.deadline(), std::numeric_limits<std::int64_t>::max());
+}
+
+// Edges read in one batch: a release that lasted 50 ms, then the next (bouncy) press. The
+// press came a whole window after the release, so the release is settled by it: two events,
+// each timed by its own edges, not one burst from the first edge to the last.
+TEST(Debouncer, ReleaseReadInOneBatchWithTheNextPressIsNotABounce) {
+  Debouncer d(true, 5 * ms);
+  d.on_edge(false, 100 * ms);
+  d.on_edge(true, 100 * ms + 300 * us);  // bounce of the release
+  d.on_edge(false, 100 * ms + 600 * us);
+  d.on_edge(true, 150 * ms + 600 * us);  // the next press, 50 ms later
+  d.on_edge(false, 150 * ms + 900 * us);
+  d.on_edge(true, 151 * ms);
+  EXPECT_LE(d.deadline(), 151 * ms) << "the release is due at once";
+  auto r = d.poll(151 * ms);  // read time: right after the batch
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->level);
+  EXPECT_EQ(r->time_ns, 100 * ms);
+  EXPECT_EQ(r->settled_ns, 100 * ms + 600 * us);
+  EXPECT_EQ(d.deadline(), 156 * ms) << "the press still waits for its own window";
+  EXPECT_FALSE(d.poll(156 * ms - 1));
+  auto p = d.poll(156 * ms);
+  ASSERT_TRUE(p);
+  EXPECT_TRUE(p->level);
+  EXPECT_EQ(p->time_ns, 150 * ms + 600 * us);
+  EXPECT_EQ(p->settled_ns, 151 * ms);
+  EXPECT_FALSE(d.poll(1000 * ms));
+  EXPECT_TRUE(d.level());
+  // Edges closer than the window in the same batch still merge (a glitch stays a glitch).
+  d.on_edge(false, 2000 * ms);
+  d.on_edge(true, 2000 * ms + 4 * ms);
+  EXPECT_FALSE(d.poll(3000 * ms));
+  EXPECT_TRUE(d.level());
 }
 
 GpioConfig panel_config() {
@@ -115,6 +149,29 @@ TEST(GpioController, GlitchGivesNoEventAndInputsAreIndependent) {
   std::this_thread::sleep_for(30ms);
   EXPECT_FALSE(p.gpio->next_event()) << "the confirm glitch must not become a press";
   EXPECT_FALSE(p.gpio->input_active("confirm"));
+}
+
+// The same through the poll loop: edges with kernel times already in the past, read in one
+// batch, are three changes, not one.
+TEST(GpioController, EdgesReadTogetherAreSeparateChangesByTheirTimestamps) {
+  Panel p;
+  const std::int64_t t0 = monotonic_ns() - 300 * ms;
+  // One write (atomic, under PIPE_BUF), so the poll thread reads the three edges together.
+  const std::string batch = "foot_switch 1 " + std::to_string(t0) + "\nfoot_switch 0 " +
+                            std::to_string(t0 + 100 * ms) + "\nfoot_switch 1 " +
+                            std::to_string(t0 + 150 * ms) + "\n";
+  ASSERT_EQ(write(p.pipe->write_fd(), batch.data(), batch.size()), ssize_t(batch.size()));
+  std::vector<InputEvent> got;
+  for (int i = 0; i < 3 && wait_readable(p.gpio->event_fd(), 1000);)
+    while (auto e = p.gpio->next_event()) got.push_back(*e), ++i;
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_TRUE(got[0].active);
+  EXPECT_EQ(got[0].time_ns, t0);
+  EXPECT_FALSE(got[1].active);
+  EXPECT_EQ(got[1].time_ns, t0 + 100 * ms);
+  EXPECT_TRUE(got[2].active);
+  EXPECT_EQ(got[2].time_ns, t0 + 150 * ms);
+  EXPECT_TRUE(p.gpio->input_active("foot_switch"));
 }
 
 TEST(GpioController, UnknownInputLineIsRejectedAndCounted) {
