@@ -60,6 +60,8 @@ void printSummary(const LinePipelineResult& r) {
         "placements\n",
         r.leave_one_out.predicted_rms_px, r.leave_one_out.fitted_rms_px,
         r.leave_one_out.placements.size());
+  for (const auto& sk : r.leave_one_out.skipped)
+    std::printf("  placement %d not checked: %s\n", sk.placement, sk.reason.c_str());
 }
 
 void printSummary(const RodPipelineResult& r) {
