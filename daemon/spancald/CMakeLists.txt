@@ -5,6 +5,7 @@ add_library(spancald_core STATIC
   config.cpp
   control_server.cpp
   notify.cpp
+  placement_guidance.cpp
   quality_gates.cpp
   real_seams.cpp
   service.cpp

@@ -379,6 +379,40 @@ void parseGates(const TomlNode& g, QualityGates& q) {
   q.max_leave_one_out_mm = positiveNumber(g, "max_leave_one_out_mm", q.max_leave_one_out_mm);
 }
 
+void parseGuidance(const TomlNode& g, GuidanceConfig& c) {
+  g.onlyKeys({"enabled", "max_obliquity_deg", "max_edge_sigma_px", "min_rotation_change_deg",
+              "min_translation_change_mm", "min_image_shift_px", "coverage_grid",
+              "min_attitude_spread_deg", "warn_only"});
+  auto& L = c.limits;
+  c.enabled = g.booleanOr("enabled", c.enabled);
+  L.max_obliquity_deg = positiveNumber(g, "max_obliquity_deg", L.max_obliquity_deg);
+  if (L.max_obliquity_deg >= 90) g.at("max_obliquity_deg").fail("must be below 90");
+  L.max_edge_sigma_px = positiveNumber(g, "max_edge_sigma_px", L.max_edge_sigma_px);
+  L.min_rotation_change_deg =
+      positiveNumber(g, "min_rotation_change_deg", L.min_rotation_change_deg);
+  L.min_translation_change_mm =
+      positiveNumber(g, "min_translation_change_mm", L.min_translation_change_mm);
+  L.min_image_shift_px = positiveNumber(g, "min_image_shift_px", L.min_image_shift_px);
+  L.grid = positive(g, "coverage_grid", L.grid);
+  if (L.grid > 10) g.at("coverage_grid").fail("must be between 1 and 10");
+  L.min_attitude_spread_deg =
+      positiveNumber(g, "min_attitude_spread_deg", L.min_attitude_spread_deg);
+  if (g.has("warn_only")) {
+    const TomlNode w = g.at("warn_only");
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      const std::string k = w.at(i).string();
+      if (k == "too_close")
+        c.warn_only.push_back(guidance::FindingKind::TooClose);
+      else if (k == "too_oblique")
+        c.warn_only.push_back(guidance::FindingKind::TooOblique);
+      else if (k == "blurred")
+        c.warn_only.push_back(guidance::FindingKind::Blurred);
+      else
+        w.at(i).fail("'" + k + "' is not a guidance finding (too_close, too_oblique, blurred)");
+    }
+  }
+}
+
 unsigned parseMode(const TomlNode& n) {
   const std::string s = n.string();
   std::size_t used = 0;
@@ -417,8 +451,8 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
                      std::to_string(e.source().begin.column) + ": " + std::string(e.description()));
   }
   const TomlNode root(&doc, file.string(), "");
-  root.onlyKeys({"camera", "trigger", "gpio", "method", "plan", "gates", "control", "output",
-                 "sessions", "session"});
+  root.onlyKeys({"camera", "trigger", "gpio", "method", "plan", "gates", "guidance", "control",
+                 "output", "sessions", "session"});
   DaemonConfig cfg;
   cfg.file = file;
 
@@ -476,6 +510,8 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
     if (!seen) root.at("plan").fail("camera '" + c.name + "' is in no placement of the plan");
   }
   if (root.has("gates")) parseGates(root.at("gates"), cfg.gates);
+  if (root.has("guidance")) parseGuidance(root.at("guidance"), cfg.guidance);
+  cfg.guidance.limits.min_points = cfg.gates.min_points_per_view;
 
   if (root.has("control")) {
     const TomlNode c = root.at("control");

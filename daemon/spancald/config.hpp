@@ -14,6 +14,7 @@
 #include "acquire/camera.hpp"
 #include "acquire/gpio_backend.hpp"
 #include "calib/core/camera.hpp"
+#include "calib/guidance/guidance.hpp"
 #include "calib/io/session.hpp"
 #include "calib/target/circle_grid_target.hpp"
 
@@ -49,6 +50,25 @@ struct QualityGates {
   int min_points_per_view = 20;           // circles a view needs to be accepted
   double max_leave_one_out_arcsec = 60;   // worst rotation change leaving one placement out
   double max_leave_one_out_mm = 2.0;      // worst translation change leaving one placement out
+};
+
+// Operator guidance on each shot (calib/guidance/guidance.hpp; docs/daemon.md "Guidance"):
+// a shot too close to an earlier one, too oblique or blurred is rejected with the reason,
+// unless its kind is listed in `warn_only` (then it is accepted with a warning). The coverage
+// hints are advice only. `limits.min_points` follows gates.min_points_per_view; not-seen and
+// too-few-points are the session machine's own checks.
+// The library's limits, but a shot counts as a repeat below 10 px of image shift (not 25): the
+// rod's attitudes of a method R plan move the grid only ~20 px in the rendered rigs, while a
+// true repeat moves it by the detection noise (~0.1 px).
+inline guidance::GuidanceLimits serviceGuidanceLimits() {
+  guidance::GuidanceLimits l;
+  l.min_image_shift_px = 10;
+  return l;
+}
+struct GuidanceConfig {
+  bool enabled = true;
+  guidance::GuidanceLimits limits = serviceGuidanceLimits();
+  std::vector<guidance::FindingKind> warn_only;
 };
 
 struct ControlConfig {
@@ -92,6 +112,7 @@ struct DaemonConfig {
   BarTargetConfig bar;          // method L
   std::vector<PlanPlacement> plan;
   QualityGates gates;
+  GuidanceConfig guidance;
   ControlConfig control;
   OutputConfig output;
   SessionStorage sessions;

@@ -5,8 +5,22 @@
 #include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
+#include "calib/guidance/image_figures.hpp"
 
 namespace spancal::daemon {
+
+namespace {
+
+// The image size and, when measurable, its blur figure: what the placement guidance needs
+// besides the points (docs/daemon.md "Guidance").
+void addImageFigures(ViewOutcome& v, const cv::Mat& image) {
+  v.width = image.cols;
+  v.height = image.rows;
+  const guidance::SharpnessFigure s = guidance::measureSharpness(image);
+  if (s.measurable) v.edge_sigma_px = s.edge_sigma_px;
+}
+
+}  // namespace
 
 cv::Mat frameToMat(const acquire::Frame& f) {
   const auto& i = f.info();
@@ -177,6 +191,11 @@ ViewOutcome GridDetector::detect(const std::string& camera, const cv::Mat& image
     const CircleGridDetection d = detectCircleGrid(image, target_, opt);
     v.found = d.found();
     v.points = static_cast<int>(d.circles.size());
+    for (const auto& c : d.circles) {
+      v.ids.push_back(c.id);
+      v.points_px.push_back(c.centre_px);
+    }
+    addImageFigures(v, image);
     v.reason = d.found() ? "" : "target not found: " + d.reason;
   } catch (const InputError& e) {
     v.reason = e.what();
@@ -226,6 +245,11 @@ ViewOutcome BarDetector::detect(const std::string& camera, const cv::Mat& image)
     const LineDetection d = detectBar(image, target_, it->second, camera, 0);
     v.found = true;
     v.points = static_cast<int>(d.view.points.size());
+    for (const auto& p : d.view.points) {
+      v.ids.push_back(p.id);
+      v.points_px.push_back(p.px);
+    }
+    addImageFigures(v, image);
   } catch (const std::exception& e) {  // SolveError: no consistent bar; InputError: bad image
     v.reason = std::string("bar not found: ") + e.what();
   }

@@ -217,10 +217,21 @@ void Service::handle(Event e) {
         }
         it = pending_images_.erase(it);
       }
+      const nlohmann::json g = guidanceStatus();
+      if (r.accepted && st.size() > accepted_before) {
+        const auto& hints = g["coverage_hints"];
+        if (!hints.empty()) {
+          std::string text;
+          for (const auto& h : hints) text += (text.empty() ? "" : "; ") + h.get<std::string>();
+          spdlog::info("coverage still missing: {}", text);
+        }
+      }
+      if (recorder_) recorder_->event({{"guidance", g}});
       publish({{"event", "shot"},
                {"accepted", r.accepted},
                {"message", r.message},
-               {"views", viewsJson(detected->views)}});
+               {"views", viewsJson(detected->views)},
+               {"guidance", g}});
     }
     for (const auto& a : r.actions) act(a);
   }
@@ -280,6 +291,14 @@ void Service::act(const Action& a) {
                 }
                 postJob([this, c, images, d]() mutable {
                   pending_images_[{c.placement, c.shot}] = *images;
+                  if (c.serial == machine_.captureInFlight()) {
+                    // Judged against the shots accepted so far (a stale one is ignored).
+                    last_verdict_ =
+                        judgePlacement(config_.guidance, c.placement, c.shot, d.views, c.cameras,
+                                       machine_.acceptedShots(), machine_.acceptedViews());
+                    d.guidance_rejections = last_verdict_->rejections;
+                    d.guidance_warnings = last_verdict_->warnings;
+                  }
                   handle(std::move(d));
                 });
               });
@@ -340,6 +359,7 @@ Reply Service::startSession(const std::string& source) {
   if (machine_.phase() == Phase::Idle) start.session_id = newSessionId(config_.sessions.dir);
   Reply r = machine_.handle(start);
   if (r.accepted) {
+    last_verdict_.reset();
     // The record exists only for a session that started (a refused start leaves no folder).
     try {
       recorder_ = std::make_shared<SessionRecorder>(config_, start.session_id);

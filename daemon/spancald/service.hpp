@@ -23,6 +23,7 @@
 #include "daemon/spancald/config.hpp"
 #include "daemon/spancald/control_server.hpp"
 #include "daemon/spancald/notify.hpp"
+#include "daemon/spancald/placement_guidance.hpp"
 #include "daemon/spancald/seams.hpp"
 #include "daemon/spancald/session_machine.hpp"
 #include "daemon/spancald/session_recorder.hpp"
@@ -87,6 +88,7 @@ class Service {
   void act(const Action& a);
   nlohmann::json answer(const nlohmann::json& req);
   nlohmann::json statusJson() const;
+  nlohmann::json guidanceStatus() const;  // last shot's verdict and the coverage hints
   nlohmann::json exportJson(const std::string& format) const;
   void gpioLoop();
   void publish(nlohmann::json event);
@@ -96,7 +98,8 @@ class Service {
   CommitStore store_;
   SessionMachine machine_;
   SystemdNotifier notifier_;
-  std::shared_ptr<SessionRecorder> recorder_;  // the running session
+  std::shared_ptr<SessionRecorder> recorder_;     // the running session
+  std::optional<PlacementVerdict> last_verdict_;  // guidance on the last detected shot
   std::map<std::pair<int, int>, std::vector<CapturedImage>>
       pending_images_;  // by (placement, shot)
 

@@ -38,6 +38,7 @@ nlohmann::json Service::statusJson() const {
   nlohmann::json acc = nlohmann::json::object();
   for (const auto& [cam, n] : s.accepted_views) acc[cam] = n;
   j["accepted_views"] = acc;
+  j["guidance"] = guidanceStatus();
   if (s.last_gates) {
     j["gates"] = {{"pass", s.last_gates->pass}, {"failures", s.last_gates->failures}};
   }
@@ -55,6 +56,11 @@ nlohmann::json Service::statusJson() const {
   for (const auto& [cam, why] : parts_.frames->unavailable()) unavailable[cam] = why;
   j["unavailable_cameras"] = unavailable;
   return j;
+}
+
+nlohmann::json Service::guidanceStatus() const {
+  return guidanceJson(last_verdict_ ? &*last_verdict_ : nullptr, machine_.status().last_rejections,
+                      coverageOf(config_, machine_.acceptedShots(), machine_.acceptedViews()));
 }
 
 nlohmann::json Service::exportJson(const std::string& format) const {

@@ -124,6 +124,7 @@ Reply SessionMachine::onStart(const ev::Start& e) {
   accepted_.clear();
   accepted_views_.clear();
   last_views_.clear();
+  last_rejections_.clear();
   solve_.reset();
   gates_report_.reset();
   have_last_confirm_ = false;
@@ -188,6 +189,9 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
       problems.push_back(cam + ": only " + std::to_string(it->points) + " circles (need " +
                          std::to_string(gates_.min_points_per_view) + ")");
   }
+  if (problems.empty())  // guidance compares views that were seen; otherwise it adds nothing
+    problems.insert(problems.end(), e.guidance_rejections.begin(), e.guidance_rejections.end());
+  last_rejections_ = problems;
   Reply r;
   std::string found;
   for (const auto& v : e.views)
@@ -208,6 +212,8 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
   accepted_views_.push_back(e.views);
   const std::string done = where() + " accepted (circles: " + found + ")";
   r.actions.push_back(act::Say{act::Say::Info, done});
+  for (const auto& w : e.guidance_warnings)
+    r.actions.push_back(act::Say{act::Say::Warn, where() + " accepted with a warning: " + w});
   r.actions.push_back(act::SetLamp{Lamp::Good});
   r.actions.push_back(act::Beep{80});
   if (++shot_ >= static_cast<int>(plan_[static_cast<std::size_t>(placement_)].shots.size())) {
@@ -348,6 +354,7 @@ SessionStatus SessionMachine::status() const {
                           std::to_string(plan_.size()));
   }
   s.last_views = last_views_;
+  s.last_rejections = last_rejections_;
   std::map<std::string, int> views;
   for (const auto& c : cameras_) views[c] = 0;
   for (const auto& shot : accepted_views_)

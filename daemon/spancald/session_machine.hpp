@@ -15,6 +15,7 @@
 // Inputs in the wrong order (confirm before start, a second confirm while capturing, a
 // bounce within the hold-off, the seated contact of another group, commit with nothing to
 // commit) are refused with the reason, and nothing changes.
+#include <Eigen/Core>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -37,6 +38,12 @@ struct ViewOutcome {
   bool found = false;
   int points = 0;
   std::string reason;  // why not found (camera lost, no frame, target not found, …)
+  // For the operator guidance (calib/guidance): the detected ids and their image positions
+  // (same order), the image size and its blur figure when measurable.
+  std::vector<int> ids{};
+  std::vector<Eigen::Vector2d> points_px{};
+  int width = 0, height = 0;
+  std::optional<double> edge_sigma_px{};
 };
 
 struct SolveOutcome {
@@ -70,6 +77,10 @@ struct CommitRequest {
 struct Detected {
   std::uint64_t capture = 0;  // the Capture action's serial
   std::vector<ViewOutcome> views;
+  // The service's placement guidance (docs/daemon.md "Guidance"): reasons that reject the shot
+  // besides the machine's own checks, and findings that are only warned about.
+  std::vector<std::string> guidance_rejections{};
+  std::vector<std::string> guidance_warnings{};
 };
 struct Solved {
   std::uint64_t job = 0;
@@ -141,7 +152,8 @@ struct SessionStatus {
   std::string group;
   std::string prompt;
   std::vector<std::string> expected_cameras;
-  std::vector<ViewOutcome> last_views;                      // of the last capture
+  std::vector<ViewOutcome> last_views;       // of the last capture
+  std::vector<std::string> last_rejections;  // why the last capture was rejected (empty: not)
   std::vector<std::pair<std::string, int>> accepted_views;  // per camera, this session
   std::optional<GateReport> last_gates;
   std::string last_message;
@@ -158,6 +170,10 @@ class SessionMachine {
   const SolveOutcome* lastSolve() const { return solve_ ? &*solve_ : nullptr; }
   // Accepted shots as (placement, shot) pairs, in order: what the session record holds.
   const std::vector<std::pair<int, int>>& acceptedShots() const { return accepted_; }
+  // The views of each accepted shot (parallel to acceptedShots()).
+  const std::vector<std::vector<ViewOutcome>>& acceptedViews() const { return accepted_views_; }
+  // The capture in flight (its serial), when capturing; 0 otherwise.
+  std::uint64_t captureInFlight() const { return phase_ == Phase::Capturing ? serial_ : 0; }
 
  private:
   Reply onStart(const ev::Start& e);
@@ -189,6 +205,7 @@ class SessionMachine {
   std::vector<std::pair<int, int>> accepted_;
   std::vector<std::vector<ViewOutcome>> accepted_views_;  // parallel to accepted_
   std::vector<ViewOutcome> last_views_;
+  std::vector<std::string> last_rejections_;
   std::optional<SolveOutcome> solve_;
   std::optional<GateReport> gates_report_;
   std::string last_message_;

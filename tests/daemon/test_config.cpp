@@ -157,6 +157,37 @@ TEST(Config, MethodLDefectsAreNamed) {
   }
 }
 
+// [guidance]: the limits are read, the service's defaults hold without the section, and each
+// defect names file, line and key.
+TEST(Config, GuidanceSectionLoadsAndItsDefectsAreNamed) {
+  TempDir dir;
+  const std::string text = spancal::testing::validConfigText(dir);
+  const DaemonConfig d = parseConfig(text, dir.path() / "spancald.toml");
+  EXPECT_TRUE(d.guidance.enabled);
+  EXPECT_DOUBLE_EQ(d.guidance.limits.min_image_shift_px, 10);
+  EXPECT_EQ(d.guidance.limits.min_points, d.gates.min_points_per_view);
+  const std::string with = replaced(text, "[sessions]\n",
+                                    "[guidance]\nmin_image_shift_px = 4\nmax_edge_sigma_px = 2.5\n"
+                                    "warn_only = [\"blurred\"]\n[sessions]\n");
+  const DaemonConfig g = parseConfig(with, dir.path() / "spancald.toml");
+  EXPECT_DOUBLE_EQ(g.guidance.limits.min_image_shift_px, 4);
+  EXPECT_DOUBLE_EQ(g.guidance.limits.max_edge_sigma_px, 2.5);
+  ASSERT_EQ(g.guidance.warn_only.size(), 1u);
+  EXPECT_EQ(g.guidance.warn_only[0], guidance::FindingKind::Blurred);
+  const std::pair<const char*, const char*> defects[] = {
+      {"min_image_shift_px = -1",
+       R"(spancald\.toml:\d+: guidance\.min_image_shift_px: must be > 0)"},
+      {"warn_only = [\"too_far\"]",
+       R"(spancald\.toml:\d+: guidance\.warn_only\[0\]: 'too_far' is not a guidance finding)"},
+      {"min_shift = 3", R"(spancald\.toml:\d+: guidance\.min_shift: unknown key)"},
+      {"max_obliquity_deg = 95", R"(guidance\.max_obliquity_deg: must be below 90)"}};
+  for (const auto& [line, expect] : defects) {
+    const std::string msg = errorOf(
+        dir, replaced(text, "[sessions]\n", "[guidance]\n" + std::string(line) + "\n[sessions]\n"));
+    EXPECT_TRUE(std::regex_search(msg, std::regex(expect))) << line << " -> " << msg;
+  }
+}
+
 TEST(Config, LineNumberIsTheLineOfTheKey) {
   TempDir dir;
   std::string text = spancal::testing::validConfigText(dir);

@@ -183,5 +183,67 @@ TEST(ServiceFakeCameras, TargetNotVisibleAndDoubleConfirmAreRefusedWithTheReason
               std::chrono::seconds(5)));
 }
 
+// Guidance on the real path: the target seated again where it was in the first placement is
+// rejected as too close to it, with the reason in the status; moved, it is accepted; the status
+// carries the coverage hints of the accepted shots.
+TEST(ServiceFakeCameras, PlacementRepeatedAtTheSamePoseIsRejectedAsTooClose) {
+  TempDir dir;
+  DemoRigOptions o;
+  o.cameras = 3;
+  o.placements = 2;
+  o.seed = 5;
+  DemoRig rig(dir.path(), o);
+  const DaemonConfig config = parseConfig(rig.configText(dir.path()), dir.path() / "spancald.toml");
+  std::vector<std::string> names;
+  for (const auto& cam : config.cameras) names.push_back(cam.name);
+  ServiceParts parts;
+  parts.frames = std::make_unique<RigFrameSource>(rig.rigConfig(config), names,
+                                                  std::chrono::milliseconds(5000), rig.openers());
+  parts.detector = makeDetector(config);
+  parts.solver = makeSolver(config);
+  Running r(config, std::move(parts));
+  ControlClient c(r.config.control.socket.string());
+  ASSERT_EQ(request(c, R"({"cmd":"start"})")["ok"], true);
+  auto take = [&](int placement, const std::string& group) {
+    rig.show(placement, group);
+    const std::string before = request(c, R"({"cmd":"status"})")["status"]["message"];
+    r.press();
+    return waitStatus(c, [&](const json& j) {
+      return j["phase"] == "waiting-confirm" && j["message"] != before;
+    });
+  };
+  json s = request(c, R"({"cmd":"status"})")["status"];
+  const int shots = s["shots"];
+  for (int k = 0; k < shots; ++k) {
+    s = take(0, s["group"]);
+    ASSERT_EQ(s["guidance"]["last"]["accepted"], true) << s.dump();
+  }
+  ASSERT_EQ(s["placement"], 2) << s.dump();
+  const std::string group = s["group"];
+
+  // The first placement's pose again: too close, and the shot is asked again.
+  s = take(0, group);
+  EXPECT_NE(s["message"].get<std::string>().find("rejected: too close to placement 1"),
+            std::string::npos)
+      << s.dump();
+  const json& last = s["guidance"]["last"];
+  EXPECT_EQ(last["accepted"], false) << s.dump();
+  ASSERT_EQ(last["reasons"].size(), 1u) << s.dump();
+  EXPECT_NE(last["reasons"][0].get<std::string>().find("too close to placement 1"),
+            std::string::npos);
+  EXPECT_LT(last["closest_image_shift_px"].get<double>(), 1.0) << "the same pose, detection noise";
+  EXPECT_EQ(s["placement"], 2);
+  EXPECT_EQ(s["shot"], 1);
+  EXPECT_FALSE(s["guidance"]["coverage_hints"].empty()) << s.dump();
+  EXPECT_EQ(s["guidance"]["coverage_complete"], false);
+
+  // Where the plan asks for it: accepted.
+  s = take(1, group);
+  EXPECT_EQ(s["guidance"]["last"]["accepted"], true) << s.dump();
+  EXPECT_EQ(s["shot"], 2) << s.dump();
+  EXPECT_TRUE(s["guidance"]["last"]["reasons"].empty());
+  EXPECT_EQ(request(c, R"({"cmd":"abort"})")["ok"], true);
+}
+
 }  // namespace
 }  // namespace spancal::daemon

@@ -1,0 +1,80 @@
+#include "daemon/spancald/placement_guidance.hpp"
+
+#include <algorithm>
+
+namespace spancal::daemon {
+
+guidance::PlacementObservation observationOf(int placement, const std::vector<ViewOutcome>& views) {
+  guidance::PlacementObservation p;
+  p.placement = placement;
+  for (const auto& v : views) {
+    guidance::ViewObservation o;
+    o.camera = v.camera;
+    o.width = v.width;
+    o.height = v.height;
+    o.found = v.found;
+    o.detector_reason = v.reason;
+    o.ids = v.ids;
+    o.points_px = v.points_px;
+    o.edge_sigma_px = v.edge_sigma_px;
+    p.views.push_back(std::move(o));
+  }
+  return p;
+}
+
+PlacementVerdict judgePlacement(const GuidanceConfig& config, int placement, int shot,
+                                const std::vector<ViewOutcome>& views,
+                                const std::vector<std::string>& expected,
+                                const std::vector<std::pair<int, int>>& accepted_shots,
+                                const std::vector<std::vector<ViewOutcome>>& accepted_views) {
+  PlacementVerdict v;
+  v.placement = placement + 1;
+  v.shot = shot + 1;
+  if (!config.enabled) return v;
+  v.assessed = true;
+  std::vector<guidance::PlacementObservation> earlier;
+  for (std::size_t i = 0; i < accepted_shots.size() && i < accepted_views.size(); ++i)
+    earlier.push_back(observationOf(accepted_shots[i].first + 1, accepted_views[i]));
+  v.assessment = guidance::assessPlacement(observationOf(v.placement, views), earlier, expected,
+                                           config.limits);
+  for (const auto& f : v.assessment.findings) {
+    using K = guidance::FindingKind;
+    if (f.kind == K::NotSeen || f.kind == K::TooFewPoints) continue;
+    const bool warn = std::find(config.warn_only.begin(), config.warn_only.end(), f.kind) !=
+                      config.warn_only.end();
+    (warn ? v.warnings : v.rejections).push_back(f.reason);
+  }
+  return v;
+}
+
+guidance::CoverageReport coverageOf(const DaemonConfig& config,
+                                    const std::vector<std::pair<int, int>>& accepted_shots,
+                                    const std::vector<std::vector<ViewOutcome>>& accepted_views) {
+  std::vector<guidance::PlacementObservation> acc;
+  for (std::size_t i = 0; i < accepted_shots.size() && i < accepted_views.size(); ++i)
+    acc.push_back(observationOf(accepted_shots[i].first + 1, accepted_views[i]));
+  std::vector<guidance::CameraFrame> frames;
+  for (const auto& c : config.cameras)
+    frames.push_back({c.name, c.intrinsics.width, c.intrinsics.height});
+  return guidance::assessCoverage(acc, frames, config.guidance.limits);
+}
+
+nlohmann::json guidanceJson(const PlacementVerdict* last, const std::vector<std::string>& reasons,
+                            const guidance::CoverageReport& coverage) {
+  nlohmann::json j{{"coverage_complete", coverage.complete}, {"coverage_hints", coverage.hints}};
+  if (!last) {
+    j["last"] = nullptr;
+    return j;
+  }
+  nlohmann::json l{{"placement", last->placement}, {"shot", last->shot},
+                   {"accepted", reasons.empty()},  {"assessed", last->assessed},
+                   {"reasons", reasons},           {"warnings", last->warnings}};
+  if (last->assessment.closest_placement >= 0) {
+    l["closest_placement"] = last->assessment.closest_placement;
+    l["closest_image_shift_px"] = last->assessment.closest_image_shift_px;
+  }
+  j["last"] = l;
+  return j;
+}
+
+}  // namespace spancal::daemon

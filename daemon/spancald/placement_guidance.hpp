@@ -1,0 +1,52 @@
+#pragma once
+// The service's operator guidance: the pure rules of calib/guidance applied to the session's
+// shots. Each detected shot is assessed against the shots accepted so far (too close to one,
+// too oblique, blurred), and the coverage of the accepted shots says which image regions or
+// attitudes are still missing. Data in, data out; the service puts the verdict on the
+// ev::Detected it hands the session machine and the hints into its status and events.
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "daemon/spancald/config.hpp"
+#include "daemon/spancald/session_machine.hpp"
+
+namespace spancal::daemon {
+
+// One shot's views as the guidance sees them; `placement` numbers it for the operator
+// (1-based plan placement).
+guidance::PlacementObservation observationOf(int placement, const std::vector<ViewOutcome>& views);
+
+struct PlacementVerdict {
+  int placement = 0, shot = 0;          // 1-based
+  bool assessed = false;                // false: guidance disabled
+  std::vector<std::string> rejections;  // reasons that reject the shot
+  std::vector<std::string> warnings;    // findings listed in warn_only
+  guidance::PlacementAssessment assessment;
+};
+
+// `accepted`: (placement, shot) pairs (0-based) and their views, as the session machine holds
+// them. Not-seen and too-few-points findings are left out: the session machine checks those
+// with the same limit and its own wording.
+PlacementVerdict judgePlacement(const GuidanceConfig& config, int placement, int shot,
+                                const std::vector<ViewOutcome>& views,
+                                const std::vector<std::string>& expected,
+                                const std::vector<std::pair<int, int>>& accepted_shots,
+                                const std::vector<std::vector<ViewOutcome>>& accepted_views);
+
+// Coverage of the accepted shots over every configured camera (image size from its
+// intrinsics).
+guidance::CoverageReport coverageOf(const DaemonConfig& config,
+                                    const std::vector<std::pair<int, int>>& accepted_shots,
+                                    const std::vector<std::vector<ViewOutcome>>& accepted_views);
+
+// {"last": {placement, shot, accepted, reasons[], warnings[], closest_placement,
+//  closest_image_shift_px}, "coverage_complete", "coverage_hints": [...]}; "last" is null
+// before the first detected shot. `reasons`: every reason the shot was rejected for (the
+// session machine's and the guidance's), empty when it was accepted.
+nlohmann::json guidanceJson(const PlacementVerdict* last, const std::vector<std::string>& reasons,
+                            const guidance::CoverageReport& coverage);
+
+}  // namespace spancal::daemon
