@@ -78,6 +78,38 @@ class ControlConnection {
   std::string buffer_;
 };
 
+std::string joined(const nlohmann::json& a, const char* sep) {
+  std::string out;
+  if (!a.is_array()) return out;
+  for (const auto& x : a)
+    if (x.is_string()) out += (out.empty() ? "" : sep) + x.get<std::string>();
+  return out;
+}
+
+// The guidance of the service's status or shot event: the last shot's verdict with its
+// reasons, then what the accepted shots still miss (docs/daemon.md "Guidance").
+void printGuidance(const nlohmann::json& g) {
+  if (!g.is_object()) return;
+  if (g.contains("last") && g["last"].is_object()) {
+    const auto& l = g["last"];
+    std::printf("last placement %s shot %s: %s",
+                l.value("placement", nlohmann::json()).dump().c_str(),
+                l.value("shot", nlohmann::json()).dump().c_str(),
+                l.value("accepted", false) ? "good" : "rejected");
+    if (!l.value("accepted", false)) std::printf(": %s", joined(l["reasons"], "; ").c_str());
+    std::printf("\n");
+    if (l.contains("warnings") && !l["warnings"].empty())
+      std::printf("warning: %s\n", joined(l["warnings"], "; ").c_str());
+  }
+  if (g.contains("coverage_hints") && g["coverage_hints"].is_array()) {
+    if (g["coverage_hints"].empty())
+      std::printf("coverage: complete\n");
+    else
+      for (const auto& h : g["coverage_hints"])
+        if (h.is_string()) std::printf("coverage: %s\n", h.get<std::string>().c_str());
+  }
+}
+
 void printStatus(const nlohmann::json& status) {
   if (!status.is_object()) return;
   const auto str = [&](const char* k) {
@@ -88,10 +120,16 @@ void printStatus(const nlohmann::json& status) {
   if (status.contains("placement") && status.contains("placements"))
     std::printf("  placement %s of %s", status["placement"].dump().c_str(),
                 status["placements"].dump().c_str());
-  if (!str("prompt").empty()) std::printf("\nnext: %s", str("prompt").c_str());
+  if (!str("prompt").empty()) {
+    std::printf("\nnext: %s", str("prompt").c_str());
+    if (!str("group").empty()) std::printf(" (group %s)", str("group").c_str());
+    if (status.contains("expected_cameras") && !status["expected_cameras"].empty())
+      std::printf(", seen by %s", joined(status["expected_cameras"], ", ").c_str());
+  }
   std::printf("\n");
   if (status.contains("last_views"))
     std::printf("last views: %s\n", status["last_views"].dump().c_str());
+  if (status.contains("guidance") && str("phase") != "idle") printGuidance(status["guidance"]);
   if (status.contains("committed_revision"))
     std::printf("committed revision: %s\n", status["committed_revision"].dump().c_str());
 }
@@ -144,6 +182,15 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
         for (;;) {  // until the session ends or the service closes the connection
           const nlohmann::json event = c.receive();
           std::printf("%s\n", event.dump().c_str());
+          const std::string kind = event.value("event", std::string());
+          if (kind == "shot" && event.contains("guidance")) printGuidance(event["guidance"]);
+          if (kind == "shot") {
+            const std::string m = event.value("message", std::string());
+            if (const auto n = m.find("Next: "); n != std::string::npos)
+              std::printf("next: %s\n", m.substr(n + 6).c_str());
+            else if (!event.value("accepted", false))
+              std::printf("next: take the same shot again\n");
+          }
           std::fflush(stdout);
           if (event.value("event", std::string()) == "ended") break;
         }

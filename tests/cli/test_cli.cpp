@@ -242,6 +242,44 @@ TEST_F(Cli, ClientSpeaksJsonLinesAndReportsRefusals) {
   EXPECT_NE(gone.output.find("cannot connect"), std::string::npos) << gone.output;
 }
 
+// `spancal status` during a session: the next instruction, the last placement's verdict with
+// its reasons, and the coverage hints of the service's guidance.
+TEST_F(Cli, StatusPrintsTheGuidance) {
+  const auto sock = dir_->path() / "control.sock";
+  FakeControlSocket server(sock, [](const nlohmann::json&) -> nlohmann::json {
+    const nlohmann::json guidance{
+        {"last",
+         {{"placement", 2},
+          {"shot", 1},
+          {"accepted", false},
+          {"reasons", {"too close to placement 1 (the points moved 0 px)"}},
+          {"warnings", nlohmann::json::array()}}},
+        {"coverage_complete", false},
+        {"coverage_hints", {"camera cam2: no point yet in the top left of the image"}}};
+    return {{"ok", true},
+            {"status",
+             {{"phase", "waiting-confirm"},
+              {"placement", 2},
+              {"placements", 3},
+              {"prompt", "Set the rod to attitude 2 of 3"},
+              {"group", "A"},
+              {"expected_cameras", {"cam1"}},
+              {"guidance", guidance}}}};
+  });
+  const CliRun s = run("status --socket " + sock.string());
+  EXPECT_EQ(s.exit_code, 0) << s.output;
+  EXPECT_NE(s.output.find("next: Set the rod to attitude 2 of 3 (group A), seen by cam1"),
+            std::string::npos)
+      << s.output;
+  EXPECT_NE(
+      s.output.find("last placement 2 shot 1: rejected: too close to placement 1 (the points"),
+      std::string::npos)
+      << s.output;
+  EXPECT_NE(s.output.find("coverage: camera cam2: no point yet in the top left of the image"),
+            std::string::npos)
+      << s.output;
+}
+
 TEST_F(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run("simulate rod").exit_code, 2);  // --out missing
   EXPECT_EQ(run("solve").exit_code, 2);         // DIR missing
