@@ -2,6 +2,7 @@
 // reason, inputs in the wrong order, abort and retry, gates, stale results.
 #include <gtest/gtest.h>
 
+#include "daemon/spancald/placement_guidance.hpp"
 #include "daemon/spancald/session_machine.hpp"
 #include "solution_fixture.hpp"
 
@@ -282,6 +283,85 @@ TEST(QualityGates, EachGateCanFailAndSaysWhy) {
   failsWith(g, views, loo, "fit: max_leave_one_out_arcsec 90\" > 60\"");
   SolveDiagnostics loo2{1, 5, true};
   failsWith(g, views, loo2, "fit: max_leave_one_out_mm 5 mm > 2 mm");
+}
+
+// The service's guidance reasons reject a shot whose cameras all saw the target (same shot
+// again, the reason in the message and the status); its warnings accept it with a warning.
+TEST(SessionMachine, GuidanceRejectionsRejectAndWarningsWarn) {
+  SessionMachine m = machine(3);
+  ASSERT_TRUE(m.handle(ev::Start{"client", "sess-g"}).accepted);
+  Reply c = m.handle(ev::Confirm{"foot_switch", kSec});
+  const auto* cap = find<act::Capture>(c);
+  ASSERT_NE(cap, nullptr);
+  ev::Detected d{cap->serial, seen(cap->cameras)};
+  d.guidance_rejections = {"too close to placement 1 (the points moved 0 px)"};
+  const Reply r = m.handle(d);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.message.find("rejected: too close to placement 1"), std::string::npos) << r.message;
+  EXPECT_NE(find<act::Discard>(r), nullptr);
+  EXPECT_TRUE(m.acceptedShots().empty());
+  EXPECT_EQ(m.status().last_rejections, d.guidance_rejections);
+
+  c = m.handle(ev::Confirm{"foot_switch", 2 * kSec});
+  cap = find<act::Capture>(c);
+  ASSERT_NE(cap, nullptr);
+  ev::Detected w{cap->serial, seen(cap->cameras)};
+  w.guidance_warnings = {"blurred in camera cam1: edge σ 2.0 px"};
+  const Reply a = m.handle(w);
+  EXPECT_TRUE(a.accepted) << a.message;
+  EXPECT_EQ(m.acceptedShots().size(), 1u);
+  EXPECT_TRUE(m.status().last_rejections.empty());
+  bool warned = false;
+  for (const auto& x : a.actions)
+    if (const auto* say = std::get_if<act::Say>(&x))
+      warned = warned || (say->level == act::Say::Warn &&
+                          say->text.find("accepted with a warning: blurred") != std::string::npos);
+  EXPECT_TRUE(warned);
+}
+
+// The service's rule selection: a repeat of an accepted shot is too close (rejected, or only
+// warned with warn_only), not-seen is left to the machine, and guidance can be switched off.
+TEST(PlacementGuidance, RepeatIsTooCloseUnlessWarnOnlyAndNotSeenIsTheMachines) {
+  auto view = [](const std::string& cam, double dx) {
+    ViewOutcome v{cam, true, 30, ""};
+    v.width = 1000;
+    v.height = 800;
+    for (int i = 0; i < 30; ++i) {
+      v.ids.push_back(i);
+      v.points_px.emplace_back(300 + 10 * (i % 6) + dx, 300 + 10 * (i / 6));
+    }
+    return v;
+  };
+  GuidanceConfig g;
+  g.limits.min_points = 20;
+  const std::vector<std::pair<int, int>> shots{{0, 0}};
+  const std::vector<std::vector<ViewOutcome>> views{{view("cam1", 0)}};
+  const PlacementVerdict same =
+      judgePlacement(g, 1, 0, {view("cam1", 0.2)}, {"cam1"}, shots, views);
+  ASSERT_EQ(same.rejections.size(), 1u);
+  EXPECT_NE(same.rejections[0].find("too close to placement 1"), std::string::npos);
+  EXPECT_TRUE(
+      judgePlacement(g, 1, 0, {view("cam1", 40)}, {"cam1"}, shots, views).rejections.empty());
+
+  ViewOutcome lost{"cam1", false, 0, "no frame"};
+  EXPECT_TRUE(judgePlacement(g, 1, 0, {lost}, {"cam1"}, shots, views).rejections.empty());
+
+  g.warn_only = {guidance::FindingKind::TooClose};
+  const PlacementVerdict warned =
+      judgePlacement(g, 1, 0, {view("cam1", 0.2)}, {"cam1"}, shots, views);
+  EXPECT_TRUE(warned.rejections.empty());
+  EXPECT_EQ(warned.warnings.size(), 1u);
+  g.enabled = false;
+  EXPECT_FALSE(judgePlacement(g, 1, 0, {view("cam1", 0.2)}, {"cam1"}, shots, views).assessed);
+
+  DaemonConfig cfg;
+  cfg.cameras.push_back({});
+  cfg.cameras[0].name = "cam1";
+  cfg.cameras[0].intrinsics.width = 1000;
+  cfg.cameras[0].intrinsics.height = 800;
+  const guidance::CoverageReport cov = coverageOf(cfg, shots, views);
+  EXPECT_FALSE(cov.complete);
+  EXPECT_FALSE(cov.hints.empty());
 }
 
 }  // namespace
