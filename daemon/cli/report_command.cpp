@@ -4,16 +4,11 @@
 // report says what the service would decide.
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
+#include <optional>
 
-#include "calib/core/error.hpp"
-#include "calib/io/extrinsics_file.hpp"
-#include "calib/report/html_report.hpp"
-#include "calib/report/report_builder.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/spancald/config.hpp"
-#include "daemon/spancald/quality_gates.hpp"
+#include "daemon/spancald/session_report.hpp"
 
 namespace spancal::cli {
 
@@ -26,35 +21,6 @@ struct ReportArgs {
   bool no_leave_one_out = false;
   bool no_images = false;
 };
-
-std::string unitOf(const std::string& gate) {
-  if (gate.ends_with("_px")) return " px";
-  if (gate.ends_with("_mm")) return " mm";
-  if (gate.ends_with("_arcsec")) return "″";
-  return "";
-}
-
-// The daemon's gate evaluation, carried into the report model.
-void fillGates(report::CalibrationReport& r, const Session& s, const daemon::QualityGates& g,
-               const std::string& source) {
-  std::map<std::string, int> views;
-  for (const auto& c : r.cameras) views[c.name] = c.views_used;
-  std::vector<std::string> names;
-  for (const auto& c : s.cameras) names.push_back(c.name);
-  daemon::SolveDiagnostics diag;
-  diag.leave_one_out_run = r.loo_run;
-  diag.leave_one_out_arcsec = r.loo_max_shift_arcsec;
-  diag.leave_one_out_mm = r.loo_max_shift_mm;
-  const daemon::GateReport gr = daemon::evaluateGates(g, r.solution, views, names, diag);
-  for (const auto& c : gr.checks)
-    r.gates.push_back(
-        {c.gate, c.subject, c.value, c.limit, !c.gate.starts_with("min_"), c.pass, unitOf(c.gate)});
-  for (const auto& f : gr.failures)
-    if (f.find(" not in the solution") != std::string::npos) {
-      r.gates.push_back({"in_solution", f.substr(0, f.find(':')), 0, 1, false, false, ""});
-    }
-  r.gates_source = source;
-}
 
 // The newest history/rNNNNNN.json in the session directory, if any.
 std::optional<fs::path> newestHistory(const fs::path& dir) {
@@ -81,49 +47,20 @@ Runner addReportCommand(CLI::App& app) {
   cmd->add_flag("--no-leave-one-out", a->no_leave_one_out, "Skip the leave-one-out check");
   cmd->add_flag("--no-images", a->no_images, "Do not embed camera images");
   return [a]() {
-    const Session s = loadSession(a->dir);
-    report::ReportOptions ro;
-    ro.images = !a->no_images;
-    report::CalibrationReport r;
-    if (s.method == Method::R) {
-      RodPipelineOptions o;
-      o.leave_one_out = !a->no_leave_one_out;
-      ro.centre_model = o.solver.centre_model;
-      r = report::buildRodReport(s, solveRodSession(s, o), ro);
-    } else {
-      LinePipelineOptions o;
-      o.leave_one_out = !a->no_leave_one_out;
-      r = report::buildLineReport(s, solveLineSession(s, o), ro);
-    }
-    daemon::QualityGates gates;
-    std::string source = "spancald defaults";
+    daemon::SessionReportOptions o;
+    o.leave_one_out = !a->no_leave_one_out;
+    o.images = !a->no_images;
+    o.out = a->out;
     if (!a->config.empty()) {
-      gates = daemon::loadConfig(a->config).gates;
-      source = a->config;
+      o.gates = daemon::loadConfig(a->config).gates;
+      o.gates_source = a->config;
     }
-    fillGates(r, s, gates, source);
-    // A daemon session says which revision it committed.
-    if (fs::exists(s.dir / "result.json")) {
-      const nlohmann::json j =
-          nlohmann::json::parse(std::ifstream(s.dir / "result.json"), nullptr, false);
-      if (j.is_object() && j.contains("committed_revision") &&
-          j["committed_revision"].is_number_integer() && j["committed_revision"].get<int>() > 0) {
-        r.committed_revision = j["committed_revision"].get<int>();
-        r.committed_source = (s.dir / "result.json").string();
-      }
-    }
-    std::optional<fs::path> prev;
     if (!a->previous.empty())
-      prev = fs::path(a->previous);
+      o.previous = fs::path(a->previous);
     else
-      prev = newestHistory(s.dir);
-    if (prev) {
-      ExtrinsicsMetadata meta;
-      const ExtrinsicsSolution p = readExtrinsicsJson(*prev, &meta);
-      r.previous = report::diffExtrinsics(p, meta, prev->string(), r.solution);
-    }
-    const fs::path out = a->out.empty() ? s.dir / "report.html" : fs::path(a->out);
-    report::writeHtml(out, r);
+      o.previous = newestHistory(a->dir);
+    const report::CalibrationReport r = daemon::writeSessionReport(a->dir, o);
+    const fs::path out = a->out.empty() ? fs::path(a->dir) / "report.html" : fs::path(a->out);
     std::printf("quality gates: %s\n", r.gatesPass() ? "pass" : "FAIL");
     for (const auto& g : r.gates)
       if (!g.pass)

@@ -10,6 +10,7 @@ add_library(spancald_core STATIC
   real_seams.cpp
   service.cpp
   service_report.cpp
+  session_report.cpp
   session_recorder.cpp
   session_machine.cpp
   toml_node.cpp)

@@ -107,6 +107,10 @@ int run(const fs::path& out, const DemoRigOptions& o) {
             << kExtrinsicsYaml << ")\n"
             << "session record: "
             << (config.sessions.dir / st["committed"]["session_id"].get<std::string>()).string()
+            << "\nreport (open in a browser): "
+            << (config.sessions.dir / st["committed"]["session_id"].get<std::string>() /
+                "report.html")
+                   .string()
             << "\n\nerror against the rendered rig (base camera " << got.base_camera << "):\n";
   bool ok = true;
   const GroundTruth& truth = rig.truth();

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
+#include "daemon/spancald/session_report.hpp"
 
 namespace spancal::daemon {
 
@@ -342,6 +343,27 @@ void Service::act(const Action& a) {
               } catch (const std::exception& x) {
                 spdlog::warn("session {}: cannot write result.json: {}", e.session_id, x.what());
               }
+            }
+            // Every solved session gets its report (docs/report.md), written off the service
+            // thread: it re-solves the record (~1 s). A report that cannot be written is
+            // logged; it never changes the outcome.
+            const SolveOutcome* solved = machine_.lastSolve();
+            if (recorder_ && solved && solved->ok) {
+              SessionReportOptions ro;
+              ro.gates = config_.gates;
+              ro.gates_source = "spancald [gates]";
+              // The diff is against what was committed before this session.
+              const int before =
+                  cur ? (e.outcome == "committed" ? cur->revision - 1 : cur->revision) : 0;
+              if (before > 0) ro.previous = store_.historyFile(before, "json");
+              solving_->post([dir = recorder_->dir(), ro, id = e.session_id] {
+                try {
+                  writeSessionReport(dir, ro);
+                  spdlog::info("session {}: report {}", id, (dir / "report.html").string());
+                } catch (const std::exception& x) {
+                  spdlog::warn("session {}: no report: {}", id, x.what());
+                }
+              });
             }
             recorder_.reset();
             pending_images_.clear();

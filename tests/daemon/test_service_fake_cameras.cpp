@@ -4,6 +4,9 @@
 // A session scripted through the control socket (start) and the pipe GPIO backend (foot
 // switch), real detection, the method's real pipeline: the committed extrinsics must be within
 // tolerance of the rendered rig, and the recorded session must re-solve offline to the same.
+#include <fstream>
+#include <iterator>
+
 #include <gtest/gtest.h>
 
 #include "calib/io/extrinsics_file.hpp"
@@ -91,6 +94,15 @@ TEST(ServiceFakeCameras, MethodRThreeCamerasAlongALongerRod) {
                                             offline.joint.extrinsics.cameras[k].T_base_cam);
     EXPECT_LT(d.translation_mm, 1e-6) << k;
   }
+  // The service wrote the session's report (written off the service thread; the service's
+  // shutdown at the end of runSession finishes its queued work): the gates passed, and the
+  // first commit has nothing to be compared with.
+  std::ifstream in(r.recorded.dir / "report.html");
+  ASSERT_TRUE(in.good()) << (r.recorded.dir / "report.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(html.find("data-key=\"verdict\">PASS"), std::string::npos);
+  EXPECT_NE(html.find("spancald [gates]"), std::string::npos);
+  EXPECT_NE(html.find("data-key=\"diff.none\""), std::string::npos);
 }
 
 // Method L with three cameras: the bar is placed freely where the base camera and one other

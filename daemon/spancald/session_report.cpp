@@ -1,0 +1,88 @@
+#include "daemon/spancald/session_report.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <map>
+#include <vector>
+
+#include "calib/io/extrinsics_file.hpp"
+#include "calib/io/session.hpp"
+#include "calib/pipeline/line_pipeline.hpp"
+#include "calib/pipeline/rod_pipeline.hpp"
+#include "calib/report/html_report.hpp"
+#include "calib/report/report_builder.hpp"
+
+namespace spancal::daemon {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string unitOf(const std::string& gate) {
+  if (gate.ends_with("_px")) return " px";
+  if (gate.ends_with("_mm")) return " mm";
+  if (gate.ends_with("_arcsec")) return "″";
+  return "";
+}
+
+// The daemon's gate evaluation, carried into the report model.
+void fillGates(report::CalibrationReport& r, const Session& s, const QualityGates& g,
+               const std::string& source) {
+  std::map<std::string, int> views;
+  for (const auto& c : r.cameras) views[c.name] = c.views_used;
+  std::vector<std::string> names;
+  for (const auto& c : s.cameras) names.push_back(c.name);
+  SolveDiagnostics diag;
+  diag.leave_one_out_run = r.loo_run;
+  diag.leave_one_out_arcsec = r.loo_max_shift_arcsec;
+  diag.leave_one_out_mm = r.loo_max_shift_mm;
+  const GateReport gr = evaluateGates(g, r.solution, views, names, diag);
+  for (const auto& c : gr.checks)
+    r.gates.push_back(
+        {c.gate, c.subject, c.value, c.limit, !c.gate.starts_with("min_"), c.pass, unitOf(c.gate)});
+  for (const auto& f : gr.failures)
+    if (f.find(" not in the solution") != std::string::npos)
+      r.gates.push_back({"in_solution", f.substr(0, f.find(':')), 0, 1, false, false, ""});
+  r.gates_source = source;
+}
+
+}  // namespace
+
+report::CalibrationReport writeSessionReport(const fs::path& session_dir,
+                                             const SessionReportOptions& options) {
+  const Session s = loadSession(session_dir);
+  report::ReportOptions ro;
+  ro.images = options.images;
+  report::CalibrationReport r;
+  if (s.method == Method::R) {
+    RodPipelineOptions o;
+    o.leave_one_out = options.leave_one_out;
+    ro.centre_model = o.solver.centre_model;
+    r = report::buildRodReport(s, solveRodSession(s, o), ro);
+  } else {
+    LinePipelineOptions o;
+    o.leave_one_out = options.leave_one_out;
+    r = report::buildLineReport(s, solveLineSession(s, o), ro);
+  }
+  fillGates(r, s, options.gates, options.gates_source);
+  // A daemon record says which revision it committed.
+  if (fs::exists(s.dir / "result.json")) {
+    const nlohmann::json j =
+        nlohmann::json::parse(std::ifstream(s.dir / "result.json"), nullptr, false);
+    if (j.is_object() && j.contains("committed_revision") &&
+        j["committed_revision"].is_number_integer() && j["committed_revision"].get<int>() > 0) {
+      r.committed_revision = j["committed_revision"].get<int>();
+      r.committed_source = (s.dir / "result.json").string();
+    }
+  }
+  if (options.previous) {
+    ExtrinsicsMetadata meta;
+    const ExtrinsicsSolution p = readExtrinsicsJson(*options.previous, &meta);
+    r.previous = report::diffExtrinsics(p, meta, options.previous->string(), r.solution);
+  }
+  report::writeHtml(options.out.empty() ? s.dir / "report.html" : options.out, r);
+  return r;
+}
+
+}  // namespace spancal::daemon
