@@ -4,7 +4,8 @@
 
 namespace spancal::daemon {
 
-guidance::PlacementObservation observationOf(int placement, const std::vector<ViewOutcome>& views) {
+guidance::PlacementObservation observationOf(int placement, const std::vector<ViewOutcome>& views,
+                                             bool with_pose) {
   guidance::PlacementObservation p;
   p.placement = placement;
   for (const auto& v : views) {
@@ -17,6 +18,7 @@ guidance::PlacementObservation observationOf(int placement, const std::vector<Vi
     o.ids = v.ids;
     o.points_px = v.points_px;
     o.edge_sigma_px = v.edge_sigma_px;
+    if (with_pose) o.T_cam_target = v.T_cam_target;
     p.views.push_back(std::move(o));
   }
   return p;
@@ -35,8 +37,8 @@ PlacementVerdict judgePlacement(const GuidanceConfig& config, int placement, int
   std::vector<guidance::PlacementObservation> earlier;
   for (std::size_t i = 0; i < accepted_shots.size() && i < accepted_views.size(); ++i)
     earlier.push_back(observationOf(accepted_shots[i].first + 1, accepted_views[i]));
-  v.assessment = guidance::assessPlacement(observationOf(v.placement, views), earlier, expected,
-                                           config.limits);
+  v.assessment = guidance::assessPlacement(observationOf(v.placement, views, true), earlier,
+                                           expected, config.limits);
   for (const auto& f : v.assessment.findings) {
     using K = guidance::FindingKind;
     if (f.kind == K::NotSeen || f.kind == K::TooFewPoints) continue;

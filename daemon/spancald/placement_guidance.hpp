@@ -16,8 +16,13 @@
 namespace spancal::daemon {
 
 // One shot's views as the guidance sees them; `placement` numbers it for the operator
-// (1-based plan placement).
-guidance::PlacementObservation observationOf(int placement, const std::vector<ViewOutcome>& views);
+// (1-based plan placement). With `with_pose`, the views carry the plate's pose (method R), which
+// the guidance uses for "too oblique". The service passes poses for the shot being judged only:
+// "too close" then compares shots by image shift, as without poses, because the pose rule
+// (5° and 30 mm) would refuse the rod's small changes of roll between attitudes, which do
+// help the solve (docs/daemon.md, Guidance).
+guidance::PlacementObservation observationOf(int placement, const std::vector<ViewOutcome>& views,
+                                             bool with_pose = false);
 
 struct PlacementVerdict {
   int placement = 0, shot = 0;          // 1-based

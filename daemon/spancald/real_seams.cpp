@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
+#include "calib/geometry/planar_pose.hpp"
 #include "calib/guidance/image_figures.hpp"
 
 namespace spancal::daemon {
@@ -197,6 +198,16 @@ ViewOutcome GridDetector::detect(const std::string& camera, const cv::Mat& image
     }
     addImageFigures(v, image);
     v.reason = d.found() ? "" : "target not found: " + d.reason;
+    if (d.found() && opt.camera && d.circles.size() >= 4) {
+      std::vector<Eigen::Vector2d> plane;
+      for (const auto& c : d.circles) plane.push_back(target_.circle(c.id).centre_target.head<2>());
+      try {
+        v.T_cam_target = planarPoseInitial(*opt.camera, plane, v.points_px);
+      } catch (const SolveError&) {
+        // Degenerate homography: the guidance then has no attitude for this view (the solve
+        // itself refines every pose and reports such a view).
+      }
+    }
   } catch (const InputError& e) {
     v.reason = e.what();
   }

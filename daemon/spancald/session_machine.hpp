@@ -44,6 +44,9 @@ struct ViewOutcome {
   std::vector<Eigen::Vector2d> points_px{};
   int width = 0, height = 0;
   std::optional<double> edge_sigma_px{};
+  // Method R: the plate's pose from the homography of the detected centres (an initial value,
+  // good to a degree: enough to tell the operator the plate is turned too far from a camera).
+  std::optional<Pose> T_cam_target{};
 };
 
 struct SolveOutcome {

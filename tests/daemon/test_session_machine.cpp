@@ -2,9 +2,12 @@
 // reason, inputs in the wrong order, abort and retry, gates, stale results.
 #include <gtest/gtest.h>
 
+#include "calib/render/render.hpp"
 #include "daemon/spancald/placement_guidance.hpp"
+#include "daemon/spancald/real_seams.hpp"
 #include "daemon/spancald/session_machine.hpp"
 #include "solution_fixture.hpp"
+#include "tests/calib/render/rig.hpp"
 
 namespace spancal::daemon {
 namespace {
@@ -362,6 +365,44 @@ TEST(PlacementGuidance, RepeatIsTooCloseUnlessWarnOnlyAndNotSeenIsTheMachines) {
   const guidance::CoverageReport cov = coverageOf(cfg, shots, views);
   EXPECT_FALSE(cov.complete);
   EXPECT_FALSE(cov.hints.empty());
+}
+
+// "Too oblique" needs the plate's attitude: the grid detector gives it (homography of the
+// detected centres), and the service passes it for the shot being judged.
+TEST(PlacementGuidance, GridDetectorGivesThePoseAndAnObliqueShotIsRejected) {
+  DaemonConfig cfg;
+  cfg.cameras.push_back({});
+  cfg.cameras[0].name = "cam1";
+  cfg.cameras[0].intrinsics = testrig::referenceCamera();
+  const CircleGridTarget target(cfg.grid);
+  const GridDetector detector(cfg);
+  auto shot = [&](double tilt_deg, double x_mm) {
+    const Pose T = testrig::targetPose(800, tilt_deg * M_PI / 180, 0.3, 0.1, x_mm);
+    RenderOptions o;
+    o.noise_sigma = 1;
+    o.blur_sigma_px = 0.8;
+    o.supersample = 4;
+    ViewOutcome v = detector.detect(
+        "cam1", render(cfg.cameras[0].intrinsics, T, sceneFromCircleGrid(target), o));
+    EXPECT_TRUE(v.found) << v.reason;
+    EXPECT_TRUE(v.T_cam_target.has_value());
+    if (v.T_cam_target) {
+      EXPECT_LT(poseDifference(T, *v.T_cam_target).rotation_arcsec, 3600.0) << tilt_deg;
+    }
+    return v;
+  };
+  GuidanceConfig g;
+  g.limits.max_obliquity_deg = 40;
+  const std::vector<std::pair<int, int>> none;
+  const std::vector<std::vector<ViewOutcome>> no_views;
+  const PlacementVerdict steep = judgePlacement(g, 1, 0, {shot(45, 0)}, {"cam1"}, none, no_views);
+  ASSERT_EQ(steep.rejections.size(), 1u);
+  EXPECT_NE(steep.rejections[0].find("too oblique for camera cam1"), std::string::npos);
+  const ViewOutcome mild = shot(20, 0);
+  EXPECT_TRUE(judgePlacement(g, 1, 0, {mild}, {"cam1"}, none, no_views).rejections.empty());
+  // Against an earlier shot, "too close" stays the image-shift rule: 60 mm across is not close.
+  const std::vector<std::pair<int, int>> one{{0, 0}};
+  EXPECT_TRUE(judgePlacement(g, 1, 0, {shot(22, 60)}, {"cam1"}, one, {{mild}}).rejections.empty());
 }
 
 }  // namespace
