@@ -78,6 +78,9 @@ int main(int argc, char** argv) {
   config.plan.assign(static_cast<std::size_t>(shots),
                      PlanPlacement{"attitude {k} of {n}", {PlanShot{"A", names}}});
   for (auto& in : config.gpio.inputs) in.debounce = std::chrono::milliseconds(debounce_ms);
+  // The rig shows its 4 placements in turn, so from the fifth shot on a pose repeats: the
+  // guidance still judges every shot (its cost is measured) but only warns of "too close".
+  config.guidance.warn_only = {guidance::FindingKind::TooClose};
 
   auto backend = std::make_unique<acquire::PipeGpioBackend>(config.gpio);
   acquire::PipeGpioBackend* pipe = backend.get();

@@ -50,15 +50,14 @@ constexpr double kDifferenceFloorPx = 0.7979;
 SharpnessFigure measureSharpness(const cv::Mat& image, const SharpnessOptions& o) {
   requireGrey(image, "sharpness");
   SharpnessFigure out;
-  cv::Mat f;
+  // Working images kept per thread: six full-size float images allocated afresh on every call
+  // cost more in page faults than the filtering itself (the service measures every frame).
+  thread_local cv::Mat f, gx, gy, mag, lo, hi;
   image.convertTo(f, CV_32F);
-  cv::Mat gx, gy;
   cv::Sobel(f, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
   cv::Sobel(f, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
-  cv::Mat mag;
   cv::magnitude(gx, gy, mag);
   // Local dark and bright level within ±6 px: the step's full contrast for σ up to ~2 px.
-  cv::Mat lo, hi;
   const cv::Mat k = cv::getStructuringElement(cv::MORPH_RECT, {13, 13});
   cv::erode(f, lo, k);
   cv::dilate(f, hi, k);

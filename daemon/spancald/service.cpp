@@ -111,6 +111,9 @@ Service::Service(DaemonConfig config, ServiceParts parts)
   std::filesystem::create_directories(config_.sessions.dir);
   acquisition_ = std::make_unique<Worker>("acquisition");
   detection_ = std::make_unique<Worker>("detection");
+  for (const auto& cam : config_.cameras)
+    detectors_.push_back(std::make_unique<Worker>("detection " + cam.name));
+  if (detectors_.empty()) detectors_.push_back(std::make_unique<Worker>("detection"));
   solving_ = std::make_unique<Worker>("solver");
   control_ = std::make_unique<ControlServer>(
       config_.control,
@@ -129,6 +132,7 @@ Service::~Service() {
   control_.reset();  // no more requests
   solving_.reset();
   detection_.reset();
+  detectors_.clear();
   acquisition_.reset();
 }
 
@@ -275,11 +279,18 @@ void Service::act(const Action& a) {
               auto images = std::make_shared<std::vector<CapturedImage>>(parts_.frames->capture(c));
               detection_->post([this, c, images] {
                 std::vector<std::future<ViewOutcome>> tasks;
+                std::size_t k = 0;
                 for (const auto& img : *images) {
                   if (!img.missing.empty() || img.image.empty()) continue;
-                  tasks.push_back(std::async(std::launch::async, [this, &img] {
-                    return parts_.detector->detect(img.camera, img.image);
-                  }));
+                  auto done = std::make_shared<std::promise<ViewOutcome>>();
+                  tasks.push_back(done->get_future());
+                  detectors_[k++ % detectors_.size()]->post([this, &img, done] {
+                    try {
+                      done->set_value(parts_.detector->detect(img.camera, img.image));
+                    } catch (...) {
+                      done->set_exception(std::current_exception());
+                    }
+                  });
                 }
                 ev::Detected d{c.serial, {}};
                 std::size_t t = 0;

@@ -13,6 +13,7 @@
 #include <deque>
 #include <functional>
 #include <memory>
+#include <vector>
 #include <mutex>
 #include <thread>
 
@@ -109,6 +110,9 @@ class Service {
   std::deque<Event> events_;  // raised while handling, processed before the next job
 
   std::unique_ptr<Worker> acquisition_, detection_, solving_;
+  // One persistent thread per camera for its detection: threads that live keep their working
+  // buffers (a new thread per image page-faulted ~30 MB of fresh memory per camera and shot).
+  std::vector<std::unique_ptr<Worker>> detectors_;
   std::unique_ptr<ControlServer> control_;
   std::atomic<bool> stop_gpio_{false};
   std::thread gpio_thread_;
