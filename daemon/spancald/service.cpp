@@ -114,6 +114,15 @@ Service::Service(DaemonConfig config, ServiceParts parts)
   for (const auto& cam : config_.cameras)
     detectors_.push_back(std::make_unique<Worker>("detection " + cam.name));
   if (detectors_.empty()) detectors_.push_back(std::make_unique<Worker>("detection"));
+  // Warm each detection thread with a blank frame of its camera's size: its working buffers
+  // are then in place, and the operator's first shot is answered as fast as the others.
+  for (std::size_t k = 0; k < config_.cameras.size() && parts_.detector; ++k) {
+    const CameraIntrinsics& in = config_.cameras[k].intrinsics;
+    if (in.width <= 0 || in.height <= 0) continue;
+    detectors_[k]->post([this, name = config_.cameras[k].name, w = in.width, h = in.height] {
+      (void)parts_.detector->detect(name, cv::Mat::zeros(h, w, CV_8UC1));
+    });
+  }
   solving_ = std::make_unique<Worker>("solver");
   control_ = std::make_unique<ControlServer>(
       config_.control,
