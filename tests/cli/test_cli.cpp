@@ -155,7 +155,8 @@ TEST_F(Cli, MethodLWithOnePlacementIsRefusedAndWritesNothing) {
   EXPECT_FALSE(wroteExtrinsics(d));
 }
 
-// A stand-in for spancald's control socket: answers each request line with `answer(request)`.
+// A stand-in for spancald's control socket: answers each request line with `answer(request)`
+// (a JSON array: one line per element).
 class FakeControlSocket {
  public:
   FakeControlSocket(std::filesystem::path path,
@@ -179,7 +180,11 @@ class FakeControlSocket {
           return;
         }
         requests_.push_back(line);
-        const std::string reply = answer(nlohmann::json::parse(line)).dump() + "\n";
+        // An array answers with several lines (a watch: the reply, then events).
+        const nlohmann::json a = answer(nlohmann::json::parse(line));
+        std::string reply;
+        for (const auto& l : a.is_array() ? a : nlohmann::json::array({a}))
+          reply += l.dump() + "\n";
         if (::write(c, reply.data(), reply.size()) < 0) return;
         ::close(c);
       }
@@ -278,6 +283,42 @@ TEST_F(Cli, StatusPrintsTheGuidance) {
   EXPECT_NE(s.output.find("coverage: camera cam2: no point yet in the top left of the image"),
             std::string::npos)
       << s.output;
+}
+
+TEST_F(Cli, WatchFollowsTheEventsWithTheGuidanceUntilTheSessionEnds) {
+  const auto sock = dir_->path() / "control.sock";
+  FakeControlSocket server(sock, [](const nlohmann::json& req) -> nlohmann::json {
+    EXPECT_EQ(req.at("cmd"), "watch");
+    const nlohmann::json rejected{
+        {"event", "shot"},
+        {"accepted", false},
+        {"message", "placement 2 rejected: too close to placement 1"},
+        {"guidance",
+         {{"last",
+           {{"placement", 2},
+            {"shot", 1},
+            {"accepted", false},
+            {"reasons", {"too close to placement 1 (the points moved 0 px)"}},
+            {"warnings", nlohmann::json::array()}}},
+          {"coverage_complete", false},
+          {"coverage_hints", {"camera cam1: no point yet in the bottom right of the image"}}}}};
+    const nlohmann::json accepted{{"event", "shot"},
+                                  {"accepted", true},
+                                  {"message", "placement 2 accepted. Next: attitude 3 of 3"}};
+    return nlohmann::json::array({{{"ok", true}},
+                                  rejected,
+                                  accepted,
+                                  {{"event", "ended"}, {"outcome", "committed"}},
+                                  {{"event", "never printed"}}});
+  });
+  const CliRun w = run("watch --socket " + sock.string());
+  EXPECT_EQ(w.exit_code, 0) << w.output;
+  for (const char* want :
+       {"rejected: too close to placement 1 (the points moved 0 px)",
+        "coverage: camera cam1: no point yet in the bottom right of the image",
+        "next: take the same shot again", "next: attitude 3 of 3", "\"outcome\":\"committed\""})
+    EXPECT_NE(w.output.find(want), std::string::npos) << want << "\n" << w.output;
+  EXPECT_EQ(w.output.find("never printed"), std::string::npos) << "stops at the end of the session";
 }
 
 TEST_F(Cli, UsageErrorsExitWithTwo) {
