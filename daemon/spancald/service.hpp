@@ -13,9 +13,9 @@
 #include <deque>
 #include <functional>
 #include <memory>
-#include <vector>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 

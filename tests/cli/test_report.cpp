@@ -9,28 +9,14 @@
 #include <sstream>
 
 #include "calib/io/extrinsics_file.hpp"
+#include "cli_run.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal {
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-CliRun run(const std::string& args) {
-  const std::string cmd = std::string(SPANCAL_CLI) + " " + args + " 2>&1";
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using testing::CliRun;
+CliRun run(const std::string& args) { return testing::runCli(args); }
 
 std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p);
