@@ -1,18 +1,22 @@
 #include "calib/io/intrinsics_file.hpp"
 
+#include <cmath>
+
 #include <opencv2/core.hpp>
 
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
+#include "calib/io/input_file.hpp"
 
 namespace spancal {
 
 CameraIntrinsics loadIntrinsics(const std::filesystem::path& file) {
   const std::string name = file.string();
-  if (!std::filesystem::exists(file)) throw InputError(name + ": intrinsics file not found");
+  const std::string text = readInputFile(file, kMaxTextFileBytes, "intrinsics file");
   cv::FileStorage fs;
   try {
-    if (!fs.open(name, cv::FileStorage::READ))
+    if (text.empty() || !fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                                           cv::FileStorage::FORMAT_AUTO))
       throw InputError(name + ": not a readable OpenCV FileStorage file");
   } catch (const cv::Exception& e) {
     throw InputError(name + ": unreadable YAML: " + e.err);
@@ -22,21 +26,46 @@ CameraIntrinsics loadIntrinsics(const std::filesystem::path& file) {
     if (n.empty()) throw InputError(name + ": missing key '" + key + "'");
     return n;
   };
+  // OpenCV reads a string into an int as INT_MAX and a real as rounded: check the type.
+  auto side = [&](const char* key) {
+    const cv::FileNode n = need(key);
+    if (!n.isInt()) throw InputError(name + ": " + key + ": expected an integer number of pixels");
+    const int v = static_cast<int>(n);
+    if (v <= 0 || v > kMaxImageSide)
+      throw InputError(name + ": " + key + ": " + std::to_string(v) + " is outside 1.." +
+                       std::to_string(kMaxImageSide));
+    return v;
+  };
+  auto matrix = [&](const char* key) {
+    const cv::FileNode n = need(key);
+    if (!n.isMap() || n["data"].empty())
+      throw InputError(name + ": " + key + ": expected an opencv-matrix");
+    // A declared size far beyond the data would be allocated before the data is read.
+    for (const char* dim : {"rows", "cols"})
+      if (!n[dim].isInt() || static_cast<int>(n[dim]) < 1 || static_cast<int>(n[dim]) > 16)
+        throw InputError(name + ": " + key + "." + dim + ": expected an integer 1..16");
+    cv::Mat m;
+    n >> m;
+    if (m.empty() || m.channels() != 1)
+      throw InputError(name + ": " + key + ": expected a one-channel matrix");
+    m.convertTo(m, CV_64F);
+    for (auto it = m.begin<double>(); it != m.end<double>(); ++it)
+      if (!std::isfinite(*it)) throw InputError(name + ": " + key + ": a value is not finite");
+    return m;
+  };
   cv::Mat K, D;
   int width = 0, height = 0;
   try {
-    need("camera_matrix") >> K;
-    need("distortion_coefficients") >> D;
-    need("image_width") >> width;
-    need("image_height") >> height;
+    K = matrix("camera_matrix");
+    D = matrix("distortion_coefficients");
+    width = side("image_width");
+    height = side("image_height");
   } catch (const cv::Exception& e) {
     throw InputError(name + ": wrong value type: " + e.err);
   }
   if (K.rows != 3 || K.cols != 3)
     throw InputError(name + ": camera_matrix must be 3x3, got " + std::to_string(K.rows) + "x" +
                      std::to_string(K.cols));
-  K.convertTo(K, CV_64F);
-  D.convertTo(D, CV_64F);
   const int nd = static_cast<int>(D.total());
   if (nd != 4 && nd != 5)
     throw InputError(name +

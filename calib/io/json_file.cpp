@@ -1,20 +1,90 @@
 #include "calib/io/json_file.hpp"
 
-#include <fstream>
-#include <sstream>
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+#include <set>
+#include <vector>
 
 #include "calib/core/error.hpp"
+#include "calib/io/input_file.hpp"
 
 namespace spancal {
 
-nlohmann::json readJsonFile(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open for reading");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+namespace {
+
+// Bytes outside printable ASCII shown as \xNN: a message must stay valid UTF-8 (it may be
+// sent back as JSON) even when it quotes the bytes that broke the parse.
+std::string printable(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02X", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+
+// Where the parser is, for duplicate-key and depth messages.
+struct Frame {
+  bool object = false;
+  std::set<std::string> keys;
+  std::string key;
+  std::size_t index = 0;
+};
+
+std::string pathOf(const std::vector<Frame>& stack) {
+  std::string p;
+  for (const auto& f : stack) {
+    if (f.object)
+      p += (p.empty() ? "" : ".") + f.key;
+    else
+      p += "[" + std::to_string(f.index) + "]";
+  }
+  return p.empty() ? "top level" : p;
+}
+
+}  // namespace
+
+nlohmann::json parseJsonStrict(const std::string& text, const std::string& name) {
+  using E = nlohmann::json::parse_event_t;
+  std::vector<Frame> stack;
+  auto elementDone = [&] {
+    if (!stack.empty() && !stack.back().object) ++stack.back().index;
+  };
+  const nlohmann::json::parser_callback_t check = [&](int depth, E event, nlohmann::json& parsed) {
+    switch (event) {
+      case E::object_start:
+      case E::array_start:
+        if (depth >= kMaxJsonDepth)
+          throw InputError(name + ": " + pathOf(stack) + ": nested deeper than " +
+                           std::to_string(kMaxJsonDepth) + " levels");
+        stack.push_back({event == E::object_start, {}, {}, 0});
+        break;
+      case E::key: {
+        Frame& f = stack.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second)
+          throw InputError(name + ": " + pathOf(stack) + ": key given twice");
+        break;
+      }
+      case E::object_end:
+      case E::array_end:
+        stack.pop_back();
+        elementDone();
+        break;
+      case E::value:
+        elementDone();
+        break;
+    }
+    return true;
+  };
   try {
-    return nlohmann::json::parse(text);
+    return nlohmann::json::parse(text, check);
   } catch (const nlohmann::json::parse_error& e) {
     // Translate the byte offset into line and column.
     size_t line = 1, col = 1;
@@ -31,9 +101,19 @@ nlohmann::json readJsonFile(const std::filesystem::path& file) {
     // nlohmann's message starts with "[json.exception.parse_error.101] parse error at ...".
     const auto pos = msg.find("parse error");
     if (pos != std::string::npos) msg = msg.substr(pos);
-    throw InputError(file.string() + ":" + std::to_string(line) + ":" + std::to_string(col) +
-                     ": invalid JSON: " + msg);
+    throw InputError(name + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                     ": invalid JSON: " + printable(msg));
+  } catch (const nlohmann::json::exception& e) {
+    // out_of_range.406: a number beyond double's range ("1e999").
+    std::string msg = e.what();
+    const auto pos = msg.find("] ");
+    if (pos != std::string::npos) msg = msg.substr(pos + 2);
+    throw InputError(name + ": " + pathOf(stack) + ": invalid JSON: " + printable(msg));
   }
+}
+
+nlohmann::json readJsonFile(const std::filesystem::path& file) {
+  return parseJsonStrict(readInputFile(file, kMaxJsonFileBytes, "JSON file"), file.string());
 }
 
 void JsonNode::fail(const std::string& what) const {
@@ -75,6 +155,13 @@ double JsonNode::number() const {
 
 int JsonNode::integer() const {
   if (!value_->is_number_integer()) fail("expected an integer");
+  // get<int>() would wrap a larger value silently.
+  const bool fits = value_->is_number_unsigned()
+                        ? value_->get<std::uint64_t>() <=
+                              static_cast<std::uint64_t>(std::numeric_limits<int>::max())
+                        : value_->get<std::int64_t>() >= std::numeric_limits<int>::min() &&
+                              value_->get<std::int64_t>() <= std::numeric_limits<int>::max();
+  if (!fits) fail("integer out of range");
   return value_->get<int>();
 }
 

@@ -43,7 +43,14 @@ class JsonNode {
   std::string path_;
 };
 
-// Parses a whole file; throws InputError "FILE:LINE:COL: ..." on syntax errors.
+// Parses a whole file (a regular file of at most kMaxJsonFileBytes, calib/io/input_file.hpp);
+// throws InputError "FILE:LINE:COL: ..." on syntax errors.
 nlohmann::json readJsonFile(const std::filesystem::path& file);
+
+// Parses JSON text strictly; `name` (a file, a peer) heads every message. Refused, with the
+// key's path: a key given twice in one object (nlohmann would keep the last one silently),
+// nesting deeper than kMaxJsonDepth, a number out of double's range ("1e999"), invalid UTF-8.
+// The messages are valid UTF-8 whatever the input (bytes shown as \xNN).
+nlohmann::json parseJsonStrict(const std::string& text, const std::string& name);
 
 }  // namespace spancal

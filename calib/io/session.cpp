@@ -5,6 +5,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
+#include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/io/json_file.hpp"
 
@@ -19,14 +20,33 @@ Polarity parsePolarity(const JsonNode& n) {
   n.fail("expected \"white_on_black\" or \"black_on_white\", got \"" + s + "\"");
 }
 
+// An integer key bounded to [lo, hi]: a count read from a file sizes allocations and loops.
+int boundedInt(const JsonNode& t, const std::string& key, int fallback, int lo, int hi) {
+  if (!t.has(key)) return fallback;
+  const int v = t.at(key).integer();
+  if (v < lo || v > hi)
+    t.at(key).fail(std::to_string(v) + " is outside " + std::to_string(lo) + ".." +
+                   std::to_string(hi));
+  return v;
+}
+
+// A path inside the session folder: relative, no "..", so a session names only its own files.
+std::filesystem::path insidePath(const JsonNode& n) {
+  const std::filesystem::path p = n.string();
+  if (p.empty() || p.is_absolute()) n.fail("expected a path relative to the session folder");
+  for (const auto& part : p)
+    if (part == "..") n.fail("'..' is not allowed: the file must be inside the session folder");
+  return p;
+}
+
 }  // namespace
 
 CircleGridTargetConfig parseCircleGridTarget(const JsonNode& t) {
   t.onlyKeys({"type", "cols", "rows", "pitch_x_mm", "pitch_y_mm", "large_diameter_mm",
               "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
   CircleGridTargetConfig c;
-  c.cols = t.integerOr("cols", c.cols);
-  c.rows = t.integerOr("rows", c.rows);
+  c.cols = boundedInt(t, "cols", c.cols, 3, kMaxGridSide);
+  c.rows = boundedInt(t, "rows", c.rows, 3, kMaxGridSide);
   c.pitch_x_mm = t.numberOr("pitch_x_mm", c.pitch_x_mm);
   c.pitch_y_mm = t.numberOr("pitch_y_mm", c.pitch_y_mm);
   c.large_diameter_mm = t.numberOr("large_diameter_mm", c.large_diameter_mm);
@@ -46,7 +66,7 @@ BarTargetConfig parseBarTarget(const JsonNode& t) {
   t.onlyKeys({"type", "num_points", "spacing_mm", "diameter_mm", "marker_points",
               "marker_diameter_mm", "polarity", "camera_ranges"});
   BarTargetConfig c;
-  c.num_points = t.integerOr("num_points", c.num_points);
+  c.num_points = boundedInt(t, "num_points", c.num_points, 3, kMaxBarPoints);
   c.spacing_mm = t.numberOr("spacing_mm", c.spacing_mm);
   c.diameter_mm = t.numberOr("diameter_mm", c.diameter_mm);
   c.marker_diameter_mm = t.numberOr("marker_diameter_mm", c.marker_diameter_mm);
@@ -54,6 +74,7 @@ BarTargetConfig parseBarTarget(const JsonNode& t) {
   if (t.has("marker_points")) {
     const JsonNode m = t.at("marker_points");
     c.marker_ids.clear();
+    if (m.size() > static_cast<size_t>(c.num_points)) m.fail("more marker points than points");
     for (size_t k = 0; k < m.size(); ++k) c.marker_ids.push_back(m.at(k).integer() - 1);
   }
   if (t.has("camera_ranges")) {
@@ -140,8 +161,11 @@ const SessionCamera& Session::camera(const std::string& name) const {
 
 Session loadSession(const std::filesystem::path& dir) {
   const std::filesystem::path file = dir / kSessionFile;
-  if (!std::filesystem::is_directory(dir))
-    throw InputError(dir.string() + ": session directory not found");
+  std::error_code ec;
+  const bool is_dir = std::filesystem::is_directory(dir, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory)
+    throw InputError(dir.string() + ": session directory: " + ec.message());
+  if (!is_dir) throw InputError(dir.string() + ": session directory not found");
   const nlohmann::json doc = readJsonFile(file);
   const JsonNode root(doc, file.string(), "");
   root.onlyKeys({"format", "version", "id", "created", "method", "base_camera", "cameras", "target",
@@ -167,13 +191,16 @@ Session loadSession(const std::filesystem::path& dir) {
 
   const JsonNode cams = root.at("cameras");
   if (cams.size() < 2) cams.fail("at least 2 cameras are needed");
+  if (cams.size() > static_cast<size_t>(kMaxSessionCameras))
+    cams.fail(std::to_string(cams.size()) + " cameras; at most " +
+              std::to_string(kMaxSessionCameras));
   for (size_t i = 0; i < cams.size(); ++i) {
     const JsonNode c = cams.at(i);
     c.onlyKeys({"name", "intrinsics"});
     SessionCamera cam;
     cam.name = c.at("name").string();
     if (s.cameraIndex(cam.name) >= 0) c.at("name").fail("duplicate camera name");
-    cam.intrinsics_file = c.at("intrinsics").string();
+    cam.intrinsics_file = insidePath(c.at("intrinsics"));
     try {
       cam.intrinsics = loadIntrinsics(dir / cam.intrinsics_file);
     } catch (const InputError& e) {
@@ -193,6 +220,7 @@ Session loadSession(const std::filesystem::path& dir) {
     s.rod = parseRod(root.at("rod"), s);
   } else {
     if (type != "bar") target.at("type").fail("method L needs a \"bar\" target");
+    if (root.has("rod")) root.at("rod").fail("method L has no rod (the bar is placed freely)");
     s.bar = parseBarTarget(target);
     for (const auto& [camera, range] : s.bar.camera_ranges)
       if (s.cameraIndex(camera) < 0)
@@ -200,12 +228,25 @@ Session loadSession(const std::filesystem::path& dir) {
   }
 
   const JsonNode placements = root.at("placements");
+  if (placements.size() == 0) placements.fail("no placements: nothing to solve");
+  if (placements.size() > static_cast<size_t>(kMaxPlacements))
+    placements.fail(std::to_string(placements.size()) + " placements; at most " +
+                    std::to_string(kMaxPlacements));
+  std::set<int> indices;
   for (size_t i = 0; i < placements.size(); ++i) {
     const JsonNode p = placements.at(i);
     p.onlyKeys({"index", "views"});
     SessionPlacement placement;
-    placement.index = p.integerOr("index", static_cast<int>(i));
+    placement.index = boundedInt(p, "index", static_cast<int>(i), 0, kMaxPlacements - 1);
+    if (!indices.insert(placement.index).second)
+      p.at("index").fail("placement index " + std::to_string(placement.index) + " given twice");
     const JsonNode views = p.at("views");
+    if (views.size() == 0) views.fail("a placement with no views");
+    // Method R: one view per camera and pin group; L: one per camera.
+    std::set<std::pair<std::string, std::string>> seen;
+    if (views.size() > s.cameras.size() * std::max<size_t>(1, s.rod.groups.size()))
+      views.fail("more views than cameras" +
+                 std::string(s.method == Method::R ? " times pin groups" : ""));
     for (size_t k = 0; k < views.size(); ++k) {
       const JsonNode v = views.at(k);
       v.onlyKeys({"camera", "group", "image"});
@@ -213,13 +254,18 @@ Session loadSession(const std::filesystem::path& dir) {
       view.camera = v.at("camera").string();
       if (s.cameraIndex(view.camera) < 0)
         v.at("camera").fail("unknown camera '" + view.camera + "'");
-      view.image = v.at("image").string();
+      view.image = insidePath(v.at("image"));
       if (s.method == Method::R) {
         view.group = v.at("group").string();
         bool known = false;
         for (const auto& g : s.rod.groups) known = known || g.name == view.group;
         if (!known) v.at("group").fail("unknown rod group '" + view.group + "'");
+      } else if (v.has("group")) {
+        v.at("group").fail("method L has no pin groups");
       }
+      if (!seen.insert({view.camera, view.group}).second)
+        v.at("camera").fail("camera '" + view.camera + "' twice in this placement" +
+                            (view.group.empty() ? "" : " on group '" + view.group + "'"));
       placement.views.push_back(view);
     }
     s.placements.push_back(placement);
@@ -284,8 +330,17 @@ void saveSession(const Session& s) {
 cv::Mat loadViewImage(const Session& s, const SessionView& view) {
   const std::filesystem::path file = s.dir / view.image;
   const std::string who = file.string() + " (camera '" + view.camera + "')";
-  if (!std::filesystem::exists(file)) throw InputError(who + ": image file not found");
-  cv::Mat img = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+  const std::string bytes =
+      readInputFile(file, kMaxImageFileBytes, "image (camera '" + view.camera + "')");
+  if (bytes.empty()) throw InputError(who + ": empty image file");
+  cv::Mat img;
+  try {
+    img = cv::imdecode(
+        cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())),
+        cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw InputError(who + ": not a readable image: " + e.err);
+  }
   if (img.empty()) throw InputError(who + ": not a readable image");
   if (img.channels() != 1 || (img.depth() != CV_8U && img.depth() != CV_16U))
     throw InputError(who + ": expected a one-channel 8- or 16-bit image, got " +

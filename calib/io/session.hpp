@@ -18,6 +18,12 @@ namespace spancal {
 
 inline constexpr const char* kSessionFile = "session.json";
 inline constexpr int kSessionFormatVersion = 1;
+// Limits on a session file's counts (docs/reliability.md): far above any real rig, low enough
+// that a broken or hostile file is refused at once instead of sizing allocations and loops.
+inline constexpr int kMaxSessionCameras = 64;
+inline constexpr int kMaxPlacements = 500;
+inline constexpr int kMaxGridSide = 99;     // circles per row or column of the grid
+inline constexpr int kMaxBarPoints = 1000;  // points on the bar
 
 struct SessionCamera {
   std::string name;
