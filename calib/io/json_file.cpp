@@ -83,6 +83,21 @@ nlohmann::json parseJsonStrict(const std::string& text, const std::string& name)
     }
     return true;
   };
+  // nlohmann ends the input at a NUL byte and ignores what follows ("{...}\0garbage" would
+  // parse); JSON text never holds a raw NUL, so one is an error where it stands.
+  if (const auto nul = text.find('\0'); nul != std::string::npos) {
+    std::size_t line = 1, col = 1;
+    for (std::size_t i = 0; i < nul; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    throw InputError(name + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                     ": invalid JSON: a NUL byte");
+  }
   try {
     return nlohmann::json::parse(text, check);
   } catch (const nlohmann::json::parse_error& e) {

@@ -154,6 +154,9 @@ TEST(InputLimits, DeepNestingAndInvalidUtf8AreRefusedWithValidMessages) {
   msg = errorWithin10s([] { parseJsonStrict("{\"a\": \"\xff\xfe\"}", "bytes.json"); });
   has(msg, "bytes.json:1:");
   has(msg, "\\xFF");
+  // A NUL ends nlohmann's input silently; here it is an error where it stands.
+  msg = errorWithin10s([] { parseJsonStrict(std::string("{}\0garbage", 10), "nul.json"); });
+  has(msg, "nul.json:1:3: invalid JSON: a NUL byte");
   // The message itself is valid UTF-8: a strict dump does not throw.
   EXPECT_NO_THROW((void)nlohmann::json(msg).dump());
 }
