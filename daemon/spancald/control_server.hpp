@@ -3,19 +3,28 @@
 // line, one answer line per request: {"cmd": "status"} -> {"ok": true, ...} or
 // {"ok": false, "error": "..."}. docs/daemon.md lists the commands.
 //
-// Robustness: each peer is checked with SO_PEERCRED when it connects (root, the service's own
-// uid, and the configured uids and primary gids are let in; anyone else gets one error line
-// and is closed). A line longer than max_message_bytes is answered with an error and skipped
-// up to its newline; a line that is not a JSON object with a string "cmd" is answered with an
-// error; either way the connection stays open and the service is unaffected. A peer that does
-// not read its answers is dropped once its output backlog exceeds a bound.
+// Robustness (docs/reliability.md): each peer is checked with SO_PEERCRED when it connects
+// (root, the service's own uid, the configured uids, and a peer whose primary or supplementary
+// group — SO_PEERGROUPS and the group database — is configured are let in; anyone else gets
+// one error line and is closed). Every line is handled inside one boundary: a line longer than
+// max_message_bytes, one that is not a strict JSON object with a string "cmd" (invalid UTF-8,
+// a key twice, too deep), or a handler that throws gets an error line, and answers are dumped
+// with invalid UTF-8 replaced, so no byte a peer sends can end the thread or the service.
+// Bounded: at most max_connections at once (one more is told so and closed; at the process's
+// descriptor limit a reserve descriptor is spent to say so, never a busy loop), a connection
+// that sends nothing for idle_timeout is closed (watchers excepted), reading is capped per poll
+// round so one peer cannot starve the rest, and a peer that does not read its answers is
+// dropped once its output backlog exceeds a bound.
 // "watch" turns a connection into a subscriber: it then receives every broadcast() event.
 // One thread polls the listening socket and every connection; the handler runs on it.
 #include <sys/types.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -30,7 +39,19 @@ struct PeerCredentials {
   pid_t pid = 0;
   uid_t uid = 0;
   gid_t gid = 0;
+  std::vector<gid_t> groups;  // supplementary: the peer's own and its user's in the database
 };
+
+// The supplementary groups of a connected peer: SO_PEERGROUPS (the process's groups at
+// connect) and getgrouplist() of its uid (the group database, so a user added to a group is
+// let in without logging in again).
+std::vector<gid_t> peerGroups(int fd, uid_t uid, gid_t gid);
+
+// One request line -> the request object, or nullopt with `error` set (never throws).
+std::optional<nlohmann::json> parseRequestLine(const std::string& line, std::string& error);
+
+// An answer line: JSON with invalid UTF-8 replaced (U+FFFD), newline-terminated.
+std::string answerLine(const nlohmann::json& j);
 
 // True when the peer may control the service (the rule above).
 bool peerAllowed(const PeerCredentials& peer, const ControlConfig& cfg, uid_t service_uid);
@@ -49,13 +70,17 @@ class ControlServer {
   // Sends one event line to every watching connection (any thread).
   void broadcast(const nlohmann::json& event);
   struct Counters {
-    std::uint64_t accepted = 0, refused_peers = 0, requests = 0, malformed = 0, oversized = 0;
+    std::uint64_t accepted = 0, refused_peers = 0, requests = 0, malformed = 0, oversized = 0,
+                  refused_full = 0, idle_closed = 0, handler_errors = 0;
   };
   Counters counters() const;
 
  private:
+  std::size_t connections() const;  // open now
+
   struct Client {
     int fd = -1;
+    std::chrono::steady_clock::time_point last_input;
     PeerCredentials peer;
     std::string in, out;
     bool skipping = false;  // inside an oversized line, dropping bytes up to its newline
@@ -63,7 +88,9 @@ class ControlServer {
     bool closing = false;  // close once `out` is flushed
   };
   void loop();
-  void acceptOne();
+  void acceptPending();
+  bool acceptOne();  // false: nothing (more) to accept now
+  void refuse(int fd, const std::string& why);
   void readFrom(Client& c);
   void handleLine(Client& c, const std::string& line);
   void flush(Client& c);
@@ -74,8 +101,11 @@ class ControlServer {
   uid_t service_uid_;
   int listen_fd_ = -1;
   int wake_fd_ = -1;
+  int reserve_fd_ = -1;  // spent to answer one connection at the descriptor limit
+  std::chrono::steady_clock::time_point accept_paused_until_{};
   std::vector<Client> clients_;  // poll thread only
-  mutable std::mutex mutex_;     // guards pending_ and counters_
+  std::atomic<std::size_t> open_{0};
+  mutable std::mutex mutex_;  // guards pending_ and counters_
   std::vector<std::string> pending_;
   Counters counters_;
   bool stop_ = false;
