@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include <opencv2/core.hpp>
@@ -21,6 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kChecksumKey = "checksum";
+constexpr const char* kHighWaterFile = "last_revision";  // in history/
 constexpr std::string_view kYamlChecksumLine = "checksum: \"";
 
 std::string readAll(const fs::path& p) {
@@ -29,6 +32,27 @@ std::string readAll(const fs::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+// "r000012.json" -> 12; -1 for any other name.
+int revisionOfName(const std::string& n, std::string* ext = nullptr) {
+  if (n.size() != 12 || n[0] != 'r' || n[7] != '.') return -1;
+  const std::string e = n.substr(8);
+  if (e != "json" && e != "yaml") return -1;
+  for (int i = 1; i < 7; ++i)
+    if (n[static_cast<std::size_t>(i)] < '0' || n[static_cast<std::size_t>(i)] > '9') return -1;
+  if (ext) *ext = e;
+  return std::atoi(n.c_str() + 1);
+}
+
+std::optional<CommitRecord> verifiedOrNone(const fs::path& p) {
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) return std::nullopt;
+  try {
+    return verifyCommittedFile(p);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
 }
 
 bool finite(const ExtrinsicsSolution& s) {
@@ -176,6 +200,25 @@ std::optional<CommitRecord> CommitStore::current() const {
   return verifyCommittedFile(p);
 }
 
+std::optional<CommitRecord> CommitStore::currentOrNone() const {
+  return verifiedOrNone(options_.dir / kExtrinsicsJson);
+}
+
+int CommitStore::highWaterMark() const {
+  int mark = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(options_.dir / "history", ec))
+    mark = std::max(mark, revisionOfName(e.path().filename().string()));
+  {
+    std::ifstream in(options_.dir / "history" / kHighWaterFile);
+    int stored = 0;
+    if (in >> stored) mark = std::max(mark, stored);
+  }
+  for (const char* name : {kExtrinsicsYaml, kExtrinsicsJson})
+    if (const auto r = verifiedOrNone(options_.dir / name)) mark = std::max(mark, r->revision);
+  return mark;
+}
+
 std::vector<CommitRecord> CommitStore::history() const {
   std::vector<CommitRecord> out;
   std::error_code ec;
@@ -196,30 +239,77 @@ std::vector<CommitRecord> CommitStore::history() const {
 }
 
 void CommitStore::repair() {
-  // Newest history revision whose two files are both complete.
-  for (const CommitRecord& h : history()) {
-    if (h.checksum.empty()) continue;
-    try {
-      verifyCommittedFile(historyFile(h.revision, "yaml"));
-    } catch (const InputError&) {
-      continue;
+  // Every verified copy, by revision and kind.
+  struct Copies {
+    std::optional<fs::path> yaml, json;
+    CommitRecord yaml_rec, json_rec;
+  };
+  std::map<int, Copies> copies;
+  auto add = [&](const fs::path& p, const std::string& ext) {
+    const auto r = verifiedOrNone(p);
+    if (!r) return;
+    Copies& c = copies[r->revision];
+    if (ext == "yaml" && !c.yaml) c.yaml = p, c.yaml_rec = *r;
+    if (ext == "json" && !c.json) c.json = p, c.json_rec = *r;
+  };
+  const auto cur_yaml = verifiedOrNone(options_.dir / kExtrinsicsYaml);
+  const auto cur_json = verifiedOrNone(options_.dir / kExtrinsicsJson);
+  add(options_.dir / kExtrinsicsYaml, "yaml");
+  add(options_.dir / kExtrinsicsJson, "json");
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(options_.dir / "history", ec)) {
+    std::string ext;
+    if (revisionOfName(e.path().filename().string(), &ext) >= 0) add(e.path(), ext);
+  }
+  // The newest revision with both files of one commit (same session and time).
+  int chosen = -1;
+  for (auto it = copies.rbegin(); it != copies.rend(); ++it) {
+    const Copies& c = it->second;
+    if (c.yaml && c.json && c.yaml_rec.session_id == c.json_rec.session_id &&
+        c.yaml_rec.created == c.json_rec.created) {
+      chosen = it->first;
+      break;
     }
-    auto revisionOf = [&](const char* name) {
-      try {
-        return verifyCommittedFile(options_.dir / name).revision;
-      } catch (const InputError&) {
-        return -1;
-      }
-    };
-    if (revisionOf(kExtrinsicsYaml) == h.revision && revisionOf(kExtrinsicsJson) == h.revision)
-      return;
-    // The commit of h was interrupted after its history copy: finish it.
-    writeFileAtomically(options_.dir / kExtrinsicsYaml, readAll(historyFile(h.revision, "yaml")),
-                        options_.mode);
-    writeFileAtomically(options_.dir / kExtrinsicsJson, readAll(historyFile(h.revision, "json")),
-                        options_.mode);
-    repaired_ = true;
+  }
+  if (chosen < 0) {
+    if (cur_yaml || cur_json)
+      repair_log_.push_back(
+          "no complete revision anywhere; the current files are left as they are");
     return;
+  }
+  const int newest_current =
+      std::max(cur_yaml ? cur_yaml->revision : -1, cur_json ? cur_json->revision : -1);
+  const bool current_ok =
+      cur_yaml && cur_json && cur_yaml->revision == chosen && cur_json->revision == chosen;
+  if (!current_ok) {
+    if (chosen < newest_current) {
+      // The current files hold a newer revision than any complete pair: writing `chosen`
+      // would roll the calibration back. Leave them and say so.
+      repair_log_.push_back("revision " + std::to_string(newest_current) +
+                            " is incomplete (one file damaged, no history copy); left as is, "
+                            "not rolled back to revision " +
+                            std::to_string(chosen));
+      return;
+    }
+    const Copies& c = copies[chosen];
+    // Read both sources before writing either (a source may be the file being replaced).
+    const std::string yaml = readAll(*c.yaml), json = readAll(*c.json);
+    if (!(cur_yaml && cur_yaml->revision == chosen))
+      writeFileAtomically(options_.dir / kExtrinsicsYaml, yaml, options_.mode);
+    if (!(cur_json && cur_json->revision == chosen))
+      writeFileAtomically(options_.dir / kExtrinsicsJson, json, options_.mode);
+    repaired_ = true;
+    repair_log_.push_back("finished the interrupted commit of revision " + std::to_string(chosen) +
+                          " from its verified copies");
+  }
+  // The history copy of the revision in use, when damaged or missing.
+  for (const char* ext : {"yaml", "json"}) {
+    const fs::path h = historyFile(chosen, ext);
+    if (verifiedOrNone(h)) continue;
+    writeFileAtomically(h, readAll(options_.dir / (std::string("extrinsics.") + ext)),
+                        options_.mode);
+    repair_log_.push_back("restored " + h.filename().string() + " from the current " +
+                          std::string(ext) + " file");
   }
 }
 
@@ -227,14 +317,14 @@ CommitRecord CommitStore::commit(const ExtrinsicsSolution& solution,
                                  const std::string& session_id) {
   if (solution.cameras.empty()) throw InputError("commit refused: the solution has no cameras");
   if (!finite(solution)) throw InputError("commit refused: the solution has non-finite values");
-  int revision = 0;
-  const auto hist = history();
-  if (!hist.empty()) revision = hist.front().revision;
-  if (const auto cur = current()) revision = std::max(revision, cur->revision);
   ExtrinsicsMetadata meta;
   meta.session_id = session_id;
   meta.created = utcNowIso8601();
-  meta.revision = revision + 1;
+  meta.revision = highWaterMark() + 1;
+  // The number is taken before any file of it exists: a crash from here on never lets a later
+  // commit reuse it for other content.
+  writeFileAtomically(options_.dir / "history" / kHighWaterFile,
+                      std::to_string(meta.revision) + "\n", options_.mode);
   const std::string json = committedJson(solution, meta);
   const std::string yaml = committedYaml(solution, meta);
   writeFileAtomically(historyFile(meta.revision, "yaml"), yaml, options_.mode);
@@ -246,12 +336,23 @@ CommitRecord CommitStore::commit(const ExtrinsicsSolution& solution,
 }
 
 void CommitStore::prune() {
-  const auto hist = history();
-  for (std::size_t i = static_cast<std::size_t>(std::max(options_.history, 1)); i < hist.size();
-       ++i) {
-    std::error_code ec;
-    fs::remove(historyFile(hist[i].revision, "json"), ec);
-    fs::remove(historyFile(hist[i].revision, "yaml"), ec);
+  // By every history file name (an interrupted pruning may have left one file of a pair).
+  std::set<int> revisions;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(options_.dir / "history", ec)) {
+    const int r = revisionOfName(e.path().filename().string());
+    if (r >= 0) revisions.insert(r);
+  }
+  const std::size_t keep = static_cast<std::size_t>(std::max(options_.history, 1));
+  const auto cur = currentOrNone();
+  std::size_t kept = 0;
+  for (auto it = revisions.rbegin(); it != revisions.rend(); ++it) {
+    if (kept < keep || (cur && cur->revision == *it)) {
+      ++kept;
+      continue;
+    }
+    fs::remove(historyFile(*it, "yaml"), ec);
+    fs::remove(historyFile(*it, "json"), ec);
   }
 }
 

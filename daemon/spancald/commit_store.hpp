@@ -9,8 +9,16 @@
 // the bytes before the final `checksum:` line, for JSON the document without its `checksum`
 // key, as nlohmann::json::dump() prints it), so a reader can tell a complete file from
 // anything else. A commit writes the history copy first and the current files last: a crash
-// at any point leaves the previous current files in place, and the next start repairs a pair
-// whose revisions differ from the newest complete history revision.
+// at any point leaves the previous current files in place.
+// Repair at start (docs/reliability.md): the checksums decide, never the newest file name.
+// Every copy of every revision (the current pair and history) is verified; the newest revision
+// with a verified YAML and a verified JSON of the same commit is the one in use; the current
+// pair is rewritten only to that revision and only when it is newer than every verified
+// current file, so a valid current pair is never rolled back; a missing or damaged history copy
+// of it is restored from the current pair. Revision numbers are never reused: the highest one
+// ever started is kept in history/last_revision (written before any file of a new revision),
+// and a new revision is above it and above every file name found. Pruning counts revisions by
+// every history file name, so an interrupted pruning leaves nothing behind for good.
 // Files get the configured mode; the group comes from the directory's set-gid bit (set at
 // start), so a file never appears with the wrong group, not even between create and rename.
 #include <cstdint>
@@ -60,9 +68,15 @@ class CommitStore {
 
   int staleRemoved() const { return stale_removed_; }
   bool repaired() const { return repaired_; }
+  // What the start-up repair did, one line each (empty: nothing); for the log.
+  const std::vector<std::string>& repairLog() const { return repair_log_; }
 
-  // The current revision (verified), if any.
+  // The current revision (verified), if any. Throws InputError when extrinsics.json exists but
+  // does not verify; currentOrNone() returns nullopt then.
   std::optional<CommitRecord> current() const;
+  std::optional<CommitRecord> currentOrNone() const;
+  // The highest revision number ever used (files or the persisted mark).
+  int highWaterMark() const;
   // Writes a new revision (history first, then the current pair); returns it. Refuses a
   // solution with no cameras or non-finite numbers (InputError), before writing anything.
   CommitRecord commit(const ExtrinsicsSolution& solution, const std::string& session_id);
@@ -77,6 +91,7 @@ class CommitStore {
   CommitStoreOptions options_;
   int stale_removed_ = 0;
   bool repaired_ = false;
+  std::vector<std::string> repair_log_;
 };
 
 }  // namespace spancal::daemon
