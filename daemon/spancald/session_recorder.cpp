@@ -20,6 +20,9 @@ SessionRecorder::SessionRecorder(const DaemonConfig& config, std::string id)
   std::error_code ec;
   fs::create_directories(dir_ / "images", ec);
   if (ec) throw InputError(dir_.string() + ": cannot create the session folder: " + ec.message());
+  writeFileAtomically(
+      dir_ / kSessionMarker,
+      "spancald session " + id_ + " (removed by spancald after sessions.keep newer ones)\n", 0640);
 }
 
 void SessionRecorder::event(const nlohmann::json& e) {
@@ -75,11 +78,41 @@ void SessionRecorder::result(const nlohmann::json& r) {
   writeFileAtomically(dir_ / "result.json", r.dump(2) + "\n", 0640);
 }
 
-int pruneSessions(const fs::path& dir, int keep) {
-  std::set<fs::path> sessions;
+namespace {
+
+// "20261212T130501Z" or "20261212T130501Z-3", as newSessionId() makes them.
+bool looksLikeSessionId(const std::string& n) {
+  if (n.size() < 16 || n[8] != 'T' || n[15] != 'Z') return false;
+  for (std::size_t i = 0; i < 15; ++i)
+    if (i != 8 && (n[i] < '0' || n[i] > '9')) return false;
+  if (n.size() == 16) return true;
+  if (n[16] != '-' || n.size() == 17) return false;
+  for (std::size_t i = 17; i < n.size(); ++i)
+    if (n[i] < '0' || n[i] > '9') return false;
+  return true;
+}
+
+bool inside(const fs::path& child, const fs::path& parent) {
+  auto c = child.begin();
+  for (auto p = parent.begin(); p != parent.end(); ++p, ++c)
+    if (c == child.end() || *p != *c) return false;
+  return true;
+}
+
+}  // namespace
+
+int pruneSessions(const fs::path& dir, int keep, const fs::path& protect) {
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_directory()) sessions.insert(e.path());
+  const fs::path guarded = protect.empty() ? fs::path() : fs::weakly_canonical(protect, ec);
+  std::set<fs::path> sessions;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::error_code e2;
+    if (!e.is_directory(e2) || e.is_symlink(e2)) continue;
+    if (!looksLikeSessionId(e.path().filename().string())) continue;
+    if (!fs::is_regular_file(e.path() / kSessionMarker, e2)) continue;
+    if (!guarded.empty() && inside(guarded, fs::weakly_canonical(e.path(), e2))) continue;
+    sessions.insert(e.path());
+  }
   int removed = 0;
   while (static_cast<int>(sessions.size()) > keep) {
     fs::remove_all(*sessions.begin(), ec);

@@ -40,9 +40,16 @@ class SessionRecorder {
   std::map<std::tuple<int, int, std::string>, View> views_;  // (placement, shot, camera)
 };
 
-// Removes the oldest session folders beyond `keep` (by name: ids sort by time). Returns how
-// many were removed.
-int pruneSessions(const std::filesystem::path& dir, int keep);
+// The file a SessionRecorder puts in every session folder it creates. Pruning removes only
+// folders that carry it: whatever else lives under sessions.dir is never touched.
+inline constexpr const char* kSessionMarker = ".spancald-session";
+
+// Removes the oldest session folders beyond `keep` (by name: ids sort by time), counting and
+// removing only folders that this service created (named like a session id and holding
+// kSessionMarker) and never one that holds `protect` (the output folder). Returns how many
+// were removed.
+int pruneSessions(const std::filesystem::path& dir, int keep,
+                  const std::filesystem::path& protect = {});
 
 // "20261212T130501Z" plus a suffix when that id exists already.
 std::string newSessionId(const std::filesystem::path& sessions_dir);
