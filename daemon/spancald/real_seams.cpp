@@ -1,5 +1,6 @@
 #include "daemon/spancald/real_seams.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 #include <spdlog/spdlog.h>
@@ -45,6 +46,13 @@ RigFrameSource::RigFrameSource(acquire::RigConfig rig, std::vector<std::string> 
     throw InputError("rig: " + std::to_string(names_.size()) + " names for " +
                      std::to_string(config_.cameras.size()) + " cameras");
   openers_.resize(config_.cameras.size());
+  // The service takes one shot at a time and waits `timeout` for it (session.frame_timeout_ms):
+  // the rig must wait as long before it closes a set incomplete or refuses a late frame.
+  // With the rig's own defaults (200 ms, 50 ms window) the first frame after a start or a
+  // reconnect, which a camera delivers late, was lost ("no frame within 200 ms").
+  const std::int64_t timeout_ns = std::chrono::nanoseconds(timeout_).count();
+  config_.sets.timeout_ns = std::max(config_.sets.timeout_ns, timeout_ns);
+  config_.sets.window_ns = std::max(config_.sets.window_ns, timeout_ns);
   if (!tryStart()) retry_thread_ = std::thread([this] { retryLoop(); });
 }
 

@@ -107,7 +107,8 @@ Service::Service(DaemonConfig config, ServiceParts parts)
   if (store_.staleRemoved() > 0)
     spdlog::warn("removed {} stale temporary file(s) from an interrupted commit in {}",
                  store_.staleRemoved(), config_.output.dir.string());
-  if (store_.repaired()) spdlog::warn("finished an interrupted commit from history");
+  for (const auto& line : store_.repairLog())
+    spdlog::warn("{}: {}", config_.output.dir.string(), line);
   std::filesystem::create_directories(config_.sessions.dir);
   acquisition_ = std::make_unique<Worker>("acquisition");
   detection_ = std::make_unique<Worker>("detection");
@@ -128,7 +129,7 @@ Service::Service(DaemonConfig config, ServiceParts parts)
       config_.control,
       [this](const nlohmann::json& req, const PeerCredentials&) { return request(req); });
   if (parts_.gpio) gpio_thread_ = std::thread([this] { gpioLoop(); });
-  const auto cur = store_.current();
+  const auto cur = store_.currentOrNone();
   spdlog::info("spancald: {} cameras, method {}, {} placements; committed revision {}; control {}",
                config_.cameras.size(), methodName(config_.method), config_.plan.size(),
                cur ? std::to_string(cur->revision) : "none", config_.control.socket.string());
@@ -181,7 +182,14 @@ void Service::loopOnce(std::chrono::microseconds max_wait) {
     job = std::move(jobs_.front());
     jobs_.pop_front();
   }
-  job();
+  // No job may end the service thread: what throws is logged, the loop goes on.
+  try {
+    job();
+  } catch (const std::exception& e) {
+    spdlog::error("service: {}", e.what());
+  } catch (...) {
+    spdlog::error("service: unknown exception");
+  }
 }
 
 void Service::run(const std::atomic<bool>& stop) {
@@ -284,46 +292,7 @@ void Service::act(const Action& a) {
                      {"group", c.group}});
             // Acquisition takes the frame set; detection runs on its own worker, one task per
             // camera, and answers with ev::Detected.
-            acquisition_->post([this, c] {
-              auto images = std::make_shared<std::vector<CapturedImage>>(parts_.frames->capture(c));
-              detection_->post([this, c, images] {
-                std::vector<std::future<ViewOutcome>> tasks;
-                std::size_t k = 0;
-                for (const auto& img : *images) {
-                  if (!img.missing.empty() || img.image.empty()) continue;
-                  auto done = std::make_shared<std::promise<ViewOutcome>>();
-                  tasks.push_back(done->get_future());
-                  detectors_[k++ % detectors_.size()]->post([this, &img, done] {
-                    try {
-                      done->set_value(parts_.detector->detect(img.camera, img.image));
-                    } catch (...) {
-                      done->set_exception(std::current_exception());
-                    }
-                  });
-                }
-                ev::Detected d{c.serial, {}};
-                std::size_t t = 0;
-                for (const auto& img : *images) {
-                  if (!img.missing.empty() || img.image.empty())
-                    d.views.push_back(
-                        {img.camera, false, 0, img.missing.empty() ? "no image" : img.missing});
-                  else
-                    d.views.push_back(tasks[t++].get());
-                }
-                postJob([this, c, images, d]() mutable {
-                  pending_images_[{c.placement, c.shot}] = *images;
-                  if (c.serial == machine_.captureInFlight()) {
-                    // Judged against the shots accepted so far (a stale one is ignored).
-                    last_verdict_ =
-                        judgePlacement(config_.guidance, c.placement, c.shot, d.views, c.cameras,
-                                       machine_.acceptedShots(), machine_.acceptedViews());
-                    d.guidance_rejections = last_verdict_->rejections;
-                    d.guidance_warnings = last_verdict_->warnings;
-                  }
-                  handle(std::move(d));
-                });
-              });
-            });
+            acquisition_->post([this, c] { captureAndDetect(c); });
           },
           [&](const act::Discard& d) {
             if (recorder_) recorder_->discard(d.placement, d.shot);
@@ -350,7 +319,7 @@ void Service::act(const Action& a) {
             }
           },
           [&](const act::SessionEnded& e) {
-            const auto cur = store_.current();
+            const auto cur = store_.currentOrNone();
             nlohmann::json result{{"session_id", e.session_id},
                                   {"outcome", e.outcome},
                                   {"message", machine_.status().last_message},
@@ -387,13 +356,105 @@ void Service::act(const Action& a) {
             }
             recorder_.reset();
             pending_images_.clear();
-            const int removed = pruneSessions(config_.sessions.dir, config_.sessions.keep);
+            const int removed =
+                pruneSessions(config_.sessions.dir, config_.sessions.keep, config_.output.dir);
             if (removed > 0)
               spdlog::info("removed {} old session(s) (keep {})", removed, config_.sessions.keep);
             result["event"] = "ended";
             publish(result);
           }},
       a);
+}
+
+namespace {
+
+// Every camera of the shot without an image, for the same reason.
+std::vector<CapturedImage> failedCapture(const act::Capture& c, const std::string& why) {
+  std::vector<CapturedImage> out;
+  for (const auto& cam : c.cameras) out.push_back({cam, {}, why});
+  return out;
+}
+
+std::string describe(std::exception_ptr e) {
+  try {
+    std::rethrow_exception(e);
+  } catch (const std::exception& x) {
+    return x.what();
+  } catch (...) {
+    return "unknown exception";
+  }
+}
+
+}  // namespace
+
+// On the acquisition worker. Whatever throws — the trigger, the frame source, a detector —
+// the shot is answered: every camera's view carries the reason, ev::Detected arrives and the
+// machine rejects the shot (same shot again), never a session stuck in "capturing".
+void Service::captureAndDetect(const act::Capture& c) {
+  std::shared_ptr<std::vector<CapturedImage>> images;
+  try {
+    images = std::make_shared<std::vector<CapturedImage>>(parts_.frames->capture(c));
+  } catch (...) {
+    const std::string why = "capture failed: " + describe(std::current_exception());
+    spdlog::error("placement {} shot {}: {}", c.placement + 1, c.shot + 1, why);
+    images = std::make_shared<std::vector<CapturedImage>>(failedCapture(c, why));
+  }
+  detection_->post([this, c, images] {
+    ev::Detected d{c.serial, {}};
+    try {
+      std::vector<std::future<ViewOutcome>> tasks;
+      std::size_t k = 0;
+      for (std::size_t i = 0; i < images->size(); ++i) {
+        const CapturedImage& img = (*images)[i];
+        if (!img.missing.empty() || img.image.empty()) continue;
+        auto done = std::make_shared<std::promise<ViewOutcome>>();
+        tasks.push_back(done->get_future());
+        // The task holds the images itself: it may outlive this job if the job fails.
+        detectors_[k++ % detectors_.size()]->post([this, images, i, done] {
+          try {
+            const CapturedImage& mine = (*images)[i];
+            done->set_value(parts_.detector->detect(mine.camera, mine.image));
+          } catch (...) {
+            done->set_exception(std::current_exception());
+          }
+        });
+      }
+      std::size_t t = 0;
+      for (const auto& img : *images) {
+        if (!img.missing.empty() || img.image.empty()) {
+          d.views.push_back({img.camera, false, 0, img.missing.empty() ? "no image" : img.missing});
+          continue;
+        }
+        try {
+          d.views.push_back(tasks[t++].get());
+        } catch (...) {
+          const std::string why = "detection failed: " + describe(std::current_exception());
+          spdlog::error("camera {}: {}", img.camera, why);
+          d.views.push_back({img.camera, false, 0, why});
+        }
+      }
+    } catch (...) {
+      const std::string why = "detection failed: " + describe(std::current_exception());
+      d.views.clear();
+      for (const auto& cam : c.cameras) d.views.push_back({cam, false, 0, why});
+    }
+    postJob([this, c, images, d]() mutable {
+      pending_images_[{c.placement, c.shot}] = *images;
+      if (c.serial == machine_.captureInFlight()) {
+        // Judged against the shots accepted so far (a stale one is ignored).
+        try {
+          last_verdict_ = judgePlacement(config_.guidance, c.placement, c.shot, d.views, c.cameras,
+                                         machine_.acceptedShots(), machine_.acceptedViews());
+          d.guidance_rejections = last_verdict_->rejections;
+          d.guidance_warnings = last_verdict_->warnings;
+        } catch (const std::exception& e) {
+          spdlog::error("guidance: {}", e.what());
+          last_verdict_.reset();
+        }
+      }
+      handle(std::move(d));
+    });
+  });
 }
 
 Reply Service::startSession(const std::string& source) {

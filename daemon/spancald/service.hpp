@@ -86,6 +86,7 @@ class Service {
   // Starts a session (refused with the reason, e.g. a camera unavailable); creates its record.
   Reply startSession(const std::string& source);
   void drainEvents();
+  void captureAndDetect(const act::Capture& c);  // acquisition worker
   void act(const Action& a);
   nlohmann::json answer(const nlohmann::json& req);
   nlohmann::json statusJson() const;
