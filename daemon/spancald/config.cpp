@@ -4,13 +4,16 @@
 #include <pwd.h>
 
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
 #include "acquire/errors.hpp"
 #include "calib/core/error.hpp"
+#include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/line/bar_target.hpp"
+#include "daemon/spancald/config_checks.hpp"
 #include "daemon/spancald/toml_node.hpp"
 
 namespace spancal::daemon {
@@ -34,11 +37,12 @@ auto atKey(const TomlNode& n, F&& f) {
   }
 }
 
-int positive(const TomlNode& t, const std::string& key, int fallback, int min = 1) {
+int positive(const TomlNode& t, const std::string& key, int fallback, int min = 1,
+             int max = 1'000'000) {
   if (!t.has(key)) return fallback;
   const std::int64_t v = t.at(key).integer();
-  if (v < min || v > 1'000'000)
-    t.at(key).fail("must be between " + std::to_string(min) + " and 1000000");
+  if (v < min || v > max)
+    t.at(key).fail("must be between " + std::to_string(min) + " and " + std::to_string(max));
   return static_cast<int>(v);
 }
 
@@ -100,7 +104,11 @@ CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
   if (c.has("exposure_us")) a.exposure_us = positiveNumber(c, "exposure_us", 0);
   if (c.has("gain")) a.gain = c.at("gain").number();
   if (c.has("packet_size")) a.packet_size = positive(c, "packet_size", 0, 576);
-  if (c.has("packet_delay_ns")) a.packet_delay_ns = c.at("packet_delay_ns").integer();
+  if (c.has("packet_delay_ns")) {
+    a.packet_delay_ns = c.at("packet_delay_ns").integer();
+    if (a.packet_delay_ns < 0 || a.packet_delay_ns > 1'000'000'000)
+      c.at("packet_delay_ns").fail("must be between 0 and 1000000000 ns");
+  }
   a.packet_socket = c.booleanOr("packet_socket", a.packet_socket);
   a.buffer_count = positive(c, "buffer_count", a.buffer_count, 2);
   a.queue_depth = std::min(a.queue_depth, a.buffer_count - 1);
@@ -140,9 +148,18 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
   static const std::set<std::string> output_roles = {"trigger",   "lamp_ready", "lamp_busy",
                                                      "lamp_good", "lamp_bad",   "buzzer"};
   std::set<std::string> seen;
-  auto lineOf = [](const TomlNode& n) {
+  // One line of one chip serves one role: two roles on a line would read one contact twice.
+  std::map<std::pair<std::string, std::string>, std::string> used;
+  auto lineOf = [&](const TomlNode& n, const std::string& line_chip, const std::string& role) {
     const TomlNode l = n.at("line");
-    return l.isInteger() ? std::to_string(l.integer()) : l.string();
+    if (l.isInteger() && (l.integer() < 0 || l.integer() > 65535))
+      l.fail("a GPIO line offset must be between 0 and 65535");
+    const std::string line = l.isInteger() ? std::to_string(l.integer()) : l.string();
+    if (line.empty()) l.fail("a GPIO line name must not be empty");
+    const auto [it, fresh] = used.insert({{line_chip, line}, role});
+    if (!fresh)
+      l.fail("line " + line + " of " + line_chip + " is already used by role '" + it->second + "'");
+    return line;
   };
   if (g.has("input")) {
     const TomlNode ins = g.at("input");
@@ -156,7 +173,7 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
                            "' (foot_switch, confirm, start, abort, retry, seated_<group>)");
       if (!seen.insert(c.role).second) in.at("role").fail("role '" + c.role + "' given twice");
       c.chip = in.stringOr("chip", chip);
-      c.line = lineOf(in);
+      c.line = lineOf(in, c.chip, c.role);
       c.active_low = in.booleanOr("active_low", false);
       if (in.has("bias"))
         c.bias =
@@ -178,7 +195,7 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
                             "' (trigger, lamp_ready, lamp_busy, lamp_good, lamp_bad, buzzer)");
       if (!seen.insert(c.role).second) out.at("role").fail("role '" + c.role + "' given twice");
       c.chip = out.stringOr("chip", chip);
-      c.line = lineOf(out);
+      c.line = lineOf(out, c.chip, c.role);
       c.active_low = out.booleanOr("active_low", false);
       c.initial = out.booleanOr("initial", false);
       cfg.gpio.outputs.push_back(c);
@@ -198,8 +215,8 @@ void parseGridTarget(const TomlNode& t, CircleGridTargetConfig& g) {
               "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
   if (t.stringOr("type", "circle_grid") != "circle_grid")
     t.at("type").fail("method R needs \"circle_grid\"");
-  g.cols = positive(t, "cols", g.cols);
-  g.rows = positive(t, "rows", g.rows);
+  g.cols = positive(t, "cols", g.cols, 3, kMaxGridSide);
+  g.rows = positive(t, "rows", g.rows, 3, kMaxGridSide);
   g.pitch_x_mm = positiveNumber(t, "pitch_x_mm", g.pitch_x_mm);
   g.pitch_y_mm = positiveNumber(t, "pitch_y_mm", g.pitch_y_mm);
   g.large_diameter_mm = positiveNumber(t, "large_diameter_mm", g.large_diameter_mm);
@@ -220,7 +237,7 @@ void parseBarTarget(const TomlNode& t, DaemonConfig& cfg) {
               "marker_diameter_mm", "polarity", "camera_ranges"});
   if (t.stringOr("type", "bar") != "bar") t.at("type").fail("method L needs \"bar\"");
   auto& b = cfg.bar;
-  b.num_points = positive(t, "num_points", b.num_points, 3);
+  b.num_points = positive(t, "num_points", b.num_points, 3, kMaxBarPoints);
   b.spacing_mm = positiveNumber(t, "spacing_mm", b.spacing_mm);
   b.diameter_mm = positiveNumber(t, "diameter_mm", b.diameter_mm);
   b.marker_diameter_mm = positiveNumber(t, "marker_diameter_mm", b.marker_diameter_mm);
@@ -319,13 +336,16 @@ void parsePlan(const TomlNode& p, DaemonConfig& cfg) {
   for (const auto& c : cfg.cameras)
     if (c.name != base) pairs.push_back({"", {base, c.name}});
   if (p.has("placements")) {
-    const int n = positive(p, "placements", 0, 1);
+    const int n = positive(p, "placements", 0, 1, kMaxPlacements);
     for (int k = 0; k < n; ++k)
       cfg.plan.push_back(
           {default_prompt, rod ? all_groups : std::vector<PlanShot>{pairs[k % pairs.size()]}});
     return;
   }
   const TomlNode list = p.at("placement");
+  if (list.size() > static_cast<std::size_t>(kMaxPlacements))
+    list.fail(std::to_string(list.size()) + " placements; at most " +
+              std::to_string(kMaxPlacements));
   for (std::size_t i = 0; i < list.size(); ++i) {
     const TomlNode e = list.at(i);
     e.onlyKeys({"prompt", "groups", "cameras"});
@@ -425,6 +445,8 @@ unsigned parseMode(const TomlNode& n) {
   if (used != s.size() || s.empty() || v > 0777)
     n.fail("expected an octal file mode as a string, e.g. \"0640\"");
   if (v & 0002) n.fail("world-writable output files are refused");
+  if ((v & 0600) != 0600)
+    n.fail("the owner (the service) must be able to read and write its files, e.g. \"0640\"");
   return static_cast<unsigned>(v);
 }
 
@@ -458,6 +480,8 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
 
   const TomlNode cams = root.at("camera");
   if (cams.size() < 2) cams.fail("at least 2 [[camera]] entries are needed");
+  if (cams.size() > static_cast<std::size_t>(kMaxSessionCameras))
+    cams.fail("at most " + std::to_string(kMaxSessionCameras) + " cameras");
   for (std::size_t i = 0; i < cams.size(); ++i) {
     CameraEntry e = parseCamera(cams.at(i), file);
     if (cfg.cameraIndex(e.name) >= 0)
@@ -515,7 +539,8 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
 
   if (root.has("control")) {
     const TomlNode c = root.at("control");
-    c.onlyKeys({"socket", "allowed_users", "allowed_groups", "max_message_bytes"});
+    c.onlyKeys({"socket", "allowed_users", "allowed_groups", "max_message_bytes", "max_connections",
+                "idle_timeout_s"});
     cfg.control.socket = c.stringOr("socket", cfg.control.socket.string());
     if (c.has("allowed_users"))
       for (std::size_t i = 0; i < c.at("allowed_users").size(); ++i)
@@ -525,6 +550,14 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
         cfg.control.allowed_gids.push_back(groupId(c.at("allowed_groups").at(i)));
     cfg.control.max_message_bytes = static_cast<std::size_t>(
         positive(c, "max_message_bytes", static_cast<int>(cfg.control.max_message_bytes), 256));
+    cfg.control.max_connections = static_cast<std::size_t>(
+        positive(c, "max_connections", static_cast<int>(cfg.control.max_connections)));
+    if (cfg.control.max_connections > kMaxControlConnections)
+      c.at("max_connections")
+          .fail("at most " + std::to_string(kMaxControlConnections) +
+                " (the unit's LimitNOFILE leaves room for that many and the cameras)");
+    cfg.control.idle_timeout = std::chrono::seconds(
+        positive(c, "idle_timeout_s", static_cast<int>(cfg.control.idle_timeout.count())));
   }
   if (root.has("output")) {
     const TomlNode o = root.at("output");
@@ -552,15 +585,12 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
         std::chrono::milliseconds(positive(s, "confirm_holdoff_ms", 500, 0));
     cfg.behaviour.frame_timeout = std::chrono::milliseconds(positive(s, "frame_timeout_ms", 2000));
   }
+  checkConfigPaths(root, cfg);
   return cfg;
 }
 
 DaemonConfig loadConfig(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot open the configuration file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseConfig(ss.str(), file);
+  return parseConfig(readInputFile(file, kMaxTextFileBytes, "configuration file"), file);
 }
 
 }  // namespace spancal::daemon

@@ -71,11 +71,17 @@ struct GuidanceConfig {
   std::vector<guidance::FindingKind> warn_only;
 };
 
+inline constexpr std::size_t kMaxControlConnections = 1024;
+
 struct ControlConfig {
   std::filesystem::path socket = "/run/spancald/control.sock";
   std::vector<std::uint32_t> allowed_uids;  // besides the service's own uid
   std::vector<std::uint32_t> allowed_gids;  // a peer whose primary gid is listed is allowed
   std::size_t max_message_bytes = 64 * 1024;
+  // Connections open at once (each costs a descriptor; the unit's LimitNOFILE is far above).
+  std::size_t max_connections = 64;
+  // A connection that sends nothing this long is closed (a watcher is not).
+  std::chrono::seconds idle_timeout{300};
   // The uid counted as the service's own; unset: geteuid(). Not in the file: a seam for tests
   // that run as one user and need a peer the rule refuses.
   std::optional<std::uint32_t> service_uid;

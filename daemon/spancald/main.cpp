@@ -15,6 +15,7 @@
 #include "acquire/rig.hpp"
 #include "calib/core/error.hpp"
 #include "daemon/spancald/config.hpp"
+#include "daemon/spancald/config_checks.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "daemon/spancald/service.hpp"
 
@@ -42,6 +43,10 @@ int main(int argc, char** argv) {
     spdlog::critical("configuration refused, not starting: {}", e.what());
     return 1;
   }
+  // What the machine must provide: checked by --check, and again before starting.
+  const std::vector<std::string> problems = daemon::checkEnvironment(*config);
+  for (const auto& p : problems) spdlog::critical("configuration refused: {}", p);
+  if (!problems.empty()) return 1;
   if (check) {
     std::cout << config_file << ": OK (" << config->cameras.size() << " cameras, "
               << config->plan.size() << " placements)\n";

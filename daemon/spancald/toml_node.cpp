@@ -1,6 +1,7 @@
 #include "daemon/spancald/toml_node.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "calib/core/error.hpp"
 
@@ -83,7 +84,13 @@ std::string TomlNode::string() const {
 
 double TomlNode::number() const {
   if (node_ && node_->is_integer()) return static_cast<double>(node_->as_integer()->get());
-  if (node_ && node_->is_floating_point()) return node_->as_floating_point()->get();
+  if (node_ && node_->is_floating_point()) {
+    // TOML has nan and inf literals; no setting of this service means either.
+    const double v = node_->as_floating_point()->get();
+    if (!std::isfinite(v))
+      fail("expected a finite number, got " + std::string(std::isnan(v) ? "nan" : "inf"));
+    return v;
+  }
   fail(std::string("expected a number, got ") + typeName(node_));
 }
 

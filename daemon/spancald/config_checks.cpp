@@ -1,0 +1,82 @@
+#include "daemon/spancald/config_checks.hpp"
+
+#include <sys/un.h>
+
+#include <filesystem>
+
+namespace spancal::daemon {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path normal(const fs::path& p) {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(p, ec);
+  const fs::path c = fs::weakly_canonical(ec ? p : abs, ec);
+  fs::path n = (ec ? abs : c).lexically_normal();
+  if (n.filename().empty() && n.has_parent_path() && n != n.root_path()) n = n.parent_path();
+  return n;  // "/a/b/" and "/a/b" compare equal
+}
+
+// True when `child` is `parent` or below it (both normalised, absolute).
+bool within(const fs::path& child, const fs::path& parent) {
+  auto c = child.begin();
+  for (auto p = parent.begin(); p != parent.end(); ++p, ++c) {
+    if (p->empty()) continue;  // trailing separator
+    if (c == child.end() || *p != *c) return false;
+  }
+  return true;
+}
+
+// The node to blame for a key of `table` that may have been left at its default.
+TomlNode keyNode(const TomlNode& root, const char* table, const char* key) {
+  if (root.has(table)) {
+    const TomlNode t = root.at(table);
+    return t.has(key) ? t.at(key) : t;
+  }
+  return root;
+}
+
+}  // namespace
+
+void checkConfigPaths(const TomlNode& root, const DaemonConfig& cfg) {
+  const fs::path out = normal(cfg.output.dir), sessions = normal(cfg.sessions.dir);
+  for (const char* pseudo : {"/proc", "/sys", "/dev"}) {
+    if (within(out, pseudo))
+      keyNode(root, "output", "dir")
+          .fail(out.string() + " is under " + pseudo + ", not a place for files");
+    if (within(sessions, pseudo))
+      keyNode(root, "sessions", "dir")
+          .fail(sessions.string() + " is under " + pseudo + ", not a place for files");
+  }
+  if (within(out, sessions))
+    keyNode(root, root.has("sessions") ? "sessions" : "output", "dir")
+        .fail("sessions.dir (" + sessions.string() + ") " + (out == sessions ? "is" : "contains") +
+              " output.dir (" + out.string() +
+              "): pruning old sessions could delete the committed extrinsics; use separate "
+              "folders, e.g. /var/lib/spancald/sessions and /var/lib/spancald/extrinsics");
+  if (within(sessions, out))
+    keyNode(root, root.has("sessions") ? "sessions" : "output", "dir")
+        .fail("sessions.dir (" + sessions.string() + ") is inside output.dir (" + out.string() +
+              "): use separate folders");
+  const std::size_t max_socket = sizeof(sockaddr_un{}.sun_path) - 1;
+  if (cfg.control.socket.empty()) keyNode(root, "control", "socket").fail("must not be empty");
+  if (cfg.control.socket.string().size() > max_socket)
+    keyNode(root, "control", "socket")
+        .fail("path is " + std::to_string(cfg.control.socket.string().size()) +
+              " bytes; a Unix socket path holds at most " + std::to_string(max_socket));
+}
+
+std::vector<std::string> checkEnvironment(const DaemonConfig& cfg) {
+  std::vector<std::string> problems;
+  fs::path folder = cfg.control.socket.parent_path();
+  if (folder.empty()) folder = ".";
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec))
+    problems.push_back(cfg.file.string() + ": control.socket: folder " + folder.string() +
+                       " does not exist (systemd-tmpfiles --create makes /run/spancald)");
+  return problems;
+}
+
+}  // namespace spancal::daemon
