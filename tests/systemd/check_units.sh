@@ -32,7 +32,8 @@ awk -v s="$score" -v m="$MAX_EXPOSURE" 'BEGIN { exit !(s <= m) }' || {
 # The unit must keep the properties the service relies on.
 for key in 'Type=notify' 'User=spancal' 'ProtectSystem=strict' 'StateDirectory=spancald' \
            'RuntimeDirectory=spancald' 'DevicePolicy=closed' 'DeviceAllow=char-gpiochip rw' \
-           'CapabilityBoundingSet=CAP_NET_RAW' 'WatchdogSec='; do
+           'CapabilityBoundingSet=CAP_NET_RAW' 'WatchdogSec=' 'LimitNOFILE=' \
+           'StateDirectoryMode=0751'; do
   grep -q "^$key" "$SRC/spancald.service" || { echo "FAIL: spancald.service lacks $key"; exit 1; }
 done
 if grep -q '^PrivateDevices=yes' "$SRC/spancald.service"; then
@@ -54,6 +55,24 @@ if command -v systemd-sysusers >/dev/null 2>&1 && command -v systemd-tmpfiles >/
   want=$(sed -n 's/^spancal-read:x:\([0-9]*\):.*/\1/p' "$root/etc/group")
   [ "$gid" = "$want" ] || { echo "FAIL: extrinsics folder gid $gid, expected spancal-read ($want)"; exit 1; }
   echo "sysusers + tmpfiles: users, groups and folders as expected"
+  # The measurement software (a user in spancal-read only) reads a committed file; a user in
+  # neither group cannot. Real permission checks: a process with those credentials opens it.
+  if command -v setpriv >/dev/null 2>&1; then
+    svc_uid=$(sed -n 's/^spancal:x:\([0-9]*\):.*/\1/p' "$root/etc/passwd")
+    chmod 0755 "$work" "$root" "$root/var" "$root/var/lib"
+    f="$root/var/lib/spancald/extrinsics/extrinsics.yaml"
+    echo "revision: 1" > "$f"
+    chown "$svc_uid" "$f"
+    chmod 0640 "$f"   # output.mode; the group comes from the set-gid folder
+    [ "$(stat -c %g "$f")" = "$want" ] || chgrp "$want" "$f"
+    setpriv --reuid=4242 --regid=4242 --groups="$want" cat "$f" >/dev/null 2>&1 \
+      || { echo "FAIL: a member of spancal-read cannot read $f"; ls -ld "$root/var/lib/spancald" "$root/var/lib/spancald/extrinsics"; exit 1; }
+    if setpriv --reuid=4242 --regid=4242 --clear-groups cat "$f" >/dev/null 2>&1; then
+      echo "FAIL: a user in neither group can read $f"; exit 1; fi
+    if setpriv --reuid=4242 --regid=4242 --groups="$want" ls "$root/var/lib/spancald/sessions" >/dev/null 2>&1; then
+      echo "FAIL: spancal-read can list the sessions"; exit 1; fi
+    echo "permissions: spancal-read reads the extrinsics, others cannot, sessions stay private"
+  fi
 else
   echo "note: sysusers/tmpfiles not applied (needs root and systemd-sysusers/-tmpfiles)"
 fi
