@@ -1,5 +1,6 @@
 // Client of spancald's control socket (docs/daemon.md): one JSON line per request, one per
 // answer; `watch` follows the session's events until it ends.
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -18,6 +19,9 @@ namespace spancal::cli {
 namespace {
 
 constexpr const char* kDefaultSocket = "/run/spancald/control.sock";
+// The service answers a request within 5 s or says it did not: waiting longer means it is
+// stuck or overloaded, and the operator should be told rather than left waiting.
+constexpr int kAnswerTimeoutMs = 10'000;
 
 // A connected AF_UNIX stream socket; closed on every path out.
 class ControlConnection {
@@ -29,6 +33,9 @@ class ControlConnection {
     addr.sun_family = AF_UNIX;
     if (path.size() >= sizeof addr.sun_path) throw InputError(path + ": socket path too long");
     std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+    // A connect to a listener whose backlog is full blocks; bound it (and every write).
+    const timeval tv{kAnswerTimeoutMs / 1000, 0};
+    ::setsockopt(fd_, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
     if (::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
       const int e = errno;
       ::close(fd_);
@@ -52,8 +59,9 @@ class ControlConnection {
     }
   }
 
-  // Next answer or event line; throws when the service closes the connection.
-  nlohmann::json receive() {
+  // Next answer or event line; throws when the service closes the connection or sends
+  // nothing for timeout_ms (-1: wait for ever, for events).
+  nlohmann::json receive(int timeout_ms = kAnswerTimeoutMs) {
     for (;;) {
       const auto nl = buffer_.find('\n');
       if (nl != std::string::npos) {
@@ -65,6 +73,12 @@ class ControlConnection {
           throw InputError("control socket: the service sent a line that is not JSON: " + line);
         }
       }
+      pollfd p{fd_, POLLIN, 0};
+      const int ready = ::poll(&p, 1, timeout_ms);
+      if (ready < 0 && errno == EINTR) continue;
+      if (ready == 0)
+        throw InputError("control socket: no answer from spancald within " +
+                         std::to_string(timeout_ms / 1000) + " s; is it overloaded or stuck?");
       char chunk[4096];
       const ssize_t n = ::read(fd_, chunk, sizeof chunk);
       if (n < 0 && errno == EINTR) continue;
@@ -180,7 +194,7 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
           std::printf("%s\n", answer.dump(2).c_str());
       } else if (verb == "watch") {
         for (;;) {  // until the session ends or the service closes the connection
-          const nlohmann::json event = c.receive();
+          const nlohmann::json event = c.receive(-1);
           std::printf("%s\n", event.dump().c_str());
           const std::string kind = event.value("event", std::string());
           if (kind == "shot" && event.contains("guidance")) printGuidance(event["guidance"]);
