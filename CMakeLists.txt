@@ -14,7 +14,9 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
-option(SPANCAL_WERROR "Treat warnings as errors" ON)
+# Warnings as errors are for the developers' and CI's builds (tools/bootstrap.sh turns it on):
+# a packager's or user's plain `cmake` with another compiler or build type must still build.
+option(SPANCAL_WERROR "Treat warnings as errors (developers, CI)" OFF)
 option(SPANCAL_BUILD_TESTS "Build the test suite" ON)
 option(SPANCAL_BUILD_BENCH "Build the benchmarks" ON)
 
@@ -38,9 +40,18 @@ pkg_check_modules(GPIODCXX REQUIRED IMPORTED_TARGET libgpiodcxx)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
+include(GNUInstallDirs)
+# The version every program prints (--version) and every result file and report carries.
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/spancal_version.hpp @ONLY)
+add_library(spancal_version INTERFACE)
+target_include_directories(spancal_version INTERFACE ${PROJECT_BINARY_DIR}/generated)
+
 add_subdirectory(calib)
 add_subdirectory(acquire)
 add_subdirectory(daemon)
+add_subdirectory(systemd)
+add_subdirectory(docs)
+include(cmake/packaging.cmake)
 
 if(SPANCAL_BUILD_TESTS)
   find_package(GTest REQUIRED)

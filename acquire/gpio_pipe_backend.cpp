@@ -86,7 +86,11 @@ void PipeGpioBackend::inject(const std::string& role, bool level, std::int64_t t
   if (time_ns != 0) line += " " + std::to_string(time_ns);
   line += "\n";
   if (write(write_fd_, line.data(), line.size()) != ssize_t(line.size())) {
-    throw DeviceError(std::string("GPIO test backend: write: ") + std::strerror(errno));
+    // Built by append, not "literal" + std::string&&: GCC 12 at -O3 reports a false -Wrestrict
+    // on the latter (GCC bug 105329).
+    std::string what = "GPIO test backend: write: ";
+    what += std::strerror(errno);
+    throw DeviceError(what);
   }
 }
 

@@ -26,5 +26,5 @@ fi
 export CCACHE_BASEDIR="$top" CCACHE_NOHASHDIR=true
 
 jobs=$(nproc)
-cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo ${SPANCAL_CMAKE_ARGS:-}
+cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSPANCAL_WERROR=ON ${SPANCAL_CMAKE_ARGS:-}
 cmake --build "$build" -j "$jobs"

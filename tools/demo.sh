@@ -8,7 +8,15 @@
 # `--cameras 4 --seed 1`, `--placements 5`.
 set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-"$top/tools/bootstrap.sh"
+# The build's ~70 lines of CMake output go to a log; shown only when the build fails.
+mkdir -p "$top/out"
+log="$top/out/demo-build.log"
+echo "spancal demo: installing what is missing and building (log: $log)…"
+if ! "$top/tools/bootstrap.sh" >"$log" 2>&1; then
+  tail -40 "$log"
+  echo "spancal demo: the build failed; whole log: $log" >&2
+  exit 1
+fi
 build=${SPANCAL_BUILD_DIR:-$top/build}
 out=${SPANCAL_DEMO_DIR:-$top/out/demo-daemon}
 rm -rf "$out"

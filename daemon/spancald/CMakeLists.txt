@@ -18,11 +18,11 @@ target_include_directories(spancald_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(spancald_core
   PUBLIC spancal_calib spancal_acquire PkgConfig::TOMLPP nlohmann_json::nlohmann_json
          spdlog::spdlog PkgConfig::SYSTEMD
-  PRIVATE spancal_warnings)
+  PRIVATE spancal_version spancal_warnings)
 
 add_executable(spancald main.cpp)
-target_link_libraries(spancald PRIVATE spancald_core CLI11::CLI11 spancal_warnings)
-install(TARGETS spancald DESTINATION bin)
+target_link_libraries(spancald PRIVATE spancald_core spancal_version CLI11::CLI11 spancal_warnings)
+install(TARGETS spancald DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # A known rig on in-process fake cameras: end-to-end tests, the latency benchmark, the demo.
 add_library(spancald_demo STATIC demo_rig.cpp)
