@@ -1,5 +1,7 @@
 #include "acquire/camera.hpp"
 
+#include "acquire/known_cameras.hpp"
+
 #include <arv.h>
 #include <spdlog/spdlog.h>
 
@@ -382,9 +384,32 @@ void Camera::configure(const TriggerConfig& trigger) {
   int sw = 0, sh = 0;
   arv_camera_get_sensor_size(c, &sw, &sh, &err);
   check(err, who(), "read sensor size");
+  if (config_.roi && (config_.roi->x < 0 || config_.roi->y < 0 || config_.roi->width <= 0 ||
+                      config_.roi->height <= 0 || config_.roi->x + config_.roi->width > sw ||
+                      config_.roi->y + config_.roi->height > sh)) {
+    throw ConfigError(fmt::format("{}: roi {}x{}+{}+{} does not fit its {}x{} sensor", who(),
+                                  config_.roi->width, config_.roi->height, config_.roi->x,
+                                  config_.roi->y, sw, sh));
+  }
   const Roi roi = config_.roi.value_or(Roi{0, 0, sw, sh});
   arv_camera_set_region(c, roi.x, roi.y, roi.width, roi.height, &err);
   check(err, who(), "set region");
+  const auto text = [&](const char* s) {
+    std::string v = s ? s : "";
+    g_clear_error(&err);
+    return v;
+  };
+  const KnownCameraDefaults known =
+      known_camera_defaults(text(arv_camera_get_vendor_name(c, &err)),
+                            text(arv_camera_get_model_name(c, &err)), arv_camera_is_gv_device(c));
+  if (known.auto_exposure_off) {
+    // Settings that drift between shots would make one session's images inconsistent.
+    for (const char* f : {"ExposureAuto", "GainAuto"}) {
+      if (!has_feature(c, f)) continue;
+      arv_camera_set_string(c, f, "Off", &err);
+      check(err, who(), (std::string("set ") + f + " Off").c_str());
+    }
+  }
   if (config_.exposure_us) {
     arv_camera_set_exposure_time(c, *config_.exposure_us, &err);
     check(err, who(), "set exposure");
@@ -397,6 +422,16 @@ void Camera::configure(const TriggerConfig& trigger) {
     if (config_.packet_size) {
       arv_camera_gv_set_packet_size(c, *config_.packet_size, &err);
       check(err, who(), "set packet size");
+    } else if (known.negotiate_packet_size) {
+      // The largest packet the link passes (Aravis sends test packets with "don't fragment").
+      const guint size = arv_camera_gv_auto_packet_size(c, &err);
+      if (err != nullptr) {
+        spdlog::warn("{}: packet size negotiation failed ({}); keeping the camera's", who(),
+                     err->message);
+        g_clear_error(&err);
+      } else {
+        spdlog::info("{}: packet size negotiated: {} B", who(), size);
+      }
     }
     if (config_.packet_delay_ns) {
       arv_camera_gv_set_packet_delay(c, *config_.packet_delay_ns, &err);
@@ -419,14 +454,16 @@ void Camera::configure(const TriggerConfig& trigger) {
       arv_camera_set_trigger(c, "Software", &err);
       check(err, who(), "set software trigger");
       break;
-    case TriggerMode::Hardware:
-      arv_camera_set_trigger(c, trigger.line.c_str(), &err);
-      check(err, who(), ("set trigger source " + trigger.line).c_str());
+    case TriggerMode::Hardware: {
+      const std::string line = trigger.line.empty() ? default_trigger_line(known) : trigger.line;
+      arv_camera_set_trigger(c, line.c_str(), &err);
+      check(err, who(), ("set trigger source " + line).c_str());
       if (has_feature(c, "TriggerActivation")) {
         arv_camera_set_string(c, "TriggerActivation", trigger.activation.c_str(), &err);
         check(err, who(), ("set TriggerActivation " + trigger.activation).c_str());
       }
       break;
+    }
     case TriggerMode::Action:
       for (const char* f : {"ActionDeviceKey", "ActionGroupKey", "ActionGroupMask"}) {
         if (!has_feature(c, f)) {
@@ -450,7 +487,19 @@ void Camera::configure(const TriggerConfig& trigger) {
       break;
   }
   read_back(trigger);
+  accepted_.known_family = known.family;
+  if (!known.family.empty()) spdlog::info("{}: {} defaults applied", who(), known.family);
   spdlog::info("{} accepted: {}", who(), accepted_.summary());
+  if (config_.expected_size && (accepted_.roi.width != config_.expected_size->width ||
+                                accepted_.roi.height != config_.expected_size->height)) {
+    throw ConfigError(fmt::format(
+        "{}: delivers {}x{} images ({}, sensor {}x{}) but its intrinsics{} are for {}x{}; set "
+        "`roi` to the region they were calibrated on, or calibrate at this size",
+        who(), accepted_.roi.width, accepted_.roi.height,
+        config_.roi ? "roi as configured" : "no roi configured: full sensor", sw, sh,
+        config_.expected_source.empty() ? "" : " (" + config_.expected_source + ")",
+        config_.expected_size->width, config_.expected_size->height));
+  }
 }
 
 void Camera::read_back(const TriggerConfig& trigger) {

@@ -40,7 +40,9 @@ std::string_view to_string(TriggerMode m);
 
 struct TriggerConfig {
   TriggerMode mode = TriggerMode::Software;
-  std::string line = "Line0";             // hardware: TriggerSource
+  // hardware: TriggerSource; empty: the camera's known default (Basler ace GigE: Line1,
+  // acquire/known_cameras.hpp), else Line0.
+  std::string line;
   std::string activation = "RisingEdge";  // hardware: TriggerActivation
   std::uint32_t action_device_key = 0;    // action: ActionDeviceKey on each camera
   std::uint32_t action_group_key = 1;
@@ -53,6 +55,14 @@ struct CameraConfig {
   CameraSelector selector;  // how to find it
   PixelFormat pixel_format = PixelFormat::Mono8;
   std::optional<Roi> roi;  // unset: full sensor
+  // The image size the camera's intrinsics were calibrated at: open() refuses a camera whose
+  // region differs (intrinsics of another size would be silently wrong). `expected_source`
+  // names where the size comes from (the intrinsics file) for the message.
+  struct Size {
+    int width = 0, height = 0;
+  };
+  std::optional<Size> expected_size;
+  std::string expected_source;
   std::optional<double> exposure_us;
   std::optional<double> gain;
   std::optional<int> packet_size;               // GigE: bytes; unset = keep camera's
@@ -70,6 +80,7 @@ struct CameraConfig {
 // What the camera reports back after configuration.
 struct AcceptedSettings {
   std::string vendor, model, serial, device_id;
+  std::string known_family;  // known-camera defaults applied (known_cameras.hpp), or empty
   std::string pixel_format;
   Roi roi;
   double exposure_us = 0, gain = 0;

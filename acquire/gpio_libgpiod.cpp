@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <filesystem>
 #include <gpiod.hpp>
 
 #include "acquire/errors.hpp"
@@ -36,6 +37,32 @@ gpiod::line find(const std::string& chip_name, const std::string& line_name,
 }
 
 }  // namespace
+
+std::vector<GpioChipInfo> list_gpio_chips(const std::string& dev_dir) {
+  std::vector<std::string> paths;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dev_dir, ec))
+    if (e.path().filename().string().rfind("gpiochip", 0) == 0) paths.push_back(e.path());
+  std::sort(paths.begin(), paths.end());
+  std::vector<GpioChipInfo> out;
+  for (const auto& p : paths) {
+    gpiod::chip chip;
+    try {
+      chip.open(p, gpiod::chip::OPEN_BY_PATH);
+    } catch (const std::exception& e) {
+      throw DeviceError("GPIO: cannot open " + p + ": " + e.what() +
+                        " (is this user in the gpio group? 60-spancal-gpio.rules)");
+    }
+    GpioChipInfo c{chip.name(), chip.label(), p, {}};
+    for (unsigned i = 0; i < chip.num_lines(); ++i) {
+      const gpiod::line l = chip.get_line(i);
+      c.lines.push_back({i, l.name(), l.consumer(), l.direction() == gpiod::line::DIRECTION_OUTPUT,
+                         l.active_state() == gpiod::line::ACTIVE_LOW, l.is_used()});
+    }
+    out.push_back(std::move(c));
+  }
+  return out;
+}
 
 struct LibgpiodBackend::Impl {
   std::vector<gpiod::line> inputs, outputs;

@@ -5,10 +5,26 @@
 // epoll fd so the controller's poll loop waits on a single descriptor.
 // On the appliance /dev/gpiochip* is root-only: install a udev rule giving a group access.
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "acquire/gpio_backend.hpp"
 
 namespace spancal::acquire {
+
+// What the GPIO chips offer (`spancal gpio list`): every line with its name and current user.
+struct GpioLineInfo {
+  unsigned offset = 0;
+  std::string name, consumer;  // empty when unnamed / unused
+  bool output = false, active_low = false, used = false;
+};
+struct GpioChipInfo {
+  std::string name, label, path;
+  std::vector<GpioLineInfo> lines;
+};
+// The chips under `dev_dir` (default /dev); throws DeviceError naming a chip that cannot be
+// opened (permissions: the gpio group, 60-spancal-gpio.rules).
+std::vector<GpioChipInfo> list_gpio_chips(const std::string& dev_dir = "/dev");
 
 class LibgpiodBackend : public GpioBackend {
  public:
