@@ -110,28 +110,116 @@ void printGuidance(const nlohmann::json& g) {
   }
 }
 
+std::string str(const nlohmann::json& j, const char* k) {
+  return j.is_object() && j.contains(k) && j[k].is_string() ? j[k].get<std::string>()
+                                                            : std::string();
+}
+
+// Points found per camera, or why not: "cam1 48 points, cam2 not seen (no grid found)".
+std::string viewsLine(const nlohmann::json& views) {
+  std::string out;
+  if (!views.is_array()) return out;
+  for (const auto& v : views) {
+    out += out.empty() ? "" : ", ";
+    out += str(v, "camera") + " ";
+    if (v.value("found", false))
+      out += std::to_string(v.value("points", 0)) + " points";
+    else
+      out += "not seen" + (str(v, "reason").empty() ? "" : " (" + str(v, "reason") + ")");
+  }
+  return out;
+}
+
+void printCommitted(const nlohmann::json& c) {
+  if (c.is_object() && c.contains("revision"))
+    std::printf("committed: revision %s of session %s, %s (method %s)\n",
+                c["revision"].dump().c_str(), str(c, "session_id").c_str(),
+                str(c, "created").c_str(), str(c, "method").c_str());
+  else if (c.is_object() && c.contains("error"))
+    std::printf("committed: unreadable: %s\n", str(c, "error").c_str());
+  else
+    std::printf("committed: nothing yet\n");
+}
+
 void printStatus(const nlohmann::json& status) {
   if (!status.is_object()) return;
-  const auto str = [&](const char* k) {
-    return status.contains(k) && status[k].is_string() ? status[k].get<std::string>()
-                                                       : std::string();
-  };
-  std::printf("phase: %s", str("phase").c_str());
-  if (status.contains("placement") && status.contains("placements"))
+  const std::string phase = str(status, "phase");
+  std::printf("phase: %s", phase.c_str());
+  if (!str(status, "session_id").empty() && phase != "idle")
+    std::printf("  session %s", str(status, "session_id").c_str());
+  if (status.contains("placement") && status.contains("placements") && phase != "idle") {
     std::printf("  placement %s of %s", status["placement"].dump().c_str(),
                 status["placements"].dump().c_str());
-  if (!str("prompt").empty()) {
-    std::printf("\nnext: %s", str("prompt").c_str());
-    if (!str("group").empty()) std::printf(" (group %s)", str("group").c_str());
+    if (status.contains("shot") && status.contains("shots") && status["shots"].is_number() &&
+        status["shots"].get<int>() > 1)
+      std::printf(", shot %s of %s", status["shot"].dump().c_str(), status["shots"].dump().c_str());
+  }
+  if (!str(status, "prompt").empty() && phase != "idle") {
+    std::printf("\nnext: %s", str(status, "prompt").c_str());
+    if (!str(status, "group").empty()) std::printf(" (group %s)", str(status, "group").c_str());
     if (status.contains("expected_cameras") && !status["expected_cameras"].empty())
       std::printf(", seen by %s", joined(status["expected_cameras"], ", ").c_str());
   }
   std::printf("\n");
-  if (status.contains("last_views"))
-    std::printf("last views: %s\n", status["last_views"].dump().c_str());
-  if (status.contains("guidance") && str("phase") != "idle") printGuidance(status["guidance"]);
-  if (status.contains("committed_revision"))
-    std::printf("committed revision: %s\n", status["committed_revision"].dump().c_str());
+  if (!str(status, "message").empty()) std::printf("message: %s\n", str(status, "message").c_str());
+  if (status.contains("accepted_views") && status["accepted_views"].is_object() &&
+      !status["accepted_views"].empty() && phase != "idle") {
+    std::string acc;
+    for (const auto& [cam, n] : status["accepted_views"].items())
+      acc += (acc.empty() ? "" : ", ") + cam + " " + n.dump();
+    std::printf("accepted views: %s\n", acc.c_str());
+  }
+  if (status.contains("last_views") && !status["last_views"].empty() && phase != "idle")
+    std::printf("last shot: %s\n", viewsLine(status["last_views"]).c_str());
+  if (status.contains("guidance") && phase != "idle") printGuidance(status["guidance"]);
+  if (status.contains("gates") && status["gates"].is_object() &&
+      !status["gates"].value("pass", true))
+    std::printf("gates failed: %s\n", joined(status["gates"]["failures"], "; ").c_str());
+  if (status.contains("unavailable_cameras") && status["unavailable_cameras"].is_object()) {
+    for (const auto& [cam, why] : status["unavailable_cameras"].items())
+      std::printf("camera %s UNAVAILABLE: %s\n", cam.c_str(),
+                  why.is_string() ? why.get<std::string>().c_str() : why.dump().c_str());
+  }
+  if (status.contains("committed")) printCommitted(status["committed"]);
+}
+
+// One event of `watch`, readable: instructions, captures, verdicts with points per camera and
+// the guidance, the end with the outcome.
+void printEvent(const nlohmann::json& event) {
+  const std::string kind = str(event, "event");
+  if (kind == "say") {
+    std::printf("%s%s\n", str(event, "level") == "warn" ? "WARNING: " : "",
+                str(event, "text").c_str());
+  } else if (kind == "capture") {
+    std::printf(
+        "capturing placement %s shot %s%s\n",
+        event.value("placement", nlohmann::json()).dump().c_str(),
+        event.value("shot", nlohmann::json()).dump().c_str(),
+        str(event, "group").empty() ? "" : (" (group " + str(event, "group") + ")").c_str());
+  } else if (kind == "shot") {
+    std::printf("%s: %s\n", event.value("accepted", false) ? "accepted" : "REJECTED",
+                str(event, "message").c_str());
+    if (event.contains("views") && !event["views"].empty())
+      std::printf("  views: %s\n", viewsLine(event["views"]).c_str());
+    if (event.contains("guidance")) printGuidance(event["guidance"]);
+    const std::string m = str(event, "message");
+    if (const auto n = m.find("Next: "); n != std::string::npos)
+      std::printf("next: %s\n", m.substr(n + 6).c_str());
+    else if (!event.value("accepted", false))
+      std::printf("next: take the same shot again\n");
+  } else if (kind == "ended") {
+    std::printf("session %s ended: %s", str(event, "session_id").c_str(),
+                str(event, "outcome").c_str());
+    if (event.contains("committed_revision") && str(event, "outcome") == "committed")
+      std::printf(" (revision %s)", event["committed_revision"].dump().c_str());
+    std::printf("\n");
+    if (!str(event, "message").empty()) std::printf("  %s\n", str(event, "message").c_str());
+    if (event.contains("gates") && event["gates"].is_object() &&
+        !event["gates"].value("pass", true))
+      std::printf("  gates failed: %s\n", joined(event["gates"]["failures"], "; ").c_str());
+  } else {
+    std::printf("%s\n", event.dump().c_str());  // an event this client does not know yet
+  }
 }
 
 }  // namespace
@@ -150,49 +238,59 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
       {"history", "List the committed revisions"},
       {"export", "Print the committed extrinsics (--format yaml|json|kalibr)"},
       {"watch", "Follow the session's events until it ends"}};
+  auto as_json = std::make_shared<bool>(false);
   for (const auto& [name, help] : simple) {
     auto* cmd = app.add_subcommand(name, help);
-    cmd->add_option("--socket", *socket, "spancald's control socket");
+    cmd->add_option("--socket", *socket, "spancald's control socket")->capture_default_str();
+    cmd->add_flag("--json", *as_json, "print the service's JSON lines as they come (scripts)");
     const std::string verb = name;
     if (verb == "export")
       cmd->add_option("--format", *format, "yaml, json or kalibr")
+          ->capture_default_str()
           ->check(CLI::IsMember({"yaml", "json", "kalibr"}));
-    out.emplace_back(cmd, [socket, format, verb]() {
+    out.emplace_back(cmd, [socket, format, verb, as_json]() {
       ControlConnection c(*socket);
       nlohmann::json request{{"cmd", verb}};
       if (verb == "export") request["format"] = *format;
       c.send(request);
       nlohmann::json answer = c.receive();
       const bool ok = answer.value("ok", false);
+      if (*as_json) std::printf("%s\n", answer.dump().c_str());
       if (!ok) {
         std::fprintf(
             stderr, "spancal: %s refused: %s\n", verb.c_str(),
             answer.value("error", answer.value("message", std::string("no reason given"))).c_str());
-        if (answer.contains("status")) printStatus(answer["status"]);
+        if (answer.contains("status") && !*as_json) printStatus(answer["status"]);
         return 1;
       }
-      if (verb == "export") {
-        std::fputs(answer.value("content", std::string()).c_str(), stdout);
-      } else if (verb == "history" || verb == "status") {
-        if (verb == "status")
-          printStatus(answer.contains("status") ? answer["status"] : answer);
-        else
-          std::printf("%s\n", answer.dump(2).c_str());
-      } else if (verb == "watch") {
+      if (verb == "watch") {
+        std::fflush(stdout);
         for (;;) {  // until the session ends or the service closes the connection
           const nlohmann::json event = c.receive();
-          std::printf("%s\n", event.dump().c_str());
-          const std::string kind = event.value("event", std::string());
-          if (kind == "shot" && event.contains("guidance")) printGuidance(event["guidance"]);
-          if (kind == "shot") {
-            const std::string m = event.value("message", std::string());
-            if (const auto n = m.find("Next: "); n != std::string::npos)
-              std::printf("next: %s\n", m.substr(n + 6).c_str());
-            else if (!event.value("accepted", false))
-              std::printf("next: take the same shot again\n");
-          }
+          if (*as_json)
+            std::printf("%s\n", event.dump().c_str());
+          else
+            printEvent(event);
           std::fflush(stdout);
-          if (event.value("event", std::string()) == "ended") break;
+          if (str(event, "event") == "ended") break;
+        }
+        return 0;
+      }
+      if (*as_json) return 0;
+      if (verb == "export") {
+        std::fputs(answer.value("content", std::string()).c_str(), stdout);
+      } else if (verb == "status") {
+        printStatus(answer.contains("status") ? answer["status"] : answer);
+      } else if (verb == "history") {
+        const auto& revs = answer.contains("history") ? answer["history"] : answer;
+        if (revs.is_array()) {
+          for (const auto& r : revs)
+            std::printf("revision %s  session %s  method %s  %s\n",
+                        r.value("revision", nlohmann::json()).dump().c_str(),
+                        str(r, "session_id").c_str(), str(r, "method").c_str(),
+                        str(r, "checksum").c_str());
+        } else {
+          std::printf("%s\n", answer.dump(2).c_str());
         }
       } else {
         std::printf("%s\n", answer.value("message", std::string("ok")).c_str());

@@ -18,5 +18,7 @@ Runner addReportCommand(CLI::App& app);
 Runner addFocusCommand(CLI::App& app);
 // The daemon client: status, start, confirm, abort, retry, commit, history, export, watch.
 std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app);
+// The installer's tools: cameras, gpio list|watch|pulse, config init.
+std::vector<std::pair<CLI::App*, Runner>> addRigCommands(CLI::App& app);
 
 }  // namespace spancal::cli

@@ -1,5 +1,7 @@
 #include <cstdio>
 #include <iostream>
+#include <string>
+#include <tuple>
 
 #include "calib/core/error.hpp"
 #include "calib/io/extrinsics_file.hpp"
@@ -13,10 +15,14 @@ Runner addCompareCommand(CLI::App& app) {
       "compare", "Error of a session's extrinsics against its ground truth (simulated sessions)");
   auto dir = std::make_shared<std::string>();
   auto max_mm = std::make_shared<double>(-1);
+  auto max_sigma = std::make_shared<double>(5);
   cmd->add_option("DIR", *dir, "Session directory")->required();
   cmd->add_option("--max-translation-mm", *max_mm,
-                  "Exit 1 when any camera's translation error exceeds this");
-  return [dir, max_mm]() {
+                  "Exit 1 when any camera's translation error exceeds this (-1: no limit)");
+  cmd->add_option("--max-sigma", *max_sigma,
+                  "Exit 1 when any camera's rotation or translation error exceeds this many "
+                  "predicted 1σ (-1: no limit)");
+  return [dir, max_mm, max_sigma]() {
     const std::filesystem::path d(*dir);
     const GroundTruth truth = readGroundTruth(d / kGroundTruthFile);
     const ExtrinsicsSolution sol = readExtrinsicsJson(d / kExtrinsicsJson);
@@ -27,22 +33,40 @@ Runner addCompareCommand(CLI::App& app) {
       throw InputError((d / kGroundTruthFile).string() + ": no camera '" + name + "'");
     };
     const Pose T_truth0_base = truth.T_base_cam[truthIndex(sol.base_camera)];
-    std::printf("%-8s %14s %14s %12s %12s %12s\n", "camera", "rot err arcsec", "1σ arcsec",
-                "t err mm", "1σ mm", "err/1σ");
+    std::printf("%-8s %14s %14s %10s %12s %12s %10s\n", "camera", "rot err arcsec", "1σ arcsec",
+                "rot/1σ", "t err mm", "1σ mm", "t/1σ");
     bool ok = true;
+    std::string failures;
     for (const auto& c : sol.cameras) {
       if (c.camera == sol.base_camera) continue;
       const Pose T_true = T_truth0_base.inverse() * truth.T_base_cam[truthIndex(c.camera)];
       const PoseDifference e = poseDifference(T_true, c.T_base_cam);
       const double sigma_t = c.sigma_translation_mm.norm();
-      std::printf("%-8s %14.2f %14.2f %12.4f %12.4f %12.2f\n", c.camera.c_str(), e.rotation_arcsec,
-                  c.sigma_rotation_arcsec.norm(), e.translation_mm, sigma_t,
-                  sigma_t > 0 ? e.translation_mm / sigma_t : 0.0);
-      ok = ok && (*max_mm < 0 || e.translation_mm <= *max_mm);
+      const double sigma_r = c.sigma_rotation_arcsec.norm();
+      const double ratio_t = sigma_t > 0 ? e.translation_mm / sigma_t : 0.0;
+      const double ratio_r = sigma_r > 0 ? e.rotation_arcsec / sigma_r : 0.0;
+      std::printf("%-8s %14.2f %14.2f %10.2f %12.4f %12.4f %10.2f\n", c.camera.c_str(),
+                  e.rotation_arcsec, sigma_r, ratio_r, e.translation_mm, sigma_t, ratio_t);
+      if (*max_mm >= 0 && e.translation_mm > *max_mm)
+        failures += "\n  " + c.camera + ": translation error " + std::to_string(e.translation_mm) +
+                    " mm > " + std::to_string(*max_mm) + " mm";
+      // No predicted σ (0) makes every error infinitely many σ: refused too.
+      for (const auto& [what, err, sigma, ratio] :
+           {std::tuple{"rotation", e.rotation_arcsec, sigma_r, ratio_r},
+            std::tuple{"translation", e.translation_mm, sigma_t, ratio_t}}) {
+        if (*max_sigma < 0) break;
+        if (sigma <= 0 && err > 0)
+          failures += "\n  " + c.camera + ": " + what + " error with no predicted 1σ";
+        else if (ratio > *max_sigma)
+          failures += "\n  " + c.camera + ": " + what + " error " + std::to_string(ratio) +
+                      " σ > " + std::to_string(*max_sigma) + " σ";
+      }
     }
+    ok = failures.empty();
     std::printf(
         "(errors of T_base_cam against the rendered rig; 1σ is the solver's predicted "
         "uncertainty, norm over the three axes)\n");
+    if (!ok) std::fprintf(stderr, "spancal compare: beyond the limits:%s\n", failures.c_str());
     return ok ? 0 : 1;
   };
 }

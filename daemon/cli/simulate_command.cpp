@@ -3,6 +3,7 @@
 #include "calib/sim/line_session.hpp"
 #include "calib/sim/rod_session.hpp"
 #include "daemon/cli/commands.hpp"
+#include "daemon/cli/progress.hpp"
 
 namespace spancal::cli {
 
@@ -60,7 +61,11 @@ Runner addSimulateCommand(CLI::App& app) {
       c.render_options.blur_sigma_px = largs->blur;
       c.render_options.supersample = 16;
       c.render_options.seed = largs->seed;
-      const Session s = writeSimulatedLineSession(largs->out, c);
+      const Session s = [&] {
+        Progress p("simulate line: rendering " + std::to_string(c.placements) + " placements x " +
+                   std::to_string(c.cameras.size()) + " cameras");
+        return writeSimulatedLineSession(largs->out, c);
+      }();
       std::cout << "wrote session " << s.id << " to " << largs->out << ": " << s.cameras.size()
                 << " cameras, " << s.placements.size() << " placements (ground truth in "
                 << kGroundTruthFile << ")\n";
@@ -78,7 +83,11 @@ Runner addSimulateCommand(CLI::App& app) {
     ro.blur_sigma_px = args->blur;
     ro.bit_depth = args->bit_depth;
     ro.supersample = 16;
-    const Session s = writeSimulatedRodSession(args->out, rig, ro);
+    const Session s = [&] {
+      Progress p("simulate rod: rendering " + std::to_string(o.placements) + " placements x " +
+                 std::to_string(o.cameras) + " cameras");
+      return writeSimulatedRodSession(args->out, rig, ro);
+    }();
     std::cout << "wrote session " << s.id << " to " << args->out << ": " << s.cameras.size()
               << " cameras, " << s.placements.size() << " placements (ground truth in "
               << kGroundTruthFile << ")\n";

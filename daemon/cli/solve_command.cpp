@@ -6,6 +6,7 @@
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "daemon/cli/commands.hpp"
+#include "daemon/cli/progress.hpp"
 
 namespace spancal::cli {
 
@@ -22,10 +23,10 @@ void printDetections(const std::vector<ViewDetectionReport>& detections) {
   std::printf("detections:\n");
   for (const auto& d : detections) {
     if (d.found)
-      std::printf("  placement %3d  %-8s %2d circles  (centre 1σ %.3f px)\n", d.placement,
+      std::printf("  placement %3d  %-8s %2d circles  (centre 1σ %.3f px)\n", d.placement + 1,
                   d.camera.c_str(), d.circles, d.centre_sigma_px);
     else
-      std::printf("  placement %3d  %-8s REFUSED: %s\n", d.placement, d.camera.c_str(),
+      std::printf("  placement %3d  %-8s REFUSED: %s\n", d.placement + 1, d.camera.c_str(),
                   d.reason.c_str());
   }
 }
@@ -61,7 +62,7 @@ void printSummary(const LinePipelineResult& r) {
         r.leave_one_out.predicted_rms_px, r.leave_one_out.fitted_rms_px,
         r.leave_one_out.placements.size());
   for (const auto& sk : r.leave_one_out.skipped)
-    std::printf("  placement %d not checked: %s\n", sk.placement, sk.reason.c_str());
+    std::printf("  placement %d not checked: %s\n", sk.placement + 1, sk.reason.c_str());
 }
 
 void printSummary(const RodPipelineResult& r) {
@@ -83,7 +84,7 @@ void printSummary(const RodPipelineResult& r) {
       std::printf(
           "  placement %3d  %s-%s  %2d points  expected %.1f mm  mean %+.4f  rms %.4f  max %.4f "
           "mm\n",
-          p.placement, p.camera_a.c_str(), p.camera_b.c_str(), p.points, p.expected_mm,
+          p.placement + 1, p.camera_a.c_str(), p.camera_b.c_str(), p.points, p.expected_mm,
           p.mean_deviation_mm, p.rms_deviation_mm, p.max_abs_deviation_mm);
   }
   if (!r.leave_one_out.placements.empty()) {
@@ -94,7 +95,7 @@ void printSummary(const RodPipelineResult& r) {
         l.prediction_rms_px, l.predicted_points, l.max_shift_arcsec, l.max_shift_mm);
     for (const auto& p : l.placements)
       if (!p.skipped.empty())
-        std::printf("  placement %d not checked: %s\n", p.placement, p.skipped.c_str());
+        std::printf("  placement %d not checked: %s\n", p.placement + 1, p.skipped.c_str());
   }
 }
 
@@ -116,13 +117,21 @@ Runner addSolveCommand(CLI::App& app) {
       RodPipelineOptions o;
       o.leave_one_out = !args->no_leave_one_out;
       if (args->centre_model) o.solver.centre_model = CentreModel::ProjectedCentre;
-      const RodPipelineResult r = solveRodSession(s, o);
+      const RodPipelineResult r = [&] {
+        Progress p("solve: detecting and solving " + std::to_string(s.placements.size()) +
+                   " placements (method R)");
+        return solveRodSession(s, o);
+      }();
       printSummary(r);
       result = r.joint.extrinsics;
     } else {
       LinePipelineOptions o;
       o.leave_one_out = !args->no_leave_one_out;
-      const LinePipelineResult r = solveLineSession(s, o);
+      const LinePipelineResult r = [&] {
+        Progress p("solve: detecting and solving " + std::to_string(s.placements.size()) +
+                   " placements (method L)");
+        return solveLineSession(s, o);
+      }();
       printSummary(r);
       result = r.report.adjusted;
     }

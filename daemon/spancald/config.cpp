@@ -73,7 +73,7 @@ std::uint32_t userId(const TomlNode& n) {
 
 CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
   c.onlyKeys({"name", "serial", "selector", "role", "intrinsics", "pixel_format", "exposure_us",
-              "gain", "packet_size", "packet_delay_ns", "packet_socket", "buffer_count"});
+              "gain", "packet_size", "packet_delay_ns", "packet_socket", "buffer_count", "roi"});
   CameraEntry e;
   e.name = c.at("name").string();
   if (e.name.empty() || e.name.find_first_of("/ \t") != std::string::npos)
@@ -103,6 +103,24 @@ CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
   if (c.has("packet_delay_ns")) a.packet_delay_ns = c.at("packet_delay_ns").integer();
   a.packet_socket = c.booleanOr("packet_socket", a.packet_socket);
   a.buffer_count = positive(c, "buffer_count", a.buffer_count, 2);
+  // roi = [x, y, width, height] on the sensor; the intrinsics must be of that size, and at
+  // start the camera's image size is checked against them (acquire::CameraConfig).
+  if (c.has("roi")) {
+    const TomlNode r = c.at("roi");
+    std::vector<std::int64_t> v;
+    for (std::size_t k = 0; k < r.size(); ++k) v.push_back(r.at(k).integer());
+    if (v.size() != 4 || v[0] < 0 || v[1] < 0 || v[2] <= 0 || v[3] <= 0)
+      r.fail("expected [x, y, width, height] with x, y >= 0 and width, height > 0");
+    a.roi = acquire::Roi{static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2]),
+                         static_cast<int>(v[3])};
+    if (a.roi->width != e.intrinsics.width || a.roi->height != e.intrinsics.height)
+      r.fail("camera '" + e.name + "': roi is " + std::to_string(a.roi->width) + "x" +
+             std::to_string(a.roi->height) + " but its intrinsics (" +
+             e.intrinsics_file.filename().string() + ") are for " +
+             std::to_string(e.intrinsics.width) + "x" + std::to_string(e.intrinsics.height));
+  }
+  a.expected_size = acquire::CameraConfig::Size{e.intrinsics.width, e.intrinsics.height};
+  a.expected_source = e.intrinsics_file.string();
   a.queue_depth = std::min(a.queue_depth, a.buffer_count - 1);
   return e;
 }

@@ -67,9 +67,12 @@ class DemoRig {
 
   acquire::fake::FakeCameraControl& camera(int i) { return *ctl_[static_cast<std::size_t>(i)]; }
 
- private:
+  // Writes what camera `camera` sees now into a width x height Mono8 image (a blank frame
+  // when the target is not where it sees it): for other fakes than the in-process ones
+  // (the GigE Vision fakes of the real-process test).
   void fill(int camera, std::uint8_t* data, int width, int height) const;
 
+ private:
   Session session_;
   GroundTruth truth_;
   // view image and group per (placement index in session order, camera index)

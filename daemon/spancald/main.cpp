@@ -17,6 +17,7 @@
 #include "daemon/spancald/config.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "daemon/spancald/service.hpp"
+#include "spancal_version.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -27,10 +28,12 @@ int main(int argc, char** argv) {
   CLI::App app{"spancald: calibration service for cameras without a common field of view"};
   std::string config_file = "/etc/spancald/spancald.toml", fifo, level = "info";
   bool check = false;
+  app.option_defaults()->always_capture_default();  // --help shows the defaults
   app.add_option("--config,-c", config_file, "configuration file (TOML)");
   app.add_option("--gpio-fifo", fifo, "pipe GPIO backend: read input edges from this FIFO");
   app.add_option("--log-level", level, "trace, debug, info, warn, error");
   app.add_flag("--check", check, "check the configuration and exit");
+  app.set_version_flag("--version", std::string("spancald ") + spancal::kVersion);
   CLI11_PARSE(app, argc, argv);
   spancal::daemon::setupLogging(level);
 

@@ -1,5 +1,7 @@
 #include "daemon/spancald/service.hpp"
 
+#include "spancal_version.hpp"
+
 #include <poll.h>
 #include <unistd.h>
 
@@ -278,9 +280,10 @@ void Service::act(const Action& a) {
               parts_.gpio->beep(std::chrono::milliseconds(b.ms));
           },
           [&](const act::Capture& c) {
+            // 1-based, as in status, shot events and the log (docs/daemon.md).
             publish({{"event", "capture"},
-                     {"placement", c.placement},
-                     {"shot", c.shot},
+                     {"placement", c.placement + 1},
+                     {"shot", c.shot + 1},
                      {"group", c.group}});
             // Acquisition takes the frame set; detection runs on its own worker, one task per
             // camera, and answers with ev::Detected.
@@ -354,7 +357,8 @@ void Service::act(const Action& a) {
             nlohmann::json result{{"session_id", e.session_id},
                                   {"outcome", e.outcome},
                                   {"message", machine_.status().last_message},
-                                  {"committed_revision", cur ? cur->revision : 0}};
+                                  {"committed_revision", cur ? cur->revision : 0},
+                                  {"spancal_version", kVersion}};
             if (const auto g = machine_.status().last_gates) result["gates"] = gatesJson(*g);
             if (recorder_) {
               try {
