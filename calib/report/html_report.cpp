@@ -209,8 +209,8 @@ std::string placements(const CalibrationReport& r) {
   for (const auto& p : r.placements) {
     bool first = true;
     for (const auto& v : p.views) {
-      const std::string k = "placement." + std::to_string(p.placement) + "." + v.camera + ".";
-      h += "<tr>" + td(first ? std::to_string(p.placement) : "") + td(v.camera, true);
+      const std::string k = "placement." + std::to_string(p.placement + 1) + "." + v.camera + ".";
+      h += "<tr>" + td(first ? std::to_string(p.placement + 1) : "") + td(v.camera, true);
       if (!v.used) {
         h += "<td class=\"l refused\" colspan=\"5\">refused: " + esc(v.reason) + "</td>";
       } else {
@@ -221,7 +221,7 @@ std::string placements(const CalibrationReport& r) {
                                          : "–");
       }
       if (first) {
-        const std::string pk = "placement." + std::to_string(p.placement) + ".";
+        const std::string pk = "placement." + std::to_string(p.placement + 1) + ".";
         h += p.loo_checked
                  ? keyed(pk + "loo", num(p.loo_shift_arcsec, 2) + " / " + num(p.loo_shift_mm, 4))
                  : td(p.loo_skipped.empty() ? "not run" : p.loo_skipped, true);
@@ -236,8 +236,9 @@ std::string placements(const CalibrationReport& r) {
        "says of each placement against the ones before it (docs/report.md).</p><table><tr>" +
        th("placement") + th("guidance", true) + "</tr>";
   for (const auto& p : r.placements)
-    h += "<tr>" + td(std::to_string(p.placement)) +
-         keyed("placement." + std::to_string(p.placement) + ".guidance", p.guidance, "l") + "</tr>";
+    h += "<tr>" + td(std::to_string(p.placement + 1)) +
+         keyed("placement." + std::to_string(p.placement + 1) + ".guidance", p.guidance, "l") +
+         "</tr>";
   return h + "</table>";
 }
 

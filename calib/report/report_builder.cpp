@@ -69,10 +69,15 @@ void finish(CalibrationReport& r, const Session& s,
     for (const auto& d : detections)
       if (d.placement == cur.placement && !d.found)
         cur.views.push_back({d.camera, 0, 0, false, d.reason, {}, {}, {}, {}});
-    const std::vector<guidance::PlacementObservation> earlier(accepted.begin(),
-                                                              accepted.begin() + long(i));
+    // The guidance's messages name placements as the operator saw them: from 1.
+    const auto shown = [](guidance::PlacementObservation p) {
+      p.placement += 1;
+      return p;
+    };
+    std::vector<guidance::PlacementObservation> earlier;
+    for (size_t j = 0; j < i; ++j) earlier.push_back(shown(accepted[j]));
     const auto a = guidance::assessPlacement(
-        cur, earlier, expected,
+        shown(cur), earlier, expected,
         s.method == Method::L ? guidance::barLimits(o.guidance) : o.guidance);
     for (auto& p : r.placements)
       if (p.placement == cur.placement) p.guidance = a.summary();
@@ -283,7 +288,7 @@ CalibrationReport buildRodReport(const Session& s, const RodPipelineResult& res,
   double ss = 0;
   int n = 0;
   for (const auto& p : res.reverse) {
-    t.rows.push_back({std::to_string(p.placement), p.camera_a + " – " + p.camera_b,
+    t.rows.push_back({std::to_string(p.placement + 1), p.camera_a + " – " + p.camera_b,
                       std::to_string(p.points), f(p.expected_mm, 1), f(p.mean_deviation_mm, 4),
                       f(p.rms_deviation_mm, 4), f(p.max_abs_deviation_mm, 4)});
     ss += p.rms_deviation_mm * p.rms_deviation_mm * p.points;
@@ -347,7 +352,7 @@ CalibrationReport buildLineReport(const Session& s, const LinePipelineResult& re
   for (const auto& c : s.cameras) cams.push_back({c.name, c.intrinsics});
   auto fill = [&](const DistanceCheck& d, const std::string& what) {
     for (const auto& p : d.placements)
-      t.rows.push_back({std::to_string(p.placement), std::to_string(p.pairs), f(p.rms_mm, 4),
+      t.rows.push_back({std::to_string(p.placement + 1), std::to_string(p.pairs), f(p.rms_mm, 4),
                         f(p.max_abs_mm, 4)});
     t.headline = "rms " + f(d.rms_mm, 4) + " mm over " + std::to_string(d.pairs) + " pairs" + what;
   };

@@ -122,8 +122,8 @@ std::string residualVectorSvg(const CameraSection& c) {
          "= " + num(ref, ref < 0.1 ? 3 : 2) + " px residual (arrows × " + num(gain, 0) + ")", 10);
   if (c.image_placement >= 0)
     s.text(x0 + W, sy + 4,
-           "image: placement " + std::to_string(c.image_placement) + "; arrows: all placements", 10,
-           Svg::Anchor::End, "#555");
+           "image: placement " + std::to_string(c.image_placement + 1) + "; arrows: all placements",
+           10, Svg::Anchor::End, "#555");
   return s.str();
 }
 
@@ -206,7 +206,8 @@ std::string placementSvg(const CalibrationReport& r) {
       const auto q = ax.map(0, p.loo_rms_px);
       s.rect(x + ncam * bw, q.y(), bw - 1, T + PH - q.y(), "#333", {"none", 0, {}}, 0.85);
     }
-    s.text(L + (i + 0.5) * slot, T + PH + 14, std::to_string(p.placement), 10, Svg::Anchor::Middle);
+    s.text(L + (i + 0.5) * slot, T + PH + 14, std::to_string(p.placement + 1), 10,
+           Svg::Anchor::Middle);
   }
   s.text(L + PW / 2, T + PH + 32, "placement (× = view refused)", 11, Svg::Anchor::Middle);
   double ly = T + 8;

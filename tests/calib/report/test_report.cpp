@@ -149,12 +149,15 @@ TEST(Report, MethodRSessionRendersAndShowsTheSolveResult) {
   EXPECT_EQ(r.method_check.rows.size(), res.reverse.size());
   EXPECT_NE(d.key("check.headline").find("rms deviation"), std::string::npos);
   EXPECT_EQ(d.key("committed_revision"), "none in the session directory");
-  EXPECT_EQ(d.key("placement.0.guidance"), "good");  // the first placement has nothing to repeat
-  EXPECT_FALSE(d.key("placement.1.guidance").empty());
+  // Placements are numbered from 1 in the report, as in every message.
+  EXPECT_EQ(d.key("placement.1.guidance"), "good");  // the first placement has nothing to repeat
+  EXPECT_FALSE(d.key("placement.2.guidance").empty());
+  EXPECT_TRUE(d.key("placement.0.guidance").empty());
   for (const auto& p : r.placements)
     for (const auto& v : p.views)
-      EXPECT_NEAR(value(d, "placement." + std::to_string(p.placement) + "." + v.camera + ".rms_px"),
-                  v.rms_px, 5e-5);
+      EXPECT_NEAR(
+          value(d, "placement." + std::to_string(p.placement + 1) + "." + v.camera + ".rms_px"),
+          v.rms_px, 5e-5);
   // A committed file in the session directory is reported with its revision.
   writeExtrinsics(s.dir, res.joint.extrinsics, {s.id, "2026-12-12T00:00:00Z", 4});
   const testing::XmlDoc d2(renderHtml(buildRodReport(s, res, {false, 360, {}, {}})));
