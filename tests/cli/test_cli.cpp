@@ -12,6 +12,7 @@
 #include <fstream>
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 #include <thread>
 
 #include "calib/io/extrinsics_file.hpp"
@@ -302,9 +303,129 @@ TEST_F(Cli, WatchFollowsTheEventsWithTheGuidanceUntilTheSessionEnds) {
   for (const char* want :
        {"rejected: too close to placement 1 (the points moved 0 px)",
         "coverage: camera cam1: no point yet in the bottom right of the image",
-        "next: take the same shot again", "next: attitude 3 of 3", "\"outcome\":\"committed\""})
+        "next: take the same shot again", "next: attitude 3 of 3", "ended: committed"})
     EXPECT_NE(w.output.find(want), std::string::npos) << want << "\n" << w.output;
   EXPECT_EQ(w.output.find("never printed"), std::string::npos) << "stops at the end of the session";
+}
+
+// What the service sends is shown: unavailable cameras with the reason, the committed
+// revision (the service's `committed` object), the session's progress.
+TEST_F(Cli, StatusShowsUnavailableCamerasCommittedRevisionAndProgress) {
+  const auto sock = dir_->path() / "control-status.sock";
+  FakeControlSocket server(sock, [](const nlohmann::json&) -> nlohmann::json {
+    return {{"ok", true},
+            {"status",
+             {{"phase", "waiting-confirm"},
+              {"session_id", "20261215-050102"},
+              {"placement", 2},
+              {"placements", 6},
+              {"shot", 2},
+              {"shots", 2},
+              {"group", "B"},
+              {"prompt", "seat the target on group B"},
+              {"accepted_views", {{"cam1", 2}, {"cam2", 1}}},
+              {"last_views",
+               {{{"camera", "cam2"}, {"found", true}, {"points", 49}, {"reason", ""}},
+                {{"camera", "cam3"}, {"found", false}, {"points", 0}, {"reason", "no grid"}}}},
+              {"unavailable_cameras", {{"cam3", "missing at start: no camera with serial 4011"}}},
+              {"committed",
+               {{"revision", 7},
+                {"session_id", "20261214-101010"},
+                {"created", "2026-12-14T10:12:00Z"},
+                {"method", "R"}}}}}};
+  });
+  const CliRun s = run("status --socket " + sock.string());
+  EXPECT_EQ(s.exit_code, 0) << s.output;
+  for (const char* want :
+       {"placement 2 of 6, shot 2 of 2", "session 20261215-050102",
+        "camera cam3 UNAVAILABLE: missing at start: no camera with serial 4011",
+        "committed: revision 7 of session 20261214-101010", "accepted views: cam1 2, cam2 1",
+        "last shot: cam2 49 points, cam3 not seen (no grid)"})
+    EXPECT_NE(s.output.find(want), std::string::npos) << want << "\n" << s.output;
+  const CliRun j = run("status --json --socket " + sock.string());
+  EXPECT_EQ(j.exit_code, 0);
+  const auto parsed = nlohmann::json::parse(j.output, nullptr, false);
+  ASSERT_FALSE(parsed.is_discarded()) << "--json prints the answer as JSON: " << j.output;
+  EXPECT_EQ(parsed["status"]["committed"]["revision"], 7);
+}
+
+// watch is readable by default (no JSON line), and --json gives the raw lines for scripts.
+TEST_F(Cli, WatchIsReadableByDefaultAndJsonOnRequest) {
+  const auto sock = dir_->path() / "control-watch.sock";
+  FakeControlSocket server(sock, [](const nlohmann::json&) -> nlohmann::json {
+    return nlohmann::json::array(
+        {{{"ok", true}},
+         {{"event", "say"}, {"level", "info"}, {"text", "Placement 1 of 2: seat the target on A"}},
+         {{"event", "capture"}, {"placement", 1}, {"shot", 1}, {"group", "A"}},
+         {{"event", "shot"},
+          {"accepted", true},
+          {"message", "placement 1 shot 1 accepted. Next: seat it on B"},
+          {"views", {{{"camera", "cam1"}, {"found", true}, {"points", 49}, {"reason", ""}}}}},
+         {{"event", "ended"},
+          {"session_id", "s1"},
+          {"outcome", "committed"},
+          {"committed_revision", 3},
+          {"message", "committed revision 3"}}});
+  });
+  const CliRun w = run("watch --socket " + sock.string());
+  EXPECT_EQ(w.exit_code, 0) << w.output;
+  EXPECT_EQ(w.output.find('{'), std::string::npos) << "no raw JSON by default:\n" << w.output;
+  for (const char* want : {"Placement 1 of 2: seat the target on A",
+                           "capturing placement 1 shot 1 (group A)", "accepted: placement 1 shot 1",
+                           "views: cam1 49 points", "session s1 ended: committed (revision 3)"})
+    EXPECT_NE(w.output.find(want), std::string::npos) << want << "\n" << w.output;
+  const CliRun j = run("watch --json --socket " + sock.string());
+  EXPECT_EQ(j.exit_code, 0);
+  int lines = 0;
+  std::istringstream in(j.output);
+  for (std::string l; std::getline(in, l); ++lines)
+    EXPECT_FALSE(nlohmann::json::parse(l, nullptr, false).is_discarded()) << l;
+  EXPECT_EQ(lines, 5) << j.output;
+}
+
+TEST_F(Cli, VersionHelpDefaultsAndMistypedCommands) {
+  const CliRun v = run("--version");
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_EQ(v.output.rfind("spancal ", 0), 0u) << v.output;
+  EXPECT_NE(v.output.find('.'), std::string::npos) << v.output;
+  const CliRun h = run("status --help");
+  EXPECT_NE(h.output.find("/run/spancald/control.sock"), std::string::npos) << h.output;
+  const CliRun hc = run("compare --help");
+  EXPECT_NE(hc.output.find("--max-sigma"), std::string::npos) << hc.output;
+  EXPECT_NE(hc.output.find("=5"), std::string::npos) << "default shown:\n" << hc.output;
+  const CliRun typo = run("solv /nowhere");
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_NE(typo.output.find("unknown command 'solv'; did you mean 'solve'?"), std::string::npos)
+      << typo.output;
+  const CliRun far = run("xyzzy");
+  EXPECT_EQ(far.exit_code, 2);
+  EXPECT_NE(far.output.find("unknown command 'xyzzy'"), std::string::npos) << far.output;
+}
+
+// compare fails a camera whose error is far beyond its predicted 1σ: here the ground truth of
+// cam2 is moved by 5 mm, thousands of σ.
+TEST_F(Cli, CompareExitsNonZeroPastTheSigmaLimit) {
+  const auto d = copy("sigma");
+  ASSERT_EQ(run("solve " + d.string()).exit_code, 0);
+  const CliRun fine = run("compare " + d.string());
+  EXPECT_EQ(fine.exit_code, 0) << fine.output;
+  const auto gt = d / kGroundTruthFile;
+  nlohmann::json truth;
+  std::ifstream(gt) >> truth;
+  ASSERT_TRUE(truth.contains("cameras")) << truth.dump();
+  bool moved = false;
+  for (auto& c : truth["cameras"])  // T_base_cam: 4x4 rows, translation in column 3 (mm)
+    if (c.value("name", std::string()) == "cam2") {
+      c["T_base_cam"][0][3] = c["T_base_cam"][0][3].get<double>() + 5.0;
+      moved = true;
+    }
+  ASSERT_TRUE(moved) << "ground truth layout changed: " << truth.dump().substr(0, 400);
+  std::ofstream(gt) << truth.dump(2);
+  const CliRun bad = run("compare " + d.string());
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("cam2: translation error"), std::string::npos) << bad.output;
+  EXPECT_EQ(run("compare " + d.string() + " --max-sigma -1").exit_code, 0)
+      << "no limit: reports only";
 }
 
 TEST_F(Cli, UsageErrorsExitWithTwo) {

@@ -1,0 +1,181 @@
+// The installer's path through the real programs: `spancal cameras` and `spancal config init`
+// against GigE Vision fakes on their own 127.0.0.x (a network namespace the test makes), the
+// written file checked by `spancald --check`, and spancald refusing at start a camera whose
+// image size is not its intrinsics' (the 2048x2048 fake sensor with 512x512 intrinsics).
+#include <arv.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "calib/io/intrinsics_file.hpp"
+#include "tests/acquire/netns.hpp"
+#include "tests/daemon/control_client.hpp"
+
+namespace spancal {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Run {
+  int code = -1;
+  std::string out;
+};
+Run sh(const std::string& cmd) {
+  Run r;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> b{};
+  size_t n = 0;
+  while ((n = std::fread(b.data(), 1, b.size(), p)) > 0) r.out.append(b.data(), n);
+  const int st = ::pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+void writeIntrinsics(const fs::path& file, int w, int h) {
+  CameraIntrinsics k;
+  k.fx = k.fy = 1.2 * w;
+  k.cx = w / 2.0;
+  k.cy = h / 2.0;
+  k.width = w;
+  k.height = h;
+  std::ofstream(file) << intrinsicsToYaml(k);
+}
+
+std::string camerasAndConfigInit(const fs::path& dir) {
+  std::ostringstream fail;
+  std::vector<ArvGvFakeCamera*> fakes;
+  for (int i = 0; i < 2; ++i) {
+    const std::string ip = "127.0.0." + std::to_string(2 + i);
+    ArvGvFakeCamera* gv = arv_gv_fake_camera_new(ip.c_str(), ("TOOL" + std::to_string(i)).c_str());
+    if (!gv || !arv_gv_fake_camera_is_running(gv)) return "GV fake on " + ip + " did not start";
+    fakes.push_back(gv);
+  }
+  const std::string cli = SPANCAL_CLI, daemon = SPANCALD_BIN;
+
+  // Discovery: both fakes, on lo, reachable, with their sensor and packet size.
+  const Run cams = sh(cli + " cameras");
+  std::printf("%s", cams.out.c_str());
+  if (cams.code != 0) fail << "spancal cameras exit " << cams.code << ":\n" << cams.out << "\n";
+  for (const char* want : {"Aravis-Fake-TOOL0", "Aravis-Fake-TOOL1", "127.0.0.2", "127.0.0.3",
+                           "via lo", "reachable: sensor 2048x2048", "2 camera(s), 0 not reachable"})
+    if (cams.out.find(want) == std::string::npos) fail << "cameras: no '" << want << "'\n";
+  const Run js = sh(cli + " cameras --json");
+  const json a = json::parse(js.out, nullptr, false);
+  if (!a.is_array() || a.size() != 2) {
+    fail << "cameras --json: " << js.out << "\n";
+  } else {
+    for (const auto& c : a)
+      if (!c.value("reachable", false) || c.value("interface", "") != "lo" ||
+          c.value("packet_size", 0) <= 0 || c.value("interface_mtu", 0) <= 0)
+        fail << "cameras --json entry: " << c.dump() << "\n";
+  }
+
+  // config init -> intrinsics of the sensor's size -> spancald --check is clean.
+  const fs::path cfg = dir / "spancald.toml";
+  const Run init = sh(cli + " config init -o " + cfg.string());
+  if (init.code != 0) fail << "config init exit " << init.code << ": " << init.out << "\n";
+  if (sh(cli + " config init -o " + cfg.string()).code != 1)
+    fail << "config init overwrote an existing file without --force\n";
+  writeIntrinsics(dir / "cam1.yaml", 2048, 2048);
+  writeIntrinsics(dir / "cam2.yaml", 2048, 2048);
+  // The generated GPIO section names the PC's chip; this test has none.
+  std::string text;
+  {
+    std::ifstream in(cfg);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+  }
+  for (const char* want : {"serial = \"TOOL0\"", "serial = \"TOOL1\"", "roi = [0, 0, 2048, 2048]",
+                           "packet_socket = false", "packet_delay_ns = 66000"})
+    if (text.find(want) == std::string::npos)
+      fail << "config init: no '" << want << "' in\n" << text;
+  const Run check = sh(daemon + " --config " + cfg.string() + " --check");
+  if (check.code != 0 || check.out.find(": OK (2 cameras") == std::string::npos)
+    fail << "spancald --check on the generated file: " << check.out << "\n";
+
+  // A roi that is not the intrinsics' size: refused by --check, naming the file, line and key.
+  const fs::path bad = dir / "bad-roi.toml";
+  std::ofstream(bad) << std::regex_replace(text, std::regex("roi = \\[0, 0, 2048, 2048\\]"),
+                                           "roi = [0, 0, 1024, 1024]");
+  const Run roi = sh(daemon + " --config " + bad.string() + " --check");
+  if (roi.code != 1 || roi.out.find("camera[0].roi") == std::string::npos ||
+      roi.out.find("are for 2048x2048") == std::string::npos)
+    fail << "roi against intrinsics: exit " << roi.code << ": " << roi.out << "\n";
+
+  // Intrinsics of 512x512 and no roi: spancald starts, but refuses the camera, naming it.
+  const fs::path small = dir / "small.toml";
+  std::string s2 = std::regex_replace(text, std::regex("roi = \\[0, 0, 2048, 2048\\][^\n]*\n"), "");
+  s2 = std::regex_replace(s2, std::regex("backend = \"libgpiod\""), "backend = \"none\"");
+  s2 += "\n[control]\nsocket = \"" + (dir / "c.sock").string() + "\"\nallowed_groups = []\n" +
+        "[output]\ndir = \"" + (dir / "out").string() + "\"\n[sessions]\ndir = \"" +
+        (dir / "sessions").string() + "\"\n";
+  std::ofstream(small) << s2;
+  writeIntrinsics(dir / "cam2.yaml", 512, 512);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string log = (dir / "small.log").string();
+    std::freopen(log.c_str(), "w", stdout);
+    std::freopen(log.c_str(), "a", stderr);
+    ::execl(daemon.c_str(), daemon.c_str(), "--config", small.c_str(), nullptr);
+    _exit(127);
+  }
+  json st;
+  for (int i = 0; i < 200 && !st.is_object(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    testing::ControlClient c((dir / "c.sock").string());
+    if (!c.connected()) continue;
+    if (const auto l = c.request(R"({"cmd":"status"})")) st = json::parse(*l, nullptr, false);
+  }
+  const std::string why =
+      st.is_object() ? st["status"]["unavailable_cameras"].value("cam2", "") : std::string();
+  if (why.find("delivers 2048x2048 images") == std::string::npos ||
+      why.find("are for 512x512") == std::string::npos)
+    fail << "cam2 with 512x512 intrinsics on a 2048x2048 sensor: status " << st.dump() << "\n";
+  if (st.is_object() && st["status"]["unavailable_cameras"].contains("cam1"))
+    fail << "cam1 refused too: " << st.dump() << "\n";
+  testing::ControlClient c((dir / "c.sock").string());
+  const auto refused = c.request(R"({"cmd":"start"})");
+  if (!refused || refused->find("cam2") == std::string::npos ||
+      json::parse(*refused, nullptr, false).value("ok", true))
+    fail << "start with cam2 refused should name it: " << refused.value_or("(none)") << "\n";
+  ::kill(pid, SIGTERM);
+  ::waitpid(pid, nullptr, 0);
+  for (auto* f : fakes) g_object_unref(f);
+  return fail.str();
+}
+
+TEST(RigTools, CamerasConfigInitCheckAndTheImageSizeRefusal) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("spancal-rig-tools-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto r = acquire::testing::run_in_netns(
+      2, [&] { return camerasAndConfigInit(dir); }, 120);
+  if (r.skipped) GTEST_SKIP() << r.text;
+  EXPECT_TRUE(r.text.empty()) << r.text;
+  if (r.text.empty()) fs::remove_all(dir);
+}
+
+TEST(RigTools, VersionsAndHelp) {
+  const Run d = sh(std::string(SPANCALD_BIN) + " --version");
+  EXPECT_EQ(d.code, 0);
+  EXPECT_EQ(d.out.rfind("spancald ", 0), 0u) << d.out;
+  const Run h = sh(std::string(SPANCALD_BIN) + " --help");
+  EXPECT_NE(h.out.find("/etc/spancald/spancald.toml"), std::string::npos) << h.out;
+}
+
+}  // namespace
+}  // namespace spancal
