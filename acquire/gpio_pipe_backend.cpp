@@ -83,11 +83,14 @@ void PipeGpioBackend::write_output(int output, bool level) {
 void PipeGpioBackend::inject(const std::string& role, bool level, std::int64_t time_ns) {
   if (write_fd_ < 0) throw DeviceError("GPIO test backend: inject() needs the built-in pipe");
   std::string line = role + (level ? " 1" : " 0");
-  if (time_ns != 0) line += " " + std::to_string(time_ns);
+  if (time_ns != 0) {
+    // Appended piece by piece: `" " + std::string&&` draws a false -Wrestrict from GCC 12 at
+    // -O3 (GCC bug 105329), an error under -Werror.
+    line += ' ';
+    line += std::to_string(time_ns);
+  }
   line += "\n";
   if (write(write_fd_, line.data(), line.size()) != ssize_t(line.size())) {
-    // Built by append, not "literal" + std::string&&: GCC 12 at -O3 reports a false -Wrestrict
-    // on the latter (GCC bug 105329).
     std::string what = "GPIO test backend: write: ";
     what += std::strerror(errno);
     throw DeviceError(what);

@@ -102,9 +102,9 @@ void Svg::text(double x, double y, const std::string& s, double size, Anchor a,
   body_ += "<text x=\"" + num(x) + "\" y=\"" + num(y) + "\" font-size=\"" + num(size, 1) +
            "\" text-anchor=\"" + anchor + "\" fill=\"" + xmlEscape(fill) + "\"";
   if (bold) body_ += " font-weight=\"bold\"";
+  // Appended piece by piece: "literal" + std::string&& draws a false -Wrestrict from GCC 12 at
+  // -O3 (GCC bug 105329), an error under -Werror.
   if (rotate_deg != 0) {
-    // Appended piece by piece: "literal" + std::string&& draws a false -Wrestrict from GCC 12
-    // at -O3 (GCC bug 105329).
     body_ += " transform=\"rotate(";
     body_ += num(rotate_deg, 1);
     body_ += ' ';
@@ -113,7 +113,9 @@ void Svg::text(double x, double y, const std::string& s, double size, Anchor a,
     body_ += num(y);
     body_ += ")\"";
   }
-  body_ += ">" + xmlEscape(s) + "</text>";
+  body_ += '>';
+  body_ += xmlEscape(s);
+  body_ += "</text>";
 }
 
 void Svg::pngImage(double x, double y, double w, double h, const std::vector<unsigned char>& png,

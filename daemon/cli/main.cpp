@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
       for (const auto& n : names) best = std::min(best, editDistance(word, n));
       std::string close;
       for (const auto& n : names)
-        if (editDistance(word, n) == best && (best <= 2 || n.rfind(word, 0) == 0))
+        if ((editDistance(word, n) == best && best <= 2) ||
+            (word.size() >= 2 && n.rfind(word, 0) == 0))
           close += (close.empty() ? "'" : " or '") + n + "'";
       std::cerr << "spancal: unknown command '" << word << "'"
                 << (close.empty() ? "" : "; did you mean " + close + "?") << "\n"

@@ -146,7 +146,7 @@ std::string initialConfig(const std::vector<acquire::DiscoveredCamera>& found) {
       if (d.interface_mtu >= 576) {
         // GevSCPSPacketSize counts the IP and UDP headers: the MTU, down to a multiple of 4.
         t << "packet_size = " << (std::min(d.interface_mtu, 9000) / 4) * 4
-          << "   # the interface MTU\n";
+          << "   # the interface MTU (at most 9000, jumbo frames)\n";
       }
       const std::int64_t step =
           d.known.packet_delay_step_ns ? d.known.packet_delay_step_ns : 66'000;
@@ -254,7 +254,7 @@ std::vector<std::pair<CLI::App*, Runner>> addRigCommands(CLI::App& app) {
       ->capture_default_str();
   watch->add_option("--gpio-fifo", *fifo, "pipe backend: read edges from this FIFO (tests)");
   out.emplace_back(watch, [config, fifo, seconds] {
-    auto gpio = openGpio(*config, *fifo);
+    auto ctl = openGpio(*config, *fifo);
     const acquire::GpioConfig g = gpioOf(*config, nullptr);
     std::printf("watching %zu input(s)", g.inputs.size());
     for (const auto& in : g.inputs)
@@ -272,9 +272,9 @@ std::vector<std::pair<CLI::App*, Runner>> addRigCommands(CLI::App& app) {
       if (*seconds > 0 &&
           std::chrono::steady_clock::now() - start > std::chrono::duration<double>(*seconds))
         break;
-      pollfd p{gpio->event_fd(), POLLIN, 0};
+      pollfd p{ctl->event_fd(), POLLIN, 0};
       ::poll(&p, 1, 100);
-      while (auto e = gpio->next_event()) {
+      while (auto e = ctl->next_event()) {
         if (t0 == 0) t0 = e->time_ns;
         std::printf("%10.3f s  %-14s %s  (bounce %.1f ms)\n", double(e->time_ns - t0) * 1e-9,
                     e->role.c_str(), e->active ? "ACTIVE  " : "released",
@@ -297,10 +297,10 @@ std::vector<std::pair<CLI::App*, Runner>> addRigCommands(CLI::App& app) {
       ->check(CLI::Range(1, 60000));
   pulse->add_option("--gpio-fifo", *fifo, "pipe backend (tests)");
   out.emplace_back(pulse, [config, fifo, role, ms] {
-    auto gpio = openGpio(*config, *fifo);
-    if (!gpio->has_output(*role))
+    auto ctl = openGpio(*config, *fifo);
+    if (!ctl->has_output(*role))
       throw InputError("no [[gpio.output]] with role '" + *role + "' in " + *config);
-    gpio->pulse(*role, std::chrono::milliseconds(*ms));
+    ctl->pulse(*role, std::chrono::milliseconds(*ms));
     std::printf("%s: on for %d ms, now off\n", role->c_str(), *ms);
     return 0;
   });

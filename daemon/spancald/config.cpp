@@ -127,7 +127,7 @@ CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
 
 acquire::TriggerConfig parseTrigger(const TomlNode& t) {
   t.onlyKeys({"mode", "line", "activation", "action_device_key", "action_group_key",
-              "action_group_mask", "free_run_fps"});
+              "action_group_mask", "free_run_fps", "set_window_ms", "set_timeout_ms"});
   acquire::TriggerConfig c;
   if (t.has("mode"))
     c.mode = atKey(t.at("mode"),
@@ -490,7 +490,14 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   for (const auto& c : cfg.cameras) bases += c.base ? 1 : 0;
   if (bases > 1) cams.fail("more than one camera has role = \"base\"");
 
-  if (root.has("trigger")) cfg.trigger = parseTrigger(root.at("trigger"));
+  if (root.has("trigger")) {
+    const TomlNode t = root.at("trigger");
+    cfg.trigger = parseTrigger(t);
+    cfg.sets.window_ns = positive(t, "set_window_ms", 50) * 1'000'000LL;
+    cfg.sets.timeout_ns = positive(t, "set_timeout_ms", 200) * 1'000'000LL;
+    if (cfg.sets.timeout_ns < cfg.sets.window_ns)
+      t.at("set_timeout_ms").fail("must be at least set_window_ms");
+  }
   if (root.has("gpio"))
     parseGpio(root.at("gpio"), cfg);
   else

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "acquire/camera.hpp"
+#include "acquire/frame_set.hpp"
 #include "acquire/gpio_backend.hpp"
 #include "calib/core/camera.hpp"
 #include "calib/guidance/guidance.hpp"
@@ -104,6 +105,9 @@ struct DaemonConfig {
   std::filesystem::path file;  // where it was read from
   std::vector<CameraEntry> cameras;
   acquire::TriggerConfig trigger;
+  // [trigger] set_window_ms / set_timeout_ms: how long after a trigger a frame still belongs to
+  // its set, and when an incomplete set is closed (a slow or shared link needs more).
+  acquire::FrameSetConfig sets;
   acquire::GpioConfig gpio;
   std::string gpio_backend = "none";  // "libgpiod", "pipe" (tests, demo), "none"
   Method method = Method::R;

@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
       names.push_back(c.name);
     }
     rc.trigger = config->trigger;
+    rc.sets = config->sets;
     if (gpio && gpio->has_output("trigger"))
       rc.hardware_pulse = [g = gpio.get()] { g->trigger_pulse(); };
     // A camera missing at start does not stop the service: it is reported (status, log) and

@@ -19,6 +19,7 @@
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/render/render.hpp"
 #include "calib/rod/rod_simulation.hpp"
+#include "calib/sim/rod_session.hpp"
 #include "cli_run.hpp"
 #include "support/temp_dir.hpp"
 

@@ -1,9 +1,10 @@
 # The spancald binary as its own process (docs/daemon.md "Tests"): GigE Vision fakes in a
 # network namespace, the pipe GPIO, sessions, kill -9 and restart, SIGTERM.
 spancal_add_test(test_spancald_process SOURCES test_spancald_process.cpp LIBS spancald_demo)
-target_compile_definitions(test_spancald_process PRIVATE SPANCALD_BIN="$<TARGET_FILE:spancald>")
+target_compile_definitions(test_spancald_process PRIVATE SPANCALD_BIN="$<TARGET_FILE:spancald>"
+                                                        SPANCAL_CLI="$<TARGET_FILE:spancal>")
 target_include_directories(test_spancald_process PRIVATE ${PROJECT_SOURCE_DIR})
-add_dependencies(test_spancald_process spancald)
+add_dependencies(test_spancald_process spancald spancal)
 # The installer's tools (spancal cameras, config init) and spancald --check / start refusals.
 spancal_add_test(test_rig_tools SOURCES test_rig_tools.cpp LIBS spancald_core)
 target_compile_definitions(test_rig_tools PRIVATE SPANCALD_BIN="$<TARGET_FILE:spancald>"

@@ -3,14 +3,17 @@
 // written file checked by `spancald --check`, and spancald refusing at start a camera whose
 // image size is not its intrinsics' (the 2048x2048 fake sensor with 512x512 intrinsics).
 #include <arv.h>
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -27,12 +30,12 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct Run {
+struct ShellRun {
   int code = -1;
   std::string out;
 };
-Run sh(const std::string& cmd) {
-  Run r;
+ShellRun sh(const std::string& cmd) {
+  ShellRun r;
   FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> b{};
@@ -65,13 +68,13 @@ std::string camerasAndConfigInit(const fs::path& dir) {
   const std::string cli = SPANCAL_CLI, daemon = SPANCALD_BIN;
 
   // Discovery: both fakes, on lo, reachable, with their sensor and packet size.
-  const Run cams = sh(cli + " cameras");
+  const ShellRun cams = sh(cli + " cameras");
   std::printf("%s", cams.out.c_str());
   if (cams.code != 0) fail << "spancal cameras exit " << cams.code << ":\n" << cams.out << "\n";
   for (const char* want : {"Aravis-Fake-TOOL0", "Aravis-Fake-TOOL1", "127.0.0.2", "127.0.0.3",
                            "via lo", "reachable: sensor 2048x2048", "2 camera(s), 0 not reachable"})
     if (cams.out.find(want) == std::string::npos) fail << "cameras: no '" << want << "'\n";
-  const Run js = sh(cli + " cameras --json");
+  const ShellRun js = sh(cli + " cameras --json");
   const json a = json::parse(js.out, nullptr, false);
   if (!a.is_array() || a.size() != 2) {
     fail << "cameras --json: " << js.out << "\n";
@@ -84,7 +87,7 @@ std::string camerasAndConfigInit(const fs::path& dir) {
 
   // config init -> intrinsics of the sensor's size -> spancald --check is clean.
   const fs::path cfg = dir / "spancald.toml";
-  const Run init = sh(cli + " config init -o " + cfg.string());
+  const ShellRun init = sh(cli + " config init -o " + cfg.string());
   if (init.code != 0) fail << "config init exit " << init.code << ": " << init.out << "\n";
   if (sh(cli + " config init -o " + cfg.string()).code != 1)
     fail << "config init overwrote an existing file without --force\n";
@@ -102,7 +105,7 @@ std::string camerasAndConfigInit(const fs::path& dir) {
                            "packet_socket = false", "packet_delay_ns = 66000"})
     if (text.find(want) == std::string::npos)
       fail << "config init: no '" << want << "' in\n" << text;
-  const Run check = sh(daemon + " --config " + cfg.string() + " --check");
+  const ShellRun check = sh(daemon + " --config " + cfg.string() + " --check");
   if (check.code != 0 || check.out.find(": OK (2 cameras") == std::string::npos)
     fail << "spancald --check on the generated file: " << check.out << "\n";
 
@@ -110,10 +113,51 @@ std::string camerasAndConfigInit(const fs::path& dir) {
   const fs::path bad = dir / "bad-roi.toml";
   std::ofstream(bad) << std::regex_replace(text, std::regex("roi = \\[0, 0, 2048, 2048\\]"),
                                            "roi = [0, 0, 1024, 1024]");
-  const Run roi = sh(daemon + " --config " + bad.string() + " --check");
+  const ShellRun roi = sh(daemon + " --config " + bad.string() + " --check");
   if (roi.code != 1 || roi.out.find("camera[0].roi") == std::string::npos ||
       roi.out.find("are for 2048x2048") == std::string::npos)
     fail << "roi against intrinsics: exit " << roi.code << ": " << roi.out << "\n";
+
+  // gpio watch with the configured debounce, fed through the pipe backend's FIFO; pulse; list.
+  const fs::path gcfg = dir / "gpio.toml", fifo = dir / "gpio.fifo";
+  std::ofstream(gcfg) << std::regex_replace(text, std::regex("backend = \"libgpiod\""),
+                                            "backend = \"pipe\"");
+  ::mkfifo(fifo.c_str(), 0600);
+  const int wfd = ::open(fifo.c_str(), O_RDWR | O_CLOEXEC);
+  std::thread presser([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(700));
+    // A 2 ms bounce (one burst, no change), then a press held 100 ms and its release.
+    const std::pair<const char*, int> edges[] = {{"foot_switch 1\n", 2},
+                                                 {"foot_switch 0\n", 100},
+                                                 {"foot_switch 1\n", 100},
+                                                 {"foot_switch 0\n", 100}};
+    for (const auto& [l, ms] : edges) {
+      if (::write(wfd, l, std::strlen(l)) < 0) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+    }
+  });
+  const ShellRun watch = sh(cli + " gpio watch --config " + gcfg.string() + " --gpio-fifo " +
+                            fifo.string() + " --seconds 2");
+  presser.join();
+  ::close(wfd);
+  std::printf("%s", watch.out.c_str());
+  if (watch.code != 0 ||
+      watch.out.find("foot_switch (line 17, debounce 10 ms)") == std::string::npos ||
+      watch.out.find("foot_switch    ACTIVE") == std::string::npos ||
+      watch.out.find("foot_switch    released") == std::string::npos)
+    fail << "gpio watch: exit " << watch.code << ":\n" << watch.out << "\n";
+  const ShellRun pulse = sh(cli + " gpio pulse lamp_ready --ms 20 --config " + gcfg.string() +
+                            " --gpio-fifo " + fifo.string());
+  if (pulse.code != 0 || pulse.out.find("lamp_ready: on for 20 ms") == std::string::npos)
+    fail << "gpio pulse: " << pulse.out << "\n";
+  const ShellRun nope =
+      sh(cli + " gpio pulse buzzer --config " + gcfg.string() + " --gpio-fifo " + fifo.string());
+  if (nope.code != 1 || nope.out.find("no [[gpio.output]] with role 'buzzer'") == std::string::npos)
+    fail << "gpio pulse of an output not configured: " << nope.out << "\n";
+  fs::create_directories(dir / "nodev");
+  const ShellRun list = sh(cli + " gpio list --dev " + (dir / "nodev").string());
+  if (list.code != 1 || list.out.find("no GPIO chips") == std::string::npos)
+    fail << "gpio list without chips: " << list.out << "\n";
 
   // Intrinsics of 512x512 and no roi: spancald starts, but refuses the camera, naming it.
   const fs::path small = dir / "small.toml";
@@ -170,10 +214,10 @@ TEST(RigTools, CamerasConfigInitCheckAndTheImageSizeRefusal) {
 }
 
 TEST(RigTools, VersionsAndHelp) {
-  const Run d = sh(std::string(SPANCALD_BIN) + " --version");
+  const ShellRun d = sh(std::string(SPANCALD_BIN) + " --version");
   EXPECT_EQ(d.code, 0);
   EXPECT_EQ(d.out.rfind("spancald ", 0), 0u) << d.out;
-  const Run h = sh(std::string(SPANCALD_BIN) + " --help");
+  const ShellRun h = sh(std::string(SPANCALD_BIN) + " --help");
   EXPECT_NE(h.out.find("/etc/spancald/spancald.toml"), std::string::npos) << h.out;
 }
 

@@ -158,6 +158,11 @@ struct Site {
       fail << "the session did not start: " << st.dump() << "; ";
       return st;
     }
+    return runShotsNoStart(shots);
+  }
+  // Shots of the session in progress: `shots` confirmations (retakes included).
+  json runShotsNoStart(int shots) {
+    json st;
     for (int n = 0; n < shots; ++n) {
       st = waitStatus([](const json& j) { return j["phase"] != "capturing"; }, 60);
       if (st["phase"] != "waiting-confirm") break;
@@ -173,6 +178,17 @@ struct Site {
   }
 };
 
+std::string shell(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return out;
+  char b[4096];
+  size_t n = 0;
+  while ((n = std::fread(b, 1, sizeof b, p)) > 0) out.append(b, n);
+  ::pclose(p);
+  return out;
+}
+
 struct GvFake {
   ArvGvFakeCamera* gv = nullptr;
   const DemoRig* rig = nullptr;
@@ -183,8 +199,11 @@ void fillFromRig(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat
   auto* f = static_cast<GvFake*>(data);
   size_t size = 0;
   auto* p = static_cast<std::uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, &size)));
-  const int w = arv_buffer_get_image_width(buffer), h = arv_buffer_get_image_height(buffer);
-  if (p && w > 0 && h > 0 && size >= static_cast<size_t>(w) * static_cast<size_t>(h))
+  // The buffer's geometry is written after the fill: the size is the camera's ROI, which the
+  // configuration sets to the intrinsics' size.
+  const auto& k = f->rig->session().cameras[static_cast<std::size_t>(f->camera)].intrinsics;
+  const int w = k.width, h = k.height;
+  if (p && size >= static_cast<size_t>(w) * static_cast<size_t>(h))
     f->rig->fill(f->camera, p, w, h);
 }
 
@@ -201,6 +220,15 @@ std::string siteConfig(const DemoRig& rig, const fs::path& dir) {
                   std::to_string(c.intrinsics.width) + ", " + std::to_string(c.intrinsics.height) +
                   "]\npacket_socket = false\npacket_size = 1400\n");
   }
+  // 1.3 MB frames over loopback from fakes inside this (shared, loaded) machine: give a frame
+  // more than the 50 ms a real GigE link needs before its set is closed incomplete.
+  const std::string trigger = "[trigger]\nmode = \"software\"\n";
+  const auto at = t.find(trigger);
+  if (at == std::string::npos) return "";
+  t.insert(at + trigger.size(), "set_window_ms = 1000\nset_timeout_ms = 2000\n");
+  const std::string holdoff = "confirm_holdoff_ms = 50\n";
+  const auto h = t.find(holdoff);
+  if (h != std::string::npos) t.insert(h + holdoff.size(), "frame_timeout_ms = 4000\n");
   return t;
 }
 
@@ -253,8 +281,35 @@ std::string scenario(const fs::path& dir) {
     const json st0 = s.status();
     if (!st0["unavailable_cameras"].empty())
       return "cameras unavailable at start: " + st0["unavailable_cameras"].dump();
-    s.runShots(100);
+    // The client as an operator runs it, against this real service: `spancal watch` for the
+    // whole session, `spancal status` after two shots and after the commit.
+    std::string watch_out, status_mid, status_end;
+    std::thread watcher([&] {
+      watch_out =
+          shell(std::string(SPANCAL_CLI) + " watch --socket " + (dir / "control.sock").string());
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // watch connected first
+    s.runShots(2);
+    status_mid =
+        shell(std::string(SPANCAL_CLI) + " status --socket " + (dir / "control.sock").string());
+    s.runShotsNoStart(100);
     const json st = s.waitStatus([](const json& j) { return j["phase"] == "idle"; }, 120);
+    watcher.join();
+    status_end =
+        shell(std::string(SPANCAL_CLI) + " status --socket " + (dir / "control.sock").string());
+    if (const char* cap = std::getenv("SPANCAL_CAPTURE_DIR")) {
+      std::ofstream(fs::path(cap) / "watch.txt") << watch_out;
+      std::ofstream(fs::path(cap) / "status-mid.txt") << status_mid;
+      std::ofstream(fs::path(cap) / "status-end.txt") << status_end;
+    }
+    if (watch_out.find("ended: committed (revision 1)") == std::string::npos ||
+        watch_out.find('{') != std::string::npos)
+      s.fail << "spancal watch against the service:\n" << watch_out << "\n";
+    if (status_mid.find(" of 3") == std::string::npos ||
+        status_mid.find("next: ") == std::string::npos)
+      s.fail << "spancal status mid-session:\n" << status_mid << "\n";
+    if (status_end.find("committed: revision 1 of session") == std::string::npos)
+      s.fail << "spancal status after the commit:\n" << status_end << "\n";
     if (!st["committed"].is_object() || st["committed"].value("revision", 0) != 1)
       return "session 1 not committed: " + st.dump() + "\nlog:\n" + readAll(s.log);
     const ExtrinsicsSolution got = readExtrinsicsJson(json_file);
