@@ -12,13 +12,14 @@ export CCACHE_BASEDIR="$top" CCACHE_NOHASHDIR=true
 for tool in dpkg-shlibdeps dpkg-deb; do
   command -v "$tool" >/dev/null || { echo "package.sh: $tool missing (apt-get install dpkg-dev)" >&2; exit 1; }
 done
+mkdir -p "$build"
 cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=Release -DSPANCAL_BUILD_TESTS=OFF \
-      -DSPANCAL_BUILD_BENCH=OFF -DCMAKE_INSTALL_PREFIX=/usr ${SPANCAL_CMAKE_ARGS:-} >"$build.configure.log" \
-  || { cat "$build.configure.log"; exit 1; }
+      -DSPANCAL_BUILD_BENCH=OFF -DCMAKE_INSTALL_PREFIX=/usr ${SPANCAL_CMAKE_ARGS:-} >"$build/package-configure.log" \
+  || { cat "$build/package-configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target spancald spancal spancal_man -- --no-print-directory \
   | grep -vE '^\[ *[0-9]+%\] (Building|Linking|Built)' || true
 test -x "$build/daemon/spancald/spancald" && test -x "$build/daemon/cli/spancal"
-(cd "$build" && cpack -G DEB -B "$out" >"$build.cpack.log") || { cat "$build.cpack.log"; exit 1; }
+(cd "$build" && cpack -G DEB -B "$out" >"$build/package-cpack.log") || { cat "$build/package-cpack.log"; exit 1; }
 rm -rf "$out/_CPack_Packages"
 deb=$(ls -t "$out"/spancal_*.deb | head -1)
 dpkg-deb --info "$deb" | sed -n '/Package:/,$p'
