@@ -77,7 +77,7 @@ std::uint32_t userId(const TomlNode& n) {
 
 CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
   c.onlyKeys({"name", "serial", "selector", "role", "intrinsics", "pixel_format", "exposure_us",
-              "gain", "packet_size", "packet_delay_ns", "packet_socket", "buffer_count"});
+              "gain", "packet_size", "packet_delay_ns", "packet_socket", "buffer_count", "roi"});
   CameraEntry e;
   e.name = c.at("name").string();
   if (e.name.empty() || e.name.find_first_of("/ \t") != std::string::npos)
@@ -111,13 +111,31 @@ CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
   }
   a.packet_socket = c.booleanOr("packet_socket", a.packet_socket);
   a.buffer_count = positive(c, "buffer_count", a.buffer_count, 2);
+  // roi = [x, y, width, height] on the sensor; the intrinsics must be of that size, and at
+  // start the camera's image size is checked against them (acquire::CameraConfig).
+  if (c.has("roi")) {
+    const TomlNode r = c.at("roi");
+    std::vector<std::int64_t> v;
+    for (std::size_t k = 0; k < r.size(); ++k) v.push_back(r.at(k).integer());
+    if (v.size() != 4 || v[0] < 0 || v[1] < 0 || v[2] <= 0 || v[3] <= 0)
+      r.fail("expected [x, y, width, height] with x, y >= 0 and width, height > 0");
+    a.roi = acquire::Roi{static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2]),
+                         static_cast<int>(v[3])};
+    if (a.roi->width != e.intrinsics.width || a.roi->height != e.intrinsics.height)
+      r.fail("camera '" + e.name + "': roi is " + std::to_string(a.roi->width) + "x" +
+             std::to_string(a.roi->height) + " but its intrinsics (" +
+             e.intrinsics_file.filename().string() + ") are for " +
+             std::to_string(e.intrinsics.width) + "x" + std::to_string(e.intrinsics.height));
+  }
+  a.expected_size = acquire::CameraConfig::Size{e.intrinsics.width, e.intrinsics.height};
+  a.expected_source = e.intrinsics_file.string();
   a.queue_depth = std::min(a.queue_depth, a.buffer_count - 1);
   return e;
 }
 
 acquire::TriggerConfig parseTrigger(const TomlNode& t) {
   t.onlyKeys({"mode", "line", "activation", "action_device_key", "action_group_key",
-              "action_group_mask", "free_run_fps"});
+              "action_group_mask", "free_run_fps", "set_window_ms", "set_timeout_ms"});
   acquire::TriggerConfig c;
   if (t.has("mode"))
     c.mode = atKey(t.at("mode"),
@@ -496,7 +514,14 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   for (const auto& c : cfg.cameras) bases += c.base ? 1 : 0;
   if (bases > 1) cams.fail("more than one camera has role = \"base\"");
 
-  if (root.has("trigger")) cfg.trigger = parseTrigger(root.at("trigger"));
+  if (root.has("trigger")) {
+    const TomlNode t = root.at("trigger");
+    cfg.trigger = parseTrigger(t);
+    cfg.sets.window_ns = positive(t, "set_window_ms", 50) * 1'000'000LL;
+    cfg.sets.timeout_ns = positive(t, "set_timeout_ms", 200) * 1'000'000LL;
+    if (cfg.sets.timeout_ns < cfg.sets.window_ns)
+      t.at("set_timeout_ms").fail("must be at least set_window_ms");
+  }
   if (root.has("gpio"))
     parseGpio(root.at("gpio"), cfg);
   else
