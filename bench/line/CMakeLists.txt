@@ -4,3 +4,6 @@ target_link_libraries(study_line PRIVATE spancal_calib spancal_warnings)
 
 add_executable(bench_line bench_line.cpp)
 target_link_libraries(bench_line PRIVATE spancal_calib benchmark::benchmark spancal_warnings)
+
+add_executable(study_line_rendered study_line_rendered.cpp)
+target_link_libraries(study_line_rendered PRIVATE spancal_calib spancal_warnings)

@@ -193,15 +193,54 @@ struct Sampler {
     return pl;
   }
 
+  // LineFreePlacement: see the header.
+  std::optional<LineSimPlacement> tryFree(const LineSimCamera& a, const LineSimCamera& b,
+                                          const BarIdRange& ra, const BarIdRange& rb) {
+    const LineFreePlacement& f = cfg.free;
+    const double deg = M_PI / 180;
+    const Eigen::Vector3d Ca = a.T_base_cam.translation(), Cb = b.T_base_cam.translation();
+    const Eigen::Vector3d za = a.T_base_cam.linear().col(2), zb = b.T_base_cam.linear().col(2);
+    const Eigen::Vector3d w = (za + zb).normalized();
+    Eigen::Vector3d h = a.T_base_cam.linear().col(0) + b.T_base_cam.linear().col(0);
+    h = (h - h.dot(w) * w).normalized();
+    const Eigen::Vector3d v = w.cross(h);
+    const Eigen::Vector3d X0 = 0.5 * (Ca + Cb) + uniform(f.min_distance_mm, f.max_distance_mm) * w;
+    // Where each optical axis meets the plane through X0 facing w.
+    const Eigen::Vector3d Qa = Ca + za * (w.dot(X0 - Ca) / w.dot(za));
+    const Eigen::Vector3d Qb = Cb + zb * (w.dot(X0 - Cb) / w.dot(zb));
+    const double sa = 0.5 * (target.position(ra.first) + target.position(ra.last));
+    const double sb = 0.5 * (target.position(rb.first) + target.position(rb.last));
+    // Along h, the bar runs from a's view to b's view.
+    const double sign = (h.dot(Qb - Qa) >= 0) == (sb >= sa) ? 1.0 : -1.0;
+    const Eigen::Vector3d d =
+        Eigen::AngleAxisd(uniform(-f.max_image_turn_deg, f.max_image_turn_deg) * deg, w) *
+        (Eigen::AngleAxisd(uniform(-f.max_depth_tilt_deg, f.max_depth_tilt_deg) * deg, v) *
+         (sign * h));
+    const Eigen::Vector3d mid = 0.5 * (Qa + Qb) + uniform(-f.max_offset_mm, f.max_offset_mm) * h +
+                                uniform(-f.max_offset_mm, f.max_offset_mm) * v;
+    LineSimPlacement pl;
+    pl.truth.setDirection(d);
+    pl.truth.first = mid - 0.5 * (sa + sb) * pl.truth.direction();
+    if (!sees(a, pl.truth, ra) || !sees(b, pl.truth, rb)) return std::nullopt;
+    const Eigen::Vector3d dd = pl.truth.direction();
+    const Eigen::Vector3d c = pl.truth.point(0.5 * target.length());
+    Eigen::Vector3d n0 = (Ca - c).normalized() + (Cb - c).normalized();
+    n0 = (n0 - n0.dot(dd) * dd).normalized();
+    pl.plane_normal = Eigen::AngleAxisd(uniform(-f.max_roll_deg, f.max_roll_deg) * deg, dd) * n0;
+    pl.truth.setPlaneNormal(pl.plane_normal);
+    return pl;
+  }
+
   LineSimPlacement draw(const LineSimCamera& a, const LineSimCamera& b, const BarIdRange& ra,
                         const BarIdRange& rb) {
     for (int attempt = 0; attempt < 200000; ++attempt)
-      if (auto p = tryOnce(a, b, ra, rb)) return *p;
-    throw SolveError("simulate line: found no bar placement that cameras " + a.name + " and " +
-                     b.name + " both see (points " + std::to_string(ra.first + 1) + "-" +
-                     std::to_string(ra.last + 1) + " and " + std::to_string(rb.first + 1) + "-" +
-                     std::to_string(rb.last + 1) + ") between " + std::to_string(cfg.min_depth_mm) +
-                     " and " + std::to_string(cfg.max_depth_mm) + " mm");
+      if (auto p = cfg.free.enabled ? tryFree(a, b, ra, rb) : tryOnce(a, b, ra, rb)) return *p;
+    throw SolveError(
+        "simulate line: found no bar placement that cameras " + a.name + " and " + b.name +
+        " both see (points " + std::to_string(ra.first + 1) + "-" + std::to_string(ra.last + 1) +
+        " and " + std::to_string(rb.first + 1) + "-" + std::to_string(rb.last + 1) + ") between " +
+        std::to_string(cfg.free.enabled ? cfg.free.min_distance_mm : cfg.min_depth_mm) + " and " +
+        std::to_string(cfg.free.enabled ? cfg.free.max_distance_mm : cfg.max_depth_mm) + " mm");
   }
 
   BarView observe(const LineSimCamera& cam, const LineSimPlacement& pl, const BarIdRange& r,

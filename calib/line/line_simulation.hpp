@@ -42,6 +42,20 @@ enum class SimCentreModel {
   AreaCentroid,     // the area centroid of the imaged disc (what a blob detector measures)
 };
 
+// Placements as an operator makes them by hand in front of a pair of cameras (instead of the
+// range centres on random rays): the bar's middle (between the two cameras' ranges) near where
+// the pair's optical axes meet the plane at `distance` along their bisector w, the bar along
+// the pair's horizontal turned about w ("in the image") and out of the plane facing w ("in
+// depth"), and the display turned about the bar from facing the pair. All uniform.
+struct LineFreePlacement {
+  bool enabled = false;
+  double min_distance_mm = 1050, max_distance_mm = 1150;  // along w from the mid-baseline
+  double max_offset_mm = 30;                              // of the bar's middle, across w
+  double max_image_turn_deg = 8;                          // bar about w
+  double max_depth_tilt_deg = 10;                         // bar out of the plane facing w
+  double max_roll_deg = 40;  // display about the bar from facing the pair
+};
+
 struct LineSimConfig {
   BarTargetConfig target = paperBarConfig();
   std::vector<LineSimCamera> cameras = paperRig();
@@ -53,6 +67,7 @@ struct LineSimConfig {
   double min_depth_mm = 850, max_depth_mm = 1250;  // of the first camera's range centre
   double margin_px = 30;                           // points stay this far inside the image
   double max_plane_tilt_deg = 30;  // LCD plane tilt about the bar from facing the cameras
+  LineFreePlacement free;          // when enabled, replaces the ray sampling above
   std::uint64_t seed = 1;
   // Images: when true, every view (calibration and evaluation) is also rendered exactly
   // (calib/render) with `clutter_discs` stray circles of random size on the LCD off the bar.
