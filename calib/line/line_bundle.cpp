@@ -297,11 +297,26 @@ std::map<std::string, Eigen::Matrix<double, 6, 6>> cameraCovariances(Built& b,
 
 std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const CameraIntrinsics& cam,
                                                const Pose& T_base_cam,
-                                               const BarPlacement& placement, const BarView& view) {
+                                               const BarPlacement& placement, const BarView& view,
+                                               bool disc_centroid_model) {
   std::vector<Eigen::Vector2d> r;
-  const Pose T_cam_base = T_base_cam.inverse();
-  for (const auto& p : view.points)
-    r.push_back(cam.project(T_cam_base * placement.point(target.position(p.id))) - p.px);
+  if (!disc_centroid_model) {
+    const Pose T_cam_base = T_base_cam.inverse();
+    for (const auto& p : view.points)
+      r.push_back(cam.project(T_cam_base * placement.point(target.position(p.id))) - p.px);
+    return r;
+  }
+  const Pose6 cam6 = pose6FromPose(T_base_cam);
+  const std::array<double, 5> bar5 = toBar5(placement);
+  const double roll = placement.roll;
+  for (const auto& p : view.points) {
+    const DiscObserved m{
+        {cam.linearArray(), cam.dist.asArray(), target.position(p.id), p.px.x(), p.px.y()},
+        target.diameter(p.id)};
+    Eigen::Vector2d e;
+    LineDiscCameraCost{m}(cam6.data(), bar5.data(), &roll, e.data());
+    r.push_back(e);
+  }
   return r;
 }
 
@@ -364,7 +379,7 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
       }
     } else {
       r = lineViewResiduals(target, *intr[v->camera], out.T_base_cam[v->camera],
-                            fromBar5(v->placement, b.placements[v->placement]), *v);
+                            fromBar5(v->placement, b.placements[v->placement]), *v, false);
     }
     ViewResidual vr{v->placement, v->camera, static_cast<int>(r.size()), 0, 0};
     for (const auto& e : r) {

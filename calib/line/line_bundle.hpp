@@ -6,16 +6,25 @@
 // model (distortion included), optionally under a Huber loss. A placement may be seen by any
 // subset of two or more cameras. With two cameras this is exactly the paper's eq. (9).
 //
-// Measurement model: by default the projected circle centre (the paper). The area centroid
-// a blob detector measures is not that point (perspective bias of the LCD's discs, sized by
-// bench/line/study_line). With disc_centroid_model the adjustment predicts the area centroid
-// instead (calib/geometry/disc_projection.hpp), which needs the display plane: it contains
-// the bar, so one more unknown per placement, its roll about the bar
-// (BarPlacement::planeNormal(); started at `roll` of the initial placement, 0 = facing the
-// base camera), determined by the bias pattern itself only weakly, so it carries a weak prior
-// (roll_prior_rad about its start). solveLine runs the point model first and starts the
-// disc model from it, each display facing the cameras that saw it. Off by default:
-// bench/line/study_line shows the bias hardly moves the extrinsics for the paper's small discs.
+// Measurement model: by default the area centroid a blob detector measures
+// (disc_centroid_model, calib/geometry/disc_projection.hpp, each circle at its own diameter:
+// the markers at marker_diameter_mm). It is not the image of the circle's centre (the paper's
+// model): on the paper's rig camera 2, turned 35° from camera 1, sees the bar obliquely along
+// its length, and the perspective bias moves its image of the bar along the bar against camera
+// 1's (~0.012 px each way, about twice that for the 9 mm markers at the ends). The bar's pose
+// absorbs a common shift, not that difference, so the projected-centre model turns camera 2
+// about the vertical: on rendered images ~2x the bound at the detector's noise and a
+// consistent sign (bench/line/study_line_rendered, docs/accuracy.md). The area centroid needs
+// the display plane; it contains the bar, so one more unknown per placement, its roll about
+// the bar (BarPlacement::planeNormal(); started at `roll` of the initial placement, 0 = facing
+// the base camera). The roll moves the bias mostly across the bar, where the bar's pose absorbs
+// it, so it hardly touches the extrinsics, but left at a wrong value (a display turned 30°
+// from facing the cameras) it leaves a misfit that inflates sigma0 by ~20 %; on rendered images
+// the data find it (sigma0 then equals the detector's noise). So no prior by default. A prior
+// (roll_prior_rad > 0) is a residual (roll - start) / roll_prior_rad next to pixel residuals of
+// a few thousandths of a px: it holds the roll far tighter than its value says. solveLine
+// runs the point model first and starts the disc model from it, each display facing the
+// cameras that saw it.
 //
 // Covariance: (J^T J)^-1 of the extrinsics (placements marginalised) scaled by
 // sigma0^2 = SSR / dof, in the convention of calib/core/extrinsics.hpp (calib/optim).
@@ -32,10 +41,10 @@ struct LineBundleOptions {
   double huber_px = 0;  // > 0: Huber loss with this scale (px); 0: plain least squares
   int max_iterations = 100;
   bool covariance = true;
-  bool fix_cameras = false;
-  bool disc_centroid_model = false;  // predict area centroids (adds a roll per placement)
-  double roll_prior_rad = 0.35;  // 1 sigma of the prior on each roll about its start (0: none)  //
-                                 // hold T_base_cam at the initial values (fit placements only)
+  bool fix_cameras = false;         // hold T_base_cam at the initial values (fit placements only)
+  bool disc_centroid_model = true;  // predict area centroids (adds a roll per placement);
+                                    // false: the paper's projected circle centres
+  double roll_prior_rad = 0;        // > 0: prior on each roll about its start, rad per px (0: none)
 };
 
 struct LineBundleResult {
@@ -61,10 +70,12 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
                             const std::vector<BarPlacement>& initial_placements,
                             const LineBundleOptions& options = {});
 
-// Residuals (px) of one view under given extrinsics and placement: predicted - observed.
-std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const CameraIntrinsics& cam,
-                                               const Pose& T_base_cam,
-                                               const BarPlacement& placement, const BarView& view);
+// Residuals (px) of one view under given extrinsics and placement: predicted - observed, the
+// prediction by the given measurement model (the area centroid uses placement.roll).
+std::vector<Eigen::Vector2d> lineViewResiduals(
+    const BarTarget& target, const CameraIntrinsics& cam, const Pose& T_base_cam,
+    const BarPlacement& placement, const BarView& view,
+    bool disc_centroid_model = LineBundleOptions{}.disc_centroid_model);
 
 // Cramer-Rao bound of the extrinsics for the given design (views' ids and cameras, not their
 // measured values) at the true parameters and Gaussian noise sigma_px per coordinate: the
@@ -72,6 +83,6 @@ std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const Ca
 std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
     const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
     const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
-    const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model = false);
+    const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model = true);
 
 }  // namespace spancal

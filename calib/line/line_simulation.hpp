@@ -13,7 +13,7 @@
 // depth for the first, at the depth that gives the bar's true length for the second, and the
 // placement is kept when every point of both ranges is in the image. The circles lie on a
 // plane containing the bar (the LCD), turned towards the cameras with a random tilt; it
-// matters only for the area-centroid centre model and for rendering.
+// matters for the area centroids (the default observations) and for rendering.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -63,7 +63,8 @@ struct LineSimConfig {
   int evaluation_placements = 3;       // new placements for the paper's check
   BarIdRange evaluation_range{7, 13};  // points 8-14, seen by both cameras of the pair
   double noise_px = 0.03;              // Gaussian, per coordinate
-  SimCentreModel centre = SimCentreModel::ProjectedCentre;
+  // What the detector measures, and what the solver's default model predicts.
+  SimCentreModel centre = SimCentreModel::AreaCentroid;
   double min_depth_mm = 850, max_depth_mm = 1250;  // of the first camera's range centre
   double margin_px = 30;                           // points stay this far inside the image
   double max_plane_tilt_deg = 30;  // LCD plane tilt about the bar from facing the cameras

@@ -165,7 +165,8 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
     for (const auto& v : used) {
       if (!bp.count(v.placement)) continue;
       const auto r =
-          lineViewResiduals(target, *intr[v.camera], T_lin[v.camera], *bp[v.placement], v);
+          lineViewResiduals(target, *intr[v.camera], T_lin[v.camera], *bp[v.placement], v,
+                            false);  // the linear solution's model: projected centres
       ViewResidual vr{v.placement, v.camera, static_cast<int>(r.size()), 0, 0};
       for (const auto& e : r)
         vr.rms_px += e.squaredNorm(), vr.max_px = std::max(vr.max_px, e.norm());

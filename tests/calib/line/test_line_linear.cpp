@@ -23,6 +23,7 @@ std::vector<CompletedView> complete(const LineSimSession& s, const std::string& 
 TEST(LineLinear, RecoversThePaperRigWithoutNoise) {
   LineSimConfig cfg;
   cfg.noise_px = 0;
+  cfg.centre = SimCentreModel::ProjectedCentre;  // the linear solution's own model: exact
   cfg.placements = 10;
   const LineSimSession s = simulateLineSession(cfg);
   const BarTarget target(s.input.target);

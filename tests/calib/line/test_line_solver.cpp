@@ -117,11 +117,10 @@ TEST(LineSolver, DiscCentroidModelRemovesTheAreaCentroidBias) {
   cfg.target.diameter_mm = 12;  // large discs: a bias well above numerical noise
   cfg.target.marker_diameter_mm = 15;
   const LineSimSession sim = simulateLineSession(cfg);
-  const auto point = errorOf(solveLine(sim.input), sim, "cam2");
-  LineSolveOptions opt;
-  opt.bundle.disc_centroid_model = true;
-  opt.bundle.roll_prior_rad = 0;  // noise-free: the bias pattern fixes the roll
-  const ExtrinsicsSolution s = solveLine(sim.input, opt);
+  LineSolveOptions point_model;
+  point_model.bundle.disc_centroid_model = false;
+  const auto point = errorOf(solveLine(sim.input, point_model), sim, "cam2");
+  const ExtrinsicsSolution s = solveLine(sim.input);  // the default: the disc model
   const auto disc = errorOf(s, sim, "cam2");
   std::printf("bias only: point model %.3f\" %.5f mm, disc model %.3f\" %.5f mm, sigma0 %.2g px\n",
               point.rotation_arcsec, point.translation_mm, disc.rotation_arcsec,
