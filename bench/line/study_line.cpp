@@ -54,21 +54,24 @@ int main(int argc, char** argv) {
     cfg.placements = placements;
     cfg.target.diameter_mm = diameter;
     cfg.target.marker_diameter_mm = 1.5 * diameter;
+    cfg.centre = SimCentreModel::ProjectedCentre;
     const LineSimSession sim = simulateLineSession(cfg);
     const BarTarget target(sim.input.target);
+    LineSolveOptions point;
+    point.bundle.disc_centroid_model = false;
 
     const auto t0 = std::chrono::steady_clock::now();
-    const LineSolveReport all = solveLineDetailed(sim.input);
+    const LineSolveReport all = solveLineDetailed(sim.input, point);
     solve_ms.add(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    LineSolveOptions cr;
+    LineSolveOptions cr = point;
     cr.linear.completion = CompletionMethod::CrossRatio3;
     const LineSolveReport three = solveLineDetailed(sim.input, cr);
     lin_all.add(err(all.linear, sim));
     lin_cr.add(err(three.linear, sim));
     adj_all.add(err(all.adjusted, sim));
     adj_cr.add(err(three.adjusted, sim));
-    LineSolveOptions hub;
+    LineSolveOptions hub = point;
     hub.bundle.huber_px = 3 * noise;
     adj_huber.add(err(solveLineDetailed(sim.input, hub).adjusted, sim));
     sigma0.add(all.adjusted.sigma0_px);
@@ -80,8 +83,8 @@ int main(int argc, char** argv) {
     for (const auto& c : sim.truth) T_true[c.name] = c.T_base_cam;
     std::vector<BarPlacement> P_true;
     for (const auto& p : sim.placements) P_true.push_back(p.truth);
-    const auto crb =
-        lineCramerRao(target, sim.input.cameras, "cam1", sim.input.views, T_true, P_true, noise);
+    const auto crb = lineCramerRao(target, sim.input.cameras, "cam1", sim.input.views, T_true,
+                                   P_true, noise, false);
     crb_rot.add(std::sqrt(crb.at("cam2").topLeftCorner<3, 3>().trace()) * kRadToArcsec);
     crb_tr.add(std::sqrt(crb.at("cam2").bottomRightCorner<3, 3>().trace()));
 
@@ -107,11 +110,9 @@ int main(int argc, char** argv) {
                                                    pl.truth.point(target.position(p.id))))
                         .norm());
     }
-    const LineSolveReport biased = solveLineDetailed(bsim.input);
+    const LineSolveReport biased = solveLineDetailed(bsim.input, point);
     adj_bias.add(err(biased.adjusted, bsim));
-    LineSolveOptions dm;
-    dm.bundle.disc_centroid_model = true;
-    adj_disc.add(err(solveLineDetailed(bsim.input, dm).adjusted, bsim));
+    adj_disc.add(err(solveLineDetailed(bsim.input).adjusted, bsim));  // default: disc model
     metric_bias.add(checkPointDistances(target, bsim.input.cameras, posesOf(biased.adjusted),
                                         bsim.evaluation_views)
                         .rms_mm);
@@ -173,9 +174,12 @@ int main(int argc, char** argv) {
   cfg.seed = 1000;
   cfg.noise_px = noise;
   cfg.placements = placements;
+  cfg.centre = SimCentreModel::ProjectedCentre;
   const LineSimSession sim = simulateLineSession(cfg);
-  const LineSolveReport rep = solveLineDetailed(sim.input);
-  const LeaveOneOutCheck loo = leaveOnePlacementOut(sim.input, {}, rep);
+  LineSolveOptions point;
+  point.bundle.disc_centroid_model = false;
+  const LineSolveReport rep = solveLineDetailed(sim.input, point);
+  const LeaveOneOutCheck loo = leaveOnePlacementOut(sim.input, point, rep);
   double worst_t = 0, worst_r = 0;
   for (const auto& p : loo.placements)
     worst_t = std::max(worst_t, p.translation_change_mm),

@@ -124,9 +124,8 @@ struct LineDiscCameraCost {
   }
 };
 
-// Weak prior on a display roll: (roll - roll0) / sigma. The bias pattern alone hardly
-// determines the roll at the detection noise; the prior keeps it near a display facing the
-// cameras.
+// Prior on a display roll: (roll - roll0) / sigma, a residual next to pixel residuals, so sigma
+// is in rad per px of residual. Off by default (line_bundle.hpp says why).
 struct RollPrior {
   double roll0 = 0, sigma = 1;
   template <typename T>
