@@ -13,7 +13,7 @@
 // depth for the first, at the depth that gives the bar's true length for the second, and the
 // placement is kept when every point of both ranges is in the image. The circles lie on a
 // plane containing the bar (the LCD), turned towards the cameras with a random tilt; it
-// matters only for the area-centroid centre model and for rendering.
+// matters for the area centroids (the default observations) and for rendering.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -42,6 +42,20 @@ enum class SimCentreModel {
   AreaCentroid,     // the area centroid of the imaged disc (what a blob detector measures)
 };
 
+// Placements as an operator makes them by hand in front of a pair of cameras (instead of the
+// range centres on random rays): the bar's middle (between the two cameras' ranges) near where
+// the pair's optical axes meet the plane at `distance` along their bisector w, the bar along
+// the pair's horizontal turned about w ("in the image") and out of the plane facing w ("in
+// depth"), and the display turned about the bar from facing the pair. All uniform.
+struct LineFreePlacement {
+  bool enabled = false;
+  double min_distance_mm = 1050, max_distance_mm = 1150;  // along w from the mid-baseline
+  double max_offset_mm = 30;                              // of the bar's middle, across w
+  double max_image_turn_deg = 8;                          // bar about w
+  double max_depth_tilt_deg = 10;                         // bar out of the plane facing w
+  double max_roll_deg = 40;  // display about the bar from facing the pair
+};
+
 struct LineSimConfig {
   BarTargetConfig target = paperBarConfig();
   std::vector<LineSimCamera> cameras = paperRig();
@@ -49,10 +63,12 @@ struct LineSimConfig {
   int evaluation_placements = 3;       // new placements for the paper's check
   BarIdRange evaluation_range{7, 13};  // points 8-14, seen by both cameras of the pair
   double noise_px = 0.03;              // Gaussian, per coordinate
-  SimCentreModel centre = SimCentreModel::ProjectedCentre;
+  // What the detector measures, and what the solver's default model predicts.
+  SimCentreModel centre = SimCentreModel::AreaCentroid;
   double min_depth_mm = 850, max_depth_mm = 1250;  // of the first camera's range centre
   double margin_px = 30;                           // points stay this far inside the image
   double max_plane_tilt_deg = 30;  // LCD plane tilt about the bar from facing the cameras
+  LineFreePlacement free;          // when enabled, replaces the ray sampling above
   std::uint64_t seed = 1;
   // Images: when true, every view (calibration and evaluation) is also rendered exactly
   // (calib/render) with `clutter_discs` stray circles of random size on the LCD off the bar.
