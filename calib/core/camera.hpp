@@ -14,6 +14,10 @@ struct Distortion {
   static Distortion fromArray(const double* d) { return {d[0], d[1], d[2], d[3], d[4]}; }
 };
 
+// Covariance of the intrinsics in the order fx fy cx cy skew k1 k2 p1 p2 k3 (px², unitless²);
+// a zero row/column is a value held exactly (skew, k3 when not estimated).
+using IntrinsicsCovariance = Eigen::Matrix<double, 10, 10>;
+
 struct CameraIntrinsics {
   double fx = 0, fy = 0;  // focal lengths, px
   double cx = 0, cy = 0;  // principal point, px

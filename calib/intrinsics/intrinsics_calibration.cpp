@@ -7,33 +7,24 @@
 
 #include "calib/core/error.hpp"
 #include "calib/geometry/disc_projection.hpp"
-#include "calib/optim/pose_math.hpp"
+#include "calib/optim/covariance.hpp"
+#include "calib/optim/reprojection_costs.hpp"
+#include "calib/optim/solver_options.hpp"
 
 namespace spancal {
 
 namespace {
 
-// Residual of one circle with the intrinsics as unknowns: [fx fy cx cy skew], [k1 k2 p1 p2 k3].
-struct IntrinsicsCost {
-  CentreModel model = CentreModel::AreaCentroid;
-  double X = 0, Y = 0, diameter = 0, u = 0, v = 0;
-
-  template <typename T>
-  bool operator()(const T* lin, const T* dist, const T* cam_target6, T* residual) const {
-    T R[9], t[3], px[2];
-    pose6ToRt(cam_target6, R, t);
-    if (model == CentreModel::AreaCentroid) {
-      discImageCentroid(lin, dist, R, t, T(X), T(Y), T(diameter), px);
-    } else {
-      T p[3] = {T(X), T(Y), T(0)}, pc[3];
-      rigidTransform(R, t, p, pc);
-      projectToPixel(lin, dist, pc, px);
-    }
-    residual[0] = px[0] - u;
-    residual[1] = px[1] - v;
-    return true;
-  }
-};
+// Residual of one circle with the intrinsics as unknowns (reprojection_costs.hpp), px.
+Eigen::Vector2d circleResidual(CentreModel model, const CirclePoint& p, const double* lin,
+                               const double* dist, const double* cam_target6) {
+  Eigen::Vector2d r;
+  if (model == CentreModel::AreaCentroid)
+    IntrinsicsViewCost<DiscCentroidReprojection>{{p}}(lin, dist, cam_target6, r.data());
+  else
+    IntrinsicsViewCost<PointReprojection>{{p}}(lin, dist, cam_target6, r.data());
+  return r;
+}
 
 }  // namespace
 
@@ -92,19 +83,15 @@ IntrinsicsCalibration calibrateIntrinsics(const CircleGridTarget& target,
     }
     for (const auto& c : views[k]) {
       const auto& circle = target.circle(c.id);
-      auto* cost = new ceres::AutoDiffCostFunction<IntrinsicsCost, 2, 5, 5, 6>(
-          new IntrinsicsCost{o.centre_model, circle.centre_target.x(), circle.centre_target.y(),
-                             circle.diameter_mm, c.centre_px.x(), c.centre_px.y()});
+      ceres::CostFunction* cost = makeReprojectionCost<IntrinsicsViewCost>(
+          o.centre_model, circlePoint(circle.centre_target.x(), circle.centre_target.y(),
+                                      circle.diameter_mm, c.centre_px));
       problem.AddResidualBlock(cost, nullptr, lin.data(), dist.data(), poses[k].data());
     }
   }
   if (o.fix_skew) problem.SetManifold(lin.data(), new ceres::SubsetManifold(5, {4}));
   if (o.fix_k3) problem.SetManifold(dist.data(), new ceres::SubsetManifold(5, {4}));
-  ceres::Solver::Options so;
-  so.max_num_iterations = o.max_iterations;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
+  const ceres::Solver::Options so = jointAdjustment(o.max_iterations).solverOptions();
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   if (!summary.IsSolutionUsable())
@@ -128,12 +115,12 @@ IntrinsicsCalibration calibrateIntrinsics(const CircleGridTarget& target,
     double view_ssr = 0;
     for (const auto& c : views[k]) {
       const auto& circle = target.circle(c.id);
-      const IntrinsicsCost cost{o.centre_model,           circle.centre_target.x(),
-                                circle.centre_target.y(), circle.diameter_mm,
-                                c.centre_px.x(),          c.centre_px.y()};
-      double r[2];
-      cost(lin.data(), dist.data(), poses[k].data(), r);
-      view_ssr += r[0] * r[0] + r[1] * r[1];
+      const Eigen::Vector2d r =
+          circleResidual(o.centre_model,
+                         circlePoint(circle.centre_target.x(), circle.centre_target.y(),
+                                     circle.diameter_mm, c.centre_px),
+                         lin.data(), dist.data(), poses[k].data());
+      view_ssr += r.squaredNorm();
     }
     vr.points = static_cast<int>(views[k].size());
     vr.rms_px = std::sqrt(view_ssr / vr.points);
@@ -145,19 +132,15 @@ IntrinsicsCalibration calibrateIntrinsics(const CircleGridTarget& target,
 
   const int params = (o.fix_skew ? 4 : 5) + (o.fix_k3 ? 4 : 5) + 6 * static_cast<int>(views.size());
   const int dof = 2 * n_total - params;
-  ceres::Covariance::Options co;
-  ceres::Covariance cov(co);
-  std::vector<std::pair<const double*, const double*>> blocks = {{lin.data(), lin.data()},
-                                                                 {dist.data(), dist.data()}};
-  if (dof > 0 && cov.Compute(blocks, &problem)) {
+  if (dof > 0) {
+    CovarianceRequest req;
+    req.blocks = {lin.data(), dist.data()};
+    const CovarianceResult cov = normalEquationCovariance(problem, req, "intrinsics calibration");
     const double s2 = ssr / dof;
-    double cl[25], cd[25];
-    cov.GetCovarianceBlock(lin.data(), lin.data(), cl);
-    cov.GetCovarianceBlock(dist.data(), dist.data(), cd);
-    for (int i = 0; i < 5; ++i) {
-      out.sigma[static_cast<size_t>(i)] = std::sqrt(std::max(0.0, cl[i * 6] * s2));
-      out.sigma[static_cast<size_t>(i) + 5] = std::sqrt(std::max(0.0, cd[i * 6] * s2));
-    }
+    out.covariance = cov.covariance * s2;  // fx fy cx cy skew k1 k2 p1 p2 k3
+    for (size_t i = 0; i < 10; ++i)
+      out.sigma[i] =
+          std::sqrt(std::max(0.0, out.covariance(static_cast<int>(i), static_cast<int>(i))));
   }
   return out;
 }

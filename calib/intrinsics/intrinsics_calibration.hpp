@@ -36,6 +36,9 @@ struct IntrinsicsCalibration {
   double rms_px = 0;
   // 1σ (scaled by the residual) of fx fy cx cy skew k1 k2 p1 p2 k3 (0 where held fixed).
   std::array<double, 10> sigma{};
+  // Their covariance (same order, px and unitless, scaled by sigma0^2; zero rows where fixed):
+  // what an intrinsics file carries so the extrinsic solve can weigh it (calib/io/intrinsics_file).
+  Eigen::Matrix<double, 10, 10> covariance = Eigen::Matrix<double, 10, 10>::Zero();
   CameraIntrinsics opencv_initial;  // cv::calibrateCamera's answer, for comparison
 };
 

@@ -2,8 +2,6 @@
 
 #include <ceres/ceres.h>
 
-#include <Eigen/Cholesky>
-
 #include <cmath>
 #include <memory>
 #include <set>
@@ -12,64 +10,18 @@
 #include "calib/geometry/disc_projection.hpp"
 #include "calib/optim/covariance.hpp"
 #include "calib/optim/pose_math.hpp"
+#include "calib/optim/prior_costs.hpp"
+#include "calib/optim/reprojection_costs.hpp"
+#include "calib/optim/solver_options.hpp"
 
 namespace spancal {
 
 namespace {
 
-// bar5 = [P_f (3), alpha, beta]: eq. (7).
-template <typename T>
-void barPoint(const T* bar5, double s, T* P) {
-  const T cb = cos(bar5[4]);
-  P[0] = bar5[0] + s * cb * sin(bar5[3]);
-  P[1] = bar5[1] + s * cb * cos(bar5[3]);
-  P[2] = bar5[2] + s * sin(bar5[4]);
-}
-
-struct Observed {
-  std::array<double, 5> lin{}, dist{};
-  double s = 0;         // position along the bar, mm
-  double u = 0, v = 0;  // measured centre, px
-
-  template <typename T>
-  bool residual(const T* p_cam, T* r) const {
-    T l[5], d[5], px[2];
-    for (size_t i = 0; i < 5; ++i) l[i] = T(lin[i]), d[i] = T(dist[i]);
-    projectToPixel(l, d, p_cam, px);
-    r[0] = px[0] - u;
-    r[1] = px[1] - v;
-    return true;
-  }
-};
-
-// Base camera: p_cam = P (eq. 8, first line).
-struct LineBaseCost {
-  Observed o;
-  template <typename T>
-  bool operator()(const T* bar5, T* r) const {
-    T P[3];
-    barPoint(bar5, o.s, P);
-    return o.residual(P, r);
-  }
-};
-
-// Other camera: p_cam = R_base_cam^T (P - t_base_cam) (eq. 8, second line).
-struct LineCameraCost {
-  Observed o;
-  template <typename T>
-  bool operator()(const T* base_cam6, const T* bar5, T* r) const {
-    T R[9], t[3], P[3];
-    pose6ToRt(base_cam6, R, t);
-    barPoint(bar5, o.s, P);
-    const T q[3] = {P[0] - t[0], P[1] - t[1], P[2] - t[2]};
-    T pc[3];
-    for (int i = 0; i < 3; ++i) pc[i] = R[i] * q[0] + R[3 + i] * q[1] + R[6 + i] * q[2];
-    return o.residual(pc, r);
-  }
-};
-
-// The display frame of a placement, row-major: columns d (the bar), n x d, n (plane normal,
-// BarPlacement::planeNormal()).
+// The display frame of a placement, row-major: columns d (the bar, eq. 7: bar5 = [P_f (3),
+// alpha, beta]), n x d, n (plane normal, BarPlacement::planeNormal()). A bar point at s mm is
+// P_f + s d, the target-plane point (s, 0) of T_base_bar = (R, P_f): the circle models of
+// calib/optim (reprojection_costs.hpp) apply unchanged, the point model ignoring the roll.
 template <typename T>
 void barFrame(const T* bar5, const T* roll, T* R) {
   const T cb = cos(bar5[4]);
@@ -85,63 +37,69 @@ void barFrame(const T* bar5, const T* roll, T* R) {
   for (int i = 0; i < 3; ++i) R[3 * i] = d[i], R[3 * i + 1] = y[i], R[3 * i + 2] = n[i];
 }
 
-// Area-centroid model (calib/geometry/disc_projection.hpp) of one bar circle.
-struct DiscObserved {
-  Observed o;
-  double diameter = 0;
-  template <typename T>
-  bool residual(const T* R, const T* t, T* r) const {
-    T l[5], d[5], px[2];
-    for (size_t i = 0; i < 5; ++i) l[i] = T(o.lin[i]), d[i] = T(o.dist[i]);
-    discImageCentroid(l, d, R, t, T(o.s), T(0), T(diameter), px);
-    r[0] = px[0] - o.u;
-    r[1] = px[1] - o.v;
-    return true;
-  }
-};
-
-struct LineDiscBaseCost {
-  DiscObserved m;
+// Pose chains of method L (eq. 8). Base camera: T_cam_bar = T_base_bar.
+template <class Model>
+struct BarBaseCost {
+  Model model;
+  FixedIntrinsics K;
   template <typename T>
   bool operator()(const T* bar5, const T* roll, T* r) const {
-    T R[9];
+    T R[9], l[5], d[5];
     barFrame(bar5, roll, R);
-    return m.residual(R, bar5, r);  // t = P_f
+    K.get(l, d);
+    return model(l, d, R, bar5, T(1), r);  // t = P_f
+  }
+  static ceres::CostFunction* Create(const Model& model, const FixedIntrinsics& K) {
+    return new ceres::AutoDiffCostFunction<BarBaseCost, 2, 5, 1>(new BarBaseCost{model, K});
   }
 };
 
-struct LineDiscCameraCost {
-  DiscObserved m;
+// Other camera: T_cam_bar = T_base_cam^-1 T_base_bar.
+template <class Model>
+struct BarCameraCost {
+  Model model;
+  FixedIntrinsics K;
   template <typename T>
   bool operator()(const T* base_cam6, const T* bar5, const T* roll, T* r) const {
-    T Rbc[9], tbc[3], Rbt[9], R[9], t[3];
+    T Rbc[9], tbc[3], Rbt[9], R[9], t[3], l[5], d[5];
     pose6ToRt(base_cam6, Rbc, tbc);
     barFrame(bar5, roll, Rbt);
     mulTransposeA(Rbc, Rbt, R);
     const T q[3] = {bar5[0] - tbc[0], bar5[1] - tbc[1], bar5[2] - tbc[2]};
     for (int i = 0; i < 3; ++i) t[i] = Rbc[i] * q[0] + Rbc[3 + i] * q[1] + Rbc[6 + i] * q[2];
-    return m.residual(R, t, r);
+    K.get(l, d);
+    return model(l, d, R, t, T(1), r);
+  }
+  static ceres::CostFunction* Create(const Model& model, const FixedIntrinsics& K) {
+    return new ceres::AutoDiffCostFunction<BarCameraCost, 2, 6, 5, 1>(new BarCameraCost{model, K});
   }
 };
 
-// Weak prior on a display roll: (roll - roll0) / sigma. The bias pattern alone hardly
-// determines the roll at the detection noise; the prior keeps it near a display facing the
-// cameras.
-struct RollPrior {
-  double roll0 = 0, sigma = 1;
-  template <typename T>
-  bool operator()(const T* roll, T* r) const {
-    r[0] = (roll[0] - T(roll0)) / T(sigma);
-    return true;
-  }
-};
+// Residual (px) of one bar point through either chain with plain doubles: predicted − observed
+// (observed (0, 0): the prediction).
+Eigen::Vector2d barResidual(bool disc, const CirclePoint& p, const FixedIntrinsics& K,
+                            const double* cam6, const double* bar5, const double* roll) {
+  Eigen::Vector2d r;
+  auto eval = [&](auto model) {
+    using Model = decltype(model);
+    if (cam6)
+      BarCameraCost<Model>{model, K}(cam6, bar5, roll, r.data());
+    else
+      BarBaseCost<Model>{model, K}(bar5, roll, r.data());
+  };
+  if (disc)
+    eval(DiscCentroidReprojection{p});
+  else
+    eval(PointReprojection{p});
+  return r;
+}
 
 struct Built {
   std::unique_ptr<ceres::Problem> problem;
   std::map<std::string, Pose6> cams;                // non-base
   std::map<int, std::array<double, 5>> placements;  // used ones
-  std::map<int, double> rolls;                      // with the disc-centroid model
-  std::vector<const BarView*> views;                // used ones
+  std::map<int, double> rolls;        // estimated with the disc-centroid model, else held constant
+  std::vector<const BarView*> views;  // used ones
   int observations = 0;
 };
 
@@ -185,13 +143,12 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
       if (!init.count(pl))
         throw InputError("method L: no initial value for placement " + std::to_string(pl));
       b.placements[pl] = toBar5(*init[pl]);
-      if (disc) {
-        b.rolls[pl] = init[pl]->roll;
-        if (roll_prior_rad > 0)
-          b.problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RollPrior, 1, 1>(
-                                          new RollPrior{init[pl]->roll, roll_prior_rad}),
-                                      nullptr, &b.rolls[pl]);
-      }
+      b.rolls[pl] = init[pl]->roll;
+      // Weak prior on a display roll: the bias pattern alone hardly determines the roll at
+      // the detection noise; the prior keeps it near a display facing the cameras.
+      if (disc && roll_prior_rad > 0)
+        b.problem->AddResidualBlock(ScalarPrior::Create(init[pl]->roll, roll_prior_rad), nullptr,
+                                    &b.rolls[pl]);
     }
   for (const auto& c : cameras)
     if (c.name != base) {
@@ -206,48 +163,31 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
   for (const auto& v : views) {
     if (!b.placements.count(v.placement) || v.points.empty()) continue;
     double* bar5 = b.placements[v.placement].data();
-    const CameraIntrinsics& K = *intr[v.camera];
-    const Pose T = v.camera == base ? Pose::Identity() : poseFromPose6(b.cams[v.camera]);
-    const BarPlacement bp = fromBar5(v.placement, b.placements[v.placement]);
+    double* roll = &b.rolls[v.placement];
+    double* cam6 = v.camera == base ? nullptr : b.cams[v.camera].data();
+    const FixedIntrinsics K = FixedIntrinsics::of(*intr[v.camera]);
+    const CentreModel model = disc ? CentreModel::AreaCentroid : CentreModel::ProjectedCentre;
     for (const auto& p : v.points) {
-      Observed o{K.linearArray(), K.dist.asArray(), target.position(p.id), p.px.x(), p.px.y()};
-      if (exact) {
-        const Eigen::Vector2d pred = K.project(T.inverse() * bp.point(o.s));
-        o.u = pred.x(), o.v = pred.y();
+      CirclePoint cp = circlePoint(target.position(p.id), 0, target.diameter(p.id), p.px);
+      if (exact) {  // the model's own prediction
+        cp.u = cp.v = 0;
+        const Eigen::Vector2d pred = barResidual(disc, cp, K, cam6, bar5, roll);
+        cp.u = pred.x(), cp.v = pred.y();
       }
-      if (disc) {
-        double* roll = &b.rolls[v.placement];
-        DiscObserved m{o, target.diameter(p.id)};
-        if (exact) {  // the model's own prediction
-          m.o.u = m.o.v = 0;
-          double r[2];
-          if (v.camera == base)
-            LineDiscBaseCost{m}(bar5, roll, r);
-          else
-            LineDiscCameraCost{m}(b.cams[v.camera].data(), bar5, roll, r);
-          m.o.u = r[0], m.o.v = r[1];
-        }
-        if (v.camera == base)
-          b.problem->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<LineDiscBaseCost, 2, 5, 1>(new LineDiscBaseCost{m}),
-              loss, bar5, roll);
-        else
-          b.problem->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<LineDiscCameraCost, 2, 6, 5, 1>(
-                  new LineDiscCameraCost{m}),
-              loss, b.cams[v.camera].data(), bar5, roll);
-      } else if (v.camera == base)
-        b.problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<LineBaseCost, 2, 5>(new LineBaseCost{o}), loss, bar5);
+      if (cam6)
+        b.problem->AddResidualBlock(makeReprojectionCost<BarCameraCost>(model, cp, K), loss, cam6,
+                                    bar5, roll);
       else
-        b.problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<LineCameraCost, 2, 6, 5>(new LineCameraCost{o}), loss,
-            b.cams[v.camera].data(), bar5);
+        b.problem->AddResidualBlock(makeReprojectionCost<BarBaseCost>(model, cp, K), loss, bar5,
+                                    roll);
       ++b.observations;
       ++per_cam[v.camera];
     }
     b.views.push_back(&v);
   }
+  if (!disc)  // the point model does not depend on the roll
+    for (auto& [pl, r] : b.rolls)
+      if (b.problem->HasParameterBlock(&r)) b.problem->SetParameterBlockConstant(&r);
   for (const auto& [name, pose] : b.cams)
     if (!per_cam.count(name))
       throw SolveError("method L: camera " + name +
@@ -255,41 +195,23 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
   return b;
 }
 
-// (J^T J)^-1 of the camera blocks, from the dense normal matrix of all blocks (cameras first):
-// a few hundred unknowns, so a dense Cholesky is ~1 ms where ceres::Covariance's SVD is ~80.
-// Converted to the perturbation convention of extrinsics.hpp (calib/optim).
+// (J^T J)^-1 of the camera blocks, marginal over the placements (calib/optim/covariance.hpp),
+// in the perturbation convention of extrinsics.hpp.
 std::map<std::string, Eigen::Matrix<double, 6, 6>> cameraCovariances(Built& b,
                                                                      const std::string& who) {
-  ceres::Problem::EvaluateOptions eo;
-  for (auto& [name, p6] : b.cams) eo.parameter_blocks.push_back(p6.data());
-  for (auto& [pl, a] : b.placements) eo.parameter_blocks.push_back(a.data());
-  for (auto& [pl, r] : b.rolls) eo.parameter_blocks.push_back(&r);
-  eo.apply_loss_function = true;
-  ceres::CRSMatrix J;
-  b.problem->Evaluate(eo, nullptr, nullptr, nullptr, &J);
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
-  for (int r = 0; r < J.num_rows; ++r)
-    for (int i = J.rows[static_cast<size_t>(r)]; i < J.rows[static_cast<size_t>(r) + 1]; ++i)
-      for (int k = J.rows[static_cast<size_t>(r)]; k < J.rows[static_cast<size_t>(r) + 1]; ++k)
-        H(J.cols[static_cast<size_t>(i)], J.cols[static_cast<size_t>(k)]) +=
-            J.values[static_cast<size_t>(i)] * J.values[static_cast<size_t>(k)];
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
-  const double dmax = ldlt.vectorD().cwiseAbs().maxCoeff();
-  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-14 * dmax))
-    throw SolveError(who +
-                     ": the observations do not determine every unknown (singular normal "
-                     "matrix); check that each camera sees each of its placements with 3 or "
-                     "more points and that the placements are not all parallel");
-  const int nc = 6 * static_cast<int>(b.cams.size());
-  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(J.num_cols, nc);
-  E.topRows(nc).setIdentity();
-  const Eigen::MatrixXd C = ldlt.solve(E).topRows(nc);
-  std::map<std::string, Eigen::Matrix<double, 6, 6>> out;
-  int i = 0;
-  for (const auto& [name, p6] : b.cams) {
-    out[name] = pose6CovarianceToPerturbation(p6, C.block<6, 6>(6 * i, 6 * i));
-    ++i;
+  std::vector<double*> blocks;
+  for (auto& [name, p6] : b.cams) blocks.push_back(p6.data());
+  std::vector<Matrix6d> c;
+  try {
+    c = poseCovariances(*b.problem, blocks, who);
+  } catch (const SolveError& e) {
+    throw SolveError(std::string(e.what()) +
+                     "; check that each camera sees each of its placements with 3 or more points "
+                     "and that the placements are not all parallel");
   }
+  std::map<std::string, Eigen::Matrix<double, 6, 6>> out;
+  size_t i = 0;
+  for (const auto& [name, p6] : b.cams) out[name] = c[i++];
   return out;
 }
 
@@ -314,13 +236,7 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
                   options.huber_px, false, options.disc_centroid_model, options.roll_prior_rad);
   if (options.fix_cameras)
     for (auto& [name, p6] : b.cams) b.problem->SetParameterBlockConstant(p6.data());
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.max_num_iterations = options.max_iterations;
-  so.num_threads = 1;
-  so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-14;
+  const ceres::Solver::Options so = jointAdjustment(options.max_iterations).solverOptions();
   ceres::Solver::Summary summary;
   ceres::Solve(so, b.problem.get(), &summary);
   if (!summary.IsSolutionUsable())
@@ -330,13 +246,16 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
   out.T_base_cam[base] = Pose::Identity();
   for (const auto& [name, p6] : b.cams) out.T_base_cam[name] = poseFromPose6(p6);
   for (const auto& [pl, a] : b.placements)
-    out.placements.push_back(fromBar5(pl, a, b.rolls.count(pl) ? b.rolls.at(pl) : 0.0));
+    out.placements.push_back(fromBar5(pl, a, options.disc_centroid_model ? b.rolls.at(pl) : 0.0));
   out.observations = b.observations;
   out.parameters = (options.fix_cameras ? 0 : 6 * static_cast<int>(b.cams.size())) +
-                   5 * static_cast<int>(b.placements.size()) + static_cast<int>(b.rolls.size());
+                   5 * static_cast<int>(b.placements.size()) +
+                   (options.disc_centroid_model ? static_cast<int>(b.rolls.size()) : 0);
   // A roll prior is one more residual per roll: it cancels the roll's unknown in the count.
-  out.dof = 2 * out.observations - out.parameters +
-            (options.roll_prior_rad > 0 ? static_cast<int>(b.rolls.size()) : 0);
+  out.dof =
+      2 * out.observations - out.parameters +
+      (options.disc_centroid_model && options.roll_prior_rad > 0 ? static_cast<int>(b.rolls.size())
+                                                                 : 0);
   out.iterations = static_cast<int>(summary.iterations.size());
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   if (out.dof <= 0)
@@ -347,25 +266,12 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
   double ssr = 0;
   for (const BarView* v : b.views) {
     std::vector<Eigen::Vector2d> r;
-    if (options.disc_centroid_model) {
-      double* cam6 = v->camera == base ? nullptr : b.cams[v->camera].data();
-      for (const auto& p : v->points) {
-        const CameraIntrinsics& K = *intr[v->camera];
-        const DiscObserved m{
-            {K.linearArray(), K.dist.asArray(), target.position(p.id), p.px.x(), p.px.y()},
-            target.diameter(p.id)};
-        Eigen::Vector2d e;
-        if (cam6)
-          LineDiscCameraCost{m}(cam6, b.placements[v->placement].data(), &b.rolls[v->placement],
-                                e.data());
-        else
-          LineDiscBaseCost{m}(b.placements[v->placement].data(), &b.rolls[v->placement], e.data());
-        r.push_back(e);
-      }
-    } else {
-      r = lineViewResiduals(target, *intr[v->camera], out.T_base_cam[v->camera],
-                            fromBar5(v->placement, b.placements[v->placement]), *v);
-    }
+    double* cam6 = v->camera == base ? nullptr : b.cams[v->camera].data();
+    const FixedIntrinsics K = FixedIntrinsics::of(*intr[v->camera]);
+    for (const auto& p : v->points)
+      r.push_back(barResidual(options.disc_centroid_model,
+                              circlePoint(target.position(p.id), 0, target.diameter(p.id), p.px), K,
+                              cam6, b.placements[v->placement].data(), &b.rolls[v->placement]));
     ViewResidual vr{v->placement, v->camera, static_cast<int>(r.size()), 0, 0};
     for (const auto& e : r) {
       vr.rms_px += e.squaredNorm();

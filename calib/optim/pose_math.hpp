@@ -21,9 +21,10 @@ void mulTransposeA(const T* A, const T* B, T* C) {
       C[3 * i + j] = A[i] * B[j] + A[3 + i] * B[3 + j] + A[6 + i] * B[6 + j];
 }
 
-// T_cam_target = T_base_cam^-1 * T_base_rod * Translation(s) as (R, t), row-major R.
+// T_cam_target = T_base_cam^-1 * T_base_rod * Translation(s) as (R, t), row-major R; s is the
+// target origin in the rod frame (mm).
 template <typename T>
-void camTargetFromRod(const T* base_cam6, const T* base_rod6, const double* s, T* R, T* t) {
+void camTargetFromRod(const T* base_cam6, const T* base_rod6, const T* s, T* R, T* t) {
   T Rbc[9], tbc[3], Rbr[9], tbr[3];
   pose6ToRt(base_cam6, Rbc, tbc);
   pose6ToRt(base_rod6, Rbr, tbr);
@@ -36,7 +37,7 @@ void camTargetFromRod(const T* base_cam6, const T* base_rod6, const double* s, T
 
 // The same for the base camera (T_base_cam = I).
 template <typename T>
-void baseTargetFromRod(const T* base_rod6, const double* s, T* R, T* t) {
+void baseTargetFromRod(const T* base_rod6, const T* s, T* R, T* t) {
   T tbr[3];
   pose6ToRt(base_rod6, R, tbr);
   for (int i = 0; i < 3; ++i)

@@ -8,6 +8,7 @@
 #include "calib/core/error.hpp"
 #include "calib/geometry/planar_pose.hpp"
 #include "calib/optim/reprojection_costs.hpp"
+#include "calib/optim/solver_options.hpp"
 
 namespace spancal {
 
@@ -52,27 +53,16 @@ TargetPoseResult refineTargetPose(const CameraIntrinsics& cam, const CircleGridT
   checkViewObservations(target, obs, who);
   Pose6 x = pose6FromPose(initial);
   ceres::Problem problem;
+  const FixedIntrinsics K = FixedIntrinsics::of(cam);
   for (const auto& o : obs) {
     const TargetCircle& c = target.circle(o.id);
-    ceres::CostFunction* f = nullptr;
-    if (opt.centre_model == CentreModel::AreaCentroid) {
-      using Cost = ViewPoseCost<DiscCentroidReprojection>;
-      f = new ceres::AutoDiffCostFunction<Cost, 2, 6>(new Cost{makeModel<DiscCentroidReprojection>(
-          cam, c.centre_target.x(), c.centre_target.y(), c.diameter_mm, o.centre_px)});
-    } else {
-      using Cost = ViewPoseCost<PointReprojection>;
-      f = new ceres::AutoDiffCostFunction<Cost, 2, 6>(new Cost{makeModel<PointReprojection>(
-          cam, c.centre_target.x(), c.centre_target.y(), c.diameter_mm, o.centre_px)});
-    }
-    problem.AddResidualBlock(f, opt.huber_px > 0 ? new ceres::HuberLoss(opt.huber_px) : nullptr,
-                             x.data());
+    problem.AddResidualBlock(
+        makeReprojectionCost<ViewPoseCost>(
+            opt.centre_model,
+            circlePoint(c.centre_target.x(), c.centre_target.y(), c.diameter_mm, o.centre_px), K),
+        opt.huber_px > 0 ? new ceres::HuberLoss(opt.huber_px) : nullptr, x.data());
   }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = opt.max_iterations;
-  so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-14;
+  const ceres::Solver::Options so = singleBlockAdjustment(opt.max_iterations).solverOptions();
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost))

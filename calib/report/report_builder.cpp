@@ -10,7 +10,7 @@
 #include "calib/core/error.hpp"
 #include "calib/line/line_bundle.hpp"
 #include "calib/line/line_map.hpp"
-#include "calib/optim/reprojection_costs.hpp"
+#include "calib/optim/pose_refinement.hpp"
 #include "calib/report/svg.hpp"
 
 namespace spancal::report {
@@ -210,22 +210,13 @@ CalibrationReport buildRodReport(const Session& s, const RodPipelineResult& res,
     const Pose T_cam_target = sol.parameters.T_base_cam[static_cast<size_t>(k)].inverse() *
                               sol.parameters.T_base_rod.at(v.placement) *
                               Eigen::Translation3d(res.input.rod.offset(v.group));
-    double R[9], t[3];
-    for (int i = 0; i < 3; ++i) {
-      t[i] = T_cam_target.translation()[i];
-      for (int j = 0; j < 3; ++j) R[3 * i + j] = T_cam_target.linear()(i, j);
-    }
     CameraSection& c = sectionOf(r, v.camera);
     guidance::ViewObservation go{v.camera, K.width, K.height, true, {}, {}, {}, {}, {}};
     for (const auto& ob : v.circles) {
       const TargetCircle& tc = target.circle(ob.id);
-      double e[2];
-      const double X = tc.centre_target.x(), Y = tc.centre_target.y();
-      if (o.centre_model == CentreModel::AreaCentroid)
-        makeModel<DiscCentroidReprojection>(K, X, Y, tc.diameter_mm, ob.centre_px)(R, t, e);
-      else
-        makeModel<PointReprojection>(K, X, Y, tc.diameter_mm, ob.centre_px)(R, t, e);
-      c.residuals.push_back({v.placement, ob.id, ob.centre_px, {e[0], e[1]}});
+      const Eigen::Vector2d e =
+          predictCircleCentre(K, tc, T_cam_target, o.centre_model) - ob.centre_px;
+      c.residuals.push_back({v.placement, ob.id, ob.centre_px, e});
       go.ids.push_back(ob.id);
       go.points_px.push_back(ob.centre_px);
     }

@@ -11,6 +11,7 @@
 #include "calib/geometry/point_set_alignment.hpp"
 #include "calib/optim/pose_refinement.hpp"
 #include "calib/optim/reprojection_costs.hpp"
+#include "calib/optim/solver_options.hpp"
 
 namespace spancal {
 namespace {
@@ -48,73 +49,82 @@ Pose rodOffset(const RodInput& in, int group) {
   return Pose(Eigen::Translation3d(in.rod.offset(group)));
 }
 
-// The joint least-squares problem over camera and rod poses.
-struct JointProblem {
-  std::unique_ptr<ceres::LossFunction> loss;  // shared by all residual blocks; outlives problem
-  std::vector<Pose6> cam;                     // per camera (the base's is unused)
-  std::map<int, Pose6> rod;                   // per placement
-  ceres::Problem problem;
-  int residuals = 0;
-};
-
-template <class Model>
-void addViewResiduals(JointProblem& jp, const RodInput& in, const Prepared& pp, size_t vi,
-                      ceres::LossFunction* loss) {
-  const RodView& v = pp.views[vi];
-  const int c = pp.view_cam[vi];
-  const CameraIntrinsics& K = in.cameras[static_cast<size_t>(c)].intrinsics;
-  const Eigen::Vector3d s = in.rod.offset(v.group);
-  for (const auto& o : v.circles) {
-    const TargetCircle& tc = pp.target.circle(o.id);
-    const Model m = makeModel<Model>(K, tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm,
-                                     o.centre_px);
-    double* rod = jp.rod.at(v.placement).data();
-    if (c == pp.base) {
-      using Cost = RodBaseCost<Model>;
-      jp.problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<Cost, 2, 6>(new Cost{m, {s.x(), s.y(), s.z()}}), loss,
-          rod);
-    } else {
-      using Cost = RodCameraCost<Model>;
-      jp.problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<Cost, 2, 6, 6>(new Cost{m, {s.x(), s.y(), s.z()}}), loss,
-          jp.cam[static_cast<size_t>(c)].data(), rod);
-    }
-    jp.residuals += 2;
-  }
-}
-
-// Adds every view; the problem takes ownership of one shared loss function.
-void buildJoint(JointProblem& jp, const RodInput& in, const Prepared& pp, const RodParameters& init,
-                CentreModel model, double huber_px) {
-  for (size_t k = 0; k < in.cameras.size(); ++k)
-    jp.cam.push_back(pose6FromPose(init.T_base_cam[k]));
-  for (int p : pp.placements) jp.rod[p] = pose6FromPose(init.T_base_rod.at(p));
-  if (huber_px > 0) jp.loss = std::make_unique<ceres::HuberLoss>(huber_px);
-  ceres::LossFunction* loss = jp.loss.get();  // problemOptions(): not owned by the problem
-  for (size_t vi = 0; vi < pp.views.size(); ++vi) {
-    if (model == CentreModel::AreaCentroid)
-      addViewResiduals<DiscCentroidReprojection>(jp, in, pp, vi, loss);
-    else
-      addViewResiduals<PointReprojection>(jp, in, pp, vi, loss);
-  }
-}
-
 ceres::Problem::Options problemOptions() {
   ceres::Problem::Options o;
   o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   return o;
 }
 
+// The joint least-squares problem: camera and rod poses, and the blocks every residual shares
+// that are held constant unless refined (intrinsics per camera, offset per rod group, plate
+// scale). Blocks live in containers sized before any residual is added (stable addresses).
+struct JointProblem {
+  explicit JointProblem(const RodInput& in)
+      : lin(in.cameras.size()), dist(in.cameras.size()), offset(in.rod.group_offsets_mm) {
+    for (size_t k = 0; k < in.cameras.size(); ++k) {
+      lin[k] = in.cameras[k].intrinsics.linearArray();
+      dist[k] = in.cameras[k].intrinsics.dist.asArray();
+    }
+  }
+  std::unique_ptr<ceres::LossFunction> loss;     // shared by all residual blocks; outlives problem
+  std::vector<Pose6> cam;                        // per camera (the base's is unused)
+  std::map<int, Pose6> rod;                      // per placement
+  std::vector<std::array<double, 5>> lin, dist;  // per camera
+  std::vector<double> offset;                    // per rod group, mm
+  double scale = 1;                              // plate scale
+  ceres::Problem problem{problemOptions()};
+  std::vector<ceres::ResidualBlockId> image_residuals;
+  int residuals = 0;
+};
+
+void addViewResiduals(JointProblem& jp, const RodInput& in, const Prepared& pp, size_t vi,
+                      CentreModel model, ceres::LossFunction* loss) {
+  const RodView& v = pp.views[vi];
+  const size_t c = static_cast<size_t>(pp.view_cam[vi]);
+  const size_t g = static_cast<size_t>(v.group);
+  double* rod = jp.rod.at(v.placement).data();
+  for (const auto& o : v.circles) {
+    const TargetCircle& tc = pp.target.circle(o.id);
+    const CirclePoint cp =
+        circlePoint(tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm, o.centre_px);
+    jp.image_residuals.push_back(
+        static_cast<int>(c) == pp.base
+            ? jp.problem.AddResidualBlock(
+                  makeReprojectionCost<RodBaseCost>(model, cp, in.rod.direction_target), loss, rod,
+                  jp.lin[c].data(), jp.dist[c].data(), &jp.offset[g], &jp.scale)
+            : jp.problem.AddResidualBlock(
+                  makeReprojectionCost<RodCameraCost>(model, cp, in.rod.direction_target), loss,
+                  jp.cam[c].data(), rod, jp.lin[c].data(), jp.dist[c].data(), &jp.offset[g],
+                  &jp.scale));
+    jp.residuals += 2;
+  }
+}
+
+// Holds the shared blocks (intrinsics, rod offsets, plate scale) constant.
+void holdSharedBlocks(JointProblem& jp) {
+  auto hold = [&](double* b) {
+    if (jp.problem.HasParameterBlock(b)) jp.problem.SetParameterBlockConstant(b);
+  };
+  for (size_t k = 0; k < jp.lin.size(); ++k) hold(jp.lin[k].data()), hold(jp.dist[k].data());
+  for (double& o : jp.offset) hold(&o);
+  hold(&jp.scale);
+}
+
+// Adds every view; the problem shares one loss function it does not own.
+void buildJoint(JointProblem& jp, const RodInput& in, const Prepared& pp, const RodParameters& init,
+                CentreModel model, double huber_px) {
+  for (size_t k = 0; k < in.cameras.size(); ++k)
+    jp.cam.push_back(pose6FromPose(init.T_base_cam[k]));
+  for (int p : pp.placements) jp.rod[p] = pose6FromPose(init.T_base_rod.at(p));
+  if (huber_px > 0) jp.loss = std::make_unique<ceres::HuberLoss>(huber_px);
+  for (size_t vi = 0; vi < pp.views.size(); ++vi)
+    addViewResiduals(jp, in, pp, vi, model, jp.loss.get());
+  holdSharedBlocks(jp);
+}
+
 void solveJoint(JointProblem& jp, int max_iterations, const std::string& what) {
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.max_num_iterations = max_iterations;
-  so.function_tolerance = 1e-13;
-  so.parameter_tolerance = 1e-13;
-  so.gradient_tolerance = 1e-16;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &jp.problem, &summary);
+  ceres::Solve(jointAdjustment(max_iterations).solverOptions(), &jp.problem, &summary);
   if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost))
     throw SolveError("method R " + what + ": adjustment failed: " + summary.message);
 }
@@ -283,7 +293,7 @@ RodSolution solveRodClosedForm(const RodInput& in, const RodSolveOptions& opt) {
   }
 
   // Residuals with the extrinsics fixed: fit each rod pose to all its views.
-  JointProblem jp{nullptr, {}, {}, ceres::Problem(problemOptions()), 0};
+  JointProblem jp(in);
   buildJoint(jp, in, pp, par, opt.centre_model, 0);
   for (size_t c = 0; c < nc; ++c)
     if (static_cast<int>(c) != pp.base && jp.problem.HasParameterBlock(jp.cam[c].data()))
@@ -297,7 +307,7 @@ RodSolution solveRodClosedForm(const RodInput& in, const RodSolveOptions& opt) {
 RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
                            const RodSolveOptions& opt) {
   const Prepared pp = prepare(in);
-  JointProblem jp{nullptr, {}, {}, ceres::Problem(problemOptions()), 0};
+  JointProblem jp(in);
   buildJoint(jp, in, pp, initial.parameters, opt.centre_model, opt.huber_px);
   solveJoint(jp, opt.max_iterations, "joint adjustment");
   RodSolution sol;
@@ -321,7 +331,7 @@ RodSolution solveRodJoint(const RodInput& in, const RodSolveOptions& opt) {
 std::vector<Matrix6d> rodCramerRaoBound(const RodInput& in, const RodParameters& at,
                                         double sigma_px, CentreModel model) {
   const Prepared pp = prepare(in);
-  JointProblem jp{nullptr, {}, {}, ceres::Problem(problemOptions()), 0};
+  JointProblem jp(in);
   buildJoint(jp, in, pp, at, model, 0);
   ExtrinsicsSolution s = describe(in, pp, at, model, "R-cramer-rao");
   fillCovariance(s, jp, pp.base, sigma_px * sigma_px);
@@ -335,10 +345,10 @@ Pose fitRodPose(const RodInput& in, const std::vector<RodView>& views,
   if (views.empty()) throw SolveError("method R rod pose: no views to fit");
   const int placement = views.front().placement;
   const CircleGridTarget target(in.target);
-  Pose6 rod = pose6FromPose(initial);
-  std::vector<Pose6> cams;
-  for (const auto& T : T_base_cam) cams.push_back(pose6FromPose(T));
-  ceres::Problem problem;
+  JointProblem jp(in);
+  Pose6& rod = jp.rod[placement];
+  rod = pose6FromPose(initial);
+  for (const auto& T : T_base_cam) jp.cam.push_back(pose6FromPose(T));
   for (const auto& v : views) {
     if (v.placement != placement)
       throw SolveError("method R rod pose: views of placements " + std::to_string(placement) +
@@ -347,31 +357,23 @@ Pose fitRodPose(const RodInput& in, const std::vector<RodView>& views,
     while (c < in.cameras.size() && in.cameras[c].name != v.camera) ++c;
     if (c == in.cameras.size()) throw InputError(viewName(v) + ": unknown camera");
     const int group = v.group >= 0 ? v.group : in.rod.camera_group.at(v.camera);
-    const Eigen::Vector3d s = in.rod.offset(group);
     checkViewObservations(target, v.circles, viewName(v));
     for (const auto& o : v.circles) {
       const TargetCircle& tc = target.circle(o.id);
-      auto add = [&](auto model_value) {
-        using Model = decltype(model_value);
-        const Model m = makeModel<Model>(in.cameras[c].intrinsics, tc.centre_target.x(),
-                                         tc.centre_target.y(), tc.diameter_mm, o.centre_px);
-        using Cost = RodCameraCost<Model>;
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<Cost, 2, 6, 6>(new Cost{m, {s.x(), s.y(), s.z()}}),
-            nullptr, cams[c].data(), rod.data());
-        problem.SetParameterBlockConstant(cams[c].data());
-      };
-      if (model == CentreModel::AreaCentroid)
-        add(DiscCentroidReprojection{});
-      else
-        add(PointReprojection{});
+      // Every camera through the camera chain (the base's pose is the identity here).
+      jp.problem.AddResidualBlock(
+          makeReprojectionCost<RodCameraCost>(
+              model,
+              circlePoint(tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm, o.centre_px),
+              in.rod.direction_target),
+          nullptr, jp.cam[c].data(), rod.data(), jp.lin[c].data(), jp.dist[c].data(),
+          &jp.offset[static_cast<size_t>(group)], &jp.scale);
+      jp.problem.SetParameterBlockConstant(jp.cam[c].data());
     }
   }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 100;
+  holdSharedBlocks(jp);
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  ceres::Solve(singleBlockAdjustment().solverOptions(), &jp.problem, &summary);
   if (!summary.IsSolutionUsable())
     throw SolveError("method R rod pose, placement " + std::to_string(placement) + ": " +
                      summary.message);
