@@ -1,3 +1,7 @@
 # Accuracy of method R from rendered images to extrinsics (docs/accuracy.md).
 add_executable(study_rod_rendered study_rod_rendered.cpp)
 target_link_libraries(study_rod_rendered PRIVATE spancal_calib spancal_warnings)
+
+# Solve time and memory against cameras and placements (docs/performance.md).
+add_executable(bench_solve_scaling bench_solve_scaling.cpp)
+target_link_libraries(bench_solve_scaling PRIVATE spancal_calib spancal_warnings)
