@@ -6,6 +6,6 @@ target_link_libraries(spancal_calib
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres nlohmann_json::nlohmann_json
   PRIVATE spancal_warnings)
 
-foreach(part core target render detect geometry optim rod io intrinsics line sim pipeline guidance report)
+foreach(part core target render detect geometry optim rod io intrinsics line sim pipeline guidance report check)
   add_subdirectory(${part})
 endforeach()

@@ -139,6 +139,16 @@ ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file, Extrins
       e.sigma_rotation_arcsec(static_cast<int>(k)) = sr.at(k).number();
       e.sigma_translation_mm(static_cast<int>(k)) = st.at(k).number();
     }
+    if (c.has("covariance")) {  // the rig check tests against it (calib/check/rig_check.hpp)
+      const JsonNode cov = c.at("covariance");
+      if (cov.size() != 6) cov.fail("expected a 6x6 matrix");
+      for (size_t r = 0; r < 6; ++r) {
+        const JsonNode row = cov.at(r);
+        if (row.size() != 6) row.fail("expected 6 numbers");
+        for (size_t k = 0; k < 6; ++k)
+          e.covariance(static_cast<int>(r), static_cast<int>(k)) = row.at(k).number();
+      }
+    }
     e.rms_px = c.numberOr("rms_px", 0);
     e.points = c.integerOr("points", 0);
     s.cameras.push_back(e);

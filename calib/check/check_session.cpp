@@ -1,0 +1,114 @@
+#include "calib/check/check_session.hpp"
+
+#include <cmath>
+
+#include "calib/core/error.hpp"
+#include "calib/pipeline/rod_pipeline.hpp"
+
+namespace spancal {
+
+SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committed,
+                             const RigCheckOptions& options,
+                             const CircleGridDetectorOptions& detector) {
+  SessionCheck out;
+  RodInput input = rodInputFromSession(s);
+  const CircleGridTarget target(s.grid);
+  std::vector<double> sigma;
+  for (const auto& placement : s.placements)
+    for (const auto& view : placement.views) {
+      CircleGridDetectorOptions det = detector;
+      det.camera = s.camera(view.camera).intrinsics;
+      const CircleGridDetection d = detectCircleGrid(loadViewImage(s, view), target, det);
+      CheckViewDetection rep{placement.index,
+                             view.camera,
+                             view.image.string(),
+                             d.found(),
+                             d.reason,
+                             static_cast<int>(d.circles.size()),
+                             0};
+      if (d.found()) {
+        double s2 = 0;
+        for (const auto& c : d.circles) s2 += c.centre_sigma_px * c.centre_sigma_px;
+        rep.centre_sigma_px = std::sqrt(s2 / static_cast<double>(d.circles.size()));
+        int group = -1;
+        for (size_t g = 0; g < s.rod.groups.size(); ++g)
+          if (s.rod.groups[g].name == view.group) group = static_cast<int>(g);
+        input.views.push_back({placement.index, group, view.camera, observationsOf(d)});
+        sigma.push_back(rep.centre_sigma_px);
+      }
+      out.detections.push_back(rep);
+    }
+  out.check = checkRodRig(input, sigma, committed, options);
+  // A camera with views, none of them found: say what the detector said.
+  for (auto& cc : out.check.cameras) {
+    if (cc.verdict != CheckVerdict::CannotTell || cc.points > 0) continue;
+    std::string why;
+    for (const auto& d : out.detections)
+      if (d.camera == cc.camera && !d.found)
+        why += (why.empty() ? "" : "; ") + std::string("placement ") + std::to_string(d.placement) +
+               ": " + d.reason;
+    if (why.empty()) continue;
+    cc.reason = "target not found (" + why + ")";
+    cc.message = cc.camera + ": cannot tell (" + cc.reason + ")";
+  }
+  return out;
+}
+
+nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_file,
+                           int committed_revision) {
+  using nlohmann::json;
+  auto vec = [](const auto& v) {
+    json a = json::array();
+    for (int i = 0; i < v.size(); ++i) a.push_back(v(i));
+    return a;
+  };
+  json cams = json::array();
+  for (const auto& cc : c.check.cameras) {
+    json j = {{"name", cc.camera},
+              {"reference", cc.reference},
+              {"verdict", checkVerdictName(cc.verdict)},
+              {"message", cc.message},
+              {"reason", cc.reason},
+              {"views", cc.views},
+              {"points", cc.points}};
+    if (cc.verdict != CheckVerdict::CannotTell) {
+      j["fixed_rms_px"] = cc.fixed_rms_px;
+      j["free_rms_px"] = cc.free_rms_px;
+      j["fit_chi2"] = cc.fit_chi2;
+      j["fit_dof"] = cc.fit_dof;
+      j["fit_limit"] = cc.fit_limit;
+    }
+    if (cc.change_determined) {
+      j["change_rotation_arcsec"] = vec(cc.change.head<3>() * kRadToArcsec);
+      j["change_translation_mm"] = vec(cc.change.tail<3>());
+      j["rotation_arcsec"] = cc.rotation_arcsec;
+      j["translation_mm"] = cc.translation_mm;
+      j["sigma_rotation_arcsec"] = cc.sigma_rotation_arcsec;
+      j["sigma_translation_mm"] = cc.sigma_translation_mm;
+      j["mahalanobis"] = cc.mahalanobis;
+      j["mahalanobis_limit"] = cc.mahalanobis_limit;
+    }
+    cams.push_back(j);
+  }
+  json views = json::array();
+  for (const auto& d : c.detections)
+    views.push_back({{"placement", d.placement},
+                     {"camera", d.camera},
+                     {"image", d.image},
+                     {"found", d.found},
+                     {"reason", d.reason},
+                     {"circles", d.circles},
+                     {"centre_sigma_px", d.centre_sigma_px}});
+  return {{"format", "spancal-check"},
+          {"format_version", 1},
+          {"verdict", checkVerdictName(c.check.verdict)},
+          {"summary", c.check.summary},
+          {"committed_file", committed_file},
+          {"committed_revision", committed_revision},
+          {"placements", c.check.placements},
+          {"tests", c.check.tests},
+          {"cameras", cams},
+          {"views", views}};
+}
+
+}  // namespace spancal

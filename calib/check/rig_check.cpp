@@ -1,0 +1,317 @@
+#include "calib/check/rig_check.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+#include "calib/check/chi_square.hpp"
+#include "calib/core/error.hpp"
+#include "calib/optim/pose_refinement.hpp"
+
+namespace spancal {
+namespace {
+
+std::string fmt(const char* f, double a, double b, double c) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, f, a, b, c);
+  return buf;
+}
+
+// Cameras reachable from the base through placements both saw.
+std::set<std::string> linkedToBase(const std::vector<RodView>& views, const std::string& base) {
+  std::map<int, std::set<std::string>> by_placement;
+  for (const auto& v : views) by_placement[v.placement].insert(v.camera);
+  std::set<std::string> reached = {base};
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (const auto& [p, cams] : by_placement) {
+      bool touches = false;
+      for (const auto& c : cams) touches = touches || reached.count(c);
+      if (!touches) continue;
+      for (const auto& c : cams) grew = reached.insert(c).second || grew;
+    }
+  }
+  // The base counts only if it was seen at all.
+  bool base_seen = false;
+  for (const auto& v : views) base_seen = base_seen || v.camera == base;
+  if (!base_seen) reached.clear();
+  return reached;
+}
+
+Eigen::Matrix<double, 6, 1> changeOf(const Pose& committed, const Pose& now) {
+  const Eigen::AngleAxisd aa(now.rotation() * committed.rotation().transpose());
+  Eigen::Matrix<double, 6, 1> d;
+  d << aa.axis() * aa.angle(), now.translation() - committed.translation();
+  return d;
+}
+
+double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v) {
+  const double n = v.norm();
+  if (n == 0) return std::sqrt(cov.trace() / 3);
+  const Eigen::Vector3d u = v / n;
+  return std::sqrt(u.dot(cov * u));
+}
+
+}  // namespace
+
+std::string checkVerdictName(CheckVerdict v) {
+  switch (v) {
+    case CheckVerdict::Holds:
+      return "holds";
+    case CheckVerdict::Moved:
+      return "moved";
+    case CheckVerdict::DoesNotFit:
+      return "does-not-fit";
+    case CheckVerdict::CannotTell:
+      return "cannot-tell";
+  }
+  return "cannot-tell";
+}
+
+RodCheckFit fitRodCheck(const RodInput& check, const std::vector<double>& view_sigma_px,
+                        const std::string& base, const RigCheckOptions& opt) {
+  if (view_sigma_px.size() != check.views.size())
+    throw InputError("rig check: one detector σ per view is needed (" +
+                     std::to_string(view_sigma_px.size()) + " for " +
+                     std::to_string(check.views.size()) + " views)");
+  if (!(opt.false_alarm_rate > 0 && opt.false_alarm_rate < 1))
+    throw InputError("rig check: the false-alarm rate must lie in (0, 1)");
+  if (!check.base_camera.empty() && check.base_camera != base)
+    throw InputError("rig check: the check's base camera " + check.base_camera +
+                     " is not the committed calibration's (" + base + ")");
+  RodCheckFit fit;
+  fit.base_camera = base;
+  fit.input.target = check.target;
+  fit.input.rod = check.rod;
+  fit.input.base_camera = base;
+  for (const auto& v : check.views) {
+    fit.points[v.camera] += static_cast<int>(v.circles.size());
+    fit.views[v.camera] += 1;
+  }
+  for (const auto& c : check.cameras)
+    if (!fit.points.count(c.name)) fit.unusable[c.name] = "not seen in the check session";
+
+  // Views worth using: a camera with enough circles; groups resolved.
+  std::vector<RodView> usable;
+  std::vector<double> usable_sigma;
+  for (size_t i = 0; i < check.views.size(); ++i) {
+    RodView v = check.views[i];
+    const std::string who =
+        "rig check: camera " + v.camera + ", placement " + std::to_string(v.placement);
+    if (!(view_sigma_px[i] > 0) || !std::isfinite(view_sigma_px[i]))
+      throw InputError(who + ": the detector σ must be finite and > 0");
+    if (v.group < 0) {
+      const auto g = check.rod.camera_group.find(v.camera);
+      if (g == check.rod.camera_group.end()) throw InputError(who + ": no rod group for this view");
+      v.group = g->second;
+    }
+    const int n = fit.points[v.camera];
+    if (n < opt.min_points) {
+      fit.unusable[v.camera] = "too few circles seen (" + std::to_string(n) + " < " +
+                               std::to_string(opt.min_points) + ")";
+      continue;
+    }
+    usable.push_back(v);
+    usable_sigma.push_back(view_sigma_px[i]);
+  }
+  const std::set<std::string> linked = linkedToBase(usable, base);
+  for (const auto& c : check.cameras) {
+    if (fit.unusable.count(c.name)) continue;
+    if (linked.count(c.name))
+      fit.input.cameras.push_back(c);
+    else
+      fit.unusable[c.name] = linked.empty() ? "the base camera " + base + " did not see the target"
+                                            : "no placement links it to the base camera " + base;
+  }
+  std::set<int> placements;
+  for (size_t i = 0; i < usable.size(); ++i)
+    if (linked.count(usable[i].camera)) {
+      fit.input.views.push_back(usable[i]);
+      fit.sigma_px.push_back(usable_sigma[i]);
+      placements.insert(usable[i].placement);
+    }
+  fit.placements = static_cast<int>(placements.size());
+  std::erase_if(fit.input.rod.camera_group, [&](const auto& g) { return !linked.count(g.first); });
+  if (fit.input.cameras.size() < 2) return fit;
+
+  RodSolveOptions so;
+  so.centre_model = opt.centre_model;
+  fit.free = solveRodJoint(fit.input, so);
+  fit.solved = true;
+  return fit;
+}
+
+RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committed,
+                       const RigCheckOptions& opt) {
+  const std::string& base = fit.base_camera;
+  if (committed.base_camera != base)
+    throw InputError("rig check: the check's base camera " + base +
+                     " is not the committed calibration's (" + committed.base_camera + ")");
+  std::map<std::string, size_t> committed_index;
+  for (size_t k = 0; k < committed.cameras.size(); ++k)
+    committed_index[committed.cameras[k].camera] = k;
+  if (!committed_index.count(base))
+    throw InputError("rig check: the committed calibration lacks its base camera " + base);
+  for (const auto& [name, n] : fit.points)
+    if (!committed_index.count(name))
+      throw InputError("rig check: camera " + name + " is not in the committed calibration");
+
+  RigCheck out;
+  out.placements = fit.placements;
+  out.cameras.resize(committed.cameras.size());
+  for (size_t k = 0; k < committed.cameras.size(); ++k) {
+    auto& cc = out.cameras[k];
+    cc.camera = committed.cameras[k].camera;
+    cc.reference = cc.camera == base;
+    const auto p = fit.points.find(cc.camera);
+    cc.points = p == fit.points.end() ? 0 : p->second;
+    const auto v = fit.views.find(cc.camera);
+    cc.views = v == fit.views.end() ? 0 : v->second;
+    const auto u = fit.unusable.find(cc.camera);
+    cc.reason = u != fit.unusable.end() ? u->second : fit.solved ? "" : "not in the check session";
+  }
+  if (!fit.solved) {
+    out.verdict = CheckVerdict::CannotTell;
+    out.summary =
+        "cannot tell: the target was seen by too few cameras linked to the base camera " + base;
+    for (auto& cc : out.cameras) {
+      if (cc.reason.empty()) cc.reason = "nothing to compare it with";
+      cc.message = cc.camera + ": cannot tell (" + cc.reason + ")";
+    }
+    return out;
+  }
+
+  // Residuals of the free fit and of the committed extrinsics with the rod poses fitted.
+  const RodInput& in = fit.input;
+  const CircleGridTarget target(in.target);
+  std::map<std::string, size_t> in_index;
+  for (size_t k = 0; k < in.cameras.size(); ++k) in_index[in.cameras[k].name] = k;
+  std::vector<Pose> T_committed;
+  for (const auto& c : in.cameras)
+    T_committed.push_back(committed.cameras[committed_index[c.name]].T_base_cam);
+  std::map<int, std::vector<size_t>> by_placement;
+  for (size_t i = 0; i < in.views.size(); ++i) by_placement[in.views[i].placement].push_back(i);
+  std::map<std::string, double> free_ssr, fixed_ssr, chi2, npts, dof_share;
+  for (const auto& [p, idx] : by_placement) {
+    std::vector<RodView> views;
+    double n_here = 0;
+    for (size_t i : idx) {
+      views.push_back(in.views[i]);
+      n_here += static_cast<double>(in.views[i].circles.size());
+    }
+    const Pose T_rod_free = fit.free.parameters.T_base_rod.at(p);
+    const Pose T_rod_fixed = fitRodPose(in, views, T_committed, T_rod_free, opt.centre_model);
+    for (size_t i : idx) {
+      const RodView& v = in.views[i];
+      const size_t c = in_index[v.camera];
+      const Pose offset(Eigen::Translation3d(in.rod.offset(v.group)));
+      const auto& K = in.cameras[c].intrinsics;
+      const ViewFit ff = viewFit(K, target, v.circles,
+                                 fit.free.parameters.T_base_cam[c].inverse() * T_rod_free * offset,
+                                 opt.centre_model);
+      const ViewFit fx = viewFit(K, target, v.circles,
+                                 T_committed[c].inverse() * T_rod_fixed * offset, opt.centre_model);
+      free_ssr[v.camera] += ff.ssr_px2;
+      fixed_ssr[v.camera] += fx.ssr_px2;
+      chi2[v.camera] += ff.ssr_px2 / (fit.sigma_px[i] * fit.sigma_px[i]);
+      npts[v.camera] += ff.points;
+      dof_share[v.camera] += 6.0 * ff.points / n_here;  // the rod pose, shared by its views
+    }
+  }
+
+  // Tests made: a fit test per camera judged, a change test per non-base camera judged.
+  out.tests = static_cast<int>(2 * in.cameras.size() - 1);
+  const double alpha = opt.false_alarm_rate / out.tests;
+  const double d_limit = std::sqrt(chiSquareQuantile(1 - alpha, 6));
+
+  bool any_moved = false, any_misfit = false;
+  double worst_sigma = 0;
+  for (size_t k = 0; k < in.cameras.size(); ++k) {
+    const std::string& name = in.cameras[k].name;
+    auto& cc = out.cameras[committed_index[name]];
+    cc.free_rms_px = std::sqrt(free_ssr[name] / npts[name]);
+    cc.fixed_rms_px = std::sqrt(fixed_ssr[name] / npts[name]);
+    cc.fit_chi2 = chi2[name];
+    cc.fit_dof = 2 * npts[name] - dof_share[name] - (cc.reference ? 0 : 6);
+    cc.fit_limit = chiSquareQuantile(1 - alpha, cc.fit_dof);
+    const bool misfit = cc.fit_chi2 > cc.fit_limit;
+    if (!cc.reference) {
+      const auto& mine = committed.cameras[committed_index[name]];
+      const auto& now = fit.free.extrinsics.cameras[k];
+      if (mine.covariance.isZero(0))
+        throw InputError("rig check: the committed calibration carries no covariance for camera " +
+                         name + "; it cannot be checked against its 1σ");
+      cc.change_determined = true;
+      cc.change = changeOf(mine.T_base_cam, now.T_base_cam);
+      cc.change_covariance = now.covariance + mine.covariance;
+      cc.rotation_arcsec = cc.change.head<3>().norm() * kRadToArcsec;
+      cc.translation_mm = cc.change.tail<3>().norm();
+      cc.sigma_rotation_arcsec =
+          sigmaAlong(cc.change_covariance.topLeftCorner<3, 3>(), cc.change.head<3>()) *
+          kRadToArcsec;
+      cc.sigma_translation_mm =
+          sigmaAlong(cc.change_covariance.bottomRightCorner<3, 3>(), cc.change.tail<3>());
+      const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cc.change_covariance);
+      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0))
+        throw InputError("rig check: camera " + name +
+                         ": the committed and check covariances are not positive definite");
+      cc.mahalanobis = std::sqrt(cc.change.dot(ldlt.solve(cc.change)));
+      cc.mahalanobis_limit = d_limit;
+      worst_sigma = std::max(worst_sigma, cc.mahalanobis);
+    }
+    const std::string change =
+        fmt("%.3f mm / %.1f″ (%.1fσ)", cc.translation_mm, cc.rotation_arcsec, cc.mahalanobis);
+    if (!cc.reference && cc.mahalanobis > d_limit) {
+      cc.verdict = CheckVerdict::Moved;
+      cc.message = name + " moved " + change + ": recalibrate";
+      any_moved = true;
+    } else if (misfit) {
+      cc.verdict = CheckVerdict::DoesNotFit;
+      cc.reason = fmt("its images fit its intrinsics at χ²/dof %.2f (limit %.2f)",
+                      cc.fit_chi2 / cc.fit_dof, cc.fit_limit / cc.fit_dof, 0);
+      cc.message = name + " does not fit: " + cc.reason +
+                   "; check focus and lens, then recalibrate intrinsics and extrinsics";
+      any_misfit = true;
+    } else {
+      cc.verdict = CheckVerdict::Holds;
+      cc.message =
+          cc.reference ? name + " is the reference (base camera)" : name + " holds: " + change;
+    }
+  }
+  for (auto& cc : out.cameras)
+    if (cc.message.empty()) {
+      if (cc.reason.empty()) cc.reason = "not in the check session";
+      cc.message = cc.camera + ": cannot tell (" + cc.reason + ")";
+    }
+
+  std::string flagged;
+  int untold = 0;
+  for (const auto& cc : out.cameras) {
+    if (cc.verdict == CheckVerdict::Moved || cc.verdict == CheckVerdict::DoesNotFit)
+      flagged += (flagged.empty() ? "" : "; ") + cc.message;
+    untold += cc.verdict == CheckVerdict::CannotTell;
+  }
+  if (any_moved || any_misfit) {
+    out.verdict = any_moved ? CheckVerdict::Moved : CheckVerdict::DoesNotFit;
+    out.summary = flagged;
+  } else if (untold > 0) {
+    out.verdict = CheckVerdict::CannotTell;
+    out.summary = fmt("checked cameras within %.1fσ; ", worst_sigma, 0, 0) +
+                  std::to_string(untold) + " camera(s) could not be checked";
+  } else {
+    out.verdict = CheckVerdict::Holds;
+    out.summary = fmt("all cameras within %.1fσ: calibration holds", worst_sigma, 0, 0);
+  }
+  return out;
+}
+
+RigCheck checkRodRig(const RodInput& check, const std::vector<double>& view_sigma_px,
+                     const ExtrinsicsSolution& committed, const RigCheckOptions& opt) {
+  return judgeRodCheck(fitRodCheck(check, view_sigma_px, committed.base_camera, opt), committed,
+                       opt);
+}
+
+}  // namespace spancal

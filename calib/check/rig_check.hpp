@@ -1,0 +1,110 @@
+#pragma once
+// Has the rig moved? A check of committed extrinsics against a short session (one to a few
+// placements of the method-R target), beyond both papers.
+//
+// Two fits of the check's images, intrinsics held fixed:
+//   free  — the check alone, solved as a calibration (closed form + joint adjustment,
+//           rod_solver.hpp): T_base_cam of every camera it determines, with covariance Σ_check
+//           (scaled by the check's own σ0², as every solution's).
+//   fixed — the committed T_base_cam held fixed, only the rod pose of each placement fitted:
+//           how well the committed calibration still predicts the images (RMS, px).
+// Per camera:
+//   change  δ = (dθ, dt) of the free estimate against the committed one (convention of
+//           calib/core/extrinsics.hpp: R_check = exp([dθ]×) R_committed, t_check = t_committed
+//           + dt, base coordinates), and its Mahalanobis distance
+//           d² = δᵀ (Σ_check + Σ_committed)⁻¹ δ, χ²(6) for an unmoved camera;
+//   fit     χ² of the free fit's residuals with the detector's own predicted centre σ over
+//           the camera's share of the degrees of freedom — a camera whose images no longer fit
+//           its intrinsics (refocused, lens touched, target damaged) fails it, moved or not.
+// Each test's limit is the χ² quantile for false_alarm_rate split evenly over every test made
+// in the check (Bonferroni), so that an unmoved rig is reported moved with at most that rate.
+// Changes are relative to the base camera: a moved base camera shows as every other camera
+// moving the same way.
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/core/extrinsics.hpp"
+#include "calib/rod/rod_problem.hpp"
+#include "calib/rod/rod_solver.hpp"
+
+namespace spancal {
+
+struct RigCheckOptions {
+  double false_alarm_rate = 0.01;  // P(an unmoved rig is reported moved or misfit), per check
+  int min_points = 12;             // circles a camera must show to be checked at all
+  CentreModel centre_model = CentreModel::AreaCentroid;
+};
+
+enum class CheckVerdict {
+  Holds,       // within the limits
+  Moved,       // change beyond the limit: recalibrate
+  DoesNotFit,  // images do not fit the camera model: check focus / intrinsics, then recalibrate
+  CannotTell,  // not seen, too few circles, or not linked to the base camera in the check
+};
+std::string checkVerdictName(CheckVerdict v);  // "holds", "moved", "does-not-fit", "cannot-tell"
+
+struct CameraCheck {
+  std::string camera;
+  bool reference = false;  // the base camera: the others' changes are measured against it
+  CheckVerdict verdict = CheckVerdict::CannotTell;
+  std::string reason;  // why it cannot tell, or what stands out
+  int views = 0, points = 0;
+
+  double fixed_rms_px = 0;  // residual RMS with the committed extrinsics held fixed
+  double free_rms_px = 0;   // residual RMS of the free fit
+  double fit_chi2 = 0, fit_dof = 0, fit_limit = 0;  // free-fit χ², its dof and limit
+
+  bool change_determined = false;
+  Eigen::Matrix<double, 6, 1> change = Eigen::Matrix<double, 6, 1>::Zero();  // dθ rad, dt mm
+  Eigen::Matrix<double, 6, 6> change_covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  double rotation_arcsec = 0, translation_mm = 0;              // |dθ|, |dt|
+  double sigma_rotation_arcsec = 0, sigma_translation_mm = 0;  // 1σ along dθ, along dt
+  double mahalanobis = 0;                                      // √d², "σ" in messages
+  double mahalanobis_limit = 0;
+  std::string message;  // one line for the operator
+};
+
+struct RigCheck {
+  std::vector<CameraCheck> cameras;  // committed camera order
+  CheckVerdict verdict = CheckVerdict::CannotTell;
+  std::string summary;  // one line for the operator
+  int placements = 0;
+  int tests = 0;  // tests the false-alarm rate was split over
+};
+
+// The part of a check that does not depend on the committed file: the usable views and the
+// free fit. Fitted once, it can be judged against any committed calibration (the benchmark
+// judges one check against many).
+struct RodCheckFit {
+  std::string base_camera;
+  RodInput input;                // cameras and views the check can use (groups resolved)
+  std::vector<double> sigma_px;  // detector σ per view of `input`
+  std::map<std::string, int> points, views;     // every camera of the check
+  std::map<std::string, std::string> unusable;  // camera -> why it cannot be judged
+  int placements = 0;
+  bool solved = false;  // false: fewer than 2 usable cameras linked to the base
+  RodSolution free;
+};
+
+// Throws InputError for malformed input (σ count, non-finite σ, a view without a group).
+RodCheckFit fitRodCheck(const RodInput& check, const std::vector<double>& view_sigma_px,
+                        const std::string& base_camera, const RigCheckOptions& options = {});
+
+// Judges a fit against the committed extrinsics (see checkRodRig for what throws).
+RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committed,
+                       const RigCheckOptions& options = {});
+
+// fitRodCheck + judgeRodCheck.
+// `check`: the check session's cameras, target, rod and views (observations filled; cameras
+// must carry the intrinsics the committed calibration was made with). `view_sigma_px`: the
+// detector's predicted 1σ per centre coordinate for each view (parallel to check.views).
+// `committed`: the extrinsics in use, with covariance. Throws InputError when the check names
+// a camera the committed file does not have, or a different base camera; never throws for a
+// camera it cannot judge (that camera's verdict says so).
+RigCheck checkRodRig(const RodInput& check, const std::vector<double>& view_sigma_px,
+                     const ExtrinsicsSolution& committed, const RigCheckOptions& options = {});
+
+}  // namespace spancal

@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_check SOURCES test_chi_square.cpp test_rig_check.cpp LIBS spancal_calib)
