@@ -192,6 +192,18 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
   std::vector<Pose> T_committed;
   for (const auto& c : in.cameras)
     T_committed.push_back(committed.cameras[committed_index[c.name]].T_base_cam);
+  // Noise the fit test expects per camera: the larger of the detector's predicted σ for the
+  // check's image (it follows the light and focus of the day) and the camera's residual scale in
+  // the committed calibration (same camera, detector and target: it includes what the
+  // detector's own figure misses — measured ~15 % more on rendered images, docs/check.md).
+  std::map<std::string, double> committed_sigma;
+  {
+    double points = 0;
+    for (const auto& c : committed.cameras) points += c.points;
+    const double ratio = committed.dof > 0 ? 2 * points / committed.dof : 1;
+    for (const auto& c : committed.cameras)
+      committed_sigma[c.camera] = c.rms_px / std::sqrt(2.0) * std::sqrt(ratio);
+  }
   std::map<int, std::vector<size_t>> by_placement;
   for (size_t i = 0; i < in.views.size(); ++i) by_placement[in.views[i].placement].push_back(i);
   std::map<std::string, double> free_ssr, fixed_ssr, chi2, npts, dof_share;
@@ -216,7 +228,8 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
                                  T_committed[c].inverse() * T_rod_fixed * offset, opt.centre_model);
       free_ssr[v.camera] += ff.ssr_px2;
       fixed_ssr[v.camera] += fx.ssr_px2;
-      chi2[v.camera] += ff.ssr_px2 / (fit.sigma_px[i] * fit.sigma_px[i]);
+      const double sigma = std::max(fit.sigma_px[i], committed_sigma[v.camera]);
+      chi2[v.camera] += ff.ssr_px2 / (sigma * sigma);
       npts[v.camera] += ff.points;
       dof_share[v.camera] += 6.0 * ff.points / n_here;  // the rod pose, shared by its views
     }

@@ -13,9 +13,10 @@
 //           calib/core/extrinsics.hpp: R_check = exp([dθ]×) R_committed, t_check = t_committed
 //           + dt, base coordinates), and its Mahalanobis distance
 //           d² = δᵀ (Σ_check + Σ_committed)⁻¹ δ, χ²(6) for an unmoved camera;
-//   fit     χ² of the free fit's residuals with the detector's own predicted centre σ over
-//           the camera's share of the degrees of freedom — a camera whose images no longer fit
-//           its intrinsics (refocused, lens touched, target damaged) fails it, moved or not.
+//   fit     χ² of the free fit's residuals over the camera's share of the degrees of freedom,
+//           with the noise σ the larger of the detector's own predicted centre σ and the
+//           camera's residual scale in the committed calibration — a camera whose images no longer
+//           fit its intrinsics (refocused, lens touched, target damaged) fails it, moved or not.
 // Each test's limit is the χ² quantile for false_alarm_rate split evenly over every test made
 // in the check (Bonferroni), so that an unmoved rig is reported moved with at most that rate.
 // Changes are relative to the base camera: a moved base camera shows as every other camera

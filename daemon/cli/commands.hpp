@@ -16,6 +16,7 @@ Runner addCompareCommand(CLI::App& app);
 Runner addIntrinsicsCommand(CLI::App& app);
 Runner addReportCommand(CLI::App& app);
 Runner addFocusCommand(CLI::App& app);
+Runner addVerifyCommand(CLI::App& app);
 // The daemon client: status, start, confirm, abort, retry, commit, history, export, watch.
 std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app);
 

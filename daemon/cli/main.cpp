@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   add(spancal::cli::addIntrinsicsCommand(app));
   add(spancal::cli::addReportCommand(app));
   add(spancal::cli::addFocusCommand(app));
+  add(spancal::cli::addVerifyCommand(app));
   for (auto& [sub, run] : spancal::cli::addClientCommands(app)) runners[sub] = std::move(run);
 
   try {

@@ -1,0 +1,4 @@
+# The rig check on rendered sessions: false-alarm rate and smallest movement detected
+# (docs/accuracy.md, "Has the rig moved?").
+add_executable(study_check study_check.cpp)
+target_link_libraries(study_check PRIVATE spancal_calib spancal_warnings)

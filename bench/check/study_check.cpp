@@ -1,0 +1,261 @@
+// The rig check (calib/check/rig_check.hpp) on rendered method-R sessions: how often an
+// unmoved rig is reported moved (false alarms) and the smallest movement of one camera that is
+// detected 95 % of the time, per axis, with one and with three check placements.
+//
+//   study_check [--rigs 4] [--checks 50] [--cameras 3] [--noise 2] [--blur 0.7] [--seed 1]
+//
+// Each rig (seeded) is rendered at 5 calibration placements and 3·checks further placements;
+// the calibration's joint solution is the committed file, every block of 3 further placements is
+// one 3-placement check, and each of its placements alone a 1-placement check. Images go through
+// the real renderer and detector; σ per view is the detector's own predicted centre σ. A movement Δ
+// of the last camera is applied to the committed file instead of re-rendering: a camera moved by Δ
+// against an unchanged file and a file wrong by Δ⁻¹ against an unmoved camera give the same images,
+// hence the same check. Prints Markdown for docs/accuracy.md.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "calib/check/chi_square.hpp"
+#include "calib/check/rig_check.hpp"
+#include "calib/detect/circle_grid_detector.hpp"
+#include "calib/optim/pose_refinement.hpp"
+#include "calib/render/render.hpp"
+#include "calib/rod/rod_simulation.hpp"
+#include "calib/rod/rod_solver.hpp"
+
+using namespace spancal;
+
+namespace {
+
+struct Options {
+  int rigs = 4, checks = 50, cameras = 3;
+  double noise = 2, blur = 0.7;
+  unsigned long seed = 1;
+};
+
+struct RenderedRig {
+  RodSimulation sim;
+  std::vector<double> sigma;  // per view of sim.input.views
+  double det_ss = 0, sigma_ss = 0;
+  int det_n = 0;
+};
+
+RenderedRig renderRig(const Options& o, int r) {
+  RodSimOptions so;
+  so.cameras = o.cameras;
+  so.placements = 5 + 3 * o.checks;
+  so.seed = o.seed * 1000 + static_cast<unsigned long>(r);
+  RenderedRig out;
+  out.sim = simulateRodRig(so);
+  RodSimulation& sim = out.sim;
+  const CircleGridTarget target(sim.input.target);
+  const PlanarScene scene = sceneFromCircleGrid(target);
+  std::vector<RodView> views;
+  for (const RodView& v : sim.input.views) {
+    size_t cam = 0;
+    while (sim.input.cameras[cam].name != v.camera) ++cam;
+    const auto& K = sim.input.cameras[cam].intrinsics;
+    const int group = v.group >= 0 ? v.group : sim.input.rod.camera_group.at(v.camera);
+    const Pose T = sim.truth.T_base_cam[cam].inverse() * sim.truth.T_base_rod.at(v.placement) *
+                   Pose(Eigen::Translation3d(sim.input.rod.offset(group)));
+    RenderOptions ro;
+    ro.seed = so.seed * 7919u + static_cast<uint64_t>(v.placement) * 13u + cam;
+    ro.noise_sigma = o.noise;
+    ro.blur_sigma_px = o.blur;
+    CircleGridDetectorOptions dopt;
+    dopt.camera = K;
+    const CircleGridDetection d = detectCircleGrid(render(K, T, scene, ro), target, dopt);
+    if (!d.found()) continue;
+    RodView rv = v;
+    rv.group = group;
+    double s2 = 0;
+    for (const auto& c : d.circles) {
+      rv.circles.push_back({c.id, c.centre_px});
+      s2 += c.centre_sigma_px * c.centre_sigma_px;
+      const Eigen::Vector2d truth =
+          predictCircleCentre(K, target.circle(c.id), T, CentreModel::AreaCentroid);
+      out.det_ss += (c.centre_px - truth).squaredNorm();
+      out.det_n += 2;
+    }
+    out.sigma_ss += s2 * 2;
+    out.sigma.push_back(std::sqrt(s2 / static_cast<double>(d.circles.size())));
+    views.push_back(rv);
+  }
+  sim.input.views = views;
+  return out;
+}
+
+RodInput subset(const RodInput& in, const std::vector<double>& sigma, int first, int count,
+                std::vector<double>& sigma_out) {
+  RodInput s = in;
+  s.views.clear();
+  sigma_out.clear();
+  for (size_t i = 0; i < in.views.size(); ++i)
+    if (in.views[i].placement >= first && in.views[i].placement < first + count) {
+      s.views.push_back(in.views[i]);
+      sigma_out.push_back(sigma[i]);
+    }
+  return s;
+}
+
+// The committed file with camera k moved by `magnitude` along axis a (0-2 rotation about base
+// x y z in arcsec, 3-5 translation along base x y z in mm).
+ExtrinsicsSolution moved(const ExtrinsicsSolution& s, size_t k, int a, double magnitude) {
+  ExtrinsicsSolution m = s;
+  Pose& T = m.cameras[k].T_base_cam;
+  if (a < 3)
+    T.linear() = Eigen::AngleAxisd(magnitude / kRadToArcsec, Eigen::Vector3d::Unit(a)) * T.linear();
+  else
+    T.translation() += magnitude * Eigen::Vector3d::Unit(a - 3);
+  return m;
+}
+
+struct Tally {
+  int checks = 0, false_alarms = 0, misfits = 0, cannot_tell = 0;
+  double d2_sum = 0;
+  int d2_n = 0;
+  std::vector<double> d2;  // every non-base camera's Mahalanobis² (χ²(6) if honest)
+  // [axis][magnitude index] -> detections of the moved camera
+  std::map<int, std::map<size_t, int>> detected;
+};
+
+const char* kAxis[6] = {"rotation about x (″)",     "rotation about y (″)",
+                        "rotation about z (″)",     "translation along x (mm)",
+                        "translation along y (mm)", "translation along z (mm)"};
+
+std::vector<double> grid(int axis) {
+  std::vector<double> g;
+  const double start = axis < 3 ? 0.25 : 0.001;  // arcsec / mm
+  for (double m = start; m < (axis < 3 ? 100 : 1); m *= 1.2) g.push_back(m);
+  return g;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string k = argv[i], v = argv[i + 1];
+    if (k == "--rigs")
+      o.rigs = std::stoi(v);
+    else if (k == "--checks")
+      o.checks = std::stoi(v);
+    else if (k == "--cameras")
+      o.cameras = std::stoi(v);
+    else if (k == "--noise")
+      o.noise = std::stod(v);
+    else if (k == "--blur")
+      o.blur = std::stod(v);
+    else if (k == "--seed")
+      o.seed = std::stoul(v);
+    else {
+      std::fprintf(stderr, "unknown option %s\n", k.c_str());
+      return 2;
+    }
+  }
+  if (o.rigs < 1 || o.checks < 1 || o.cameras < 2) {
+    std::fprintf(stderr, "need --rigs >= 1, --checks >= 1, --cameras >= 2\n");
+    return 2;
+  }
+  const RigCheckOptions opt;
+  std::map<int, Tally> tally;  // by check placements
+  double det_ss = 0, sigma_ss = 0, sigma0_ss = 0;
+  int det_n = 0, sigma0_n = 0;
+  try {
+    for (int r = 0; r < o.rigs; ++r) {
+      const RenderedRig rig = renderRig(o, r);
+      det_ss += rig.det_ss;
+      sigma_ss += rig.sigma_ss;
+      det_n += rig.det_n;
+      std::vector<double> s;
+      const RodInput calib = subset(rig.sim.input, rig.sigma, 0, 5, s);
+      const RodSolution committed = solveRodJoint(calib);
+      sigma0_ss += committed.extrinsics.sigma0_px * committed.extrinsics.sigma0_px;
+      ++sigma0_n;
+      const size_t k = static_cast<size_t>(o.cameras - 1);
+      for (int c = 0; c < o.checks; ++c) {
+        // One 3-placement check, and each of its placements alone as a 1-placement check.
+        const int first = 5 + 3 * c;
+        for (const auto& [from, P] : {std::pair{first, 3}, std::pair{first, 1},
+                                      std::pair{first + 1, 1}, std::pair{first + 2, 1}}) {
+          const RodInput check = subset(rig.sim.input, rig.sigma, from, P, s);
+          const RodCheckFit fit = fitRodCheck(check, s, committed.extrinsics.base_camera, opt);
+          Tally& t = tally[P];
+          const RigCheck unmoved = judgeRodCheck(fit, committed.extrinsics, opt);
+          ++t.checks;
+          t.false_alarms += unmoved.verdict == CheckVerdict::Moved;
+          t.misfits += unmoved.verdict == CheckVerdict::DoesNotFit;
+          t.cannot_tell += unmoved.verdict == CheckVerdict::CannotTell;
+          for (const auto& cc : unmoved.cameras)
+            if (cc.change_determined) t.d2.push_back(cc.mahalanobis * cc.mahalanobis);
+          for (int a = 0; a < 6; ++a) {
+            const auto g = grid(a);
+            for (size_t m = 0; m < g.size(); ++m) {
+              const RigCheck mv = judgeRodCheck(fit, moved(committed.extrinsics, k, a, g[m]), opt);
+              t.detected[a][m] += mv.cameras[k].verdict == CheckVerdict::Moved;
+            }
+          }
+        }
+      }
+      std::fprintf(stderr, "rig %d of %d done\n", r + 1, o.rigs);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "study_check: %s\n", e.what());
+    return 1;
+  }
+
+  std::printf(
+      "# Rig check on rendered method-R sessions: %d rigs × %d blocks of 3 placements, %d cameras, "
+      "noise %.1f "
+      "grey, blur %.2f px, false-alarm rate set to %.3f\n\n",
+      o.rigs, o.checks, o.cameras, o.noise, o.blur, opt.false_alarm_rate);
+  std::printf(
+      "detection error vs true centroid %.4f px RMS per axis; detector's predicted σ %.4f px; "
+      "calibration σ0 %.4f px (RMS over rigs)\n\n",
+      std::sqrt(det_ss / det_n), std::sqrt(sigma_ss / det_n), std::sqrt(sigma0_ss / sigma0_n));
+  std::printf(
+      "| check placements | checks | reported moved (false alarm) | does not fit | cannot tell "
+      "| mean d² (6 if honest) | d² above χ²₆ 99 %% |\n|---|---|---|---|---|---|---|\n");
+  const double q99 = chiSquareQuantile(0.99, 6);
+  for (const auto& [P, t] : tally) {
+    double sum = 0;
+    int above = 0;
+    for (double d : t.d2) {
+      sum += d;
+      above += d > q99;
+    }
+    std::printf("| %d | %d | %d (%.2f %%) | %d | %d | %.2f | %.1f %% |\n", P, t.checks,
+                t.false_alarms, 100.0 * t.false_alarms / t.checks, t.misfits, t.cannot_tell,
+                sum / static_cast<double>(t.d2.size()),
+                100.0 * above / static_cast<double>(t.d2.size()));
+  }
+  std::printf(
+      "\nSmallest movement of camera %d (the last) detected in ≥ 95 %% of the checks "
+      "(grid step ×1.2):\n\n| axis | 1 placement | 3 placements |\n|---|---|---|\n",
+      o.cameras);
+  for (int a = 0; a < 6; ++a) {
+    std::printf("| %s |", kAxis[a]);
+    for (int P : {1, 3}) {
+      const Tally& t = tally[P];
+      const auto g = grid(a);
+      double found = -1;
+      for (size_t m = 0; m < g.size(); ++m) {
+        const auto it = t.detected.at(a).find(m);
+        if (it != t.detected.at(a).end() && it->second >= 0.95 * t.checks) {
+          found = g[m];
+          break;
+        }
+      }
+      if (found < 0)
+        std::printf(" not within the grid |");
+      else
+        std::printf(a < 3 ? " %.1f |" : " %.3f |", found);
+    }
+    std::printf("\n");
+  }
+  return 0;
+}

@@ -1,0 +1,84 @@
+// spancal verify: has the rig moved? A check session against the committed extrinsics
+// (calib/check). Reads the session and the committed file, writes only DIR/check.json.
+#include <cstdio>
+
+#include "calib/check/check_session.hpp"
+#include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
+#include "calib/io/extrinsics_file.hpp"
+#include "daemon/cli/commands.hpp"
+
+namespace spancal::cli {
+
+namespace {
+
+struct VerifyArgs {
+  std::string dir, against;
+  double false_alarm = 0.01;
+  int min_points = 12;
+};
+
+}  // namespace
+
+Runner addVerifyCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "verify",
+      "Check a session of 1-3 placements against the committed extrinsics (has the rig moved?); "
+      "exit 0 holds, 3 moved or does not fit, 4 cannot tell");
+  auto args = std::make_shared<VerifyArgs>();
+  cmd->add_option("DIR", args->dir, "Check session directory (docs/session-format.md)")->required();
+  cmd->add_option("--against", args->against, "Committed extrinsics.json to check")->required();
+  cmd->add_option("--false-alarm", args->false_alarm,
+                  "Probability that an unmoved rig is reported moved, per check")
+      ->check(CLI::Range(1e-9, 0.5))
+      ->capture_default_str();
+  cmd->add_option("--min-points", args->min_points,
+                  "Circles a camera must show to be checked at all")
+      ->check(CLI::Range(4, 100000))
+      ->capture_default_str();
+  return [args]() {
+    const Session s = loadSession(args->dir);
+    if (s.method != Method::R)
+      throw InputError(args->dir + ": the rig check supports method R sessions only");
+    ExtrinsicsMetadata meta;
+    const ExtrinsicsSolution committed = readExtrinsicsJson(args->against, &meta);
+    RigCheckOptions opt;
+    opt.false_alarm_rate = args->false_alarm;
+    opt.min_points = args->min_points;
+    const SessionCheck c = checkRodSession(s, committed, opt);
+    for (const auto& d : c.detections)
+      if (!d.found)
+        std::printf("placement %d, %s: target not found: %s\n", d.placement, d.camera.c_str(),
+                    d.reason.c_str());
+    for (const auto& cc : c.check.cameras) {
+      std::printf("%s\n", cc.message.c_str());
+      if (cc.verdict == CheckVerdict::CannotTell) continue;
+      std::printf(
+          "    residual RMS %.4f px with the committed extrinsics, %.4f px fitted; fit χ²/dof "
+          "%.2f\n",
+          cc.fixed_rms_px, cc.free_rms_px, cc.fit_chi2 / cc.fit_dof);
+      if (cc.change_determined)
+        std::printf(
+            "    change %.4f mm (1σ %.4f) / %.2f″ (1σ %.2f), %.2fσ against a limit of %.2fσ\n",
+            cc.translation_mm, cc.sigma_translation_mm, cc.rotation_arcsec,
+            cc.sigma_rotation_arcsec, cc.mahalanobis, cc.mahalanobis_limit);
+    }
+    std::printf("%s (revision %d, %d placement%s, false-alarm rate %.3g)\n",
+                c.check.summary.c_str(), meta.revision, c.check.placements,
+                c.check.placements == 1 ? "" : "s", opt.false_alarm_rate);
+    writeFileAtomically(std::filesystem::path(args->dir) / "check.json",
+                        checkToJson(c, args->against, meta.revision).dump(2) + "\n", 0644);
+    switch (c.check.verdict) {
+      case CheckVerdict::Holds:
+        return 0;
+      case CheckVerdict::Moved:
+      case CheckVerdict::DoesNotFit:
+        return 3;
+      case CheckVerdict::CannotTell:
+        return 4;
+    }
+    return 4;
+  };
+}
+
+}  // namespace spancal::cli
