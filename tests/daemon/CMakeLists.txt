@@ -23,8 +23,9 @@ set_tests_properties(daemon_demo PROPERTIES TIMEOUT 300)
 # hostile input, and config/commit/session checks.
 spancal_add_test(test_daemon_control_limits SOURCES test_control_limits.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_process SOURCES test_spancald_process.cpp LIBS spancald_core)
-target_compile_definitions(test_daemon_process PRIVATE SPANCALD_BINARY="$<TARGET_FILE:spancald>")
-add_dependencies(test_daemon_process spancald)
+target_compile_definitions(test_daemon_process PRIVATE SPANCALD_BINARY="$<TARGET_FILE:spancald>"
+                                                       SPANCAL_BINARY="$<TARGET_FILE:spancal>")
+add_dependencies(test_daemon_process spancald spancal)
 spancal_add_test(test_daemon_reliability SOURCES test_reliability.cpp test_config_fuzz.cpp
                  LIBS spancald_core)
 target_compile_definitions(test_daemon_reliability PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

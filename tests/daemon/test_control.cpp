@@ -99,11 +99,11 @@ TEST(ControlServer, PeerRule) {
   cfg.allowed_uids = {1001};
   cfg.allowed_gids = {2000};
   const uid_t me = 999;
-  EXPECT_TRUE(peerAllowed({1, 0, 5}, cfg, me));        // root
-  EXPECT_TRUE(peerAllowed({1, 999, 5}, cfg, me));      // the service's own user
-  EXPECT_TRUE(peerAllowed({1, 1001, 5}, cfg, me));     // listed user
-  EXPECT_TRUE(peerAllowed({1, 1500, 2000}, cfg, me));  // listed group
-  EXPECT_FALSE(peerAllowed({1, 1500, 5}, cfg, me));
+  EXPECT_TRUE(peerAllowed({1, 0, 5, {}}, cfg, me));        // root
+  EXPECT_TRUE(peerAllowed({1, 999, 5, {}}, cfg, me));      // the service's own user
+  EXPECT_TRUE(peerAllowed({1, 1001, 5, {}}, cfg, me));     // listed user
+  EXPECT_TRUE(peerAllowed({1, 1500, 2000, {}}, cfg, me));  // listed group
+  EXPECT_FALSE(peerAllowed({1, 1500, 5, {}}, cfg, me));
 }
 
 TEST(ControlServer, PeerWithTheWrongUidIsRefused) {

@@ -296,5 +296,31 @@ TEST(SpancaldProcess, CheckRefusesWhatWouldFailAtStart) {
   EXPECT_NE(r.second.find("contains output.dir"), std::string::npos) << r.second;
 }
 
+// The client against a service that accepts and never answers (as a stuck or overloaded one
+// did): it gives up after its 10 s answer timeout with a message, instead of hanging.
+TEST(SpancalClient, GivesUpOnASilentServiceAfterItsTimeout) {
+  TempDir dir;
+  const std::string path = (dir.path() / "silent.sock").string();
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  std::strncpy(a.sun_path, path.c_str(), sizeof a.sun_path - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(fd, 4), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string cmd = std::string(SPANCAL_BINARY) + " status --socket " + path + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char b[512];
+  while (std::fgets(b, sizeof b, p)) out += b;
+  const int st = ::pclose(p);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ::close(fd);
+  EXPECT_NE(WEXITSTATUS(st), 0);
+  EXPECT_NE(out.find("no answer from spancald within 10 s"), std::string::npos) << out;
+  EXPECT_GE(s, 9.5);
+  EXPECT_LT(s, 15);
+}
+
 }  // namespace
 }  // namespace spancal::daemon

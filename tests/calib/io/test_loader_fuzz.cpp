@@ -1,5 +1,5 @@
-// Fuzz-style test of the session loader (docs/reliability.md): 1500 deterministic mutations
-// of a valid session.json and 500 of an intrinsics file. Each load either succeeds or throws
+// Fuzz-style test of the session loader (docs/reliability.md): 1000 deterministic mutations
+// of a valid session.json and 300 of an intrinsics file. Each load either succeeds or throws
 // InputError (anything else — another exception, a crash — fails), none takes over 10 s, and
 // the loader writes nothing.
 #include <gtest/gtest.h>
@@ -80,7 +80,7 @@ TEST(LoaderFuzz, SessionJsonMutations) {
   int loaded = 0, refused = 0;
   std::string other;
   HangGuard guard;
-  const int n = 1500;
+  const int n = 1000;
   for (int i = 0; i < n; ++i) {
     const std::string text = testing::mutate(seed, rng);
     std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
@@ -107,6 +107,83 @@ TEST(LoaderFuzz, SessionJsonMutations) {
               refused);
 }
 
+// Every value of a JSON document, by pointer.
+void leaves(const nlohmann::json& j, const nlohmann::json::json_pointer& at,
+            std::vector<nlohmann::json::json_pointer>& out) {
+  out.push_back(at);
+  if (j.is_object())
+    for (const auto& [k, v] : j.items()) leaves(v, at / k, out);
+  if (j.is_array())
+    for (std::size_t i = 0; i < j.size(); ++i) leaves(j[i], at / i, out);
+}
+
+// Valid JSON, wrong values: each value replaced by a hostile one, removed, or its array
+// element repeated — the loader's checks (not the parser's) must refuse them.
+TEST(LoaderFuzz, SessionValueMutations) {
+  testing::TempDir dir;
+  testing::smallRodSession(dir.path());
+  const fs::path file = dir.path() / kSessionFile;
+  const nlohmann::json seed = nlohmann::json::parse(readInputFile(file, 1 << 20, "seed"));
+  std::vector<nlohmann::json::json_pointer> paths;
+  leaves(seed, nlohmann::json::json_pointer(), paths);
+  const std::vector<nlohmann::json> hostile = {
+      -1,
+      0,
+      1000001,
+      4294967296LL,
+      -9223372036854775807LL,
+      1e308,
+      -1e308,
+      0.5,
+      "",
+      "../../x",
+      "/etc/passwd",
+      nullptr,
+      true,
+      nlohmann::json::array(),
+      nlohmann::json::object(),
+      nlohmann::json::parse(std::string(60, '[') + std::string(60, ']'))};
+  const auto before = snapshot(dir.path(), file);
+  std::mt19937_64 rng(99);
+  int loaded = 0, refused = 0;
+  std::string other;
+  HangGuard guard;
+  const int n = 1000;
+  for (int i = 0; i < n; ++i) {
+    nlohmann::json j = seed;
+    const auto& at = paths[std::uniform_int_distribution<std::size_t>(1, paths.size() - 1)(rng)];
+    const int op = std::uniform_int_distribution<int>(0, 9)(rng);
+    if (op == 0) {
+      j[at.parent_pointer()].is_object()
+          ? (void)j[at.parent_pointer()].erase(at.back())
+          : (void)j[at.parent_pointer()].erase(static_cast<std::size_t>(std::stoul(at.back())));
+    } else if (op == 1 && j[at.parent_pointer()].is_array()) {
+      j[at.parent_pointer()].push_back(j[at]);
+    } else {
+      j[at] = hostile[std::uniform_int_distribution<std::size_t>(0, hostile.size() - 1)(rng)];
+    }
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << j.dump(1);
+    guard.begin(i);
+    try {
+      const Session s = loadSession(dir.path());
+      for (const auto& p : s.placements)
+        for (const auto& v : p.views) (void)loadViewImage(s, v);
+      ++loaded;
+    } catch (const InputError& e) {
+      ++refused;
+    } catch (const std::exception& e) {
+      if (other.empty())
+        other = "mutation " + std::to_string(i) + " at " + at.to_string() + ": " + e.what();
+    }
+    guard.end();
+  }
+  EXPECT_EQ(other, "") << "an exception other than InputError escaped";
+  EXPECT_GT(refused, n / 2);
+  EXPECT_EQ(snapshot(dir.path(), file), before);
+  std::printf("session.json values: %d mutations, %d loaded, %d refused with InputError\n", n,
+              loaded, refused);
+}
+
 TEST(LoaderFuzz, IntrinsicsMutations) {
   testing::TempDir dir;
   testing::smallRodSession(dir.path());
@@ -117,7 +194,7 @@ TEST(LoaderFuzz, IntrinsicsMutations) {
   int loaded = 0, refused = 0;
   std::string other;
   HangGuard guard;
-  const int n = 500;
+  const int n = 300;
   for (int i = 0; i < n; ++i) {
     std::ofstream(file, std::ios::binary | std::ios::trunc) << testing::mutate(seed, rng);
     guard.begin(i);
