@@ -5,3 +5,7 @@ target_link_libraries(study_rod_rendered PRIVATE spancal_calib spancal_warnings)
 # Solve time and memory against cameras and placements (docs/performance.md).
 add_executable(bench_solve_scaling bench_solve_scaling.cpp)
 target_link_libraries(bench_solve_scaling PRIVATE spancal_calib spancal_warnings)
+
+# Method R with inputs drawn from their stated tolerances (docs/accuracy.md, issue 12).
+add_executable(study_rod_tolerances study_rod_tolerances.cpp)
+target_link_libraries(study_rod_tolerances PRIVATE spancal_calib spancal_warnings)

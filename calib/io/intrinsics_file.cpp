@@ -1,5 +1,7 @@
 #include "calib/io/intrinsics_file.hpp"
 
+#include <Eigen/Eigenvalues>
+#include <cmath>
 #include <opencv2/core.hpp>
 
 #include "calib/core/error.hpp"
@@ -70,6 +72,75 @@ std::string intrinsicsToYaml(const CameraIntrinsics& c) {
 
 void saveIntrinsics(const std::filesystem::path& file, const CameraIntrinsics& c) {
   writeFileAtomically(file, intrinsicsToYaml(c));
+}
+
+std::optional<IntrinsicsCovariance> loadIntrinsicsCovariance(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(name, cv::FileStorage::READ))
+      throw InputError(name + ": not a readable OpenCV FileStorage file");
+  } catch (const cv::Exception& e) {
+    throw InputError(name + ": unreadable YAML: " + e.err);
+  }
+  const cv::FileNode cn = fs["intrinsics_covariance"], sn = fs["intrinsics_sigma"];
+  if (!cn.empty() && !sn.empty())
+    throw InputError(name + ": give intrinsics_covariance or intrinsics_sigma, not both");
+  if (cn.empty() && sn.empty()) return std::nullopt;
+  const char* key = cn.empty() ? "intrinsics_sigma" : "intrinsics_covariance";
+  cv::Mat M;
+  try {
+    (cn.empty() ? sn : cn) >> M;
+  } catch (const cv::Exception& e) {
+    throw InputError(name + ": " + key + ": wrong value type: " + e.err);
+  }
+  if (M.empty()) throw InputError(name + ": " + key + ": not a matrix");
+  M.convertTo(M, CV_64F);
+  IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
+  if (cn.empty()) {
+    if (M.total() != 10)
+      throw InputError(name +
+                       ": intrinsics_sigma must hold 10 values (fx fy cx cy skew k1 k2 p1 "
+                       "p2 k3), got " +
+                       std::to_string(M.total()));
+    for (int i = 0; i < 10; ++i) {
+      const double s = M.ptr<double>()[i];
+      if (!std::isfinite(s) || s < 0)
+        throw InputError(name + ": intrinsics_sigma[" + std::to_string(i) +
+                         "] must be a finite value >= 0");
+      C(i, i) = s * s;
+    }
+    return C;
+  }
+  if (M.rows != 10 || M.cols != 10)
+    throw InputError(name + ": intrinsics_covariance must be 10x10, got " + std::to_string(M.rows) +
+                     "x" + std::to_string(M.cols));
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j) C(i, j) = M.at<double>(i, j);
+  if (!C.allFinite()) throw InputError(name + ": intrinsics_covariance has a non-finite value");
+  if ((C - C.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1e-300, C.cwiseAbs().maxCoeff()))
+    throw InputError(name + ": intrinsics_covariance is not symmetric");
+  const Eigen::SelfAdjointEigenSolver<IntrinsicsCovariance> es(C);
+  if (es.eigenvalues().minCoeff() < -1e-9 * std::max(1e-300, es.eigenvalues().maxCoeff()))
+    throw InputError(name + ": intrinsics_covariance is not positive semi-definite");
+  return C;
+}
+
+std::string intrinsicsToYaml(const CameraIntrinsics& c, const IntrinsicsCovariance& cov) {
+  cv::FileStorage fs("intrinsics.yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  fs << "image_width" << c.width << "image_height" << c.height;
+  cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, c.skew, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+  cv::Mat D = (cv::Mat_<double>(1, 5) << c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3);
+  cv::Mat C(10, 10, CV_64F);
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j) C.at<double>(i, j) = cov(i, j);
+  fs << "camera_matrix" << K << "distortion_coefficients" << D << "intrinsics_covariance" << C;
+  return fs.releaseAndGetString();
+}
+
+void saveIntrinsics(const std::filesystem::path& file, const CameraIntrinsics& c,
+                    const IntrinsicsCovariance& cov) {
+  writeFileAtomically(file, intrinsicsToYaml(c, cov));
 }
 
 }  // namespace spancal

@@ -2,6 +2,7 @@
 // Intrinsics in OpenCV FileStorage YAML (docs/conventions.md): camera_matrix (3x3),
 // distortion_coefficients (4, 5 values; more are refused), image_width, image_height.
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "calib/core/camera.hpp"
@@ -12,5 +13,16 @@ namespace spancal {
 CameraIntrinsics loadIntrinsics(const std::filesystem::path& file);
 std::string intrinsicsToYaml(const CameraIntrinsics& camera);
 void saveIntrinsics(const std::filesystem::path& file, const CameraIntrinsics& camera);
+
+// Optional uncertainty of the file's intrinsics (docs/session-format.md): either
+// `intrinsics_covariance` (10x10, order fx fy cx cy skew k1 k2 p1 p2 k3, symmetric, positive
+// semi-definite) or `intrinsics_sigma` (10 values, 1σ each, uncorrelated). Neither: nullopt.
+// Throws InputError naming the file and key when present but malformed.
+std::optional<IntrinsicsCovariance> loadIntrinsicsCovariance(const std::filesystem::path& file);
+// The YAML of saveIntrinsics with `intrinsics_covariance` appended (what `spancal intrinsics`
+// writes).
+std::string intrinsicsToYaml(const CameraIntrinsics& camera, const IntrinsicsCovariance& cov);
+void saveIntrinsics(const std::filesystem::path& file, const CameraIntrinsics& camera,
+                    const IntrinsicsCovariance& cov);
 
 }  // namespace spancal

@@ -122,6 +122,39 @@ RodSpec parseRod(const JsonNode& r, const Session& s) {
   return rod;
 }
 
+SessionTolerances parseTolerances(const JsonNode& t) {
+  static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+  t.onlyKeys({"intrinsics_sigma", "rod_offset_sigma_mm", "plate_scale_sigma",
+              "temperature_difference_k", "temperature_sigma_k", "rod_expansion_per_k",
+              "plate_expansion_per_k"});
+  SessionTolerances r;
+  r.given = true;
+  auto nonNegative = [&](const char* key, double fallback) {
+    const double v = t.numberOr(key, fallback);
+    if (!(v >= 0) || !std::isfinite(v)) t.at(key).fail("must be a finite value >= 0");
+    return v;
+  };
+  if (t.has("intrinsics_sigma")) {
+    const JsonNode is = t.at("intrinsics_sigma");
+    is.onlyKeys({"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"});
+    for (size_t i = 0; i < 10; ++i) {
+      const double v = is.numberOr(names[i], 0);
+      if (!(v >= 0) || !std::isfinite(v)) is.at(names[i]).fail("must be a finite value >= 0");
+      r.intrinsics_sigma[i] = v;
+    }
+  }
+  r.rod_offset_sigma_mm = nonNegative("rod_offset_sigma_mm", 0);
+  r.plate_scale_sigma = nonNegative("plate_scale_sigma", 0);
+  if (r.plate_scale_sigma > 0.01) t.at("plate_scale_sigma").fail("must be below 0.01 (relative)");
+  r.temperature_difference_k = t.numberOr("temperature_difference_k", 0);
+  if (!std::isfinite(r.temperature_difference_k) || std::abs(r.temperature_difference_k) > 100)
+    t.at("temperature_difference_k").fail("must be a finite value within ±100 K");
+  r.temperature_sigma_k = nonNegative("temperature_sigma_k", 0);
+  r.rod_expansion_per_k = nonNegative("rod_expansion_per_k", r.rod_expansion_per_k);
+  r.plate_expansion_per_k = nonNegative("plate_expansion_per_k", r.plate_expansion_per_k);
+  return r;
+}
+
 }  // namespace
 
 std::string methodName(Method m) { return m == Method::R ? "R" : "L"; }
@@ -145,7 +178,7 @@ Session loadSession(const std::filesystem::path& dir) {
   const nlohmann::json doc = readJsonFile(file);
   const JsonNode root(doc, file.string(), "");
   root.onlyKeys({"format", "version", "id", "created", "method", "base_camera", "cameras", "target",
-                 "rod", "placements", "notes"});
+                 "rod", "placements", "notes", "tolerances"});
   if (root.at("format").string() != "spancal-session")
     root.at("format").fail("expected \"spancal-session\"");
   const int version = root.at("version").integer();
@@ -176,6 +209,7 @@ Session loadSession(const std::filesystem::path& dir) {
     cam.intrinsics_file = c.at("intrinsics").string();
     try {
       cam.intrinsics = loadIntrinsics(dir / cam.intrinsics_file);
+      cam.intrinsics_covariance = loadIntrinsicsCovariance(dir / cam.intrinsics_file);
     } catch (const InputError& e) {
       throw InputError("camera '" + cam.name + "': " + e.what());
     }
@@ -198,6 +232,8 @@ Session loadSession(const std::filesystem::path& dir) {
       if (s.cameraIndex(camera) < 0)
         target.at("camera_ranges").at(camera).fail("unknown camera '" + camera + "'");
   }
+
+  if (root.has("tolerances")) s.tolerances = parseTolerances(root.at("tolerances"));
 
   const JsonNode placements = root.at("placements");
   for (size_t i = 0; i < placements.size(); ++i) {
@@ -268,6 +304,20 @@ nlohmann::json sessionToJson(const Session& s) {
     }
     j["placements"].push_back(pj);
   }
+  if (s.tolerances.given) {
+    static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+    const SessionTolerances& t = s.tolerances;
+    nlohmann::json is = nlohmann::json::object();
+    for (size_t i = 0; i < 10; ++i)
+      if (t.intrinsics_sigma[i] > 0) is[names[i]] = t.intrinsics_sigma[i];
+    j["tolerances"] = {{"intrinsics_sigma", is},
+                       {"rod_offset_sigma_mm", t.rod_offset_sigma_mm},
+                       {"plate_scale_sigma", t.plate_scale_sigma},
+                       {"temperature_difference_k", t.temperature_difference_k},
+                       {"temperature_sigma_k", t.temperature_sigma_k},
+                       {"rod_expansion_per_k", t.rod_expansion_per_k},
+                       {"plate_expansion_per_k", t.plate_expansion_per_k}};
+  }
   return j;
 }
 
@@ -276,7 +326,10 @@ void saveSession(const Session& s) {
   for (const auto& c : s.cameras) {
     const auto path = s.dir / c.intrinsics_file;
     std::filesystem::create_directories(path.parent_path());
-    saveIntrinsics(path, c.intrinsics);
+    if (c.intrinsics_covariance)
+      saveIntrinsics(path, c.intrinsics, *c.intrinsics_covariance);
+    else
+      saveIntrinsics(path, c.intrinsics);
   }
   writeFileAtomically(s.dir / kSessionFile, sessionToJson(s).dump(2) + "\n");
 }

@@ -2,7 +2,9 @@
 // A calibration session on disk (docs/session-format.md): one directory with session.json
 // (target, rod, cameras, placements), the intrinsics files and the images. The daemon records
 // sessions in this format and `spancal solve DIR` re-solves any of them.
+#include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,9 +22,33 @@ inline constexpr const char* kSessionFile = "session.json";
 inline constexpr int kSessionFormatVersion = 1;
 
 struct SessionCamera {
+  SessionCamera() = default;
+  SessionCamera(std::string name_, std::filesystem::path file, const CameraIntrinsics& intr,
+                std::optional<IntrinsicsCovariance> cov = std::nullopt)
+      : name(std::move(name_)),
+        intrinsics_file(std::move(file)),
+        intrinsics(intr),
+        intrinsics_covariance(std::move(cov)) {}
+
   std::string name;
   std::filesystem::path intrinsics_file;  // relative to the session directory
   CameraIntrinsics intrinsics;
+  // From the intrinsics file (intrinsics_covariance / intrinsics_sigma), if it has one.
+  std::optional<IntrinsicsCovariance> intrinsics_covariance;
+};
+
+// The "tolerances" object (docs/session-format.md): what is known of the accuracy of the
+// inputs. Absent: every input is taken as exact (as before issue 12).
+struct SessionTolerances {
+  bool given = false;
+  // 1σ of fx fy cx cy skew k1 k2 p1 p2 k3 for cameras whose intrinsics file has none.
+  std::array<double, 10> intrinsics_sigma{};
+  double rod_offset_sigma_mm = 0;  // each pin group relative to the first
+  double plate_scale_sigma = 0;    // relative (pitch and diameters)
+  // Temperature of rod and plate minus their reference temperature, its 1σ, and the linear
+  // expansion coefficients (1/K; defaults steel and aluminium).
+  double temperature_difference_k = 0, temperature_sigma_k = 0;
+  double rod_expansion_per_k = 11.5e-6, plate_expansion_per_k = 23.1e-6;
 };
 
 // Method R's rod: pin groups at offsets along the translation direction (target frame).
@@ -60,6 +86,7 @@ struct Session {
   RodSpec rod;                  // method R
   BarTargetConfig bar;          // method L target
   std::vector<SessionPlacement> placements;
+  SessionTolerances tolerances;
 
   // Index into `cameras`, or -1.
   int cameraIndex(const std::string& name) const;

@@ -6,8 +6,16 @@
 namespace spancal {
 
 struct CircleObservation {
+  CircleObservation() = default;
+  CircleObservation(int id_, const Eigen::Vector2d& centre, double sigma = 0, double area = 0)
+      : id(id_), centre_px(centre), sigma_px(sigma), area_px(area) {}
+
   int id = 0;                                           // target circle id (circle_grid_target.hpp)
   Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  // area centroid of the blob, px
+  // What the detector says of it, for the model-fit gate (0: unknown): the predicted 1σ of
+  // each centre coordinate and the blob's area, px².
+  double sigma_px = 0;
+  double area_px = 0;
 };
 
 using CircleObservations = std::vector<CircleObservation>;

@@ -1,6 +1,7 @@
 #include "calib/pipeline/rod_pipeline.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "calib/core/error.hpp"
 
@@ -20,14 +21,50 @@ RodInput rodInputFromSession(const Session& s) {
     in.rod.group_offsets_mm.push_back(s.rod.groups[g].offset_mm);
     for (const auto& cam : s.rod.groups[g].cameras) in.rod.camera_group[cam] = static_cast<int>(g);
   }
+  in.uncertainty = rodUncertaintyOf(s, in);
   return in;
 }
 
 CircleObservations observationsOf(const CircleGridDetection& d) {
   CircleObservations obs;
   obs.reserve(d.circles.size());
-  for (const auto& c : d.circles) obs.push_back({c.id, c.centre_px});
+  for (const auto& c : d.circles) obs.push_back({c.id, c.centre_px, c.centre_sigma_px, c.area_px});
   return obs;
+}
+
+RodUncertainty rodUncertaintyOf(const Session& s, RodInput& in) {
+  RodUncertainty u;
+  const SessionTolerances& t = s.tolerances;
+  bool any_intrinsics = false;
+  for (const auto& c : s.cameras) {
+    IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
+    if (c.intrinsics_covariance) {
+      C = *c.intrinsics_covariance;
+    } else {
+      for (int i = 0; i < 10; ++i)
+        C(i, i) =
+            t.intrinsics_sigma[static_cast<size_t>(i)] * t.intrinsics_sigma[static_cast<size_t>(i)];
+    }
+    any_intrinsics = any_intrinsics || C.diagonal().maxCoeff() > 0;
+    u.intrinsics.push_back(C);
+  }
+  if (!any_intrinsics) u.intrinsics.clear();
+  if (!t.given) return u;
+  // Temperature: the nominal lengths at the measured temperature, its 1σ into theirs.
+  const double dT = t.temperature_difference_k, sT = t.temperature_sigma_k;
+  for (double& o : in.rod.group_offsets_mm) o *= 1 + t.rod_expansion_per_k * dT;
+  CircleGridTargetConfig& g = in.target;
+  for (double* v : {&g.pitch_x_mm, &g.pitch_y_mm, &g.large_diameter_mm, &g.normal_diameter_mm,
+                    &g.small_diameter_mm, &g.plate_margin_mm})
+    *v *= 1 + t.plate_expansion_per_k * dT;
+  u.group_offset_sigma_mm.assign(in.rod.group_offsets_mm.size(), 0);
+  for (size_t k = 1; k < in.rod.group_offsets_mm.size(); ++k) {
+    const double thermal = std::abs(in.rod.group_offsets_mm[k] - in.rod.group_offsets_mm[0]) *
+                           t.rod_expansion_per_k * sT;
+    u.group_offset_sigma_mm[k] = std::hypot(t.rod_offset_sigma_mm, thermal);
+  }
+  u.plate_scale_sigma = std::hypot(t.plate_scale_sigma, t.plate_expansion_per_k * sT);
+  return u;
 }
 
 namespace {
@@ -89,6 +126,7 @@ RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& op
   out.closed_form = solveRodClosedForm(out.input, options.solver);
   out.joint = refineRodJoint(out.input, out.closed_form, options.solver);
   out.reverse = reverseCalculation(out.input, out.joint);
+  out.gate = checkRodModelFit(out.input, out.joint);
   if (options.leave_one_out && s.placements.size() >= 2)
     out.leave_one_out = leaveOnePlacementOut(out.input, out.joint, options.solver);
   return out;

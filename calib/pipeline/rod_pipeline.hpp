@@ -9,6 +9,7 @@
 #include "calib/detect/circle_grid_detector.hpp"
 #include "calib/io/session.hpp"
 #include "calib/rod/rod_checks.hpp"
+#include "calib/rod/rod_gate.hpp"
 #include "calib/rod/rod_solver.hpp"
 
 namespace spancal {
@@ -36,6 +37,7 @@ struct RodPipelineResult {
   RodSolution joint;
   std::vector<ReverseCheckPair> reverse;  // the paper's reverse calculation, joint solution
   LeaveOneOutReport leave_one_out;        // empty with a single placement
+  RodGate gate;                           // the model-fit gate of the joint solution
 };
 
 // Throws InputError (session, images) or SolveError (too little usable data, naming the
@@ -51,6 +53,11 @@ RodInput rodInputFromSession(const Session& session);
 void requireEveryCameraDetected(const Session& session,
                                 const std::vector<ViewDetectionReport>& detections,
                                 const std::string& what);
+
+// What the session says of the inputs' accuracy (intrinsics files' covariance, else the
+// `tolerances` intrinsics_sigma; rod offsets, plate scale and temperature, docs/session-format.md).
+// Applies the temperature difference to the nominal rod offsets and target of `input`.
+RodUncertainty rodUncertaintyOf(const Session& session, RodInput& input);
 
 // One view's detection as solver observations.
 CircleObservations observationsOf(const CircleGridDetection& detection);

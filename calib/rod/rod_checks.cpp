@@ -63,7 +63,6 @@ LeaveOneOutReport leaveOnePlacementOut(const RodInput& in, const RodSolution& fu
                      std::to_string(by_placement.size()));
   if (full.view_poses.size() != in.views.size())
     throw InputError("leave-one-placement-out: the solution's view poses do not match the input");
-  const CircleGridTarget target(in.target);
   const std::string base = baseCameraName(in);
   RodSolveOptions opt = options;
   opt.covariance = false;
@@ -92,6 +91,8 @@ LeaveOneOutReport leaveOnePlacementOut(const RodInput& in, const RodSolution& fu
     }
     std::vector<Pose> T_base_cam;
     for (const auto& c : rs.extrinsics.cameras) T_base_cam.push_back(c.T_base_cam);
+    // The prediction uses the inputs as the re-solve refined them (the given ones when exact).
+    const RodInput used = refinedRodInput(in, rs.refined);
     for (size_t k = 0; k < rs.extrinsics.cameras.size(); ++k) {
       if (rs.extrinsics.cameras[k].camera == base) continue;
       const auto d = poseDifference(full.extrinsics.cameras[k].T_base_cam, T_base_cam[k]);
@@ -110,12 +111,13 @@ LeaveOneOutReport leaveOnePlacementOut(const RodInput& in, const RodSolution& fu
                         Pose(Eigen::Translation3d(-in.rod.offset(o.group)));
       for (auto& ov : others)
         if (ov.group < 0) ov.group = in.rod.camera_group.at(ov.camera);
-      const Pose T_base_rod = fitRodPose(in, others, T_base_cam, init, opt.centre_model);
+      const Pose T_base_rod = fitRodPose(used, others, T_base_cam, init, opt.centre_model);
       const size_t c = cameraIndex(in, v.camera);
       const int group = full.view_poses[held].group;
       const Pose T =
-          T_base_cam[c].inverse() * T_base_rod * Pose(Eigen::Translation3d(in.rod.offset(group)));
-      const ViewFit f = viewFit(in.cameras[c].intrinsics, target, v.circles, T, opt.centre_model);
+          T_base_cam[c].inverse() * T_base_rod * Pose(Eigen::Translation3d(used.rod.offset(group)));
+      const ViewFit f = viewFit(used.cameras[c].intrinsics, CircleGridTarget(used.target),
+                                v.circles, T, opt.centre_model);
       lp.predictions.push_back({v.camera, f.points, f.rms_px, f.max_px});
       ss += f.ssr_px2;
       rep.predicted_points += f.points;

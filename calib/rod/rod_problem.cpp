@@ -14,7 +14,51 @@ std::string baseCameraName(const RodInput& input) {
   return input.cameras.front().name;
 }
 
+bool RodUncertainty::any() const {
+  for (const auto& c : intrinsics)
+    if (c.diagonal().maxCoeff() > 0) return true;
+  for (double s : group_offset_sigma_mm)
+    if (s > 0) return true;
+  return plate_scale_sigma > 0;
+}
+
+namespace {
+
+void validateUncertainty(const RodInput& in) {
+  const RodUncertainty& u = in.uncertainty;
+  if (!u.intrinsics.empty() && u.intrinsics.size() != in.cameras.size())
+    throw InputError("method R: intrinsics uncertainty given for " +
+                     std::to_string(u.intrinsics.size()) + " cameras, the session has " +
+                     std::to_string(in.cameras.size()));
+  for (size_t k = 0; k < u.intrinsics.size(); ++k) {
+    const IntrinsicsCovariance& C = u.intrinsics[k];
+    if (!C.allFinite() || C.diagonal().minCoeff() < 0)
+      throw InputError("camera " + in.cameras[k].name +
+                       ": the intrinsics covariance must be finite with a diagonal >= 0");
+  }
+  if (!u.group_offset_sigma_mm.empty() &&
+      u.group_offset_sigma_mm.size() != in.rod.group_offsets_mm.size())
+    throw InputError("method R: rod offset 1σ given for " +
+                     std::to_string(u.group_offset_sigma_mm.size()) + " groups, the rod has " +
+                     std::to_string(in.rod.group_offsets_mm.size()));
+  for (size_t g = 0; g < u.group_offset_sigma_mm.size(); ++g) {
+    const double s = u.group_offset_sigma_mm[g];
+    if (!std::isfinite(s) || s < 0)
+      throw InputError("method R: rod group " + std::to_string(g) +
+                       ": offset 1σ must be a finite value >= 0");
+    if (g == 0 && s > 0)
+      throw InputError(
+          "method R: the first rod group is the rod frame's origin; its offset 1σ "
+          "must be 0 (state the tolerance of the other groups relative to it)");
+  }
+  if (!std::isfinite(u.plate_scale_sigma) || u.plate_scale_sigma < 0 || u.plate_scale_sigma > 0.1)
+    throw InputError("method R: plate scale 1σ must be finite, >= 0 and below 0.1");
+}
+
+}  // namespace
+
 std::vector<RodView> validateRodInput(const RodInput& in) {
+  validateUncertainty(in);
   const CircleGridTarget target(in.target);  // throws InputError on a bad target
   if (in.cameras.size() < 2)
     throw InputError("method R: at least 2 cameras are needed, got " +

@@ -46,12 +46,28 @@ struct RodView {
   CircleObservations circles;
 };
 
+// What is known of the accuracy of the inputs (issue 12; session keys in
+// docs/session-format.md). Empty or zero: that input is taken as exact.
+struct RodUncertainty {
+  // Per camera (input order): covariance of its intrinsics (camera.hpp's order).
+  std::vector<IntrinsicsCovariance> intrinsics;
+  // Per rod group: 1σ of its offset relative to the first group (pin-hole tolerance,
+  // temperature), mm. The first group is the rod frame's origin: its entry must be 0.
+  std::vector<double> group_offset_sigma_mm;
+  // 1σ of the plate's scale (pitch and diameters together, relative: manufacturing,
+  // temperature).
+  double plate_scale_sigma = 0;
+
+  bool any() const;
+};
+
 struct RodInput {
   CircleGridTargetConfig target;
   RodConfig rod;
   std::vector<RodCamera> cameras;
   std::string base_camera;  // empty: the first camera
   std::vector<RodView> views;
+  RodUncertainty uncertainty;
 };
 
 // The unknowns of method R: T_base_cam per camera (input order; the base camera's is the

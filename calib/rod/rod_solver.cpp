@@ -10,6 +10,7 @@
 #include "calib/core/error.hpp"
 #include "calib/geometry/point_set_alignment.hpp"
 #include "calib/optim/pose_refinement.hpp"
+#include "calib/optim/prior_costs.hpp"
 #include "calib/optim/reprojection_costs.hpp"
 #include "calib/optim/solver_options.hpp"
 
@@ -59,12 +60,14 @@ ceres::Problem::Options problemOptions() {
 // that are held constant unless refined (intrinsics per camera, offset per rod group, plate
 // scale). Blocks live in containers sized before any residual is added (stable addresses).
 struct JointProblem {
-  explicit JointProblem(const RodInput& in)
+  explicit JointProblem(const RodInput& in, const RodRefinedInputs* start = nullptr)
       : lin(in.cameras.size()), dist(in.cameras.size()), offset(in.rod.group_offsets_mm) {
     for (size_t k = 0; k < in.cameras.size(); ++k) {
-      lin[k] = in.cameras[k].intrinsics.linearArray();
-      dist[k] = in.cameras[k].intrinsics.dist.asArray();
+      const CameraIntrinsics& K = start ? start->intrinsics[k] : in.cameras[k].intrinsics;
+      lin[k] = K.linearArray();
+      dist[k] = K.dist.asArray();
     }
+    if (start) offset = start->group_offsets_mm, scale = start->plate_scale;
   }
   std::unique_ptr<ceres::LossFunction> loss;     // shared by all residual blocks; outlives problem
   std::vector<Pose6> cam;                        // per camera (the base's is unused)
@@ -111,15 +114,129 @@ void holdSharedBlocks(JointProblem& jp) {
 }
 
 // Adds every view; the problem shares one loss function it does not own.
+// sigma_px > 0: the image residuals weighted by 1 / sigma_px² (with priors beside them).
 void buildJoint(JointProblem& jp, const RodInput& in, const Prepared& pp, const RodParameters& init,
-                CentreModel model, double huber_px) {
+                CentreModel model, double huber_px, double sigma_px = 0) {
   for (size_t k = 0; k < in.cameras.size(); ++k)
     jp.cam.push_back(pose6FromPose(init.T_base_cam[k]));
   for (int p : pp.placements) jp.rod[p] = pose6FromPose(init.T_base_rod.at(p));
   if (huber_px > 0) jp.loss = std::make_unique<ceres::HuberLoss>(huber_px);
+  if (sigma_px > 0)
+    jp.loss = std::make_unique<ceres::ScaledLoss>(jp.loss.release(), 1 / (sigma_px * sigma_px),
+                                                  ceres::TAKE_OWNERSHIP);
   for (size_t vi = 0; vi < pp.views.size(); ++vi)
     addViewResiduals(jp, in, pp, vi, model, jp.loss.get());
   holdSharedBlocks(jp);
+}
+
+// The residual blocks and held blocks of the inputs with a stated 1σ.
+struct PriorBook {
+  std::vector<std::vector<ceres::ResidualBlockId>> intrinsics;  // per camera
+  std::vector<ceres::ResidualBlockId> rod, plate;
+  std::vector<CovarianceRequest::Considered> considered;  // held inputs with a 1σ
+  std::vector<int> considered_source;                     // 0 intrinsics, 1 rod, 2 plate
+  std::vector<std::array<bool, 10>> intrinsics_free;      // per camera: refined components
+};
+
+// Frees the refined inputs with their priors (the problem holds every shared block constant
+// after buildJoint); records the held ones with a 1σ for the covariance.
+PriorBook addPriors(JointProblem& jp, const RodInput& in, const RodSolveOptions& opt) {
+  const RodUncertainty& u = in.uncertainty;
+  PriorBook book;
+  book.intrinsics.resize(in.cameras.size());
+  book.intrinsics_free.assign(in.cameras.size(), {});
+  for (size_t k = 0; k < u.intrinsics.size(); ++k) {
+    const IntrinsicsCovariance& C = u.intrinsics[k];
+    if (!(C.diagonal().maxCoeff() > 0) || !jp.problem.HasParameterBlock(jp.lin[k].data())) continue;
+    if (!opt.refine_intrinsics) {
+      book.considered.push_back({jp.lin[k].data(), C.topLeftCorner<5, 5>()});
+      book.considered_source.push_back(0);
+      book.considered.push_back({jp.dist[k].data(), C.bottomRightCorner<5, 5>()});
+      book.considered_source.push_back(0);
+      continue;
+    }
+    std::array<double, 10> x0{};
+    const CameraIntrinsics& given = in.cameras[k].intrinsics;
+    const auto l0 = given.linearArray(), d0 = given.dist.asArray();
+    for (size_t i = 0; i < 5; ++i) x0[i] = l0[i], x0[5 + i] = d0[i];
+    for (int half = 0; half < 2; ++half) {
+      double* b = half == 0 ? jp.lin[k].data() : jp.dist[k].data();
+      std::vector<int> fixed;
+      for (int i = 0; i < 5; ++i) {
+        const bool free = C(5 * half + i, 5 * half + i) > 0;
+        book.intrinsics_free[k][static_cast<size_t>(5 * half + i)] = free;
+        if (!free) fixed.push_back(i);
+      }
+      if (fixed.size() == 5) continue;  // stays constant
+      jp.problem.SetParameterBlockVariable(b);
+      if (!fixed.empty()) jp.problem.SetManifold(b, new ceres::SubsetManifold(5, fixed));
+    }
+    book.intrinsics[k].push_back(jp.problem.AddResidualBlock(
+        IntrinsicsPrior::Create(x0, C), nullptr, jp.lin[k].data(), jp.dist[k].data()));
+  }
+  for (size_t g = 1; g < u.group_offset_sigma_mm.size(); ++g) {
+    const double sg = u.group_offset_sigma_mm[g];
+    double* b = &jp.offset[g];
+    if (!(sg > 0) || !jp.problem.HasParameterBlock(b)) continue;
+    if (!opt.refine_rod_offsets) {
+      book.considered.push_back({b, Eigen::MatrixXd::Constant(1, 1, sg * sg)});
+      book.considered_source.push_back(1);
+      continue;
+    }
+    jp.problem.SetParameterBlockVariable(b);
+    book.rod.push_back(jp.problem.AddResidualBlock(
+        ScalarPrior::Create(in.rod.group_offsets_mm[g], sg), nullptr, b));
+  }
+  if (u.plate_scale_sigma > 0 && jp.problem.HasParameterBlock(&jp.scale)) {
+    if (!opt.refine_plate_scale) {
+      book.considered.push_back(
+          {&jp.scale, Eigen::MatrixXd::Constant(1, 1, u.plate_scale_sigma * u.plate_scale_sigma)});
+      book.considered_source.push_back(2);
+    } else {
+      jp.problem.SetParameterBlockVariable(&jp.scale);
+      book.plate.push_back(jp.problem.AddResidualBlock(
+          ScalarPrior::Create(1.0, u.plate_scale_sigma), nullptr, &jp.scale));
+    }
+  }
+  return book;
+}
+
+RodRefinedInputs givenInputs(const RodInput& in) {
+  RodRefinedInputs r;
+  for (const auto& c : in.cameras) r.intrinsics.push_back(c.intrinsics);
+  r.intrinsics_shift_sigma.assign(in.cameras.size(), {});
+  r.group_offsets_mm = in.rod.group_offsets_mm;
+  r.offset_shift_sigma.assign(in.rod.group_offsets_mm.size(), 0);
+  return r;
+}
+
+// The shared blocks' values as refined, with the shift of each in prior σ.
+RodRefinedInputs readRefined(const JointProblem& jp, const RodInput& in) {
+  RodRefinedInputs r = givenInputs(in);
+  const RodUncertainty& u = in.uncertainty;
+  for (size_t k = 0; k < in.cameras.size(); ++k) {
+    CameraIntrinsics& K = r.intrinsics[k];
+    K.fx = jp.lin[k][0], K.fy = jp.lin[k][1], K.cx = jp.lin[k][2], K.cy = jp.lin[k][3];
+    K.skew = jp.lin[k][4];
+    K.dist = Distortion::fromArray(jp.dist[k].data());
+    if (k >= u.intrinsics.size()) continue;
+    const auto l0 = in.cameras[k].intrinsics.linearArray();
+    const auto d0 = in.cameras[k].intrinsics.dist.asArray();
+    for (size_t i = 0; i < 10; ++i) {
+      const double var = u.intrinsics[k](static_cast<int>(i), static_cast<int>(i));
+      const double now = i < 5 ? jp.lin[k][i] : jp.dist[k][i - 5];
+      const double was = i < 5 ? l0[i] : d0[i - 5];
+      r.intrinsics_shift_sigma[k][i] = var > 0 ? (now - was) / std::sqrt(var) : 0;
+    }
+  }
+  r.group_offsets_mm = jp.offset;
+  for (size_t g = 0; g < u.group_offset_sigma_mm.size(); ++g)
+    if (u.group_offset_sigma_mm[g] > 0)
+      r.offset_shift_sigma[g] =
+          (jp.offset[g] - in.rod.group_offsets_mm[g]) / u.group_offset_sigma_mm[g];
+  r.plate_scale = jp.scale;
+  if (u.plate_scale_sigma > 0) r.plate_scale_shift_sigma = (jp.scale - 1) / u.plate_scale_sigma;
+  return r;
 }
 
 void solveJoint(JointProblem& jp, int max_iterations, const std::string& what) {
@@ -304,23 +421,139 @@ RodSolution solveRodClosedForm(const RodInput& in, const RodSolveOptions& opt) {
   return sol;
 }
 
+RodInput refinedRodInput(const RodInput& in, const RodRefinedInputs& r) {
+  RodInput out = in;
+  for (size_t k = 0; k < out.cameras.size() && k < r.intrinsics.size(); ++k)
+    out.cameras[k].intrinsics = r.intrinsics[k];
+  if (r.group_offsets_mm.size() == out.rod.group_offsets_mm.size())
+    out.rod.group_offsets_mm = r.group_offsets_mm;
+  CircleGridTargetConfig& t = out.target;
+  for (double* v : {&t.pitch_x_mm, &t.pitch_y_mm, &t.large_diameter_mm, &t.normal_diameter_mm,
+                    &t.small_diameter_mm, &t.plate_margin_mm})
+    *v *= r.plate_scale;
+  return out;
+}
+
+namespace {
+
+// Covariance of the non-base cameras' T_base_cam of a weighted problem (image residuals already
+// scaled by 1/σ_d² in their loss, priors whitened): H^-1 marginal over every refined input, plus
+// the consider terms of the held ones, split by source into the error budget.
+void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook& book, int base) {
+  CovarianceRequest req;
+  std::vector<size_t> which;
+  for (size_t c = 0; c < jp.cam.size(); ++c)
+    if (static_cast<int>(c) != base) {
+      req.blocks.push_back(jp.cam[c].data());
+      which.push_back(c);
+    }
+  // Sources: 0 image residuals, 1 intrinsics priors, 2 rod, 3 plate; then the considered.
+  req.sources.push_back({jp.image_residuals, 1.0});
+  std::vector<ceres::ResidualBlockId> intr;
+  for (const auto& v : book.intrinsics) intr.insert(intr.end(), v.begin(), v.end());
+  req.sources.push_back({intr, 1.0});
+  req.sources.push_back({book.rod, 1.0});
+  req.sources.push_back({book.plate, 1.0});
+  req.considered = book.considered;
+  const CovarianceResult cr =
+      normalEquationCovariance(jp.problem, req, "method R joint adjustment");
+  for (size_t i = 0; i < which.size(); ++i) {
+    const Pose6& p = jp.cam[which[i]];
+    auto part = [&](const Eigen::MatrixXd& M) {
+      return pose6CovarianceToPerturbation(p, M.block(cr.offset[i], cr.offset[i], 6, 6));
+    };
+    CameraExtrinsics& e = sol.extrinsics.cameras[which[i]];
+    e.covariance = part(cr.covariance);
+    e.sigma_rotation_arcsec = sigmaRotationArcsec(e.covariance);
+    e.sigma_translation_mm = sigmaTranslationMm(e.covariance);
+    std::array<Matrix6d, 4> by{Matrix6d::Zero(), Matrix6d::Zero(), Matrix6d::Zero(),
+                               Matrix6d::Zero()};
+    for (size_t k = 0; k < 4; ++k) by[k] = part(cr.by_source[k]);
+    for (size_t k = 0; k < book.considered.size(); ++k)
+      by[static_cast<size_t>(book.considered_source[k]) + 1] += part(cr.by_source[4 + k]);
+    auto rot = [](const Matrix6d& M) {
+      return std::sqrt(std::max(0.0, M.topLeftCorner<3, 3>().trace())) * kRadToArcsec;
+    };
+    auto tr = [](const Matrix6d& M) {
+      return std::sqrt(std::max(0.0, M.bottomRightCorner<3, 3>().trace()));
+    };
+    ErrorBudget b;
+    b.camera = e.camera;
+    b.noise_arcsec = rot(by[0]), b.noise_mm = tr(by[0]);
+    b.intrinsics_arcsec = rot(by[1]), b.intrinsics_mm = tr(by[1]);
+    b.rod_arcsec = rot(by[2]), b.rod_mm = tr(by[2]);
+    b.target_arcsec = rot(by[3]), b.target_mm = tr(by[3]);
+    b.total_arcsec = rot(e.covariance), b.total_mm = tr(e.covariance);
+    sol.budget.push_back(b);
+  }
+}
+
+// Noise-only budget of an adjustment without stated input uncertainty.
+void noiseBudget(RodSolution& sol, int base) {
+  for (size_t c = 0; c < sol.extrinsics.cameras.size(); ++c) {
+    if (static_cast<int>(c) == base) continue;
+    const CameraExtrinsics& e = sol.extrinsics.cameras[c];
+    ErrorBudget b;
+    b.camera = e.camera;
+    b.total_arcsec = b.noise_arcsec =
+        std::sqrt(std::max(0.0, e.covariance.topLeftCorner<3, 3>().trace())) * kRadToArcsec;
+    b.total_mm = b.noise_mm =
+        std::sqrt(std::max(0.0, e.covariance.bottomRightCorner<3, 3>().trace()));
+    sol.budget.push_back(b);
+  }
+}
+
+}  // namespace
+
 RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
                            const RodSolveOptions& opt) {
   const Prepared pp = prepare(in);
-  JointProblem jp(in);
-  buildJoint(jp, in, pp, initial.parameters, opt.centre_model, opt.huber_px);
-  solveJoint(jp, opt.max_iterations, "joint adjustment");
   RodSolution sol;
   sol.view_poses = initial.view_poses;
-  sol.parameters = parametersOf(jp, pp.base);
-  sol.extrinsics = describe(in, pp, sol.parameters, opt.centre_model, "R-joint");
-  if (opt.covariance) {
-    if (sol.extrinsics.dof <= 0)
-      throw SolveError("method R joint adjustment: no redundancy (dof = " +
-                       std::to_string(sol.extrinsics.dof) + "), covariance undefined");
-    fillCovariance(sol.extrinsics, jp, pp.base,
-                   sol.extrinsics.sigma0_px * sol.extrinsics.sigma0_px);
+  if (!in.uncertainty.any()) {  // exact inputs: the adjustment of poses only
+    JointProblem jp(in);
+    buildJoint(jp, in, pp, initial.parameters, opt.centre_model, opt.huber_px);
+    solveJoint(jp, opt.max_iterations, "joint adjustment");
+    sol.parameters = parametersOf(jp, pp.base);
+    sol.refined = givenInputs(in);
+    sol.extrinsics = describe(in, pp, sol.parameters, opt.centre_model, "R-joint");
+    if (opt.covariance) {
+      if (sol.extrinsics.dof <= 0)
+        throw SolveError("method R joint adjustment: no redundancy (dof = " +
+                         std::to_string(sol.extrinsics.dof) + "), covariance undefined");
+      fillCovariance(sol.extrinsics, jp, pp.base,
+                     sol.extrinsics.sigma0_px * sol.extrinsics.sigma0_px);
+      noiseBudget(sol, pp.base);
+    }
+    return sol;
   }
+  if (initial.extrinsics.dof <= 0)
+    throw SolveError("method R joint adjustment: no redundancy (dof = " +
+                     std::to_string(initial.extrinsics.dof) +
+                     "): the image residuals give no noise scale to weigh the priors against");
+  // Weighted passes until the residual scale the images are weighted with is the fit's own.
+  RodRefinedInputs state = givenInputs(in);
+  RodParameters par = initial.parameters;
+  double sigma = std::max(initial.extrinsics.sigma0_px, 1e-6);
+  std::unique_ptr<JointProblem> jp;
+  PriorBook book;
+  for (int pass = 1;; ++pass) {
+    jp = std::make_unique<JointProblem>(in, &state);
+    buildJoint(*jp, in, pp, par, opt.centre_model, opt.huber_px, sigma);
+    book = addPriors(*jp, in, opt);
+    solveJoint(*jp, opt.max_iterations, "joint adjustment");
+    par = parametersOf(*jp, pp.base);
+    state = readRefined(*jp, in);
+    state.passes = pass;
+    state.residual_sigma_px = sigma;
+    sol.extrinsics = describe(refinedRodInput(in, state), pp, par, opt.centre_model, "R-joint");
+    const double next = std::max(sol.extrinsics.sigma0_px, 1e-6);
+    if (std::abs(next / sigma - 1) < 0.02 || pass == 6) break;
+    sigma = next;
+  }
+  sol.parameters = par;
+  sol.refined = state;
+  if (opt.covariance) fillWeightedCovariance(sol, *jp, book, pp.base);
   return sol;
 }
 
@@ -329,14 +562,22 @@ RodSolution solveRodJoint(const RodInput& in, const RodSolveOptions& opt) {
 }
 
 std::vector<Matrix6d> rodCramerRaoBound(const RodInput& in, const RodParameters& at,
-                                        double sigma_px, CentreModel model) {
+                                        double sigma_px, CentreModel model,
+                                        const RodSolveOptions& options) {
   const Prepared pp = prepare(in);
   JointProblem jp(in);
-  buildJoint(jp, in, pp, at, model, 0);
-  ExtrinsicsSolution s = describe(in, pp, at, model, "R-cramer-rao");
-  fillCovariance(s, jp, pp.base, sigma_px * sigma_px);
+  RodSolution s;
+  s.extrinsics = describe(in, pp, at, model, "R-cramer-rao");
+  if (in.uncertainty.any()) {
+    buildJoint(jp, in, pp, at, model, 0, sigma_px);
+    const PriorBook book = addPriors(jp, in, options);
+    fillWeightedCovariance(s, jp, book, pp.base);
+  } else {
+    buildJoint(jp, in, pp, at, model, 0);
+    fillCovariance(s.extrinsics, jp, pp.base, sigma_px * sigma_px);
+  }
   std::vector<Matrix6d> out;
-  for (const auto& c : s.cameras) out.push_back(c.covariance);
+  for (const auto& c : s.extrinsics.cameras) out.push_back(c.covariance);
   return out;
 }
 

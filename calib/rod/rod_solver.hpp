@@ -21,6 +21,16 @@
 // model by default and an optional Huber loss. Started from the closed form; LM never
 // increases the cost, so the joint fit is never worse than the closed form on the image data.
 // Covariance: (J^T J)^-1 σ0², σ0² = SSR / dof, in the convention of calib/core/extrinsics.hpp.
+//
+// Inputs with their uncertainty (issue 12; RodInput::uncertainty): the joint adjustment also
+// frees, with a Gaussian prior each (calib/optim/prior_costs.hpp), the intrinsics of every
+// camera whose covariance is given (components with σ = 0, e.g. skew and k3, stay fixed), the
+// offset of every rod group with a 1σ and the plate scale. The image residuals are weighted by
+// 1/σ_d², σ_d the residual scale of the fit itself (iterated: σ_d from the previous pass until it
+// changes by < 2 %), so the covariance H^-1 is marginal over every refined input; an input with
+// a 1σ that is held fixed (RodSolveOptions) enters it as a "consider" term
+// (calib/optim/covariance.hpp). The error budget splits it by source.
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -37,6 +47,33 @@ struct RodSolveOptions {
   double huber_px = 0;  // > 0: Huber loss with this scale in the joint fit; 0: least squares
   int max_iterations = 200;
   bool covariance = true;  // joint fit only
+  // Inputs with a stated 1σ are refined unless held here; held, their 1σ still enters the
+  // covariance.
+  bool refine_intrinsics = true;
+  bool refine_rod_offsets = true;
+  bool refine_plate_scale = true;
+};
+
+// The inputs after the joint refinement, and how far each moved in units of its prior σ
+// ((refined − given) / σ; 0 where exact or held).
+struct RodRefinedInputs {
+  std::vector<CameraIntrinsics> intrinsics;                    // per camera
+  std::vector<std::array<double, 10>> intrinsics_shift_sigma;  // fx fy cx cy skew k1 k2 p1 p2 k3
+  std::vector<double> group_offsets_mm, offset_shift_sigma;    // per group
+  double plate_scale = 1, plate_scale_shift_sigma = 0;
+  double residual_sigma_px = 0;  // σ_d the image residuals were weighted with (0: unweighted)
+  int passes = 0;                // adjustments run to settle σ_d
+};
+
+// 1σ of a camera's T_base_cam by source (RMS over the three axes, i.e. sqrt of the trace of the
+// rotation or translation block); the squares add up to the total.
+struct ErrorBudget {
+  std::string camera;
+  double noise_arcsec = 0, noise_mm = 0;            // detection noise (image residuals)
+  double intrinsics_arcsec = 0, intrinsics_mm = 0;  // intrinsics of every camera
+  double rod_arcsec = 0, rod_mm = 0;                // rod group offsets
+  double target_arcsec = 0, target_mm = 0;          // plate scale
+  double total_arcsec = 0, total_mm = 0;
 };
 
 // Step-1 pose of one view, independent of every other view (the paper's eqs. 7, 8).
@@ -53,7 +90,13 @@ struct RodSolution {
   ExtrinsicsSolution extrinsics;
   RodParameters parameters;             // T_base_cam (input camera order), T_base_rod
   std::vector<RodViewPose> view_poses;  // per view, input order
+  RodRefinedInputs refined;             // the inputs as the joint adjustment left them
+  std::vector<ErrorBudget> budget;      // per non-base camera (joint fit with covariance)
 };
+
+// The input with the refined intrinsics, rod offsets and plate scale of `refined` (what the
+// residuals, the leave-one-out prediction and the report use).
+RodInput refinedRodInput(const RodInput& input, const RodRefinedInputs& refined);
 
 // Throws SolveError / InputError (rod_problem.hpp: validateRodInput) naming camera/placement.
 RodSolution solveRodClosedForm(const RodInput& input, const RodSolveOptions& options = {});
@@ -65,10 +108,13 @@ RodSolution refineRodJoint(const RodInput& input, const RodSolution& initial,
 
 // Cramér-Rao bound: covariance of every camera's T_base_cam (convention of extrinsics.hpp,
 // base camera zero) at the parameters `at` for i.i.d. N(0, sigma_px²) noise on every observed
-// circle of input.views (only which circles are observed matters, not their values).
+// circle of input.views (only which circles are observed matters, not their values). With a
+// stated input uncertainty it is the bound of the joint problem with those priors (the
+// intrinsics, offsets and scale at their given values, refined as `options` says).
 std::vector<Matrix6d> rodCramerRaoBound(const RodInput& input, const RodParameters& at,
                                         double sigma_px,
-                                        CentreModel model = CentreModel::AreaCentroid);
+                                        CentreModel model = CentreModel::AreaCentroid,
+                                        const RodSolveOptions& options = {});
 
 // Rod pose of one placement fitted to the given views (all of that placement) with the
 // extrinsics T_base_cam (input camera order) held fixed, from `initial`. Used to predict a

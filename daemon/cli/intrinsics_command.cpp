@@ -74,7 +74,7 @@ Runner addIntrinsicsCommand(CLI::App& app) {
                 r.sigma[0], c.fy, r.sigma[1], c.cx, r.sigma[2], c.cy, r.sigma[3]);
     std::printf("k1 %.5f  k2 %.5f  p1 %.5f  p2 %.5f  k3 %.5f; rms %.4f px over %zu views\n",
                 c.dist.k1, c.dist.k2, c.dist.p1, c.dist.p2, c.dist.k3, r.rms_px, r.views.size());
-    saveIntrinsics(args->out, c);
+    saveIntrinsics(args->out, c, r.covariance);  // the extrinsic solve weighs it (issue 12)
     std::printf("wrote %s\n", args->out.c_str());
     return 0;
   };

@@ -86,6 +86,38 @@ void printSummary(const RodPipelineResult& r) {
           p.placement, p.camera_a.c_str(), p.camera_b.c_str(), p.points, p.expected_mm,
           p.mean_deviation_mm, p.rms_deviation_mm, p.max_abs_deviation_mm);
   }
+  const RodRefinedInputs& ref = r.joint.refined;
+  if (r.input.uncertainty.any()) {
+    std::printf(
+        "\nrefined inputs (shift in units of their prior 1σ; %d passes, image residuals "
+        "weighted with σ %.4f px):\n",
+        ref.passes, ref.residual_sigma_px);
+    static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+    for (size_t k = 0; k < r.input.cameras.size(); ++k) {
+      std::printf("  %-8s", r.input.cameras[k].name.c_str());
+      for (size_t i = 0; i < 10; ++i)
+        if (ref.intrinsics_shift_sigma[k][i] != 0)
+          std::printf(" %s %+.2fσ", names[i], ref.intrinsics_shift_sigma[k][i]);
+      std::printf("\n");
+    }
+    for (size_t g = 1; g < ref.group_offsets_mm.size(); ++g)
+      std::printf("  rod group %zu offset %.4f mm (%+.2fσ)\n", g, ref.group_offsets_mm[g],
+                  ref.offset_shift_sigma[g]);
+    std::printf("  plate scale %.7f (%+.2fσ)\n", ref.plate_scale, ref.plate_scale_shift_sigma);
+  }
+  if (!r.joint.budget.empty()) {
+    std::printf("\nerror budget (1σ, arcsec / mm): noise, intrinsics, rod, target = total\n");
+    for (const auto& b : r.joint.budget)
+      std::printf("  %-8s %.2f/%.4f  %.2f/%.4f  %.2f/%.4f  %.2f/%.4f = %.2f/%.4f\n",
+                  b.camera.c_str(), b.noise_arcsec, b.noise_mm, b.intrinsics_arcsec,
+                  b.intrinsics_mm, b.rod_arcsec, b.rod_mm, b.target_arcsec, b.target_mm,
+                  b.total_arcsec, b.total_mm);
+  }
+  std::printf("\nmodel-fit gate: %s (sigma0 %.4f px, detector predicts %.4f px)\n",
+              r.gate.pass ? "pass" : "REFUSED", r.gate.sigma0_px, r.gate.predicted_sigma_px);
+  for (const auto& c : r.gate.cameras)
+    std::printf("  %-8s sigma0 %.4f px (%.2f× predicted), imaged size %+.3f %%\n", c.camera.c_str(),
+                c.sigma0_px, c.chi2_ratio, 100 * c.size_error);
   if (!r.leave_one_out.placements.empty()) {
     const auto& l = r.leave_one_out;
     std::printf(
@@ -118,6 +150,10 @@ Runner addSolveCommand(CLI::App& app) {
       if (args->centre_model) o.solver.centre_model = CentreModel::ProjectedCentre;
       const RodPipelineResult r = solveRodSession(s, o);
       printSummary(r);
+      // A session the model does not explain is not a calibration (docs/design.md).
+      if (!r.gate.pass)
+        throw SolveError("the model does not fit the session; nothing written:\n" +
+                         r.gate.message());
       result = r.joint.extrinsics;
     } else {
       LinePipelineOptions o;
