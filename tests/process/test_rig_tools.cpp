@@ -12,6 +12,7 @@
 
 #include <array>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -132,12 +133,18 @@ std::string camerasAndConfigInit(const fs::path& dir) {
                                                  {"foot_switch 1\n", 100},
                                                  {"foot_switch 0\n", 100}};
     for (const auto& [l, ms] : edges) {
-      if (::write(wfd, l, std::strlen(l)) < 0) return;
+      // Stamped with CLOCK_MONOTONIC as the kernel stamps an edge: the watcher may read the
+      // FIFO late on a loaded machine, and the debounce must judge when the edges happened.
+      timespec ts{};
+      ::clock_gettime(CLOCK_MONOTONIC, &ts);
+      std::string line(l, std::strlen(l) - 1);
+      line += " " + std::to_string(std::int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec) + "\n";
+      if (::write(wfd, line.data(), line.size()) < 0) return;
       std::this_thread::sleep_for(std::chrono::milliseconds(ms));
     }
   });
   const ShellRun watch = sh(cli + " gpio watch --config " + gcfg.string() + " --gpio-fifo " +
-                            fifo.string() + " --seconds 2");
+                            fifo.string() + " --seconds 4");
   presser.join();
   ::close(wfd);
   std::printf("%s", watch.out.c_str());
