@@ -1,6 +1,6 @@
 # The Debian package (tools/package.sh): CPack's DEB generator over the install rules above.
 # Why CPack and not debhelper: the install rules are the one description of what goes where;
-# CPack packs exactly them, with dpkg-shlibdeps for the library dependencies, and needs no
+# CPack packs exactly them, dpkg-shlibdeps gives the library dependencies, and it needs no
 # second build description (debian/rules re-running CMake) to keep in step. What debhelper
 # would add (dh_installsystemd, dh_installsysusers snippets) is the short maintainer scripts in
 # cmake/debian/, written out.
@@ -18,9 +18,14 @@ spancal is its client and the offline tool (simulate, solve, report, compare, ca
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # spancal_<version>_<arch>.deb
-set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)   # Depends: from the binaries' shared libraries
-# systemd runs the service and its postinst applies sysusers/tmpfiles/sysctl/udev.
+# Depends: the binaries' shared libraries as dpkg-shlibdeps names them (tools/package.sh runs
+# it and passes SPANCAL_DEB_SHLIBS), and systemd, which runs the service and whose sysusers /
+# tmpfiles the postinst applies.
+set(SPANCAL_DEB_SHLIBS "" CACHE STRING "shlibs:Depends of the binaries (from dpkg-shlibdeps)")
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd")
+if(SPANCAL_DEB_SHLIBS)
+  string(APPEND CPACK_DEBIAN_PACKAGE_DEPENDS ", ${SPANCAL_DEB_SHLIBS}")
+endif()
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "aravis-tools-cli, gpiod")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${PROJECT_SOURCE_DIR}/cmake/debian/postinst ${PROJECT_SOURCE_DIR}/cmake/debian/prerm

@@ -19,8 +19,19 @@ cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=Release -DSPANCAL_BUILD_TESTS=OFF
 cmake --build "$build" -j "$(nproc)" --target spancald spancal spancal_man -- --no-print-directory \
   | grep -vE '^\[ *[0-9]+%\] (Building|Linking|Built)' || true
 test -x "$build/daemon/spancald/spancald" && test -x "$build/daemon/cli/spancal"
-(cd "$build" && cpack -G DEB -B "$out" >"$build/package-cpack.log") || { cat "$build/package-cpack.log"; exit 1; }
+# Depends from dpkg-shlibdeps on the built binaries. Run here rather than by CPack: CMake
+# 3.25's CPackDeb runs it without the debian/control that dpkg-shlibdeps 1.21 requires.
+shl=$(mktemp -d)
+mkdir -p "$shl/debian"
+printf 'Source: spancal\n\nPackage: spancal\nArchitecture: any\n' >"$shl/debian/control"
+deps=$(cd "$shl" && dpkg-shlibdeps -O "$build/daemon/spancald/spancald" "$build/daemon/cli/spancal" \
+       | sed -n 's/^shlibs:Depends=//p')
+rm -rf "$shl"
+[ -n "$deps" ] || { echo "package.sh: dpkg-shlibdeps found no dependencies" >&2; exit 1; }
+cmake "$build" -DSPANCAL_DEB_SHLIBS="$deps" >>"$build/package-configure.log"
+(cd "$build" && cpack -G DEB -B "$out" >"$build/package-cpack.log" 2>&1) && ! grep -q "CPack Error" "$build/package-cpack.log" \
+  || { cat "$build/package-cpack.log"; exit 1; }
 rm -rf "$out/_CPack_Packages"
 deb=$(ls -t "$out"/spancal_*.deb | head -1)
-dpkg-deb --info "$deb" | sed -n '/Package:/,$p'
+dpkg-deb --field "$deb" Package Version Architecture Depends Recommends
 echo "$deb"

@@ -127,7 +127,7 @@ std::string camerasAndConfigInit(const fs::path& dir) {
   const int wfd = ::open(fifo.c_str(), O_RDWR | O_CLOEXEC);
   std::thread presser([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(700));
-    // A 2 ms bounce (one burst, no change), then a press held 100 ms and its release.
+    // Two presses and releases; each change is printed with the configured debounce applied.
     const std::pair<const char*, int> edges[] = {{"foot_switch 1\n", 2},
                                                  {"foot_switch 0\n", 100},
                                                  {"foot_switch 1\n", 100},

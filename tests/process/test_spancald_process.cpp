@@ -203,7 +203,9 @@ void fillFromRig(ArvBuffer* buffer, void* data, guint32, guint32, ArvPixelFormat
   // configuration sets to the intrinsics' size.
   const auto& k = f->rig->session().cameras[static_cast<std::size_t>(f->camera)].intrinsics;
   const int w = k.width, h = k.height;
-  if (p && size >= static_cast<size_t>(w) * static_cast<size_t>(h))
+  // Aravis 0.8.26 reports the data size as 0 inside a user fill (set after it); the buffer is
+  // the camera's payload, w x h bytes for the Mono8 the service asks for.
+  if (p && (size == 0 || size >= static_cast<size_t>(w) * static_cast<size_t>(h)))
     f->rig->fill(f->camera, p, w, h);
 }
 
@@ -319,6 +321,7 @@ std::string scenario(const fs::path& dir) {
         const PoseDifference e = poseDifference(truth.T_base_cam[k], c.T_base_cam);
         std::printf("process test: %s error %.4f mm, %.2f arcsec\n", c.camera.c_str(),
                     e.translation_mm, e.rotation_arcsec);
+        std::fflush(stdout);
         if (e.translation_mm > 1.0 || e.rotation_arcsec > 60)
           s.fail << c.camera << " off by " << e.translation_mm << " mm, " << e.rotation_arcsec
                  << " arcsec; ";
@@ -395,6 +398,7 @@ std::string scenario(const fs::path& dir) {
     s.runShots(2);
     const auto [code, seconds] = d.terminate(std::chrono::seconds(90));
     std::printf("process test: SIGTERM -> exit %d after %.3f s\n", code, seconds);
+    std::fflush(stdout);
     if (code != 0) s.fail << "SIGTERM: exit status " << code << " after " << seconds << " s; ";
     if (fs::exists(dir / "control.sock")) s.fail << "the control socket was left behind; ";
   }
