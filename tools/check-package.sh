@@ -54,7 +54,7 @@ fail=0
 check() {  # check NAME COMMAND...: runs it in the root, prints its output, counts failures
   local name=$1; shift
   if out=$(in_root "$@" 2>&1); then echo "ok   $name"; else echo "FAIL $name"; fail=1; fi
-  [ -n "$out" ] && echo "$out" | sed 's/^/       /'
+  if [ -n "$out" ]; then echo "$out" | sed "s/^/       /"; fi
 }
 step "checks in the installed root"
 check "spancald --version" spancald --version
