@@ -142,10 +142,13 @@ Service::~Service() {
   stop_gpio_ = true;
   if (gpio_thread_.joinable()) gpio_thread_.join();
   control_.reset();  // no more requests
-  solving_.reset();
+  // Downstream last: a capture in flight posts to detection_, whose job posts to detectors_,
+  // so each worker is joined before the ones its jobs post to (a SIGTERM during a capture
+  // crashed the process when detection_ went first).
+  acquisition_.reset();
   detection_.reset();
   detectors_.clear();
-  acquisition_.reset();
+  solving_.reset();
 }
 
 void Service::postJob(std::function<void()> job) {
