@@ -22,7 +22,10 @@
 namespace spancal {
 
 struct RodGateOptions {
-  double max_chi2_ratio = 2.0;    // sigma0 / predicted detector σ, overall and per camera
+  // 3, not 2: at 1 grey level of noise the detector's predicted σ is half the scatter on
+  // rendered images (0.0017 vs 0.0033 px, `spancal simulate rod`); the misfits it must catch
+  // are 20-180× (docs/accuracy.md).
+  double max_chi2_ratio = 3.0;    // sigma0 / predicted detector σ, overall and per camera
   double max_shift_sigma = 5.0;   // refined input vs its prior
   double max_size_error = 0.005;  // |imaged size / predicted − 1| (linear), mean over circles
   // On a misfit, re-solve with each rod offset, the plate scale and each camera's intrinsics

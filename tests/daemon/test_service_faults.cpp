@@ -71,6 +71,7 @@ TEST(ServiceFaults, CameraMissingAtStartIsNamedAndNoSessionStartsUntilItIsBack) 
     ctl.back()->height = 240;
     acquire::CameraConfig cc = config.cameras[i].acquisition;
     cc.roi = acquire::Roi{0, 0, 320, 240};
+    cc.expected_size.reset();  // small fakes: the intrinsics' image size is not what is tested
     rc.cameras.push_back(cc);
     openers.push_back(acquire::fake::fake_opener("S" + std::to_string(i + 1), ctl.back().get()));
     names.push_back(config.cameras[i].name);

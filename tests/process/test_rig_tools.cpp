@@ -12,9 +12,9 @@
 
 #include <array>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -106,6 +106,12 @@ std::string camerasAndConfigInit(const fs::path& dir) {
                            "packet_socket = false", "packet_delay_ns = 66000"})
     if (text.find(want) == std::string::npos)
       fail << "config init: no '" << want << "' in\n" << text;
+  // The generated socket lives in /run/spancald, which the package's tmpfiles.d makes and
+  // --check requires; this machine has no such folder, so the test points it at its own.
+  // (config init writes no [control] section: the default socket is /run/spancald/control.sock.)
+  if (text.find("[control]") == std::string::npos)
+    std::ofstream(cfg, std::ios::app)
+        << "\n[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n";
   const ShellRun check = sh(daemon + " --config " + cfg.string() + " --check");
   if (check.code != 0 || check.out.find(": OK (2 cameras") == std::string::npos)
     fail << "spancald --check on the generated file: " << check.out << "\n";
