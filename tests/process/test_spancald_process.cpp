@@ -152,8 +152,17 @@ struct Site {
   // shot phases; each prompt is answered by showing the target where the service asks.
   json runShots(int shots) {
     rig->showNothing();
-    press("start");
-    json st = waitStatus([](const json& j) { return j["phase"] != "idle"; }, 20);
+    // After a kill -9 a GigE camera keeps the dead process's control privilege until its
+    // heartbeat times out, and the restarted service refuses a start naming the camera; the
+    // operator presses start again, as here (up to 4 times, 8 s apart).
+    json st;
+    for (int attempt = 0; attempt < 4; ++attempt) {
+      press("start");
+      st = waitStatus([](const json& j) { return j["phase"] != "idle"; }, 8);
+      if (!st.is_null() && st["phase"] != "idle") break;
+      std::printf("process test: start refused (attempt %d): %s\n", attempt + 1,
+                  st.is_null() ? "no status" : st.value("message", std::string()).c_str());
+    }
     if (st.is_null() || st["phase"] == "idle") {
       fail << "the session did not start: " << st.dump() << "; ";
       return st;
