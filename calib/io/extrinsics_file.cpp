@@ -8,6 +8,7 @@
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/json_file.hpp"
+#include "spancal_version.hpp"
 
 namespace spancal {
 
@@ -32,6 +33,8 @@ Eigen::Vector3d rotationVector(const Pose& T) {
 
 }  // namespace
 
+std::string writtenBy() { return std::string("spancal ") + kVersion; }
+
 std::string utcNowIso8601() {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   std::tm tm{};
@@ -48,6 +51,7 @@ nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& s, const ExtrinsicsMet
   j["revision"] = meta.revision;
   j["created"] = meta.created;
   j["session_id"] = meta.session_id;
+  j["written_by"] = writtenBy();
   j["method"] = s.method;
   j["base_camera"] = s.base_camera;
   j["sigma0_px"] = s.sigma0_px;
@@ -79,7 +83,8 @@ std::string extrinsicsToYaml(const ExtrinsicsSolution& s, const ExtrinsicsMetada
   fs << "format"
      << "spancal-extrinsics"
      << "version" << kExtrinsicsFormatVersion;
-  fs << "revision" << meta.revision << "created" << meta.created << "session_id" << meta.session_id;
+  fs << "revision" << meta.revision << "created" << meta.created << "session_id" << meta.session_id
+     << "written_by" << writtenBy();
   fs << "method" << s.method << "base_camera" << s.base_camera << "sigma0_px" << s.sigma0_px
      << "dof" << s.dof;
   fs << "cameras"
@@ -118,6 +123,7 @@ ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file, Extrins
     meta->session_id = root.stringOr("session_id", "");
     meta->created = root.stringOr("created", "");
     meta->revision = root.integerOr("revision", 0);
+    meta->written_by = root.stringOr("written_by", "");
   }
   const JsonNode cams = root.at("cameras");
   for (size_t i = 0; i < cams.size(); ++i) {

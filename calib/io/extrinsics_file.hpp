@@ -18,6 +18,8 @@ struct ExtrinsicsMetadata {
   std::string session_id;
   std::string created;  // ISO 8601 UTC
   int revision = 1;     // increases with every commit of the daemon
+  // The program that wrote the file ("spancal 0.1.0"); read back as written, empty when absent.
+  std::string written_by{};
 };
 
 nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta);
@@ -30,5 +32,7 @@ ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file,
                                       ExtrinsicsMetadata* meta = nullptr);
 
 std::string utcNowIso8601();
+// "spancal <version>": what the files and the report name as their writer.
+std::string writtenBy();
 
 }  // namespace spancal

@@ -6,6 +6,7 @@
 
 #include "calib/core/pose.hpp"
 #include "calib/io/atomic_file.hpp"
+#include "calib/io/extrinsics_file.hpp"
 #include "calib/report/report_plots.hpp"
 #include "calib/report/svg.hpp"
 
@@ -257,8 +258,8 @@ std::string renderHtml(const CalibrationReport& r) {
        "of the final solution, px. Colours in the scatter and coverage plots are placements.</p>";
   for (const auto& c : r.cameras) h += cameraSection(c);
   h += placements(r);
-  h += "<p class=\"note\">Written by spancal report. How to read it: "
-       "docs/report.md.</p></body></html>\n";
+  h += "<p class=\"note\">Written by " + span("written_by", writtenBy()) +
+       ". How to read it: docs/report.md.</p></body></html>\n";
   return h;
 }
 

@@ -3,6 +3,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/io/extrinsics_file.hpp"
+#include "spancal_version.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal {
@@ -37,6 +38,7 @@ TEST(ExtrinsicsFile, YamlIsReadableByOpenCvFileStorage) {
   ASSERT_TRUE(fs.isOpened());
   EXPECT_EQ(static_cast<std::string>(fs["base_camera"]), "cam1");
   EXPECT_EQ(static_cast<int>(fs["revision"]), 3);
+  EXPECT_EQ(static_cast<std::string>(fs["written_by"]), std::string("spancal ") + kVersion);
   cv::FileNode cams = fs["cameras"];
   ASSERT_EQ(cams.size(), 2u);
   cv::Mat T;
@@ -53,6 +55,7 @@ TEST(ExtrinsicsFile, JsonRoundTripKeepsPosesAndSigmas) {
   ExtrinsicsMetadata meta;
   const auto r = readExtrinsicsJson(dir.path() / kExtrinsicsJson, &meta);
   EXPECT_EQ(meta.session_id, "sess-1");
+  EXPECT_EQ(meta.written_by, std::string("spancal ") + kVersion);
   ASSERT_EQ(r.cameras.size(), 2u);
   EXPECT_LT((r.cameras[1].T_base_cam.matrix() - s.cameras[1].T_base_cam.matrix()).norm(), 1e-9);
   EXPECT_DOUBLE_EQ(r.cameras[1].sigma_translation_mm.z(), 0.3);

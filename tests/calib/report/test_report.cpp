@@ -10,6 +10,7 @@
 #include "calib/report/svg.hpp"
 #include "calib/sim/line_session.hpp"
 #include "calib/sim/rod_session.hpp"
+#include "spancal_version.hpp"
 #include "support/temp_dir.hpp"
 #include "xhtml_check.hpp"
 
@@ -149,6 +150,7 @@ TEST(Report, MethodRSessionRendersAndShowsTheSolveResult) {
   EXPECT_EQ(r.method_check.rows.size(), res.reverse.size());
   EXPECT_NE(d.key("check.headline").find("rms deviation"), std::string::npos);
   EXPECT_EQ(d.key("committed_revision"), "none in the session directory");
+  EXPECT_EQ(d.key("written_by"), std::string("spancal ") + kVersion);
   // Placements are numbered from 1 in the report, as in every message.
   EXPECT_EQ(d.key("placement.1.guidance"), "good");  // the first placement has nothing to repeat
   EXPECT_FALSE(d.key("placement.2.guidance").empty());
