@@ -10,6 +10,7 @@ add_library(spancald_core STATIC
   quality_gates.cpp
   real_seams.cpp
   service.cpp
+  worker.cpp
   service_report.cpp
   session_report.cpp
   session_recorder.cpp

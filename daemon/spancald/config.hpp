@@ -15,9 +15,9 @@
 #include "acquire/frame_set.hpp"
 #include "acquire/gpio_backend.hpp"
 #include "calib/core/camera.hpp"
-#include "calib/guidance/guidance.hpp"
 #include "calib/io/session.hpp"
 #include "calib/target/circle_grid_target.hpp"
+#include "daemon/spancald/session_plan.hpp"
 
 namespace spancal::daemon {
 
@@ -28,48 +28,6 @@ struct CameraEntry {
   std::filesystem::path intrinsics_file;  // absolute (resolved against the config's folder)
   CameraIntrinsics intrinsics;
   acquire::CameraConfig acquisition;  // selector, pixel format, exposure, packets
-};
-
-// One shot of a placement: the target seated where `cameras` see it (method R: on pin group
-// `group`; method L: the bar placed freely where a pair of cameras sees it, group empty),
-// confirmed, then one frame set.
-struct PlanShot {
-  std::string group;
-  std::vector<std::string> cameras;
-};
-struct PlanPlacement {
-  std::string prompt;  // what the operator is told to do
-  std::vector<PlanShot> shots;
-};
-
-struct QualityGates {
-  double max_rms_px = 0.5;                // reprojection RMS of the whole fit
-  double max_camera_rms_px = 0.8;         // of any one camera
-  double max_sigma_rotation_arcsec = 30;  // 1σ, any axis, any camera
-  double max_sigma_translation_mm = 1.0;  // 1σ, any axis, any camera
-  int min_views_per_camera = 3;           // accepted views per camera (coverage)
-  int min_points_per_view = 20;           // circles a view needs to be accepted
-  double max_leave_one_out_arcsec = 60;   // worst rotation change leaving one placement out
-  double max_leave_one_out_mm = 2.0;      // worst translation change leaving one placement out
-};
-
-// Operator guidance on each shot (calib/guidance/guidance.hpp; docs/daemon.md "Guidance"):
-// a shot too close to an earlier one, too oblique or blurred is rejected with the reason,
-// unless its kind is listed in `warn_only` (then it is accepted with a warning). The coverage
-// hints are advice only. `limits.min_points` follows gates.min_points_per_view; not-seen and
-// too-few-points are the session machine's own checks.
-// The library's limits, but a shot counts as a repeat below 10 px of image shift (not 25): the
-// rod's attitudes of a method R plan move the grid only ~20 px in the rendered rigs, while a
-// true repeat moves it by the detection noise (~0.1 px).
-inline guidance::GuidanceLimits serviceGuidanceLimits() {
-  guidance::GuidanceLimits l;
-  l.min_image_shift_px = 10;
-  return l;
-}
-struct GuidanceConfig {
-  bool enabled = true;
-  guidance::GuidanceLimits limits = serviceGuidanceLimits();
-  std::vector<guidance::FindingKind> warn_only;
 };
 
 inline constexpr std::size_t kMaxControlConnections = 1024;
@@ -99,12 +57,6 @@ struct OutputConfig {
 struct SessionStorage {
   std::filesystem::path dir = "/var/lib/spancald/sessions";
   int keep = 20;  // most recent sessions kept; older ones removed after each session
-};
-
-struct SessionBehaviour {
-  bool auto_commit = true;  // commit when the gates pass (else: `spancal commit`)
-  std::chrono::milliseconds confirm_holdoff{500};  // a second confirm this soon is a bounce
-  std::chrono::milliseconds frame_timeout{2000};
 };
 
 struct DaemonConfig {

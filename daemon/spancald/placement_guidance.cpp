@@ -49,16 +49,14 @@ PlacementVerdict judgePlacement(const GuidanceConfig& config, int placement, int
   return v;
 }
 
-guidance::CoverageReport coverageOf(const DaemonConfig& config,
+guidance::CoverageReport coverageOf(const GuidanceConfig& config,
+                                    const std::vector<guidance::CameraFrame>& frames,
                                     const std::vector<std::pair<int, int>>& accepted_shots,
                                     const std::vector<std::vector<ViewOutcome>>& accepted_views) {
   std::vector<guidance::PlacementObservation> acc;
   for (std::size_t i = 0; i < accepted_shots.size() && i < accepted_views.size(); ++i)
     acc.push_back(observationOf(accepted_shots[i].first + 1, accepted_views[i]));
-  std::vector<guidance::CameraFrame> frames;
-  for (const auto& c : config.cameras)
-    frames.push_back({c.name, c.intrinsics.width, c.intrinsics.height});
-  return guidance::assessCoverage(acc, frames, config.guidance.limits);
+  return guidance::assessCoverage(acc, frames, config.limits);
 }
 
 nlohmann::json guidanceJson(const PlacementVerdict* last, const std::vector<std::string>& reasons,

@@ -3,15 +3,16 @@
 // shots. Each detected shot is assessed against the shots accepted so far (too close to one,
 // too oblique, blurred), and the coverage of the accepted shots says which image regions or
 // attitudes are still missing. Data in, data out; the service puts the verdict on the
-// ev::Detected it hands the session machine and the hints into its status and events.
+// session machine judges each detected shot with it, and the service puts the hints into its
+// status and events.
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/session_machine.hpp"
+#include "daemon/spancald/session_plan.hpp"
+#include "daemon/spancald/view_outcome.hpp"
 
 namespace spancal::daemon {
 
@@ -41,9 +42,10 @@ PlacementVerdict judgePlacement(const GuidanceConfig& config, int placement, int
                                 const std::vector<std::pair<int, int>>& accepted_shots,
                                 const std::vector<std::vector<ViewOutcome>>& accepted_views);
 
-// Coverage of the accepted shots over every configured camera (image size from its
-// intrinsics).
-guidance::CoverageReport coverageOf(const DaemonConfig& config,
+// Coverage of the accepted shots over every camera of the rig (`frames`: name and image size,
+// from its intrinsics).
+guidance::CoverageReport coverageOf(const GuidanceConfig& config,
+                                    const std::vector<guidance::CameraFrame>& frames,
                                     const std::vector<std::pair<int, int>>& accepted_shots,
                                     const std::vector<std::vector<ViewOutcome>>& accepted_views);
 

@@ -18,13 +18,6 @@ namespace spancal::daemon {
 
 namespace {
 
-template <class... F>
-struct Overload : F... {
-  using F::operator()...;
-};
-template <class... F>
-Overload(F...) -> Overload<F...>;
-
 std::int64_t monotonicNs() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -56,54 +49,25 @@ std::vector<std::string> cameraNames(const DaemonConfig& c) {
   return n;
 }
 
+GuidanceSetup guidanceSetup(const DaemonConfig& c) {
+  GuidanceSetup g{c.guidance, {}};
+  for (const auto& cam : c.cameras)
+    g.frames.push_back({cam.name, cam.intrinsics.width, cam.intrinsics.height});
+  return g;
+}
+
 CommitStoreOptions storeOptions(const DaemonConfig& c) {
   return {c.output.dir, c.output.mode, c.output.gid, c.output.history};
 }
 
 }  // namespace
 
-Worker::Worker(std::string name) : name_(std::move(name)) {
-  thread_ = std::thread([this] {
-    for (;;) {
-      std::function<void()> job;
-      {
-        std::unique_lock lock(mutex_);
-        cv_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
-        if (jobs_.empty()) return;
-        job = std::move(jobs_.front());
-        jobs_.pop_front();
-      }
-      try {
-        job();
-      } catch (const std::exception& e) {
-        spdlog::error("{} worker: {}", name_, e.what());
-      }
-    }
-  });
-}
-
-Worker::~Worker() {
-  {
-    std::lock_guard lock(mutex_);
-    stop_ = true;
-  }
-  cv_.notify_all();
-  thread_.join();
-}
-
-void Worker::post(std::function<void()> job) {
-  {
-    std::lock_guard lock(mutex_);
-    jobs_.push_back(std::move(job));
-  }
-  cv_.notify_one();
-}
-
 Service::Service(DaemonConfig config, ServiceParts parts)
     : config_(std::move(config)),
       parts_(std::move(parts)),
       store_(storeOptions(config_)),
-      machine_(config_.plan, cameraNames(config_), config_.gates, config_.behaviour) {
+      machine_(config_.plan, cameraNames(config_), config_.gates, config_.behaviour,
+               guidanceSetup(config_)) {
   if (!parts_.frames || !parts_.detector || !parts_.solver)
     throw InputError("service: frame source, detector and solver are all required");
   if (store_.staleRemoved() > 0)
@@ -151,13 +115,7 @@ Service::~Service() {
   solving_.reset();
 }
 
-void Service::postJob(std::function<void()> job) {
-  {
-    std::lock_guard lock(mutex_);
-    jobs_.push_back(std::move(job));
-  }
-  cv_.notify_one();
-}
+void Service::postJob(std::function<void()> job) { jobs_.post(std::move(job)); }
 
 void Service::post(Event e) {
   postJob([this, e = std::move(e)]() mutable { handle(std::move(e)); });
@@ -178,24 +136,7 @@ nlohmann::json Service::request(const nlohmann::json& req) {
   return future.get();
 }
 
-void Service::loopOnce(std::chrono::microseconds max_wait) {
-  std::function<void()> job;
-  {
-    std::unique_lock lock(mutex_);
-    cv_.wait_for(lock, max_wait, [&] { return !jobs_.empty(); });
-    if (jobs_.empty()) return;
-    job = std::move(jobs_.front());
-    jobs_.pop_front();
-  }
-  // No job may end the service thread: what throws is logged, the loop goes on.
-  try {
-    job();
-  } catch (const std::exception& e) {
-    spdlog::error("service: {}", e.what());
-  } catch (...) {
-    spdlog::error("service: unknown exception");
-  }
-}
+void Service::loopOnce(std::chrono::microseconds max_wait) { jobs_.runOne(max_wait); }
 
 void Service::run(const std::atomic<bool>& stop) {
   notifier_.ready("idle; " + std::to_string(config_.cameras.size()) + " cameras");
@@ -214,7 +155,7 @@ void Service::start() {
 
 void Service::stop() {
   stop_loop_ = true;
-  cv_.notify_all();
+  postJob([] {});  // wakes the loop
   if (loop_thread_.joinable()) loop_thread_.join();
 }
 
@@ -225,152 +166,153 @@ void Service::handle(Event e) {
   while (!events_.empty()) {
     Event ev = std::move(events_.front());
     events_.pop_front();
-    const std::size_t accepted_before = machine_.acceptedShots().size();
-    const ev::Detected* detected = std::get_if<ev::Detected>(&ev);
     const Reply r = machine_.handle(ev);
-    if (detected) {
-      // Keep the images of an accepted shot for the session record.
-      const auto st = machine_.acceptedShots();
-      auto key = st.size() > accepted_before ? st.back() : std::pair<int, int>{-1, -1};
-      for (auto it = pending_images_.begin(); it != pending_images_.end();) {
-        if (it->first == key && recorder_) {
-          for (const auto& img : it->second)
-            if (!img.image.empty()) {
-              std::string group;
-              const auto& shots = config_.plan[static_cast<std::size_t>(key.first)].shots;
-              group = shots[static_cast<std::size_t>(key.second)].group;
-              recorder_->keep(key.first, key.second, group, img.camera, img.image);
-            }
-        }
-        it = pending_images_.erase(it);
-      }
-      const nlohmann::json g = guidanceStatus();
-      if (r.accepted && st.size() > accepted_before) {
-        const auto& hints = g["coverage_hints"];
-        if (!hints.empty()) {
-          std::string text;
-          for (const auto& h : hints) text += (text.empty() ? "" : "; ") + h.get<std::string>();
-          spdlog::info("coverage still missing: {}", text);
-        }
-      }
-      if (recorder_) recorder_->event({{"guidance", g}});
-      publish({{"event", "shot"},
-               {"accepted", r.accepted},
-               {"message", r.message},
-               {"views", viewsJson(detected->views)},
-               {"guidance", g}});
-    }
     for (const auto& a : r.actions) act(a);
   }
 }
 
 void Service::act(const Action& a) {
-  std::visit(
-      Overload{
-          [&](const act::Say& s) {
-            if (s.level == act::Say::Warn)
-              spdlog::warn("{}", s.text);
-            else
-              spdlog::info("{}", s.text);
-            notifier_.status(s.text.substr(0, 200));
-            if (recorder_)
-              recorder_->event(
-                  {{"say", s.text}, {"level", s.level == act::Say::Warn ? "warn" : "info"}});
-            publish({{"event", "say"},
-                     {"level", s.level == act::Say::Warn ? "warn" : "info"},
-                     {"text", s.text}});
-          },
-          [&](const act::SetLamp& l) {
-            if (!parts_.gpio) return;
-            const acquire::Lamp map[] = {acquire::Lamp::Ready, acquire::Lamp::Busy,
-                                         acquire::Lamp::Good, acquire::Lamp::Bad};
-            parts_.gpio->show(map[static_cast<int>(l.lamp)]);
-          },
-          [&](const act::Beep& b) {
-            if (parts_.gpio && parts_.gpio->has_output("buzzer"))
-              parts_.gpio->beep(std::chrono::milliseconds(b.ms));
-          },
-          [&](const act::Capture& c) {
-            // 1-based, as in status, shot events and the log (docs/daemon.md).
-            publish({{"event", "capture"},
-                     {"placement", c.placement + 1},
-                     {"shot", c.shot + 1},
-                     {"group", c.group}});
-            // Acquisition takes the frame set; detection runs on its own worker, one task per
-            // camera, and answers with ev::Detected.
-            acquisition_->post([this, c] { captureAndDetect(c); });
-          },
-          [&](const act::Discard& d) {
-            if (recorder_) recorder_->discard(d.placement, d.shot);
-          },
-          [&](const act::Solve& s) {
-            auto rec = recorder_;
-            solving_->post([this, s, rec] {
-              SolveOutcome o;
-              try {
-                const Session session = rec->write();
-                o = parts_.solver->solve(session);
-              } catch (const std::exception& e) {
-                o.error = std::string("cannot record the session: ") + e.what();
-              }
-              post(ev::Solved{s.job, o});
-            });
-          },
-          [&](const act::Commit& c) {
-            try {
-              const CommitRecord r = store_.commit(machine_.lastSolve()->solution, c.session_id);
-              events_.push_back(ev::Committed{r.revision});
-            } catch (const std::exception& e) {
-              events_.push_back(ev::CommitFailed{e.what()});
-            }
-          },
-          [&](const act::SessionEnded& e) {
-            const auto cur = store_.currentOrNone();
-            nlohmann::json result{{"session_id", e.session_id},
-                                  {"outcome", e.outcome},
-                                  {"message", machine_.status().last_message},
-                                  {"committed_revision", cur ? cur->revision : 0},
-                                  {"spancal_version", kVersion}};
-            if (const auto g = machine_.status().last_gates) result["gates"] = gatesJson(*g);
-            if (recorder_) {
-              try {
-                recorder_->event({{"ended", e.outcome}});
-                recorder_->result(result);
-              } catch (const std::exception& x) {
-                spdlog::warn("session {}: cannot write result.json: {}", e.session_id, x.what());
-              }
-            }
-            // Every solved session gets its report (docs/report.md), written off the service
-            // thread: it re-solves the record (~1 s). A report that cannot be written is
-            // logged; it never changes the outcome.
-            const SolveOutcome* solved = machine_.lastSolve();
-            if (recorder_ && solved && solved->ok) {
-              SessionReportOptions ro;
-              ro.gates = config_.gates;
-              ro.gates_source = "spancald [gates]";
-              // The diff is against what was committed before this session.
-              const int before =
-                  cur ? (e.outcome == "committed" ? cur->revision - 1 : cur->revision) : 0;
-              if (before > 0) ro.previous = store_.historyFile(before, "json");
-              solving_->post([dir = recorder_->dir(), ro, id = e.session_id] {
-                try {
-                  writeSessionReport(dir, ro);
-                  spdlog::info("session {}: report {}", id, (dir / "report.html").string());
-                } catch (const std::exception& x) {
-                  spdlog::warn("session {}: no report: {}", id, x.what());
-                }
-              });
-            }
-            recorder_.reset();
-            pending_images_.clear();
-            const int removed =
-                pruneSessions(config_.sessions.dir, config_.sessions.keep, config_.output.dir);
-            if (removed > 0)
-              spdlog::info("removed {} old session(s) (keep {})", removed, config_.sessions.keep);
-            result["event"] = "ended";
-            publish(result);
-          }},
-      a);
+  std::visit([this](const auto& x) { on(x); }, a);
+}
+
+void Service::on(const act::Say& s) {
+  const char* level = s.level == act::Say::Warn ? "warn" : "info";
+  if (s.level == act::Say::Warn)
+    spdlog::warn("{}", s.text);
+  else
+    spdlog::info("{}", s.text);
+  notifier_.status(s.text.substr(0, 200));
+  if (recorder_) recorder_->event({{"say", s.text}, {"level", level}});
+  publish({{"event", "say"}, {"level", level}, {"text", s.text}});
+}
+
+void Service::on(const act::SetLamp& l) {
+  if (!parts_.gpio) return;
+  const acquire::Lamp map[] = {acquire::Lamp::Ready, acquire::Lamp::Busy, acquire::Lamp::Good,
+                               acquire::Lamp::Bad};
+  parts_.gpio->show(map[static_cast<int>(l.lamp)]);
+}
+
+void Service::on(const act::Beep& b) {
+  if (parts_.gpio && parts_.gpio->has_output("buzzer"))
+    parts_.gpio->beep(std::chrono::milliseconds(b.ms));
+}
+
+void Service::on(const act::Capture& c) {
+  // 1-based, as in status, shot events and the log (docs/daemon.md).
+  publish({{"event", "capture"},
+           {"placement", c.placement + 1},
+           {"shot", c.shot + 1},
+           {"group", c.group}});
+  // Acquisition takes the frame set; detection runs on its own worker, one task per camera,
+  // and answers with ev::Detected.
+  acquisition_->post([this, c] { captureAndDetect(c); });
+}
+
+void Service::on(const act::ShotJudged& j) {
+  const nlohmann::json g = guidanceStatus();
+  if (j.accepted) {
+    std::string text;
+    for (const auto& h : g["coverage_hints"])
+      text += (text.empty() ? "" : "; ") + h.get<std::string>();
+    if (!text.empty()) spdlog::info("coverage still missing: {}", text);
+  }
+  if (recorder_) recorder_->event({{"guidance", g}});
+  publish({{"event", "shot"},
+           {"placement", j.placement + 1},
+           {"shot", j.shot + 1},
+           {"accepted", j.accepted},
+           {"message", j.message},
+           {"views", viewsJson(j.views)},
+           {"guidance", g}});
+}
+
+void Service::on(const act::Keep& k) {
+  const auto it = pending_images_.find({k.placement, k.shot});
+  if (it == pending_images_.end() || !recorder_) return;
+  const auto& group = config_.plan[static_cast<std::size_t>(k.placement)]
+                          .shots[static_cast<std::size_t>(k.shot)]
+                          .group;
+  for (const auto& img : it->second)
+    if (!img.image.empty()) recorder_->keep(k.placement, k.shot, group, img.camera, img.image);
+  pending_images_.erase(it);
+}
+
+void Service::on(const act::Discard& d) {
+  pending_images_.erase({d.placement, d.shot});
+  if (recorder_) recorder_->discard(d.placement, d.shot);
+}
+
+void Service::on(const act::Solve& s) {
+  auto rec = recorder_;
+  solving_->post([this, s, rec] {
+    SolveOutcome o;
+    try {
+      const Session session = rec->write();
+      o = parts_.solver->solve(session);
+    } catch (const std::exception& e) {
+      o.error = std::string("cannot record the session: ") + e.what();
+    }
+    post(ev::Solved{s.job, o});
+  });
+}
+
+void Service::on(const act::Commit& c) {
+  try {
+    const CommitRecord r = store_.commit(machine_.lastSolve()->solution, c.session_id);
+    events_.push_back(ev::Committed{r.revision});
+  } catch (const std::exception& e) {
+    events_.push_back(ev::CommitFailed{e.what()});
+  }
+}
+
+void Service::on(const act::SessionEnded& e) {
+  const auto cur = store_.currentOrNone();
+  nlohmann::json result{{"session_id", e.session_id},
+                        {"outcome", e.outcome},
+                        {"message", machine_.status().last_message},
+                        {"committed_revision", cur ? cur->revision : 0},
+                        {"spancal_version", kVersion}};
+  if (const auto g = machine_.status().last_gates) result["gates"] = gatesJson(*g);
+  if (recorder_) {
+    try {
+      recorder_->event({{"ended", e.outcome}});
+      recorder_->result(result);
+    } catch (const std::exception& x) {
+      spdlog::warn("session {}: cannot write result.json: {}", e.session_id, x.what());
+    }
+  }
+  writeReport(e, cur ? cur->revision : 0);
+  recorder_.reset();
+  pending_images_.clear();
+  const int removed =
+      pruneSessions(config_.sessions.dir, config_.sessions.keep, config_.output.dir);
+  if (removed > 0)
+    spdlog::info("removed {} old session(s) (keep {})", removed, config_.sessions.keep);
+  result["event"] = "ended";
+  publish(result);
+}
+
+// Every solved session gets its report (docs/report.md), written off the service thread: it
+// re-solves the record (~1 s). A report that cannot be written is logged; it never changes the
+// outcome.
+void Service::writeReport(const act::SessionEnded& e, int committed_revision) {
+  const SolveOutcome* solved = machine_.lastSolve();
+  if (!recorder_ || !solved || !solved->ok) return;
+  SessionReportOptions ro;
+  ro.gates = config_.gates;
+  ro.gates_source = "spancald [gates]";
+  // The diff is against what was committed before this session.
+  const int before = e.outcome == "committed" ? committed_revision - 1 : committed_revision;
+  if (before > 0) ro.previous = store_.historyFile(before, "json");
+  solving_->post([dir = recorder_->dir(), ro, id = e.session_id] {
+    try {
+      writeSessionReport(dir, ro);
+      spdlog::info("session {}: report {}", id, (dir / "report.html").string());
+    } catch (const std::exception& x) {
+      spdlog::warn("session {}: no report: {}", id, x.what());
+    }
+  });
 }
 
 namespace {
@@ -446,19 +388,8 @@ void Service::captureAndDetect(const act::Capture& c) {
       for (const auto& cam : c.cameras) d.views.push_back({cam, false, 0, why});
     }
     postJob([this, c, images, d]() mutable {
-      pending_images_[{c.placement, c.shot}] = *images;
-      if (c.serial == machine_.captureInFlight()) {
-        // Judged against the shots accepted so far (a stale one is ignored).
-        try {
-          last_verdict_ = judgePlacement(config_.guidance, c.placement, c.shot, d.views, c.cameras,
-                                         machine_.acceptedShots(), machine_.acceptedViews());
-          d.guidance_rejections = last_verdict_->rejections;
-          d.guidance_warnings = last_verdict_->warnings;
-        } catch (const std::exception& e) {
-          spdlog::error("guidance: {}", e.what());
-          last_verdict_.reset();
-        }
-      }
+      // A stale result (the shot was aborted or redone meanwhile) is not kept.
+      if (c.serial == machine_.captureInFlight()) pending_images_[{c.placement, c.shot}] = *images;
       handle(std::move(d));
     });
   });
@@ -469,7 +400,6 @@ Reply Service::startSession(const std::string& source) {
   if (machine_.phase() == Phase::Idle) start.session_id = newSessionId(config_.sessions.dir);
   Reply r = machine_.handle(start);
   if (r.accepted) {
-    last_verdict_.reset();
     // The record exists only for a session that started (a refused start leaves no folder).
     try {
       recorder_ = std::make_shared<SessionRecorder>(config_, start.session_id);

@@ -9,11 +9,9 @@
 // frame set is taken or a session is solved. The control socket and the GPIO poll loop post
 // events; their answers come back through a future.
 #include <atomic>
-#include <condition_variable>
 #include <deque>
-#include <functional>
+#include <map>
 #include <memory>
-#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -24,28 +22,12 @@
 #include "daemon/spancald/config.hpp"
 #include "daemon/spancald/control_server.hpp"
 #include "daemon/spancald/notify.hpp"
-#include "daemon/spancald/placement_guidance.hpp"
 #include "daemon/spancald/seams.hpp"
 #include "daemon/spancald/session_machine.hpp"
 #include "daemon/spancald/session_recorder.hpp"
+#include "daemon/spancald/worker.hpp"
 
 namespace spancal::daemon {
-
-// A thread running queued jobs in order.
-class Worker {
- public:
-  explicit Worker(std::string name);
-  ~Worker();
-  void post(std::function<void()> job);
-
- private:
-  std::string name_;
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::deque<std::function<void()>> jobs_;
-  bool stop_ = false;
-  std::thread thread_;
-};
 
 struct ServiceParts {
   std::unique_ptr<FrameSource> frames;
@@ -87,10 +69,22 @@ class Service {
   Reply startSession(const std::string& source);
   void drainEvents();
   void captureAndDetect(const act::Capture& c);  // acquisition worker
+  // The machine's actions, one handler each (on the service thread).
   void act(const Action& a);
+  void on(const act::Say& a);
+  void on(const act::SetLamp& a);
+  void on(const act::Beep& a);
+  void on(const act::Capture& a);
+  void on(const act::ShotJudged& a);
+  void on(const act::Keep& a);
+  void on(const act::Discard& a);
+  void on(const act::Solve& a);
+  void on(const act::Commit& a);
+  void on(const act::SessionEnded& a);
+  void writeReport(const act::SessionEnded& e, int committed_revision);
   nlohmann::json answer(const nlohmann::json& req);
   nlohmann::json statusJson() const;
-  nlohmann::json guidanceStatus() const;  // last shot's verdict and the coverage hints
+  nlohmann::json guidanceStatus() const;  // last shot's verdict and the coverage hints (machine's)
   nlohmann::json exportJson(const std::string& format) const;
   void gpioLoop();
   void publish(nlohmann::json event);
@@ -100,14 +94,11 @@ class Service {
   CommitStore store_;
   SessionMachine machine_;
   SystemdNotifier notifier_;
-  std::shared_ptr<SessionRecorder> recorder_;     // the running session
-  std::optional<PlacementVerdict> last_verdict_;  // guidance on the last detected shot
+  std::shared_ptr<SessionRecorder> recorder_;  // the running session
   std::map<std::pair<int, int>, std::vector<CapturedImage>>
-      pending_images_;  // by (placement, shot)
+      pending_images_;  // by (placement, shot), until the machine keeps or discards them
 
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::deque<std::function<void()>> jobs_;
+  JobQueue jobs_{"service"};  // run by the service thread (run())
   std::deque<Event> events_;  // raised while handling, processed before the next job
 
   std::unique_ptr<Worker> acquisition_, detection_, solving_;

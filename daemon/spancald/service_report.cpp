@@ -59,8 +59,8 @@ nlohmann::json Service::statusJson() const {
 }
 
 nlohmann::json Service::guidanceStatus() const {
-  return guidanceJson(last_verdict_ ? &*last_verdict_ : nullptr, machine_.status().last_rejections,
-                      coverageOf(config_, machine_.acceptedShots(), machine_.acceptedViews()));
+  const SessionStatus s = machine_.status();
+  return guidanceJson(s.last_verdict ? &*s.last_verdict : nullptr, s.last_rejections, s.coverage);
 }
 
 nlohmann::json Service::exportJson(const std::string& format) const {

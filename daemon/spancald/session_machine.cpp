@@ -39,8 +39,13 @@ std::string phaseName(Phase p) {
 }
 
 SessionMachine::SessionMachine(std::vector<PlanPlacement> plan, std::vector<std::string> cameras,
-                               QualityGates gates, SessionBehaviour behaviour)
-    : plan_(std::move(plan)), cameras_(std::move(cameras)), gates_(gates), behaviour_(behaviour) {}
+                               QualityGates gates, SessionBehaviour behaviour,
+                               GuidanceSetup guidance)
+    : plan_(std::move(plan)),
+      cameras_(std::move(cameras)),
+      gates_(gates),
+      behaviour_(behaviour),
+      guidance_(std::move(guidance)) {}
 
 Reply SessionMachine::handle(const Event& e) {
   Reply r = std::visit(Overload{[&](const ev::Start& x) { return onStart(x); },
@@ -125,6 +130,7 @@ Reply SessionMachine::onStart(const ev::Start& e) {
   accepted_views_.clear();
   last_views_.clear();
   last_rejections_.clear();
+  last_verdict_.reset();
   solve_.reset();
   gates_report_.reset();
   have_last_confirm_ = false;
@@ -177,6 +183,15 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
     return r;
   }
   last_views_ = e.views;
+  Reply r;
+  // The guidance judges the shot against the shots accepted so far (a pure function of them).
+  try {
+    last_verdict_ = judgePlacement(guidance_.config, placement_, shot_, e.views,
+                                   currentShot().cameras, accepted_, accepted_views_);
+  } catch (const std::exception& x) {
+    last_verdict_.reset();
+    r.actions.push_back(act::Say{act::Say::Warn, std::string("guidance failed: ") + x.what()});
+  }
   std::vector<std::string> problems;
   for (const auto& cam : currentShot().cameras) {
     const auto it = std::find_if(e.views.begin(), e.views.end(),
@@ -189,10 +204,10 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
       problems.push_back(cam + ": only " + std::to_string(it->points) + " circles (need " +
                          std::to_string(gates_.min_points_per_view) + ")");
   }
-  if (problems.empty())  // guidance compares views that were seen; otherwise it adds nothing
-    problems.insert(problems.end(), e.guidance_rejections.begin(), e.guidance_rejections.end());
+  if (problems.empty() && last_verdict_)  // guidance compares views that were seen
+    problems.insert(problems.end(), last_verdict_->rejections.begin(),
+                    last_verdict_->rejections.end());
   last_rejections_ = problems;
-  Reply r;
   std::string found;
   for (const auto& v : e.views)
     found += (found.empty() ? "" : ", ") + v.camera + " " + std::to_string(v.points);
@@ -202,6 +217,7 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
     r.accepted = false;
     r.message = where() + " rejected: " + why;
     r.actions.push_back(act::Say{act::Say::Warn, r.message});
+    r.actions.push_back(act::ShotJudged{placement_, shot_, false, r.message, e.views});
     r.actions.push_back(act::SetLamp{Lamp::Bad});
     r.actions.push_back(act::Beep{600});
     r.actions.push_back(act::Discard{placement_, shot_});
@@ -211,9 +227,12 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
   accepted_.emplace_back(placement_, shot_);
   accepted_views_.push_back(e.views);
   const std::string done = where() + " accepted (circles: " + found + ")";
+  const int judged_placement = placement_, judged_shot = shot_;
+  r.actions.push_back(act::Keep{placement_, shot_});
   r.actions.push_back(act::Say{act::Say::Info, done});
-  for (const auto& w : e.guidance_warnings)
-    r.actions.push_back(act::Say{act::Say::Warn, where() + " accepted with a warning: " + w});
+  if (last_verdict_)
+    for (const auto& w : last_verdict_->warnings)
+      r.actions.push_back(act::Say{act::Say::Warn, where() + " accepted with a warning: " + w});
   r.actions.push_back(act::SetLamp{Lamp::Good});
   r.actions.push_back(act::Beep{80});
   if (++shot_ >= static_cast<int>(plan_[static_cast<std::size_t>(placement_)].shots.size())) {
@@ -228,11 +247,13 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
     r.actions.push_back(act::SetLamp{Lamp::Busy});
     r.actions.push_back(act::Solve{++serial_});
     r.message = done + "; plan complete: solving";
+    r.actions.push_back(act::ShotJudged{judged_placement, judged_shot, true, r.message, e.views});
     return r;
   }
   phase_ = Phase::WaitingConfirm;
   prompt(r);
   r.message = done + ". Next: " + r.message;
+  r.actions.push_back(act::ShotJudged{judged_placement, judged_shot, true, r.message, e.views});
   return r;
 }
 
@@ -363,6 +384,8 @@ SessionStatus SessionMachine::status() const {
   for (const auto& c : cameras_) s.accepted_views.emplace_back(c, views[c]);
   s.last_gates = gates_report_;
   s.last_message = last_message_;
+  s.last_verdict = last_verdict_;
+  s.coverage = coverageOf(guidance_.config, guidance_.frames, accepted_, accepted_views_);
   return s;
 }
 

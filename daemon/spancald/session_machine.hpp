@@ -24,30 +24,15 @@
 #include <vector>
 
 #include "calib/core/extrinsics.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/spancald/placement_guidance.hpp"
 #include "daemon/spancald/quality_gates.hpp"
+#include "daemon/spancald/session_plan.hpp"
+#include "daemon/spancald/view_outcome.hpp"
 
 namespace spancal::daemon {
 
 enum class Phase { Idle, WaitingConfirm, Capturing, Solving, AwaitingCommit };
 std::string phaseName(Phase p);
-
-// Detection of one camera in one shot.
-struct ViewOutcome {
-  std::string camera;
-  bool found = false;
-  int points = 0;
-  std::string reason;  // why not found (camera lost, no frame, target not found, …)
-  // For the operator guidance (calib/guidance): the detected ids and their image positions
-  // (same order), the image size and its blur figure when measurable.
-  std::vector<int> ids{};
-  std::vector<Eigen::Vector2d> points_px{};
-  int width = 0, height = 0;
-  std::optional<double> edge_sigma_px{};
-  // Method R: the plate's pose from the homography of the detected centres (an initial value,
-  // good to a degree: enough to tell the operator the plate is turned too far from a camera).
-  std::optional<Pose> T_cam_target{};
-};
 
 struct SolveOutcome {
   bool ok = false;
@@ -80,10 +65,6 @@ struct CommitRequest {
 struct Detected {
   std::uint64_t capture = 0;  // the Capture action's serial
   std::vector<ViewOutcome> views;
-  // The service's placement guidance (docs/daemon.md "Guidance"): reasons that reject the shot
-  // besides the machine's own checks, and findings that are only warned about.
-  std::vector<std::string> guidance_rejections{};
-  std::vector<std::string> guidance_warnings{};
 };
 struct Solved {
   std::uint64_t job = 0;
@@ -120,6 +101,19 @@ struct Capture {
   std::string group;
   std::vector<std::string> cameras;
 };
+// The shot was judged (accepted or rejected, with the machine's message): for the "shot" event.
+struct ShotJudged {
+  int placement = 0;
+  int shot = 0;
+  bool accepted = false;
+  std::string message;
+  std::vector<ViewOutcome> views;
+};
+// Keep the images of this accepted shot in the session record.
+struct Keep {
+  int placement = 0;
+  int shot = 0;
+};
 // Forget the images of a shot that is being redone.
 struct Discard {
   int placement = 0;
@@ -138,8 +132,8 @@ struct SessionEnded {
   std::string outcome;  // "committed", "rejected", "aborted", "failed"
 };
 }  // namespace act
-using Action = std::variant<act::Say, act::SetLamp, act::Beep, act::Capture, act::Discard,
-                            act::Solve, act::Commit, act::SessionEnded>;
+using Action = std::variant<act::Say, act::SetLamp, act::Beep, act::Capture, act::ShotJudged,
+                            act::Keep, act::Discard, act::Solve, act::Commit, act::SessionEnded>;
 
 struct Reply {
   bool accepted = true;  // false: the input was refused (message says why)
@@ -160,12 +154,29 @@ struct SessionStatus {
   std::vector<std::pair<std::string, int>> accepted_views;  // per camera, this session
   std::optional<GateReport> last_gates;
   std::string last_message;
+  // The guidance on the last detected shot (none before the first) and what the accepted shots
+  // still miss.
+  std::optional<PlacementVerdict> last_verdict;
+  guidance::CoverageReport coverage;
+};
+
+inline GuidanceConfig disabledGuidance() {
+  GuidanceConfig g;
+  g.enabled = false;
+  return g;
+}
+
+// The operator guidance the machine applies to each detected shot (docs/daemon.md "Guidance")
+// and the image size of every camera, for coverage. Off unless given.
+struct GuidanceSetup {
+  GuidanceConfig config = disabledGuidance();
+  std::vector<guidance::CameraFrame> frames{};
 };
 
 class SessionMachine {
  public:
   SessionMachine(std::vector<PlanPlacement> plan, std::vector<std::string> cameras,
-                 QualityGates gates, SessionBehaviour behaviour);
+                 QualityGates gates, SessionBehaviour behaviour, GuidanceSetup guidance = {});
 
   Reply handle(const Event& e);
   SessionStatus status() const;
@@ -198,6 +209,7 @@ class SessionMachine {
   std::vector<std::string> cameras_;
   QualityGates gates_;
   SessionBehaviour behaviour_;
+  GuidanceSetup guidance_;
 
   Phase phase_ = Phase::Idle;
   std::string session_id_;
@@ -209,6 +221,7 @@ class SessionMachine {
   std::vector<std::vector<ViewOutcome>> accepted_views_;  // parallel to accepted_
   std::vector<ViewOutcome> last_views_;
   std::vector<std::string> last_rejections_;
+  std::optional<PlacementVerdict> last_verdict_;
   std::optional<SolveOutcome> solve_;
   std::optional<GateReport> gates_report_;
   std::string last_message_;

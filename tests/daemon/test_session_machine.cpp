@@ -288,53 +288,86 @@ TEST(QualityGates, EachGateCanFailAndSaysWhy) {
   failsWith(g, views, loo2, "fit: max_leave_one_out_mm 5 mm > 2 mm");
 }
 
-// The service's guidance reasons reject a shot whose cameras all saw the target (same shot
-// again, the reason in the message and the status); its warnings accept it with a warning.
-TEST(SessionMachine, GuidanceRejectionsRejectAndWarningsWarn) {
-  SessionMachine m = machine(3);
-  ASSERT_TRUE(m.handle(ev::Start{"client", "sess-g"}).accepted);
-  Reply c = m.handle(ev::Confirm{"foot_switch", kSec});
-  const auto* cap = find<act::Capture>(c);
-  ASSERT_NE(cap, nullptr);
-  ev::Detected d{cap->serial, seen(cap->cameras)};
-  d.guidance_rejections = {"too close to placement 1 (the points moved 0 px)"};
-  const Reply r = m.handle(d);
-  EXPECT_FALSE(r.accepted);
-  EXPECT_NE(r.message.find("rejected: too close to placement 1"), std::string::npos) << r.message;
-  EXPECT_NE(find<act::Discard>(r), nullptr);
-  EXPECT_TRUE(m.acceptedShots().empty());
-  EXPECT_EQ(m.status().last_rejections, d.guidance_rejections);
+// A view of 30 detected circles, shifted `dx` px in the image: enough for the guidance.
+ViewOutcome gridView(const std::string& cam, double dx) {
+  ViewOutcome v{cam, true, 30, ""};
+  v.width = 1000;
+  v.height = 800;
+  for (int i = 0; i < 30; ++i) {
+    v.ids.push_back(i);
+    v.points_px.emplace_back(300 + 10 * (i % 6) + dx, 300 + 10 * (i / 6));
+  }
+  return v;
+}
 
-  c = m.handle(ev::Confirm{"foot_switch", 2 * kSec});
-  cap = find<act::Capture>(c);
-  ASSERT_NE(cap, nullptr);
-  ev::Detected w{cap->serial, seen(cap->cameras)};
-  w.guidance_warnings = {"blurred in camera cam1: edge σ 2.0 px"};
-  const Reply a = m.handle(w);
-  EXPECT_TRUE(a.accepted) << a.message;
-  EXPECT_EQ(m.acceptedShots().size(), 1u);
-  EXPECT_TRUE(m.status().last_rejections.empty());
-  bool warned = false;
-  for (const auto& x : a.actions)
-    if (const auto* say = std::get_if<act::Say>(&x))
-      warned = warned || (say->level == act::Say::Warn &&
-                          say->text.find("accepted with a warning: blurred") != std::string::npos);
-  EXPECT_TRUE(warned);
+SessionMachine guidedMachine(GuidanceConfig g) {
+  QualityGates gates;
+  gates.min_points_per_view = 20;
+  std::vector<PlanPlacement> p(3, PlanPlacement{"attitude {k}", {{"", {"cam1"}}}});
+  return SessionMachine(p, {"cam1"}, gates, SessionBehaviour{},
+                        GuidanceSetup{g, {{"cam1", 1000, 800}}});
+}
+
+// The machine's own guidance: a repeat of an accepted shot is rejected (same shot again, the
+// reason in the message, the status and the shot action; the images discarded, not kept);
+// with TooClose in warn_only it is accepted with a warning and kept.
+TEST(SessionMachine, GuidanceRejectsARepeatAndWarnsWhenWarnOnly) {
+  for (const bool warn_only : {false, true}) {
+    GuidanceConfig g;
+    g.limits.min_points = 20;
+    if (warn_only) g.warn_only = {guidance::FindingKind::TooClose};
+    SessionMachine m = guidedMachine(g);
+    ASSERT_TRUE(m.handle(ev::Start{"client", "sess-g"}).accepted);
+    Reply c = m.handle(ev::Confirm{"foot_switch", kSec});
+    const auto* cap = find<act::Capture>(c);
+    ASSERT_NE(cap, nullptr);
+    const Reply first = m.handle(ev::Detected{cap->serial, {gridView("cam1", 0)}});
+    ASSERT_TRUE(first.accepted) << first.message;
+    ASSERT_NE(find<act::Keep>(first), nullptr);
+    EXPECT_EQ(find<act::Keep>(first)->placement, 0);
+    ASSERT_TRUE(m.status().last_verdict.has_value());
+    EXPECT_TRUE(m.status().last_verdict->assessed);
+
+    c = m.handle(ev::Confirm{"foot_switch", 2 * kSec});
+    cap = find<act::Capture>(c);
+    ASSERT_NE(cap, nullptr);
+    const Reply again = m.handle(ev::Detected{cap->serial, {gridView("cam1", 0.2)}});
+    const auto* judged = find<act::ShotJudged>(again);
+    ASSERT_NE(judged, nullptr);
+    EXPECT_EQ(judged->placement, 1);
+    if (!warn_only) {
+      EXPECT_FALSE(again.accepted);
+      EXPECT_FALSE(judged->accepted);
+      EXPECT_NE(again.message.find("rejected: too close to placement 1"), std::string::npos)
+          << again.message;
+      EXPECT_NE(find<act::Discard>(again), nullptr);
+      EXPECT_EQ(find<act::Keep>(again), nullptr);
+      EXPECT_EQ(m.acceptedShots().size(), 1u);
+      ASSERT_EQ(m.status().last_rejections.size(), 1u);
+      EXPECT_NE(m.status().last_rejections[0].find("too close"), std::string::npos);
+    } else {
+      EXPECT_TRUE(again.accepted) << again.message;
+      EXPECT_TRUE(judged->accepted);
+      EXPECT_NE(find<act::Keep>(again), nullptr);
+      EXPECT_EQ(m.acceptedShots().size(), 2u);
+      EXPECT_TRUE(m.status().last_rejections.empty());
+      bool warned = false;
+      for (const auto& x : again.actions)
+        if (const auto* say = std::get_if<act::Say>(&x))
+          warned = warned || (say->level == act::Say::Warn &&
+                              say->text.find("accepted with a warning: ") != std::string::npos);
+      EXPECT_TRUE(warned);
+    }
+    // Coverage is the machine's too: one region seen of the image, hints for the rest.
+    EXPECT_FALSE(m.status().coverage.complete);
+    EXPECT_FALSE(m.status().coverage.hints.empty());
+  }
 }
 
 // The service's rule selection: a repeat of an accepted shot is too close (rejected, or only
 // warned with warn_only), not-seen is left to the machine, and guidance can be switched off.
 TEST(PlacementGuidance, RepeatIsTooCloseUnlessWarnOnlyAndNotSeenIsTheMachines) {
-  auto view = [](const std::string& cam, double dx) {
-    ViewOutcome v{cam, true, 30, ""};
-    v.width = 1000;
-    v.height = 800;
-    for (int i = 0; i < 30; ++i) {
-      v.ids.push_back(i);
-      v.points_px.emplace_back(300 + 10 * (i % 6) + dx, 300 + 10 * (i / 6));
-    }
-    return v;
-  };
+  const auto view = gridView;
   GuidanceConfig g;
   g.limits.min_points = 20;
   const std::vector<std::pair<int, int>> shots{{0, 0}};
@@ -357,12 +390,7 @@ TEST(PlacementGuidance, RepeatIsTooCloseUnlessWarnOnlyAndNotSeenIsTheMachines) {
   g.enabled = false;
   EXPECT_FALSE(judgePlacement(g, 1, 0, {view("cam1", 0.2)}, {"cam1"}, shots, views).assessed);
 
-  DaemonConfig cfg;
-  cfg.cameras.push_back({});
-  cfg.cameras[0].name = "cam1";
-  cfg.cameras[0].intrinsics.width = 1000;
-  cfg.cameras[0].intrinsics.height = 800;
-  const guidance::CoverageReport cov = coverageOf(cfg, shots, views);
+  const guidance::CoverageReport cov = coverageOf(g, {{"cam1", 1000, 800}}, shots, views);
   EXPECT_FALSE(cov.complete);
   EXPECT_FALSE(cov.hints.empty());
 }
