@@ -168,6 +168,13 @@ double JsonNode::number() const {
   return value_->get<double>();
 }
 
+std::vector<std::string> JsonNode::keys() const {
+  if (!value_->is_object()) fail("expected an object");
+  std::vector<std::string> k;
+  for (const auto& [key, v] : value_->items()) k.push_back(key);
+  return k;
+}
+
 int JsonNode::integer() const {
   if (!value_->is_number_integer()) fail("expected an integer");
   // get<int>() would wrap a larger value silently.

@@ -4,6 +4,7 @@
 // ("placements[2].views[0].camera").
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -20,7 +21,8 @@ class JsonNode {
   bool has(const std::string& key) const;
   JsonNode at(const std::string& key) const;  // required key
   JsonNode at(size_t index) const;
-  size_t size() const;  // array length; throws if not an array
+  size_t size() const;                    // array length; throws if not an array
+  std::vector<std::string> keys() const;  // of an object (sorted); throws if not an object
 
   std::string string() const;
   double number() const;

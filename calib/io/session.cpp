@@ -8,17 +8,11 @@
 #include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/io/json_file.hpp"
+#include "calib/io/spec_reader.hpp"
 
 namespace spancal {
 
 namespace {
-
-Polarity parsePolarity(const JsonNode& n) {
-  const std::string s = n.string();
-  if (s == "white_on_black") return Polarity::WhiteOnBlack;
-  if (s == "black_on_white") return Polarity::BlackOnWhite;
-  n.fail("expected \"white_on_black\" or \"black_on_white\", got \"" + s + "\"");
-}
 
 // An integer key bounded to [lo, hi]: a count read from a file sizes allocations and loops.
 int boundedInt(const JsonNode& t, const std::string& key, int fallback, int lo, int hi) {
@@ -42,56 +36,7 @@ std::filesystem::path insidePath(const JsonNode& n) {
 }  // namespace
 
 CircleGridTargetConfig parseCircleGridTarget(const JsonNode& t) {
-  t.onlyKeys({"type", "cols", "rows", "pitch_x_mm", "pitch_y_mm", "large_diameter_mm",
-              "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
-  CircleGridTargetConfig c;
-  c.cols = boundedInt(t, "cols", c.cols, 3, kMaxGridSide);
-  c.rows = boundedInt(t, "rows", c.rows, 3, kMaxGridSide);
-  c.pitch_x_mm = t.numberOr("pitch_x_mm", c.pitch_x_mm);
-  c.pitch_y_mm = t.numberOr("pitch_y_mm", c.pitch_y_mm);
-  c.large_diameter_mm = t.numberOr("large_diameter_mm", c.large_diameter_mm);
-  c.normal_diameter_mm = t.numberOr("normal_diameter_mm", c.normal_diameter_mm);
-  c.small_diameter_mm = t.numberOr("small_diameter_mm", c.small_diameter_mm);
-  c.plate_margin_mm = t.numberOr("plate_margin_mm", c.plate_margin_mm);
-  if (t.has("polarity")) c.polarity = parsePolarity(t.at("polarity"));
-  try {
-    CircleGridTarget check(c);
-  } catch (const InputError& e) {
-    t.fail(e.what());
-  }
-  return c;
-}
-
-BarTargetConfig parseBarTarget(const JsonNode& t) {
-  t.onlyKeys({"type", "num_points", "spacing_mm", "diameter_mm", "marker_points",
-              "marker_diameter_mm", "polarity", "camera_ranges"});
-  BarTargetConfig c;
-  c.num_points = boundedInt(t, "num_points", c.num_points, 3, kMaxBarPoints);
-  c.spacing_mm = t.numberOr("spacing_mm", c.spacing_mm);
-  c.diameter_mm = t.numberOr("diameter_mm", c.diameter_mm);
-  c.marker_diameter_mm = t.numberOr("marker_diameter_mm", c.marker_diameter_mm);
-  if (t.has("polarity")) c.polarity = parsePolarity(t.at("polarity"));
-  if (t.has("marker_points")) {
-    const JsonNode m = t.at("marker_points");
-    c.marker_ids.clear();
-    if (m.size() > static_cast<size_t>(c.num_points)) m.fail("more marker points than points");
-    for (size_t k = 0; k < m.size(); ++k) c.marker_ids.push_back(m.at(k).integer() - 1);
-  }
-  if (t.has("camera_ranges")) {
-    const JsonNode r = t.at("camera_ranges");
-    if (!r.value().is_object()) r.fail("expected an object {camera: [first, last]}");
-    for (const auto& [camera, range] : r.value().items()) {
-      const JsonNode n = r.at(camera);
-      if (n.size() != 2) n.fail("expected [first, last] point numbers (1-based)");
-      c.camera_ranges[camera] = {n.at(0).integer() - 1, n.at(1).integer() - 1};
-    }
-  }
-  try {
-    BarTarget check(c);
-  } catch (const InputError& e) {
-    t.fail(e.what());
-  }
-  return c;
+  return spec::readCircleGridTarget(t);
 }
 
 nlohmann::json barTargetToJson(const BarTargetConfig& c) {
@@ -111,37 +56,6 @@ nlohmann::json barTargetToJson(const BarTargetConfig& c) {
 }
 
 namespace {
-
-RodSpec parseRod(const JsonNode& r, const Session& s) {
-  r.onlyKeys({"direction_target", "groups"});
-  RodSpec rod;
-  if (r.has("direction_target")) {
-    const JsonNode d = r.at("direction_target");
-    if (d.size() != 3) d.fail("expected 3 numbers");
-    rod.direction_target = Eigen::Vector3d(d.at(0).number(), d.at(1).number(), d.at(2).number());
-    if (rod.direction_target.norm() < 1e-9) d.fail("direction must not be zero");
-    rod.direction_target.normalize();
-  }
-  const JsonNode groups = r.at("groups");
-  if (groups.size() < 2) groups.fail("a rod needs at least 2 pin groups");
-  std::set<std::string> names;
-  for (size_t i = 0; i < groups.size(); ++i) {
-    const JsonNode g = groups.at(i);
-    g.onlyKeys({"name", "offset_mm", "cameras"});
-    RodGroupSpec spec;
-    spec.name = g.at("name").string();
-    if (!names.insert(spec.name).second) g.at("name").fail("duplicate group name");
-    spec.offset_mm = g.at("offset_mm").number();
-    const JsonNode cams = g.at("cameras");
-    for (size_t k = 0; k < cams.size(); ++k) {
-      const std::string cam = cams.at(k).string();
-      if (s.cameraIndex(cam) < 0) cams.at(k).fail("unknown camera '" + cam + "'");
-      spec.cameras.push_back(cam);
-    }
-    rod.groups.push_back(spec);
-  }
-  return rod;
-}
 
 SessionTolerances parseTolerances(const JsonNode& t) {
   static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
@@ -246,19 +160,19 @@ Session loadSession(const std::filesystem::path& dir) {
   if (s.cameraIndex(s.base_camera) < 0)
     root.at("base_camera").fail("unknown camera '" + s.base_camera + "'");
 
+  const spec::KnownCamera known_camera = [&s](const std::string& c) {
+    return s.cameraIndex(c) >= 0;
+  };
   const JsonNode target = root.at("target");
   const std::string type = target.at("type").string();
   if (s.method == Method::R) {
     if (type != "circle_grid") target.at("type").fail("method R needs a \"circle_grid\" target");
-    s.grid = parseCircleGridTarget(target);
-    s.rod = parseRod(root.at("rod"), s);
+    s.grid = spec::readCircleGridTarget(target);
+    s.rod = spec::readRod(root.at("rod"), "groups", known_camera);
   } else {
     if (type != "bar") target.at("type").fail("method L needs a \"bar\" target");
     if (root.has("rod")) root.at("rod").fail("method L has no rod (the bar is placed freely)");
-    s.bar = parseBarTarget(target);
-    for (const auto& [camera, range] : s.bar.camera_ranges)
-      if (s.cameraIndex(camera) < 0)
-        target.at("camera_ranges").at(camera).fail("unknown camera '" + camera + "'");
+    s.bar = spec::readBarTarget(target, known_camera);
   }
 
   if (root.has("tolerances")) s.tolerances = parseTolerances(root.at("tolerances"));

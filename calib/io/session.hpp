@@ -113,11 +113,10 @@ cv::Mat loadViewImage(const Session& session, const SessionView& view);
 std::string methodName(Method m);
 
 class JsonNode;
-// The "target" object of a method-R session (docs/session-format.md); throws InputError.
+// The "target" object of a method-R session (docs/session-format.md) or of a target file given
+// alone; throws InputError. The session's readers are calib/io/spec_reader.hpp.
 CircleGridTargetConfig parseCircleGridTarget(const JsonNode& target);
-// The "target" object of a method-L session. Point numbers in the file are 1-based, as in the
-// paper and in operator messages; BarTargetConfig holds 0-based ids.
-BarTargetConfig parseBarTarget(const JsonNode& target);
+// Method L's bar as session.json writes it (point numbers 1-based, as in the paper).
 nlohmann::json barTargetToJson(const BarTargetConfig& bar);
 
 }  // namespace spancal

@@ -11,6 +11,7 @@ add_library(spancald_core STATIC
   real_seams.cpp
   service.cpp
   worker.cpp
+  input_role.cpp
   service_report.cpp
   session_report.cpp
   session_recorder.cpp

@@ -12,8 +12,10 @@
 #include "calib/core/error.hpp"
 #include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
+#include "calib/io/spec_reader.hpp"
 #include "calib/line/bar_target.hpp"
 #include "daemon/spancald/config_checks.hpp"
+#include "daemon/spancald/input_role.hpp"
 #include "daemon/spancald/toml_node.hpp"
 
 namespace spancal::daemon {
@@ -161,8 +163,6 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
   const double debounce_ms = g.numberOr("debounce_ms", 10);
   if (debounce_ms < 0 || debounce_ms > 1000) g.at("debounce_ms").fail("must be 0..1000 ms");
   cfg.gpio.trigger_pulse_width = std::chrono::microseconds(positive(g, "trigger_pulse_us", 1000));
-  static const std::set<std::string> input_roles_fixed = {"foot_switch", "confirm", "start",
-                                                          "abort", "retry"};
   static const std::set<std::string> output_roles = {"trigger",   "lamp_ready", "lamp_busy",
                                                      "lamp_good", "lamp_bad",   "buzzer"};
   std::set<std::string> seen;
@@ -186,9 +186,8 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
       in.onlyKeys({"role", "chip", "line", "active_low", "bias", "debounce_ms"});
       acquire::GpioInputConfig c;
       c.role = in.at("role").string();
-      if (!input_roles_fixed.count(c.role) && c.role.rfind("seated_", 0) != 0)
-        in.at("role").fail("unknown input role '" + c.role +
-                           "' (foot_switch, confirm, start, abort, retry, seated_<group>)");
+      if (!parseInputRole(c.role))
+        in.at("role").fail("unknown input role '" + c.role + "' (" + inputRoleSpellings() + ")");
       if (!seen.insert(c.role).second) in.at("role").fail("role '" + c.role + "' given twice");
       c.chip = in.stringOr("chip", chip);
       c.line = lineOf(in, c.chip, c.role);
@@ -221,115 +220,20 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
   }
 }
 
-Polarity parsePolarity(const TomlNode& n) {
-  const std::string s = n.string();
-  if (s == "white_on_black") return Polarity::WhiteOnBlack;
-  if (s == "black_on_white") return Polarity::BlackOnWhite;
-  n.fail("expected \"white_on_black\" or \"black_on_white\"");
-}
-
-void parseGridTarget(const TomlNode& t, CircleGridTargetConfig& g) {
-  t.onlyKeys({"type", "cols", "rows", "pitch_x_mm", "pitch_y_mm", "large_diameter_mm",
-              "normal_diameter_mm", "small_diameter_mm", "polarity", "plate_margin_mm"});
-  if (t.stringOr("type", "circle_grid") != "circle_grid")
-    t.at("type").fail("method R needs \"circle_grid\"");
-  g.cols = positive(t, "cols", g.cols, 3, kMaxGridSide);
-  g.rows = positive(t, "rows", g.rows, 3, kMaxGridSide);
-  g.pitch_x_mm = positiveNumber(t, "pitch_x_mm", g.pitch_x_mm);
-  g.pitch_y_mm = positiveNumber(t, "pitch_y_mm", g.pitch_y_mm);
-  g.large_diameter_mm = positiveNumber(t, "large_diameter_mm", g.large_diameter_mm);
-  g.normal_diameter_mm = positiveNumber(t, "normal_diameter_mm", g.normal_diameter_mm);
-  g.small_diameter_mm = positiveNumber(t, "small_diameter_mm", g.small_diameter_mm);
-  g.plate_margin_mm = positiveNumber(t, "plate_margin_mm", g.plate_margin_mm);
-  if (t.has("polarity")) g.polarity = parsePolarity(t.at("polarity"));
-  try {
-    CircleGridTarget check(g);
-  } catch (const InputError& e) {
-    t.fail(e.what());
-  }
-}
-
-// Method L's bar, as in session.json (docs/session-format.md): point numbers 1-based.
-void parseBarTarget(const TomlNode& t, DaemonConfig& cfg) {
-  t.onlyKeys({"type", "num_points", "spacing_mm", "diameter_mm", "marker_points",
-              "marker_diameter_mm", "polarity", "camera_ranges"});
-  if (t.stringOr("type", "bar") != "bar") t.at("type").fail("method L needs \"bar\"");
-  auto& b = cfg.bar;
-  b.num_points = positive(t, "num_points", b.num_points, 3, kMaxBarPoints);
-  b.spacing_mm = positiveNumber(t, "spacing_mm", b.spacing_mm);
-  b.diameter_mm = positiveNumber(t, "diameter_mm", b.diameter_mm);
-  b.marker_diameter_mm = positiveNumber(t, "marker_diameter_mm", b.marker_diameter_mm);
-  if (t.has("polarity")) b.polarity = parsePolarity(t.at("polarity"));
-  auto point = [&](const TomlNode& n) {
-    const std::int64_t v = n.integer();
-    if (v < 1 || v > b.num_points)
-      n.fail("point " + std::to_string(v) + " is not on the bar (1.." +
-             std::to_string(b.num_points) + ")");
-    return static_cast<int>(v - 1);
-  };
-  if (t.has("marker_points")) {
-    const TomlNode m = t.at("marker_points");
-    b.marker_ids.clear();
-    for (std::size_t i = 0; i < m.size(); ++i) b.marker_ids.push_back(point(m.at(i)));
-  }
-  if (t.has("camera_ranges")) {
-    const TomlNode r = t.at("camera_ranges");
-    b.camera_ranges.clear();
-    for (const auto& cam : r.keys()) {
-      const TomlNode range = r.at(cam);
-      if (cfg.cameraIndex(cam) < 0) range.fail("unknown camera '" + cam + "' (not in [[camera]])");
-      if (range.size() != 2) range.fail("expected [first, last] point numbers");
-      const int first = point(range.at(std::size_t{0})), last = point(range.at(std::size_t{1}));
-      if (last - first < 2) range.fail("a camera needs a range of at least 3 points");
-      b.camera_ranges[cam] = {first, last};
-    }
-  }
-  try {
-    BarTarget check(b);
-  } catch (const InputError& e) {
-    t.fail(e.what());
-  }
-}
-
-void parseRod(const TomlNode& r, DaemonConfig& cfg) {
-  r.onlyKeys({"direction_target", "group"});
-  if (r.has("direction_target")) {
-    const TomlNode d = r.at("direction_target");
-    const auto v = d.numbers();
-    if (v.size() != 3) d.fail("expected 3 numbers");
-    cfg.rod.direction_target = Eigen::Vector3d(v[0], v[1], v[2]);
-    if (cfg.rod.direction_target.norm() < 1e-9) d.fail("direction must not be zero");
-    cfg.rod.direction_target.normalize();
-  }
-  const TomlNode groups = r.at("group");
-  if (groups.size() < 2) groups.fail("a rod needs at least 2 pin groups");
-  std::set<std::string> names;
-  for (std::size_t i = 0; i < groups.size(); ++i) {
-    const TomlNode g = groups.at(i);
-    g.onlyKeys({"name", "offset_mm", "cameras"});
-    RodGroupSpec spec;
-    spec.name = g.at("name").string();
-    if (!names.insert(spec.name).second) g.at("name").fail("duplicate group '" + spec.name + "'");
-    spec.offset_mm = g.at("offset_mm").number();
-    spec.cameras = g.at("cameras").strings();
-    for (std::size_t k = 0; k < spec.cameras.size(); ++k)
-      if (cfg.cameraIndex(spec.cameras[k]) < 0)
-        g.at("cameras").at(k).fail("unknown camera '" + spec.cameras[k] + "' (not in [[camera]])");
-    cfg.rod.groups.push_back(spec);
-  }
-}
-
+// The target and the rod are read as in session.json (calib/io/spec_reader.hpp); cameras are
+// the [[camera]] entries.
 void parseMethod(const TomlNode& m, DaemonConfig& cfg) {
   m.onlyKeys({"type", "target", "rod"});
+  const spec::KnownCamera known = [&cfg](const std::string& c) { return cfg.cameraIndex(c) >= 0; };
   const std::string type = m.at("type").string();
   if (type == "R") {
     cfg.method = Method::R;
-    if (m.has("target")) parseGridTarget(m.at("target"), cfg.grid);
-    parseRod(m.at("rod"), cfg);
+    if (m.has("target")) cfg.grid = spec::readCircleGridTarget(m.at("target"), cfg.grid);
+    cfg.rod = spec::readRod(m.at("rod"), "group", known);
   } else if (type == "L") {
     cfg.method = Method::L;
     if (m.has("rod")) m.at("rod").fail("method L has no rod (the bar is placed freely)");
-    if (m.has("target")) parseBarTarget(m.at("target"), cfg);
+    if (m.has("target")) cfg.bar = spec::readBarTarget(m.at("target"), known, cfg.bar);
     cfg.gates.min_points_per_view = 6;  // the bar's points in one camera's range, not a grid
   } else {
     m.at("type").fail("expected \"R\" or \"L\"");
@@ -542,8 +446,9 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
       root.at("method").at("rod").fail("camera '" + c.name + "' is in no pin group's cameras");
   }
   for (const auto& in : cfg.gpio.inputs) {
-    if (in.role.rfind("seated_", 0) != 0) continue;
-    const std::string g = in.role.substr(7);
+    const auto role = parseInputRole(in.role);
+    if (!role || role->kind != InputRole::Kind::Seated) continue;
+    const std::string& g = role->group;
     if (std::none_of(cfg.rod.groups.begin(), cfg.rod.groups.end(),
                      [&](const RodGroupSpec& s) { return s.name == g; }))
       root.at("gpio").fail("input role '" + in.role + "' names no pin group '" + g + "'");

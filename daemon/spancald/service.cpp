@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
+#include "daemon/spancald/input_role.hpp"
 #include "daemon/spancald/session_report.hpp"
 
 namespace spancal::daemon {
@@ -476,17 +477,25 @@ void Service::gpioLoop() {
     while (auto e = g.next_event()) {
       if (!e->active) continue;  // releases carry no meaning here
       spdlog::info("input {} pressed", e->role);
-      if (e->role == "start") {
-        postJob([this] {
-          startSession("start");
-          drainEvents();
-        });
-      } else if (e->role == "abort") {
-        post(ev::Abort{"abort"});
-      } else if (e->role == "retry") {
-        post(ev::Retry{"retry"});
-      } else {
-        post(ev::Confirm{e->role, e->time_ns});
+      const auto role = parseInputRole(e->role);  // the config admitted only known roles
+      if (!role) continue;
+      switch (role->kind) {
+        case InputRole::Kind::Start:
+          postJob([this] {
+            startSession("start");
+            drainEvents();
+          });
+          break;
+        case InputRole::Kind::Abort:
+          post(ev::Abort{"abort"});
+          break;
+        case InputRole::Kind::Retry:
+          post(ev::Retry{"retry"});
+          break;
+        case InputRole::Kind::Confirm:
+        case InputRole::Kind::Seated:
+          post(ev::Confirm{e->role, e->time_ns, role->group});
+          break;
       }
     }
   }

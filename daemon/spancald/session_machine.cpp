@@ -162,9 +162,9 @@ Reply SessionMachine::onConfirm(const ev::Confirm& e) {
                   std::to_string((e.time_ns - last_confirm_ns_) / 1'000'000) +
                   " ms after the previous confirm (hold-off " +
                   std::to_string(behaviour_.confirm_holdoff.count()) + " ms)");
-  if (e.source.rfind("seated_", 0) == 0 && e.source.substr(7) != currentShot().group)
+  if (!e.seated_group.empty() && e.seated_group != currentShot().group)
     return refuse(who + " ignored: the target should be seated on group " + currentShot().group +
-                  ", not " + e.source.substr(7));
+                  ", not " + e.seated_group);
   have_last_confirm_ = true;
   last_confirm_ns_ = e.time_ns;
   phase_ = Phase::Capturing;

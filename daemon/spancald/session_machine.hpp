@@ -52,6 +52,8 @@ struct Start {
 struct Confirm {
   std::string source;  // "client", "foot_switch", "confirm", "seated_<group>"
   std::int64_t time_ns = 0;
+  // A seated contact's pin group (input role seated_<group>); empty for any other confirm.
+  std::string seated_group{};
 };
 struct Abort {
   std::string source;

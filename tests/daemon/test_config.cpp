@@ -6,6 +6,7 @@
 
 #include "calib/core/error.hpp"
 #include "daemon/spancald/config.hpp"
+#include "daemon/spancald/input_role.hpp"
 #include "daemon_fixture.hpp"
 
 namespace spancal::daemon {
@@ -83,6 +84,14 @@ TEST(Config, EveryDefectNamesFileLineAndKey) {
       {"bad target", "cols = 7", "cols = 6", R"(method\.target: )"},
       {"method L with a rod", "type = \"R\"", "type = \"L\"",
        R"(method\.rod: method L has no rod)"},
+      // The target and rod reader shared with session.json (calib/io/spec_reader.hpp): the
+      // same mistakes, the same words (tests/calib/io/test_session.cpp has the session's side).
+      {"offset not finite", "offset_mm = 2340", "offset_mm = nan",
+       R"(spancald\.toml:\d+: method\.rod\.group\[1\]\.offset_mm: expected a finite number, got nan)"},
+      {"zero direction", "direction_target = [1, 0, 0]", "direction_target = [0, 0, 0]",
+       R"(method\.rod\.direction_target: direction must be finite and not zero)"},
+      {"duplicate group", "name = \"B\"", "name = \"A\"",
+       R"(method\.rod\.group\[1\]\.name: duplicate group 'A')"},
   };
   for (const Defect& d : defects) {
     TempDir dir;
@@ -225,6 +234,23 @@ TEST(Config, ExampleFileInDocsLoads) {
   const DaemonConfig c = parseConfig(text, dir.path() / "example.toml");
   EXPECT_GE(c.cameras.size(), 2u);
   EXPECT_FALSE(c.plan.empty());
+}
+
+// Roles are read once into a kind; a seated contact carries its group; near misses are unknown.
+TEST(InputRole, SpellingsMapToKindsAndNearMissesAreUnknown) {
+  using K = InputRole::Kind;
+  EXPECT_EQ(parseInputRole("start")->kind, K::Start);
+  EXPECT_EQ(parseInputRole("abort")->kind, K::Abort);
+  EXPECT_EQ(parseInputRole("retry")->kind, K::Retry);
+  EXPECT_EQ(parseInputRole("foot_switch")->kind, K::Confirm);
+  EXPECT_TRUE(parseInputRole("confirm")->confirms());
+  const auto seated = parseInputRole("seated_B2");
+  ASSERT_TRUE(seated.has_value());
+  EXPECT_EQ(seated->kind, K::Seated);
+  EXPECT_EQ(seated->group, "B2");
+  EXPECT_TRUE(seated->confirms());
+  for (const char* bad : {"seated_", "Start", "foot switch", "", "lamp_good", "seated"})
+    EXPECT_FALSE(parseInputRole(bad).has_value()) << bad;
 }
 
 }  // namespace

@@ -149,13 +149,13 @@ TEST(SessionMachine, InputsInTheWrongOrderAreRefusedAndChangeNothing) {
   EXPECT_EQ(m.status().session_id, "s");
 
   // Wrong pin group's contact.
-  r = m.handle(ev::Confirm{"seated_B", kSec});
+  r = m.handle(ev::Confirm{"seated_B", kSec, "B"});
   EXPECT_FALSE(r.accepted);
   EXPECT_NE(r.message.find("should be seated on group A, not B"), std::string::npos) << r.message;
   EXPECT_EQ(m.phase(), Phase::WaitingConfirm);
 
   // Double confirm while capturing.
-  r = m.handle(ev::Confirm{"seated_A", 2 * kSec});
+  r = m.handle(ev::Confirm{"seated_A", 2 * kSec, "A"});
   ASSERT_TRUE(r.accepted) << r.message;
   const auto serial = find<act::Capture>(r)->serial;
   r = m.handle(ev::Confirm{"foot_switch", 3 * kSec});

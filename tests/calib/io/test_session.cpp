@@ -76,6 +76,34 @@ TEST(Session, UnknownCameraInAViewNamesThePath) {
       << msg;
 }
 
+// The target and rod reader shared with spancald.toml (calib/io/spec_reader.hpp): the same
+// mistakes as tests/daemon/test_config.cpp checks there, with the same words.
+TEST(Session, RodAndTargetMistakesAreReadAsInTheConfig) {
+  struct Case {
+    std::function<void(nlohmann::json&)> edit;
+    std::string expect;
+  };
+  const Case cases[] = {
+      {[](nlohmann::json& j) { j["rod"]["groups"][1]["offset_mm"] = "far"; },
+       "rod.groups[1].offset_mm: expected a number"},
+      {[](nlohmann::json& j) {
+         j["rod"]["direction_target"] = {0, 0, 0};
+       },
+       "rod.direction_target: direction must be finite and not zero"},
+      {[](nlohmann::json& j) { j["rod"]["groups"][1]["name"] = "A"; },
+       "rod.groups[1].name: duplicate group 'A'"},
+      {[](nlohmann::json& j) { j["target"]["pitch_x_mm"] = 0; },
+       "target.pitch_x_mm: must be a finite number > 0"},
+  };
+  for (const Case& c : cases) {
+    testing::TempDir dir;
+    saveSession(twoCameraRodSession(dir.path()));
+    editSessionJson(dir.path(), c.edit);
+    const std::string msg = loadError(dir.path());
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << msg;
+  }
+}
+
 TEST(Session, MisspeltKeyIsRefused) {
   testing::TempDir dir;
   saveSession(twoCameraRodSession(dir.path()));
