@@ -75,7 +75,7 @@ LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSol
     std::set<std::string> saw;
     for (const auto& v : held) saw.insert(v.camera);
     if (saw.size() < 2) {
-      out.skipped.push_back({left.placement, "placement " + std::to_string(left.placement) +
+      out.skipped.push_back({left.placement, "placement " + std::to_string(left.placement + 1) +
                                                  " is seen by " + std::to_string(saw.size()) +
                                                  " camera(s) of the input; a prediction needs 2"});
       continue;
@@ -97,7 +97,7 @@ LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSol
                " placement(s) seen with another camera, method L needs 2";
     if (!why.empty()) {
       out.skipped.push_back(
-          {left.placement, "without placement " + std::to_string(left.placement) + ": " + why});
+          {left.placement, "without placement " + std::to_string(left.placement + 1) + ": " + why});
       continue;
     }
     std::vector<BarPlacement> init;

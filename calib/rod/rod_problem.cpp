@@ -92,7 +92,7 @@ std::vector<RodView> validateRodInput(const RodInput& in) {
   std::set<std::pair<int, std::string>> seen;
   std::map<int, std::set<std::string>> placement_cams;
   for (auto& v : views) {
-    const std::string who = "camera " + v.camera + ", placement " + std::to_string(v.placement);
+    const std::string who = "camera " + v.camera + ", placement " + std::to_string(v.placement + 1);
     if (!cam_index.count(v.camera)) throw InputError(who + ": unknown camera");
     if (!seen.emplace(v.placement, v.camera).second)
       throw InputError(who + ": two views of the same camera in one placement");

@@ -3,8 +3,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/extrinsics_file.hpp"
-#include "calib/pipeline/line_pipeline.hpp"
-#include "calib/pipeline/rod_pipeline.hpp"
+#include "calib/pipeline/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/cli/progress.hpp"
 
@@ -144,33 +143,20 @@ Runner addSolveCommand(CLI::App& app) {
                 "Model centres as projected circle centres (the papers' biased model)");
   return [args]() {
     const Session s = loadSession(args->dir);
-    ExtrinsicsSolution result;
-    if (s.method == Method::R) {
-      RodPipelineOptions o;
-      o.leave_one_out = !args->no_leave_one_out;
-      if (args->centre_model) o.solver.centre_model = CentreModel::ProjectedCentre;
-      const RodPipelineResult r = [&] {
-        Progress p("solve: detecting and solving " + std::to_string(s.placements.size()) +
-                   " placements (method R)");
-        return solveRodSession(s, o);
-      }();
-      printSummary(r);
-      // A session the model does not explain is not a calibration (docs/design.md).
-      if (!r.gate.pass)
-        throw SolveError("the model does not fit the session; nothing written:\n" +
-                         r.gate.message());
-      result = r.joint.extrinsics;
-    } else {
-      LinePipelineOptions o;
-      o.leave_one_out = !args->no_leave_one_out;
-      const LinePipelineResult r = [&] {
-        Progress p("solve: detecting and solving " + std::to_string(s.placements.size()) +
-                   " placements (method L)");
-        return solveLineSession(s, o);
-      }();
-      printSummary(r);
-      result = r.report.adjusted;
-    }
+    CalibrationOptions o;
+    o.leave_one_out = !args->no_leave_one_out;
+    o.projected_centre_model = args->centre_model;
+    const CalibrationResult r = [&] {
+      Progress p("solve: detecting and solving " + std::to_string(s.placements.size()) +
+                 " placements (method " + methodName(s.method) + ")");
+      return calibrateSession(s, o);
+    }();
+    std::visit([](const auto& detail) { printSummary(detail); }, r.detail);
+    // A session the model does not explain is not a calibration (docs/design.md).
+    if (r.model_fit.checked && !r.model_fit.pass)
+      throw SolveError("the model does not fit the session; nothing written:\n" +
+                       r.model_fit.message);
+    const ExtrinsicsSolution& result = r.solution;
     for (const auto& c : result.cameras)
       if (c.rms_px > args->max_rms_px)
         throw SolveError("camera '" + c.camera + "': reprojection RMS " + std::to_string(c.rms_px) +

@@ -62,6 +62,14 @@ GateReport evaluateGates(const QualityGates& g, const ExtrinsicsSolution& s,
     check(r, "max_leave_one_out_mm", "fit", diag.leave_one_out_mm, g.max_leave_one_out_mm, true,
           " mm");
   }
+  if (diag.model_fit_checked) {
+    r.checks.push_back(
+        {"model_fit", "fit", diag.model_fit_pass ? 1.0 : 0.0, 1, diag.model_fit_pass});
+    if (!diag.model_fit_pass) {
+      r.pass = false;
+      r.failures.push_back("fit: the model does not fit the session: " + diag.model_fit_message);
+    }
+  }
   return r;
 }
 

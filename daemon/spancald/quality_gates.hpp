@@ -17,6 +17,11 @@ struct SolveDiagnostics {
   double leave_one_out_arcsec = 0;
   double leave_one_out_mm = 0;
   bool leave_one_out_run = false;
+  // The method's model-fit gate (method R's rod gate): a session the model does not explain is
+  // refused, naming what stands out.
+  bool model_fit_checked{false};
+  bool model_fit_pass{true};
+  std::string model_fit_message{};
 };
 
 struct GateCheck {

@@ -6,8 +6,8 @@
 #include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
-#include "calib/geometry/planar_pose.hpp"
 #include "calib/guidance/image_figures.hpp"
+#include "daemon/spancald/session_report.hpp"
 
 namespace spancal::daemon {
 
@@ -180,145 +180,49 @@ std::map<std::string, std::string> RigFrameSource::unavailable() const {
   return out;
 }
 
-GridDetector::GridDetector(const DaemonConfig& config) : target_(config.grid) {
+MethodDetector::MethodDetector(const DaemonConfig& config)
+    : method_(calibrationMethod(config.method)), target_{config.grid, config.bar} {
   for (const auto& c : config.cameras) intrinsics_[c.name] = c.intrinsics;
 }
 
-ViewOutcome GridDetector::detect(const std::string& camera, const cv::Mat& image) const {
-  ViewOutcome v{camera, false, 0, ""};
-  CircleGridDetectorOptions opt;
-  if (const auto it = intrinsics_.find(camera); it != intrinsics_.end()) {
-    opt.camera = it->second;
-    if (image.cols != it->second.width || image.rows != it->second.height) {
-      v.reason = "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                 ", the intrinsics are for " + std::to_string(it->second.width) + "x" +
-                 std::to_string(it->second.height);
-      return v;
-    }
-  }
-  try {
-    const CircleGridDetection d = detectCircleGrid(image, target_, opt);
-    v.found = d.found();
-    v.points = static_cast<int>(d.circles.size());
-    for (const auto& c : d.circles) {
-      v.ids.push_back(c.id);
-      v.points_px.push_back(c.centre_px);
-    }
-    addImageFigures(v, image);
-    v.reason = d.found() ? "" : "target not found: " + d.reason;
-    if (d.found() && opt.camera && d.circles.size() >= 4) {
-      std::vector<Eigen::Vector2d> plane;
-      for (const auto& c : d.circles) plane.push_back(target_.circle(c.id).centre_target.head<2>());
-      try {
-        v.T_cam_target = planarPoseInitial(*opt.camera, plane, v.points_px);
-      } catch (const SolveError&) {
-        // Degenerate homography: the guidance then has no attitude for this view (the solve
-        // itself refines every pose and reports such a view).
-      }
-    }
-  } catch (const InputError& e) {
-    v.reason = e.what();
-  }
-  return v;
-}
-
-SolveOutcome RodSessionSolver::solve(const Session& session) const {
-  SolveOutcome o;
-  try {
-    const RodPipelineResult r = solveRodSession(session, options_);
-    o.solution = r.joint.extrinsics;
-    o.ok = true;
-    if (options_.leave_one_out && session.placements.size() >= 2) {
-      o.diagnostics.leave_one_out_run = true;
-      o.diagnostics.leave_one_out_arcsec = r.leave_one_out.max_shift_arcsec;
-      o.diagnostics.leave_one_out_mm = r.leave_one_out.max_shift_mm;
-    }
-  } catch (const std::exception& e) {
-    o.error = e.what();
-  }
-  return o;
-}
-
-}  // namespace spancal::daemon
-
-namespace spancal::daemon {
-
-BarDetector::BarDetector(const DaemonConfig& config) : target_(config.bar) {
-  for (const auto& c : config.cameras) intrinsics_[c.name] = c.intrinsics;
-}
-
-ViewOutcome BarDetector::detect(const std::string& camera, const cv::Mat& image) const {
+ViewOutcome MethodDetector::detect(const std::string& camera, const cv::Mat& image) const {
   ViewOutcome v{camera, false, 0, ""};
   const auto it = intrinsics_.find(camera);
   if (it == intrinsics_.end()) {
     v.reason = "no intrinsics for camera '" + camera + "'";
     return v;
   }
-  if (image.cols != it->second.width || image.rows != it->second.height) {
-    v.reason = "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-               ", the intrinsics are for " + std::to_string(it->second.width) + "x" +
-               std::to_string(it->second.height);
-    return v;
-  }
-  try {
-    const LineDetection d = detectBar(image, target_, it->second, camera, 0);
-    v.found = true;
-    v.points = static_cast<int>(d.view.points.size());
-    for (const auto& p : d.view.points) {
-      v.ids.push_back(p.id);
-      v.points_px.push_back(p.px);
-    }
-    addImageFigures(v, image);
-  } catch (const std::exception& e) {  // SolveError: no consistent bar; InputError: bad image
-    v.reason = std::string("bar not found: ") + e.what();
-  }
+  const ViewDetection d = method_.detect(target_, camera, it->second, image);
+  v.found = d.found;
+  v.reason = d.reason;
+  v.points = static_cast<int>(d.ids.size());
+  v.ids = d.ids;
+  v.points_px = d.points_px;
+  v.T_cam_target = d.T_cam_target;
+  if (image.cols == it->second.width && image.rows == it->second.height) addImageFigures(v, image);
   return v;
 }
 
-SolveOutcome LineSessionSolver::solve(const Session& session) const {
+SolveOutcome MethodSolver::solve(const Session& session) const {
   SolveOutcome o;
   try {
-    // calib/line's leaveOnePlacementOut fits the held-out placement with every camera of the
-    // input, so with three or more cameras in pairs it throws (the held-out pair lacks the
-    // third camera). The gate needs only how far the extrinsics move without each placement:
-    // re-solve without it, here.
-    LinePipelineOptions po = options_;
-    po.leave_one_out = false;
-    const LinePipelineResult r = solveLineSession(session, po);
-    o.solution = r.report.adjusted;
+    auto result = std::make_shared<CalibrationResult>(calibrateSession(session, options_));
+    o.solution = result->solution;
+    o.diagnostics = diagnosticsOf(*result);
+    o.result = std::move(result);
     o.ok = true;
-    if (options_.leave_one_out && session.placements.size() >= 3) {
-      LineSolveOptions so = po.solver;
-      if (so.base_camera.empty()) so.base_camera = session.base_camera;
-      const auto full = posesOf(r.report.adjusted);
-      o.diagnostics.leave_one_out_run = true;
-      for (const auto& left : session.placements) {
-        LineSolveInput rest = r.input;
-        std::erase_if(rest.views, [&](const BarView& v) { return v.placement == left.index; });
-        for (const auto& [name, T] : posesOf(solveLineDetailed(rest, so).adjusted)) {
-          const PoseDifference d = poseDifference(full.at(name), T);
-          o.diagnostics.leave_one_out_arcsec =
-              std::max(o.diagnostics.leave_one_out_arcsec, d.rotation_arcsec);
-          o.diagnostics.leave_one_out_mm =
-              std::max(o.diagnostics.leave_one_out_mm, d.translation_mm);
-        }
-      }
-    }
   } catch (const std::exception& e) {
-    o.ok = false;
     o.error = e.what();
   }
   return o;
 }
 
 std::unique_ptr<TargetDetector> makeDetector(const DaemonConfig& config) {
-  if (config.method == Method::L) return std::make_unique<BarDetector>(config);
-  return std::make_unique<GridDetector>(config);
+  return std::make_unique<MethodDetector>(config);
 }
 
-std::unique_ptr<SessionSolver> makeSolver(const DaemonConfig& config) {
-  if (config.method == Method::L) return std::make_unique<LineSessionSolver>();
-  return std::make_unique<RodSessionSolver>();
+std::unique_ptr<SessionSolver> makeSolver(const DaemonConfig& /*config*/) {
+  return std::make_unique<MethodSolver>();
 }
 
 }  // namespace spancal::daemon

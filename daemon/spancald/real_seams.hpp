@@ -1,15 +1,13 @@
 #pragma once
-// The real implementations of the seams: frame sets from an acquire::CameraRig, the circle
-// grid detector of calib/detect and method R's pipeline (calib/pipeline/rod_pipeline.hpp),
-// the bar detector and method L's pipeline (calib/pipeline/line_pipeline.hpp).
+// The real implementations of the seams: frame sets from an acquire::CameraRig, and the
+// configured method's detector and calibration (calib/pipeline/calibration_method.hpp).
 #include <condition_variable>
 #include <memory>
 #include <mutex>
 #include <thread>
 
 #include "acquire/rig.hpp"
-#include "calib/pipeline/line_pipeline.hpp"
-#include "calib/pipeline/rod_pipeline.hpp"
+#include "calib/pipeline/calibration_method.hpp"
 #include "daemon/spancald/config.hpp"
 #include "daemon/spancald/seams.hpp"
 
@@ -61,45 +59,28 @@ class RigFrameSource : public FrameSource {
   std::thread retry_thread_;
 };
 
-class GridDetector : public TargetDetector {
+// The configured method's detector (calib/pipeline/calibration_method.hpp) for every camera,
+// with the image figures the guidance uses.
+class MethodDetector : public TargetDetector {
  public:
-  explicit GridDetector(const DaemonConfig& config);
+  explicit MethodDetector(const DaemonConfig& config);
   ViewOutcome detect(const std::string& camera, const cv::Mat& image) const override;
 
  private:
-  CircleGridTarget target_;
+  const CalibrationMethod& method_;
+  TargetSpec target_;
   std::map<std::string, CameraIntrinsics> intrinsics_;
 };
 
-// Method L: the bar (calib/line/line_detector.hpp) in the camera's configured range.
-class BarDetector : public TargetDetector {
+// Calibrates a recorded session by its method; the outcome carries the whole result, so the
+// report is built from it.
+class MethodSolver : public SessionSolver {
  public:
-  explicit BarDetector(const DaemonConfig& config);
-  ViewOutcome detect(const std::string& camera, const cv::Mat& image) const override;
-
- private:
-  BarTarget target_;
-  std::map<std::string, CameraIntrinsics> intrinsics_;
-};
-
-class RodSessionSolver : public SessionSolver {
- public:
-  explicit RodSessionSolver(RodPipelineOptions options = {}) : options_(options) {}
+  explicit MethodSolver(CalibrationOptions options = {}) : options_(options) {}
   SolveOutcome solve(const Session& session) const override;
 
  private:
-  RodPipelineOptions options_;
-};
-
-// Method L's pipeline (calib/pipeline/line_pipeline.hpp): bar detection, linear solution,
-// joint bundle adjustment over every camera and placement, leave-one-placement-out.
-class LineSessionSolver : public SessionSolver {
- public:
-  explicit LineSessionSolver(LinePipelineOptions options = {}) : options_(options) {}
-  SolveOutcome solve(const Session& session) const override;
-
- private:
-  LinePipelineOptions options_;
+  CalibrationOptions options_;
 };
 
 // The detector and solver of the configured method.

@@ -294,21 +294,26 @@ void Service::on(const act::SessionEnded& e) {
   publish(result);
 }
 
-// Every solved session gets its report (docs/report.md), written off the service thread: it
-// re-solves the record (~1 s). A report that cannot be written is logged; it never changes the
+// Every solved session gets its report (docs/report.md), built from the solve's own result
+// off the service thread. A report that cannot be written is logged; it never changes the
 // outcome.
 void Service::writeReport(const act::SessionEnded& e, int committed_revision) {
   const SolveOutcome* solved = machine_.lastSolve();
   if (!recorder_ || !solved || !solved->ok) return;
+  if (!solved->result) {
+    spdlog::warn("session {}: no report: the solver returned no result to build it from",
+                 e.session_id);
+    return;
+  }
   SessionReportOptions ro;
   ro.gates = config_.gates;
   ro.gates_source = "spancald [gates]";
   // The diff is against what was committed before this session.
   const int before = e.outcome == "committed" ? committed_revision - 1 : committed_revision;
   if (before > 0) ro.previous = store_.historyFile(before, "json");
-  solving_->post([dir = recorder_->dir(), ro, id = e.session_id] {
+  solving_->post([dir = recorder_->dir(), ro, id = e.session_id, result = solved->result] {
     try {
-      writeSessionReport(dir, ro);
+      writeSessionReport(loadSession(dir), *result, ro);
       spdlog::info("session {}: report {}", id, (dir / "report.html").string());
     } catch (const std::exception& x) {
       spdlog::warn("session {}: no report: {}", id, x.what());

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
@@ -29,6 +30,10 @@
 #include "daemon/spancald/session_plan.hpp"
 #include "daemon/spancald/view_outcome.hpp"
 
+namespace spancal {
+struct CalibrationResult;  // calib/pipeline/calibration_method.hpp
+}  // namespace spancal
+
 namespace spancal::daemon {
 
 enum class Phase { Idle, WaitingConfirm, Capturing, Solving, AwaitingCommit };
@@ -38,7 +43,10 @@ struct SolveOutcome {
   bool ok = false;
   std::string error;  // when !ok: why the solve failed
   ExtrinsicsSolution solution;
-  SolveDiagnostics diagnostics;  // leave-one-out etc., for the gates
+  SolveDiagnostics diagnostics;  // leave-one-out, model fit, for the gates
+  // The whole result, for the session's report (built from it, not solved again); null in
+  // tests that drive the machine with a bare solution.
+  std::shared_ptr<const CalibrationResult> result{};
 };
 
 namespace ev {

@@ -8,8 +8,6 @@
 
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/session.hpp"
-#include "calib/pipeline/line_pipeline.hpp"
-#include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/report/html_report.hpp"
 #include "calib/report/report_builder.hpp"
 
@@ -27,16 +25,13 @@ std::string unitOf(const std::string& gate) {
 }
 
 // The daemon's gate evaluation, carried into the report model.
-void fillGates(report::CalibrationReport& r, const Session& s, const QualityGates& g,
-               const std::string& source) {
+void fillGates(report::CalibrationReport& r, const Session& s, const CalibrationResult& result,
+               const QualityGates& g, const std::string& source) {
   std::map<std::string, int> views;
   for (const auto& c : r.cameras) views[c.name] = c.views_used;
   std::vector<std::string> names;
   for (const auto& c : s.cameras) names.push_back(c.name);
-  SolveDiagnostics diag;
-  diag.leave_one_out_run = r.loo_run;
-  diag.leave_one_out_arcsec = r.loo_max_shift_arcsec;
-  diag.leave_one_out_mm = r.loo_max_shift_mm;
+  const SolveDiagnostics diag = diagnosticsOf(result);
   const GateReport gr = evaluateGates(g, r.solution, views, names, diag);
   for (const auto& c : gr.checks)
     r.gates.push_back(
@@ -49,23 +44,31 @@ void fillGates(report::CalibrationReport& r, const Session& s, const QualityGate
 
 }  // namespace
 
+SolveDiagnostics diagnosticsOf(const CalibrationResult& result) {
+  SolveDiagnostics d;
+  d.leave_one_out_run = result.leave_one_out.run;
+  d.leave_one_out_arcsec = result.leave_one_out.max_shift_arcsec;
+  d.leave_one_out_mm = result.leave_one_out.max_shift_mm;
+  d.model_fit_checked = result.model_fit.checked;
+  d.model_fit_pass = result.model_fit.pass;
+  d.model_fit_message = result.model_fit.message;
+  return d;
+}
+
 report::CalibrationReport writeSessionReport(const fs::path& session_dir,
                                              const SessionReportOptions& options) {
   const Session s = loadSession(session_dir);
+  CalibrationOptions co;
+  co.leave_one_out = options.leave_one_out;
+  return writeSessionReport(s, calibrateSession(s, co), options);
+}
+
+report::CalibrationReport writeSessionReport(const Session& s, const CalibrationResult& result,
+                                             const SessionReportOptions& options) {
   report::ReportOptions ro;
   ro.images = options.images;
-  report::CalibrationReport r;
-  if (s.method == Method::R) {
-    RodPipelineOptions o;
-    o.leave_one_out = options.leave_one_out;
-    ro.centre_model = o.solver.centre_model;
-    r = report::buildRodReport(s, solveRodSession(s, o), ro);
-  } else {
-    LinePipelineOptions o;
-    o.leave_one_out = options.leave_one_out;
-    r = report::buildLineReport(s, solveLineSession(s, o), ro);
-  }
-  fillGates(r, s, options.gates, options.gates_source);
+  report::CalibrationReport r = calibrationMethod(result.method).report(s, result, ro);
+  fillGates(r, s, result, options.gates, options.gates_source);
   // A daemon record says which revision it committed.
   if (fs::exists(s.dir / "result.json")) {
     const nlohmann::json j =

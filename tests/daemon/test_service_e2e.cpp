@@ -78,8 +78,8 @@ Running startService(const Rig& rig, const std::string& gates, SessionFrames** f
   auto f = std::make_unique<SessionFrames>(rig.session);
   if (frames) *frames = f.get();
   parts.frames = std::move(f);
-  parts.detector = std::make_unique<GridDetector>(config);
-  parts.solver = std::make_unique<RodSessionSolver>();
+  parts.detector = std::make_unique<MethodDetector>(config);
+  parts.solver = std::make_unique<MethodSolver>();
   return Running(std::move(config), std::move(parts));
 }
 

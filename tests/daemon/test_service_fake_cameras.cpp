@@ -125,7 +125,7 @@ TEST(ServiceFakeCameras, MethodLThreeCamerasInPairs) {
   EXPECT_EQ(r.recorded.placements.size(), 8u);
   EXPECT_EQ(r.recorded.bar.camera_ranges.size(), 3u);
   // (Without calib/line's leave-one-out, which throws for three cameras in pairs: `spancal
-  // solve --no-leave-one-out`; the daemon runs its own, see LineSessionSolver.)
+  // solve --no-leave-one-out`; the daemon runs calib/line's, which leaves out only what it can.)
   LinePipelineOptions po;
   po.leave_one_out = false;
   const LinePipelineResult offline = solveLineSession(r.recorded, po);

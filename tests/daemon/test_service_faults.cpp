@@ -81,8 +81,8 @@ TEST(ServiceFaults, CameraMissingAtStartIsNamedAndNoSessionStartsUntilItIsBack) 
   parts.frames = std::make_unique<RigFrameSource>(
       rc, names, std::chrono::milliseconds(2000), openers,
       RigStartRetry{std::chrono::milliseconds(50), std::chrono::milliseconds(200)});
-  parts.detector = std::make_unique<GridDetector>(config);
-  parts.solver = std::make_unique<RodSessionSolver>();
+  parts.detector = std::make_unique<MethodDetector>(config);
+  parts.solver = std::make_unique<MethodSolver>();
   Running r(config, std::move(parts));
   ControlClient c(r.config.control.socket.string());
   ASSERT_TRUE(c.connected());
@@ -172,8 +172,8 @@ TEST(ServiceFaults, PeerWithTheWrongUidIsRefusedAndChangesNothing) {
   }
   ServiceParts parts;
   parts.frames = std::make_unique<NoFrames>();
-  parts.detector = std::make_unique<GridDetector>(config);
-  parts.solver = std::make_unique<RodSessionSolver>();
+  parts.detector = std::make_unique<MethodDetector>(config);
+  parts.solver = std::make_unique<MethodSolver>();
   Running r(config, std::move(parts));
   if (peer_uid) ::chmod(r.config.control.socket.c_str(), 0666);
 

@@ -286,6 +286,13 @@ TEST(QualityGates, EachGateCanFailAndSaysWhy) {
   failsWith(g, views, loo, "fit: max_leave_one_out_arcsec 90\" > 60\"");
   SolveDiagnostics loo2{1, 5, true};
   failsWith(g, views, loo2, "fit: max_leave_one_out_mm 5 mm > 2 mm");
+  // The method's model-fit gate (method R's rod gate) refuses with its findings.
+  SolveDiagnostics misfit;
+  misfit.model_fit_checked = true;
+  misfit.model_fit_pass = false;
+  misfit.model_fit_message = "rod group B offset: check the pin distance";
+  failsWith(g, views, misfit,
+            "fit: the model does not fit the session: rod group B offset: check the pin distance");
 }
 
 // A view of 30 detected circles, shifted `dx` px in the image: enough for the guidance.
@@ -403,7 +410,7 @@ TEST(PlacementGuidance, GridDetectorGivesThePoseAndAnObliqueShotIsRejected) {
   cfg.cameras[0].name = "cam1";
   cfg.cameras[0].intrinsics = testrig::referenceCamera();
   const CircleGridTarget target(cfg.grid);
-  const GridDetector detector(cfg);
+  const MethodDetector detector(cfg);
   auto shot = [&](double tilt_deg, double x_mm) {
     const Pose T = testrig::targetPose(800, tilt_deg * M_PI / 180, 0.3, 0.1, x_mm);
     RenderOptions o;

@@ -1,1 +1,2 @@
-spancal_add_test(test_calib_pipeline SOURCES test_rod_pipeline.cpp test_rod_gate.cpp LIBS spancal_calib)
+spancal_add_test(test_calib_pipeline SOURCES test_rod_pipeline.cpp test_rod_gate.cpp test_calibration_method.cpp
+                 LIBS spancal_calib)

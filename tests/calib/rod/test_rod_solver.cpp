@@ -217,7 +217,7 @@ TEST(RodSolver, RefusesDegenerateInput) {
   {
     RodInput in = sim.input;  // wrong group
     in.views[0].group = 1;
-    expectError(in, "camera cam1, placement 0: view on group 1");
+    expectError(in, "camera cam1, placement 1: view on group 1");
   }
   {
     RodInput in = sim.input;

@@ -1,0 +1,162 @@
+#include "calib/pipeline/calibration_method.hpp"
+
+#include <algorithm>
+
+#include "calib/core/error.hpp"
+#include "calib/detect/circle_grid_detector.hpp"
+#include "calib/geometry/planar_pose.hpp"
+#include "calib/line/line_detector.hpp"
+
+namespace spancal {
+
+namespace {
+
+// The image must be the size the intrinsics were calibrated for; a mismatch is named.
+std::optional<std::string> sizeMismatch(const CameraIntrinsics& in, const cv::Mat& image) {
+  if (image.cols == in.width && image.rows == in.height) return std::nullopt;
+  return "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+         ", the intrinsics are for " + std::to_string(in.width) + "x" + std::to_string(in.height);
+}
+
+// Method R (docs/design.md): the circle-grid plate moved along the rod, calib/pipeline/
+// rod_pipeline.hpp.
+class RodMethod final : public CalibrationMethod {
+ public:
+  Method method() const override { return Method::R; }
+  std::string targetName() const override { return "the target"; }
+
+  ViewDetection detect(const TargetSpec& spec, const std::string& /*camera*/,
+                       const CameraIntrinsics& intrinsics, const cv::Mat& image) const override {
+    ViewDetection v;
+    if (const auto why = sizeMismatch(intrinsics, image)) {
+      v.reason = *why;
+      return v;
+    }
+    const CircleGridTarget target(spec.grid);
+    CircleGridDetectorOptions opt;
+    opt.camera = intrinsics;
+    try {
+      const CircleGridDetection d = detectCircleGrid(image, target, opt);
+      v.found = d.found();
+      for (const auto& c : d.circles) {
+        v.ids.push_back(c.id);
+        v.points_px.push_back(c.centre_px);
+      }
+      if (!v.found) v.reason = "target not found: " + d.reason;
+      if (v.found && d.circles.size() >= 4) {
+        std::vector<Eigen::Vector2d> plane;
+        for (const auto& c : d.circles)
+          plane.push_back(target.circle(c.id).centre_target.head<2>());
+        try {
+          v.T_cam_target = planarPoseInitial(intrinsics, plane, v.points_px);
+        } catch (const SolveError&) {
+          // A degenerate homography: no attitude for the guidance (the solve refines every
+          // pose itself and reports such a view).
+        }
+      }
+    } catch (const InputError& e) {
+      v.reason = e.what();
+    }
+    return v;
+  }
+
+  CalibrationResult calibrate(const Session& s, const CalibrationOptions& o) const override {
+    RodPipelineOptions po;
+    po.leave_one_out = o.leave_one_out;
+    if (o.projected_centre_model) po.solver.centre_model = CentreModel::ProjectedCentre;
+    RodPipelineResult r = solveRodSession(s, po);
+    CalibrationResult out;
+    out.method = Method::R;
+    out.options = o;
+    out.solution = r.joint.extrinsics;
+    out.detections = r.detections;
+    out.leave_one_out.run = o.leave_one_out && s.placements.size() >= 2;
+    out.leave_one_out.max_shift_arcsec = r.leave_one_out.max_shift_arcsec;
+    out.leave_one_out.max_shift_mm = r.leave_one_out.max_shift_mm;
+    out.leave_one_out.prediction_rms_px = r.leave_one_out.prediction_rms_px;
+    for (const auto& p : r.leave_one_out.placements)
+      if (!p.skipped.empty()) ++out.leave_one_out.skipped;
+    out.model_fit = {true, r.gate.pass, r.gate.pass ? "" : r.gate.message()};
+    out.detail = std::move(r);
+    return out;
+  }
+
+  report::CalibrationReport report(const Session& s, const CalibrationResult& result,
+                                   const report::ReportOptions& options) const override {
+    report::ReportOptions ro = options;
+    ro.centre_model = result.options.projected_centre_model ? CentreModel::ProjectedCentre
+                                                            : CentreModel::AreaCentroid;
+    return report::buildRodReport(s, std::get<RodPipelineResult>(result.detail), ro);
+  }
+};
+
+// Method L (docs/design.md): the bar placed freely, calib/pipeline/line_pipeline.hpp.
+class LineMethod final : public CalibrationMethod {
+ public:
+  Method method() const override { return Method::L; }
+  std::string targetName() const override { return "the bar"; }
+
+  ViewDetection detect(const TargetSpec& spec, const std::string& camera,
+                       const CameraIntrinsics& intrinsics, const cv::Mat& image) const override {
+    ViewDetection v;
+    if (const auto why = sizeMismatch(intrinsics, image)) {
+      v.reason = *why;
+      return v;
+    }
+    try {
+      const LineDetection d = detectBar(image, BarTarget(spec.bar), intrinsics, camera, 0);
+      v.found = true;
+      for (const auto& p : d.view.points) {
+        v.ids.push_back(p.id);
+        v.points_px.push_back(p.px);
+      }
+    } catch (const std::exception& e) {  // SolveError: no consistent bar; InputError: bad image
+      v.reason = std::string("bar not found: ") + e.what();
+    }
+    return v;
+  }
+
+  CalibrationResult calibrate(const Session& s, const CalibrationOptions& o) const override {
+    LinePipelineOptions po;
+    po.leave_one_out = o.leave_one_out;
+    LinePipelineResult r = solveLineSession(s, po);
+    CalibrationResult out;
+    out.method = Method::L;
+    out.options = o;
+    out.solution = r.report.adjusted;
+    out.detections = r.detections;
+    const LeaveOneOutCheck& loo = r.leave_one_out;
+    out.leave_one_out.run = o.leave_one_out && !loo.placements.empty();
+    for (const auto& p : loo.placements) {
+      out.leave_one_out.max_shift_arcsec =
+          std::max(out.leave_one_out.max_shift_arcsec, p.rotation_change_arcsec);
+      out.leave_one_out.max_shift_mm =
+          std::max(out.leave_one_out.max_shift_mm, p.translation_change_mm);
+    }
+    out.leave_one_out.prediction_rms_px = loo.predicted_rms_px;
+    out.leave_one_out.skipped = static_cast<int>(loo.skipped.size());
+    out.detail = std::move(r);
+    return out;
+  }
+
+  report::CalibrationReport report(const Session& s, const CalibrationResult& result,
+                                   const report::ReportOptions& options) const override {
+    return report::buildLineReport(s, std::get<LinePipelineResult>(result.detail), options);
+  }
+};
+
+}  // namespace
+
+const CalibrationMethod& calibrationMethod(Method m) {
+  static const RodMethod rod;
+  static const LineMethod line;
+  switch (m) {
+    case Method::R:
+      return rod;
+    case Method::L:
+      return line;
+  }
+  throw InputError("unknown calibration method");
+}
+
+}  // namespace spancal

@@ -1,0 +1,104 @@
+#pragma once
+// One face for both methods. A CalibrationMethod detects its target in a view and calibrates a
+// session; the code around it — the offline tool, the daemon, the report — is written once
+// against this interface (in the spirit of COLMAP's estimators and controllers) and never asks
+// which method it holds. The registry, calibrationMethod(), is the one place that does.
+//
+//   image --detect()--> ViewDetection (a refusal is a value, with the reason)
+//   session --calibrate()--> CalibrationResult (solution + covariance, checks, per-view detail)
+//   CalibrationResult --report()--> the report's model (no second solve)
+#include <memory>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "calib/core/camera.hpp"
+#include "calib/core/extrinsics.hpp"
+#include "calib/core/pose.hpp"
+#include "calib/io/session.hpp"
+#include "calib/pipeline/line_pipeline.hpp"
+#include "calib/pipeline/rod_pipeline.hpp"
+#include "calib/report/report_builder.hpp"
+
+namespace spancal {
+
+// One camera's image of the target, as any method detects it.
+struct ViewDetection {
+  bool found = false;
+  std::string reason;                      // why not (empty when found)
+  std::vector<int> ids;                    // the target's point ids seen (0-based)
+  std::vector<Eigen::Vector2d> points_px;  // their image positions, same order
+  // Method R: the plate's pose from the homography of the detected centres (an initial value,
+  // good to a degree: enough for the guidance's "too oblique"); none for the bar.
+  std::optional<Pose> T_cam_target;
+};
+
+// The target of a session or a configuration; each method reads its own part.
+struct TargetSpec {
+  CircleGridTargetConfig grid;  // method R
+  BarTargetConfig bar;          // method L
+};
+
+struct CalibrationOptions {
+  bool leave_one_out = true;
+  // Method R: centres modelled as projected circle centres (the papers' biased model) instead
+  // of the imaged disc's centroid (docs/accuracy.md).
+  bool projected_centre_model = false;
+};
+
+// Leaving each placement out in turn (docs/design.md): how far the extrinsics move and how well
+// the left-out placement is predicted.
+struct LeaveOneOutSummary {
+  bool run = false;
+  double max_shift_arcsec = 0, max_shift_mm = 0;  // largest over placements and cameras
+  double prediction_rms_px = 0;
+  int skipped = 0;  // placements that could not be left out (listed in the detail)
+};
+
+// Does the model explain the images (method R's rod gate, calib/rod/rod_gate.hpp)? A session
+// that does not fit is not a calibration, whatever its residuals.
+struct ModelFitSummary {
+  bool checked = false;  // false: the method has no such gate (method L)
+  bool pass = true;
+  std::string message;  // the findings, one per line, naming what stands out
+};
+
+struct CalibrationResult {
+  Method method = Method::R;
+  CalibrationOptions options;   // as calibrated (the report models the centres the same way)
+  ExtrinsicsSolution solution;  // the joint adjustment, with covariance
+  std::vector<ViewDetectionReport> detections;
+  LeaveOneOutSummary leave_one_out;
+  ModelFitSummary model_fit;
+  // The method's own stages (closed form / linear solution, its checks), for the report.
+  std::variant<RodPipelineResult, LinePipelineResult> detail;
+};
+
+class CalibrationMethod {
+ public:
+  virtual ~CalibrationMethod() = default;
+  virtual Method method() const = 0;
+  virtual std::string targetName() const = 0;  // "the target", "the bar": for messages
+  // Detects the target in one camera's image. `camera` is the camera's name (method L's bar
+  // reads its point range by it); `intrinsics` sizes the image and gives the plate's pose.
+  virtual ViewDetection detect(const TargetSpec& target, const std::string& camera,
+                               const CameraIntrinsics& intrinsics, const cv::Mat& image) const = 0;
+  // Throws InputError (session, images) or SolveError (what is left cannot determine the
+  // extrinsics, naming the camera).
+  virtual CalibrationResult calibrate(const Session& session,
+                                      const CalibrationOptions& options) const = 0;
+  virtual report::CalibrationReport report(const Session& session, const CalibrationResult& result,
+                                           const report::ReportOptions& options) const = 0;
+};
+
+// The registry: the method of a session or configuration.
+const CalibrationMethod& calibrationMethod(Method m);
+
+inline CalibrationResult calibrateSession(const Session& s, const CalibrationOptions& o = {}) {
+  return calibrationMethod(s.method).calibrate(s, o);
+}
+
+}  // namespace spancal
