@@ -10,6 +10,8 @@ add_library(spancald_core STATIC
   quality_gates.cpp
   real_seams.cpp
   service.cpp
+  worker.cpp
+  input_role.cpp
   service_report.cpp
   session_report.cpp
   session_recorder.cpp
