@@ -20,8 +20,10 @@ struct Candidate {
   double along = 0;
 };
 
+// placement < 0: not known to the caller (the daemon detects shot by shot).
 std::string who(const std::string& camera, int placement) {
-  return "camera " + camera + ", placement " + std::to_string(placement) + ": ";
+  if (placement < 0) return "camera " + camera + ": ";
+  return "camera " + camera + ", placement " + std::to_string(placement + 1) + ": ";
 }
 
 }  // namespace

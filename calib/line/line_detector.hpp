@@ -46,7 +46,8 @@ struct LineDetection {
 
 // Throws SolveError with the reason when the image holds no bar with a consistent indexing
 // (too few collinear circles, ambiguous or contradictory markers, fewer than 3 points in the
-// camera's range) and InputError for an unusable image.
+// camera's range) and InputError for an unusable image. `placement` (0-based) is the view's
+// placement, named 1-based in messages; -1 when the caller does not know it.
 LineDetection detectBar(const cv::Mat& image, const BarTarget& target,
                         const CameraIntrinsics& intrinsics, const std::string& camera,
                         int placement, const LineDetectorOptions& options = {});

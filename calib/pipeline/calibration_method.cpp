@@ -104,7 +104,7 @@ class LineMethod final : public CalibrationMethod {
       return v;
     }
     try {
-      const LineDetection d = detectBar(image, BarTarget(spec.bar), intrinsics, camera, 0);
+      const LineDetection d = detectBar(image, BarTarget(spec.bar), intrinsics, camera, -1);
       v.found = true;
       for (const auto& p : d.view.points) {
         v.ids.push_back(p.id);

@@ -207,15 +207,22 @@ TEST(Notify, WatchdogPingsAtHalfTheRequestedInterval) {
       if (auto m = sd.next(200); m && *m == "WATCHDOG=1")
         pings.push_back(std::chrono::steady_clock::now());
   });
-  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(1))
-    std::this_thread::sleep_for(n.watchdogIfDue());
+  // When each ping was sent: watchdogIfDue() returns the whole period right after it pinged.
+  std::vector<std::chrono::steady_clock::time_point> sent;
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) {
+    const auto before = std::chrono::steady_clock::now();
+    const auto wait = n.watchdogIfDue();
+    if (wait == *n.watchdogPeriod()) sent.push_back(before);
+    std::this_thread::sleep_for(wait);
+  }
   rx.join();
-  // 10 pings expected; a loaded machine may delay some, never add any.
+  // 10 pings expected; a loaded machine may delay some, never add any. The spacing is judged
+  // where the pings are sent: on the receiving side a late wake-up shortens the next gap.
   EXPECT_GE(pings.size(), 8u);
   EXPECT_LE(pings.size(), 11u);
-  for (std::size_t i = 1; i < pings.size(); ++i)
-    EXPECT_GE(pings[i] - pings[i - 1], std::chrono::milliseconds(90))
-        << "ping " << i << " too early";
+  EXPECT_EQ(sent.size(), pings.size());
+  for (std::size_t i = 1; i < sent.size(); ++i)
+    EXPECT_GE(sent[i] - sent[i - 1], std::chrono::milliseconds(99)) << "ping " << i << " too early";
 }
 
 TEST(Notify, NoSocketMeansNoOp) {

@@ -156,7 +156,7 @@ TEST(ConfigValidation, CountsAreBounded) {
   TempDir dir;
   const std::string good = spancal::testing::validConfigText(dir);
   has(configError(dir, edited(good, "cols = 7", "cols = 1000001")),
-      "method.target.cols: must be between 3 and 99");
+      "method.target.cols: 1000001 is outside 3..99");
   has(configError(dir, edited(good, "placements = 4", "placements = 100000")),
       "plan.placements: must be between 1 and 500");
   has(configError(dir, edited(good, "max_message_bytes = 4096",

@@ -84,6 +84,7 @@ TEST(CalibrationMethod, MethodLLeaveOneOutRunsWithCamerasInPairs) {
   testing::TempDir dir;
   LineSimConfig c;
   c.cameras = paperRig(true);
+  c.target.camera_ranges["cam3"] = {11, 20};  // as cam2, mirrored (as the demo rig)
   c.placements = 8;
   c.seed = 7;
   c.render_options.supersample = 8;

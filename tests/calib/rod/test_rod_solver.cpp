@@ -200,7 +200,8 @@ TEST(RodSolver, RefusesDegenerateInput) {
   {
     RodInput in = sim.input;  // too few circles
     in.views[3].circles.resize(3);
-    expectError(in, "camera " + in.views[3].camera + ", placement 1: 3 circles");
+    expectError(in, "camera " + in.views[3].camera + ", placement " +
+                        std::to_string(in.views[3].placement + 1) + ": 3 circles");
   }
   {
     RodInput in = sim.input;  // cam3 seen only in placement 1, where the base is absent
