@@ -60,7 +60,8 @@ nlohmann::json Service::statusJson() const {
 
 nlohmann::json Service::guidanceStatus() const {
   const SessionStatus s = machine_.status();
-  return guidanceJson(s.last_verdict ? &*s.last_verdict : nullptr, s.last_rejections, s.coverage);
+  return guidanceJson(s.last_verdict ? &*s.last_verdict : nullptr, s.last_rejections,
+                      machine_.coverage());
 }
 
 nlohmann::json Service::exportJson(const std::string& format) const {

@@ -385,8 +385,11 @@ SessionStatus SessionMachine::status() const {
   s.last_gates = gates_report_;
   s.last_message = last_message_;
   s.last_verdict = last_verdict_;
-  s.coverage = coverageOf(guidance_.config, guidance_.frames, accepted_, accepted_views_);
   return s;
+}
+
+guidance::CoverageReport SessionMachine::coverage() const {
+  return coverageOf(guidance_.config, guidance_.frames, accepted_, accepted_views_);
 }
 
 }  // namespace spancal::daemon

@@ -164,10 +164,8 @@ struct SessionStatus {
   std::vector<std::pair<std::string, int>> accepted_views;  // per camera, this session
   std::optional<GateReport> last_gates;
   std::string last_message;
-  // The guidance on the last detected shot (none before the first) and what the accepted shots
-  // still miss.
+  // The guidance on the last detected shot (none before the first).
   std::optional<PlacementVerdict> last_verdict;
-  guidance::CoverageReport coverage;
 };
 
 inline GuidanceConfig disabledGuidance() {
@@ -190,6 +188,8 @@ class SessionMachine {
 
   Reply handle(const Event& e);
   SessionStatus status() const;
+  // What the accepted shots still miss (image regions, attitudes): computed on each call.
+  guidance::CoverageReport coverage() const;
   Phase phase() const { return phase_; }
   const SolveOutcome* lastSolve() const { return solve_ ? &*solve_ : nullptr; }
   // Accepted shots as (placement, shot) pairs, in order: what the session record holds.

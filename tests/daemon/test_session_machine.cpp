@@ -366,8 +366,8 @@ TEST(SessionMachine, GuidanceRejectsARepeatAndWarnsWhenWarnOnly) {
       EXPECT_TRUE(warned);
     }
     // Coverage is the machine's too: one region seen of the image, hints for the rest.
-    EXPECT_FALSE(m.status().coverage.complete);
-    EXPECT_FALSE(m.status().coverage.hints.empty());
+    EXPECT_FALSE(m.coverage().complete);
+    EXPECT_FALSE(m.coverage().hints.empty());
   }
 }
 
