@@ -77,30 +77,58 @@ std::optional<RodGateFinding> diagnoseMisfit(const RodInput& given, const RodSol
   }
   RodSolveOptions so;
   so.covariance = false;
-  double best = sol.extrinsics.sigma0_px;
-  std::optional<RodGateFinding> out;
+  // Every candidate that lets the images fit, with how far it had to move in units of its wide
+  // prior: a uniform plate scale and a rod offset both scale the whole scene, so they fit
+  // equally well (2000 for 2340 mm is a plate at 0.855 of its size to the images); of
+  // candidates within 2 % in residual scale the most plausible change (the smallest shift in
+  // its wide prior) is named, the other mentioned.
+  struct Fit {
+    double s0 = 0, shift = 0;
+    RodGateFinding finding;
+  };
+  std::vector<Fit> fits;
   for (const auto& c : cands) {
     try {
       const RodSolution s = refineRodJoint(c.input, sol, so);
       const double s0 = s.extrinsics.sigma0_px;
-      if (s0 < best && s0 < o.max_chi2_ratio * predicted_px) {
-        best = s0;
-        std::string detail =
-            fmt("the images fit (residual scale %.4f px, from %.4f px) only when it is freed", s0,
-                sol.extrinsics.sigma0_px);
-        if (c.what.rfind("rod group", 0) == 0) {
-          const size_t gi = static_cast<size_t>(std::stoi(c.what.substr(10)));
-          detail += fmt(": %.3f mm instead of the %.3f mm given", s.refined.group_offsets_mm[gi],
-                        given.rod.group_offsets_mm[gi]);
-        } else if (c.what == "target") {
-          detail += fmt(": scale %.5f of the given pitch %.3f mm", s.refined.plate_scale,
-                        given.target.pitch_x_mm);
-        }
-        out = RodGateFinding{c.what, detail, c.check};
+      if (!(s0 < sol.extrinsics.sigma0_px && s0 < o.max_chi2_ratio * predicted_px)) continue;
+      std::string detail =
+          fmt("the images fit (residual scale %.4f px, from %.4f px) only when it is freed", s0,
+              sol.extrinsics.sigma0_px);
+      double shift = 0;
+      if (c.what.rfind("rod group", 0) == 0) {
+        const size_t gi = static_cast<size_t>(std::stoi(c.what.substr(10)));
+        detail += fmt(": %.3f mm instead of the %.3f mm given", s.refined.group_offsets_mm[gi],
+                      given.rod.group_offsets_mm[gi]);
+        shift = std::abs(s.refined.offset_shift_sigma[gi]);
+      } else if (c.what == "target") {
+        detail += fmt(": scale %.5f of the given pitch %.3f mm", s.refined.plate_scale,
+                      given.target.pitch_x_mm);
+        shift = std::abs(s.refined.plate_scale_shift_sigma);
+      } else {
+        for (const auto& sh : s.refined.intrinsics_shift_sigma)
+          for (double v : sh) shift = std::max(shift, std::abs(v));
       }
+      fits.push_back({s0, shift, RodGateFinding{c.what, detail, c.check}});
     } catch (const std::exception&) {
       // A candidate the data cannot determine explains nothing.
     }
+  }
+  if (fits.empty()) return std::nullopt;
+  const double best_s0 =
+      std::min_element(fits.begin(), fits.end(), [](auto& a, auto& b) { return a.s0 < b.s0; })->s0;
+  std::vector<const Fit*> tied;
+  for (const auto& f : fits)
+    if (f.s0 <= 1.02 * best_s0) tied.push_back(&f);
+  std::sort(tied.begin(), tied.end(), [](auto a, auto b) { return a->shift < b->shift; });
+  RodGateFinding out = tied.front()->finding;
+  for (size_t k = 1; k < tied.size(); ++k) {
+    const std::string& d = tied[k]->finding.detail;
+    const size_t colon = d.find(": ");
+    out.detail += "; the images fit as well with " + tied[k]->finding.what + " freed" +
+                  (colon == std::string::npos ? "" : " (" + d.substr(colon + 2) + ")") +
+                  fmt(", a less plausible change (%.1f against %.1f of its wide prior)",
+                      tied[k]->shift, tied.front()->shift);
   }
   return out;
 }

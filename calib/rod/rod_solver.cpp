@@ -261,6 +261,9 @@ ExtrinsicsSolution describe(const RodInput& in, const Prepared& pp, const RodPar
   ExtrinsicsSolution s;
   s.method = method;
   s.base_camera = in.cameras[static_cast<size_t>(pp.base)].name;
+  // The target as `in` gives it: with refined inputs, at the refined plate scale (pp.target is
+  // the given plate, which the adjustment scales by its scale block).
+  const CircleGridTarget target(in.target);
   std::vector<double> cam_ss(in.cameras.size(), 0);
   std::vector<int> cam_n(in.cameras.size(), 0);
   double ss = 0;
@@ -270,7 +273,7 @@ ExtrinsicsSolution describe(const RodInput& in, const Prepared& pp, const RodPar
     const size_t c = static_cast<size_t>(pp.view_cam[vi]);
     const Pose T =
         par.T_base_cam[c].inverse() * par.T_base_rod.at(v.placement) * rodOffset(in, v.group);
-    const ViewFit f = viewFit(in.cameras[c].intrinsics, pp.target, v.circles, T, model);
+    const ViewFit f = viewFit(in.cameras[c].intrinsics, target, v.circles, T, model);
     s.views.push_back({v.placement, v.camera, f.points, f.rms_px, f.max_px});
     cam_ss[c] += f.ssr_px2;
     cam_n[c] += f.points;

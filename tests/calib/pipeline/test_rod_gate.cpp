@@ -102,6 +102,11 @@ TEST_F(RodGateTest, RodOffsetTypedAs2000For2340IsRefusedByName) {
   EXPECT_FALSE(r.gate.pass);
   EXPECT_TRUE(names(r.gate, "rod group 1 offset")) << r.gate.message();
   EXPECT_EQ(r.gate.findings.front().what, "rod group 1 offset") << r.gate.message();
+  // A plate at 2000/2340 of its size fits the images as well (both scale the whole scene):
+  // said, as the less plausible change.
+  std::printf("%s\n", r.gate.findings.front().detail.c_str());
+  EXPECT_NE(r.gate.findings.front().detail.find("as well with target freed"), std::string::npos)
+      << r.gate.message();
 }
 
 TEST_F(RodGateTest, SwappedIntrinsicsFilesAreRefusedNamingTheCameras) {

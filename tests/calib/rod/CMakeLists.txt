@@ -1,1 +1,2 @@
-spancal_add_test(test_calib_rod SOURCES test_rod_solver.cpp test_rod_checks.cpp LIBS spancal_calib)
+spancal_add_test(test_calib_rod SOURCES test_rod_solver.cpp test_rod_checks.cpp test_rod_tolerances.cpp
+                 LIBS spancal_calib)
