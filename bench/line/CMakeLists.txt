@@ -7,3 +7,7 @@ target_link_libraries(bench_line PRIVATE spancal_calib benchmark::benchmark span
 
 add_executable(study_line_rendered study_line_rendered.cpp)
 target_link_libraries(study_line_rendered PRIVATE spancal_calib spancal_warnings)
+
+# Method L with inputs drawn from their stated tolerances (docs/accuracy.md, issue 12).
+add_executable(study_line_tolerances study_line_tolerances.cpp)
+target_link_libraries(study_line_tolerances PRIVATE spancal_calib spancal_warnings)

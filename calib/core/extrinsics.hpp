@@ -40,4 +40,15 @@ struct ExtrinsicsSolution {
   int dof = 0;           // observations minus parameters
 };
 
+// 1σ of a camera's T_base_cam by source (RMS over the three axes, i.e. sqrt of the trace of the
+// rotation or translation block); the squares add up to the total.
+struct ErrorBudget {
+  std::string camera;
+  double noise_arcsec = 0, noise_mm = 0;            // detection noise (image residuals)
+  double intrinsics_arcsec = 0, intrinsics_mm = 0;  // intrinsics of every camera
+  double rod_arcsec = 0, rod_mm = 0;                // rod group offsets (method R)
+  double target_arcsec = 0, target_mm = 0;          // plate scale (R), bar spacing (L)
+  double total_arcsec = 0, total_mm = 0;
+};
+
 }  // namespace spancal

@@ -114,4 +114,21 @@ void discImageCentroid(const T* lin, const T* dist, const T* R, const T* t, cons
   centroid_px[1] = c0[1] + my / area;
 }
 
+// Area (px²) of the image of the same disc (Green's theorem on the projected rim, K samples):
+// what a blob detector's area measures, for checking the imaged sizes against the stated
+// target (the model-fit gates of calib/rod and calib/line).
+inline double discImageArea(const double* lin, const double* dist, const double* R, const double* t,
+                            double cx_t, double cy_t, double diameter, int K = 32) {
+  double c0[2];
+  projectTargetPoint(lin, dist, R, t, cx_t, cy_t, c0);
+  double area = 0;
+  for (int k = 0; k < K; ++k) {
+    const double th = 2.0 * M_PI * k / K;
+    double px[2], d[2];
+    projectRimPoint(lin, dist, R, t, cx_t, cy_t, 0.5 * diameter, std::cos(th), std::sin(th), px, d);
+    area += (px[0] - c0[0]) * d[1] - (px[1] - c0[1]) * d[0];
+  }
+  return area * M_PI / K;
+}
+
 }  // namespace spancal

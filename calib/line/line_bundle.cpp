@@ -75,6 +75,44 @@ struct BarCameraCost {
   }
 };
 
+// The same chains with the inputs as parameter blocks (refined with priors, issue 12): the
+// camera's intrinsics (lin, dist) and the bar's spacing scale.
+template <class Model>
+struct BarBaseInputsCost {
+  Model model;
+  template <typename T>
+  bool operator()(const T* bar5, const T* roll, const T* lin, const T* dist, const T* scale,
+                  T* r) const {
+    T R[9];
+    barFrame(bar5, roll, R);
+    return model(lin, dist, R, bar5, scale[0], r);
+  }
+  static ceres::CostFunction* Create(const Model& model) {
+    return new ceres::AutoDiffCostFunction<BarBaseInputsCost, 2, 5, 1, 5, 5, 1>(
+        new BarBaseInputsCost{model});
+  }
+};
+
+template <class Model>
+struct BarCameraInputsCost {
+  Model model;
+  template <typename T>
+  bool operator()(const T* base_cam6, const T* bar5, const T* roll, const T* lin, const T* dist,
+                  const T* scale, T* r) const {
+    T Rbc[9], tbc[3], Rbt[9], R[9], t[3];
+    pose6ToRt(base_cam6, Rbc, tbc);
+    barFrame(bar5, roll, Rbt);
+    mulTransposeA(Rbc, Rbt, R);
+    const T q[3] = {bar5[0] - tbc[0], bar5[1] - tbc[1], bar5[2] - tbc[2]};
+    for (int i = 0; i < 3; ++i) t[i] = Rbc[i] * q[0] + Rbc[3 + i] * q[1] + Rbc[6 + i] * q[2];
+    return model(lin, dist, R, t, scale[0], r);
+  }
+  static ceres::CostFunction* Create(const Model& model) {
+    return new ceres::AutoDiffCostFunction<BarCameraInputsCost, 2, 6, 5, 1, 5, 5, 1>(
+        new BarCameraInputsCost{model});
+  }
+};
+
 // Residual (px) of one bar point through either chain with plain doubles: predicted − observed
 // (observed (0, 0): the prediction).
 Eigen::Vector2d barResidual(bool disc, const CirclePoint& p, const FixedIntrinsics& K,
@@ -96,11 +134,25 @@ Eigen::Vector2d barResidual(bool disc, const CirclePoint& p, const FixedIntrinsi
 
 struct Built {
   std::unique_ptr<ceres::Problem> problem;
+  std::unique_ptr<ceres::LossFunction> loss;        // image residuals; outlives problem
   std::map<std::string, Pose6> cams;                // non-base
   std::map<int, std::array<double, 5>> placements;  // used ones
   std::map<int, double> rolls;        // estimated with the disc-centroid model, else held constant
   std::vector<const BarView*> views;  // used ones
   int observations = 0;
+  // With the inputs as blocks (issue 12): per camera lin, dist and the spacing scale, held
+  // constant unless refined; the residual blocks of the images (and roll priors).
+  bool input_blocks = false;
+  std::map<std::string, std::array<double, 5>> lin, dist;
+  std::unique_ptr<double> scale = std::make_unique<double>(1.0);  // stable address
+  std::vector<ceres::ResidualBlockId> image_residuals;
+};
+
+// Where build() starts the inputs when they are blocks (the given values, or a previous pass).
+struct InputStart {
+  std::map<std::string, CameraIntrinsics> intrinsics;
+  double scale = 1;
+  double sigma_px = 0;  // > 0: image residuals weighted by 1/sigma_px²
 };
 
 std::array<double, 5> toBar5(const BarPlacement& b) {
@@ -121,7 +173,7 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
             const std::string& base, const std::vector<BarView>& views,
             const std::map<std::string, Pose>& T_base_cam,
             const std::vector<BarPlacement>& placements, double huber_px, bool exact, bool disc,
-            double roll_prior_rad) {
+            double roll_prior_rad, const InputStart* inputs = nullptr) {
   std::map<std::string, const CameraIntrinsics*> intr;
   for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
   if (!intr.count(base))
@@ -135,7 +187,9 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
     if (!v.points.empty()) seen[v.placement].insert(v.camera);
   }
   Built b;
-  b.problem = std::make_unique<ceres::Problem>();
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // Built::loss owns it
+  b.problem = std::make_unique<ceres::Problem>(po);
   std::map<int, const BarPlacement*> init;
   for (const auto& p : placements) init[p.placement] = &p;
   for (const auto& [pl, cams] : seen)
@@ -147,8 +201,8 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
       // Weak prior on a display roll: the bias pattern alone hardly determines the roll at
       // the detection noise; the prior keeps it near a display facing the cameras.
       if (disc && roll_prior_rad > 0)
-        b.problem->AddResidualBlock(ScalarPrior::Create(init[pl]->roll, roll_prior_rad), nullptr,
-                                    &b.rolls[pl]);
+        b.image_residuals.push_back(b.problem->AddResidualBlock(
+            ScalarPrior::Create(init[pl]->roll, roll_prior_rad), nullptr, &b.rolls[pl]));
     }
   for (const auto& c : cameras)
     if (c.name != base) {
@@ -158,7 +212,21 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
                          " shares no two placements with the cameras already placed");
       b.cams[c.name] = pose6FromPose(it->second);
     }
-  ceres::LossFunction* loss = huber_px > 0 ? new ceres::HuberLoss(huber_px) : nullptr;
+  if (huber_px > 0) b.loss = std::make_unique<ceres::HuberLoss>(huber_px);
+  if (inputs && inputs->sigma_px > 0)
+    b.loss = std::make_unique<ceres::ScaledLoss>(
+        b.loss.release(), 1 / (inputs->sigma_px * inputs->sigma_px), ceres::TAKE_OWNERSHIP);
+  ceres::LossFunction* loss = b.loss.get();
+  b.input_blocks = inputs != nullptr;
+  if (inputs) {
+    for (const auto& c : cameras) {
+      const CameraIntrinsics& K =
+          inputs->intrinsics.count(c.name) ? inputs->intrinsics.at(c.name) : c.intrinsics;
+      b.lin[c.name] = K.linearArray();
+      b.dist[c.name] = K.dist.asArray();
+    }
+    *b.scale = inputs->scale;
+  }
   std::map<std::string, int> per_cam;
   for (const auto& v : views) {
     if (!b.placements.count(v.placement) || v.points.empty()) continue;
@@ -174,12 +242,21 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
         const Eigen::Vector2d pred = barResidual(disc, cp, K, cam6, bar5, roll);
         cp.u = pred.x(), cp.v = pred.y();
       }
-      if (cam6)
-        b.problem->AddResidualBlock(makeReprojectionCost<BarCameraCost>(model, cp, K), loss, cam6,
-                                    bar5, roll);
-      else
-        b.problem->AddResidualBlock(makeReprojectionCost<BarBaseCost>(model, cp, K), loss, bar5,
-                                    roll);
+      if (inputs) {
+        double* lin = b.lin[v.camera].data();
+        double* dist = b.dist[v.camera].data();
+        b.image_residuals.push_back(
+            cam6 ? b.problem->AddResidualBlock(makeReprojectionCost<BarCameraInputsCost>(model, cp),
+                                               loss, cam6, bar5, roll, lin, dist, b.scale.get())
+                 : b.problem->AddResidualBlock(makeReprojectionCost<BarBaseInputsCost>(model, cp),
+                                               loss, bar5, roll, lin, dist, b.scale.get()));
+      } else if (cam6) {
+        b.image_residuals.push_back(b.problem->AddResidualBlock(
+            makeReprojectionCost<BarCameraCost>(model, cp, K), loss, cam6, bar5, roll));
+      } else {
+        b.image_residuals.push_back(b.problem->AddResidualBlock(
+            makeReprojectionCost<BarBaseCost>(model, cp, K), loss, bar5, roll));
+      }
       ++b.observations;
       ++per_cam[v.camera];
     }
@@ -188,6 +265,15 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
   if (!disc)  // the point model does not depend on the roll
     for (auto& [pl, r] : b.rolls)
       if (b.problem->HasParameterBlock(&r)) b.problem->SetParameterBlockConstant(&r);
+  if (inputs) {  // held unless refined (addPriors)
+    for (auto& [name, l] : b.lin)
+      if (b.problem->HasParameterBlock(l.data())) {
+        b.problem->SetParameterBlockConstant(l.data());
+        b.problem->SetParameterBlockConstant(b.dist[name].data());
+      }
+    if (b.problem->HasParameterBlock(b.scale.get()))
+      b.problem->SetParameterBlockConstant(b.scale.get());
+  }
   for (const auto& [name, pose] : b.cams)
     if (!per_cam.count(name))
       throw SolveError("method L: camera " + name +
@@ -239,13 +325,12 @@ std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const Ca
   return r;
 }
 
-LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamera>& cameras,
-                            const std::string& base, const std::vector<BarView>& views,
-                            const std::map<std::string, Pose>& initial_T_base_cam,
-                            const std::vector<BarPlacement>& initial_placements,
-                            const LineBundleOptions& options) {
-  Built b = build(target, cameras, base, views, initial_T_base_cam, initial_placements,
-                  options.huber_px, false, options.disc_centroid_model, options.roll_prior_rad);
+namespace {
+
+// Solves a built problem and reads poses, placements, residuals and σ0 (no covariance).
+LineBundleResult solveBuilt(Built& b, const std::vector<LineCamera>& cameras,
+                            const std::string& base, const LineBundleOptions& options,
+                            const BarTarget& target) {
   if (options.fix_cameras)
     for (auto& [name, p6] : b.cams) b.problem->SetParameterBlockConstant(p6.data());
   const ceres::Solver::Options so = jointAdjustment(options.max_iterations).solverOptions();
@@ -279,11 +364,15 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
   for (const BarView* v : b.views) {
     std::vector<Eigen::Vector2d> r;
     double* cam6 = v->camera == base ? nullptr : b.cams[v->camera].data();
-    const FixedIntrinsics K = FixedIntrinsics::of(*intr[v->camera]);
+    const FixedIntrinsics K = b.input_blocks
+                                  ? FixedIntrinsics{b.lin.at(v->camera), b.dist.at(v->camera)}
+                                  : FixedIntrinsics::of(*intr[v->camera]);
+    const double sc = b.input_blocks ? *b.scale : 1.0;
     for (const auto& p : v->points)
-      r.push_back(barResidual(options.disc_centroid_model,
-                              circlePoint(target.position(p.id), 0, target.diameter(p.id), p.px), K,
-                              cam6, b.placements[v->placement].data(), &b.rolls[v->placement]));
+      r.push_back(
+          barResidual(options.disc_centroid_model,
+                      circlePoint(sc * target.position(p.id), 0, sc * target.diameter(p.id), p.px),
+                      K, cam6, b.placements[v->placement].data(), &b.rolls[v->placement]));
     ViewResidual vr{v->placement, v->camera, static_cast<int>(r.size()), 0, 0};
     for (const auto& e : r) {
       vr.rms_px += e.squaredNorm();
@@ -294,17 +383,219 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
     out.views.push_back(vr);
   }
   out.sigma0_px = std::sqrt(ssr / out.dof);
-  if (options.covariance && !options.fix_cameras && !b.cams.empty()) {
-    for (const auto& [name, C] : cameraCovariances(b, "method L bundle adjustment"))
-      out.covariance[name] = C * (out.sigma0_px * out.sigma0_px);
+  for (const auto& c : cameras) out.refined.intrinsics[c.name] = c.intrinsics;
+  return out;
+}
+
+// The residual blocks of the priors and the held inputs with a 1σ.
+struct LinePriors {
+  std::vector<ceres::ResidualBlockId> intrinsics, spacing;
+  std::vector<CovarianceRequest::Considered> considered;
+  std::vector<int> considered_source;  // 1 intrinsics, 3 spacing (ErrorBudget order)
+};
+
+LinePriors addLinePriors(Built& b, const std::vector<LineCamera>& cameras, const LineUncertainty& u,
+                         const LineBundleOptions& opt) {
+  LinePriors book;
+  for (const auto& c : cameras) {
+    const auto it = u.intrinsics.find(c.name);
+    if (it == u.intrinsics.end() || !(it->second.diagonal().maxCoeff() > 0)) continue;
+    const IntrinsicsCovariance& C = it->second;
+    double* lin = b.lin.at(c.name).data();
+    double* dist = b.dist.at(c.name).data();
+    if (!b.problem->HasParameterBlock(lin)) continue;
+    if (!opt.refine_intrinsics) {
+      book.considered.push_back({lin, C.topLeftCorner<5, 5>()});
+      book.considered.push_back({dist, C.bottomRightCorner<5, 5>()});
+      book.considered_source.insert(book.considered_source.end(), {1, 1});
+      continue;
+    }
+    std::array<double, 10> x0{};
+    const auto l0 = c.intrinsics.linearArray(), d0 = c.intrinsics.dist.asArray();
+    for (size_t i = 0; i < 5; ++i) x0[i] = l0[i], x0[5 + i] = d0[i];
+    for (int half = 0; half < 2; ++half) {
+      double* blk = half == 0 ? lin : dist;
+      std::vector<int> fixed;
+      for (int i = 0; i < 5; ++i)
+        if (!(C(5 * half + i, 5 * half + i) > 0)) fixed.push_back(i);
+      if (fixed.size() == 5) continue;
+      b.problem->SetParameterBlockVariable(blk);
+      if (!fixed.empty()) b.problem->SetManifold(blk, new ceres::SubsetManifold(5, fixed));
+    }
+    book.intrinsics.push_back(
+        b.problem->AddResidualBlock(IntrinsicsPrior::Create(x0, C), nullptr, lin, dist));
   }
+  if (u.spacing_scale_sigma > 0 && b.problem->HasParameterBlock(b.scale.get())) {
+    if (!opt.refine_spacing) {
+      book.considered.push_back(
+          {b.scale.get(),
+           Eigen::MatrixXd::Constant(1, 1, u.spacing_scale_sigma * u.spacing_scale_sigma)});
+      book.considered_source.push_back(3);
+    } else {
+      b.problem->SetParameterBlockVariable(b.scale.get());
+      book.spacing.push_back(b.problem->AddResidualBlock(
+          ScalarPrior::Create(1.0, u.spacing_scale_sigma), nullptr, b.scale.get()));
+    }
+  }
+  return book;
+}
+
+double traceRotArcsec(const Matrix6d& M) {
+  return std::sqrt(std::max(0.0, M.topLeftCorner<3, 3>().trace())) * kRadToArcsec;
+}
+double traceTrMm(const Matrix6d& M) {
+  return std::sqrt(std::max(0.0, M.bottomRightCorner<3, 3>().trace()));
+}
+
+// Covariance of the weighted problem (image residuals already scaled by 1/σ_d², priors
+// whitened), marginal over every refined input plus the held inputs' consider terms, and the
+// error budget by source.
+void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out) {
+  CovarianceRequest req;
+  std::vector<std::string> names;
+  for (auto& [name, p6] : b.cams) {
+    req.blocks.push_back(p6.data());
+    names.push_back(name);
+  }
+  req.sources.push_back({b.image_residuals, 1.0});
+  req.sources.push_back({book.intrinsics, 1.0});
+  req.sources.push_back({book.spacing, 1.0});
+  req.considered = book.considered;
+  CovarianceResult cr;
+  try {
+    cr = normalEquationCovariance(*b.problem, req, "method L bundle adjustment");
+  } catch (const SolveError& e) {
+    throw SolveError(std::string(e.what()) +
+                     "; check that each camera sees each of its placements with 3 or more points "
+                     "and that the placements are not all parallel");
+  }
+  for (size_t i = 0; i < names.size(); ++i) {
+    const Pose6& p = b.cams.at(names[i]);
+    auto part = [&](const Eigen::MatrixXd& M) {
+      return pose6CovarianceToPerturbation(p, M.block(cr.offset[i], cr.offset[i], 6, 6));
+    };
+    const Matrix6d C = part(cr.covariance);
+    out.covariance[names[i]] = C;
+    std::array<Matrix6d, 4> by{Matrix6d::Zero(), Matrix6d::Zero(), Matrix6d::Zero(),
+                               Matrix6d::Zero()};
+    by[0] = part(cr.by_source[0]);
+    by[1] = part(cr.by_source[1]);
+    by[3] = part(cr.by_source[2]);
+    for (size_t k = 0; k < book.considered.size(); ++k)
+      by[static_cast<size_t>(book.considered_source[k])] += part(cr.by_source[3 + k]);
+    ErrorBudget e;
+    e.camera = names[i];
+    e.noise_arcsec = traceRotArcsec(by[0]), e.noise_mm = traceTrMm(by[0]);
+    e.intrinsics_arcsec = traceRotArcsec(by[1]), e.intrinsics_mm = traceTrMm(by[1]);
+    e.target_arcsec = traceRotArcsec(by[3]), e.target_mm = traceTrMm(by[3]);
+    e.total_arcsec = traceRotArcsec(C), e.total_mm = traceTrMm(C);
+    out.budget.push_back(e);
+  }
+}
+
+void noiseOnlyBudget(LineBundleResult& out) {
+  for (const auto& [name, C] : out.covariance) {
+    ErrorBudget e;
+    e.camera = name;
+    e.total_arcsec = e.noise_arcsec = traceRotArcsec(C);
+    e.total_mm = e.noise_mm = traceTrMm(C);
+    out.budget.push_back(e);
+  }
+}
+
+// The refined inputs of a pass with input blocks, and their shifts in prior σ.
+void readRefined(const Built& b, const std::vector<LineCamera>& cameras, const LineUncertainty& u,
+                 LineRefinedInputs& r) {
+  for (const auto& c : cameras) {
+    CameraIntrinsics K = c.intrinsics;
+    const auto& l = b.lin.at(c.name);
+    K.fx = l[0], K.fy = l[1], K.cx = l[2], K.cy = l[3], K.skew = l[4];
+    K.dist = Distortion::fromArray(b.dist.at(c.name).data());
+    r.intrinsics[c.name] = K;
+    std::array<double, 10> sh{};
+    const auto it = u.intrinsics.find(c.name);
+    if (it != u.intrinsics.end()) {
+      const auto l0 = c.intrinsics.linearArray(), d0 = c.intrinsics.dist.asArray();
+      const auto& d = b.dist.at(c.name);
+      for (size_t i = 0; i < 10; ++i) {
+        const double var = it->second(static_cast<int>(i), static_cast<int>(i));
+        const double now = i < 5 ? l[i] : d[i - 5], was = i < 5 ? l0[i] : d0[i - 5];
+        sh[i] = var > 0 ? (now - was) / std::sqrt(var) : 0;
+      }
+    }
+    r.intrinsics_shift_sigma[c.name] = sh;
+  }
+  r.spacing_scale = *b.scale;
+  r.spacing_shift_sigma = u.spacing_scale_sigma > 0 ? (*b.scale - 1) / u.spacing_scale_sigma : 0;
+}
+
+}  // namespace
+
+LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamera>& cameras,
+                            const std::string& base, const std::vector<BarView>& views,
+                            const std::map<std::string, Pose>& initial_T_base_cam,
+                            const std::vector<BarPlacement>& initial_placements,
+                            const LineBundleOptions& options, const LineUncertainty& u) {
+  if (!u.any() || options.fix_cameras) {
+    Built b = build(target, cameras, base, views, initial_T_base_cam, initial_placements,
+                    options.huber_px, false, options.disc_centroid_model, options.roll_prior_rad);
+    LineBundleResult out = solveBuilt(b, cameras, base, options, target);
+    if (options.covariance && !options.fix_cameras && !b.cams.empty()) {
+      for (const auto& [name, C] : cameraCovariances(b, "method L bundle adjustment"))
+        out.covariance[name] = C * (out.sigma0_px * out.sigma0_px);
+      noiseOnlyBudget(out);
+    }
+    return out;
+  }
+  // The given inputs held first: the residual scale to weigh the priors against, and a start.
+  LineBundleOptions held = options;
+  held.covariance = false;
+  const LineBundleResult first =
+      adjustLine(target, cameras, base, views, initial_T_base_cam, initial_placements, held);
+  InputStart st;
+  for (const auto& c : cameras) st.intrinsics[c.name] = c.intrinsics;
+  double sigma = std::max(first.sigma0_px, 1e-6);
+  std::map<std::string, Pose> T = first.T_base_cam;
+  std::vector<BarPlacement> P = first.placements;
+  std::unique_ptr<Built> b;
+  LinePriors book;
+  LineBundleResult out;
+  for (int pass = 1;; ++pass) {
+    st.sigma_px = sigma;
+    b = std::make_unique<Built>(build(target, cameras, base, views, T, P, options.huber_px, false,
+                                      options.disc_centroid_model, options.roll_prior_rad, &st));
+    book = addLinePriors(*b, cameras, u, options);
+    out = solveBuilt(*b, cameras, base, options, target);
+    readRefined(*b, cameras, u, out.refined);
+    out.refined.passes = pass;
+    out.refined.residual_sigma_px = sigma;
+    st.intrinsics = out.refined.intrinsics;
+    st.scale = out.refined.spacing_scale;
+    T = out.T_base_cam;
+    P = out.placements;
+    const double next = std::max(out.sigma0_px, 1e-6);
+    if (std::abs(next / sigma - 1) < 0.02 || pass == 6) break;
+    sigma = next;
+  }
+  if (options.covariance && !b->cams.empty()) weightedCovariance(*b, book, out);
   return out;
 }
 
 std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
     const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
     const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
-    const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model) {
+    const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model,
+    const LineUncertainty& u, const LineBundleOptions& options) {
+  if (u.any()) {
+    InputStart st;
+    st.sigma_px = sigma_px;
+    Built b = build(target, cameras, base, views, T_base_cam, placements, 0, true,
+                    disc_centroid_model, 0.0, &st);
+    const LinePriors book = addLinePriors(b, cameras, u, options);
+    LineBundleResult r;
+    weightedCovariance(b, book, r);
+    return r.covariance;
+  }
   Built b =
       build(target, cameras, base, views, T_base_cam, placements, 0, true, disc_centroid_model,
             disc_centroid_model ? LineBundleOptions{}.roll_prior_rad : 0.0);

@@ -28,6 +28,17 @@
 //
 // Covariance: (J^T J)^-1 of the extrinsics (placements marginalised) scaled by
 // sigma0^2 = SSR / dof, in the convention of calib/core/extrinsics.hpp (calib/optim).
+//
+// Inputs with their uncertainty (issue 12; LineUncertainty): as method R's joint adjustment
+// (rod_solver.hpp), the intrinsics of every camera with a covariance (components with σ = 0
+// held) and the bar's spacing scale are freed with a Gaussian prior each
+// (calib/optim/prior_costs.hpp); the image residuals are weighted by 1/σ_d², σ_d the fit's
+// own residual scale (passes until it changes by < 2 %), so the covariance H^-1 is marginal
+// over every refined input, and a held input with a 1σ enters it as a consider term. The
+// error budget splits it into detection noise, intrinsics and bar spacing. The bar spacing is
+// a uniform scale of the scene (the cameras use disjoint points of the bar): the images
+// hardly inform it and its 1σ goes into the translation through the prior.
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -45,6 +56,20 @@ struct LineBundleOptions {
   bool disc_centroid_model = true;  // predict area centroids (adds a roll per placement);
                                     // false: the paper's projected circle centres
   double roll_prior_rad = 0;        // > 0: prior on each roll about its start, rad per px (0: none)
+  // Inputs with a stated 1σ are refined unless held here; held, their 1σ still enters the
+  // covariance.
+  bool refine_intrinsics = true;
+  bool refine_spacing = true;
+};
+
+// The inputs after the adjustment, and how far each moved in units of its prior σ
+// ((refined − given) / σ; 0 where exact or held).
+struct LineRefinedInputs {
+  std::map<std::string, CameraIntrinsics> intrinsics;                    // every camera
+  std::map<std::string, std::array<double, 10>> intrinsics_shift_sigma;  // camera.hpp order
+  double spacing_scale = 1, spacing_shift_sigma = 0;
+  double residual_sigma_px = 0;  // σ_d the image residuals were weighted with (0: unweighted)
+  int passes = 0;
 };
 
 struct LineBundleResult {
@@ -58,6 +83,8 @@ struct LineBundleResult {
   double sigma0_px = 0;
   int iterations = 0;
   bool converged = false;
+  LineRefinedInputs refined;
+  std::vector<ErrorBudget> budget;  // per non-base camera (with covariance)
 };
 
 // cameras[0..]: the cameras (with intrinsics) that appear in `views`; `base`: the base camera's
@@ -68,7 +95,8 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
                             const std::string& base, const std::vector<BarView>& views,
                             const std::map<std::string, Pose>& initial_T_base_cam,
                             const std::vector<BarPlacement>& initial_placements,
-                            const LineBundleOptions& options = {});
+                            const LineBundleOptions& options = {},
+                            const LineUncertainty& uncertainty = {});
 
 // Residuals (px) of one view under given extrinsics and placement: predicted - observed, the
 // prediction by the given measurement model (the area centroid uses placement.roll).
@@ -80,9 +108,12 @@ std::vector<Eigen::Vector2d> lineViewResiduals(
 // Cramer-Rao bound of the extrinsics for the given design (views' ids and cameras, not their
 // measured values) at the true parameters and Gaussian noise sigma_px per coordinate: the
 // covariance (J^T J)^-1 sigma^2 in the convention of extrinsics.hpp, per non-base camera.
+// With a stated input uncertainty it is the bound of the joint problem with those priors
+// (intrinsics and spacing at the cameras' values, refined or held as `options` says).
 std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
     const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
     const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
-    const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model = true);
+    const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model = true,
+    const LineUncertainty& uncertainty = {}, const LineBundleOptions& options = {});
 
 }  // namespace spancal

@@ -18,6 +18,7 @@ struct Candidate {
   Eigen::Vector2d px;     // measured centre
   double area = 0;
   double along = 0;
+  double sigma = 0;  // the blob measurement's predicted centre 1σ
 };
 
 std::string who(const std::string& camera, int placement) {
@@ -38,8 +39,8 @@ LineDetection detectBar(const cv::Mat& image, const BarTarget& target,
                      " circle(s) found; the bar needs at least 3 in view");
   std::vector<Candidate> c;
   for (const auto& b : blobs)
-    c.push_back(
-        {intrinsics.pixelToNormalised(b.centre_px) * intrinsics.fx, b.centre_px, b.area_px, 0});
+    c.push_back({intrinsics.pixelToNormalised(b.centre_px) * intrinsics.fx, b.centre_px, b.area_px,
+                 0, b.centre_sigma_px});
 
   // RANSAC: the line through two blobs with the most inliers of similar size.
   std::mt19937_64 rng(options.seed);
@@ -167,7 +168,8 @@ LineDetection detectBar(const cv::Mat& image, const BarTarget& target,
   for (int k = 0; k < m; ++k) {
     const int id = h.offset + h.step * k;
     if (range && !range->contains(id)) continue;
-    out.view.points.push_back({id, run[static_cast<size_t>(k)].px});
+    const Candidate& cand = run[static_cast<size_t>(k)];
+    out.view.points.push_back({id, cand.px, cand.sigma, cand.area});
     s.push_back(target.position(id));
     xn.push_back(run[static_cast<size_t>(k)].ideal / intrinsics.fx);
   }

@@ -185,7 +185,7 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
   auto adjust = [&](const std::vector<LineCamera>& cams, const std::vector<BarView>& vs,
                     const std::map<std::string, Pose>& T0, const std::vector<BarPlacement>& P0) {
     if (!options.bundle.disc_centroid_model)
-      return adjustLine(target, cams, base, vs, T0, P0, options.bundle);
+      return adjustLine(target, cams, base, vs, T0, P0, options.bundle, input.uncertainty);
     LineBundleOptions point = options.bundle;
     point.disc_centroid_model = false;
     point.covariance = false;
@@ -200,13 +200,16 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
         n += (first.T_base_cam.at(name).translation() - mid).normalized();
       p.setPlaneNormal(n);
     }
-    return adjustLine(target, cams, base, vs, first.T_base_cam, P1, options.bundle);
+    return adjustLine(target, cams, base, vs, first.T_base_cam, P1, options.bundle,
+                      input.uncertainty);
   };
   if (options.scheme == LineScheme::Joint) {
     const LineBundleResult b = adjust(input.cameras, used, T_lin, init);
     rep.adjusted = toSolution("L-bundle", base, input.cameras, b.T_base_cam, b.covariance, b.views,
                               b.sigma0_px, b.dof);
     rep.placements = b.placements;
+    rep.refined = b.refined;
+    rep.budget = b.budget;
     return rep;
   }
   // Pair-wise to base: each camera with the base camera on their common placements.
@@ -241,6 +244,11 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
     }
     dof += b.dof;
     for (const auto& p : b.placements) placements[p.placement] = p;
+    for (const auto& e : b.budget) rep.budget.push_back(e);
+    rep.refined.intrinsics[c.name] = b.refined.intrinsics.at(c.name);
+    if (const auto it = b.refined.intrinsics_shift_sigma.find(c.name);
+        it != b.refined.intrinsics_shift_sigma.end())
+      rep.refined.intrinsics_shift_sigma[c.name] = it->second;
   }
   // The base camera's views appear once per pair; sigma0 pools the pairs' own residuals.
   rep.adjusted = toSolution("L-pairwise", base, input.cameras, T, cov, views,

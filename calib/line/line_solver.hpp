@@ -32,6 +32,11 @@ struct LineSolveReport {
   ExtrinsicsSolution adjusted;           // "L-bundle" (joint) or "L-pairwise"
   std::vector<BarPlacement> placements;  // adjusted, base frame (joint: all; pair-wise: the
                                          // adjustment of the camera that saw it last)
+  // The inputs as the adjustment left them (input.uncertainty; issue 12) and the error budget
+  // per non-base camera. Pair-wise: each camera's own pair (the base camera's refinement
+  // differs per pair and is not reported).
+  LineRefinedInputs refined;
+  std::vector<ErrorBudget> budget;
 };
 
 // Throws InputError for malformed input (unknown camera, duplicate view or point, point off

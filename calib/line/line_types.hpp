@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -12,10 +13,14 @@
 
 namespace spancal {
 
-// One detected bar point: its 0-based id and the measured centre (area centroid, px).
+// One detected bar point: its 0-based id and the measured centre (area centroid, px), and
+// what the detector says of it for the model-fit gate (0: unknown): the predicted 1σ of each
+// centre coordinate and the blob's area, px².
 struct BarPointObservation {
   int id = 0;
   Eigen::Vector2d px = Eigen::Vector2d::Zero();
+  double sigma_px = 0;
+  double area_px = 0;
 };
 
 // What one camera saw of one placement (only the points it uses, see BarTargetConfig).
@@ -30,11 +35,29 @@ struct LineCamera {
   CameraIntrinsics intrinsics;
 };
 
+// What is known of the accuracy of method L's inputs (issue 12). Empty or zero: exact.
+struct LineUncertainty {
+  // Per camera name: covariance of its intrinsics (camera.hpp's order; σ = 0 holds a
+  // component, e.g. skew).
+  std::map<std::string, IntrinsicsCovariance> intrinsics;
+  // Relative 1σ of the bar's spacing (the display's pixel pitch: spacing and circle diameters
+  // together; manufacturing, temperature).
+  double spacing_scale_sigma = 0;
+
+  bool any() const {
+    if (spacing_scale_sigma > 0) return true;
+    for (const auto& [name, C] : intrinsics)
+      if (C.diagonal().maxCoeff() > 0) return true;
+    return false;
+  }
+};
+
 // The input of solveLine(): the bar, the cameras with known intrinsics, the detections.
 struct LineSolveInput {
   BarTargetConfig target = paperBarConfig();
   std::vector<LineCamera> cameras;
   std::vector<BarView> views;
+  LineUncertainty uncertainty;
 };
 
 // One placement of the bar in the base camera frame, parametrised as the paper's eq. (7):

@@ -19,27 +19,16 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0) {
   return buf;
 }
 
-// Area (px²) of the image of a disc (Green's theorem on the projected rim, as
-// discImageCentroid).
+// Area (px²) of the image of a disc at the plate scale `scale` (disc_projection.hpp).
 double discImageArea(const CameraIntrinsics& cam, const Pose& T, const TargetCircle& c,
                      double scale) {
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
   const Eigen::Vector3d t = T.translation();
   const auto lin = cam.linearArray();
   const auto dist = cam.dist.asArray();
-  const int K = 32;
-  double c0[2];
-  const double X = scale * c.centre_target.x(), Y = scale * c.centre_target.y();
-  projectTargetPoint(lin.data(), dist.data(), R.data(), t.data(), X, Y, c0);
-  double area = 0;
-  for (int k = 0; k < K; ++k) {
-    const double th = 2.0 * M_PI * k / K;
-    double px[2], d[2];
-    projectRimPoint(lin.data(), dist.data(), R.data(), t.data(), X, Y, 0.5 * scale * c.diameter_mm,
-                    std::cos(th), std::sin(th), px, d);
-    area += (px[0] - c0[0]) * d[1] - (px[1] - c0[1]) * d[0];
-  }
-  return area * M_PI / K;
+  return spancal::discImageArea(lin.data(), dist.data(), R.data(), t.data(),
+                                scale * c.centre_target.x(), scale * c.centre_target.y(),
+                                scale * c.diameter_mm);
 }
 
 const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};

@@ -65,17 +65,6 @@ struct RodRefinedInputs {
   int passes = 0;                // adjustments run to settle σ_d
 };
 
-// 1σ of a camera's T_base_cam by source (RMS over the three axes, i.e. sqrt of the trace of the
-// rotation or translation block); the squares add up to the total.
-struct ErrorBudget {
-  std::string camera;
-  double noise_arcsec = 0, noise_mm = 0;            // detection noise (image residuals)
-  double intrinsics_arcsec = 0, intrinsics_mm = 0;  // intrinsics of every camera
-  double rod_arcsec = 0, rod_mm = 0;                // rod group offsets
-  double target_arcsec = 0, target_mm = 0;          // plate scale
-  double total_arcsec = 0, total_mm = 0;
-};
-
 // Step-1 pose of one view, independent of every other view (the paper's eqs. 7, 8).
 struct RodViewPose {
   int placement = 0;

@@ -2,4 +2,5 @@ spancal_add_test(test_calib_line
                  SOURCES test_line_completion.cpp test_line_linear.cpp test_line_solver.cpp
                          test_line_degenerate.cpp test_line_detector.cpp
                          test_line_leave_one_out.cpp test_line_rendered_bias.cpp
+                         test_line_tolerances.cpp
                  LIBS spancal_calib)

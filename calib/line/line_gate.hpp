@@ -1,0 +1,57 @@
+#pragma once
+// The model-fit gate of a method-L solution (issue 12 step 4), as method R's
+// (calib/rod/rod_gate.hpp): does the model, with the inputs as given and their stated
+// uncertainty, explain the images? Refuses by name:
+//   - residual scale: sigma0 per camera against the detector's own predicted centre 1σ
+//     (intrinsics of another camera, a refocused lens);
+//   - refined inputs against their priors: every intrinsic parameter and the bar spacing that
+//     moved by more than max_shift_sigma of its prior σ (the intrinsics files of two cameras
+//     swapped: the paper's cameras differ by 52 px in f and 14 px in cx);
+//   - imaged circle sizes: the blob areas against the areas the solved bar placements predict
+//     for the stated spacing and diameters. A spacing typed wrong (16.84 for 15.84 mm) puts
+//     every placement 6 % too far: the residuals cannot show it (the bar's spacing is a
+//     uniform scale of the scene, and the cameras use disjoint points), the sizes do.
+// What the data cannot reveal, carried in the 1σ instead (docs/accuracy.md): a wrong display
+// pitch (spacing and circle diameters together, e.g. a display of another pixel pitch), which
+// scales the scene uniformly.
+#include <string>
+#include <vector>
+
+#include "calib/line/line_solver.hpp"
+
+namespace spancal {
+
+struct LineGateOptions {
+  double max_chi2_ratio = 3.0;   // sigma0 / predicted detector σ per camera (rod_gate.hpp)
+  double max_shift_sigma = 5.0;  // refined input vs its prior
+  // |imaged size / predicted − 1| (linear), mean over points. 2 %, not method R's 0.5 %: on
+  // rendered images of the paper's bar (6 mm discs, ~32 px across, blur 0.7 px) the detector's
+  // blob area reads 0.7 % small in linear size (tests/calib/line/test_line_tolerances.cpp); a
+  // spacing typed 16.84 for 15.84 mm shows as +6.3 %.
+  double max_size_error = 0.02;
+};
+
+struct LineGateFinding {
+  std::string what;    // "camera cam2", "bar spacing"
+  std::string detail;  // the figures
+  std::string check;   // what the operator should check
+};
+
+struct LineGate {
+  bool pass = true;
+  struct Camera {
+    std::string camera;
+    double sigma0_px = 0, chi2_ratio = 0;  // per axis; chi2_ratio = sigma0 / predicted
+    double size_error = 0;                 // imaged size / predicted − 1 (mean over points)
+  };
+  std::vector<Camera> cameras;
+  std::vector<LineGateFinding> findings;  // empty when it passes
+  std::string message() const;            // every finding, one per line
+};
+
+// given: the input as solved (observations with the detector's sigma_px and area_px, 0 where
+// unknown: that part of the gate is skipped); rep: its joint solution (LineScheme::Joint).
+LineGate checkLineModelFit(const LineSolveInput& given, const LineSolveReport& rep,
+                           const LineGateOptions& options = {});
+
+}  // namespace spancal
