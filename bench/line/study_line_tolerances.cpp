@@ -216,6 +216,7 @@ int main(int argc, char** argv) {
     for (int used : {placements / 2, placements}) {
       const std::string P = std::to_string(used) + " placements, ";
       LineSolveInput exact = sim.input;
+      exact.views.clear();  // the simulation's own (synthetic) views
       for (const auto& v : det.views)
         if (v.placement < used) exact.views.push_back(v);
       std::map<std::string, Pose> T_true;

@@ -9,3 +9,7 @@ target_link_libraries(bench_solve_scaling PRIVATE spancal_calib spancal_warnings
 # Method R with inputs drawn from their stated tolerances (docs/accuracy.md, issue 12).
 add_executable(study_rod_tolerances study_rod_tolerances.cpp)
 target_link_libraries(study_rod_tolerances PRIVATE spancal_calib spancal_warnings)
+
+# Which attitudes make the intrinsics observable (docs/accuracy.md, issue 12 step 5).
+add_executable(study_rod_observability study_rod_observability.cpp)
+target_link_libraries(study_rod_observability PRIVATE spancal_calib spancal_warnings)

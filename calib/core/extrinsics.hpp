@@ -2,9 +2,11 @@
 // The result every extrinsics solver returns (method R and method L alike), so that output
 // writers, quality gates and reports need not know which method produced it.
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
+#include "calib/core/camera.hpp"
 #include "calib/core/pose.hpp"
 
 namespace spancal {
@@ -18,6 +20,17 @@ struct ViewResidual {
   double max_px = 0;
 };
 
+// 1σ of a camera's T_base_cam by source (RMS over the three axes, i.e. sqrt of the trace of the
+// rotation or translation block); the squares add up to the total.
+struct ErrorBudget {
+  std::string camera;
+  double noise_arcsec = 0, noise_mm = 0;            // detection noise (image residuals)
+  double intrinsics_arcsec = 0, intrinsics_mm = 0;  // intrinsics of every camera
+  double rod_arcsec = 0, rod_mm = 0;                // rod group offsets (method R)
+  double target_arcsec = 0, target_mm = 0;          // plate scale (R), bar spacing (L)
+  double total_arcsec = 0, total_mm = 0;
+};
+
 struct CameraExtrinsics {
   std::string camera;
   Pose T_base_cam = Pose::Identity();
@@ -29,6 +42,18 @@ struct CameraExtrinsics {
   Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();   // sqrt(diag), base x y z
   int points = 0;                                                   // observations used
   double rms_px = 0;  // reprojection RMS over this camera's observations
+  // Inputs with a stated 1σ (issue 12): the camera's intrinsics as the adjustment left them,
+  // how far each moved in units of its prior σ (camera.hpp order), and their covariance after
+  // the adjustment (marginal; zero rows for held components). intrinsics_refined = false:
+  // the given intrinsics were used as they are.
+  bool intrinsics_refined = false;
+  CameraIntrinsics intrinsics;
+  std::array<double, 10> intrinsics_shift_sigma{};
+  IntrinsicsCovariance intrinsics_covariance = IntrinsicsCovariance::Zero();
+  // The 1σ of T_base_cam by source; has_budget = false for the base camera and solutions
+  // without covariance.
+  bool has_budget = false;
+  ErrorBudget budget;
 };
 
 struct ExtrinsicsSolution {
@@ -38,17 +63,6 @@ struct ExtrinsicsSolution {
   std::vector<ViewResidual> views;
   double sigma0_px = 0;  // sqrt(SSR / dof): the residual scale the covariances carry
   int dof = 0;           // observations minus parameters
-};
-
-// 1σ of a camera's T_base_cam by source (RMS over the three axes, i.e. sqrt of the trace of the
-// rotation or translation block); the squares add up to the total.
-struct ErrorBudget {
-  std::string camera;
-  double noise_arcsec = 0, noise_mm = 0;            // detection noise (image residuals)
-  double intrinsics_arcsec = 0, intrinsics_mm = 0;  // intrinsics of every camera
-  double rod_arcsec = 0, rod_mm = 0;                // rod group offsets (method R)
-  double target_arcsec = 0, target_mm = 0;          // plate scale (R), bar spacing (L)
-  double total_arcsec = 0, total_mm = 0;
 };
 
 }  // namespace spancal

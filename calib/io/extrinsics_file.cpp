@@ -30,6 +30,35 @@ Eigen::Vector3d rotationVector(const Pose& T) {
   return aa.axis() * aa.angle();
 }
 
+const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+
+// The camera's intrinsics as refined, their shift in prior σ and covariance (issue 12).
+nlohmann::json refinedIntrinsicsJson(const CameraExtrinsics& c) {
+  const auto lin = c.intrinsics.linearArray();
+  const auto dist = c.intrinsics.dist.asArray();
+  nlohmann::json values, shift;
+  for (size_t i = 0; i < 10; ++i) {
+    values[kIntrinsicNames[i]] = i < 5 ? lin[i] : dist[i - 5];
+    shift[kIntrinsicNames[i]] = c.intrinsics_shift_sigma[i];
+  }
+  return {{"values", values},
+          {"shift_sigma", shift},
+          {"covariance", matrixRows(c.intrinsics_covariance)},
+          {"image_width", c.intrinsics.width},
+          {"image_height", c.intrinsics.height}};
+}
+
+nlohmann::json budgetJson(const ErrorBudget& b) {
+  auto part = [](double arcsec, double mm) {
+    return nlohmann::json{{"rotation_arcsec", arcsec}, {"translation_mm", mm}};
+  };
+  return {{"detection_noise", part(b.noise_arcsec, b.noise_mm)},
+          {"intrinsics", part(b.intrinsics_arcsec, b.intrinsics_mm)},
+          {"rod", part(b.rod_arcsec, b.rod_mm)},
+          {"target", part(b.target_arcsec, b.target_mm)},
+          {"total", part(b.total_arcsec, b.total_mm)}};
+}
+
 }  // namespace
 
 std::string utcNowIso8601() {
@@ -63,6 +92,8 @@ nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& s, const ExtrinsicsMet
                             {"covariance", matrixRows(c.covariance)},
                             {"points", c.points},
                             {"rms_px", c.rms_px}});
+    if (c.intrinsics_refined) j["cameras"].back()["refined_intrinsics"] = refinedIntrinsicsJson(c);
+    if (c.has_budget) j["cameras"].back()["error_budget"] = budgetJson(c.budget);
   }
   j["views"] = nlohmann::json::array();
   for (const auto& v : s.views)

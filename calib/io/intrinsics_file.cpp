@@ -1,6 +1,7 @@
 #include "calib/io/intrinsics_file.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <cctype>
 #include <cmath>
 
 #include <opencv2/core.hpp>
@@ -169,6 +170,27 @@ std::string intrinsicsToYaml(const CameraIntrinsics& c, const IntrinsicsCovarian
 void saveIntrinsics(const std::filesystem::path& file, const CameraIntrinsics& c,
                     const IntrinsicsCovariance& cov) {
   writeFileAtomically(file, intrinsicsToYaml(c, cov));
+}
+
+std::string refinedIntrinsicsFileName(const std::string& camera) {
+  std::string n = camera;
+  for (char& ch : n)
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.'))
+      ch = '_';
+  return "intrinsics_refined_" + n + ".yaml";
+}
+
+std::vector<std::filesystem::path> writeRefinedIntrinsics(const std::filesystem::path& dir,
+                                                          const ExtrinsicsSolution& solution) {
+  std::vector<std::filesystem::path> out;
+  for (const auto& c : solution.cameras) {
+    if (!c.intrinsics_refined) continue;
+    const IntrinsicsCovariance cov =
+        0.5 * (c.intrinsics_covariance + c.intrinsics_covariance.transpose());
+    out.push_back(dir / refinedIntrinsicsFileName(c.camera));
+    saveIntrinsics(out.back(), c.intrinsics, cov);
+  }
+  return out;
 }
 
 }  // namespace spancal

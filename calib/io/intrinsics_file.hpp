@@ -4,8 +4,10 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "calib/core/camera.hpp"
+#include "calib/core/extrinsics.hpp"
 
 namespace spancal {
 
@@ -24,5 +26,17 @@ std::optional<IntrinsicsCovariance> loadIntrinsicsCovariance(const std::filesyst
 std::string intrinsicsToYaml(const CameraIntrinsics& camera, const IntrinsicsCovariance& cov);
 void saveIntrinsics(const std::filesystem::path& file, const CameraIntrinsics& camera,
                     const IntrinsicsCovariance& cov);
+
+// File name of a camera's refined intrinsics in a session directory:
+// intrinsics_refined_<camera>.yaml (characters other than letters, digits, '-', '_', '.'
+// replaced by '_').
+std::string refinedIntrinsicsFileName(const std::string& camera);
+// Writes, atomically, the refined intrinsics of every camera of `solution` whose intrinsics the
+// adjustment refined (CameraExtrinsics::intrinsics_refined), with their covariance after the
+// adjustment, in the format `spancal intrinsics` writes (so a file can be given back as a
+// camera's intrinsics; its covariance then already contains this session's images — use it
+// as the prior of a session with other images, not of the same one). Returns the paths.
+std::vector<std::filesystem::path> writeRefinedIntrinsics(const std::filesystem::path& dir,
+                                                          const ExtrinsicsSolution& solution);
 
 }  // namespace spancal

@@ -145,7 +145,7 @@ RodSpec parseRod(const JsonNode& r, const Session& s) {
 
 SessionTolerances parseTolerances(const JsonNode& t) {
   static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
-  t.onlyKeys({"intrinsics_sigma", "rod_offset_sigma_mm", "plate_scale_sigma",
+  t.onlyKeys({"intrinsics_sigma", "rod_offset_sigma_mm", "plate_scale_sigma", "bar_scale_sigma",
               "temperature_difference_k", "temperature_sigma_k", "rod_expansion_per_k",
               "plate_expansion_per_k"});
   SessionTolerances r;
@@ -167,6 +167,8 @@ SessionTolerances parseTolerances(const JsonNode& t) {
   r.rod_offset_sigma_mm = nonNegative("rod_offset_sigma_mm", 0);
   r.plate_scale_sigma = nonNegative("plate_scale_sigma", 0);
   if (r.plate_scale_sigma > 0.01) t.at("plate_scale_sigma").fail("must be below 0.01 (relative)");
+  r.bar_scale_sigma = nonNegative("bar_scale_sigma", 0);
+  if (r.bar_scale_sigma > 0.01) t.at("bar_scale_sigma").fail("must be below 0.01 (relative)");
   r.temperature_difference_k = t.numberOr("temperature_difference_k", 0);
   if (!std::isfinite(r.temperature_difference_k) || std::abs(r.temperature_difference_k) > 100)
     t.at("temperature_difference_k").fail("must be a finite value within ±100 K");
@@ -359,6 +361,7 @@ nlohmann::json sessionToJson(const Session& s) {
     j["tolerances"] = {{"intrinsics_sigma", is},
                        {"rod_offset_sigma_mm", t.rod_offset_sigma_mm},
                        {"plate_scale_sigma", t.plate_scale_sigma},
+                       {"bar_scale_sigma", t.bar_scale_sigma},
                        {"temperature_difference_k", t.temperature_difference_k},
                        {"temperature_sigma_k", t.temperature_sigma_k},
                        {"rod_expansion_per_k", t.rod_expansion_per_k},

@@ -51,6 +51,7 @@ struct SessionTolerances {
   std::array<double, 10> intrinsics_sigma{};
   double rod_offset_sigma_mm = 0;  // each pin group relative to the first
   double plate_scale_sigma = 0;    // relative (pitch and diameters)
+  double bar_scale_sigma = 0;      // method L: relative (the bar's spacing and diameters)
   // Temperature of rod and plate minus their reference temperature, its 1σ, and the linear
   // expansion coefficients (1/K; defaults steel and aluminium).
   double temperature_difference_k = 0, temperature_sigma_k = 0;

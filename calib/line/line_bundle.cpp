@@ -457,6 +457,14 @@ void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out)
     req.blocks.push_back(p6.data());
     names.push_back(name);
   }
+  const size_t n_pose = req.blocks.size();
+  std::vector<std::string> cams_k;
+  for (auto& [name, l] : b.lin)
+    if (b.problem->HasParameterBlock(l.data())) {
+      req.blocks.push_back(l.data());
+      req.blocks.push_back(b.dist.at(name).data());
+      cams_k.push_back(name);
+    }
   req.sources.push_back({b.image_residuals, 1.0});
   req.sources.push_back({book.intrinsics, 1.0});
   req.sources.push_back({book.spacing, 1.0});
@@ -491,6 +499,15 @@ void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out)
     e.total_arcsec = traceRotArcsec(C), e.total_mm = traceTrMm(C);
     out.budget.push_back(e);
   }
+  for (size_t k = 0; k < cams_k.size(); ++k) {
+    IntrinsicsCovariance K;
+    const size_t l = n_pose + 2 * k, d = l + 1;
+    K.topLeftCorner<5, 5>() = cr.block(l, l);
+    K.topRightCorner<5, 5>() = cr.block(l, d);
+    K.bottomLeftCorner<5, 5>() = cr.block(d, l);
+    K.bottomRightCorner<5, 5>() = cr.block(d, d);
+    out.refined.intrinsics_covariance[cams_k[k]] = K;
+  }
 }
 
 void noiseOnlyBudget(LineBundleResult& out) {
@@ -524,6 +541,9 @@ void readRefined(const Built& b, const std::vector<LineCamera>& cameras, const L
       }
     }
     r.intrinsics_shift_sigma[c.name] = sh;
+    r.intrinsics_refined[c.name] =
+        it != u.intrinsics.end() && it->second.diagonal().maxCoeff() > 0 &&
+        b.problem->HasParameterBlock(l.data()) && !b.problem->IsParameterBlockConstant(l.data());
   }
   r.spacing_scale = *b.scale;
   r.spacing_shift_sigma = u.spacing_scale_sigma > 0 ? (*b.scale - 1) / u.spacing_scale_sigma : 0;

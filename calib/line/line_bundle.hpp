@@ -67,6 +67,8 @@ struct LineBundleOptions {
 struct LineRefinedInputs {
   std::map<std::string, CameraIntrinsics> intrinsics;                    // every camera
   std::map<std::string, std::array<double, 10>> intrinsics_shift_sigma;  // camera.hpp order
+  std::map<std::string, IntrinsicsCovariance> intrinsics_covariance;     // after the adjustment
+  std::map<std::string, bool> intrinsics_refined;
   double spacing_scale = 1, spacing_shift_sigma = 0;
   double residual_sigma_px = 0;  // σ_d the image residuals were weighted with (0: unweighted)
   int passes = 0;

@@ -129,7 +129,7 @@ LineGate checkLineModelFit(const LineSolveInput& given, const LineSolveReport& r
   // Imaged sizes: the same error in every camera points at the bar, not a camera.
   double size_sum = 0, size_w = 0;
   for (const auto& [name, a] : acc) size_sum += a.size_sum, size_w += a.size_w;
-  if (size_w > 0 && std::abs(size_sum / size_w) > o.max_size_error)
+  if (o.max_size_error > 0 && size_w > 0 && std::abs(size_sum / size_w) > o.max_size_error)
     g.findings.push_back(
         {"bar spacing",
          fmt("the imaged circles are %+.2f %% the size the given spacing (%.3f mm) and diameters "

@@ -7,10 +7,11 @@
 //   - refined inputs against their priors: every intrinsic parameter and the bar spacing that
 //     moved by more than max_shift_sigma of its prior σ (the intrinsics files of two cameras
 //     swapped: the paper's cameras differ by 52 px in f and 14 px in cx);
-//   - imaged circle sizes: the blob areas against the areas the solved bar placements predict
-//     for the stated spacing and diameters. A spacing typed wrong (16.84 for 15.84 mm) puts
-//     every placement 6 % too far: the residuals cannot show it (the bar's spacing is a
-//     uniform scale of the scene, and the cameras use disjoint points), the sizes do.
+//   - imaged circle sizes (opt-in, LineGateOptions::max_size_error): the blob areas against
+//     the areas the solved bar placements predict for the stated spacing and diameters. A
+//     spacing typed wrong (16.84 for 15.84 mm) puts every placement 6 % too far: the residuals
+//     cannot show it (the bar's spacing is a uniform scale of the scene, and the cameras use
+//     disjoint points), the sizes can, when the display rolls are well determined.
 // What the data cannot reveal, carried in the 1σ instead (docs/accuracy.md): a wrong display
 // pitch (spacing and circle diameters together, e.g. a display of another pixel pitch), which
 // scales the scene uniformly.
@@ -24,11 +25,15 @@ namespace spancal {
 struct LineGateOptions {
   double max_chi2_ratio = 3.0;   // sigma0 / predicted detector σ per camera (rod_gate.hpp)
   double max_shift_sigma = 5.0;  // refined input vs its prior
-  // |imaged size / predicted − 1| (linear), mean over points. 2 %, not method R's 0.5 %: on
-  // rendered images of the paper's bar (6 mm discs, ~32 px across, blur 0.7 px) the detector's
-  // blob area reads 0.7 % small in linear size (tests/calib/line/test_line_tolerances.cpp); a
-  // spacing typed 16.84 for 15.84 mm shows as +6.3 %.
-  double max_size_error = 0.02;
+  // |imaged size / predicted − 1| (linear), mean over points; 0: not checked (default). Off by
+  // default: the blob area depends on the display's roll about the bar, which the images
+  // determine only weakly (through the perspective bias), so on correct rendered sessions
+  // with displays turned up to ±40° the mean size error reached +4.8 % (study_line_tolerances,
+  // docs/accuracy.md) — as large as a wrong spacing. With the roll known well (displays facing
+  // the cameras) 0.02 separates a correct session (−0.7 %) from 16.84 mm typed for 15.84
+  // (+6.3 %; tests/calib/line/test_line_tolerances.cpp). A roll-free check would use the
+  // blobs' extent along the bar (not yet done).
+  double max_size_error = 0;
 };
 
 struct LineGateFinding {

@@ -74,6 +74,24 @@ ExtrinsicsSolution toSolution(const std::string& method, const std::string& base
   return s;
 }
 
+// The inputs as the adjustment left them, and the budget, into the solution's cameras.
+void recordInputs(LineSolveReport& rep) {
+  for (auto& e : rep.adjusted.cameras) {
+    const auto& r = rep.refined;
+    if (const auto it = r.intrinsics.find(e.camera); it != r.intrinsics.end())
+      e.intrinsics = it->second;
+    if (const auto it = r.intrinsics_shift_sigma.find(e.camera);
+        it != r.intrinsics_shift_sigma.end())
+      e.intrinsics_shift_sigma = it->second;
+    if (const auto it = r.intrinsics_covariance.find(e.camera); it != r.intrinsics_covariance.end())
+      e.intrinsics_covariance = it->second;
+    if (const auto it = r.intrinsics_refined.find(e.camera); it != r.intrinsics_refined.end())
+      e.intrinsics_refined = it->second;
+    for (const auto& b : rep.budget)
+      if (b.camera == e.camera) e.has_budget = true, e.budget = b;
+  }
+}
+
 }  // namespace
 
 std::map<std::string, Pose> posesOf(const ExtrinsicsSolution& solution) {
@@ -210,6 +228,7 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
     rep.placements = b.placements;
     rep.refined = b.refined;
     rep.budget = b.budget;
+    recordInputs(rep);
     return rep;
   }
   // Pair-wise to base: each camera with the base camera on their common placements.
@@ -254,6 +273,7 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
   rep.adjusted = toSolution("L-pairwise", base, input.cameras, T, cov, views,
                             dof > 0 ? std::sqrt(ssr / dof) : 0, dof);
   for (const auto& [pl, p] : placements) rep.placements.push_back(p);
+  recordInputs(rep);
   return rep;
 }
 

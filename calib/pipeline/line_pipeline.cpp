@@ -6,6 +6,23 @@
 
 namespace spancal {
 
+LineUncertainty lineUncertaintyOf(const Session& s) {
+  LineUncertainty u;
+  const SessionTolerances& t = s.tolerances;
+  for (const auto& c : s.cameras) {
+    IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
+    if (c.intrinsics_covariance)
+      C = *c.intrinsics_covariance;
+    else
+      for (int i = 0; i < 10; ++i)
+        C(i, i) =
+            t.intrinsics_sigma[static_cast<size_t>(i)] * t.intrinsics_sigma[static_cast<size_t>(i)];
+    if (C.diagonal().maxCoeff() > 0) u.intrinsics[c.name] = C;
+  }
+  u.spacing_scale_sigma = t.bar_scale_sigma;
+  return u;
+}
+
 LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions& options) {
   if (s.method != Method::L)
     throw InputError(s.dir.string() + ": session is for method " + methodName(s.method) +
@@ -13,6 +30,7 @@ LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions&
   LinePipelineResult out;
   out.input.target = s.bar;
   for (const auto& c : s.cameras) out.input.cameras.push_back({c.name, c.intrinsics});
+  out.input.uncertainty = lineUncertaintyOf(s);
   const BarTarget target(s.bar);
   for (const auto& placement : s.placements) {
     for (const auto& view : placement.views) {
@@ -37,6 +55,7 @@ LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions&
   LineSolveOptions so = options.solver;
   if (so.base_camera.empty()) so.base_camera = s.base_camera;
   out.report = solveLineDetailed(out.input, so);
+  out.gate = checkLineModelFit(out.input, out.report);
   if (options.leave_one_out && s.placements.size() >= 3)
     out.leave_one_out = leaveOnePlacementOut(out.input, so, out.report);
   return out;

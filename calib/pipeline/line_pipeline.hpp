@@ -8,6 +8,7 @@
 #include "calib/io/session.hpp"
 #include "calib/line/line_checks.hpp"
 #include "calib/line/line_detector.hpp"
+#include "calib/line/line_gate.hpp"
 #include "calib/line/line_solver.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"  // ViewDetectionReport
 
@@ -24,7 +25,12 @@ struct LinePipelineResult {
   LineSolveInput input;
   LineSolveReport report;  // linear and adjusted solutions
   LeaveOneOutCheck leave_one_out;
+  LineGate gate;  // the model-fit gate of the adjusted solution (line_gate.hpp)
 };
+
+// What the session says of the inputs' accuracy (intrinsics files' covariance, else the
+// `tolerances` intrinsics_sigma; bar_scale_sigma; docs/session-format.md).
+LineUncertainty lineUncertaintyOf(const Session& session);
 
 // Throws InputError (session, images) or SolveError (what is left cannot determine the
 // extrinsics; the message names the camera and lists its refused views).

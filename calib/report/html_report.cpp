@@ -123,6 +123,50 @@ std::string extrinsics(const CalibrationReport& r) {
   }
   h += "</table><p class=\"note\">1σ from the covariance scaled by σ0² (docs/output-format.md); "
        "rotations are small rotations about the base axes.</p>";
+  // Issue 12: the 1σ by source, and the intrinsics as refined with their shift in prior σ.
+  bool any_budget = false, any_refined = false;
+  for (const auto& c : r.cameras)
+    any_budget = any_budget || c.extrinsics.has_budget,
+    any_refined = any_refined || c.extrinsics.intrinsics_refined;
+  if (any_budget) {
+    h += "<h3>Error budget (1σ by source, translation mm / rotation arcsec)</h3><table><tr>" +
+         th("camera", true) + th("detection noise") + th("intrinsics") + th("rod") + th("target") +
+         th("total") + "</tr>";
+    for (const auto& c : r.cameras) {
+      if (!c.extrinsics.has_budget) continue;
+      const ErrorBudget& b = c.extrinsics.budget;
+      const std::string k = "camera." + c.name + ".budget.";
+      auto part = [&](const std::string& key, double mm, double arcsec) {
+        return keyed(k + key, num(mm, 4) + " / " + num(arcsec, 2));
+      };
+      h += "<tr>" + td(c.name, true) + part("noise", b.noise_mm, b.noise_arcsec) +
+           part("intrinsics", b.intrinsics_mm, b.intrinsics_arcsec) +
+           part("rod", b.rod_mm, b.rod_arcsec) + part("target", b.target_mm, b.target_arcsec) +
+           part("total", b.total_mm, b.total_arcsec) + "</tr>";
+    }
+    h += "</table>";
+  }
+  if (any_refined) {
+    static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+    h += "<h3>Intrinsics as refined (value, shift in units of the prior σ)</h3><table><tr>" +
+         th("camera", true);
+    for (const char* n : names) h += th(n);
+    h += "</tr>";
+    for (const auto& c : r.cameras) {
+      if (!c.extrinsics.intrinsics_refined) continue;
+      const auto lin = c.extrinsics.intrinsics.linearArray();
+      const auto dist = c.extrinsics.intrinsics.dist.asArray();
+      h += "<tr>" + td(c.name, true);
+      for (size_t i = 0; i < 10; ++i)
+        h += keyed("camera." + c.name + ".refined." + names[i],
+                   num(i < 5 ? lin[i] : dist[i - 5], i < 5 ? 3 : 6) + " (" +
+                       num(c.extrinsics.intrinsics_shift_sigma[i], 1) + "σ)");
+      h += "</tr>";
+    }
+    h += "</table><p class=\"note\">Written to intrinsics_refined_&lt;camera&gt;.yaml by "
+         "<code>spancal solve</code>; a shift of many σ means the intrinsics file does not "
+         "belong to this camera and lens.</p>";
+  }
   h += "<div class=\"plots\">" + rigSvg(r, RigView::Top) + rigSvg(r, RigView::Side) + "</div>";
   return h;
 }

@@ -450,6 +450,12 @@ void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook&
       req.blocks.push_back(jp.cam[c].data());
       which.push_back(c);
     }
+  // Then every camera's intrinsics (lin, dist): their covariance after the adjustment.
+  const size_t n_pose = req.blocks.size();
+  for (size_t c = 0; c < jp.cam.size(); ++c) {
+    req.blocks.push_back(jp.lin[c].data());
+    req.blocks.push_back(jp.dist[c].data());
+  }
   // Sources: 0 image residuals, 1 intrinsics priors, 2 rod, 3 plate; then the considered.
   req.sources.push_back({jp.image_residuals, 1.0});
   std::vector<ceres::ResidualBlockId> intr;
@@ -488,6 +494,27 @@ void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook&
     b.target_arcsec = rot(by[3]), b.target_mm = tr(by[3]);
     b.total_arcsec = rot(e.covariance), b.total_mm = tr(e.covariance);
     sol.budget.push_back(b);
+    e.has_budget = true;
+    e.budget = b;
+  }
+  for (size_t c = 0; c < jp.cam.size(); ++c) {
+    IntrinsicsCovariance& K = sol.extrinsics.cameras[c].intrinsics_covariance;
+    const size_t l = n_pose + 2 * c, d = l + 1;
+    K.topLeftCorner<5, 5>() = cr.block(l, l);
+    K.topRightCorner<5, 5>() = cr.block(l, d);
+    K.bottomLeftCorner<5, 5>() = cr.block(d, l);
+    K.bottomRightCorner<5, 5>() = cr.block(d, d);
+  }
+}
+
+// The refined intrinsics and their shifts into the solution's cameras.
+void recordInputs(RodSolution& sol, const RodInput& in, const RodSolveOptions& opt) {
+  for (size_t c = 0; c < sol.extrinsics.cameras.size(); ++c) {
+    CameraExtrinsics& e = sol.extrinsics.cameras[c];
+    e.intrinsics = sol.refined.intrinsics[c];
+    e.intrinsics_shift_sigma = sol.refined.intrinsics_shift_sigma[c];
+    e.intrinsics_refined = opt.refine_intrinsics && c < in.uncertainty.intrinsics.size() &&
+                           in.uncertainty.intrinsics[c].diagonal().maxCoeff() > 0;
   }
 }
 
@@ -503,6 +530,8 @@ void noiseBudget(RodSolution& sol, int base) {
     b.total_mm = b.noise_mm =
         std::sqrt(std::max(0.0, e.covariance.bottomRightCorner<3, 3>().trace()));
     sol.budget.push_back(b);
+    sol.extrinsics.cameras[c].has_budget = true;
+    sol.extrinsics.cameras[c].budget = b;
   }
 }
 
@@ -528,6 +557,7 @@ RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
                      sol.extrinsics.sigma0_px * sol.extrinsics.sigma0_px);
       noiseBudget(sol, pp.base);
     }
+    recordInputs(sol, in, opt);
     return sol;
   }
   if (initial.extrinsics.dof <= 0)
@@ -557,6 +587,7 @@ RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
   sol.parameters = par;
   sol.refined = state;
   if (opt.covariance) fillWeightedCovariance(sol, *jp, book, pp.base);
+  recordInputs(sol, in, opt);
   return sol;
 }
 

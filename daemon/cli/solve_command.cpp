@@ -3,6 +3,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/io/intrinsics_file.hpp"
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "daemon/cli/commands.hpp"
@@ -169,6 +170,9 @@ Runner addSolveCommand(CLI::App& app) {
         return solveLineSession(s, o);
       }();
       printSummary(r);
+      if (!r.gate.pass)
+        throw SolveError("the model does not fit the session; nothing written:\n" +
+                         r.gate.message());
       result = r.report.adjusted;
     }
     for (const auto& c : result.cameras)
@@ -179,6 +183,8 @@ Runner addSolveCommand(CLI::App& app) {
     writeExtrinsics(s.dir, result, {s.id, utcNowIso8601(), 1});
     std::printf("\nwrote %s and %s\n", (s.dir / kExtrinsicsYaml).c_str(),
                 (s.dir / kExtrinsicsJson).c_str());
+    for (const auto& f : writeRefinedIntrinsics(s.dir, result))
+      std::printf("wrote %s (refined intrinsics)\n", f.c_str());
     return 0;
   };
 }

@@ -3,6 +3,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/io/intrinsics_file.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal {
@@ -56,6 +57,46 @@ TEST(ExtrinsicsFile, JsonRoundTripKeepsPosesAndSigmas) {
   ASSERT_EQ(r.cameras.size(), 2u);
   EXPECT_LT((r.cameras[1].T_base_cam.matrix() - s.cameras[1].T_base_cam.matrix()).norm(), 1e-9);
   EXPECT_DOUBLE_EQ(r.cameras[1].sigma_translation_mm.z(), 0.3);
+}
+
+}  // namespace
+}  // namespace spancal
+
+namespace spancal {
+namespace {
+
+TEST(ExtrinsicsFile, RefinedIntrinsicsAndErrorBudgetAreWrittenAndTheIntrinsicsExported) {
+  ExtrinsicsSolution s = sample();
+  CameraExtrinsics& c = s.cameras[1];
+  c.intrinsics_refined = true;
+  c.intrinsics.fx = 1601.2, c.intrinsics.fy = 1600.9, c.intrinsics.cx = 641.3;
+  c.intrinsics.cy = 512.8, c.intrinsics.dist.k1 = -0.0701;
+  c.intrinsics.width = 1282, c.intrinsics.height = 1026;
+  c.intrinsics_shift_sigma[0] = 0.8, c.intrinsics_shift_sigma[5] = -1.5;
+  c.intrinsics_covariance.diagonal() << 0.04, 0.04, 0.05, 0.05, 0, 4e-7, 0, 1e-8, 1e-8, 0;
+  c.has_budget = true;
+  c.budget = {"cam2", 1.1, 0.008, 6.0, 0.05, 0.1, 0.02, 0.2, 0.001, 6.2, 0.054};
+  const nlohmann::json j = extrinsicsToJson(s, {"sess-1", "2026-12-12T12:00:00Z", 3});
+  const auto& jc = j["cameras"][1];
+  EXPECT_DOUBLE_EQ(jc["refined_intrinsics"]["values"]["fx"].get<double>(), 1601.2);
+  EXPECT_DOUBLE_EQ(jc["refined_intrinsics"]["shift_sigma"]["k1"].get<double>(), -1.5);
+  EXPECT_DOUBLE_EQ(jc["error_budget"]["intrinsics"]["translation_mm"].get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(jc["error_budget"]["total"]["rotation_arcsec"].get<double>(), 6.2);
+  EXPECT_FALSE(j["cameras"][0].contains("refined_intrinsics"));  // the base camera: not refined
+
+  testing::TempDir dir;
+  const auto files = writeRefinedIntrinsics(dir.path(), s);
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(files[0].filename(), "intrinsics_refined_cam2.yaml");
+  // In the format `spancal intrinsics` writes: it can be given back as a camera's intrinsics.
+  const CameraIntrinsics back = loadIntrinsics(files[0]);
+  EXPECT_DOUBLE_EQ(back.fx, 1601.2);
+  EXPECT_DOUBLE_EQ(back.dist.k1, -0.0701);
+  EXPECT_EQ(back.width, 1282);
+  const auto cov = loadIntrinsicsCovariance(files[0]);
+  ASSERT_TRUE(cov.has_value());
+  EXPECT_DOUBLE_EQ((*cov)(2, 2), 0.05);
+  EXPECT_EQ(refinedIntrinsicsFileName("cam 2/x"), "intrinsics_refined_cam_2_x.yaml");
 }
 
 }  // namespace

@@ -105,13 +105,18 @@ TEST(LineTolerances, SwappedIntrinsicsFilesAreRefusedNamingTheCameras) {
   EXPECT_NE(g.message().find("intrinsics"), std::string::npos) << g.message();
 }
 
-TEST(LineTolerances, SpacingTypedWrongIsRefusedNamingTheBar) {
+TEST(LineTolerances, SpacingTypedWrongIsRefusedNamingTheBarByTheOptInSizeCheck) {
   // 16.84 mm typed for the paper's 15.84 mm, the circle diameters right: the residuals cannot
-  // show it (a uniform scale of the scene), the imaged circle sizes do.
+  // show it (a uniform scale of the scene), the imaged circle sizes do — with the opt-in size
+  // check, reliable only when the display rolls are well determined (line_gate.hpp).
   LineSolveInput in = rendered().input;
   in.target.spacing_mm = 16.84;
   const LineSolveReport r = solveLineDetailed(in);
-  const LineGate g = checkLineModelFit(in, r);
+  EXPECT_TRUE(checkLineModelFit(in, r).pass);  // the default gate cannot see it
+  LineGateOptions sizes;                       // the opt-in size check (line_gate.hpp)
+  sizes.max_size_error = 0.02;
+  EXPECT_TRUE(checkLineModelFit(rendered().input, solveLineDetailed(rendered().input), sizes).pass);
+  const LineGate g = checkLineModelFit(in, r, sizes);
   for (const auto& c : g.cameras)
     std::printf("%s: σ0 %.4f px, %.2f× the detector's σ, size %+.3f %%\n", c.camera.c_str(),
                 c.sigma0_px, c.chi2_ratio, 100 * c.size_error);
