@@ -135,6 +135,7 @@ class LineMethod final : public CalibrationMethod {
     }
     out.leave_one_out.prediction_rms_px = loo.predicted_rms_px;
     out.leave_one_out.skipped = static_cast<int>(loo.skipped.size());
+    out.model_fit = {true, r.gate.pass, r.gate.pass ? "" : r.gate.message()};
     out.detail = std::move(r);
     return out;
   }

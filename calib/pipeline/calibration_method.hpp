@@ -58,10 +58,10 @@ struct LeaveOneOutSummary {
   int skipped = 0;  // placements that could not be left out (listed in the detail)
 };
 
-// Does the model explain the images (method R's rod gate, calib/rod/rod_gate.hpp)? A session
-// that does not fit is not a calibration, whatever its residuals.
+// Does the model explain the images (calib/rod/rod_gate.hpp, calib/line/line_gate.hpp)? A
+// session that does not fit is not a calibration, whatever its residuals.
 struct ModelFitSummary {
-  bool checked = false;  // false: the method has no such gate (method L)
+  bool checked = false;  // false: the method ran no gate
   bool pass = true;
   std::string message;  // the findings, one per line, naming what stands out
 };

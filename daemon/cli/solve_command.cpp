@@ -3,6 +3,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/io/intrinsics_file.hpp"
 #include "calib/pipeline/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/cli/progress.hpp"
@@ -165,6 +166,8 @@ Runner addSolveCommand(CLI::App& app) {
     writeExtrinsics(s.dir, result, {s.id, utcNowIso8601(), 1});
     std::printf("\nwrote %s and %s\n", (s.dir / kExtrinsicsYaml).c_str(),
                 (s.dir / kExtrinsicsJson).c_str());
+    for (const auto& f : writeRefinedIntrinsics(s.dir, result))
+      std::printf("wrote %s (refined intrinsics)\n", f.c_str());
     return 0;
   };
 }

@@ -93,7 +93,8 @@ TEST(CalibrationMethod, MethodLLeaveOneOutRunsWithCamerasInPairs) {
   const Session s = loadSession(dir.path() / "s");
   const CalibrationResult r = calibrateSession(s);
   EXPECT_EQ(r.method, Method::L);
-  EXPECT_FALSE(r.model_fit.checked);
+  EXPECT_TRUE(r.model_fit.checked);
+  EXPECT_TRUE(r.model_fit.pass) << r.model_fit.message;
   EXPECT_TRUE(r.leave_one_out.run);
   EXPECT_GT(r.leave_one_out.max_shift_mm, 0);
   EXPECT_GT(r.leave_one_out.prediction_rms_px, 0);
