@@ -11,6 +11,8 @@
 // of the last camera is applied to the committed file instead of re-rendering: a camera moved by Δ
 // against an unchanged file and a file wrong by Δ⁻¹ against an unmoved camera give the same images,
 // hence the same check. Prints Markdown for docs/accuracy.md.
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -21,6 +23,7 @@
 
 #include "calib/check/chi_square.hpp"
 #include "calib/check/rig_check.hpp"
+#include "calib/core/residual_scale.hpp"
 #include "calib/detect/circle_grid_detector.hpp"
 #include "calib/optim/pose_refinement.hpp"
 #include "calib/render/render.hpp"
@@ -118,7 +121,11 @@ struct Tally {
   int checks = 0, false_alarms = 0, misfits = 0, cannot_tell = 0;
   double d2_sum = 0;
   int d2_n = 0;
-  std::vector<double> d2;  // every non-base camera's Mahalanobis² (χ²(6) if honest)
+  std::vector<double> d2;         // every non-base camera's Mahalanobis² (χ²(6) if honest)
+  std::vector<double> fit_ratio;  // every camera's (σ_check/σ_committed)², F(ν, ν_ref) if honest
+  std::vector<double> fit_tail;      // its F cdf: uniform on (0, 1) if honest
+  int fit_tests = 0, fit_above = 0;  // camera fit tests, and those beyond the limit
+  double ratio_det_sum = 0;          // (σ_check / detector σ)²
   // [axis][magnitude index] -> detections of the moved camera
   std::map<int, std::map<size_t, int>> detected;
 };
@@ -173,7 +180,9 @@ int main(int argc, char** argv) {
       det_n += rig.det_n;
       std::vector<double> s;
       const RodInput calib = subset(rig.sim.input, rig.sigma, 0, 5, s);
-      const RodSolution committed = solveRodJoint(calib);
+      RodSolution committed = solveRodJoint(calib);
+      // What writing extrinsics.json adds: each camera's own residual scale.
+      setCameraResidualScales(committed.extrinsics);
       sigma0_ss += committed.extrinsics.sigma0_px * committed.extrinsics.sigma0_px;
       ++sigma0_n;
       const size_t k = static_cast<size_t>(o.cameras - 1);
@@ -190,13 +199,33 @@ int main(int argc, char** argv) {
           t.false_alarms += unmoved.verdict == CheckVerdict::Moved;
           t.misfits += unmoved.verdict == CheckVerdict::DoesNotFit;
           t.cannot_tell += unmoved.verdict == CheckVerdict::CannotTell;
-          for (const auto& cc : unmoved.cameras)
+          for (const auto& cc : unmoved.cameras) {
             if (cc.change_determined) t.d2.push_back(cc.mahalanobis * cc.mahalanobis);
+            if (!cc.fit_tested) continue;
+            ++t.fit_tests;
+            t.fit_above += cc.fit_ratio > cc.fit_limit;
+            t.fit_ratio.push_back(cc.fit_ratio);
+            t.fit_tail.push_back(fisherCdf(cc.fit_ratio, cc.fit_dof, cc.fit_reference_dof));
+            t.ratio_det_sum += std::pow(cc.fit_sigma_px / cc.detector_sigma_px, 2);
+          }
+          // The moved camera's verdict against a moved committed file is "moved" exactly when
+          // its Mahalanobis distance to the free fit exceeds the limit (judgeRodCheck; the
+          // covariances do not depend on the committed pose), computed here directly: judging
+          // the whole check again per grid point cost 90 % of the run.
+          const CameraCheck& ck = unmoved.cameras[k];
+          if (!ck.change_determined) continue;
+          size_t in_k = 0;
+          while (fit.input.cameras[in_k].name != ck.camera) ++in_k;
+          const Pose& T_free = fit.free.extrinsics.cameras[in_k].T_base_cam;
+          const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(ck.change_covariance);
           for (int a = 0; a < 6; ++a) {
             const auto g = grid(a);
             for (size_t m = 0; m < g.size(); ++m) {
-              const RigCheck mv = judgeRodCheck(fit, moved(committed.extrinsics, k, a, g[m]), opt);
-              t.detected[a][m] += mv.cameras[k].verdict == CheckVerdict::Moved;
+              const Pose& T_moved = moved(committed.extrinsics, k, a, g[m]).cameras[k].T_base_cam;
+              const Eigen::AngleAxisd aa(T_free.rotation() * T_moved.rotation().transpose());
+              Eigen::Matrix<double, 6, 1> d;
+              d << aa.axis() * aa.angle(), T_free.translation() - T_moved.translation();
+              t.detected[a][m] += std::sqrt(d.dot(ldlt.solve(d))) > ck.mahalanobis_limit;
             }
           }
         }
@@ -218,8 +247,9 @@ int main(int argc, char** argv) {
       "calibration σ0 %.4f px (RMS over rigs)\n\n",
       std::sqrt(det_ss / det_n), std::sqrt(sigma_ss / det_n), std::sqrt(sigma0_ss / sigma0_n));
   std::printf(
-      "| check placements | checks | reported moved (false alarm) | does not fit | cannot tell "
-      "| mean d² (6 if honest) | d² above χ²₆ 99 %% |\n|---|---|---|---|---|---|---|\n");
+      "| check placements | checks | reported moved | does not fit | false alarms (either) | "
+      "cannot tell | mean d² (6 if honest) | d² above χ²₆ 99 %% |\n"
+      "|---|---|---|---|---|---|---|---|\n");
   const double q99 = chiSquareQuantile(0.99, 6);
   for (const auto& [P, t] : tally) {
     double sum = 0;
@@ -228,10 +258,30 @@ int main(int argc, char** argv) {
       sum += d;
       above += d > q99;
     }
-    std::printf("| %d | %d | %d (%.2f %%) | %d | %d | %.2f | %.1f %% |\n", P, t.checks,
-                t.false_alarms, 100.0 * t.false_alarms / t.checks, t.misfits, t.cannot_tell,
+    const int either = t.false_alarms + t.misfits;
+    std::printf("| %d | %d | %d (%.2f %%) | %d (%.2f %%) | %d (%.2f %%) | %d | %.2f | %.1f %% |\n",
+                P, t.checks, t.false_alarms, 100.0 * t.false_alarms / t.checks, t.misfits,
+                100.0 * t.misfits / t.checks, either, 100.0 * either / t.checks, t.cannot_tell,
                 sum / static_cast<double>(t.d2.size()),
                 100.0 * above / static_cast<double>(t.d2.size()));
+  }
+  std::printf(
+      "\nFit test per camera (unmoved rig): the ratio (σ_check/σ_committed)² is F(ν, ν_ref) if "
+      "the reference is honest (mean ≈ 1, F cdf uniform: 1 %% above 0.99, 10 %% above 0.9)\n\n"
+      "| check placements | camera tests | mean ratio | F cdf > 0.9 | F cdf > 0.99 | beyond the "
+      "limit | mean (σ_check/detector σ)² |\n|---|---|---|---|---|---|---|\n");
+  for (const auto& [P, t] : tally) {
+    double sum = 0;
+    int above90 = 0, above99 = 0;
+    for (size_t i = 0; i < t.fit_ratio.size(); ++i) {
+      sum += t.fit_ratio[i];
+      above90 += t.fit_tail[i] > 0.9;
+      above99 += t.fit_tail[i] > 0.99;
+    }
+    const double n = std::max<double>(1, static_cast<double>(t.fit_ratio.size()));
+    std::printf("| %d | %d | %.3f | %.1f %% | %.1f %% | %d (%.2f %%) | %.3f |\n", P, t.fit_tests,
+                sum / n, 100.0 * above90 / n, 100.0 * above99 / n, t.fit_above,
+                100.0 * t.fit_above / n, t.ratio_det_sum / n);
   }
   std::printf(
       "\nSmallest movement of camera %d (the last) detected in ≥ 95 %% of the checks "
@@ -244,8 +294,10 @@ int main(int argc, char** argv) {
       const auto g = grid(a);
       double found = -1;
       for (size_t m = 0; m < g.size(); ++m) {
-        const auto it = t.detected.at(a).find(m);
-        if (it != t.detected.at(a).end() && it->second >= 0.95 * t.checks) {
+        const auto da = t.detected.find(a);
+        if (da == t.detected.end()) break;
+        const auto it = da->second.find(m);
+        if (it != da->second.end() && it->second >= 0.95 * t.checks) {
           found = g[m];
           break;
         }

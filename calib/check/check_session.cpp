@@ -74,9 +74,17 @@ nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_f
     if (cc.verdict != CheckVerdict::CannotTell) {
       j["fixed_rms_px"] = cc.fixed_rms_px;
       j["free_rms_px"] = cc.free_rms_px;
-      j["fit_chi2"] = cc.fit_chi2;
+      j["detector_sigma_px"] = cc.detector_sigma_px;
+      j["fit_tested"] = cc.fit_tested;
+      j["fit_sigma_px"] = cc.fit_sigma_px;
       j["fit_dof"] = cc.fit_dof;
-      j["fit_limit"] = cc.fit_limit;
+      j["fit_reference"] = cc.fit_reference;
+      if (cc.fit_tested) {
+        j["fit_reference_sigma_px"] = cc.fit_reference_sigma_px;
+        j["fit_reference_dof"] = cc.fit_reference_dof;
+        j["fit_ratio"] = cc.fit_ratio;
+        j["fit_limit"] = cc.fit_limit;
+      }
     }
     if (cc.change_determined) {
       j["change_rotation_arcsec"] = vec(cc.change.head<3>() * kRadToArcsec);

@@ -9,6 +9,7 @@
 
 #include "calib/check/chi_square.hpp"
 #include "calib/core/error.hpp"
+#include "calib/core/residual_scale.hpp"
 #include "calib/optim/pose_refinement.hpp"
 
 namespace spancal {
@@ -53,6 +54,35 @@ double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v) {
   if (n == 0) return std::sqrt(cov.trace() / 3);
   const Eigen::Vector3d u = v / n;
   return std::sqrt(u.dot(cov * u));
+}
+
+// The fit test's reference per camera: its own residual scale in the committed calibration and the
+// dof it was estimated from. Files written before the per-camera field: reconstructed from the
+// file's per-view residuals; without those, the pooled σ0; without that, no fit test.
+struct FitReference {
+  double sigma_px = 0, dof = 0;
+  std::string source;
+};
+
+std::map<std::string, FitReference> fitReferences(const ExtrinsicsSolution& committed) {
+  std::map<std::string, FitReference> out;
+  ExtrinsicsSolution rebuilt = committed;
+  setCameraResidualScales(rebuilt);
+  for (size_t k = 0; k < committed.cameras.size(); ++k) {
+    const auto& c = committed.cameras[k];
+    const auto& r = rebuilt.cameras[k];
+    if (c.residual_dof > 0 && c.residual_sigma_px > 0)
+      out[c.camera] = {c.residual_sigma_px, c.residual_dof, "committed per-camera residual scale"};
+    else if (r.residual_dof > 0 && r.residual_sigma_px > 0)
+      out[c.camera] = {r.residual_sigma_px, r.residual_dof,
+                       "per-camera residual scale rebuilt from the committed per-view residuals "
+                       "(file older than the residual_sigma_px field)"};
+    else if (committed.sigma0_px > 0 && committed.dof > 0)
+      out[c.camera] = {committed.sigma0_px, static_cast<double>(committed.dof),
+                       "pooled σ0 of the committed calibration (the file has no per-camera or "
+                       "per-view residuals)"};
+  }
+  return out;
 }
 
 }  // namespace
@@ -192,21 +222,10 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
   std::vector<Pose> T_committed;
   for (const auto& c : in.cameras)
     T_committed.push_back(committed.cameras[committed_index[c.name]].T_base_cam);
-  // Noise the fit test expects per camera: the larger of the detector's predicted σ for the
-  // check's image (it follows the light and focus of the day) and the camera's residual scale in
-  // the committed calibration (same camera, detector and target: it includes what the
-  // detector's own figure misses — measured ~15 % more on rendered images, docs/check.md).
-  std::map<std::string, double> committed_sigma;
-  {
-    double points = 0;
-    for (const auto& c : committed.cameras) points += c.points;
-    const double ratio = committed.dof > 0 ? 2 * points / committed.dof : 1;
-    for (const auto& c : committed.cameras)
-      committed_sigma[c.camera] = c.rms_px / std::sqrt(2.0) * std::sqrt(ratio);
-  }
+  const std::map<std::string, FitReference> reference = fitReferences(committed);
   std::map<int, std::vector<size_t>> by_placement;
   for (size_t i = 0; i < in.views.size(); ++i) by_placement[in.views[i].placement].push_back(i);
-  std::map<std::string, double> free_ssr, fixed_ssr, chi2, npts, dof_share;
+  std::map<std::string, double> free_ssr, fixed_ssr, det_ss, npts, dof_share;
   for (const auto& [p, idx] : by_placement) {
     std::vector<RodView> views;
     double n_here = 0;
@@ -228,15 +247,16 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
                                  T_committed[c].inverse() * T_rod_fixed * offset, opt.centre_model);
       free_ssr[v.camera] += ff.ssr_px2;
       fixed_ssr[v.camera] += fx.ssr_px2;
-      const double sigma = std::max(fit.sigma_px[i], committed_sigma[v.camera]);
-      chi2[v.camera] += ff.ssr_px2 / (sigma * sigma);
+      det_ss[v.camera] += fit.sigma_px[i] * fit.sigma_px[i] * ff.points;
       npts[v.camera] += ff.points;
       dof_share[v.camera] += 6.0 * ff.points / n_here;  // the rod pose, shared by its views
     }
   }
 
-  // Tests made: a fit test per camera judged, a change test per non-base camera judged.
-  out.tests = static_cast<int>(2 * in.cameras.size() - 1);
+  // Tests made: a fit test per camera judged that has a reference, a change test per non-base
+  // camera judged.
+  out.tests = static_cast<int>(in.cameras.size() - 1);
+  for (const auto& c : in.cameras) out.tests += reference.count(c.name) ? 1 : 0;
   const double alpha = opt.false_alarm_rate / out.tests;
   const double d_limit = std::sqrt(chiSquareQuantile(1 - alpha, 6));
 
@@ -247,10 +267,21 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
     auto& cc = out.cameras[committed_index[name]];
     cc.free_rms_px = std::sqrt(free_ssr[name] / npts[name]);
     cc.fixed_rms_px = std::sqrt(fixed_ssr[name] / npts[name]);
-    cc.fit_chi2 = chi2[name];
+    cc.detector_sigma_px = std::sqrt(det_ss[name] / npts[name]);
     cc.fit_dof = 2 * npts[name] - dof_share[name] - (cc.reference ? 0 : 6);
-    cc.fit_limit = chiSquareQuantile(1 - alpha, cc.fit_dof);
-    const bool misfit = cc.fit_chi2 > cc.fit_limit;
+    cc.fit_sigma_px = cc.fit_dof > 0 ? std::sqrt(free_ssr[name] / cc.fit_dof) : 0;
+    bool misfit = false;
+    if (const auto r = reference.find(name); r != reference.end() && cc.fit_dof > 0) {
+      cc.fit_tested = true;
+      cc.fit_reference_sigma_px = r->second.sigma_px;
+      cc.fit_reference_dof = r->second.dof;
+      cc.fit_reference = r->second.source;
+      cc.fit_ratio = std::pow(cc.fit_sigma_px / r->second.sigma_px, 2);
+      cc.fit_limit = fisherQuantile(1 - alpha, cc.fit_dof, r->second.dof);
+      misfit = cc.fit_ratio > cc.fit_limit;
+    } else {
+      cc.fit_reference = "not tested: the committed file carries no residual scale";
+    }
     if (!cc.reference) {
       const auto& mine = committed.cameras[committed_index[name]];
       const auto& now = fit.free.extrinsics.cameras[k];
@@ -283,8 +314,8 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
       any_moved = true;
     } else if (misfit) {
       cc.verdict = CheckVerdict::DoesNotFit;
-      cc.reason = fmt("its images fit its intrinsics at χ²/dof %.2f (limit %.2f)",
-                      cc.fit_chi2 / cc.fit_dof, cc.fit_limit / cc.fit_dof, 0);
+      cc.reason = fmt("its residual scale %.4f px is %.2f× the calibration's (limit %.2f×)",
+                      cc.fit_sigma_px, std::sqrt(cc.fit_ratio), std::sqrt(cc.fit_limit));
       cc.message = name + " does not fit: " + cc.reason +
                    "; check focus and lens, then recalibrate intrinsics and extrinsics";
       any_misfit = true;

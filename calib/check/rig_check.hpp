@@ -13,12 +13,14 @@
 //           calib/core/extrinsics.hpp: R_check = exp([dθ]×) R_committed, t_check = t_committed
 //           + dt, base coordinates), and its Mahalanobis distance
 //           d² = δᵀ (Σ_check + Σ_committed)⁻¹ δ, χ²(6) for an unmoved camera;
-//   fit     χ² of the free fit's residuals over the camera's share of the degrees of freedom,
-//           with the noise σ the larger of the detector's own predicted centre σ and the
-//           camera's residual scale in the committed calibration — a camera whose images no longer
-//           fit its intrinsics (refocused, lens touched, target damaged) fails it, moved or not.
-// Each test's limit is the χ² quantile for false_alarm_rate split evenly over every test made
-// in the check (Bonferroni), so that an unmoved rig is reported moved with at most that rate.
+//   fit     the free fit's residual scale² over the camera's share of the degrees of freedom,
+//           divided by the camera's own residual scale² in the committed calibration
+//           (calib/core/residual_scale.hpp): F(ν_check, ν_committed) for an unchanged camera,
+//           since both scales are estimated — a camera whose images no longer fit its intrinsics
+//           (refocused, lens touched, target damaged) fails it, moved or not.
+// Each test's limit is the χ² (change) or F (fit) quantile for false_alarm_rate split evenly
+// over every test made in the check (Bonferroni), so that an unmoved rig is reported moved or
+// misfit with at most that rate.
 // Changes are relative to the base camera: a moved base camera shows as every other camera
 // moving the same way.
 #include <map>
@@ -54,9 +56,16 @@ struct CameraCheck {
   std::string reason;  // why it cannot tell, or what stands out
   int views = 0, points = 0;
 
-  double fixed_rms_px = 0;  // residual RMS with the committed extrinsics held fixed
-  double free_rms_px = 0;   // residual RMS of the free fit
-  double fit_chi2 = 0, fit_dof = 0, fit_limit = 0;  // free-fit χ², its dof and limit
+  double fixed_rms_px = 0;       // residual RMS with the committed extrinsics held fixed
+  double free_rms_px = 0;        // residual RMS of the free fit
+  double detector_sigma_px = 0;  // the detector's predicted centre σ (RMS over its points)
+  // Fit test: the free fit's residual scale σ = √(SSR/ν) over this camera's dof share ν, against
+  // its residual scale in the committed calibration; ratio (σ/σ_ref)², F(ν, ν_ref) if unchanged.
+  bool fit_tested = false;
+  double fit_sigma_px = 0, fit_dof = 0;
+  double fit_reference_sigma_px = 0, fit_reference_dof = 0;
+  std::string fit_reference;  // where the reference came from (file field, rebuilt, pooled)
+  double fit_ratio = 0, fit_limit = 0;
 
   bool change_determined = false;
   Eigen::Matrix<double, 6, 1> change = Eigen::Matrix<double, 6, 1>::Zero();  // dθ rad, dt mm

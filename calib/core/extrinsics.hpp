@@ -29,6 +29,11 @@ struct CameraExtrinsics {
   Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();   // sqrt(diag), base x y z
   int points = 0;                                                   // observations used
   double rms_px = 0;  // reprojection RMS over this camera's observations
+  // This camera's own residual scale √(SSR/ν) per coordinate and its share ν of the solution's
+  // dof (calib/core/residual_scale.hpp): what the rig check tests a check's residuals against.
+  // 0 where unknown (another method, a file written before the field).
+  double residual_sigma_px = 0;
+  double residual_dof = 0;
 };
 
 struct ExtrinsicsSolution {

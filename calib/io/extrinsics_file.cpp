@@ -5,7 +5,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include <cmath>
+
 #include "calib/core/error.hpp"
+#include "calib/core/residual_scale.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/json_file.hpp"
 
@@ -41,7 +44,17 @@ std::string utcNowIso8601() {
   return buf;
 }
 
-nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta) {
+// The solution with each camera's residual scale filled from its views where it has them
+// (calib/core/residual_scale.hpp); a solution read back from a file keeps the file's figures.
+ExtrinsicsSolution withResidualScales(const ExtrinsicsSolution& s) {
+  ExtrinsicsSolution w = s;
+  if (!w.views.empty()) setCameraResidualScales(w);
+  return w;
+}
+
+nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& solution,
+                                const ExtrinsicsMetadata& meta) {
+  const ExtrinsicsSolution s = withResidualScales(solution);
   nlohmann::json j;
   j["format"] = "spancal-extrinsics";
   j["version"] = kExtrinsicsFormatVersion;
@@ -63,6 +76,10 @@ nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& s, const ExtrinsicsMet
                             {"covariance", matrixRows(c.covariance)},
                             {"points", c.points},
                             {"rms_px", c.rms_px}});
+    if (c.residual_dof > 0) {
+      j["cameras"].back()["residual_sigma_px"] = c.residual_sigma_px;
+      j["cameras"].back()["residual_dof"] = c.residual_dof;
+    }
   }
   j["views"] = nlohmann::json::array();
   for (const auto& v : s.views)
@@ -74,7 +91,8 @@ nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& s, const ExtrinsicsMet
   return j;
 }
 
-std::string extrinsicsToYaml(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta) {
+std::string extrinsicsToYaml(const ExtrinsicsSolution& solution, const ExtrinsicsMetadata& meta) {
+  const ExtrinsicsSolution s = withResidualScales(solution);
   cv::FileStorage fs("extrinsics.yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
   fs << "format"
      << "spancal-extrinsics"
@@ -93,7 +111,10 @@ std::string extrinsicsToYaml(const ExtrinsicsSolution& s, const ExtrinsicsMetada
     fs << "{"
        << "name" << c.camera << "T_base_cam" << T << "sigma_rotation_arcsec" << sr
        << "sigma_translation_mm" << st << "covariance" << cov << "points" << c.points << "rms_px"
-       << c.rms_px << "}";
+       << c.rms_px;
+    if (c.residual_dof > 0)
+      fs << "residual_sigma_px" << c.residual_sigma_px << "residual_dof" << c.residual_dof;
+    fs << "}";
   }
   fs << "]";
   return fs.releaseAndGetString();
@@ -114,6 +135,7 @@ ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file, Extrins
   s.method = root.at("method").string();
   s.base_camera = root.at("base_camera").string();
   s.sigma0_px = root.numberOr("sigma0_px", 0);
+  s.dof = root.integerOr("dof", 0);
   if (meta) {
     meta->session_id = root.stringOr("session_id", "");
     meta->created = root.stringOr("created", "");
@@ -151,7 +173,26 @@ ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file, Extrins
     }
     e.rms_px = c.numberOr("rms_px", 0);
     e.points = c.integerOr("points", 0);
+    // Written since the rig check's F test (calib/core/residual_scale.hpp); older files lack it
+    // and the check rebuilds it from the per-view residuals below (rig_check.cpp says which).
+    if (c.has("residual_sigma_px") || c.has("residual_dof")) {
+      e.residual_sigma_px = c.at("residual_sigma_px").number();
+      e.residual_dof = c.at("residual_dof").number();
+      if (!(e.residual_sigma_px > 0) || !(e.residual_dof > 0) || !std::isfinite(e.residual_dof))
+        c.at("residual_sigma_px").fail("expected residual_sigma_px and residual_dof > 0");
+    }
     s.cameras.push_back(e);
+  }
+  if (root.has("views")) {
+    const JsonNode views = root.at("views");
+    for (size_t i = 0; i < views.size(); ++i) {
+      const JsonNode v = views.at(i);
+      s.views.push_back({v.at("placement").integer(), v.at("camera").string(),
+                         v.at("points").integer(), v.at("rms_px").number(),
+                         v.numberOr("max_px", 0)});
+      if (s.views.back().points < 0) v.at("points").fail("expected a count >= 0");
+      if (!(s.views.back().rms_px >= 0)) v.at("rms_px").fail("expected a number >= 0");
+    }
   }
   return s;
 }

@@ -1,5 +1,6 @@
 // spancal verify: has the rig moved? A check session against the committed extrinsics
 // (calib/check). Reads the session and the committed file, writes only DIR/check.json.
+#include <cmath>
 #include <cstdio>
 
 #include "calib/check/check_session.hpp"
@@ -53,10 +54,14 @@ Runner addVerifyCommand(CLI::App& app) {
     for (const auto& cc : c.check.cameras) {
       std::printf("%s\n", cc.message.c_str());
       if (cc.verdict == CheckVerdict::CannotTell) continue;
-      std::printf(
-          "    residual RMS %.4f px with the committed extrinsics, %.4f px fitted; fit χ²/dof "
-          "%.2f\n",
-          cc.fixed_rms_px, cc.free_rms_px, cc.fit_chi2 / cc.fit_dof);
+      std::printf("    residual RMS %.4f px with the committed extrinsics, %.4f px fitted\n",
+                  cc.fixed_rms_px, cc.free_rms_px);
+      if (cc.fit_tested)
+        std::printf("    residual scale %.4f px against %.4f px (%s): %.2f× (limit %.2f×)\n",
+                    cc.fit_sigma_px, cc.fit_reference_sigma_px, cc.fit_reference.c_str(),
+                    std::sqrt(cc.fit_ratio), std::sqrt(cc.fit_limit));
+      else
+        std::printf("    fit %s\n", cc.fit_reference.c_str());
       if (cc.change_determined)
         std::printf(
             "    change %.4f mm (1σ %.4f) / %.2f″ (1σ %.2f), %.2fσ against a limit of %.2fσ\n",

@@ -4,6 +4,7 @@
 
 #include "calib/check/rig_check.hpp"
 #include "calib/core/error.hpp"
+#include "calib/core/residual_scale.hpp"
 #include "calib/rod/rod_simulation.hpp"
 
 #include <Eigen/Cholesky>
@@ -153,6 +154,56 @@ TEST(RigCheck, ImagesThatNoLongerFitTheIntrinsicsAreFlagged) {
   const CameraCheck& cc = camera(c, cam2);
   EXPECT_NE(cc.verdict, CheckVerdict::Holds) << cc.message;
   EXPECT_NE(c.verdict, CheckVerdict::Holds);
+}
+
+TEST(RigCheck, NoisierImagesThanTheCalibrationAreFlagged) {
+  // cam3's check images scatter 1.6× more than in the calibration (a smeared lens, vibration):
+  // its residual scale against its own committed scale is far beyond F(ν, ν_ref)'s limit.
+  Rig r = makeRig(12, 1);
+  setCameraResidualScales(r.committed);
+  const std::string cam3 = r.sim.input.cameras[2].name;
+  RodInput noisy = r.sim.input;
+  simulateRodObservations(noisy, r.sim.truth, CentreModel::AreaCentroid, 1.6 * kNoisePx, 77);
+  for (auto& v : r.check.views)
+    if (v.camera == cam3)
+      for (const auto& w : noisy.views)
+        if (w.camera == cam3 && w.placement == v.placement) v.circles = w.circles;
+  const RigCheck c = checkRodRig(r.check, sigmas(r.check), r.committed);
+  const CameraCheck& cc = camera(c, cam3);
+  EXPECT_EQ(cc.verdict, CheckVerdict::DoesNotFit) << cc.message;
+  EXPECT_TRUE(cc.fit_tested);
+  EXPECT_NEAR(std::sqrt(cc.fit_ratio), 1.6, 0.25) << cc.message;
+  EXPECT_NE(cc.message.find("does not fit"), std::string::npos) << cc.message;
+  EXPECT_EQ(cc.fit_reference, "committed per-camera residual scale");
+  EXPECT_EQ(camera(c, r.sim.input.cameras[1].name).verdict, CheckVerdict::Holds);
+  EXPECT_EQ(c.verdict, CheckVerdict::DoesNotFit);
+}
+
+TEST(RigCheck, FitReferenceFallsBackExplicitlyForOlderFiles) {
+  const Rig r = makeRig(13, 1);
+  // The solver's solution has per-view residuals but not the per-camera field (the writer adds
+  // it): rebuilt from the views, and said so.
+  RigCheck c = checkRodRig(r.check, sigmas(r.check), r.committed);
+  EXPECT_NE(camera(c, r.sim.input.cameras[1].name).fit_reference.find("rebuilt"),
+            std::string::npos);
+  EXPECT_EQ(c.tests, 5);
+  // No views either: the pooled σ0.
+  ExtrinsicsSolution pooled = r.committed;
+  pooled.views.clear();
+  c = checkRodRig(r.check, sigmas(r.check), pooled);
+  const CameraCheck& p = camera(c, r.sim.input.cameras[1].name);
+  EXPECT_NE(p.fit_reference.find("pooled"), std::string::npos);
+  EXPECT_DOUBLE_EQ(p.fit_reference_sigma_px, r.committed.sigma0_px);
+  EXPECT_EQ(c.tests, 5);
+  // Nothing at all: no fit test, the change tests alone share the false-alarm rate.
+  pooled.sigma0_px = 0;
+  pooled.dof = 0;
+  c = checkRodRig(r.check, sigmas(r.check), pooled);
+  EXPECT_FALSE(camera(c, r.sim.input.cameras[1].name).fit_tested);
+  EXPECT_NE(camera(c, r.sim.input.cameras[1].name).fit_reference.find("not tested"),
+            std::string::npos);
+  EXPECT_EQ(c.tests, 2);
+  EXPECT_EQ(c.verdict, CheckVerdict::Holds) << c.summary;
 }
 
 TEST(RigCheck, RefusesInputItCannotJudge) {

@@ -2,7 +2,12 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
+
+#include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/io/json_file.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal {
@@ -56,6 +61,50 @@ TEST(ExtrinsicsFile, JsonRoundTripKeepsPosesAndSigmas) {
   ASSERT_EQ(r.cameras.size(), 2u);
   EXPECT_LT((r.cameras[1].T_base_cam.matrix() - s.cameras[1].T_base_cam.matrix()).norm(), 1e-9);
   EXPECT_DOUBLE_EQ(r.cameras[1].sigma_translation_mm.z(), 0.3);
+}
+
+TEST(ExtrinsicsFile, WritesEachCamerasResidualScaleAndReadsItBack) {
+  testing::TempDir dir;
+  ExtrinsicsSolution s = sample();
+  // Two placements: cam1 and cam2 in both, 49 and 51 points.
+  s.views = {{0, "cam1", 49, 0.004, 0.01},
+             {0, "cam2", 51, 0.006, 0.02},
+             {1, "cam1", 49, 0.005, 0.01},
+             {1, "cam2", 51, 0.007, 0.02}};
+  writeExtrinsics(dir.path(), s, {"sess-1", "2026-12-12T12:00:00Z", 1});
+  const auto r = readExtrinsicsJson(dir.path() / kExtrinsicsJson);
+  ASSERT_EQ(r.cameras.size(), 2u);
+  // cam2: 2·102 observations − its pose (6) − its share of two rod poses (6·51/100 each).
+  const double dof2 = 2 * 102 - 6 - 2 * 6 * 51.0 / 100;
+  const double ssr2 = 0.006 * 0.006 * 51 + 0.007 * 0.007 * 51;
+  EXPECT_NEAR(r.cameras[1].residual_dof, dof2, 1e-9);
+  EXPECT_NEAR(r.cameras[1].residual_sigma_px, std::sqrt(ssr2 / dof2), 1e-12);
+  EXPECT_NEAR(r.cameras[0].residual_dof, 2 * 98 - 2 * 6 * 49.0 / 100, 1e-9);
+  // The shares add up to the solution's dof (observations − poses).
+  EXPECT_NEAR(r.cameras[0].residual_dof + r.cameras[1].residual_dof, 2 * 200 - 6 - 12, 1e-9);
+  EXPECT_EQ(r.dof, 1200);
+  ASSERT_EQ(r.views.size(), 4u);
+  EXPECT_DOUBLE_EQ(r.views[3].rms_px, 0.007);
+  // A file written before the field: no residual scale, nothing invented.
+  nlohmann::json j = readJsonFile(dir.path() / kExtrinsicsJson);
+  for (auto& c : j["cameras"]) {
+    c.erase("residual_sigma_px");
+    c.erase("residual_dof");
+  }
+  writeFileAtomically(dir.path() / "old.json", j.dump(), 0644);
+  const auto old = readExtrinsicsJson(dir.path() / "old.json");
+  EXPECT_EQ(old.cameras[1].residual_dof, 0);
+  EXPECT_EQ(old.cameras[1].residual_sigma_px, 0);
+  // A broken field is refused, naming it.
+  j["cameras"][1]["residual_sigma_px"] = -1;
+  j["cameras"][1]["residual_dof"] = 10;
+  writeFileAtomically(dir.path() / "bad.json", j.dump(), 0644);
+  try {
+    readExtrinsicsJson(dir.path() / "bad.json");
+    ADD_FAILURE() << "a negative residual scale was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("residual_sigma_px"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
