@@ -244,6 +244,8 @@ std::string placements(const CalibrationReport& r) {
 
 }  // namespace
 
+std::string styleSheet() { return kStyle; }
+
 std::string renderHtml(const CalibrationReport& r) {
   std::string h =
       "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\"><head>"

@@ -13,6 +13,8 @@
 namespace spancal::report {
 
 std::string renderHtml(const CalibrationReport& report);
+// The report's CSS, for other pages in its style (the rig check's, calib/check/check_report.hpp).
+std::string styleSheet();
 // Writes renderHtml() atomically to `file`.
 void writeHtml(const std::filesystem::path& file, const CalibrationReport& report);
 

@@ -195,6 +195,13 @@ void printStatus(const nlohmann::json& status) {
                   why.is_string() ? why.get<std::string>().c_str() : why.dump().c_str());
   }
   if (status.contains("committed")) printCommitted(status["committed"]);
+  if (status.contains("last_check") && status["last_check"].is_object()) {
+    const auto& c = status["last_check"];
+    std::printf("last check: %s (session %s): %s\n", str(c, "verdict").c_str(),
+                str(c, "session_id").c_str(), str(c, "summary").c_str());
+    if (c.contains("cameras") && c["cameras"].is_array())
+      for (const auto& cam : c["cameras"]) std::printf("  %s\n", str(cam, "message").c_str());
+  }
 }
 
 // One event of `watch`, readable: instructions, captures, verdicts with points per camera and
@@ -231,6 +238,10 @@ void printEvent(const nlohmann::json& event) {
     if (event.contains("gates") && event["gates"].is_object() &&
         !event["gates"].value("pass", true))
       std::printf("  gates failed: %s\n", joined(event["gates"]["failures"], "; ").c_str());
+    if (event.contains("check") && event["check"].is_object() &&
+        event["check"].contains("cameras") && event["check"]["cameras"].is_array())
+      for (const auto& cam : event["check"]["cameras"])
+        std::printf("  %s\n", str(cam, "message").c_str());
   } else {
     std::printf("%s\n", event.dump().c_str());  // an event this client does not know yet
   }
@@ -245,6 +256,7 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
   const char* simple[][2] = {
       {"status", "Show the service's state"},
       {"start", "Start a calibration session"},
+      {"check", "Start a check session: has the rig moved? Nothing is committed (docs/check.md)"},
       {"confirm", "Confirm the current placement (as the foot switch does)"},
       {"abort", "Abort the session; the committed extrinsics stay"},
       {"retry", "Redo the last placement"},

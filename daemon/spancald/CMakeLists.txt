@@ -3,6 +3,7 @@
 add_library(spancald_core STATIC
   commit_store.cpp
   config.cpp
+  check_run.cpp
   config_checks.cpp
   control_server.cpp
   notify.cpp

@@ -13,6 +13,7 @@
 #include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/line/bar_target.hpp"
+#include "daemon/spancald/check_run.hpp"
 #include "daemon/spancald/config_checks.hpp"
 #include "daemon/spancald/toml_node.hpp"
 
@@ -162,7 +163,7 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
   if (debounce_ms < 0 || debounce_ms > 1000) g.at("debounce_ms").fail("must be 0..1000 ms");
   cfg.gpio.trigger_pulse_width = std::chrono::microseconds(positive(g, "trigger_pulse_us", 1000));
   static const std::set<std::string> input_roles_fixed = {"foot_switch", "confirm", "start",
-                                                          "abort", "retry"};
+                                                          "abort",       "retry",   "check"};
   static const std::set<std::string> output_roles = {"trigger",   "lamp_ready", "lamp_busy",
                                                      "lamp_good", "lamp_bad",   "buzzer"};
   std::set<std::string> seen;
@@ -188,7 +189,7 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
       c.role = in.at("role").string();
       if (!input_roles_fixed.count(c.role) && c.role.rfind("seated_", 0) != 0)
         in.at("role").fail("unknown input role '" + c.role +
-                           "' (foot_switch, confirm, start, abort, retry, seated_<group>)");
+                           "' (foot_switch, confirm, start, check, abort, retry, seated_<group>)");
       if (!seen.insert(c.role).second) in.at("role").fail("role '" + c.role + "' given twice");
       c.chip = in.stringOr("chip", chip);
       c.line = lineOf(in, c.chip, c.role);
@@ -492,7 +493,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   }
   const TomlNode root(&doc, file.string(), "");
   root.onlyKeys({"camera", "trigger", "gpio", "method", "plan", "gates", "guidance", "control",
-                 "output", "sessions", "session"});
+                 "output", "sessions", "session", "check"});
   DaemonConfig cfg;
   cfg.file = file;
 
@@ -610,6 +611,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
         std::chrono::milliseconds(positive(s, "confirm_holdoff_ms", 500, 0));
     cfg.behaviour.frame_timeout = std::chrono::milliseconds(positive(s, "frame_timeout_ms", 2000));
   }
+  if (root.has("check")) parseCheckSection(root.at("check"), cfg);
   checkConfigPaths(root, cfg);
   return cfg;
 }

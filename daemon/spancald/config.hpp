@@ -107,6 +107,16 @@ struct SessionBehaviour {
   std::chrono::milliseconds frame_timeout{2000};
 };
 
+// [check]: the check session (docs/check.md): the first `placements` placements of the plan,
+// tested against the committed extrinsics at the false-alarm rate `false_alarm` (the chance
+// that a check of an unmoved rig says "moved" or "does not fit"), cameras with fewer than
+// `min_points` circles "cannot tell". Method R only.
+struct CheckConfig {
+  double false_alarm = 0.01;
+  int min_points = 12;
+  int placements = 1;
+};
+
 struct DaemonConfig {
   std::filesystem::path file;  // where it was read from
   std::vector<CameraEntry> cameras;
@@ -127,10 +137,14 @@ struct DaemonConfig {
   OutputConfig output;
   SessionStorage sessions;
   SessionBehaviour behaviour;
+  CheckConfig check;
 
   const CameraEntry& baseCamera() const;
   int cameraIndex(const std::string& name) const;  // -1 if absent
 };
+
+// The check session's plan: the first check.placements placements of the plan (method R).
+std::vector<PlanPlacement> checkPlan(const DaemonConfig& config);
 
 // Throws InputError "FILE:LINE: key.path: what is wrong".
 DaemonConfig parseConfig(const std::string& text, const std::filesystem::path& file);

@@ -14,19 +14,55 @@ namespace spancal::daemon {
 
 namespace fs = std::filesystem;
 
-DemoRig::DemoRig(const fs::path& dir, const DemoRigOptions& o) {
+namespace {
+
+// Placements [first, first + count) of a simulated rig, renumbered from 0.
+RodSimulation placementsOf(const RodSimulation& sim, int first, int count) {
+  RodSimulation out = sim;
+  out.input.views.clear();
+  out.truth.T_base_rod.clear();
+  for (RodView v : sim.input.views)
+    if (v.placement >= first && v.placement < first + count) {
+      v.placement -= first;
+      out.input.views.push_back(v);
+    }
+  for (const auto& [p, T] : sim.truth.T_base_rod)
+    if (p >= first && p < first + count) out.truth.T_base_rod[p - first] = T;
+  return out;
+}
+
+void loadViews(const Session& s,
+               std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>>& m) {
+  m.clear();
+  for (std::size_t k = 0; k < s.placements.size(); ++k)
+    for (const auto& v : s.placements[k].views)
+      m[{static_cast<int>(k), s.cameraIndex(v.camera)}] = {loadViewImage(s, v), v.group};
+}
+
+}  // namespace
+
+DemoRig::DemoRig(const fs::path& dir, const DemoRigOptions& o) : dir_(dir) {
   const fs::path rendered = dir / "rendered";
+  if (o.check_placements < 0 || (o.check_placements > 0 && o.method != Method::R))
+    throw InputError("demo rig: check placements are rendered for method R only");
   if (o.method == Method::R) {
     RodSimOptions so;
     so.cameras = o.cameras;
-    so.placements = o.placements;
+    so.placements = o.placements + o.check_placements;
     so.seed = o.seed;
     so.spacing_mm = o.rod_spacing_mm;
     RenderOptions ro;
     ro.seed = o.seed;
     ro.blur_sigma_px = o.blur_sigma_px;
     ro.noise_sigma = o.noise_sigma;
-    writeSimulatedRodSession(rendered, simulateRodRig(so), ro);
+    const RodSimulation sim = simulateRodRig(so);
+    writeSimulatedRodSession(rendered, placementsOf(sim, 0, o.placements), ro);
+    if (o.check_placements > 0) {
+      check_sim_ = placementsOf(sim, o.placements, o.check_placements);
+      check_render_ = ro;
+      check_render_.seed = o.seed * 7919 + 104729;  // image noise of its own
+      renderCheck();
+    }
   } else {
     if (o.cameras != 2 && o.cameras != 3)
       throw InputError("demo rig: method L simulates 2 or 3 cameras, not " +
@@ -44,10 +80,7 @@ DemoRig::DemoRig(const fs::path& dir, const DemoRigOptions& o) {
   }
   session_ = loadSession(rendered);
   truth_ = readGroundTruth(rendered / kGroundTruthFile);
-  for (std::size_t k = 0; k < session_.placements.size(); ++k)
-    for (const auto& v : session_.placements[k].views)
-      views_[{static_cast<int>(k), session_.cameraIndex(v.camera)}] = {loadViewImage(session_, v),
-                                                                       v.group};
+  loadViews(session_, views_);
   for (std::size_t i = 0; i < session_.cameras.size(); ++i) {
     auto c = std::make_unique<acquire::fake::FakeCameraControl>();
     c->camera = static_cast<int>(i);
@@ -69,7 +102,7 @@ std::string DemoRig::configText(const fs::path& dir, const std::string& extra) c
       << (c.name == session_.base_camera ? "role = \"base\"\n" : "") << "\n";
   t << "[trigger]\nmode = \"software\"\n\n";
   t << "[gpio]\nbackend = \"pipe\"\ndebounce_ms = 10\n";
-  for (const char* in : {"start", "foot_switch"})
+  for (const char* in : {"start", "foot_switch", "check"})
     t << "[[gpio.input]]\nrole = \"" << in << "\"\nline = \"" << in << "\"\n";
   int line = 10;
   for (const char* out : {"lamp_ready", "lamp_busy", "lamp_good", "lamp_bad", "buzzer"})
@@ -139,21 +172,50 @@ void DemoRig::show(int placement, const std::string& group, bool all) {
   shown_ = {placement, group, all};
 }
 
+void DemoRig::renderCheck() {
+  const fs::path out = dir_ / ("rendered_check_" + std::to_string(check_renders_++));
+  const Session s = writeSimulatedRodSession(out, check_sim_, check_render_);
+  std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>> views;
+  loadViews(loadSession(out), views);
+  std::lock_guard lock(mutex_);
+  check_views_ = std::move(views);
+}
+
+void DemoRig::showCheck(int placement, const std::string& group) {
+  std::lock_guard lock(mutex_);
+  shown_ = {placement, group, false, true};
+}
+
+void DemoRig::moveCamera(int camera, const Eigen::Vector3d& dtheta_rad,
+                         const Eigen::Vector3d& dt_mm) {
+  if (check_sim_.input.views.empty())
+    throw InputError("demo rig: moveCamera needs check placements (DemoRigOptions)");
+  if (camera < 0 || camera >= static_cast<int>(check_sim_.truth.T_base_cam.size()))
+    throw InputError("demo rig: no camera " + std::to_string(camera));
+  Pose& T = check_sim_.truth.T_base_cam[static_cast<std::size_t>(camera)];
+  if (dtheta_rad.norm() > 0)
+    T.linear() = Eigen::AngleAxisd(dtheta_rad.norm(), dtheta_rad.normalized()).toRotationMatrix() *
+                 T.linear();
+  T.translation() += dt_mm;
+  renderCheck();
+}
+
 void DemoRig::showNothing() {
   std::lock_guard lock(mutex_);
   shown_ = {};
 }
 
 void DemoRig::fill(int camera, std::uint8_t* data, int width, int height) const {
-  Shown s;
-  {
-    std::lock_guard lock(mutex_);
-    s = shown_;
-  }
+  // Held while copying: moveCamera() may render the check views again meanwhile.
+  std::lock_guard lock(mutex_);
+  const Shown s = shown_;
   const cv::Mat* view = nullptr;
-  if (s.placement >= 0) {
+  if (s.placement >= 0 && !s.check) {
     const auto it = views_.find({s.placement % placements(), camera});
     if (it != views_.end() && (s.all || it->second.second == s.group)) view = &it->second.first;
+  } else if (s.placement >= 0) {
+    const auto it = check_views_.find({s.placement, camera});
+    if (it != check_views_.end() && it->second.second == s.group) view = &it->second.first;
   }
   if (!view || view->type() != CV_8UC1 || view->cols != width || view->rows != height) {
     std::memset(data, 8, static_cast<std::size_t>(width) * static_cast<std::size_t>(height));

@@ -33,6 +33,9 @@ struct DemoRigOptions {
   double rod_spacing_mm = 2340;  // method R: distance between neighbouring pin groups
   double blur_sigma_px = 0.8;
   double noise_sigma = 2.0;
+  // Method R: placements rendered apart from the calibration's (other attitudes, other image
+  // noise) for check sessions (docs/check.md): showCheck() shows them.
+  int check_placements = 0;
 };
 
 class DemoRig {
@@ -49,7 +52,7 @@ class DemoRig {
   int placements() const { return static_cast<int>(session_.placements.size()); }
 
   // A spancald configuration for this rig: cameras (serial "SN-<name>", the rendered
-  // intrinsics), trigger software, GPIO pipe backend (inputs start, foot_switch; outputs
+  // intrinsics), trigger software, GPIO pipe backend (inputs start, foot_switch, check; outputs
   // lamps and buzzer), the method's target and rod or pairs, the plan, and every path under
   // `dir`. `extra` is appended verbatim (e.g. "[gates]\n…").
   std::string configText(const std::filesystem::path& dir, const std::string& extra = {}) const;
@@ -64,6 +67,16 @@ class DemoRig {
   // view of the placement (benchmarks: detection on every camera in every shot).
   void show(int placement, const std::string& group, bool all = false);
   void showNothing();
+  // The target at check placement `placement` where the shot `group` puts it (the check plan's
+  // placement k shows check placement k).
+  void showCheck(int placement, const std::string& group);
+  // Test seam: the rig bumped after its calibration — camera `camera`'s true pose becomes
+  // R = exp([dθ]×)·R, t = t + dt (base coordinates, dθ in rad, dt in mm; the convention of
+  // calib/core/extrinsics.hpp), and its check views are rendered again from the moved pose.
+  // The calibration's views are not touched. Throws InputError without check placements.
+  void moveCamera(int camera, const Eigen::Vector3d& dtheta_rad, const Eigen::Vector3d& dt_mm);
+  // The true T_base_cam the check views are rendered from.
+  const std::vector<Pose>& checkTruth() const { return check_sim_.truth.T_base_cam; }
 
   acquire::fake::FakeCameraControl& camera(int i) { return *ctl_[static_cast<std::size_t>(i)]; }
 
@@ -73,8 +86,15 @@ class DemoRig {
   void fill(int camera, std::uint8_t* data, int width, int height) const;
 
  private:
+  void renderCheck();
+
   Session session_;
   GroundTruth truth_;
+  std::filesystem::path dir_;
+  RodSimulation check_sim_;  // the check placements (renumbered from 0) and the rig's truth
+  RenderOptions check_render_;
+  int check_renders_ = 0;
+  std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>> check_views_;
   // view image and group per (placement index in session order, camera index)
   std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>> views_;
   std::vector<std::unique_ptr<acquire::fake::FakeCameraControl>> ctl_;
@@ -82,8 +102,9 @@ class DemoRig {
     int placement = -1;
     std::string group;
     bool all = false;
+    bool check = false;
   };
-  mutable std::mutex mutex_;  // guards shown_: written by the script, read on the fakes' threads
+  mutable std::mutex mutex_;  // guards shown_ and check_views_ (read on the fakes' threads)
   Shown shown_;
 };
 

@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
+#include "daemon/spancald/check_run.hpp"
 #include "daemon/spancald/session_report.hpp"
 
 namespace spancal::daemon {
@@ -104,6 +105,7 @@ Service::Service(DaemonConfig config, ServiceParts parts)
       parts_(std::move(parts)),
       store_(storeOptions(config_)),
       machine_(config_.plan, cameraNames(config_), config_.gates, config_.behaviour) {
+  machine_.setCheckPlan(checkPlan(config_));
   if (!parts_.frames || !parts_.detector || !parts_.solver)
     throw InputError("service: frame source, detector and solver are all required");
   if (store_.staleRemoved() > 0)
@@ -316,6 +318,26 @@ void Service::act(const Action& a) {
               post(ev::Solved{s.job, o});
             });
           },
+          [&](const act::Check& c) {
+            // Off the service thread, as a solve: detection of every view and the rig check
+            // against the committed file, which is only read (check_run.hpp).
+            auto rec = recorder_;
+            const auto cur = store_.currentOrNone();
+            const int revision = cur ? cur->revision : 0;
+            solving_->post([this, c, rec, revision] {
+              CheckRun run;
+              try {
+                run = runCheckSession(rec->write(), config_.output.dir / kExtrinsicsJson, revision,
+                                      config_.check);
+              } catch (const std::exception& e) {
+                run.error = run.summary = std::string("cannot record the session: ") + e.what();
+              }
+              postJob([this, c, run] {
+                last_check_ = run.status;
+                handle(ev::Checked{c.job, run.ok, run.verdict, run.summary});
+              });
+            });
+          },
           [&](const act::Commit& c) {
             try {
               const CommitRecord r = store_.commit(machine_.lastSolve()->solution, c.session_id);
@@ -332,6 +354,8 @@ void Service::act(const Action& a) {
                                   {"committed_revision", cur ? cur->revision : 0},
                                   {"spancal_version", kVersion}};
             if (const auto g = machine_.status().last_gates) result["gates"] = gatesJson(*g);
+            if (last_check_.is_object() && last_check_.value("session_id", "") == e.session_id)
+              result["check"] = last_check_;
             if (recorder_) {
               try {
                 recorder_->event({{"ended", e.outcome}});
@@ -464,8 +488,22 @@ void Service::captureAndDetect(const act::Capture& c) {
   });
 }
 
-Reply Service::startSession(const std::string& source) {
-  ev::Start start{source, "", parts_.frames->unavailable()};
+Reply Service::startSession(const std::string& source, bool check) {
+  if (check && machine_.phase() == Phase::Idle) {
+    std::string why;
+    if (config_.method != Method::R)
+      why = "the rig check supports method R only (docs/check.md)";
+    else if (!store_.currentOrNone())
+      why = "nothing is committed yet: calibrate first";
+    if (!why.empty()) {
+      Reply refused;
+      refused.accepted = false;
+      refused.message = "check refused (from " + source + "): " + why;
+      act(act::Say{act::Say::Warn, refused.message});
+      return refused;
+    }
+  }
+  ev::Start start{source, "", parts_.frames->unavailable(), check};
   if (machine_.phase() == Phase::Idle) start.session_id = newSessionId(config_.sessions.dir);
   Reply r = machine_.handle(start);
   if (r.accepted) {
@@ -516,6 +554,11 @@ nlohmann::json Service::answer(const nlohmann::json& req) {
     drainEvents();
     return reply(r);
   }
+  if (cmd == "check") {
+    const Reply r = startSession("client", true);
+    drainEvents();
+    return reply(r);
+  }
   if (cmd == "confirm") return run(ev::Confirm{"client", monotonicNs()});
   if (cmd == "abort") return run(ev::Abort{"client"});
   if (cmd == "retry") return run(ev::Retry{"client"});
@@ -535,7 +578,8 @@ nlohmann::json Service::answer(const nlohmann::json& req) {
   return {{"ok", false},
           {"error",
            "unknown command '" + cmd +
-               "' (status, start, confirm, abort, retry, commit, history, export, watch, ping)"}};
+               "' (status, start, check, confirm, abort, retry, commit, history, export, watch, "
+               "ping)"}};
 }
 
 void Service::gpioLoop() {
@@ -549,6 +593,11 @@ void Service::gpioLoop() {
       if (e->role == "start") {
         postJob([this] {
           startSession("start");
+          drainEvents();
+        });
+      } else if (e->role == "check") {
+        postJob([this] {
+          startSession("check", true);
           drainEvents();
         });
       } else if (e->role == "abort") {

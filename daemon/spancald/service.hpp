@@ -84,7 +84,8 @@ class Service {
   void loopOnce(std::chrono::microseconds max_wait);
   void handle(Event e);
   // Starts a session (refused with the reason, e.g. a camera unavailable); creates its record.
-  Reply startSession(const std::string& source);
+  // `check`: a check session (docs/check.md), refused while nothing is committed.
+  Reply startSession(const std::string& source, bool check = false);
   void drainEvents();
   void captureAndDetect(const act::Capture& c);  // acquisition worker
   void act(const Action& a);
@@ -102,6 +103,7 @@ class Service {
   SystemdNotifier notifier_;
   std::shared_ptr<SessionRecorder> recorder_;     // the running session
   std::optional<PlacementVerdict> last_verdict_;  // guidance on the last detected shot
+  nlohmann::json last_check_;                     // the last check's answer (status)
   std::map<std::pair<int, int>, std::vector<CapturedImage>>
       pending_images_;  // by (placement, shot)
 

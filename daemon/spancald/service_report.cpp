@@ -29,7 +29,9 @@ nlohmann::json Service::statusJson() const {
                    {"group", s.group},
                    {"prompt", s.prompt},
                    {"expected_cameras", s.expected_cameras},
-                   {"message", s.last_message}};
+                   {"message", s.last_message},
+                   {"session_kind", s.check ? "check" : "calibration"},
+                   {"last_check", last_check_}};
   nlohmann::json views = nlohmann::json::array();
   for (const auto& v : s.last_views)
     views.push_back(

@@ -40,7 +40,11 @@ std::string phaseName(Phase p) {
 
 SessionMachine::SessionMachine(std::vector<PlanPlacement> plan, std::vector<std::string> cameras,
                                QualityGates gates, SessionBehaviour behaviour)
-    : plan_(std::move(plan)), cameras_(std::move(cameras)), gates_(gates), behaviour_(behaviour) {}
+    : plan_(plan),
+      calibration_plan_(std::move(plan)),
+      cameras_(std::move(cameras)),
+      gates_(gates),
+      behaviour_(behaviour) {}
 
 Reply SessionMachine::handle(const Event& e) {
   Reply r = std::visit(Overload{[&](const ev::Start& x) { return onStart(x); },
@@ -51,7 +55,8 @@ Reply SessionMachine::handle(const Event& e) {
                                 [&](const ev::Detected& x) { return onDetected(x); },
                                 [&](const ev::Solved& x) { return onSolved(x); },
                                 [&](const ev::Committed& x) { return onCommitted(x); },
-                                [&](const ev::CommitFailed& x) { return onCommitFailed(x); }},
+                                [&](const ev::CommitFailed& x) { return onCommitFailed(x); },
+                                [&](const ev::Checked& x) { return onChecked(x); }},
                        e);
   if (!r.message.empty()) last_message_ = r.message;
   return r;
@@ -98,9 +103,11 @@ void SessionMachine::prompt(Reply& r) {
 }
 
 void SessionMachine::end(Reply& r, const std::string& outcome, const std::string& why) {
-  r.actions.push_back(act::Say{outcome == "committed" ? act::Say::Info : act::Say::Warn, why});
+  // Good: a calibration committed, or a check that found the calibration holds.
+  const bool good = outcome == "committed" || (check_ && outcome == "holds");
+  r.actions.push_back(act::Say{good ? act::Say::Info : act::Say::Warn, why});
   r.actions.push_back(act::SessionEnded{session_id_, outcome});
-  r.actions.push_back(act::SetLamp{outcome == "committed" ? Lamp::Good : Lamp::Bad});
+  r.actions.push_back(act::SetLamp{good ? Lamp::Good : Lamp::Bad});
   r.message = why;
   phase_ = Phase::Idle;
   ++serial_;  // anything still in flight is stale from now on
@@ -110,7 +117,10 @@ Reply SessionMachine::onStart(const ev::Start& e) {
   if (phase_ != Phase::Idle)
     return refuse("start ignored (from " + e.source + "): session " + session_id_ +
                   " is running (" + phaseName(phase_) + ", " + where() + "); abort it first");
-  if (plan_.empty()) return refuse("start refused: the placement plan is empty");
+  if (e.check && check_plan_.empty())
+    return refuse("check refused (from " + e.source + "): no check plan is configured");
+  if (!e.check && calibration_plan_.empty())
+    return refuse("start refused: the placement plan is empty");
   if (!e.unavailable.empty()) {
     std::string why;
     for (const auto& [cam, reason] : e.unavailable)
@@ -119,6 +129,8 @@ Reply SessionMachine::onStart(const ev::Start& e) {
                   (e.unavailable.size() > 1 ? "s" : "") + " unavailable: " + why);
   }
   phase_ = Phase::WaitingConfirm;
+  check_ = e.check;
+  plan_ = check_ ? check_plan_ : calibration_plan_;
   session_id_ = e.session_id;
   placement_ = shot_ = 0;
   accepted_.clear();
@@ -129,9 +141,10 @@ Reply SessionMachine::onStart(const ev::Start& e) {
   gates_report_.reset();
   have_last_confirm_ = false;
   Reply r;
-  r.actions.push_back(act::Say{act::Say::Info, "session " + session_id_ + " started by " +
-                                                   e.source + ": " + std::to_string(plan_.size()) +
-                                                   " placements"});
+  r.actions.push_back(act::Say{act::Say::Info, std::string(check_ ? "check" : "session") + " " +
+                                                   session_id_ + " started by " + e.source + ": " +
+                                                   std::to_string(plan_.size()) + " placement" +
+                                                   (plan_.size() == 1 ? "" : "s")});
   prompt(r);
   return r;
 }
@@ -224,10 +237,14 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
     placement_ = static_cast<int>(plan_.size()) - 1;
     shot_ = static_cast<int>(plan_.back().shots.size()) - 1;
     phase_ = Phase::Solving;
-    r.actions.push_back(act::Say{act::Say::Info, "plan complete: solving"});
+    const std::string next = check_ ? "checking against the committed extrinsics" : "solving";
+    r.actions.push_back(act::Say{act::Say::Info, "plan complete: " + next});
     r.actions.push_back(act::SetLamp{Lamp::Busy});
-    r.actions.push_back(act::Solve{++serial_});
-    r.message = done + "; plan complete: solving";
+    if (check_)
+      r.actions.push_back(act::Check{++serial_});
+    else
+      r.actions.push_back(act::Solve{++serial_});
+    r.message = done + "; plan complete: " + next;
     return r;
   }
   phase_ = Phase::WaitingConfirm;
@@ -236,8 +253,25 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
   return r;
 }
 
+Reply SessionMachine::onChecked(const ev::Checked& e) {
+  if (phase_ != Phase::Solving || !check_ || e.job != serial_) {
+    Reply r;
+    r.actions.push_back(act::Say{act::Say::Info, "stale check result ignored"});
+    return r;
+  }
+  Reply r;
+  if (!e.ok) {
+    end(r, "failed", "check " + session_id_ + " failed: " + e.summary);
+    r.accepted = false;
+    return r;
+  }
+  end(r, e.verdict, "check " + session_id_ + ": " + e.summary);
+  r.accepted = e.verdict == "holds";
+  return r;
+}
+
 Reply SessionMachine::onSolved(const ev::Solved& e) {
-  if (phase_ != Phase::Solving || e.job != serial_) {
+  if (phase_ != Phase::Solving || check_ || e.job != serial_) {
     Reply r;
     r.actions.push_back(act::Say{act::Say::Info, "stale solve result ignored"});
     return r;
@@ -277,6 +311,8 @@ Reply SessionMachine::onSolved(const ev::Solved& e) {
 }
 
 Reply SessionMachine::onCommitRequest(const ev::CommitRequest& e) {
+  if (check_ && phase_ != Phase::Idle)
+    return refuse("commit from " + e.source + " refused: a check session commits nothing");
   if (phase_ != Phase::AwaitingCommit)
     return refuse("commit from " + e.source + " refused: no solved session passed its gates (" +
                   phaseName(phase_) + ")");
@@ -308,8 +344,8 @@ Reply SessionMachine::onAbort(const ev::Abort& e) {
     return refuse("abort from " + e.source + " ignored: no session is running");
   Reply r;
   end(r, "aborted",
-      "session " + session_id_ + " aborted by " + e.source + " at " + where() +
-          "; the committed extrinsics are unchanged");
+      std::string(check_ ? "check " : "session ") + session_id_ + " aborted by " + e.source +
+          " at " + where() + "; the committed extrinsics are unchanged");
   return r;
 }
 
@@ -342,6 +378,7 @@ SessionStatus SessionMachine::status() const {
   SessionStatus s;
   s.phase = phase_;
   s.session_id = session_id_;
+  s.check = check_;
   s.placements = static_cast<int>(plan_.size());
   s.placement = placement_;
   if (!plan_.empty()) {

@@ -11,6 +11,9 @@
 //   Solving --solved + every gate passes--> commit (auto) or AwaitingCommit
 //   Solving --solve failed / a gate fails--> Idle; the committed extrinsics stay
 //   any --abort--> Idle (the committed extrinsics stay); retry redoes the last shot.
+// A check session (ev::Start::check, docs/check.md) runs the check plan the same way, then
+// act::Check instead of act::Solve; ev::Checked ends it with the check's verdict as outcome
+// (lamp good only for "holds"). A check never commits.
 // Start is refused while a camera of the plan is unavailable (named with the reason).
 // Inputs in the wrong order (confirm before start, a second confirm while capturing, a
 // bounce within the hold-off, the seated contact of another group, commit with nothing to
@@ -63,6 +66,7 @@ struct Start {
   // Cameras that cannot deliver frames now (missing at start, lost), with the reason: a
   // session is not started with any of them missing.
   std::map<std::string, std::string> unavailable{};
+  bool check = false;  // a check session (the check plan; nothing is committed)
 };
 struct Confirm {
   std::string source;  // "client", "foot_switch", "confirm", "seated_<group>"
@@ -92,12 +96,19 @@ struct Solved {
 struct Committed {
   int revision = 0;
 };
+// A check session's answer (daemon/spancald/check_run.hpp).
+struct Checked {
+  std::uint64_t job = 0;
+  bool ok = false;
+  std::string verdict;  // checkVerdictName(): "holds", "moved", "does-not-fit", "cannot-tell"
+  std::string summary;  // one line for the operator; when !ok, why the check failed
+};
 struct CommitFailed {
   std::string reason;
 };
 }  // namespace ev
 using Event = std::variant<ev::Start, ev::Confirm, ev::Abort, ev::Retry, ev::CommitRequest,
-                           ev::Detected, ev::Solved, ev::Committed, ev::CommitFailed>;
+                           ev::Detected, ev::Solved, ev::Committed, ev::CommitFailed, ev::Checked>;
 
 enum class Lamp { Ready, Busy, Good, Bad };
 
@@ -129,17 +140,23 @@ struct Discard {
 struct Solve {
   std::uint64_t job = 0;
 };
+// Check the recorded check session against the committed extrinsics; answer with ev::Checked.
+struct Check {
+  std::uint64_t job = 0;
+};
 // Commit the last solve; answer with ev::Committed or ev::CommitFailed.
 struct Commit {
   std::string session_id;
 };
 struct SessionEnded {
   std::string session_id;
-  std::string outcome;  // "committed", "rejected", "aborted", "failed"
+  // "committed", "rejected", "aborted", "failed"; a check: its verdict ("holds", "moved",
+  // "does-not-fit", "cannot-tell"), "aborted" or "failed"
+  std::string outcome;
 };
 }  // namespace act
 using Action = std::variant<act::Say, act::SetLamp, act::Beep, act::Capture, act::Discard,
-                            act::Solve, act::Commit, act::SessionEnded>;
+                            act::Solve, act::Commit, act::SessionEnded, act::Check>;
 
 struct Reply {
   bool accepted = true;  // false: the input was refused (message says why)
@@ -150,6 +167,7 @@ struct Reply {
 struct SessionStatus {
   Phase phase = Phase::Idle;
   std::string session_id;
+  bool check = false;                 // the session (running or last) is a check
   int placement = 0, placements = 0;  // 0-based current placement, plan size
   int shot = 0, shots = 0;
   std::string group;
@@ -169,6 +187,9 @@ class SessionMachine {
 
   Reply handle(const Event& e);
   SessionStatus status() const;
+  // The placements a check session runs (docs/check.md); empty: checks are refused.
+  void setCheckPlan(std::vector<PlanPlacement> plan) { check_plan_ = std::move(plan); }
+  bool checking() const { return check_; }
   Phase phase() const { return phase_; }
   const SolveOutcome* lastSolve() const { return solve_ ? &*solve_ : nullptr; }
   // Accepted shots as (placement, shot) pairs, in order: what the session record holds.
@@ -188,13 +209,16 @@ class SessionMachine {
   Reply onSolved(const ev::Solved& e);
   Reply onCommitted(const ev::Committed& e);
   Reply onCommitFailed(const ev::CommitFailed& e);
+  Reply onChecked(const ev::Checked& e);
   Reply refuse(const std::string& why) const;
   void prompt(Reply& r);
   void end(Reply& r, const std::string& outcome, const std::string& why);
   const PlanShot& currentShot() const;
   std::string where() const;  // "placement 2 of 6, group B"
 
-  std::vector<PlanPlacement> plan_;
+  std::vector<PlanPlacement> plan_;  // of the running session: the calibration's or the check's
+  std::vector<PlanPlacement> calibration_plan_, check_plan_;
+  bool check_ = false;
   std::vector<std::string> cameras_;
   QualityGates gates_;
   SessionBehaviour behaviour_;

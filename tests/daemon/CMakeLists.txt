@@ -13,6 +13,7 @@ spancal_add_test(test_daemon_control SOURCES test_control.cpp LIBS spancald_core
 spancal_add_test(test_daemon_e2e SOURCES test_service_e2e.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_faults SOURCES test_service_faults.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_fake_cameras SOURCES test_service_fake_cameras.cpp LIBS spancald_demo)
+spancal_add_test(test_daemon_check SOURCES test_service_check.cpp LIBS spancald_demo)
 # The demo of tools/demo.sh must keep working: a whole session on fake cameras, committed
 # within its bounds (exit status 0).
 add_test(NAME daemon_demo

@@ -1,0 +1,104 @@
+#include "daemon/spancald/check_run.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "calib/check/check_report.hpp"
+#include "calib/check/check_session.hpp"
+#include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
+#include "calib/io/extrinsics_file.hpp"
+
+namespace spancal::daemon {
+
+void parseCheckSection(const TomlNode& t, DaemonConfig& cfg) {
+  t.onlyKeys({"false_alarm", "min_points", "placements"});
+  if (t.has("false_alarm")) {
+    const double a = t.at("false_alarm").number();
+    if (!(a > 0 && a < 1)) t.at("false_alarm").fail("must lie between 0 and 1 (e.g. 0.01)");
+    cfg.check.false_alarm = a;
+  }
+  if (t.has("min_points")) {
+    const std::int64_t n = t.at("min_points").integer();
+    if (n < 1 || n > 100000) t.at("min_points").fail("must be between 1 and 100000");
+    cfg.check.min_points = static_cast<int>(n);
+  }
+  if (t.has("placements")) {
+    const std::int64_t n = t.at("placements").integer();
+    if (n < 1 || n > static_cast<std::int64_t>(cfg.plan.size()))
+      t.at("placements")
+          .fail("must be between 1 and the plan's " + std::to_string(cfg.plan.size()) +
+                " placements (a check runs the first ones)");
+    cfg.check.placements = static_cast<int>(n);
+  }
+  if (cfg.method != Method::R)
+    t.fail("the rig check supports method R only (docs/check.md); remove [check]");
+}
+
+std::vector<PlanPlacement> checkPlan(const DaemonConfig& config) {
+  if (config.method != Method::R) return {};
+  const auto n = std::min<std::size_t>(
+      config.plan.size(), static_cast<std::size_t>(std::max(config.check.placements, 0)));
+  std::vector<PlanPlacement> plan(config.plan.begin(),
+                                  config.plan.begin() + static_cast<std::ptrdiff_t>(n));
+  for (auto& p : plan) p.prompt = "check placement {k} of {n}: " + p.prompt;
+  return plan;
+}
+
+CheckRun runCheckSession(const Session& session, const std::filesystem::path& committed_file,
+                         int revision, const CheckConfig& config) {
+  CheckRun run;
+  try {
+    const ExtrinsicsSolution committed = readExtrinsicsJson(committed_file);
+    RigCheckOptions opt;
+    opt.false_alarm_rate = config.false_alarm;
+    opt.min_points = config.min_points;
+    const SessionCheck c = checkRodSession(session, committed, opt);
+    writeFileAtomically(session.dir / "check.json",
+                        checkToJson(c, committed_file.string(), revision).dump(2) + "\n", 0644);
+    run.ok = true;
+    run.verdict = checkVerdictName(c.check.verdict);
+    run.summary = c.check.summary;
+    nlohmann::json cams = nlohmann::json::array();
+    for (const auto& cc : c.check.cameras) {
+      if (cc.verdict == CheckVerdict::Holds)
+        spdlog::info("check {}: {}", session.id, cc.message);
+      else
+        spdlog::warn("check {}: {}", session.id, cc.message);
+      nlohmann::json j{
+          {"name", cc.camera}, {"verdict", checkVerdictName(cc.verdict)}, {"message", cc.message}};
+      if (cc.change_determined) {
+        j["translation_mm"] = cc.translation_mm;
+        j["rotation_arcsec"] = cc.rotation_arcsec;
+        j["mahalanobis"] = cc.mahalanobis;
+        j["mahalanobis_limit"] = cc.mahalanobis_limit;
+      }
+      if (cc.fit_tested) {
+        j["fit_ratio"] = cc.fit_ratio;
+        j["fit_limit"] = cc.fit_limit;
+      }
+      cams.push_back(j);
+    }
+    run.status = {{"session_id", session.id},
+                  {"verdict", run.verdict},
+                  {"summary", run.summary},
+                  {"committed_revision", revision},
+                  {"placements", c.check.placements},
+                  {"record", (session.dir / "check.json").string()},
+                  {"cameras", cams}};
+    // The page is for reading; a page that cannot be written never changes the answer.
+    try {
+      writeCheckReport(session.dir / "check.html", c, session, committed_file.string(), revision);
+      run.status["report"] = (session.dir / "check.html").string();
+    } catch (const std::exception& e) {
+      spdlog::warn("check {}: no report page: {}", session.id, e.what());
+    }
+  } catch (const std::exception& e) {
+    run.ok = false;
+    run.error = e.what();
+    run.summary = e.what();
+    run.status = {{"session_id", session.id}, {"verdict", "failed"}, {"summary", run.error}};
+  }
+  return run;
+}
+
+}  // namespace spancal::daemon

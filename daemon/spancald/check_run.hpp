@@ -1,0 +1,36 @@
+#pragma once
+// spancald's check session (docs/check.md): the [check] section of the configuration, the
+// check's plan, and the run of a recorded check session against the committed extrinsics —
+// detection and calib/check's rig check, its record (check.json) and report page (check.html)
+// in the session folder. Nothing is committed; the extrinsics file is only read.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "calib/io/session.hpp"
+#include "daemon/spancald/config.hpp"
+#include "daemon/spancald/toml_node.hpp"
+
+namespace spancal::daemon {
+
+// [check] false_alarm (0 < α < 1), min_points (>= 1), placements (1 .. plan size). Throws
+// InputError at the key.
+void parseCheckSection(const TomlNode& check, DaemonConfig& config);
+
+struct CheckRun {
+  bool ok = false;  // false: the check could not be made (error says why)
+  std::string error;
+  std::string verdict;  // checkVerdictName()
+  std::string summary;
+  nlohmann::json status;  // what `status` shows as last_check
+};
+
+// Runs the check of `session` (recorded by the service) against `committed_file` (the
+// committed extrinsics.json, revision `revision`); writes check.json and check.html into the
+// session folder and logs each camera's answer. Never throws.
+CheckRun runCheckSession(const Session& session, const std::filesystem::path& committed_file,
+                         int revision, const CheckConfig& config);
+
+}  // namespace spancal::daemon

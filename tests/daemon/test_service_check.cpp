@@ -1,0 +1,198 @@
+// The check session end to end on the real acquisition path (docs/check.md): three in-process
+// Aravis fake cameras deliver rendered views (daemon/spancald/demo_rig.hpp). A calibration
+// session is run and committed; then check sessions with placements rendered apart from the
+// calibration's (their own attitudes and image noise): the unmoved rig holds; with one camera's
+// true pose moved by 0.1 mm / 20″ after the commit, the check fails naming that camera. The
+// committed extrinsics never change.
+#include <fstream>
+#include <iterator>
+
+#include <gtest/gtest.h>
+
+#include "calib/io/extrinsics_file.hpp"
+#include "daemon/spancald/demo_rig.hpp"
+#include "daemon/spancald/real_seams.hpp"
+#include "service_harness.hpp"
+#include "support/temp_dir.hpp"
+
+namespace spancal::daemon {
+namespace {
+
+using namespace spancal::testing;
+
+std::string readAll(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+ServiceParts partsFor(DemoRig& rig, const DaemonConfig& config) {
+  ServiceParts parts;
+  std::vector<std::string> names;
+  for (const auto& c : config.cameras) names.push_back(c.name);
+  parts.frames = std::make_unique<RigFrameSource>(rig.rigConfig(config), names,
+                                                  std::chrono::milliseconds(5000), rig.openers());
+  parts.detector = makeDetector(config);
+  parts.solver = makeSolver(config);
+  return parts;
+}
+
+// The last level the service gave an output role (false if never set).
+bool lampLevel(const Running& r, const std::string& role) {
+  int index = -1;
+  for (std::size_t i = 0; i < r.config.gpio.outputs.size(); ++i)
+    if (r.config.gpio.outputs[i].role == role) index = static_cast<int>(i);
+  bool level = false;
+  for (const auto& c : r.pipe->output_history())
+    if (c.output == index) level = c.level;
+  return level;
+}
+
+class ServiceCheck : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    DemoRigOptions o;
+    o.cameras = 3;
+    o.placements = 3;
+    o.check_placements = 1;
+    o.seed = 3;
+    rig = std::make_unique<DemoRig>(dir.path(), o);
+    config = parseConfig(
+        rig->configText(dir.path(), "[gates]\nmin_views_per_camera = 3\n[check]\nplacements = 1\n"),
+        dir.path() / "spancald.toml");
+    ASSERT_EQ(config.check.placements, 1);
+    // Calibrate and commit.
+    Running r(config, partsFor(*rig, config));
+    ControlClient c(r.config.control.socket.string());
+    ASSERT_TRUE(c.connected());
+    // Nothing committed yet: a check is refused with the reason, and no session is started.
+    const json refused = request(c, R"({"cmd":"check"})");
+    EXPECT_EQ(refused["ok"], false) << refused.dump();
+    EXPECT_NE(refused["message"].get<std::string>().find("nothing is committed"), std::string::npos)
+        << refused.dump();
+    ASSERT_EQ(request(c, R"({"cmd":"start"})")["ok"], true);
+    runPlan(r, c, [&](const json& s) {
+      rig->show(s["placement"].get<int>() - 1, s["group"].get<std::string>());
+    });
+    const json s = waitStatus(
+        c, [](const json& j) { return j["phase"] == "idle"; }, 120);
+    ASSERT_TRUE(s["committed"].is_object()) << s.dump();
+    committed_json = readAll(config.output.dir / kExtrinsicsJson);
+    committed_yaml = readAll(config.output.dir / kExtrinsicsYaml);
+    revision = s["committed"]["revision"];
+    // The committed file carries each camera's own residual scale for the fit test.
+    const ExtrinsicsSolution e = readExtrinsicsJson(config.output.dir / kExtrinsicsJson);
+    for (const auto& cam : e.cameras) EXPECT_GT(cam.residual_dof, 0) << cam.camera;
+  }
+
+  // Runs a check session (started by `how`: "client" or the GPIO "check" input) showing the
+  // check placements; returns the final status.
+  json runCheck(const std::string& how) {
+    Running r(config, partsFor(*rig, config));
+    ControlClient c(r.config.control.socket.string());
+    EXPECT_TRUE(c.connected());
+    if (how == "client") {
+      const json a = request(c, R"({"cmd":"check"})");
+      EXPECT_EQ(a["ok"], true) << a.dump();
+    } else {
+      r.press("check");
+    }
+    const json started = waitStatus(c, [](const json& j) { return j["phase"] != "idle"; });
+    EXPECT_EQ(started["session_kind"], "check") << started.dump();
+    EXPECT_EQ(started["placements"], 1) << started.dump();
+    // A check never commits: refused while it runs.
+    const json commit = request(c, R"({"cmd":"commit"})");
+    EXPECT_EQ(commit["ok"], false) << commit.dump();
+    runPlan(r, c, [&](const json& st) {
+      rig->showCheck(st["placement"].get<int>() - 1, st["group"].get<std::string>());
+    });
+    const json s = waitStatus(
+        c, [](const json& j) { return j["phase"] == "idle" && j["last_check"].is_object(); }, 120);
+    good_lamp = lampLevel(r, "lamp_good");
+    bad_lamp = lampLevel(r, "lamp_bad");
+    // Nothing committed: the files are byte for byte those of the calibration.
+    EXPECT_EQ(readAll(config.output.dir / kExtrinsicsJson), committed_json);
+    EXPECT_EQ(readAll(config.output.dir / kExtrinsicsYaml), committed_yaml);
+    EXPECT_EQ(s["committed"]["revision"], revision);
+    return s;
+  }
+
+  // check.json of the session the status names.
+  json record(const json& status) const {
+    const auto file =
+        config.sessions.dir / status["last_check"]["session_id"].get<std::string>() / "check.json";
+    return json::parse(readAll(file));
+  }
+
+  TempDir dir;
+  std::unique_ptr<DemoRig> rig;
+  DaemonConfig config;
+  std::string committed_json, committed_yaml;
+  int revision = 0;
+  bool good_lamp = false, bad_lamp = false;
+};
+
+TEST_F(ServiceCheck, UnmovedRigHolds) {
+  const json s = runCheck("client");
+  const json& last = s["last_check"];
+  EXPECT_EQ(last["verdict"], "holds") << last.dump(2);
+  EXPECT_NE(last["summary"].get<std::string>().find("calibration holds"), std::string::npos)
+      << last.dump();
+  EXPECT_EQ(last["committed_revision"], revision);
+  ASSERT_EQ(last["cameras"].size(), 3u);
+  for (const auto& cam : last["cameras"]) {
+    EXPECT_EQ(cam["verdict"], "holds") << cam.dump();
+    if (cam.contains("mahalanobis")) {
+      EXPECT_LT(cam["mahalanobis"].get<double>(), cam["mahalanobis_limit"].get<double>());
+      // The check's estimate agrees with the committed one to the calibration's accuracy.
+      EXPECT_LT(cam["translation_mm"].get<double>(), 0.1) << cam.dump();
+    }
+  }
+  EXPECT_TRUE(good_lamp);
+  EXPECT_FALSE(bad_lamp);
+  // The record: check.json with the numbers, the report page, result.json with the outcome.
+  const json rec = record(s);
+  EXPECT_EQ(rec["format"], "spancal-check");
+  EXPECT_EQ(rec["verdict"], "holds");
+  EXPECT_EQ(rec["placements"], 1);
+  for (const auto& cam : rec["cameras"]) EXPECT_EQ(cam["fit_tested"], true) << cam.dump();
+  const auto session_dir = config.sessions.dir / last["session_id"].get<std::string>();
+  const std::string html = readAll(session_dir / "check.html");
+  EXPECT_NE(html.find("data-key=\"verdict\">holds"), std::string::npos);
+  EXPECT_TRUE(waitFor([&] { return std::filesystem::exists(session_dir / "result.json"); },
+                      std::chrono::seconds(5)));
+  const json result = json::parse(readAll(session_dir / "result.json"));
+  EXPECT_EQ(result["outcome"], "holds") << result.dump();
+}
+
+TEST_F(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
+  // cam3 bumped after the calibration: 20″ about base x and 0.1 mm along base x.
+  const int moved = 2;
+  const std::string name = config.cameras[moved].name;
+  rig->moveCamera(moved, Eigen::Vector3d(20.0 / kRadToArcsec, 0, 0), Eigen::Vector3d(0.1, 0, 0));
+  const json s = runCheck("gpio");
+  const json& last = s["last_check"];
+  EXPECT_EQ(last["verdict"], "moved") << last.dump(2);
+  EXPECT_NE(last["summary"].get<std::string>().find(name + " moved"), std::string::npos)
+      << last.dump();
+  EXPECT_NE(last["summary"].get<std::string>().find("recalibrate"), std::string::npos);
+  for (const auto& cam : last["cameras"]) {
+    if (cam["name"] == name) {
+      EXPECT_EQ(cam["verdict"], "moved") << cam.dump();
+      EXPECT_GT(cam["mahalanobis"].get<double>(), cam["mahalanobis_limit"].get<double>());
+      // The change found is the movement (0.1 mm, 20″) within a few of its 1σ.
+      EXPECT_NEAR(cam["rotation_arcsec"].get<double>(), 20, 6) << cam.dump();
+    } else {
+      EXPECT_NE(cam["verdict"], "moved") << cam.dump();
+    }
+  }
+  EXPECT_TRUE(bad_lamp);
+  EXPECT_FALSE(good_lamp);
+  const json rec = record(s);
+  EXPECT_EQ(rec["verdict"], "moved");
+  // The status the client prints names the camera too.
+  EXPECT_NE(s["message"].get<std::string>().find(name + " moved"), std::string::npos)
+      << s["message"];
+}
+
+}  // namespace
+}  // namespace spancal::daemon
