@@ -123,9 +123,9 @@ struct Tally {
   int d2_n = 0;
   std::vector<double> d2;         // every non-base camera's Mahalanobis² (χ²(6) if honest)
   std::vector<double> fit_ratio;  // every camera's (σ_check/σ_committed)², F(ν, ν_ref) if honest
-  std::vector<double> fit_tail;      // its F cdf: uniform on (0, 1) if honest
-  int fit_tests = 0, fit_above = 0;  // camera fit tests, and those beyond the limit
-  double ratio_det_sum = 0;          // (σ_check / detector σ)²
+  std::vector<double> fit_tail;  // its F cdf: uniform on (0, 1) if honest
+  int fit_tests = 0;             // camera fit tests
+  double ratio_det_sum = 0;      // (σ_check / detector σ)²
   // [axis][magnitude index] -> detections of the moved camera
   std::map<int, std::map<size_t, int>> detected;
 };
@@ -168,8 +168,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "need --rigs >= 1, --checks >= 1, --cameras >= 2\n");
     return 2;
   }
-  const RigCheckOptions opt;
-  std::map<int, Tally> tally;  // by check placements
+  // Every check is judged at each false-alarm rate of the sweep (the fit is the same): the
+  // tests' tails decide which nominal rate gives the measured rate wanted (docs/check.md).
+  const std::vector<double> alphas = {0.01, 0.005, 0.002, 0.001, 0.0005};
+  RigCheckOptions opt;
+  std::map<std::pair<double, int>, Tally> tallies;  // by (false-alarm rate, check placements)
   double det_ss = 0, sigma_ss = 0, sigma0_ss = 0;
   int det_n = 0, sigma0_n = 0;
   try {
@@ -193,39 +196,41 @@ int main(int argc, char** argv) {
                                       std::pair{first + 1, 1}, std::pair{first + 2, 1}}) {
           const RodInput check = subset(rig.sim.input, rig.sigma, from, P, s);
           const RodCheckFit fit = fitRodCheck(check, s, committed.extrinsics.base_camera, opt);
-          Tally& t = tally[P];
-          const RigCheck unmoved = judgeRodCheck(fit, committed.extrinsics, opt);
-          ++t.checks;
-          t.false_alarms += unmoved.verdict == CheckVerdict::Moved;
-          t.misfits += unmoved.verdict == CheckVerdict::DoesNotFit;
-          t.cannot_tell += unmoved.verdict == CheckVerdict::CannotTell;
-          for (const auto& cc : unmoved.cameras) {
-            if (cc.change_determined) t.d2.push_back(cc.mahalanobis * cc.mahalanobis);
-            if (!cc.fit_tested) continue;
-            ++t.fit_tests;
-            t.fit_above += cc.fit_ratio > cc.fit_limit;
-            t.fit_ratio.push_back(cc.fit_ratio);
-            t.fit_tail.push_back(fisherCdf(cc.fit_ratio, cc.fit_dof, cc.fit_reference_dof));
-            t.ratio_det_sum += std::pow(cc.fit_sigma_px / cc.detector_sigma_px, 2);
-          }
-          // The moved camera's verdict against a moved committed file is "moved" exactly when
-          // its Mahalanobis distance to the free fit exceeds the limit (judgeRodCheck; the
-          // covariances do not depend on the committed pose), computed here directly: judging
-          // the whole check again per grid point cost 90 % of the run.
-          const CameraCheck& ck = unmoved.cameras[k];
-          if (!ck.change_determined) continue;
-          size_t in_k = 0;
-          while (fit.input.cameras[in_k].name != ck.camera) ++in_k;
-          const Pose& T_free = fit.free.extrinsics.cameras[in_k].T_base_cam;
-          const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(ck.change_covariance);
-          for (int a = 0; a < 6; ++a) {
-            const auto g = grid(a);
-            for (size_t m = 0; m < g.size(); ++m) {
-              const Pose& T_moved = moved(committed.extrinsics, k, a, g[m]).cameras[k].T_base_cam;
-              const Eigen::AngleAxisd aa(T_free.rotation() * T_moved.rotation().transpose());
-              Eigen::Matrix<double, 6, 1> d;
-              d << aa.axis() * aa.angle(), T_free.translation() - T_moved.translation();
-              t.detected[a][m] += std::sqrt(d.dot(ldlt.solve(d))) > ck.mahalanobis_limit;
+          for (const double alpha : alphas) {
+            opt.false_alarm_rate = alpha;
+            Tally& t = tallies[{alpha, P}];
+            const RigCheck unmoved = judgeRodCheck(fit, committed.extrinsics, opt);
+            ++t.checks;
+            t.false_alarms += unmoved.verdict == CheckVerdict::Moved;
+            t.misfits += unmoved.verdict == CheckVerdict::DoesNotFit;
+            t.cannot_tell += unmoved.verdict == CheckVerdict::CannotTell;
+            for (const auto& cc : unmoved.cameras) {
+              if (cc.change_determined) t.d2.push_back(cc.mahalanobis * cc.mahalanobis);
+              if (!cc.fit_tested) continue;
+              ++t.fit_tests;
+              t.fit_ratio.push_back(cc.fit_ratio);
+              t.fit_tail.push_back(fisherCdf(cc.fit_ratio, cc.fit_dof, cc.fit_reference_dof));
+              t.ratio_det_sum += std::pow(cc.fit_sigma_px / cc.detector_sigma_px, 2);
+            }
+            // The moved camera's verdict against a moved committed file is "moved" exactly when
+            // its Mahalanobis distance to the free fit exceeds the limit (judgeRodCheck; the
+            // covariances do not depend on the committed pose), computed here directly: judging
+            // the whole check again per grid point cost 90 % of the run.
+            const CameraCheck& ck = unmoved.cameras[k];
+            if (!ck.change_determined) continue;
+            size_t in_k = 0;
+            while (fit.input.cameras[in_k].name != ck.camera) ++in_k;
+            const Pose& T_free = fit.free.extrinsics.cameras[in_k].T_base_cam;
+            const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(ck.change_covariance);
+            for (int a = 0; a < 6; ++a) {
+              const auto g = grid(a);
+              for (size_t m = 0; m < g.size(); ++m) {
+                const Pose& T_moved = moved(committed.extrinsics, k, a, g[m]).cameras[k].T_base_cam;
+                const Eigen::AngleAxisd aa(T_free.rotation() * T_moved.rotation().transpose());
+                Eigen::Matrix<double, 6, 1> d;
+                d << aa.axis() * aa.angle(), T_free.translation() - T_moved.translation();
+                t.detected[a][m] += std::sqrt(d.dot(ldlt.solve(d))) > ck.mahalanobis_limit;
+              }
             }
           }
         }
@@ -239,74 +244,90 @@ int main(int argc, char** argv) {
 
   std::printf(
       "# Rig check on rendered method-R sessions: %d rigs × %d blocks of 3 placements, %d cameras, "
-      "noise %.1f "
-      "grey, blur %.2f px, false-alarm rate set to %.3f\n\n",
-      o.rigs, o.checks, o.cameras, o.noise, o.blur, opt.false_alarm_rate);
+      "noise %.1f grey, blur %.2f px\n\n",
+      o.rigs, o.checks, o.cameras, o.noise, o.blur);
   std::printf(
       "detection error vs true centroid %.4f px RMS per axis; detector's predicted σ %.4f px; "
       "calibration σ0 %.4f px (RMS over rigs)\n\n",
       std::sqrt(det_ss / det_n), std::sqrt(sigma_ss / det_n), std::sqrt(sigma0_ss / sigma0_n));
   std::printf(
-      "| check placements | checks | reported moved | does not fit | false alarms (either) | "
-      "cannot tell | mean d² (6 if honest) | d² above χ²₆ 99 %% |\n"
-      "|---|---|---|---|---|---|---|---|\n");
-  const double q99 = chiSquareQuantile(0.99, 6);
-  for (const auto& [P, t] : tally) {
+      "False alarms on the unmoved rig by the false-alarm rate set (nominal α):\n\n"
+      "| α set | check placements | checks | reported moved | does not fit | false alarms "
+      "(either) | cannot tell |\n|---|---|---|---|---|---|---|\n");
+  for (const auto& [key, t] : tallies) {
+    const int either = t.false_alarms + t.misfits;
+    std::printf("| %.4g | %d | %d | %d (%.2f %%) | %d (%.2f %%) | %d (%.2f %%) | %d |\n", key.first,
+                key.second, t.checks, t.false_alarms, 100.0 * t.false_alarms / t.checks, t.misfits,
+                100.0 * t.misfits / t.checks, either, 100.0 * either / t.checks, t.cannot_tell);
+  }
+  std::printf(
+      "\nChange test (any α): d² is χ²(6) if both covariances are honest\n\n"
+      "| check placements | non-base cameras | mean d² (6) | d² above χ²₆ 99 %% (1 %%) | above "
+      "99.9 %% (0.1 %%) |\n|---|---|---|---|---|\n");
+  const double q99 = chiSquareQuantile(0.99, 6), q999 = chiSquareQuantile(0.999, 6);
+  for (const auto& [key, t] : tallies) {
+    if (key.first != alphas.front()) continue;
     double sum = 0;
-    int above = 0;
+    int above = 0, above3 = 0;
     for (double d : t.d2) {
       sum += d;
       above += d > q99;
+      above3 += d > q999;
     }
-    const int either = t.false_alarms + t.misfits;
-    std::printf("| %d | %d | %d (%.2f %%) | %d (%.2f %%) | %d (%.2f %%) | %d | %.2f | %.1f %% |\n",
-                P, t.checks, t.false_alarms, 100.0 * t.false_alarms / t.checks, t.misfits,
-                100.0 * t.misfits / t.checks, either, 100.0 * either / t.checks, t.cannot_tell,
-                sum / static_cast<double>(t.d2.size()),
-                100.0 * above / static_cast<double>(t.d2.size()));
+    const double n = static_cast<double>(t.d2.size());
+    std::printf("| %d | %zu | %.2f | %.2f %% | %.2f %% |\n", key.second, t.d2.size(), sum / n,
+                100.0 * above / n, 100.0 * above3 / n);
   }
   std::printf(
-      "\nFit test per camera (unmoved rig): the ratio (σ_check/σ_committed)² is F(ν, ν_ref) if "
-      "the reference is honest (mean ≈ 1, F cdf uniform: 1 %% above 0.99, 10 %% above 0.9)\n\n"
-      "| check placements | camera tests | mean ratio | F cdf > 0.9 | F cdf > 0.99 | beyond the "
-      "limit | mean (σ_check/detector σ)² |\n|---|---|---|---|---|---|---|\n");
-  for (const auto& [P, t] : tally) {
+      "\nFit test per camera (any α): the ratio (σ_check/σ_committed)² is F(ν, ν_ref) if the "
+      "reference is honest (mean ≈ 1, F cdf uniform)\n\n"
+      "| check placements | camera tests | mean ratio | F cdf > 0.9 (10 %%) | F cdf > 0.99 (1 %%) "
+      "| "
+      "F cdf > 0.999 (0.1 %%) | mean (σ_check/detector σ)² |\n|---|---|---|---|---|---|---|\n");
+  for (const auto& [key, t] : tallies) {
+    if (key.first != alphas.front()) continue;
     double sum = 0;
-    int above90 = 0, above99 = 0;
+    int above90 = 0, above99 = 0, above999 = 0;
     for (size_t i = 0; i < t.fit_ratio.size(); ++i) {
       sum += t.fit_ratio[i];
       above90 += t.fit_tail[i] > 0.9;
       above99 += t.fit_tail[i] > 0.99;
+      above999 += t.fit_tail[i] > 0.999;
     }
     const double n = std::max<double>(1, static_cast<double>(t.fit_ratio.size()));
-    std::printf("| %d | %d | %.3f | %.1f %% | %.1f %% | %d (%.2f %%) | %.3f |\n", P, t.fit_tests,
-                sum / n, 100.0 * above90 / n, 100.0 * above99 / n, t.fit_above,
-                100.0 * t.fit_above / n, t.ratio_det_sum / n);
+    std::printf("| %d | %d | %.3f | %.1f %% | %.2f %% | %.2f %% | %.3f |\n", key.second,
+                t.fit_tests, sum / n, 100.0 * above90 / n, 100.0 * above99 / n,
+                100.0 * above999 / n, t.ratio_det_sum / n);
   }
   std::printf(
-      "\nSmallest movement of camera %d (the last) detected in ≥ 95 %% of the checks "
-      "(grid step ×1.2):\n\n| axis | 1 placement | 3 placements |\n|---|---|---|\n",
+      "\nSmallest movement of camera %d (the last) detected in ≥ 95 %% of the checks (grid step "
+      "×1.2), by α set:\n\n| axis |",
       o.cameras);
+  for (const double alpha : alphas) std::printf(" 1 pl., α %.4g | 3 pl., α %.4g |", alpha, alpha);
+  std::printf("\n|---|");
+  for (size_t i = 0; i < 2 * alphas.size(); ++i) std::printf("---|");
+  std::printf("\n");
   for (int a = 0; a < 6; ++a) {
     std::printf("| %s |", kAxis[a]);
-    for (int P : {1, 3}) {
-      const Tally& t = tally[P];
-      const auto g = grid(a);
-      double found = -1;
-      for (size_t m = 0; m < g.size(); ++m) {
-        const auto da = t.detected.find(a);
-        if (da == t.detected.end()) break;
-        const auto it = da->second.find(m);
-        if (it != da->second.end() && it->second >= 0.95 * t.checks) {
-          found = g[m];
-          break;
+    for (const double alpha : alphas)
+      for (int P : {1, 3}) {
+        const Tally& t = tallies[{alpha, P}];
+        const auto g = grid(a);
+        double found = -1;
+        for (size_t m = 0; m < g.size(); ++m) {
+          const auto da = t.detected.find(a);
+          if (da == t.detected.end()) break;
+          const auto it = da->second.find(m);
+          if (it != da->second.end() && it->second >= 0.95 * t.checks) {
+            found = g[m];
+            break;
+          }
         }
+        if (found < 0)
+          std::printf(" not within the grid |");
+        else
+          std::printf(a < 3 ? " %.1f |" : " %.3f |", found);
       }
-      if (found < 0)
-        std::printf(" not within the grid |");
-      else
-        std::printf(a < 3 ? " %.1f |" : " %.3f |", found);
-    }
     std::printf("\n");
   }
   return 0;
