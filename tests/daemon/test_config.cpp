@@ -229,3 +229,44 @@ TEST(Config, ExampleFileInDocsLoads) {
 
 }  // namespace
 }  // namespace spancal::daemon
+
+namespace spancal::daemon {
+namespace {
+
+// [check] (docs/check.md): defaults without the section, values read, each defect named; the
+// GPIO "check" input role is known; method L has no check.
+TEST(Config, CheckSectionLoadsAndItsDefectsAreNamed) {
+  TempDir dir;
+  const std::string text = spancal::testing::validConfigText(dir);
+  const DaemonConfig d = parseConfig(text, dir.path() / "spancald.toml");
+  EXPECT_DOUBLE_EQ(d.check.false_alarm, CheckConfig{}.false_alarm);
+  EXPECT_EQ(d.check.placements, 1);
+  EXPECT_EQ(checkPlan(d).size(), 1u);
+  const DaemonConfig c = parseConfig(
+      replaced(text, "[sessions]\n",
+               "[check]\nfalse_alarm = 0.002\nmin_points = 20\nplacements = 2\n[sessions]\n"),
+      dir.path() / "spancald.toml");
+  EXPECT_DOUBLE_EQ(c.check.false_alarm, 0.002);
+  EXPECT_EQ(c.check.min_points, 20);
+  ASSERT_EQ(checkPlan(c).size(), 2u);
+  EXPECT_EQ(checkPlan(c)[1].shots.size(), c.plan[1].shots.size());
+  const std::pair<const char*, const char*> defects[] = {
+      {"false_alarm = 0", R"(spancald\.toml:\d+: check\.false_alarm: must lie between 0 and 1)"},
+      {"false_alarm = 1.5", R"(check\.false_alarm: must lie between 0 and 1)"},
+      {"placements = 99", R"(check\.placements: must be between 1 and the plan's \d+)"},
+      {"placements = 0", R"(check\.placements: must be between 1)"},
+      {"min_points = -3", R"(check\.min_points: must be between 1 and 100000)"},
+      {"threshold = 3", R"(check\.threshold: unknown key)"}};
+  for (const auto& [line, expect] : defects) {
+    const std::string msg = errorOf(
+        dir, replaced(text, "[sessions]\n", "[check]\n" + std::string(line) + "\n[sessions]\n"));
+    EXPECT_TRUE(std::regex_search(msg, std::regex(expect))) << line << " -> " << msg;
+  }
+  const std::string msg = errorOf(
+      dir, replaced(methodLText(dir), "[sessions]\n", "[check]\nplacements = 1\n[sessions]\n"));
+  EXPECT_NE(msg.find("method R only"), std::string::npos) << msg;
+  EXPECT_TRUE(checkPlan(parseConfig(methodLText(dir), dir.path() / "spancald.toml")).empty());
+}
+
+}  // namespace
+}  // namespace spancal::daemon

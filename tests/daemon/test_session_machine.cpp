@@ -407,3 +407,69 @@ TEST(PlacementGuidance, GridDetectorGivesThePoseAndAnObliqueShotIsRejected) {
 
 }  // namespace
 }  // namespace spancal::daemon
+
+namespace spancal::daemon {
+namespace {
+
+// A check session (docs/check.md): the check plan, act::Check instead of a solve, the check's
+// verdict as the outcome, lamp good only when the calibration holds, never a commit.
+TEST(SessionMachine, CheckSessionRunsTheCheckPlanAndNeverCommits) {
+  SessionMachine m = machine(3);
+  // No check plan: refused with the reason.
+  Reply r = m.handle(ev::Start{"client", "chk-0", {}, true});
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.message.find("no check plan"), std::string::npos) << r.message;
+  EXPECT_EQ(m.phase(), Phase::Idle);
+
+  m.setCheckPlan(plan(1));
+  for (const std::string verdict : {"holds", "moved"}) {
+    r = m.handle(ev::Start{"client", "chk-" + verdict, {}, true});
+    ASSERT_TRUE(r.accepted) << r.message;
+    EXPECT_TRUE(m.checking());
+    EXPECT_TRUE(m.status().check);
+    EXPECT_EQ(m.status().placements, 1);
+    EXPECT_NE(r.message.find("placement 1 of 1"), std::string::npos) << r.message;
+    std::int64_t t = 10 * kSec;
+    std::uint64_t job = 0;
+    for (int shot = 0; shot < 2 && !job; ++shot) {
+      t += kSec;
+      const Reply c = m.handle(ev::Confirm{"foot_switch", t});
+      const auto* cap = find<act::Capture>(c);
+      ASSERT_NE(cap, nullptr) << c.message;
+      const Reply d = m.handle(ev::Detected{cap->serial, seen(cap->cameras)});
+      EXPECT_EQ(find<act::Solve>(d), nullptr) << "a check is not solved as a calibration";
+      if (const auto* k = find<act::Check>(d)) job = k->job;
+    }
+    ASSERT_NE(job, 0u);
+    EXPECT_EQ(m.phase(), Phase::Solving);
+    // Commit is refused while the check runs; a solve answer is not the check's.
+    EXPECT_FALSE(m.handle(ev::CommitRequest{"client"}).accepted);
+    EXPECT_EQ(find<act::Commit>(m.handle(ev::Solved{job, goodSolve()})), nullptr);
+    EXPECT_EQ(m.phase(), Phase::Solving);
+    // A stale answer is ignored.
+    m.handle(ev::Checked{job + 7, true, "holds", "stale"});
+    EXPECT_EQ(m.phase(), Phase::Solving);
+    const Reply done = m.handle(ev::Checked{job, true, verdict, "cam3 moved 0.1 mm"});
+    EXPECT_EQ(m.phase(), Phase::Idle);
+    const auto* ended = find<act::SessionEnded>(done);
+    ASSERT_NE(ended, nullptr);
+    EXPECT_EQ(ended->outcome, verdict);
+    EXPECT_EQ(find<act::Commit>(done), nullptr);
+    const auto* lamp = find<act::SetLamp>(done);
+    ASSERT_NE(lamp, nullptr);
+    EXPECT_EQ(lamp->lamp, verdict == "holds" ? Lamp::Good : Lamp::Bad);
+    EXPECT_NE(done.message.find("cam3 moved"), std::string::npos) << done.message;
+  }
+  // A failed check says why; the next calibration session runs the calibration plan again.
+  r = m.handle(ev::Start{"client", "chk-f", {}, true});
+  ASSERT_TRUE(r.accepted);
+  r = m.handle(ev::Abort{"client"});
+  EXPECT_NE(r.message.find("check chk-f aborted"), std::string::npos) << r.message;
+  r = m.handle(ev::Start{"client", "cal-2"});
+  ASSERT_TRUE(r.accepted);
+  EXPECT_FALSE(m.checking());
+  EXPECT_EQ(m.status().placements, 3);
+}
+
+}  // namespace
+}  // namespace spancal::daemon
