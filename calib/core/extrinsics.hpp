@@ -54,6 +54,11 @@ struct CameraExtrinsics {
   // without covariance.
   bool has_budget = false;
   ErrorBudget budget;
+  // This camera's own residual scale √(SSR/ν) per coordinate and its share ν of the solution's
+  // dof (calib/core/residual_scale.hpp): what the rig check tests a check's residuals against.
+  // 0 where unknown (another method, a file written before the field).
+  double residual_sigma_px = 0;
+  double residual_dof = 0;
 };
 
 struct ExtrinsicsSolution {

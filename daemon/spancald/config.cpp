@@ -14,6 +14,7 @@
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/io/spec_reader.hpp"
 #include "calib/line/bar_target.hpp"
+#include "daemon/spancald/check_run.hpp"
 #include "daemon/spancald/config_checks.hpp"
 #include "daemon/spancald/input_role.hpp"
 #include "daemon/spancald/toml_node.hpp"
@@ -396,7 +397,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   }
   const TomlNode root(&doc, file.string(), "");
   root.onlyKeys({"camera", "trigger", "gpio", "method", "plan", "gates", "guidance", "control",
-                 "output", "sessions", "session"});
+                 "output", "sessions", "session", "check"});
   DaemonConfig cfg;
   cfg.file = file;
 
@@ -515,6 +516,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
         std::chrono::milliseconds(positive(s, "confirm_holdoff_ms", 500, 0));
     cfg.behaviour.frame_timeout = std::chrono::milliseconds(positive(s, "frame_timeout_ms", 2000));
   }
+  if (root.has("check")) parseCheckSection(root.at("check"), cfg);
   checkConfigPaths(root, cfg);
   return cfg;
 }

@@ -5,6 +5,7 @@ namespace spancal::daemon {
 std::optional<InputRole> parseInputRole(const std::string& role) {
   using K = InputRole::Kind;
   if (role == "start") return InputRole{K::Start, {}};
+  if (role == "check") return InputRole{K::Check, {}};
   if (role == "abort") return InputRole{K::Abort, {}};
   if (role == "retry") return InputRole{K::Retry, {}};
   if (role == "foot_switch" || role == "confirm") return InputRole{K::Confirm, {}};
@@ -15,7 +16,7 @@ std::optional<InputRole> parseInputRole(const std::string& role) {
 }
 
 std::string inputRoleSpellings() {
-  return "foot_switch, confirm, start, abort, retry, seated_<group>";
+  return "foot_switch, confirm, start, check, abort, retry, seated_<group>";
 }
 
 }  // namespace spancal::daemon

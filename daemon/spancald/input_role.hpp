@@ -9,7 +9,8 @@ namespace spancal::daemon {
 
 struct InputRole {
   enum class Kind {
-    Start,    // "start": start a session
+    Start,    // "start": start a calibration session
+    Check,    // "check": start a check session (docs/check.md)
     Abort,    // "abort"
     Retry,    // "retry": redo the last shot
     Confirm,  // "foot_switch", "confirm": the target is placed, take the shot
@@ -23,8 +24,8 @@ struct InputRole {
 
 // The role spelled in the config; nullopt for an unknown spelling.
 std::optional<InputRole> parseInputRole(const std::string& role);
-// The spellings accepted, for messages: "foot_switch, confirm, start, abort, retry,
-// seated_<group>".
+// The spellings accepted, for messages: "foot_switch, confirm, start, check, abort,
+// retry, seated_<group>".
 std::string inputRoleSpellings();
 
 }  // namespace spancal::daemon

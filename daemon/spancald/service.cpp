@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
+#include "daemon/spancald/check_run.hpp"
 #include "daemon/spancald/input_role.hpp"
 #include "daemon/spancald/session_report.hpp"
 
@@ -69,6 +70,7 @@ Service::Service(DaemonConfig config, ServiceParts parts)
       store_(storeOptions(config_)),
       machine_(config_.plan, cameraNames(config_), config_.gates, config_.behaviour,
                guidanceSetup(config_)) {
+  machine_.setCheckPlan(checkPlan(config_));
   if (!parts_.frames || !parts_.detector || !parts_.solver)
     throw InputError("service: frame source, detector and solver are all required");
   if (store_.staleRemoved() > 0)
@@ -258,6 +260,27 @@ void Service::on(const act::Solve& s) {
   });
 }
 
+void Service::on(const act::Check& c) {
+  // Off the service thread, as a solve: detection of every view and the rig check against the
+  // committed file, which is only read (check_run.hpp).
+  auto rec = recorder_;
+  const auto cur = store_.currentOrNone();
+  const int revision = cur ? cur->revision : 0;
+  solving_->post([this, c, rec, revision] {
+    CheckRun run;
+    try {
+      run = runCheckSession(rec->write(), config_.output.dir / kExtrinsicsJson, revision,
+                            config_.check);
+    } catch (const std::exception& e) {
+      run.error = run.summary = std::string("cannot record the session: ") + e.what();
+    }
+    postJob([this, c, run] {
+      last_check_ = run.status;
+      handle(ev::Checked{c.job, run.ok, run.verdict, run.summary});
+    });
+  });
+}
+
 void Service::on(const act::Commit& c) {
   try {
     const CommitRecord r = store_.commit(machine_.lastSolve()->solution, c.session_id);
@@ -275,6 +298,8 @@ void Service::on(const act::SessionEnded& e) {
                         {"committed_revision", cur ? cur->revision : 0},
                         {"spancal_version", kVersion}};
   if (const auto g = machine_.status().last_gates) result["gates"] = gatesJson(*g);
+  if (last_check_.is_object() && last_check_.value("session_id", "") == e.session_id)
+    result["check"] = last_check_;
   if (recorder_) {
     try {
       recorder_->event({{"ended", e.outcome}});
@@ -401,8 +426,22 @@ void Service::captureAndDetect(const act::Capture& c) {
   });
 }
 
-Reply Service::startSession(const std::string& source) {
-  ev::Start start{source, "", parts_.frames->unavailable()};
+Reply Service::startSession(const std::string& source, bool check) {
+  if (check && machine_.phase() == Phase::Idle) {
+    std::string why;
+    if (config_.method != Method::R)
+      why = "the rig check supports method R only (docs/check.md)";
+    else if (!store_.currentOrNone())
+      why = "nothing is committed yet: calibrate first";
+    if (!why.empty()) {
+      Reply refused;
+      refused.accepted = false;
+      refused.message = "check refused (from " + source + "): " + why;
+      act(act::Say{act::Say::Warn, refused.message});
+      return refused;
+    }
+  }
+  ev::Start start{source, "", parts_.frames->unavailable(), check};
   if (machine_.phase() == Phase::Idle) start.session_id = newSessionId(config_.sessions.dir);
   Reply r = machine_.handle(start);
   if (r.accepted) {
@@ -452,6 +491,11 @@ nlohmann::json Service::answer(const nlohmann::json& req) {
     drainEvents();
     return reply(r);
   }
+  if (cmd == "check") {
+    const Reply r = startSession("client", true);
+    drainEvents();
+    return reply(r);
+  }
   if (cmd == "confirm") return run(ev::Confirm{"client", monotonicNs()});
   if (cmd == "abort") return run(ev::Abort{"client"});
   if (cmd == "retry") return run(ev::Retry{"client"});
@@ -471,7 +515,8 @@ nlohmann::json Service::answer(const nlohmann::json& req) {
   return {{"ok", false},
           {"error",
            "unknown command '" + cmd +
-               "' (status, start, confirm, abort, retry, commit, history, export, watch, ping)"}};
+               "' (status, start, check, confirm, abort, retry, commit, history, export, watch, "
+               "ping)"}};
 }
 
 void Service::gpioLoop() {
@@ -488,6 +533,12 @@ void Service::gpioLoop() {
         case InputRole::Kind::Start:
           postJob([this] {
             startSession("start");
+            drainEvents();
+          });
+          break;
+        case InputRole::Kind::Check:
+          postJob([this] {
+            startSession("check", true);
             drainEvents();
           });
           break;

@@ -66,7 +66,8 @@ class Service {
   void loopOnce(std::chrono::microseconds max_wait);
   void handle(Event e);
   // Starts a session (refused with the reason, e.g. a camera unavailable); creates its record.
-  Reply startSession(const std::string& source);
+  // `check`: a check session (docs/check.md), refused while nothing is committed.
+  Reply startSession(const std::string& source, bool check = false);
   void drainEvents();
   void captureAndDetect(const act::Capture& c);  // acquisition worker
   // The machine's actions, one handler each (on the service thread).
@@ -81,6 +82,7 @@ class Service {
   void on(const act::Solve& a);
   void on(const act::Commit& a);
   void on(const act::SessionEnded& a);
+  void on(const act::Check& a);
   void writeReport(const act::SessionEnded& e, int committed_revision);
   nlohmann::json answer(const nlohmann::json& req);
   nlohmann::json statusJson() const;
@@ -95,6 +97,7 @@ class Service {
   SessionMachine machine_;
   SystemdNotifier notifier_;
   std::shared_ptr<SessionRecorder> recorder_;  // the running session
+  nlohmann::json last_check_;                  // the last check's answer (status)
   std::map<std::pair<int, int>, std::vector<CapturedImage>>
       pending_images_;  // by (placement, shot), until the machine keeps or discards them
 
