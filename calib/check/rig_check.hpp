@@ -36,8 +36,11 @@
 namespace spancal {
 
 struct RigCheckOptions {
-  double false_alarm_rate = 0.01;  // P(an unmoved rig is reported moved or misfit), per check
-  int min_points = 12;             // circles a camera must show to be checked at all
+  // Nominal P(an unmoved rig is reported moved or misfit), per check. The tests' tails are
+  // heavier than χ²/F on rendered sessions: 0.001 gives 0.16 % (1 placement) / 0.98 % (3) measured
+  // (docs/check.md).
+  double false_alarm_rate = 0.001;
+  int min_points = 12;  // circles a camera must show to be checked at all
   CentreModel centre_model = CentreModel::AreaCentroid;
 };
 

@@ -15,7 +15,7 @@ namespace {
 
 struct VerifyArgs {
   std::string dir, against;
-  double false_alarm = 0.01;
+  double false_alarm = 0.001;  // measured false alarms at this rate: docs/check.md
   int min_points = 12;
 };
 

@@ -112,7 +112,7 @@ struct SessionBehaviour {
 // that a check of an unmoved rig says "moved" or "does not fit"), cameras with fewer than
 // `min_points` circles "cannot tell". Method R only.
 struct CheckConfig {
-  double false_alarm = 0.01;
+  double false_alarm = 0.001;  // measured: docs/check.md "Thresholds"
   int min_points = 12;
   int placements = 1;
 };
