@@ -450,7 +450,7 @@ TEST_F(Cli, IntrinsicsFromImagesWritesAFileTheSessionLoaderReads) {
     const auto file = dir_->path() / ("view" + std::to_string(k) + ".png");
     cv::imwrite(file.string(),
                 render(truth, makePose(axis * a, Eigen::Vector3d(0, 0, 920)), scene, ro));
-    images += " " + file.string();
+    images.append(" ").append(file.string());  // not " " + string: GCC 12 -Wrestrict at -O3
   }
   const auto out = dir_->path() / "cam.yaml";
   const CliRun r = run("intrinsics" + images + " --out " + out.string());
