@@ -87,7 +87,8 @@ void requireEveryCameraDetected(const Session& s,
     std::string why;
     for (const auto& r : detections)
       if (r.camera == cam.name)
-        why += "\n  placement " + std::to_string(r.placement + 1) + " (" + r.image + "): " + r.reason;
+        why +=
+            "\n  placement " + std::to_string(r.placement + 1) + " (" + r.image + "): " + r.reason;
     throw SolveError("camera '" + cam.name + "': " + what + " was not found in any of its views" +
                      (why.empty() ? std::string(" (it has no views)") : why));
   }

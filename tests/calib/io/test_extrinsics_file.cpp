@@ -9,8 +9,8 @@
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/io/json_file.hpp"
-#include "support/temp_dir.hpp"
 #include "spancal_version.hpp"
+#include "support/temp_dir.hpp"
 
 namespace spancal {
 namespace {
