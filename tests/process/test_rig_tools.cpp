@@ -144,7 +144,9 @@ std::string camerasAndConfigInit(const fs::path& dir) {
       timespec ts{};
       ::clock_gettime(CLOCK_MONOTONIC, &ts);
       std::string line(l, std::strlen(l) - 1);
-      line += " " + std::to_string(std::int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec) + "\n";
+      line.append(" ")
+          .append(std::to_string(std::int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec))
+          .append("\n");
       if (::write(wfd, line.data(), line.size()) < 0) return;
       std::this_thread::sleep_for(std::chrono::milliseconds(ms));
     }
