@@ -57,8 +57,8 @@ RenderedRig renderRig(const Options& o, int r) {
   RodSimulation& sim = out.sim;
   const CircleGridTarget target(sim.input.target);
   const PlanarScene scene = sceneFromCircleGrid(target);
-  std::vector<RodView> views;
-  for (const RodView& v : sim.input.views) {
+  std::vector<TargetView> views;
+  for (const TargetView& v : sim.input.views) {
     size_t cam = 0;
     while (sim.input.cameras[cam].name != v.camera) ++cam;
     const auto& K = sim.input.cameras[cam].intrinsics;
@@ -73,7 +73,7 @@ RenderedRig renderRig(const Options& o, int r) {
     dopt.camera = K;
     const CircleGridDetection d = detectCircleGrid(render(K, T, scene, ro), target, dopt);
     if (!d.found()) continue;
-    RodView rv = v;
+    TargetView rv = v;
     rv.group = group;
     double s2 = 0;
     for (const auto& c : d.circles) {

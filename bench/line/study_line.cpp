@@ -105,9 +105,9 @@ int main(int argc, char** argv) {
       const auto& view = b0.input.views[v];
       const auto& cam = view.camera == "cam1" ? sim.truth[0] : sim.truth[1];
       const auto& pl = b0.placements[static_cast<size_t>(view.placement)];
-      for (const auto& p : view.points)
-        bias_px.add((p.px - cam.intrinsics.project(cam.T_base_cam.inverse() *
-                                                   pl.truth.point(target.position(p.id))))
+      for (const auto& p : view.circles)
+        bias_px.add((p.centre_px - cam.intrinsics.project(cam.T_base_cam.inverse() *
+                                                          pl.truth.point(target.position(p.id))))
                         .norm());
     }
     const LineSolveReport biased = solveLineDetailed(bsim.input, point);

@@ -239,13 +239,13 @@ int main(int argc, char** argv) {
                              : tilt < 30 ? "tilt 15-30°"
                              : tilt < 45 ? "tilt 30-45°"
                                          : "tilt >= 45°";
-      for (size_t k = 0; k < d.view.points.size(); ++k) {
-        const auto& p = d.view.points[k];
+      for (size_t k = 0; k < d.view.circles.size(); ++k) {
+        const auto& p = d.view.circles[k];
         const double x = target.position(p.id);
         const Eigen::Vector2d truth = centroidOf(c.intrinsics, T, x, target.diameter(p.id));
         const Eigen::Vector2d proj = c.intrinsics.project(T * Eigen::Vector3d(x, 0, 0));
-        const Eigen::Vector2d err = p.px - truth;
-        const double r = (p.px - Eigen::Vector2d(c.intrinsics.cx, c.intrinsics.cy)).norm();
+        const Eigen::Vector2d err = p.centre_px - truth;
+        const double r = (p.centre_px - Eigen::Vector2d(c.intrinsics.cx, c.intrinsics.cy)).norm();
         const std::string size = target.isMarker(p.id) ? "9 mm markers" : "6 mm discs";
         for (const std::string& key : {std::string("all"), size, im.camera, std::string(tilt_bin),
                                        std::string(r < 300 ? "r < 300 px" : "r >= 300 px")}) {
@@ -255,9 +255,9 @@ int main(int argc, char** argv) {
         trial_sigma.add(err.x());
         trial_sigma.add(err.y());
         ++points;
-        for (const auto& q : g.view.points)
+        for (const auto& q : g.view.circles)
           if (q.id == p.id) {
-            const Eigen::Vector2d eg = q.px - truth;
+            const Eigen::Vector2d eg = q.centre_px - truth;
             for (const std::string& key : {std::string("all"), size}) {
               det["grey moments: " + key].add(eg);
               bias["grey moments: " + key].add(truth - proj);

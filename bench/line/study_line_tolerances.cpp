@@ -56,7 +56,7 @@ struct Acc {
 };
 
 struct Detected {
-  std::vector<BarView> views;
+  std::vector<TargetView> views;
   std::vector<std::vector<Eigen::Vector2d>> truth;  // true area centroid per view, per point
 };
 
@@ -67,16 +67,17 @@ bool readCache(const std::string& path, Detected& d) {
   std::string tag;
   if (!(f >> tag >> nv) || tag != "views") return false;
   for (size_t i = 0; i < nv; ++i) {
-    BarView v;
+    TargetView v;
     size_t np = 0;
     if (!(f >> tag >> v.placement >> v.camera >> np) || tag != "view") return false;
     std::vector<Eigen::Vector2d> t;
     for (size_t k = 0; k < np; ++k) {
-      BarPointObservation p;
+      CircleObservation p;
       Eigen::Vector2d x;
-      if (!(f >> p.id >> p.px.x() >> p.px.y() >> p.sigma_px >> p.area_px >> x.x() >> x.y()))
+      if (!(f >> p.id >> p.centre_px.x() >> p.centre_px.y() >> p.sigma_px >> p.area_px >> x.x() >>
+            x.y()))
         return false;
-      v.points.push_back(p);
+      v.circles.push_back(p);
       t.push_back(x);
     }
     d.views.push_back(v);
@@ -90,12 +91,12 @@ void writeCache(const std::string& path, const Detected& d) {
   f.precision(17);
   f << "views " << d.views.size() << "\n";
   for (size_t i = 0; i < d.views.size(); ++i) {
-    const BarView& v = d.views[i];
-    f << "view " << v.placement << " " << v.camera << " " << v.points.size() << "\n";
-    for (size_t k = 0; k < v.points.size(); ++k)
-      f << v.points[k].id << " " << v.points[k].px.x() << " " << v.points[k].px.y() << " "
-        << v.points[k].sigma_px << " " << v.points[k].area_px << " " << d.truth[i][k].x() << " "
-        << d.truth[i][k].y() << "\n";
+    const TargetView& v = d.views[i];
+    f << "view " << v.placement << " " << v.camera << " " << v.circles.size() << "\n";
+    for (size_t k = 0; k < v.circles.size(); ++k)
+      f << v.circles[k].id << " " << v.circles[k].centre_px.x() << " " << v.circles[k].centre_px.y()
+        << " " << v.circles[k].sigma_px << " " << v.circles[k].area_px << " " << d.truth[i][k].x()
+        << " " << d.truth[i][k].y() << "\n";
   }
   f.close();
   std::rename((path + ".tmp").c_str(), path.c_str());
@@ -123,7 +124,7 @@ Detected detect(const LineSimSession& sim) {
     const auto dist = c.intrinsics.dist.asArray();
     const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
     std::vector<Eigen::Vector2d> t;
-    for (const auto& p : d.view.points) {
+    for (const auto& p : d.view.circles) {
       double px[2];
       discImageCentroid(lin.data(), dist.data(), R.data(), T.translation().data(),
                         target.position(p.id), 0.0, target.diameter(p.id), px, 64);
@@ -206,8 +207,8 @@ int main(int argc, char** argv) {
     double t2 = 0;
     long tn = 0;
     for (size_t i = 0; i < det.views.size(); ++i)
-      for (size_t k = 0; k < det.views[i].points.size(); ++k) {
-        t2 += (det.views[i].points[k].px - det.truth[i][k]).squaredNorm();
+      for (size_t k = 0; k < det.views[i].circles.size(); ++k) {
+        t2 += (det.views[i].circles[k].centre_px - det.truth[i][k]).squaredNorm();
         tn += 2;
       }
     det2 += t2, det_n += tn;

@@ -88,8 +88,8 @@ int main(int argc, char** argv) {
       RodSimulation sim = simulateRodRig(o);
       const CircleGridTarget target(sim.input.target);
       const PlanarScene scene = sceneFromCircleGrid(target);
-      std::vector<RodView> views;
-      for (const RodView& v : sim.input.views) {
+      std::vector<TargetView> views;
+      for (const TargetView& v : sim.input.views) {
         const int cam = v.camera == sim.input.cameras[0].name ? 0 : 1;
         const auto& intr = sim.input.cameras[static_cast<size_t>(cam)].intrinsics;
         const int group = v.group >= 0 ? v.group : sim.input.rod.camera_group.at(v.camera);
@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
           ++refused;
           continue;
         }
-        RodView rv = v;
+        TargetView rv = v;
         rv.group = group;
         for (const auto& c : d.circles) {
           rv.circles.push_back({c.id, c.centre_px});

@@ -59,7 +59,7 @@ struct Acc {
 
 // One session's detections with the true area centroid of every detected circle.
 struct Detected {
-  std::vector<RodView> views;
+  std::vector<TargetView> views;
   std::vector<std::vector<Eigen::Vector2d>> truth;  // per view, per circle
 };
 
@@ -74,7 +74,7 @@ bool readCache(const std::string& path, Detected& d) {
   std::string tag;
   if (!(f >> tag >> nv) || tag != "views") return false;
   for (size_t i = 0; i < nv; ++i) {
-    RodView v;
+    TargetView v;
     size_t nc = 0;
     if (!(f >> tag >> v.placement >> v.group >> v.camera >> nc) || tag != "view") return false;
     std::vector<Eigen::Vector2d> t;
@@ -98,7 +98,7 @@ void writeCache(const std::string& path, const Detected& d) {
   f.precision(17);
   f << "views " << d.views.size() << "\n";
   for (size_t i = 0; i < d.views.size(); ++i) {
-    const RodView& v = d.views[i];
+    const TargetView& v = d.views[i];
     f << "view " << v.placement << " " << v.group << " " << v.camera << " " << v.circles.size()
       << "\n";
     for (size_t k = 0; k < v.circles.size(); ++k) {
@@ -116,7 +116,7 @@ Detected renderAndDetect(const RodSimulation& sim, const RodSimOptions& o, doubl
   const CircleGridTarget target(sim.input.target);
   const PlanarScene scene = sceneFromCircleGrid(target);
   Detected out;
-  for (const RodView& v : sim.input.views) {
+  for (const TargetView& v : sim.input.views) {
     const size_t cam = v.camera == sim.input.cameras[0].name ? 0 : 1;
     const auto& intr = sim.input.cameras[cam].intrinsics;
     const int group = v.group >= 0 ? v.group : sim.input.rod.camera_group.at(v.camera);
@@ -132,7 +132,7 @@ Detected renderAndDetect(const RodSimulation& sim, const RodSimOptions& o, doubl
     dopt.camera = intr;
     const CircleGridDetection d = detectCircleGrid(img, target, dopt);
     if (!d.found()) continue;
-    RodView rv = v;
+    TargetView rv = v;
     rv.group = group;
     std::vector<Eigen::Vector2d> t;
     const auto lin = intr.linearArray();
@@ -218,7 +218,7 @@ int main(int argc, char** argv) {
       }
     det2 += tdet2;
     det_n += tdet_n;
-    const std::vector<RodView>& views = det.views;
+    const std::vector<TargetView>& views = det.views;
     // The inputs as given: drawn from the stated covariance around the truth.
     std::mt19937_64 rng(o.seed * 31u);
     std::normal_distribution<double> N;
@@ -246,7 +246,7 @@ int main(int argc, char** argv) {
     given.uncertainty.plate_scale_sigma = scale_sigma;
 
     for (int placements : {5, 10}) {
-      std::vector<RodView> used;
+      std::vector<TargetView> used;
       for (const auto& v : views)
         if (v.placement < placements) used.push_back(v);
       const std::string P = std::to_string(placements) + " placements, ";

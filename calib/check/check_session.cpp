@@ -33,7 +33,7 @@ SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committ
         int group = -1;
         for (size_t g = 0; g < s.rod.groups.size(); ++g)
           if (s.rod.groups[g].name == view.group) group = static_cast<int>(g);
-        input.views.push_back({placement.index, group, view.camera, observationsOf(d)});
+        input.views.push_back({placement.index, view.camera, group, observationsOf(d)});
         sigma.push_back(rep.centre_sigma_px);
       }
       out.detections.push_back(rep);

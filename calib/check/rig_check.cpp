@@ -22,7 +22,7 @@ std::string fmt(const char* f, double a, double b, double c) {
 }
 
 // Cameras reachable from the base through placements both saw.
-std::set<std::string> linkedToBase(const std::vector<RodView>& views, const std::string& base) {
+std::set<std::string> linkedToBase(const std::vector<TargetView>& views, const std::string& base) {
   std::map<int, std::set<std::string>> by_placement;
   for (const auto& v : views) by_placement[v.placement].insert(v.camera);
   std::set<std::string> reached = {base};
@@ -125,10 +125,10 @@ RodCheckFit fitRodCheck(const RodInput& check, const std::vector<double>& view_s
     if (!fit.points.count(c.name)) fit.unusable[c.name] = "not seen in the check session";
 
   // Views worth using: a camera with enough circles; groups resolved.
-  std::vector<RodView> usable;
+  std::vector<TargetView> usable;
   std::vector<double> usable_sigma;
   for (size_t i = 0; i < check.views.size(); ++i) {
-    RodView v = check.views[i];
+    TargetView v = check.views[i];
     const std::string who =
         "rig check: camera " + v.camera + ", placement " + std::to_string(v.placement);
     if (!(view_sigma_px[i] > 0) || !std::isfinite(view_sigma_px[i]))
@@ -227,7 +227,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
   for (size_t i = 0; i < in.views.size(); ++i) by_placement[in.views[i].placement].push_back(i);
   std::map<std::string, double> free_ssr, fixed_ssr, det_ss, npts, dof_share;
   for (const auto& [p, idx] : by_placement) {
-    std::vector<RodView> views;
+    std::vector<TargetView> views;
     double n_here = 0;
     for (size_t i : idx) {
       views.push_back(in.views[i]);
@@ -236,7 +236,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
     const Pose T_rod_free = fit.free.parameters.T_base_rod.at(p);
     const Pose T_rod_fixed = fitRodPose(in, views, T_committed, T_rod_free, opt.centre_model);
     for (size_t i : idx) {
-      const RodView& v = in.views[i];
+      const TargetView& v = in.views[i];
       const size_t c = in_index[v.camera];
       const Pose offset(Eigen::Translation3d(in.rod.offset(v.group)));
       const auto& K = in.cameras[c].intrinsics;

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 #include <array>
+#include <string>
 
 namespace spancal {
 
@@ -41,6 +42,13 @@ struct CameraIntrinsics {
 
   // Throws InputError naming `who` when the values cannot describe a camera.
   void validate(const std::string& who) const;
+};
+
+// A camera as both methods' solvers know it: its name (as the session and the config spell
+// it) and its intrinsics.
+struct NamedCamera {
+  std::string name;
+  CameraIntrinsics intrinsics;
 };
 
 // Templated forms for Ceres autodiff. lin = fx fy cx cy skew, dist = k1 k2 p1 p2 k3.

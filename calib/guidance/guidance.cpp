@@ -54,11 +54,6 @@ std::optional<double> imageDirection(const ViewObservation& v) {
 
 }  // namespace
 
-GuidanceLimits barLimits(GuidanceLimits limits) {
-  limits.min_points = 5;
-  return limits;
-}
-
 std::string toString(FindingKind k) {
   switch (k) {
     case FindingKind::NotSeen:

@@ -25,10 +25,6 @@ struct GuidanceLimits {
   double min_attitude_spread_deg = 10;  // attitudes of all placements should span this
 };
 
-// Method L's bar: a camera sees only its range of points (the paper: 10 of 21), so a view counts
-// from 5 points (the detector needs 3; 5 leave the 1-D projective map a check of 2).
-GuidanceLimits barLimits(GuidanceLimits limits = {});
-
 // One camera's view of one placement, as the detector and (optionally) a pose fit saw it.
 struct ViewObservation {
   std::string camera;

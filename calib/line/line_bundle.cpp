@@ -137,8 +137,8 @@ struct Built {
   std::unique_ptr<ceres::LossFunction> loss;        // image residuals; outlives problem
   std::map<std::string, Pose6> cams;                // non-base
   std::map<int, std::array<double, 5>> placements;  // used ones
-  std::map<int, double> rolls;        // estimated with the disc-centroid model, else held constant
-  std::vector<const BarView*> views;  // used ones
+  std::map<int, double> rolls;  // estimated with the disc-centroid model, else held constant
+  std::vector<const TargetView*> views;  // used ones
   int observations = 0;
   // With the inputs as blocks (issue 12): per camera lin, dist and the spacing scale, held
   // constant unless refined; the residual blocks of the images (and roll priors).
@@ -169,8 +169,8 @@ BarPlacement fromBar5(int placement, const std::array<double, 5>& a, double roll
 }
 
 // `exact`: replace each observation by the model's prediction (for the Cramer-Rao bound).
-Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
-            const std::string& base, const std::vector<BarView>& views,
+Built build(const BarTarget& target, const std::vector<NamedCamera>& cameras,
+            const std::string& base, const std::vector<TargetView>& views,
             const std::map<std::string, Pose>& T_base_cam,
             const std::vector<BarPlacement>& placements, double huber_px, bool exact, bool disc,
             double roll_prior_rad, const InputStart* inputs = nullptr) {
@@ -184,7 +184,7 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
     if (!intr.count(v.camera))
       throw InputError("method L: view of placement " + std::to_string(v.placement) +
                        " names unknown camera " + v.camera);
-    if (!v.points.empty()) seen[v.placement].insert(v.camera);
+    if (!v.circles.empty()) seen[v.placement].insert(v.camera);
   }
   Built b;
   ceres::Problem::Options po;
@@ -229,14 +229,14 @@ Built build(const BarTarget& target, const std::vector<LineCamera>& cameras,
   }
   std::map<std::string, int> per_cam;
   for (const auto& v : views) {
-    if (!b.placements.count(v.placement) || v.points.empty()) continue;
+    if (!b.placements.count(v.placement) || v.circles.empty()) continue;
     double* bar5 = b.placements[v.placement].data();
     double* roll = &b.rolls[v.placement];
     double* cam6 = v.camera == base ? nullptr : b.cams[v.camera].data();
     const FixedIntrinsics K = FixedIntrinsics::of(*intr[v.camera]);
     const CentreModel model = disc ? CentreModel::AreaCentroid : CentreModel::ProjectedCentre;
-    for (const auto& p : v.points) {
-      CirclePoint cp = circlePoint(target.position(p.id), 0, target.diameter(p.id), p.px);
+    for (const auto& p : v.circles) {
+      CirclePoint cp = circlePoint(target.position(p.id), 0, target.diameter(p.id), p.centre_px);
       if (exact) {  // the model's own prediction
         cp.u = cp.v = 0;
         const Eigen::Vector2d pred = barResidual(disc, cp, K, cam6, bar5, roll);
@@ -305,30 +305,30 @@ std::map<std::string, Eigen::Matrix<double, 6, 6>> cameraCovariances(Built& b,
 
 std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const CameraIntrinsics& cam,
                                                const Pose& T_base_cam,
-                                               const BarPlacement& placement, const BarView& view,
-                                               bool disc_centroid_model) {
+                                               const BarPlacement& placement,
+                                               const TargetView& view, bool disc_centroid_model) {
   std::vector<Eigen::Vector2d> r;
   if (!disc_centroid_model) {
     const Pose T_cam_base = T_base_cam.inverse();
-    for (const auto& p : view.points)
-      r.push_back(cam.project(T_cam_base * placement.point(target.position(p.id))) - p.px);
+    for (const auto& p : view.circles)
+      r.push_back(cam.project(T_cam_base * placement.point(target.position(p.id))) - p.centre_px);
     return r;
   }
   const Pose6 cam6 = pose6FromPose(T_base_cam);
   const std::array<double, 5> bar5 = toBar5(placement);
   const double roll = placement.roll;
   const FixedIntrinsics K = FixedIntrinsics::of(cam);
-  for (const auto& p : view.points)
-    r.push_back(barResidual(true,
-                            circlePoint(target.position(p.id), 0, target.diameter(p.id), p.px), K,
-                            cam6.data(), bar5.data(), &roll));
+  for (const auto& p : view.circles)
+    r.push_back(
+        barResidual(true, circlePoint(target.position(p.id), 0, target.diameter(p.id), p.centre_px),
+                    K, cam6.data(), bar5.data(), &roll));
   return r;
 }
 
 namespace {
 
 // Solves a built problem and reads poses, placements, residuals and σ0 (no covariance).
-LineBundleResult solveBuilt(Built& b, const std::vector<LineCamera>& cameras,
+LineBundleResult solveBuilt(Built& b, const std::vector<NamedCamera>& cameras,
                             const std::string& base, const LineBundleOptions& options,
                             const BarTarget& target) {
   if (options.fix_cameras)
@@ -361,18 +361,18 @@ LineBundleResult solveBuilt(Built& b, const std::vector<LineCamera>& cameras,
   std::map<std::string, const CameraIntrinsics*> intr;
   for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
   double ssr = 0;
-  for (const BarView* v : b.views) {
+  for (const TargetView* v : b.views) {
     std::vector<Eigen::Vector2d> r;
     double* cam6 = v->camera == base ? nullptr : b.cams[v->camera].data();
     const FixedIntrinsics K = b.input_blocks
                                   ? FixedIntrinsics{b.lin.at(v->camera), b.dist.at(v->camera)}
                                   : FixedIntrinsics::of(*intr[v->camera]);
     const double sc = b.input_blocks ? *b.scale : 1.0;
-    for (const auto& p : v->points)
-      r.push_back(
-          barResidual(options.disc_centroid_model,
-                      circlePoint(sc * target.position(p.id), 0, sc * target.diameter(p.id), p.px),
-                      K, cam6, b.placements[v->placement].data(), &b.rolls[v->placement]));
+    for (const auto& p : v->circles)
+      r.push_back(barResidual(
+          options.disc_centroid_model,
+          circlePoint(sc * target.position(p.id), 0, sc * target.diameter(p.id), p.centre_px), K,
+          cam6, b.placements[v->placement].data(), &b.rolls[v->placement]));
     ViewResidual vr{v->placement, v->camera, static_cast<int>(r.size()), 0, 0};
     for (const auto& e : r) {
       vr.rms_px += e.squaredNorm();
@@ -394,8 +394,8 @@ struct LinePriors {
   std::vector<int> considered_source;  // 1 intrinsics, 3 spacing (ErrorBudget order)
 };
 
-LinePriors addLinePriors(Built& b, const std::vector<LineCamera>& cameras, const LineUncertainty& u,
-                         const LineBundleOptions& opt) {
+LinePriors addLinePriors(Built& b, const std::vector<NamedCamera>& cameras,
+                         const LineUncertainty& u, const LineBundleOptions& opt) {
   LinePriors book;
   for (const auto& c : cameras) {
     const auto it = u.intrinsics.find(c.name);
@@ -521,7 +521,7 @@ void noiseOnlyBudget(LineBundleResult& out) {
 }
 
 // The refined inputs of a pass with input blocks, and their shifts in prior σ.
-void readRefined(const Built& b, const std::vector<LineCamera>& cameras, const LineUncertainty& u,
+void readRefined(const Built& b, const std::vector<NamedCamera>& cameras, const LineUncertainty& u,
                  LineRefinedInputs& r) {
   for (const auto& c : cameras) {
     CameraIntrinsics K = c.intrinsics;
@@ -551,8 +551,8 @@ void readRefined(const Built& b, const std::vector<LineCamera>& cameras, const L
 
 }  // namespace
 
-LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamera>& cameras,
-                            const std::string& base, const std::vector<BarView>& views,
+LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCamera>& cameras,
+                            const std::string& base, const std::vector<TargetView>& views,
                             const std::map<std::string, Pose>& initial_T_base_cam,
                             const std::vector<BarPlacement>& initial_placements,
                             const LineBundleOptions& options, const LineUncertainty& u) {
@@ -602,8 +602,8 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
 }
 
 std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
-    const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
-    const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
+    const BarTarget& target, const std::vector<NamedCamera>& cameras, const std::string& base,
+    const std::vector<TargetView>& views, const std::map<std::string, Pose>& T_base_cam,
     const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model,
     const LineUncertainty& u, const LineBundleOptions& options) {
   if (u.any()) {

@@ -93,8 +93,8 @@ struct LineBundleResult {
 // name (held at identity). initial_T_base_cam: every non-base camera; initial_placements: every
 // placement that has views of two or more cameras (others are ignored). Throws SolveError
 // when a camera has no observation, or the problem does not determine the extrinsics.
-LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamera>& cameras,
-                            const std::string& base, const std::vector<BarView>& views,
+LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCamera>& cameras,
+                            const std::string& base, const std::vector<TargetView>& views,
                             const std::map<std::string, Pose>& initial_T_base_cam,
                             const std::vector<BarPlacement>& initial_placements,
                             const LineBundleOptions& options = {},
@@ -104,7 +104,7 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<LineCamer
 // prediction by the given measurement model (the area centroid uses placement.roll).
 std::vector<Eigen::Vector2d> lineViewResiduals(
     const BarTarget& target, const CameraIntrinsics& cam, const Pose& T_base_cam,
-    const BarPlacement& placement, const BarView& view,
+    const BarPlacement& placement, const TargetView& view,
     bool disc_centroid_model = LineBundleOptions{}.disc_centroid_model);
 
 // Cramer-Rao bound of the extrinsics for the given design (views' ids and cameras, not their
@@ -113,8 +113,8 @@ std::vector<Eigen::Vector2d> lineViewResiduals(
 // With a stated input uncertainty it is the bound of the joint problem with those priors
 // (intrinsics and spacing at the cameras' values, refined or held as `options` says).
 std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
-    const BarTarget& target, const std::vector<LineCamera>& cameras, const std::string& base,
-    const std::vector<BarView>& views, const std::map<std::string, Pose>& T_base_cam,
+    const BarTarget& target, const std::vector<NamedCamera>& cameras, const std::string& base,
+    const std::vector<TargetView>& views, const std::map<std::string, Pose>& T_base_cam,
     const std::vector<BarPlacement>& placements, double sigma_px, bool disc_centroid_model = true,
     const LineUncertainty& uncertainty = {}, const LineBundleOptions& options = {});
 

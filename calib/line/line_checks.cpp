@@ -8,9 +8,9 @@
 
 namespace spancal {
 
-DistanceCheck checkPointDistances(const BarTarget& target, const std::vector<LineCamera>& cameras,
+DistanceCheck checkPointDistances(const BarTarget& target, const std::vector<NamedCamera>& cameras,
                                   const std::map<std::string, Pose>& T_base_cam,
-                                  const std::vector<BarView>& views) {
+                                  const std::vector<TargetView>& views) {
   std::map<std::string, const CameraIntrinsics*> intr;
   for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
   // placement -> id -> (T_cam_base, xn) of each camera that saw it
@@ -19,10 +19,10 @@ DistanceCheck checkPointDistances(const BarTarget& target, const std::vector<Lin
     if (!intr.count(v.camera) || !T_base_cam.count(v.camera))
       throw InputError("distance check: unknown camera " + v.camera);
     const Pose T_cam_base = T_base_cam.at(v.camera).inverse();
-    for (const auto& p : v.points) {
+    for (const auto& p : v.circles) {
       auto& o = obs[v.placement][p.id];
       o.first.push_back(T_cam_base);
-      o.second.push_back(intr[v.camera]->pixelToNormalised(p.px));
+      o.second.push_back(intr[v.camera]->pixelToNormalised(p.centre_px));
     }
   }
   DistanceCheck out;
@@ -67,9 +67,9 @@ LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSol
   for (const auto& left : report.placements) {
     if (max_placements > 0 && done >= max_placements) break;
     ++done;
-    std::vector<BarView> rest, held;
+    std::vector<TargetView> rest, held;
     for (const auto& v : input.views) {
-      if (v.points.empty()) continue;  // not seen
+      if (v.circles.empty()) continue;  // not seen
       (v.placement == left.placement ? held : rest).push_back(v);
     }
     std::set<std::string> saw;
@@ -108,7 +108,7 @@ LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSol
     const LineBundleResult b = adjustLine(target, input.cameras, base, rest, T_full, init, bo);
     // Fit the held-out bar with the extrinsics of the others held fixed, through the cameras
     // that saw it (the base camera is listed for its frame even when it did not).
-    std::vector<LineCamera> held_cams;
+    std::vector<NamedCamera> held_cams;
     for (const auto& c : input.cameras)
       if (c.name == base || saw.count(c.name)) held_cams.push_back(c);
     LineBundleOptions fo = bo;

@@ -34,9 +34,9 @@ struct DistanceCheck {
 
 // views: the new placements' views; a point counts when two or more cameras saw it.
 // Throws SolveError when no placement has two points seen by two cameras.
-DistanceCheck checkPointDistances(const BarTarget& target, const std::vector<LineCamera>& cameras,
+DistanceCheck checkPointDistances(const BarTarget& target, const std::vector<NamedCamera>& cameras,
                                   const std::map<std::string, Pose>& T_base_cam,
-                                  const std::vector<BarView>& views);
+                                  const std::vector<TargetView>& views);
 
 struct LeaveOneOutCheck {
   struct Placement {

@@ -171,11 +171,11 @@ LineDetection detectBar(const cv::Mat& image, const BarTarget& target,
     const int id = h.offset + h.step * k;
     if (range && !range->contains(id)) continue;
     const Candidate& cand = run[static_cast<size_t>(k)];
-    out.view.points.push_back({id, cand.px, cand.sigma, cand.area});
+    out.view.circles.push_back({id, cand.px, cand.sigma, cand.area});
     s.push_back(target.position(id));
     xn.push_back(run[static_cast<size_t>(k)].ideal / intrinsics.fx);
   }
-  std::sort(out.view.points.begin(), out.view.points.end(),
+  std::sort(out.view.circles.begin(), out.view.circles.end(),
             [](const auto& a, const auto& b) { return a.id < b.id; });
   const LineImageMap map = fitLineMapAllPoints(s, xn);
   double ss = 0, worst = 0;

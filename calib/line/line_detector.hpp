@@ -37,7 +37,7 @@ struct LineDetectorOptions {
 };
 
 struct LineDetection {
-  BarView view;           // the points of the camera's range, ids assigned
+  TargetView view;        // the points of the camera's range, ids assigned
   int blobs = 0;          // blobs found in the image
   int line_blobs = 0;     // blobs in the chosen run
   bool reversed = false;  // ids decrease along the image line's direction of travel

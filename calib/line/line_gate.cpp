@@ -61,7 +61,7 @@ LineGate checkLineModelFit(const LineSolveInput& given, const LineSolveReport& r
   for (const auto& v : given.views) {
     const auto pit = placement.find(v.placement);
     const auto tit = T.find(v.camera);
-    if (pit == placement.end() || tit == T.end() || v.points.empty()) continue;
+    if (pit == placement.end() || tit == T.end() || v.circles.empty()) continue;
     const auto kit = ref.intrinsics.find(v.camera);
     CameraIntrinsics K{};
     for (const auto& c : given.cameras)
@@ -74,8 +74,8 @@ LineGate checkLineModelFit(const LineSolveInput& given, const LineSolveReport& r
     const auto lin = K.linearArray();
     const auto dist = K.dist.asArray();
     Acc& a = acc[v.camera];
-    for (size_t k = 0; k < v.points.size(); ++k) {
-      const BarPointObservation& p = v.points[k];
+    for (size_t k = 0; k < v.circles.size(); ++k) {
+      const CircleObservation& p = v.circles[k];
       const double e2 = r[k].squaredNorm();
       a.ssr += e2;
       ++a.n;

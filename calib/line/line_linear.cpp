@@ -19,19 +19,19 @@ std::string sci(double v) {
 }  // namespace
 
 CompletedView completeView(const BarTarget& target, const CameraIntrinsics& intrinsics,
-                           const BarView& view, CompletionMethod method) {
-  if (view.points.size() < 3)
+                           const TargetView& view, CompletionMethod method) {
+  if (view.circles.size() < 3)
     throw SolveError("camera " + view.camera + ", placement " + std::to_string(view.placement) +
-                     ": " + std::to_string(view.points.size()) +
+                     ": " + std::to_string(view.circles.size()) +
                      " bar points detected, at least 3 are needed to complete the bar's image");
   std::vector<double> s;
   std::vector<Eigen::Vector2d> xn;
-  for (const auto& p : view.points) {
+  for (const auto& p : view.circles) {
     if (p.id < 0 || p.id >= target.size())
       throw InputError("camera " + view.camera + ", placement " + std::to_string(view.placement) +
                        ": point id " + std::to_string(p.id) + " is not on the bar");
     s.push_back(target.position(p.id));
-    xn.push_back(intrinsics.pixelToNormalised(p.px));
+    xn.push_back(intrinsics.pixelToNormalised(p.centre_px));
   }
   CompletedView out;
   out.placement = view.placement;

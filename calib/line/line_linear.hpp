@@ -38,7 +38,7 @@ struct CompletedView {
 
 // Throws SolveError naming the camera and placement when fewer than 3 points are visible.
 CompletedView completeView(const BarTarget& target, const CameraIntrinsics& intrinsics,
-                           const BarView& view, CompletionMethod method);
+                           const TargetView& view, CompletionMethod method);
 
 struct PairLinearResult {
   Pose T_a_b = Pose::Identity();         // maps camera b into camera a, mm

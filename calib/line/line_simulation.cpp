@@ -243,12 +243,12 @@ struct Sampler {
         std::to_string(cfg.free.enabled ? cfg.free.max_distance_mm : cfg.max_depth_mm) + " mm");
   }
 
-  BarView observe(const LineSimCamera& cam, const LineSimPlacement& pl, const BarIdRange& r,
-                  int placement) {
+  TargetView observe(const LineSimCamera& cam, const LineSimPlacement& pl, const BarIdRange& r,
+                     int placement) {
     std::normal_distribution<double> noise(0.0, cfg.noise_px);
     const Pose T_cam_base = cam.T_base_cam.inverse();
     const Eigen::Vector3d n_cam = T_cam_base.linear() * pl.plane_normal;
-    BarView v{placement, cam.name, {}};
+    TargetView v{placement, cam.name, -1, {}};
     for (int id = r.first; id <= r.last; ++id) {
       const Eigen::Vector3d p = T_cam_base * pl.truth.point(target.position(id));
       Eigen::Vector2d px =
@@ -256,7 +256,7 @@ struct Sampler {
               ? cam.intrinsics.project(p)
               : discAreaCentroid(cam.intrinsics, p, n_cam, 0.5 * target.diameter(id));
       px += Eigen::Vector2d(noise(rng), noise(rng));
-      v.points.push_back({id, px});
+      v.circles.push_back({id, px});
     }
     return v;
   }

@@ -94,7 +94,7 @@ struct LineSimSession {
   std::vector<LineSimCamera> truth;          // cameras with their true T_base_cam
   std::vector<LineSimPlacement> placements;  // truth of the calibration placements
   // The paper's check: new placements whose evaluation points both cameras of a pair see.
-  std::vector<BarView> evaluation_views;
+  std::vector<TargetView> evaluation_views;
   std::vector<LineSimPlacement> evaluation_placements;
   std::vector<LineSimImage> images;  // with config.render
 };

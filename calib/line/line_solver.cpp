@@ -28,25 +28,25 @@ void validate(const LineSolveInput& in, const BarTarget& target) {
     if (!seen.insert({v.placement, v.camera}).second)
       throw InputError("method L: " + who + ": two views");
     std::set<int> ids;
-    for (const auto& p : v.points) {
+    for (const auto& p : v.circles) {
       if (p.id < 0 || p.id >= target.size())
         throw InputError("method L: " + who + ": point " + std::to_string(p.id + 1) +
                          " is not on the bar (1.." + std::to_string(target.size()) + ")");
       if (!ids.insert(p.id).second)
         throw InputError("method L: " + who + ": point " + std::to_string(p.id + 1) + " twice");
-      if (!p.px.allFinite()) throw InputError("method L: " + who + ": non-finite centre");
+      if (!p.centre_px.allFinite()) throw InputError("method L: " + who + ": non-finite centre");
     }
   }
 }
 
-std::map<int, std::set<std::string>> camerasByPlacement(const std::vector<BarView>& views) {
+std::map<int, std::set<std::string>> camerasByPlacement(const std::vector<TargetView>& views) {
   std::map<int, std::set<std::string>> m;
   for (const auto& v : views) m[v.placement].insert(v.camera);
   return m;
 }
 
 ExtrinsicsSolution toSolution(const std::string& method, const std::string& base,
-                              const std::vector<LineCamera>& cameras,
+                              const std::vector<NamedCamera>& cameras,
                               const std::map<std::string, Pose>& T,
                               const std::map<std::string, Eigen::Matrix<double, 6, 6>>& cov,
                               const std::vector<ViewResidual>& views, double sigma0, int dof) {
@@ -112,9 +112,9 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
 
   // Completion of every view.
   std::map<std::string, std::vector<CompletedView>> completed;
-  std::vector<BarView> used;  // views with points (empty views are "not seen")
+  std::vector<TargetView> used;  // views with points (empty views are "not seen")
   for (const auto& v : input.views) {
-    if (v.points.empty()) continue;
+    if (v.circles.empty()) continue;
     completed[v.camera].push_back(
         completeView(target, *intr[v.camera], v, options.linear.completion));
     used.push_back(v);
@@ -200,7 +200,7 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
   }
 
   // With the disc-centroid model, the point model first (a well-conditioned start).
-  auto adjust = [&](const std::vector<LineCamera>& cams, const std::vector<BarView>& vs,
+  auto adjust = [&](const std::vector<NamedCamera>& cams, const std::vector<TargetView>& vs,
                     const std::map<std::string, Pose>& T0, const std::vector<BarPlacement>& P0) {
     if (!options.bundle.disc_centroid_model)
       return adjustLine(target, cams, base, vs, T0, P0, options.bundle, input.uncertainty);
@@ -245,13 +245,13 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
                        std::to_string(common(base, c.name)) +
                        " placement(s) with the base camera " + base +
                        "; at least 2 are needed (or use the joint scheme)");
-    std::vector<BarView> pv;
+    std::vector<TargetView> pv;
     std::set<int> both;
     for (const auto& [pl, cams] : by_pl)
       if (cams.count(base) && cams.count(c.name)) both.insert(pl);
     for (const auto& v : used)
       if (both.count(v.placement) && (v.camera == base || v.camera == c.name)) pv.push_back(v);
-    const std::vector<LineCamera> pair{{base, *intr[base]}, c};
+    const std::vector<NamedCamera> pair{{base, *intr[base]}, c};
     const LineBundleResult b =
         adjust(pair, pv, {{c.name, T_lin[c.name]}},
                pair_placements.count(c.name) ? pair_placements[c.name] : init);

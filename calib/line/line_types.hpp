@@ -10,30 +10,9 @@
 
 #include "calib/core/camera.hpp"
 #include "calib/line/bar_target.hpp"
+#include "calib/optim/observation.hpp"
 
 namespace spancal {
-
-// One detected bar point: its 0-based id and the measured centre (area centroid, px), and
-// what the detector says of it for the model-fit gate (0: unknown): the predicted 1σ of each
-// centre coordinate and the blob's area, px².
-struct BarPointObservation {
-  int id = 0;
-  Eigen::Vector2d px = Eigen::Vector2d::Zero();
-  double sigma_px = 0;
-  double area_px = 0;
-};
-
-// What one camera saw of one placement (only the points it uses, see BarTargetConfig).
-struct BarView {
-  int placement = 0;
-  std::string camera;
-  std::vector<BarPointObservation> points;
-};
-
-struct LineCamera {
-  std::string name;
-  CameraIntrinsics intrinsics;
-};
 
 // What is known of the accuracy of method L's inputs (issue 12). Empty or zero: exact.
 struct LineUncertainty {
@@ -55,8 +34,8 @@ struct LineUncertainty {
 // The input of solveLine(): the bar, the cameras with known intrinsics, the detections.
 struct LineSolveInput {
   BarTargetConfig target = paperBarConfig();
-  std::vector<LineCamera> cameras;
-  std::vector<BarView> views;
+  std::vector<NamedCamera> cameras;
+  std::vector<TargetView> views;
   LineUncertainty uncertainty;
 };
 

@@ -1,6 +1,9 @@
 #pragma once
-// What a circle detector hands the solvers: one measured circle centre per target circle.
+// What a circle detector hands the solvers of both methods: one measured centre per target
+// circle (a circle of method R's plate or a point of method L's bar), and the circles one
+// camera saw of one placement.
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 namespace spancal {
@@ -19,6 +22,16 @@ struct CircleObservation {
 };
 
 using CircleObservations = std::vector<CircleObservation>;
+
+// What one camera saw of one placement of the target.
+struct TargetView {
+  int placement = 0;
+  std::string camera;
+  // Method R: the rod's pin group the target sat on (-1: take it from RodConfig::camera_group).
+  // Method L has no groups: -1.
+  int group = -1;
+  CircleObservations circles;  // method L: only the bar points it uses (BarTargetConfig)
+};
 
 // Which point of a circle the measured centre is modelled as.
 enum class CentreModel {

@@ -18,37 +18,34 @@ std::optional<std::string> sizeMismatch(const CameraIntrinsics& in, const cv::Ma
          ", the intrinsics are for " + std::to_string(in.width) + "x" + std::to_string(in.height);
 }
 
-// Method R (docs/design.md): the circle-grid plate moved along the rod, calib/pipeline/
-// rod_pipeline.hpp.
-class RodMethod final : public CalibrationMethod {
+// Method R's detector: the circle grid, built once.
+class GridViewDetector final : public ViewDetector {
  public:
-  Method method() const override { return Method::R; }
-  std::string targetName() const override { return "the target"; }
+  explicit GridViewDetector(const CircleGridTargetConfig& grid) : target_(grid) {}
 
-  ViewDetection detect(const TargetSpec& spec, const std::string& /*camera*/,
-                       const CameraIntrinsics& intrinsics, const cv::Mat& image) const override {
+  ViewDetection detect(const std::string& /*camera*/, const CameraIntrinsics& intrinsics,
+                       const cv::Mat& image) const override {
     ViewDetection v;
     if (const auto why = sizeMismatch(intrinsics, image)) {
       v.reason = *why;
       return v;
     }
-    const CircleGridTarget target(spec.grid);
     CircleGridDetectorOptions opt;
     opt.camera = intrinsics;
     try {
-      const CircleGridDetection d = detectCircleGrid(image, target, opt);
+      const CircleGridDetection d = detectCircleGrid(image, target_, opt);
       v.found = d.found();
-      for (const auto& c : d.circles) {
-        v.ids.push_back(c.id);
-        v.points_px.push_back(c.centre_px);
-      }
+      for (const auto& c : d.circles)
+        v.circles.push_back({c.id, c.centre_px, c.centre_sigma_px, c.area_px});
       if (!v.found) v.reason = "target not found: " + d.reason;
       if (v.found && d.circles.size() >= 4) {
-        std::vector<Eigen::Vector2d> plane;
-        for (const auto& c : d.circles)
-          plane.push_back(target.circle(c.id).centre_target.head<2>());
+        std::vector<Eigen::Vector2d> plane, image_px;
+        for (const auto& c : d.circles) {
+          plane.push_back(target_.circle(c.id).centre_target.head<2>());
+          image_px.push_back(c.centre_px);
+        }
         try {
-          v.T_cam_target = planarPoseInitial(intrinsics, plane, v.points_px);
+          v.T_cam_target = planarPoseInitial(intrinsics, plane, image_px);
         } catch (const SolveError&) {
           // A degenerate homography: no attitude for the guidance (the solve refines every
           // pose itself and reports such a view).
@@ -59,6 +56,47 @@ class RodMethod final : public CalibrationMethod {
     }
     return v;
   }
+
+ private:
+  CircleGridTarget target_;
+};
+
+// Method L's detector: the bar, built once.
+class BarViewDetector final : public ViewDetector {
+ public:
+  explicit BarViewDetector(const BarTargetConfig& bar) : target_(bar) {}
+
+  ViewDetection detect(const std::string& camera, const CameraIntrinsics& intrinsics,
+                       const cv::Mat& image) const override {
+    ViewDetection v;
+    if (const auto why = sizeMismatch(intrinsics, image)) {
+      v.reason = *why;
+      return v;
+    }
+    try {
+      LineDetection d = detectBar(image, target_, intrinsics, camera, -1);
+      v.found = true;
+      v.circles = std::move(d.view.circles);
+    } catch (const std::exception& e) {  // SolveError: no consistent bar; InputError: bad image
+      v.reason = std::string("bar not found: ") + e.what();
+    }
+    return v;
+  }
+
+ private:
+  BarTarget target_;
+};
+
+// Method R (docs/design.md): the circle-grid plate moved along the rod, calib/pipeline/
+// rod_pipeline.hpp.
+class RodMethod final : public CalibrationMethod {
+ public:
+  Method method() const override { return Method::R; }
+  std::string targetName() const override { return "the target"; }
+  std::unique_ptr<ViewDetector> detector(const TargetSpec& spec) const override {
+    return std::make_unique<GridViewDetector>(spec.grid);
+  }
+  int defaultMinPointsPerView() const override { return 20; }
 
   CalibrationResult calibrate(const Session& s, const CalibrationOptions& o) const override {
     RodPipelineOptions po;
@@ -96,25 +134,12 @@ class LineMethod final : public CalibrationMethod {
   Method method() const override { return Method::L; }
   std::string targetName() const override { return "the bar"; }
 
-  ViewDetection detect(const TargetSpec& spec, const std::string& camera,
-                       const CameraIntrinsics& intrinsics, const cv::Mat& image) const override {
-    ViewDetection v;
-    if (const auto why = sizeMismatch(intrinsics, image)) {
-      v.reason = *why;
-      return v;
-    }
-    try {
-      const LineDetection d = detectBar(image, BarTarget(spec.bar), intrinsics, camera, -1);
-      v.found = true;
-      for (const auto& p : d.view.points) {
-        v.ids.push_back(p.id);
-        v.points_px.push_back(p.px);
-      }
-    } catch (const std::exception& e) {  // SolveError: no consistent bar; InputError: bad image
-      v.reason = std::string("bar not found: ") + e.what();
-    }
-    return v;
+  std::unique_ptr<ViewDetector> detector(const TargetSpec& spec) const override {
+    return std::make_unique<BarViewDetector>(spec.bar);
   }
+  // A camera sees only its range of the bar's points (the paper: 10 of 21): a view counts from
+  // 6 (the detector needs 3; the rest check the 1-D projective map through them).
+  int defaultMinPointsPerView() const override { return 6; }
 
   CalibrationResult calibrate(const Session& s, const CalibrationOptions& o) const override {
     LinePipelineOptions po;
@@ -142,7 +167,9 @@ class LineMethod final : public CalibrationMethod {
 
   report::CalibrationReport report(const Session& s, const CalibrationResult& result,
                                    const report::ReportOptions& options) const override {
-    return report::buildLineReport(s, std::get<LinePipelineResult>(result.detail), options);
+    report::ReportOptions ro = options;
+    ro.guidance.min_points = defaultMinPointsPerView();
+    return report::buildLineReport(s, std::get<LinePipelineResult>(result.detail), ro);
   }
 };
 

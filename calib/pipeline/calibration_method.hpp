@@ -4,7 +4,8 @@
 // against this interface (in the spirit of COLMAP's estimators and controllers) and never asks
 // which method it holds. The registry, calibrationMethod(), is the one place that does.
 //
-//   image --detect()--> ViewDetection (a refusal is a value, with the reason)
+//   target --detector()--> ViewDetector (the target's geometry built once)
+//   image --ViewDetector::detect()--> ViewDetection (a refusal is a value, with the reason)
 //   session --calibrate()--> CalibrationResult (solution + covariance, checks, per-view detail)
 //   CalibrationResult --report()--> the report's model (no second solve)
 #include <memory>
@@ -19,6 +20,7 @@
 #include "calib/core/extrinsics.hpp"
 #include "calib/core/pose.hpp"
 #include "calib/io/session.hpp"
+#include "calib/optim/observation.hpp"
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/report/report_builder.hpp"
@@ -28,9 +30,8 @@ namespace spancal {
 // One camera's image of the target, as any method detects it.
 struct ViewDetection {
   bool found = false;
-  std::string reason;                      // why not (empty when found)
-  std::vector<int> ids;                    // the target's point ids seen (0-based)
-  std::vector<Eigen::Vector2d> points_px;  // their image positions, same order
+  std::string reason;          // why not (empty when found)
+  CircleObservations circles;  // the target's points seen (ids 0-based)
   // Method R: the plate's pose from the homography of the detected centres (an initial value,
   // good to a degree: enough for the guidance's "too oblique"); none for the bar.
   std::optional<Pose> T_cam_target;
@@ -77,15 +78,28 @@ struct CalibrationResult {
   std::variant<RodPipelineResult, LinePipelineResult> detail;
 };
 
+// Detects one method's target in camera images. Built once per target by
+// CalibrationMethod::detector(); detect() is const and may be called from several threads.
+class ViewDetector {
+ public:
+  virtual ~ViewDetector() = default;
+  // `camera` is the camera's name (method L's bar reads its point range by it); `intrinsics`
+  // sizes the image and gives the plate's pose.
+  virtual ViewDetection detect(const std::string& camera, const CameraIntrinsics& intrinsics,
+                               const cv::Mat& image) const = 0;
+};
+
 class CalibrationMethod {
  public:
   virtual ~CalibrationMethod() = default;
   virtual Method method() const = 0;
   virtual std::string targetName() const = 0;  // "the target", "the bar": for messages
-  // Detects the target in one camera's image. `camera` is the camera's name (method L's bar
-  // reads its point range by it); `intrinsics` sizes the image and gives the plate's pose.
-  virtual ViewDetection detect(const TargetSpec& target, const std::string& camera,
-                               const CameraIntrinsics& intrinsics, const cv::Mat& image) const = 0;
+  // The detector of this method's part of `target`. Throws InputError when that part cannot
+  // describe a target.
+  virtual std::unique_ptr<ViewDetector> detector(const TargetSpec& target) const = 0;
+  // Circles a view needs to count, unless the configuration says otherwise: a grid's worth for
+  // method R; for method L the bar's points within one camera's range.
+  virtual int defaultMinPointsPerView() const = 0;
   // Throws InputError (session, images) or SolveError (what is left cannot determine the
   // extrinsics, naming the camera).
   virtual CalibrationResult calibrate(const Session& session,

@@ -43,7 +43,7 @@ LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions&
         const LineDetection d = detectBar(image, target, s.camera(view.camera).intrinsics,
                                           view.camera, placement.index, options.detector);
         rep.found = true;
-        rep.circles = static_cast<int>(d.view.points.size());
+        rep.circles = static_cast<int>(d.view.circles.size());
         out.input.views.push_back(d.view);
       } catch (const SolveError& e) {
         rep.reason = e.what();  // the detector's refusal: this view is left out

@@ -117,7 +117,7 @@ RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& op
         std::nth_element(sig.begin(), sig.begin() + static_cast<long>(sig.size() / 2), sig.end());
         rep.centre_sigma_px = sig.empty() ? 0 : sig[sig.size() / 2];
         out.input.views.push_back(
-            {placement.index, groupIndex(s, view.group), view.camera, observationsOf(d)});
+            {placement.index, view.camera, groupIndex(s, view.group), observationsOf(d)});
       }
       out.detections.push_back(rep);
     }

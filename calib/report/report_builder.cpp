@@ -76,9 +76,7 @@ void finish(CalibrationReport& r, const Session& s,
     };
     std::vector<guidance::PlacementObservation> earlier;
     for (size_t j = 0; j < i; ++j) earlier.push_back(shown(accepted[j]));
-    const auto a = guidance::assessPlacement(
-        shown(cur), earlier, expected,
-        s.method == Method::L ? guidance::barLimits(o.guidance) : o.guidance);
+    const auto a = guidance::assessPlacement(shown(cur), earlier, expected, o.guidance);
     for (auto& p : r.placements)
       if (p.placement == cur.placement) p.guidance = a.summary();
   }
@@ -120,7 +118,7 @@ CalibrationReport start(const Session& s, const ExtrinsicsSolution& sol) {
   r.session_id = s.id;
   r.session_dir = s.dir.string();
   r.created = s.created;
-  r.method = s.method == Method::R ? 'R' : 'L';
+  r.method = methodName(s.method).front();
   r.solution = sol;
   r.solution_method = sol.method;
   r.base_camera = sol.base_camera;
@@ -152,20 +150,21 @@ CameraSection& sectionOf(CalibrationReport& r, const std::string& name) {
 
 }  // namespace
 
-std::vector<BarView> completedBarViews(const BarTarget& target, const Session& s,
-                                       const std::vector<BarView>& views, int extend, int* added) {
-  std::vector<BarView> out;
+std::vector<TargetView> completedBarViews(const BarTarget& target, const Session& s,
+                                          const std::vector<TargetView>& views, int extend,
+                                          int* added) {
+  std::vector<TargetView> out;
   for (const auto& v : views) {
     out.push_back(v);
-    if (v.points.size() < 3) continue;
+    if (v.circles.size() < 3) continue;
     const CameraIntrinsics& K = s.camera(v.camera).intrinsics;
     std::vector<double> pos;
     std::vector<Eigen::Vector2d> xn;
     int lo = target.size(), hi = -1;
     std::set<int> seen;
-    for (const auto& p : v.points) {
+    for (const auto& p : v.circles) {
       pos.push_back(target.position(p.id));
-      xn.push_back(K.pixelToNormalised(p.px));
+      xn.push_back(K.pixelToNormalised(p.centre_px));
       lo = std::min(lo, p.id);
       hi = std::max(hi, p.id);
       seen.insert(p.id);
@@ -173,7 +172,7 @@ std::vector<BarView> completedBarViews(const BarTarget& target, const Session& s
     const LineImageMap map = fitLineMap(CompletionMethod::AllPointFit, pos, xn);
     for (int id = std::max(0, lo - extend); id <= std::min(target.size() - 1, hi + extend); ++id) {
       if (seen.count(id)) continue;
-      out.back().points.push_back({id, K.normalisedToPixel(map(target.position(id)))});
+      out.back().circles.push_back({id, K.normalisedToPixel(map(target.position(id)))});
       if (added) ++*added;
     }
   }
@@ -204,7 +203,7 @@ CalibrationReport buildRodReport(const Session& s, const RodPipelineResult& res,
   const RodSolution& sol = res.joint;
   CalibrationReport r = start(s, sol.extrinsics);
   const CircleGridTarget target(res.input.target);
-  const std::vector<RodView> views = validateRodInput(res.input);
+  const std::vector<TargetView> views = validateRodInput(res.input);
   std::map<std::string, int> cam_index;
   for (size_t k = 0; k < res.input.cameras.size(); ++k)
     cam_index[res.input.cameras[k].name] = static_cast<int>(k);
@@ -310,10 +309,10 @@ CalibrationReport buildLineReport(const Session& s, const LinePipelineResult& re
         lineViewResiduals(target, c.intrinsics, poses.at(v.camera), *pit->second, v);
     guidance::ViewObservation go{
         v.camera, c.intrinsics.width, c.intrinsics.height, true, {}, {}, {}, {}, {}};
-    for (size_t i = 0; i < v.points.size() && i < res_px.size(); ++i) {
-      c.residuals.push_back({v.placement, v.points[i].id, v.points[i].px, res_px[i]});
-      go.ids.push_back(v.points[i].id);
-      go.points_px.push_back(v.points[i].px);
+    for (size_t i = 0; i < v.circles.size() && i < res_px.size(); ++i) {
+      c.residuals.push_back({v.placement, v.circles[i].id, v.circles[i].centre_px, res_px[i]});
+      go.ids.push_back(v.circles[i].id);
+      go.points_px.push_back(v.circles[i].centre_px);
     }
     obs[{v.placement, v.camera}] = go;
   }
@@ -339,7 +338,7 @@ CalibrationReport buildLineReport(const Session& s, const LinePipelineResult& re
   CheckTable& t = r.method_check;
   t.title = "Distance check (Liu, Zhang, Wei 2008, sec. 3, Table 3)";
   t.columns = {"placement", "pairs", "rms mm", "max |dev.| mm"};
-  std::vector<LineCamera> cams;
+  std::vector<NamedCamera> cams;
   for (const auto& c : s.cameras) cams.push_back({c.name, c.intrinsics});
   auto fill = [&](const DistanceCheck& d, const std::string& what) {
     for (const auto& p : d.placements)

@@ -36,9 +36,9 @@ PreviousDiff diffExtrinsics(const ExtrinsicsSolution& previous, const Extrinsics
 
 // Method L views completed by the 1-D projective map through each view's own points (the
 // paper's eq. 1) to `extend` points beyond its first and last; `added` counts the new points.
-std::vector<BarView> completedBarViews(const BarTarget& target, const Session& session,
-                                       const std::vector<BarView>& views, int extend,
-                                       int* added = nullptr);
+std::vector<TargetView> completedBarViews(const BarTarget& target, const Session& session,
+                                          const std::vector<TargetView>& views, int extend,
+                                          int* added = nullptr);
 
 // A PNG (8-bit, at most `width_px` wide) of an 8- or 16-bit image, for embedding.
 std::vector<unsigned char> thumbnailPng(const cv::Mat& image, int width_px);

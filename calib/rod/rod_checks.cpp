@@ -101,8 +101,8 @@ LeaveOneOutReport leaveOnePlacementOut(const RodInput& in, const RodSolution& fu
       rep.max_shift_mm = std::max(rep.max_shift_mm, d.translation_mm);
     }
     for (size_t held : idx) {
-      const RodView& v = in.views[held];
-      std::vector<RodView> others;
+      const TargetView& v = in.views[held];
+      std::vector<TargetView> others;
       for (size_t k : idx)
         if (k != held) others.push_back(in.views[k]);
       // Initial rod pose from the first other view's own step-1 pose.

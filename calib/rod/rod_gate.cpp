@@ -134,7 +134,7 @@ std::string RodGate::message() const {
 RodGate checkRodModelFit(const RodInput& given, const RodSolution& sol, const RodGateOptions& o) {
   RodGate g;
   const RodInput in = refinedRodInput(given, sol.refined);
-  const std::vector<RodView> views = validateRodInput(in);
+  const std::vector<TargetView> views = validateRodInput(in);
   const CircleGridTarget target(in.target);
   const double scale = 1;  // `in` carries the refined scale in its target
   std::map<std::string, size_t> cam_index;

@@ -57,7 +57,7 @@ void validateUncertainty(const RodInput& in) {
 
 }  // namespace
 
-std::vector<RodView> validateRodInput(const RodInput& in) {
+std::vector<TargetView> validateRodInput(const RodInput& in) {
   validateUncertainty(in);
   const CircleGridTarget target(in.target);  // throws InputError on a bad target
   if (in.cameras.size() < 2)
@@ -88,7 +88,7 @@ std::vector<RodView> validateRodInput(const RodInput& in) {
                        " groups");
   }
 
-  std::vector<RodView> views = in.views;
+  std::vector<TargetView> views = in.views;
   std::set<std::pair<int, std::string>> seen;
   std::map<int, std::set<std::string>> placement_cams;
   for (auto& v : views) {

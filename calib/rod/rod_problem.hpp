@@ -34,18 +34,6 @@ struct RodConfig {
   }
 };
 
-struct RodCamera {
-  std::string name;
-  CameraIntrinsics intrinsics;
-};
-
-struct RodView {
-  int placement = 0;
-  int group = -1;  // -1: take it from RodConfig::camera_group
-  std::string camera;
-  CircleObservations circles;
-};
-
 // What is known of the accuracy of the inputs (issue 12; session keys in
 // docs/session-format.md). Empty or zero: that input is taken as exact.
 struct RodUncertainty {
@@ -64,9 +52,9 @@ struct RodUncertainty {
 struct RodInput {
   CircleGridTargetConfig target;
   RodConfig rod;
-  std::vector<RodCamera> cameras;
+  std::vector<NamedCamera> cameras;
   std::string base_camera;  // empty: the first camera
-  std::vector<RodView> views;
+  std::vector<TargetView> views;
   RodUncertainty uncertainty;
 };
 
@@ -82,7 +70,7 @@ struct RodParameters {
 // in a view, unknown circle ids, non-finite data, a camera seen twice in one placement, a
 // group out of range, a camera not connected to the base through shared placements.
 // Returns the views with every group resolved.
-std::vector<RodView> validateRodInput(const RodInput& input);
+std::vector<TargetView> validateRodInput(const RodInput& input);
 
 // Name of the base camera (input.base_camera or the first camera).
 std::string baseCameraName(const RodInput& input);

@@ -127,7 +127,7 @@ RodSimulation simulateRodRig(const RodSimOptions& o) {
       throw InputError("rod simulation: no rod attitude for placement " + std::to_string(p) +
                        " keeps the target in view of every camera");
     for (int k = 0; k < o.cameras; ++k)
-      in.views.push_back({p, k, in.cameras[static_cast<size_t>(k)].name, {}});
+      in.views.push_back({p, in.cameras[static_cast<size_t>(k)].name, k, {}});
   }
   return sim;
 }

@@ -20,14 +20,14 @@ namespace {
 // Validated input with indices resolved.
 struct Prepared {
   CircleGridTarget target;
-  std::vector<RodView> views;  // groups resolved
-  std::vector<int> view_cam;   // camera index per view
+  std::vector<TargetView> views;  // groups resolved
+  std::vector<int> view_cam;      // camera index per view
   int base = 0;
   std::vector<int> placements;  // sorted, distinct
 };
 
 Prepared prepare(const RodInput& in) {
-  std::vector<RodView> views = validateRodInput(in);
+  std::vector<TargetView> views = validateRodInput(in);
   Prepared p{CircleGridTarget(in.target), std::move(views), {}, 0, {}};
   const std::string base = baseCameraName(in);
   std::set<int> pl;
@@ -42,7 +42,7 @@ Prepared prepare(const RodInput& in) {
   return p;
 }
 
-std::string viewName(const RodView& v) {
+std::string viewName(const TargetView& v) {
   return "camera " + v.camera + ", placement " + std::to_string(v.placement);
 }
 
@@ -82,7 +82,7 @@ struct JointProblem {
 
 void addViewResiduals(JointProblem& jp, const RodInput& in, const Prepared& pp, size_t vi,
                       CentreModel model, ceres::LossFunction* loss) {
-  const RodView& v = pp.views[vi];
+  const TargetView& v = pp.views[vi];
   const size_t c = static_cast<size_t>(pp.view_cam[vi]);
   const size_t g = static_cast<size_t>(v.group);
   double* rod = jp.rod.at(v.placement).data();
@@ -269,7 +269,7 @@ ExtrinsicsSolution describe(const RodInput& in, const Prepared& pp, const RodPar
   double ss = 0;
   int n = 0;
   for (size_t vi = 0; vi < pp.views.size(); ++vi) {
-    const RodView& v = pp.views[vi];
+    const TargetView& v = pp.views[vi];
     const size_t c = static_cast<size_t>(pp.view_cam[vi]);
     const Pose T =
         par.T_base_cam[c].inverse() * par.T_base_rod.at(v.placement) * rodOffset(in, v.group);
@@ -300,7 +300,7 @@ std::vector<RodViewPose> viewPoses(const RodInput& in, const Prepared& pp,
   po.centre_model = opt.centre_model;
   std::vector<RodViewPose> out;
   for (size_t vi = 0; vi < pp.views.size(); ++vi) {
-    const RodView& v = pp.views[vi];
+    const TargetView& v = pp.views[vi];
     const auto r = estimateTargetPose(in.cameras[static_cast<size_t>(pp.view_cam[vi])].intrinsics,
                                       pp.target, v.circles, po, viewName(v));
     out.push_back({v.placement, v.camera, v.group, r.T_cam_target, r.points, r.rms_px});
@@ -615,7 +615,7 @@ std::vector<Matrix6d> rodCramerRaoBound(const RodInput& in, const RodParameters&
   return out;
 }
 
-Pose fitRodPose(const RodInput& in, const std::vector<RodView>& views,
+Pose fitRodPose(const RodInput& in, const std::vector<TargetView>& views,
                 const std::vector<Pose>& T_base_cam, const Pose& initial, CentreModel model) {
   if (views.empty()) throw SolveError("method R rod pose: no views to fit");
   const int placement = views.front().placement;

@@ -108,7 +108,7 @@ std::vector<Matrix6d> rodCramerRaoBound(const RodInput& input, const RodParamete
 // Rod pose of one placement fitted to the given views (all of that placement) with the
 // extrinsics T_base_cam (input camera order) held fixed, from `initial`. Used to predict a
 // view from the others (leave-one-out, rod_checks.hpp).
-Pose fitRodPose(const RodInput& input, const std::vector<RodView>& views,
+Pose fitRodPose(const RodInput& input, const std::vector<TargetView>& views,
                 const std::vector<Pose>& T_base_cam, const Pose& initial,
                 CentreModel model = CentreModel::AreaCentroid);
 

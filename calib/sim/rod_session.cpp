@@ -60,7 +60,7 @@ Session writeSimulatedRodSession(const std::filesystem::path& dir, const RodSimu
   s.base_camera = baseCameraName(in);
 
   std::map<int, SessionPlacement> placements;
-  for (const RodView& v : in.views) {
+  for (const TargetView& v : in.views) {
     const int cam = s.cameraIndex(v.camera);
     const int group = v.group >= 0 ? v.group : in.rod.camera_group.at(v.camera);
     const Pose T_cam_target = sim.truth.T_base_cam[static_cast<size_t>(cam)].inverse() *

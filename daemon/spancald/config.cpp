@@ -14,6 +14,7 @@
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/io/spec_reader.hpp"
 #include "calib/line/bar_target.hpp"
+#include "calib/pipeline/calibration_method.hpp"
 #include "daemon/spancald/check_run.hpp"
 #include "daemon/spancald/config_checks.hpp"
 #include "daemon/spancald/input_role.hpp"
@@ -235,7 +236,6 @@ void parseMethod(const TomlNode& m, DaemonConfig& cfg) {
     cfg.method = Method::L;
     if (m.has("rod")) m.at("rod").fail("method L has no rod (the bar is placed freely)");
     if (m.has("target")) cfg.bar = spec::readBarTarget(m.at("target"), known, cfg.bar);
-    cfg.gates.min_points_per_view = 6;  // the bar's points in one camera's range, not a grid
   } else {
     m.at("type").fail("expected \"R\" or \"L\"");
   }
@@ -437,6 +437,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
     root.at("trigger").at("mode").fail(
         "hardware trigger needs a [[gpio.output]] with role \"trigger\"");
   parseMethod(root.at("method"), cfg);
+  cfg.gates.min_points_per_view = calibrationMethod(cfg.method).defaultMinPointsPerView();
   // Method R: every camera must be seen from some pin group, or it cannot be calibrated.
   for (const auto& c : cfg.cameras) {
     if (cfg.method != Method::R) break;

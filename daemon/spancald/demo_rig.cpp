@@ -21,7 +21,7 @@ RodSimulation placementsOf(const RodSimulation& sim, int first, int count) {
   RodSimulation out = sim;
   out.input.views.clear();
   out.truth.T_base_rod.clear();
-  for (RodView v : sim.input.views)
+  for (TargetView v : sim.input.views)
     if (v.placement >= first && v.placement < first + count) {
       v.placement -= first;
       out.input.views.push_back(v);

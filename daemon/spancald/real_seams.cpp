@@ -181,7 +181,7 @@ std::map<std::string, std::string> RigFrameSource::unavailable() const {
 }
 
 MethodDetector::MethodDetector(const DaemonConfig& config)
-    : method_(calibrationMethod(config.method)), target_{config.grid, config.bar} {
+    : detector_(calibrationMethod(config.method).detector({config.grid, config.bar})) {
   for (const auto& c : config.cameras) intrinsics_[c.name] = c.intrinsics;
 }
 
@@ -192,12 +192,14 @@ ViewOutcome MethodDetector::detect(const std::string& camera, const cv::Mat& ima
     v.reason = "no intrinsics for camera '" + camera + "'";
     return v;
   }
-  const ViewDetection d = method_.detect(target_, camera, it->second, image);
+  const ViewDetection d = detector_->detect(camera, it->second, image);
   v.found = d.found;
   v.reason = d.reason;
-  v.points = static_cast<int>(d.ids.size());
-  v.ids = d.ids;
-  v.points_px = d.points_px;
+  v.points = static_cast<int>(d.circles.size());
+  for (const auto& c : d.circles) {
+    v.ids.push_back(c.id);
+    v.points_px.push_back(c.centre_px);
+  }
   v.T_cam_target = d.T_cam_target;
   if (image.cols == it->second.width && image.rows == it->second.height) addImageFigures(v, image);
   return v;

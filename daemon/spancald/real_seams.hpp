@@ -67,8 +67,7 @@ class MethodDetector : public TargetDetector {
   ViewOutcome detect(const std::string& camera, const cv::Mat& image) const override;
 
  private:
-  const CalibrationMethod& method_;
-  TargetSpec target_;
+  std::unique_ptr<ViewDetector> detector_;
   std::map<std::string, CameraIntrinsics> intrinsics_;
 };
 

@@ -106,7 +106,7 @@ TEST(RigCheck, CameraNotSeenCannotBeTold) {
   Rig r = makeRig(6, 1);
   const std::string cam2 = r.sim.input.cameras[1].name;
   RodInput check = r.check;
-  std::erase_if(check.views, [&](const RodView& v) { return v.camera == cam2; });
+  std::erase_if(check.views, [&](const TargetView& v) { return v.camera == cam2; });
   const RigCheck c = checkRodRig(check, sigmas(check), r.committed);
   EXPECT_EQ(c.verdict, CheckVerdict::CannotTell);
   EXPECT_EQ(camera(c, cam2).verdict, CheckVerdict::CannotTell);
@@ -118,7 +118,7 @@ TEST(RigCheck, BaseCameraNotSeenCannotTellAnything) {
   Rig r = makeRig(7, 1);
   RodInput check = r.check;
   const std::string base = r.sim.input.cameras[0].name;
-  std::erase_if(check.views, [&](const RodView& v) { return v.camera == base; });
+  std::erase_if(check.views, [&](const TargetView& v) { return v.camera == base; });
   const RigCheck c = checkRodRig(check, sigmas(check), r.committed);
   EXPECT_EQ(c.verdict, CheckVerdict::CannotTell);
   EXPECT_NE(c.summary.find("too few cameras"), std::string::npos) << c.summary;

@@ -156,13 +156,17 @@ TEST(Guidance, CoverageNamesEmptyCellsAndAMissingAttitudeSpread) {
   EXPECT_TRUE(g.cameras[0].empty_cells.empty());
 }
 
-TEST(Guidance, BarViewsCountFromFivePoints) {
+TEST(Guidance, AViewCountsFromTheLimitsMinimumOfPoints) {
   ViewObservation v = gridView("cam1", 640, 512);
   v.ids.resize(6);
   v.points_px.resize(6);
   EXPECT_FALSE(assessPlacement({0, {v}}, {}, {"cam1"}).accept);
-  EXPECT_TRUE(assessPlacement({0, {v}}, {}, {"cam1"}, barLimits()).accept);
-  EXPECT_EQ(barLimits().max_obliquity_deg, GuidanceLimits{}.max_obliquity_deg);
+  GuidanceLimits bar;  // method L's: calibrationMethod(Method::L).defaultMinPointsPerView()
+  bar.min_points = 6;
+  EXPECT_TRUE(assessPlacement({0, {v}}, {}, {"cam1"}, bar).accept);
+  v.ids.resize(5);
+  v.points_px.resize(5);
+  EXPECT_FALSE(assessPlacement({0, {v}}, {}, {"cam1"}, bar).accept);
 }
 
 TEST(Guidance, CellNames) {

@@ -17,11 +17,11 @@ LineSolveInput viewsOf(const std::vector<BarPlacement>& bars) {
   for (const auto& c : cfg.cameras) in.cameras.push_back({c.name, c.intrinsics});
   for (size_t i = 0; i < bars.size(); ++i)
     for (const auto& c : cfg.cameras) {
-      BarView v{static_cast<int>(i), c.name, {}};
+      TargetView v{static_cast<int>(i), c.name, -1, {}};
       const auto r = *target.rangeOf(c.name);
       for (int id = r.first; id <= r.last; ++id)
-        v.points.push_back({id, c.intrinsics.project(c.T_base_cam.inverse() *
-                                                     bars[i].point(target.position(id)))});
+        v.circles.push_back({id, c.intrinsics.project(c.T_base_cam.inverse() *
+                                                      bars[i].point(target.position(id)))});
       in.views.push_back(v);
     }
   return in;
@@ -88,14 +88,14 @@ TEST(LineDegenerate, AllBarsInOnePlaneThroughTheBaseline) {
 
 TEST(LineDegenerate, TooFewPointsAndMalformedInput) {
   LineSolveInput in = viewsOf(simulatedBars(4));
-  in.views[1].points.resize(2);
+  in.views[1].circles.resize(2);
   const std::string e = solveError(in);
   EXPECT_NE(e.find("at least 3"), std::string::npos) << e;
   in = viewsOf(simulatedBars(4));
   in.views[0].camera = "cam7";
   EXPECT_THROW(solveLine(in), InputError);
   in = viewsOf(simulatedBars(4));
-  in.views[0].points[1].id = in.views[0].points[0].id;
+  in.views[0].circles[1].id = in.views[0].circles[0].id;
   EXPECT_THROW(solveLine(in), InputError);
   in = viewsOf(simulatedBars(4));
   in.views.push_back(in.views[0]);

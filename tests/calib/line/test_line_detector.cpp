@@ -46,14 +46,14 @@ TEST(LineDetector, FindsTheConfiguredRangeWithSubPixelCentres) {
     const LineDetection d =
         detectBar(im.image, r.target, intrinsicsOf(r.sim, im.camera), im.camera, im.placement);
     // The simulated observation (noise 0, exact area centroid) of the same view.
-    const BarView* truth = nullptr;
+    const TargetView* truth = nullptr;
     for (const auto& v : r.sim.input.views)
       if (v.placement == im.placement && v.camera == im.camera) truth = &v;
     ASSERT_NE(truth, nullptr);
-    ASSERT_EQ(d.view.points.size(), truth->points.size()) << im.camera << " " << im.placement;
-    for (size_t k = 0; k < truth->points.size(); ++k) {
-      EXPECT_EQ(d.view.points[k].id, truth->points[k].id);
-      ss += (d.view.points[k].px - truth->points[k].px).squaredNorm();
+    ASSERT_EQ(d.view.circles.size(), truth->circles.size()) << im.camera << " " << im.placement;
+    for (size_t k = 0; k < truth->circles.size(); ++k) {
+      EXPECT_EQ(d.view.circles[k].id, truth->circles[k].id);
+      ss += (d.view.circles[k].centre_px - truth->circles[k].centre_px).squaredNorm();
       ++n;
     }
     EXPECT_GT(d.blobs, d.line_blobs);  // the clutter was seen and rejected

@@ -29,7 +29,7 @@ TEST(LineLeaveOneOut, ThreeCamerasInPairsPredictsThroughThePair) {
   const LineSimSession sim = threeCamerasInPairs(12);
   std::map<int, std::set<std::string>> seen;
   for (const auto& v : sim.input.views)
-    if (!v.points.empty()) seen[v.placement].insert(v.camera);
+    if (!v.circles.empty()) seen[v.placement].insert(v.camera);
   for (const auto& [pl, cams] : seen)
     ASSERT_EQ(cams.size(), 2u) << "placement " << pl << " should be seen by one pair";
   const LineSolveReport rep = solveLineDetailed(sim.input);
@@ -59,11 +59,11 @@ TEST(LineLeaveOneOut, PlacementACameraCannotDoWithoutIsSkippedWithReason) {
   const LineSolveReport full = solveLineDetailed(sim.input);
   std::set<int> cam3_all, cam3_kept;
   for (const auto& v : sim.input.views)
-    if (v.camera == "cam3" && !v.points.empty()) cam3_all.insert(v.placement);
+    if (v.camera == "cam3" && !v.circles.empty()) cam3_all.insert(v.placement);
   ASSERT_GE(cam3_all.size(), 4u);
   cam3_kept = {*cam3_all.begin(), *std::next(cam3_all.begin())};
   LineSolveInput fewer = sim.input;
-  std::erase_if(fewer.views, [&](const BarView& v) {
+  std::erase_if(fewer.views, [&](const TargetView& v) {
     return cam3_all.count(v.placement) && !cam3_kept.count(v.placement);
   });
   LineSolveReport rep = full;

@@ -87,7 +87,7 @@ TEST(LineRenderedBias, ViewResidualsFollowTheDefaultModel) {
   const auto T = posesOf(rep.adjusted);
   ASSERT_EQ(rep.adjusted.views.size(), s.detected.views.size());
   for (const auto& vr : rep.adjusted.views) {
-    const BarView* view = nullptr;
+    const TargetView* view = nullptr;
     for (const auto& v : s.detected.views)
       if (v.placement == vr.placement && v.camera == vr.camera) view = &v;
     const BarPlacement* pl = nullptr;
@@ -98,7 +98,7 @@ TEST(LineRenderedBias, ViewResidualsFollowTheDefaultModel) {
     double ss = 0;
     for (const auto& e : lineViewResiduals(target, K, T.at(view->camera), *pl, *view))
       ss += e.squaredNorm();
-    EXPECT_NEAR(std::sqrt(ss / static_cast<double>(view->points.size())), vr.rms_px, 1e-6);
+    EXPECT_NEAR(std::sqrt(ss / static_cast<double>(view->circles.size())), vr.rms_px, 1e-6);
   }
 }
 

@@ -149,7 +149,7 @@ TEST(LineSolver, JointUsesPlacementsTheBaseCameraDoesNotSee) {
   LineSimSession sim = simulateLineSession(cfg);
   // Hide the base camera's view of every placement the three cameras saw, but two.
   int all_three = 0;
-  std::vector<BarView> views;
+  std::vector<TargetView> views;
   for (const auto& p : sim.placements) {
     const bool three = p.cameras.size() == 3 && all_three++ >= 2;
     for (const auto& v : sim.input.views)

@@ -58,7 +58,7 @@ ViewCase viewCase(double noise, uint64_t seed) {
   simulateRodObservations(sim.input, sim.truth, CentreModel::AreaCentroid, noise, seed);
   ViewCase v;
   v.cam = sim.input.cameras[1].intrinsics;
-  const RodView& view = sim.input.views[3];  // placement 1, cam2 (rolled rod: a tilted view)
+  const TargetView& view = sim.input.views[3];  // placement 1, cam2 (rolled rod: a tilted view)
   v.T = sim.truth.T_base_cam[1].inverse() * sim.truth.T_base_rod.at(1) *
         Pose(Eigen::Translation3d(sim.input.rod.offset(1)));
   v.obs = view.circles;

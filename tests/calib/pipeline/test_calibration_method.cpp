@@ -30,12 +30,12 @@ TEST(CalibrationMethod, DetectionRefusalIsAValueForBothMethods) {
   in.height = 480;
   const TargetSpec spec;
   for (const Method m : {Method::R, Method::L}) {
-    const CalibrationMethod& method = calibrationMethod(m);
-    const ViewDetection blank = method.detect(spec, "cam1", in, cv::Mat::zeros(480, 640, CV_8UC1));
+    const auto detector = calibrationMethod(m).detector(spec);
+    const ViewDetection blank = detector->detect("cam1", in, cv::Mat::zeros(480, 640, CV_8UC1));
     EXPECT_FALSE(blank.found) << methodName(m);
     EXPECT_FALSE(blank.reason.empty()) << methodName(m);
-    EXPECT_TRUE(blank.ids.empty());
-    const ViewDetection wrong = method.detect(spec, "cam1", in, cv::Mat::zeros(48, 64, CV_8UC1));
+    EXPECT_TRUE(blank.circles.empty());
+    const ViewDetection wrong = detector->detect("cam1", in, cv::Mat::zeros(48, 64, CV_8UC1));
     EXPECT_FALSE(wrong.found);
     EXPECT_NE(wrong.reason.find("the intrinsics are for 640x480"), std::string::npos)
         << wrong.reason;

@@ -109,7 +109,7 @@ TEST(RodChecks, LeaveOneOutNeedsTwoPlacementsAndReportsSkips) {
   // cam3 appears only in placement 1: leaving it out disconnects cam3.
   auto sim = makeRodCase(3, 2, 6, 0.05);
   std::erase_if(sim.input.views,
-                [](const RodView& v) { return v.camera == "cam3" && v.placement == 0; });
+                [](const TargetView& v) { return v.camera == "cam3" && v.placement == 0; });
   const auto rep = leaveOnePlacementOut(sim.input, solveRodJoint(sim.input));
   ASSERT_EQ(rep.placements.size(), 2u);
   EXPECT_TRUE(rep.placements[0].skipped.empty());

@@ -115,7 +115,7 @@ TEST(RodSolver, ThirdCameraChainedThroughSecond) {
   // Placements 0, 1 show cam1 + cam2 only, placements 2, 3 cam2 + cam3 only: cam3 never
   // shares a placement with the base and is reached through cam2.
   auto sim = makeRodCase(3, 4, 4, 0.05);
-  std::vector<RodView> kept;
+  std::vector<TargetView> kept;
   for (const auto& v : sim.input.views)
     if ((v.placement < 2) ? v.camera != "cam3" : v.camera != "cam1") kept.push_back(v);
   sim.input.views = kept;
@@ -194,7 +194,7 @@ TEST(RodSolver, RefusesDegenerateInput) {
   const auto sim = makeRodCase(3, 2, 8, 0.05);
   {
     RodInput in = sim.input;  // camera with no views
-    std::erase_if(in.views, [](const RodView& v) { return v.camera == "cam3"; });
+    std::erase_if(in.views, [](const TargetView& v) { return v.camera == "cam3"; });
     expectError(in, "camera cam3 has no views");
   }
   {
@@ -205,7 +205,7 @@ TEST(RodSolver, RefusesDegenerateInput) {
   }
   {
     RodInput in = sim.input;  // cam3 seen only in placement 1, where the base is absent
-    std::erase_if(in.views, [](const RodView& v) {
+    std::erase_if(in.views, [](const TargetView& v) {
       return (v.camera == "cam3" && v.placement == 0) || (v.camera != "cam3" && v.placement == 1);
     });
     expectError(in, "camera cam3 shares no placement chain with the base camera cam1");
