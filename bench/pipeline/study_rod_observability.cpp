@@ -5,32 +5,57 @@
 // of the joint adjustment with the priors (RMS over seeds): the detection-noise part, the
 // intrinsics part and how far the 1σ of the intrinsics shrank below their prior.
 //
-//   study_rod_observability [seeds=3] [noise_px=0.005]
+//   study_rod_observability [seeds=3] [noise_px=0.005] [rolls=0,25] [tilts=1,3,10,20]
+//                           [placements=5,10,20,40]
+// The "roll spread" column is what the operator guidance measures (guidance::rollSpreadDeg:
+// the largest minus the smallest turn about the rod), RMS over the seeds.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "calib/guidance/guidance.hpp"
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 
 using namespace spancal;
 
+namespace {
+
+std::vector<double> listArg(int argc, char** argv, int i, std::vector<double> fallback) {
+  if (argc <= i) return fallback;
+  std::vector<double> v;
+  std::stringstream ss(argv[i]);
+  for (std::string item; std::getline(ss, item, ',');) v.push_back(std::atof(item.c_str()));
+  return v;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   const int seeds = argc > 1 ? std::atoi(argv[1]) : 3;
   const double noise = argc > 2 ? std::atof(argv[2]) : 0.005;
+  const auto rolls = listArg(argc, argv, 3, {0, 25});
+  const auto tilts = listArg(argc, argv, 4, {1, 3, 10, 20});
+  const auto counts = listArg(argc, argv, 5, {5, 10, 20, 40});
   const double isig[10] = {0.3, 0.3, 0.3, 0.3, 0, 0.001, 0, 0.0002, 0.0002, 0};
   std::printf(
       "# method R: error budget of camera 2 against attitude spread and placements (%d seeds, "
       "%.4f px noise)\n\n",
       seeds, noise);
   std::printf(
-      "| roll ± (°) | tilt ± (°) | placements | noise part (″ / mm) | intrinsics part (″ / mm) | "
+      "| roll ± (°) | roll spread (°) | tilt ± (°) | placements | noise part (″ / mm) | intrinsics "
+      "part (″ / mm) | "
       "intrinsics / noise (translation) | rod + plate part (mm) | fx 1σ after / prior | cx 1σ "
-      "after / prior |\n|---|---|---|---|---|---|---|---|---|\n");
-  for (double roll : {0.0, 25.0})
-    for (double tilt : {1.0, 3.0, 10.0, 20.0})
-      for (int placements : {5, 10, 20, 40}) {
-        double n_r = 0, n_t = 0, i_r = 0, i_t = 0, o_t = 0, fx = 0, cx = 0;
+      "after / prior |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  for (double roll : rolls)
+    for (double tilt : tilts)
+      for (double count : counts) {
+        const int placements = static_cast<int>(count);
+        double n_r = 0, n_t = 0, i_r = 0, i_t = 0, o_t = 0, fx = 0, cx = 0, spread = 0;
         int ok = 0;
         for (int seed = 0; seed < seeds; ++seed) {
           RodSimOptions o;
@@ -40,6 +65,9 @@ int main(int argc, char** argv) {
           o.tilt_max_deg = tilt;
           try {
             RodSimulation sim = simulateRodRig(o);
+            std::vector<Eigen::Matrix3d> attitudes;
+            for (const auto& [p, T] : sim.truth.T_base_rod) attitudes.push_back(T.linear());
+            const double sp = guidance::rollSpreadDeg(attitudes, Eigen::Vector3d::UnitX());
             simulateRodObservations(sim.input, sim.truth, CentreModel::AreaCentroid, noise,
                                     o.seed * 13 + 1);
             IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
@@ -56,6 +84,7 @@ int main(int argc, char** argv) {
             const IntrinsicsCovariance& K = s.extrinsics.cameras[1].intrinsics_covariance;
             fx += K(0, 0) / (isig[0] * isig[0]);
             cx += K(2, 2) / (isig[2] * isig[2]);
+            spread += sp * sp;
             ++ok;
           } catch (const std::exception& e) {
             std::fprintf(stderr, "roll %.0f tilt %.0f, %d placements, seed %d: %s\n", roll, tilt,
@@ -65,9 +94,9 @@ int main(int argc, char** argv) {
         if (!ok) continue;
         auto r = [&](double v) { return std::sqrt(v / ok); };
         std::printf(
-            "| %.0f | %.0f | %d | %.2f / %.4f | %.2f / %.4f | %.2f | %.4f | %.2f | %.2f |\n", roll,
-            tilt, placements, r(n_r), r(n_t), r(i_r), r(i_t), r(i_t) / r(n_t), r(o_t), r(fx),
-            r(cx));
+            "| %.0f | %.1f | %.0f | %d | %.2f / %.4f | %.2f / %.4f | %.2f | %.4f | %.2f | %.2f |\n",
+            roll, r(spread), tilt, placements, r(n_r), r(n_t), r(i_r), r(i_t), r(i_t) / r(n_t),
+            r(o_t), r(fx), r(cx));
         std::fflush(stdout);
       }
   return 0;

@@ -7,6 +7,8 @@
 #include <map>
 #include <numbers>
 
+#include <Eigen/Geometry>
+
 namespace spancal::guidance {
 
 namespace {
@@ -262,6 +264,66 @@ CoverageReport assessCoverage(const std::vector<PlacementObservation>& accepted,
   }
   rep.complete = rep.hints.empty();
   return rep;
+}
+
+}  // namespace spancal::guidance
+
+namespace spancal::guidance {
+
+double twistDeg(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b,
+                const Eigen::Vector3d& axis) {
+  const Eigen::Quaterniond q(R_a.transpose() * R_b);
+  double t = 2 * std::atan2(q.vec().dot(axis.normalized()), q.w()) * kDeg;
+  if (t > 180) t -= 360;
+  if (t <= -180) t += 360;
+  return t;
+}
+
+double rollSpreadDeg(const std::vector<Eigen::Matrix3d>& attitudes, const Eigen::Vector3d& axis) {
+  if (attitudes.size() < 2) return 0;
+  double lo = 0, hi = 0;
+  for (size_t i = 1; i < attitudes.size(); ++i) {
+    const double t = twistDeg(attitudes[0], attitudes[i], axis);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  return hi - lo;
+}
+
+void assessRollSpread(const std::vector<PlacementObservation>& accepted, const GuidanceLimits& L,
+                      CoverageReport& coverage) {
+  if (!L.roll_axis_target) return;
+  std::vector<std::string> short_of;
+  double worst = std::numeric_limits<double>::infinity();
+  for (auto& cc : coverage.cameras) {
+    std::vector<Eigen::Matrix3d> R;
+    for (const auto& p : accepted) {
+      const ViewObservation* v = viewOf(p, cc.camera);
+      if (v && v->found && v->T_cam_target) R.push_back(v->T_cam_target->linear());
+    }
+    if (R.empty()) continue;
+    cc.roll_spread_deg = rollSpreadDeg(R, *L.roll_axis_target);
+    if (cc.roll_spread_deg < L.min_roll_spread_deg) {
+      short_of.push_back(cc.camera);
+      worst = std::min(worst, cc.roll_spread_deg);
+    }
+  }
+  if (short_of.empty()) return;
+  std::string names;
+  for (const auto& n : short_of) names += (names.empty() ? "" : ", ") + n;
+  const std::string hint =
+      std::string(short_of.size() > 1 ? "cameras " : "camera ") + names +
+      fmt(": the intrinsics are being refined and the plate has turned about the rod by only "
+          "%.0f° so far (want %.0f°); ",
+          worst, L.min_roll_spread_deg) +
+      fmt("turn the plate about the rod by about ±%.0f° on the next placements, one way and the "
+          "other, so that the intrinsics can be told from the extrinsics",
+          std::ceil(L.min_roll_spread_deg / 2));
+  for (auto& cc : coverage.cameras)
+    if (std::find(short_of.begin(), short_of.end(), cc.camera) != short_of.end())
+      cc.hints.push_back(hint);
+  coverage.hints.push_back(hint);
+  coverage.complete = false;
 }
 
 }  // namespace spancal::guidance

@@ -5,6 +5,7 @@
 // wires these into its status; `spancal focus` uses the image figures (sharpness, exposure).
 // Rules and thresholds, and why: docs/report.md.
 #include <Eigen/Core>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +24,12 @@ struct GuidanceLimits {
   double min_image_shift_px = 25;       // without poses: RMS shift of the same points in the image
   int grid = 3;                         // coverage grid (grid × grid cells per image)
   double min_attitude_spread_deg = 10;  // attitudes of all placements should span this
+  // While the intrinsics are refined (a stated 1σ, issue 12), method R's plate must also turn
+  // about the rod: that is what makes them observable (docs/accuracy.md, "Which placements
+  // make the intrinsics observable"). roll_axis_target: the rod's direction in the target
+  // frame; unset (method L, or intrinsics held as given): no such rule.
+  std::optional<Eigen::Vector3d> roll_axis_target;
+  double min_roll_spread_deg = 30;  // the turns about the rod should span this (docs/report.md)
 };
 
 // Method L's bar: a camera sees only its range of points (the paper: 10 of 21), so a view counts
@@ -92,7 +99,10 @@ struct CameraCoverage {
   std::vector<std::string> empty_cells;  // "top left", "middle centre", …
   double attitude_spread_deg = 0;        // largest angle between two placements' attitudes
   bool attitude_from_pose = false;       // else from the image direction of the points
-  std::vector<std::string> hints;        // what to do next, for the operator
+  // The turns about the rod (GuidanceLimits::roll_axis_target) over the placements with a pose:
+  // largest minus smallest, degrees; NaN when not assessed.
+  double roll_spread_deg = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::string> hints;  // what to do next, for the operator
 };
 struct CoverageReport {
   std::vector<CameraCoverage> cameras;
@@ -107,6 +117,22 @@ struct CameraFrame {
 CoverageReport assessCoverage(const std::vector<PlacementObservation>& accepted,
                               const std::vector<CameraFrame>& cameras,
                               const GuidanceLimits& limits = {});
+// The turn about the rod: with the rod's direction roll_axis_target (GuidanceLimits) and every
+// accepted view's plate pose, the spread of the plate's turns about the rod per camera
+// (CameraCoverage::roll_spread_deg of `coverage`, filled in), and while it is below
+// min_roll_spread_deg a hint naming the cameras and the turn to make ("turn the plate about the
+// rod by about ±15° on the next placements"), added to `coverage`. Nothing without the axis.
+void assessRollSpread(const std::vector<PlacementObservation>& accepted_with_pose,
+                      const GuidanceLimits& limits, CoverageReport& coverage);
+
+// The turn about `axis` (unit, target frame) from attitude R_a to R_b (target to camera, or to
+// base): the twist of R_aᵀ·R_b about the axis (swing-twist decomposition), degrees, (−180, 180].
+double twistDeg(const Eigen::Matrix3d& R_a, const Eigen::Matrix3d& R_b,
+                const Eigen::Vector3d& axis);
+// Largest minus smallest turn about `axis` of the attitudes, each from the first; 0 for fewer
+// than 2.
+double rollSpreadDeg(const std::vector<Eigen::Matrix3d>& attitudes, const Eigen::Vector3d& axis);
+
 // The grid cell (row-major) of a pixel, and its name ("top left" … "bottom right" for 3×3,
 // "row r col c" otherwise).
 int gridCell(const Eigen::Vector2d& px, int width, int height, int grid);

@@ -156,6 +156,77 @@ TEST(Guidance, CoverageNamesEmptyCellsAndAMissingAttitudeSpread) {
   EXPECT_TRUE(g.cameras[0].empty_cells.empty());
 }
 
+// The turn about an axis: a pure roll is its angle, a tilt about a perpendicular axis adds
+// nothing, and both together keep the roll (swing-twist).
+TEST(Guidance, TwistIsTheTurnAboutTheAxisAlone) {
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
+  auto R = [](const Eigen::Vector3d& rv_deg) -> Eigen::Matrix3d {
+    return makePose(rv_deg * kDegToRad, Eigen::Vector3d::Zero()).linear();
+  };
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  EXPECT_NEAR(twistDeg(I, R({17, 0, 0}), x), 17, 1e-9);
+  EXPECT_NEAR(twistDeg(I, R({-30, 0, 0}), x), -30, 1e-9);
+  EXPECT_NEAR(twistDeg(I, R({0, 12, 0}), x), 0, 1e-9);
+  // Roll 20° about the rod after a tilt of 8° about y: still 20° about the rod.
+  EXPECT_NEAR(twistDeg(I, R({0, 8, 0}) * R({20, 0, 0}), x), 20, 1e-9);
+  // Relative to a rolled first attitude, seen from a camera turned in any way.
+  const Eigen::Matrix3d C = R({5, -40, 70});
+  EXPECT_NEAR(twistDeg(C * R({10, 0, 0}), C * R({-15, 0, 0}), x), -25, 1e-9);
+  EXPECT_NEAR(rollSpreadDeg({C, C * R({10, 0, 0}), C * R({-12, 0, 0}), C * R({4, 0, 0})}, x), 22,
+              1e-9);
+  EXPECT_EQ(rollSpreadDeg({C}, x), 0);
+}
+
+// While the intrinsics are refined, method R's guidance asks for the turn about the rod until
+// the accepted placements span min_roll_spread_deg, naming the cameras and the turn to make;
+// not when the rolls span it, nor when the intrinsics are held (no axis).
+TEST(Guidance, AsksForTheRollAboutTheRodWhileTheIntrinsicsAreRefined) {
+  auto rolled = [](double roll_deg, double tilt_deg) {
+    return makePose({0, tilt_deg * kDegToRad, 0}, {0, 0, 1000}) *
+           makePose({roll_deg * kDegToRad, 0, 0}, Eigen::Vector3d::Zero());
+  };
+  // Placements tilted 0..15° but rolled only 0, 3, 5°: spread about the rod 5°, well turned.
+  std::vector<PlacementObservation> acc;
+  const double rolls[] = {0, 3, 5}, tilts[] = {0, 8, 15};
+  for (int k = 0; k < 3; ++k)
+    acc.push_back({k,
+                   {gridView("cam1", 300 + 300 * k, 512, 25, rolled(rolls[k], tilts[k])),
+                    gridView("cam2", 300 + 300 * k, 512, 25, rolled(rolls[k], tilts[k]))}});
+  const std::vector<CameraFrame> frames{{"cam1", 1280, 1024}, {"cam2", 1280, 1024}};
+  GuidanceLimits L;
+  L.grid = 1;  // coverage of the image is not what this test is about
+  CoverageReport held = assessCoverage(acc, frames, L);
+  assessRollSpread(acc, L, held);
+  EXPECT_TRUE(held.complete) << (held.hints.empty() ? "" : held.hints[0]);
+  EXPECT_TRUE(std::isnan(held.cameras[0].roll_spread_deg));
+
+  L.roll_axis_target = Eigen::Vector3d::UnitX();
+  CoverageReport c = assessCoverage(acc, frames, L);
+  assessRollSpread(acc, L, c);
+  EXPECT_NEAR(c.cameras[0].roll_spread_deg, 5, 1e-6);
+  EXPECT_NEAR(c.cameras[1].roll_spread_deg, 5, 1e-6);
+  EXPECT_FALSE(c.complete);
+  ASSERT_EQ(c.hints.size(), 1u);
+  EXPECT_EQ(c.hints[0],
+            "cameras cam1, cam2: the intrinsics are being refined and the plate has turned about "
+            "the rod by only 5° so far (want 30°); turn the plate about the rod by about ±15° on "
+            "the next placements, one way and the other, so that the intrinsics can be told from "
+            "the extrinsics");
+  EXPECT_EQ(c.cameras[1].hints.back(), c.hints[0]);
+
+  // Rolled −14° and +18°: 32°, no hint.
+  acc.push_back({3,
+                 {gridView("cam1", 400, 300, 25, rolled(-14, 2)),
+                  gridView("cam2", 400, 300, 25, rolled(-14, 2))}});
+  acc.push_back({4,
+                 {gridView("cam1", 800, 700, 25, rolled(18, 4)),
+                  gridView("cam2", 800, 700, 25, rolled(18, 4))}});
+  CoverageReport ok = assessCoverage(acc, frames, L);
+  assessRollSpread(acc, L, ok);
+  EXPECT_NEAR(ok.cameras[0].roll_spread_deg, 32, 1e-6);
+  EXPECT_TRUE(ok.complete) << (ok.hints.empty() ? "" : ok.hints[0]);
+}
+
 TEST(Guidance, BarViewsCountFromFivePoints) {
   ViewObservation v = gridView("cam1", 640, 512);
   v.ids.resize(6);
