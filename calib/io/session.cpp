@@ -55,44 +55,25 @@ nlohmann::json barTargetToJson(const BarTargetConfig& c) {
   return j;
 }
 
-namespace {
-
-SessionTolerances parseTolerances(const JsonNode& t) {
-  static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
-  t.onlyKeys({"intrinsics_sigma", "rod_offset_sigma_mm", "plate_scale_sigma", "bar_scale_sigma",
-              "temperature_difference_k", "temperature_sigma_k", "rod_expansion_per_k",
-              "plate_expansion_per_k"});
-  SessionTolerances r;
-  r.given = true;
-  auto nonNegative = [&](const char* key, double fallback) {
-    const double v = t.numberOr(key, fallback);
-    if (!(v >= 0) || !std::isfinite(v)) t.at(key).fail("must be a finite value >= 0");
-    return v;
-  };
-  if (t.has("intrinsics_sigma")) {
-    const JsonNode is = t.at("intrinsics_sigma");
-    is.onlyKeys({"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"});
-    for (size_t i = 0; i < 10; ++i) {
-      const double v = is.numberOr(names[i], 0);
-      if (!(v >= 0) || !std::isfinite(v)) is.at(names[i]).fail("must be a finite value >= 0");
-      r.intrinsics_sigma[i] = v;
-    }
+nlohmann::json tolerancesToJson(const SessionTolerances& t, Method m) {
+  nlohmann::json is = nlohmann::json::object();
+  for (size_t i = 0; i < spec::kIntrinsicsSigmaKeys.size(); ++i)
+    if (t.intrinsics_sigma[i] > 0) is[spec::kIntrinsicsSigmaKeys[i]] = t.intrinsics_sigma[i];
+  nlohmann::json j{{"intrinsics_sigma", is},
+                   {"temperature_difference_k", t.temperature_difference_k},
+                   {"temperature_sigma_k", t.temperature_sigma_k}};
+  // The method's own inputs only: readTolerances refuses a 1σ for what the method has not.
+  if (m == Method::R) {
+    j["rod_offset_sigma_mm"] = t.rod_offset_sigma_mm;
+    j["plate_scale_sigma"] = t.plate_scale_sigma;
+    j["rod_expansion_per_k"] = t.rod_expansion_per_k;
+    j["plate_expansion_per_k"] = t.plate_expansion_per_k;
+  } else {
+    j["bar_scale_sigma"] = t.bar_scale_sigma;
+    j["bar_expansion_per_k"] = t.bar_expansion_per_k;
   }
-  r.rod_offset_sigma_mm = nonNegative("rod_offset_sigma_mm", 0);
-  r.plate_scale_sigma = nonNegative("plate_scale_sigma", 0);
-  if (r.plate_scale_sigma > 0.01) t.at("plate_scale_sigma").fail("must be below 0.01 (relative)");
-  r.bar_scale_sigma = nonNegative("bar_scale_sigma", 0);
-  if (r.bar_scale_sigma > 0.01) t.at("bar_scale_sigma").fail("must be below 0.01 (relative)");
-  r.temperature_difference_k = t.numberOr("temperature_difference_k", 0);
-  if (!std::isfinite(r.temperature_difference_k) || std::abs(r.temperature_difference_k) > 100)
-    t.at("temperature_difference_k").fail("must be a finite value within ±100 K");
-  r.temperature_sigma_k = nonNegative("temperature_sigma_k", 0);
-  r.rod_expansion_per_k = nonNegative("rod_expansion_per_k", r.rod_expansion_per_k);
-  r.plate_expansion_per_k = nonNegative("plate_expansion_per_k", r.plate_expansion_per_k);
-  return r;
+  return j;
 }
-
-}  // namespace
 
 std::string methodName(Method m) { return m == Method::R ? "R" : "L"; }
 
@@ -177,7 +158,7 @@ Session loadSession(const std::filesystem::path& dir) {
     s.bar = spec::readBarTarget(target, known_camera);
   }
 
-  if (root.has("tolerances")) s.tolerances = parseTolerances(root.at("tolerances"));
+  if (root.has("tolerances")) s.tolerances = spec::readTolerances(root.at("tolerances"), s.method);
 
   const JsonNode placements = root.at("placements");
   if (placements.size() == 0) placements.fail("no placements: nothing to solve");
@@ -266,21 +247,7 @@ nlohmann::json sessionToJson(const Session& s) {
     }
     j["placements"].push_back(pj);
   }
-  if (s.tolerances.given) {
-    static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
-    const SessionTolerances& t = s.tolerances;
-    nlohmann::json is = nlohmann::json::object();
-    for (size_t i = 0; i < 10; ++i)
-      if (t.intrinsics_sigma[i] > 0) is[names[i]] = t.intrinsics_sigma[i];
-    j["tolerances"] = {{"intrinsics_sigma", is},
-                       {"rod_offset_sigma_mm", t.rod_offset_sigma_mm},
-                       {"plate_scale_sigma", t.plate_scale_sigma},
-                       {"bar_scale_sigma", t.bar_scale_sigma},
-                       {"temperature_difference_k", t.temperature_difference_k},
-                       {"temperature_sigma_k", t.temperature_sigma_k},
-                       {"rod_expansion_per_k", t.rod_expansion_per_k},
-                       {"plate_expansion_per_k", t.plate_expansion_per_k}};
-  }
+  if (s.tolerances.given) j["tolerances"] = tolerancesToJson(s.tolerances, s.method);
   return j;
 }
 

@@ -43,7 +43,8 @@ struct SessionCamera {
   std::optional<IntrinsicsCovariance> intrinsics_covariance;
 };
 
-// The "tolerances" object (docs/session-format.md): what is known of the accuracy of the
+// The "tolerances" object of session.json and [tolerances] of spancald.toml
+// (docs/session-format.md; read by spec::readTolerances): what is known of the accuracy of the
 // inputs. Absent: every input is taken as exact (as before issue 12).
 struct SessionTolerances {
   bool given = false;
@@ -52,10 +53,12 @@ struct SessionTolerances {
   double rod_offset_sigma_mm = 0;  // each pin group relative to the first
   double plate_scale_sigma = 0;    // relative (pitch and diameters)
   double bar_scale_sigma = 0;      // method L: relative (the bar's spacing and diameters)
-  // Temperature of rod and plate minus their reference temperature, its 1σ, and the linear
-  // expansion coefficients (1/K; defaults steel and aluminium).
+  // Temperature of rod and plate (method L: the bar) minus their reference temperature, its 1σ,
+  // and the linear expansion coefficients (1/K; defaults steel, aluminium and the alkali-free
+  // glass of an LCD's panel, which fixes the display's pixel pitch).
   double temperature_difference_k = 0, temperature_sigma_k = 0;
   double rod_expansion_per_k = 11.5e-6, plate_expansion_per_k = 23.1e-6;
+  double bar_expansion_per_k = 3.2e-6;
 };
 
 // Method R's rod: pin groups at offsets along the translation direction (target frame).
@@ -106,6 +109,8 @@ Session loadSession(const std::filesystem::path& dir);
 // Writes session.json (atomically) and the intrinsics files into session.dir.
 void saveSession(const Session& session);
 nlohmann::json sessionToJson(const Session& session);
+// The "tolerances" object as session.json carries it (the keys of method `m`).
+nlohmann::json tolerancesToJson(const SessionTolerances& tolerances, Method m);
 
 // Reads one view's image (8- or 16-bit, one channel) and checks it against the camera's
 // intrinsics; throws InputError naming the file and the camera.

@@ -1,12 +1,15 @@
 #pragma once
-// One reader for the target and the rod, whichever file they come from: session.json (read
-// through JsonNode) and spancald.toml (the daemon's TomlNode) both describe the same plate, bar
-// and rod, so they are read — keys, ranges, messages — by the same code. A Node is any reader
+// One reader for the target, the rod and the input tolerances, whichever file they come from:
+// session.json (read through JsonNode) and spancald.toml (the daemon's TomlNode) both describe
+// the same plate, bar, rod and tolerances, so they are read — keys, ranges, messages — by the
+// same code. A Node is any reader
 // with this interface (both classes have it): has(key), at(key), at(index), size(), keys(),
 // string(), number(), integer(), numberOr(key, v), onlyKeys({...}), fail(message) — every
 // failure names the file, the line where the format has lines, and the key path.
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <set>
 #include <string>
@@ -156,6 +159,87 @@ RodSpec readRod(const Node& r, const char* groups_key, const KnownCamera& known)
     rod.groups.push_back(spec);
   }
   return rod;
+}
+
+// The names of SessionTolerances::intrinsics_sigma, in its order (the intrinsics covariance's).
+inline constexpr std::array<const char*, 10> kIntrinsicsSigmaKeys = {"fx", "fy", "cx", "cy", "skew",
+                                                                     "k1", "k2", "p1", "p2", "k3"};
+
+inline std::string shortNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+// A 1σ or coefficient: finite, >= 0 and at most `max` (`why` says what a larger value means).
+template <class Node>
+double readTolerance(const Node& t, const char* key, double fallback, double max, const char* why) {
+  if (!t.has(key)) return fallback;
+  const Node n = t.at(key);
+  const double v = n.number();
+  if (!(v >= 0) || !std::isfinite(v)) n.fail("must be a finite value >= 0");
+  if (v > max) n.fail(shortNumber(v) + " is above " + shortNumber(max) + ": " + why);
+  return v;
+}
+
+// The "tolerances" object of session.json and the [tolerances] table of spancald.toml
+// (docs/session-format.md): what is known of the accuracy of the inputs of method `m`. Every key
+// is optional (0: exact). A 1σ for what the method does not have (a rod or plate for L, a bar
+// for R) is refused rather than ignored. The limits catch slips of unit, not rigs: no rig's
+// honest 1σ comes near them.
+template <class Node>
+SessionTolerances readTolerances(const Node& t, Method m) {
+  t.onlyKeys({"intrinsics_sigma", "rod_offset_sigma_mm", "plate_scale_sigma", "bar_scale_sigma",
+              "temperature_difference_k", "temperature_sigma_k", "rod_expansion_per_k",
+              "plate_expansion_per_k", "bar_expansion_per_k"});
+  SessionTolerances r;
+  r.given = true;
+  if (t.has("intrinsics_sigma")) {
+    const Node is = t.at("intrinsics_sigma");
+    is.onlyKeys({"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"});
+    for (std::size_t i = 0; i < kIntrinsicsSigmaKeys.size(); ++i) {
+      // px for fx fy cx cy skew; unitless distortion (p1 p2 tangential, k radial).
+      const bool px = i < 5, tangential = i == 7 || i == 8;
+      r.intrinsics_sigma[i] = readTolerance(
+          is, kIntrinsicsSigmaKeys[i], 0,
+          px           ? 1000.0
+          : tangential ? 1.0
+                       : 10.0,
+          px ? "a 1σ of the focal length or principal point in pixels, not a relative value"
+             : "no separate calibration leaves distortion that uncertain");
+    }
+  }
+  r.rod_offset_sigma_mm = readTolerance(t, "rod_offset_sigma_mm", 0, 100.0,
+                                        "the pin holes' 1σ in mm (a drilled hole: ~0.02)");
+  r.plate_scale_sigma =
+      readTolerance(t, "plate_scale_sigma", 0, 0.01, "relative (1e-4 is 0.01 %), not in percent");
+  r.bar_scale_sigma =
+      readTolerance(t, "bar_scale_sigma", 0, 0.01, "relative (1e-4 is 0.01 %), not in percent");
+  if (t.has("temperature_difference_k")) {
+    const Node n = t.at("temperature_difference_k");
+    r.temperature_difference_k = n.number();
+    if (!std::isfinite(r.temperature_difference_k) || std::abs(r.temperature_difference_k) > 100)
+      n.fail("must be a finite value within ±100 K");
+  }
+  r.temperature_sigma_k = readTolerance(t, "temperature_sigma_k", 0, 100.0, "in kelvin");
+  const char* per_k = "a coefficient per kelvin (steel 11.5e-6), not in 1e-6/K";
+  r.rod_expansion_per_k =
+      readTolerance(t, "rod_expansion_per_k", r.rod_expansion_per_k, 1e-3, per_k);
+  r.plate_expansion_per_k =
+      readTolerance(t, "plate_expansion_per_k", r.plate_expansion_per_k, 1e-3, per_k);
+  r.bar_expansion_per_k =
+      readTolerance(t, "bar_expansion_per_k", r.bar_expansion_per_k, 1e-3, per_k);
+  if (m == Method::L) {
+    for (const char* key : {"rod_offset_sigma_mm", "plate_scale_sigma"})
+      if (t.has(key) && t.at(key).number() > 0)
+        t.at(key).fail("method L has no rod or plate; the bar's scale is bar_scale_sigma");
+  } else if (r.bar_scale_sigma > 0) {
+    t.at("bar_scale_sigma")
+        .fail(
+            "method R has no bar; the plate's scale is plate_scale_sigma, the rod's "
+            "rod_offset_sigma_mm");
+  }
+  return r;
 }
 
 }  // namespace spancal::spec

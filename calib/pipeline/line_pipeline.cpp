@@ -1,6 +1,7 @@
 #include "calib/pipeline/line_pipeline.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "calib/core/error.hpp"
 
@@ -19,8 +20,18 @@ LineUncertainty lineUncertaintyOf(const Session& s) {
             t.intrinsics_sigma[static_cast<size_t>(i)] * t.intrinsics_sigma[static_cast<size_t>(i)];
     if (C.diagonal().maxCoeff() > 0) u.intrinsics[c.name] = C;
   }
-  u.spacing_scale_sigma = t.bar_scale_sigma;
+  // The temperature's 1σ scales the bar as its pitch's does (lineTargetOf applies the difference).
+  u.spacing_scale_sigma =
+      std::hypot(t.bar_scale_sigma, t.bar_expansion_per_k * t.temperature_sigma_k);
   return u;
+}
+
+BarTargetConfig lineTargetOf(const Session& s) {
+  BarTargetConfig b = s.bar;
+  const SessionTolerances& t = s.tolerances;
+  const double stretch = 1 + t.bar_expansion_per_k * t.temperature_difference_k;
+  for (double* v : {&b.spacing_mm, &b.diameter_mm, &b.marker_diameter_mm}) *v *= stretch;
+  return b;
 }
 
 LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions& options) {
@@ -28,7 +39,7 @@ LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions&
     throw InputError(s.dir.string() + ": session is for method " + methodName(s.method) +
                      ", not L");
   LinePipelineResult out;
-  out.input.target = s.bar;
+  out.input.target = lineTargetOf(s);
   for (const auto& c : s.cameras) out.input.cameras.push_back({c.name, c.intrinsics});
   out.input.uncertainty = lineUncertaintyOf(s);
   const BarTarget target(s.bar);

@@ -31,6 +31,9 @@ struct LinePipelineResult {
 // What the session says of the inputs' accuracy (intrinsics files' covariance, else the
 // `tolerances` intrinsics_sigma; bar_scale_sigma; docs/session-format.md).
 LineUncertainty lineUncertaintyOf(const Session& session);
+// The session's bar at its temperature: spacing and diameters scaled by 1 + α·ΔT
+// (`tolerances` temperature_difference_k, bar_expansion_per_k); the nominal bar without it.
+BarTargetConfig lineTargetOf(const Session& session);
 
 // Throws InputError (session, images) or SolveError (what is left cannot determine the
 // extrinsics; the message names the camera and lists its refused views).

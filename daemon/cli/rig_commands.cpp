@@ -178,6 +178,18 @@ std::string initialConfig(const std::vector<acquire::DiscoveredCamera>& found) {
     t << "]\n";
   }
   t << "\n[plan]\nplacements = 6\n";
+  // Stated, not left out: without them the solve takes every input as exact and its 1σ is the
+  // detection noise alone (10-16x too small with real intrinsics, docs/accuracy.md).
+  t << "\n# How well the inputs are known (docs/daemon.md \"Tolerances\"); typical values of a\n"
+       "# good rig: replace them with your own. A camera whose intrinsics file carries a\n"
+       "# covariance (as `spancal intrinsics` writes it) uses that instead of intrinsics_sigma.\n"
+       "[tolerances]\n"
+       "intrinsics_sigma = { fx = 0.3, fy = 0.3, cx = 0.3, cy = 0.3, k1 = 0.001, p1 = 0.0002, "
+       "p2 = 0.0002 }\n"
+       "rod_offset_sigma_mm = 0.02       # pin holes, 1σ\n"
+       "plate_scale_sigma = 1e-4         # the plate's pitch and circles, relative 1σ\n"
+       "temperature_difference_k = 0     # rod and plate minus 20 °C (their drawings' reference)\n"
+       "temperature_sigma_k = 2          # 1σ of that difference\n";
   return t.str();
 }
 

@@ -94,6 +94,7 @@ CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
   e.intrinsics_file = resolve(c.at("intrinsics").string(), file);
   try {
     e.intrinsics = loadIntrinsics(e.intrinsics_file);
+    e.intrinsics_covariance = loadIntrinsicsCovariance(e.intrinsics_file);
   } catch (const InputError& err) {
     c.at("intrinsics").fail(err.what());
   }
@@ -325,7 +326,7 @@ void parseGates(const TomlNode& g, QualityGates& q) {
 void parseGuidance(const TomlNode& g, GuidanceConfig& c) {
   g.onlyKeys({"enabled", "max_obliquity_deg", "max_edge_sigma_px", "min_rotation_change_deg",
               "min_translation_change_mm", "min_image_shift_px", "coverage_grid",
-              "min_attitude_spread_deg", "warn_only"});
+              "min_attitude_spread_deg", "min_roll_spread_deg", "warn_only"});
   auto& L = c.limits;
   c.enabled = g.booleanOr("enabled", c.enabled);
   L.max_obliquity_deg = positiveNumber(g, "max_obliquity_deg", L.max_obliquity_deg);
@@ -340,6 +341,8 @@ void parseGuidance(const TomlNode& g, GuidanceConfig& c) {
   if (L.grid > 10) g.at("coverage_grid").fail("must be between 1 and 10");
   L.min_attitude_spread_deg =
       positiveNumber(g, "min_attitude_spread_deg", L.min_attitude_spread_deg);
+  L.min_roll_spread_deg = positiveNumber(g, "min_roll_spread_deg", L.min_roll_spread_deg);
+  if (L.min_roll_spread_deg > 180) g.at("min_roll_spread_deg").fail("must be at most 180");
   if (g.has("warn_only")) {
     const TomlNode w = g.at("warn_only");
     for (std::size_t i = 0; i < w.size(); ++i) {
@@ -397,7 +400,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   }
   const TomlNode root(&doc, file.string(), "");
   root.onlyKeys({"camera", "trigger", "gpio", "method", "plan", "gates", "guidance", "control",
-                 "output", "sessions", "session", "check"});
+                 "output", "sessions", "session", "check", "tolerances"});
   DaemonConfig cfg;
   cfg.file = file;
 
@@ -437,6 +440,8 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
     root.at("trigger").at("mode").fail(
         "hardware trigger needs a [[gpio.output]] with role \"trigger\"");
   parseMethod(root.at("method"), cfg);
+  if (root.has("tolerances"))
+    cfg.tolerances = spec::readTolerances(root.at("tolerances"), cfg.method);
   // Method R: every camera must be seen from some pin group, or it cannot be calibrated.
   for (const auto& c : cfg.cameras) {
     if (cfg.method != Method::R) break;
@@ -467,6 +472,13 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   if (root.has("gates")) parseGates(root.at("gates"), cfg.gates);
   if (root.has("guidance")) parseGuidance(root.at("guidance"), cfg.guidance);
   cfg.guidance.limits.min_points = cfg.gates.min_points_per_view;
+  // Intrinsics refined (a file's covariance or [tolerances] intrinsics_sigma): method R's
+  // guidance asks for the turn about the rod that makes them observable.
+  bool refined = false;
+  for (const auto& c : cfg.cameras) refined = refined || c.intrinsics_covariance.has_value();
+  for (double s : cfg.tolerances.intrinsics_sigma) refined = refined || s > 0;
+  if (cfg.method == Method::R && refined)
+    cfg.guidance.limits.roll_axis_target = cfg.rod.direction_target;
 
   if (root.has("control")) {
     const TomlNode c = root.at("control");

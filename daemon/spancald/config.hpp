@@ -27,6 +27,9 @@ struct CameraEntry {
   bool base = false;                      // role = "base": the frame of the extrinsics
   std::filesystem::path intrinsics_file;  // absolute (resolved against the config's folder)
   CameraIntrinsics intrinsics;
+  // The file's intrinsics_covariance / intrinsics_sigma, if it has one: recorded with the
+  // session's copy of the file, so the solve refines these intrinsics with it as their prior.
+  std::optional<IntrinsicsCovariance> intrinsics_covariance;
   acquire::CameraConfig acquisition;  // selector, pixel format, exposure, packets
 };
 
@@ -90,6 +93,10 @@ struct DaemonConfig {
   SessionStorage sessions;
   SessionBehaviour behaviour;
   CheckConfig check;
+  // [tolerances]: session.json's "tolerances" (same reader, keys and meaning,
+  // docs/session-format.md), written into every recorded session and so used by its solve.
+  // Absent: every input exact, as in session.json.
+  SessionTolerances tolerances;
 
   const CameraEntry& baseCamera() const;
   int cameraIndex(const std::string& name) const;  // -1 if absent

@@ -4,6 +4,8 @@
 
 #include <filesystem>
 
+#include "calib/io/spec_reader.hpp"
+
 namespace spancal::daemon {
 
 namespace fs = std::filesystem;
@@ -77,6 +79,47 @@ std::vector<std::string> checkEnvironment(const DaemonConfig& cfg) {
     problems.push_back(cfg.file.string() + ": control.socket: folder " + folder.string() +
                        " does not exist (systemd-tmpfiles --create makes /run/spancald)");
   return problems;
+}
+
+std::vector<InputUncertaintyNote> describeInputUncertainty(const DaemonConfig& cfg) {
+  const SessionTolerances& t = cfg.tolerances;
+  std::vector<InputUncertaintyNote> notes;
+  auto num = [](double v) { return spec::shortNumber(v); };
+  std::string stated;
+  for (std::size_t i = 0; i < t.intrinsics_sigma.size(); ++i)
+    if (t.intrinsics_sigma[i] > 0)
+      stated += std::string(stated.empty() ? "" : " ") + spec::kIntrinsicsSigmaKeys[i] + " " +
+                num(t.intrinsics_sigma[i]);
+  for (const auto& c : cfg.cameras) {
+    if (c.intrinsics_covariance)
+      notes.push_back({false, "camera " + c.name + ": intrinsics refined, 1σ from " +
+                                  c.intrinsics_file.filename().string() + "'s covariance"});
+    else if (!stated.empty())
+      notes.push_back({false, "camera " + c.name + ": intrinsics refined, 1σ from [tolerances] " +
+                                  "intrinsics_sigma (" + stated + ")"});
+    else
+      notes.push_back({true, "camera " + c.name + ": intrinsics taken as exact (" +
+                                 c.intrinsics_file.filename().string() +
+                                 " has no covariance, [tolerances] no intrinsics_sigma): the "
+                                 "calibration's 1σ leaves out their error"});
+  }
+  auto scale = [&](const char* what, double sigma, const char* key) {
+    if (sigma > 0)
+      notes.push_back(
+          {false, std::string(what) + ": 1σ " + num(sigma) + " ([tolerances] " + key + ")"});
+    else
+      notes.push_back({true, std::string(what) + ": taken as exact (no [tolerances] " + key + ")"});
+  };
+  if (cfg.method == Method::R) {
+    scale("rod offsets", t.rod_offset_sigma_mm, "rod_offset_sigma_mm");
+    scale("plate scale", t.plate_scale_sigma, "plate_scale_sigma");
+  } else {
+    scale("bar scale", t.bar_scale_sigma, "bar_scale_sigma");
+  }
+  if (t.temperature_difference_k != 0 || t.temperature_sigma_k > 0)
+    notes.push_back({false, "temperature: " + num(t.temperature_difference_k) + " K from the " +
+                                "reference, 1σ " + num(t.temperature_sigma_k) + " K"});
+  return notes;
 }
 
 }  // namespace spancal::daemon

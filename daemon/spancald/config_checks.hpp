@@ -19,4 +19,14 @@ void checkConfigPaths(const TomlNode& root, const DaemonConfig& cfg);
 // itself): the control socket's folder exists. Returns the problems, each naming the key.
 std::vector<std::string> checkEnvironment(const DaemonConfig& cfg);
 
+// Where the solve's 1σ for each input will come from (`spancald --check` prints it, the start
+// logs it): per camera its intrinsics file's covariance, [tolerances] intrinsics_sigma or
+// nothing (held exact); the rod and plate (R) or the bar (L) and the temperature. `exact` marks
+// an input taken as exact, whose error the calibration's 1σ then leaves out.
+struct InputUncertaintyNote {
+  bool exact = false;
+  std::string text;
+};
+std::vector<InputUncertaintyNote> describeInputUncertainty(const DaemonConfig& cfg);
+
 }  // namespace spancal::daemon

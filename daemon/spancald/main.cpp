@@ -50,10 +50,18 @@ int main(int argc, char** argv) {
   const std::vector<std::string> problems = daemon::checkEnvironment(*config);
   for (const auto& p : problems) spdlog::critical("configuration refused: {}", p);
   if (!problems.empty()) return 1;
+  const auto notes = daemon::describeInputUncertainty(*config);
   if (check) {
     std::cout << config_file << ": OK (" << config->cameras.size() << " cameras, "
               << config->plan.size() << " placements)\n";
+    for (const auto& n : notes) std::cout << "  " << (n.exact ? "note: " : "") << n.text << "\n";
     return 0;
+  }
+  for (const auto& n : notes) {
+    if (n.exact)
+      spdlog::warn("{}", n.text);
+    else
+      spdlog::info("{}", n.text);
   }
   struct sigaction sa {};
   sa.sa_handler = onSignal;

@@ -53,10 +53,15 @@ guidance::CoverageReport coverageOf(const GuidanceConfig& config,
                                     const std::vector<guidance::CameraFrame>& frames,
                                     const std::vector<std::pair<int, int>>& accepted_shots,
                                     const std::vector<std::vector<ViewOutcome>>& accepted_views) {
-  std::vector<guidance::PlacementObservation> acc;
-  for (std::size_t i = 0; i < accepted_shots.size() && i < accepted_views.size(); ++i)
+  std::vector<guidance::PlacementObservation> acc, posed;
+  for (std::size_t i = 0; i < accepted_shots.size() && i < accepted_views.size(); ++i) {
     acc.push_back(observationOf(accepted_shots[i].first + 1, accepted_views[i]));
-  return guidance::assessCoverage(acc, frames, config.limits);
+    posed.push_back(observationOf(accepted_shots[i].first + 1, accepted_views[i], true));
+  }
+  guidance::CoverageReport report = guidance::assessCoverage(acc, frames, config.limits);
+  // The turn about the rod needs the plates' poses (method R's detector gives them).
+  guidance::assessRollSpread(posed, config.limits, report);
+  return report;
 }
 
 nlohmann::json guidanceJson(const PlacementVerdict* last, const std::vector<std::string>& reasons,

@@ -53,10 +53,12 @@ Session SessionRecorder::write() {
   s.method = config_.method;
   s.base_camera = config_.baseCamera().name;
   for (const auto& c : config_.cameras)
-    s.cameras.push_back({c.name, fs::path("cameras") / (c.name + ".yaml"), c.intrinsics});
+    s.cameras.push_back(
+        {c.name, fs::path("cameras") / (c.name + ".yaml"), c.intrinsics, c.intrinsics_covariance});
   s.grid = config_.grid;
   s.rod = config_.rod;
   s.bar = config_.bar;
+  s.tolerances = config_.tolerances;
   std::map<int, SessionPlacement> placements;
   for (const auto& [key, view] : views_) {
     const auto& [placement, shot, camera] = key;

@@ -1,5 +1,6 @@
 # Tests of the spancald service (daemon/spancald).
-spancal_add_test(test_daemon_config SOURCES test_config.cpp LIBS spancald_core)
+spancal_add_test(test_daemon_config SOURCES test_config.cpp test_config_tolerances.cpp
+                 LIBS spancald_core)
 target_compile_definitions(test_daemon_config PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 spancal_add_test(test_daemon_commit SOURCES test_commit_store.cpp LIBS spancald_core)
 add_executable(commit_writer commit_writer.cpp)

@@ -90,4 +90,29 @@ keep = 3
 )";
 }
 
+// The same rig calibrated by method L: a 21-point bar, the pairs (cam1, cam2), (cam1, cam3) in
+// turn, a confirm input instead of the seated contact.
+inline std::string methodLConfigText(const TempDir& dir) {
+  std::string text = validConfigText(dir);
+  const auto a = text.find("[method]"), b = text.find("[gates]");
+  text.replace(a, b - a, R"([method]
+type = "L"
+[method.target]
+type = "bar"
+num_points = 21
+spacing_mm = 15.84
+marker_points = [1, 21]
+[method.target.camera_ranges]
+cam1 = [1, 10]
+cam2 = [12, 21]
+cam3 = [12, 21]
+
+[plan]
+placements = 5
+
+)");
+  const std::string seated = "role = \"seated_A\"";
+  return text.replace(text.find(seated), seated.size(), "role = \"confirm\"");
+}
+
 }  // namespace spancal::testing

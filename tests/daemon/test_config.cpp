@@ -102,27 +102,7 @@ TEST(Config, EveryDefectNamesFileLineAndKey) {
 }
 
 // Method L: the bar target (1-based point numbers, as in session.json), pairs in turn.
-std::string methodLText(const TempDir& dir) {
-  std::string text = spancal::testing::validConfigText(dir);
-  const auto a = text.find("[method]"), b = text.find("[gates]");
-  text.replace(a, b - a, R"([method]
-type = "L"
-[method.target]
-type = "bar"
-num_points = 21
-spacing_mm = 15.84
-marker_points = [1, 21]
-[method.target.camera_ranges]
-cam1 = [1, 10]
-cam2 = [12, 21]
-cam3 = [12, 21]
-
-[plan]
-placements = 5
-
-)");
-  return replaced(text, "role = \"seated_A\"", "role = \"confirm\"");
-}
+std::string methodLText(const TempDir& dir) { return spancal::testing::methodLConfigText(dir); }
 
 TEST(Config, MethodLLoadsTheBarAndTakesThePairsInTurn) {
   TempDir dir;

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/io/intrinsics_file.hpp"
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "daemon/spancald/demo_rig.hpp"
@@ -29,7 +30,9 @@ struct Result {
 
 // Runs a whole session on the fakes; the fakes show, for each prompt, the placement and group
 // the service asks for (the operator put the target there).
-Result runSession(DemoRig& rig, const TempDir& dir, const std::string& extra) {
+// `hints`, when given, collects the guidance's coverage hints of every status the plan saw.
+Result runSession(DemoRig& rig, const TempDir& dir, const std::string& extra,
+                  std::vector<std::string>* hints = nullptr) {
   const DaemonConfig config =
       parseConfig(rig.configText(dir.path(), extra), dir.path() / "spancald.toml");
   ServiceParts parts;
@@ -45,6 +48,8 @@ Result runSession(DemoRig& rig, const TempDir& dir, const std::string& extra) {
   const json a = request(c, R"({"cmd":"start"})");
   EXPECT_EQ(a["ok"], true) << a.dump();
   const int confirms = runPlan(r, c, [&](const json& s) {
+    if (hints && s.contains("guidance"))
+      for (const auto& h : s["guidance"]["coverage_hints"]) hints->push_back(h);
     rig.show(s["placement"].get<int>() - 1, s["group"].get<std::string>());
   });
   const json s = waitStatus(
@@ -85,8 +90,11 @@ TEST(ServiceFakeCameras, MethodRThreeCamerasAlongALongerRod) {
   DemoRig rig(dir.path(), o);
   ASSERT_EQ(rig.session().rod.groups.size(), 3u);
   EXPECT_DOUBLE_EQ(rig.session().rod.groups[2].offset_mm, 4680);
-  const Result r = runSession(rig, dir, "[gates]\nmin_views_per_camera = 3\n");
+  std::vector<std::string> hints;
+  const Result r = runSession(rig, dir, "[gates]\nmin_views_per_camera = 3\n", &hints);
   expectNear(rig.truth(), r.committed, 0.3, 15.0);
+  // Intrinsics held as given: no call for the turn about the rod.
+  for (const auto& h : hints) EXPECT_EQ(h.find("about the rod"), std::string::npos) << h;
   // The record re-solves offline (what `spancal solve` does) to the committed calibration.
   const RodPipelineResult offline = solveRodSession(r.recorded);
   for (std::size_t k = 0; k < r.committed.cameras.size(); ++k) {
@@ -103,6 +111,69 @@ TEST(ServiceFakeCameras, MethodRThreeCamerasAlongALongerRod) {
   EXPECT_NE(html.find("data-key=\"verdict\">PASS"), std::string::npos);
   EXPECT_NE(html.find("spancald [gates]"), std::string::npos);
   EXPECT_NE(html.find("data-key=\"diff.none\""), std::string::npos);
+}
+
+// The stated tolerances on the daemon's path: one camera's intrinsics file carries a
+// covariance (as `spancal intrinsics` writes it), [tolerances] states the other's 1σ and the
+// rod's and plate's. The daemon's solve refines every camera's intrinsics with that prior, the
+// committed extrinsics carry the refined intrinsics and an error budget with every part, and
+// the recorded session states the same tolerances, so `spancal solve` re-solves it to the same.
+TEST(ServiceFakeCameras, MethodRWithStatedTolerancesRefinesTheIntrinsicsWithTheirPriors) {
+  TempDir dir;
+  DemoRigOptions o;
+  o.method = Method::R;
+  o.cameras = 2;
+  o.placements = 3;
+  o.seed = 5;
+  DemoRig rig(dir.path(), o);
+  const SessionCamera& cam2 = rig.session().cameras[1];
+  IntrinsicsCovariance cov = IntrinsicsCovariance::Zero();
+  const double sigma[10] = {0.4, 0.4, 0.3, 0.3, 0, 0.001, 0, 0.0002, 0.0002, 0};
+  for (int i = 0; i < 10; ++i) cov(i, i) = sigma[i] * sigma[i];
+  saveIntrinsics(rig.session().dir / cam2.intrinsics_file, cam2.intrinsics, cov);
+  std::vector<std::string> hints;
+  const Result r = runSession(rig, dir,
+                              "[gates]\nmin_views_per_camera = 3\n[tolerances]\n"
+                              "intrinsics_sigma = { fx = 0.3, fy = 0.3, cx = 0.3, cy = 0.3 }\n"
+                              "rod_offset_sigma_mm = 0.02\nplate_scale_sigma = 1e-4\n",
+                              &hints);
+  expectNear(rig.truth(), r.committed, 0.3, 15.0);
+  // The intrinsics are refined: after the first placement the guidance asks for the turn.
+  bool roll_hint = false;
+  for (const auto& h : hints)
+    roll_hint =
+        roll_hint || h.find("turn the plate about the rod by about ±15°") != std::string::npos;
+  EXPECT_TRUE(roll_hint) << "no call for the roll about the rod in " << hints.size() << " hints";
+  ASSERT_EQ(r.recorded.cameras.size(), 2u);
+  ASSERT_TRUE(r.recorded.cameras[1].intrinsics_covariance.has_value());
+  EXPECT_TRUE(r.recorded.cameras[1].intrinsics_covariance->isApprox(cov, 1e-9));
+  EXPECT_FALSE(r.recorded.cameras[0].intrinsics_covariance.has_value());
+  EXPECT_DOUBLE_EQ(r.recorded.tolerances.intrinsics_sigma[0], 0.3);
+  EXPECT_DOUBLE_EQ(r.recorded.tolerances.rod_offset_sigma_mm, 0.02);
+  // What the daemon committed: both cameras' intrinsics refined, cam2's k1 and p1 (stated only
+  // in its file) among them; cam2's budget with an intrinsics, a rod and a target part.
+  nlohmann::json j;
+  std::ifstream committed(dir.path() / "extrinsics" / kExtrinsicsJson);
+  ASSERT_TRUE(committed.good());
+  committed >> j;
+  ASSERT_EQ(j["cameras"].size(), 2u);
+  for (const auto& c : j["cameras"]) EXPECT_TRUE(c.contains("refined_intrinsics")) << c.dump();
+  const auto& c2 = j["cameras"][1];
+  ASSERT_TRUE(c2.contains("error_budget")) << c2.dump();
+  for (const char* part : {"detection_noise", "intrinsics", "rod", "target"})
+    EXPECT_GT(c2["error_budget"][part]["translation_mm"].get<double>(), 0) << part;
+  const auto& cov2 = c2["refined_intrinsics"]["covariance"];
+  EXPECT_GT(cov2[5][5].get<double>(), 0) << "k1 of cam2 refined from its file's covariance";
+  EXPECT_LT(cov2[5][5].get<double>(), 1.0001 * 0.001 * 0.001);
+  EXPECT_EQ(j["cameras"][0]["refined_intrinsics"]["covariance"][5][5].get<double>(), 0)
+      << "cam1's k1 has no stated 1σ: held";
+  // Offline, from the record: the same solution.
+  const RodPipelineResult offline = solveRodSession(r.recorded);
+  for (std::size_t k = 0; k < r.committed.cameras.size(); ++k) {
+    const PoseDifference d = poseDifference(r.committed.cameras[k].T_base_cam,
+                                            offline.joint.extrinsics.cameras[k].T_base_cam);
+    EXPECT_LT(d.translation_mm, 1e-6) << k;
+  }
 }
 
 // Method L with three cameras: the bar is placed freely where the base camera and one other

@@ -115,6 +115,33 @@ std::string camerasAndConfigInit(const fs::path& dir) {
   const ShellRun check = sh(daemon + " --config " + cfg.string() + " --check");
   if (check.code != 0 || check.out.find(": OK (2 cameras") == std::string::npos)
     fail << "spancald --check on the generated file: " << check.out << "\n";
+  // The generated file states every input's 1σ, and --check says where each comes from.
+  for (const char* want : {"camera cam1: intrinsics refined, 1σ from [tolerances] intrinsics_sigma",
+                           "rod offsets: 1σ 0.02", "plate scale: 1σ 0.0001",
+                           "temperature: 0 K from the reference, 1σ 2 K"})
+    if (check.out.find(want) == std::string::npos)
+      fail << "spancald --check: no '" << want << "' in " << check.out << "\n";
+  if (check.out.find("note:") != std::string::npos)
+    fail << "spancald --check: an input taken as exact in the generated file: " << check.out;
+  // A plate tolerance in percent: refused by --check at its line and key.
+  const fs::path pct = dir / "bad-tolerance.toml";
+  std::ofstream(pct) << std::regex_replace(text, std::regex("plate_scale_sigma = 1e-4"),
+                                           "plate_scale_sigma = 0.01%")
+                     << "\n[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n";
+  const ShellRun percent = sh(daemon + " --config " + pct.string() + " --check");
+  if (percent.code != 1 || percent.out.find("bad-tolerance.toml:") == std::string::npos)
+    fail << "plate_scale_sigma = 0.01%: exit " << percent.code << ": " << percent.out << "\n";
+  const fs::path big = dir / "big-tolerance.toml";
+  std::ofstream(big) << std::regex_replace(text, std::regex("plate_scale_sigma = 1e-4"),
+                                           "plate_scale_sigma = 0.5")
+                     << "\n[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n";
+  const ShellRun half = sh(daemon + " --config " + big.string() + " --check");
+  if (half.code != 1 ||
+      !std::regex_search(
+          half.out,
+          std::regex(
+              R"(big-tolerance\.toml:\d+: tolerances\.plate_scale_sigma: 0\.5 is above 0\.01)")))
+    fail << "plate_scale_sigma = 0.5: exit " << half.code << ": " << half.out << "\n";
 
   // A roi that is not the intrinsics' size: refused by --check, naming the file, line and key.
   const fs::path bad = dir / "bad-roi.toml";
