@@ -48,6 +48,27 @@ void printCameras(const ExtrinsicsSolution& sol, const ExtrinsicsSolution& initi
   std::printf("  sigma0 %.4f px, dof %d\n", sol.sigma0_px, sol.dof);
 }
 
+constexpr const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew",
+                                             "k1", "k2", "p1", "p2", "k3"};
+
+void printShifts(const std::string& camera, const std::array<double, 10>& shift_sigma) {
+  std::printf("  %-8s", camera.c_str());
+  for (size_t i = 0; i < 10; ++i)
+    if (shift_sigma[i] != 0) std::printf(" %s %+.2fσ", kIntrinsicNames[i], shift_sigma[i]);
+  std::printf("\n");
+}
+
+// One table for both methods: the 1σ of every non-base camera by source (method L has no rod:
+// its part is 0; its target part is the bar's scale).
+void printBudget(const std::vector<ErrorBudget>& budget) {
+  if (budget.empty()) return;
+  std::printf("\nerror budget (1σ, arcsec / mm): noise, intrinsics, rod, target = total\n");
+  for (const auto& b : budget)
+    std::printf("  %-8s %.2f/%.4f  %.2f/%.4f  %.2f/%.4f  %.2f/%.4f = %.2f/%.4f\n", b.camera.c_str(),
+                b.noise_arcsec, b.noise_mm, b.intrinsics_arcsec, b.intrinsics_mm, b.rod_arcsec,
+                b.rod_mm, b.target_arcsec, b.target_mm, b.total_arcsec, b.total_mm);
+}
+
 void printSummary(const LinePipelineResult& r) {
   printDetections(r.detections);
   std::printf(
@@ -63,6 +84,23 @@ void printSummary(const LinePipelineResult& r) {
         r.leave_one_out.placements.size());
   for (const auto& sk : r.leave_one_out.skipped)
     std::printf("  placement %d not checked: %s\n", sk.placement + 1, sk.reason.c_str());
+  const LineRefinedInputs& ref = r.report.refined;
+  if (r.input.uncertainty.any()) {
+    std::printf(
+        "\nrefined inputs (shift in units of their prior 1σ; %d passes, image residuals "
+        "weighted with σ %.4f px):\n",
+        ref.passes, ref.residual_sigma_px);
+    for (const auto& c : r.input.cameras) {
+      const auto it = ref.intrinsics_shift_sigma.find(c.name);
+      if (it != ref.intrinsics_shift_sigma.end()) printShifts(c.name, it->second);
+    }
+    std::printf("  bar scale %.7f (%+.2fσ)\n", ref.spacing_scale, ref.spacing_shift_sigma);
+  }
+  printBudget(r.report.budget);
+  std::printf("\nmodel-fit gate: %s\n", r.gate.pass ? "pass" : "REFUSED");
+  for (const auto& c : r.gate.cameras)
+    std::printf("  %-8s sigma0 %.4f px (%.2f× predicted), imaged size %+.3f %%\n", c.camera.c_str(),
+                c.sigma0_px, c.chi2_ratio, 100 * c.size_error);
 }
 
 void printSummary(const RodPipelineResult& r) {
@@ -93,27 +131,14 @@ void printSummary(const RodPipelineResult& r) {
         "\nrefined inputs (shift in units of their prior 1σ; %d passes, image residuals "
         "weighted with σ %.4f px):\n",
         ref.passes, ref.residual_sigma_px);
-    static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
-    for (size_t k = 0; k < r.input.cameras.size(); ++k) {
-      std::printf("  %-8s", r.input.cameras[k].name.c_str());
-      for (size_t i = 0; i < 10; ++i)
-        if (ref.intrinsics_shift_sigma[k][i] != 0)
-          std::printf(" %s %+.2fσ", names[i], ref.intrinsics_shift_sigma[k][i]);
-      std::printf("\n");
-    }
+    for (size_t k = 0; k < r.input.cameras.size(); ++k)
+      printShifts(r.input.cameras[k].name, ref.intrinsics_shift_sigma[k]);
     for (size_t g = 1; g < ref.group_offsets_mm.size(); ++g)
       std::printf("  rod group %zu offset %.4f mm (%+.2fσ)\n", g, ref.group_offsets_mm[g],
                   ref.offset_shift_sigma[g]);
     std::printf("  plate scale %.7f (%+.2fσ)\n", ref.plate_scale, ref.plate_scale_shift_sigma);
   }
-  if (!r.joint.budget.empty()) {
-    std::printf("\nerror budget (1σ, arcsec / mm): noise, intrinsics, rod, target = total\n");
-    for (const auto& b : r.joint.budget)
-      std::printf("  %-8s %.2f/%.4f  %.2f/%.4f  %.2f/%.4f  %.2f/%.4f = %.2f/%.4f\n",
-                  b.camera.c_str(), b.noise_arcsec, b.noise_mm, b.intrinsics_arcsec,
-                  b.intrinsics_mm, b.rod_arcsec, b.rod_mm, b.target_arcsec, b.target_mm,
-                  b.total_arcsec, b.total_mm);
-  }
+  printBudget(r.joint.budget);
   std::printf("\nmodel-fit gate: %s (sigma0 %.4f px, detector predicts %.4f px)\n",
               r.gate.pass ? "pass" : "REFUSED", r.gate.sigma0_px, r.gate.predicted_sigma_px);
   for (const auto& c : r.gate.cameras)

@@ -12,11 +12,14 @@
 #include <fstream>
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
+#include <regex>
 #include <sstream>
 #include <thread>
 
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
+#include "calib/io/json_file.hpp"
+#include "calib/io/session.hpp"
 #include "calib/render/render.hpp"
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/sim/rod_session.hpp"
@@ -128,6 +131,34 @@ TEST_F(Cli, MethodLSimulateSolveCompare) {
   EXPECT_TRUE(wroteExtrinsics(d));
   const CliRun cmp = run("compare " + d.string() + " --max-translation-mm 0.2");
   EXPECT_EQ(cmp.exit_code, 0) << cmp.output;
+}
+
+// Method L with stated tolerances: the summary shows the refined inputs and the error budget
+// per camera as method R's does (the rod part 0, the target part the bar's scale).
+TEST_F(Cli, MethodLSummaryPrintsTheRefinedInputsAndTheErrorBudget) {
+  const auto d = dir_->path() / "line-tolerances";
+  ASSERT_EQ(run("simulate line --out " + d.string() + " --placements 6 --seed 3").exit_code, 0);
+  nlohmann::json j = readJsonFile(d / kSessionFile);
+  j["tolerances"] = {{"intrinsics_sigma", {{"fx", 1.0}, {"fy", 1.0}, {"cx", 1.0}, {"cy", 1.0}}},
+                     {"bar_scale_sigma", 1e-4}};
+  std::ofstream(d / kSessionFile) << j.dump(2);
+  const CliRun solve = run("solve " + d.string() + " --no-leave-one-out");
+  ASSERT_EQ(solve.exit_code, 0) << solve.output;
+  for (const char* want : {"refined inputs (shift in units of their prior 1σ", "bar scale 1.0",
+                           "error budget (1σ, arcsec / mm): noise, intrinsics, "
+                           "rod, target = total",
+                           "model-fit gate: pass"})
+    EXPECT_NE(solve.output.find(want), std::string::npos) << want << " in\n" << solve.output;
+  // cam2's line: five parts, the rod's 0, the bar's and the intrinsics' not.
+  const std::regex line(
+      R"(\n  cam2 +([0-9.]+)/([0-9.]+) +([0-9.]+)/([0-9.]+) +([0-9.]+)/([0-9.]+) +([0-9.]+)/([0-9.]+) = ([0-9.]+)/([0-9.]+)\n)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(solve.output, m, line)) << solve.output;
+  EXPECT_GT(std::stod(m[2]), 0);  // noise, mm
+  EXPECT_GT(std::stod(m[4]), 0);  // intrinsics, mm
+  EXPECT_EQ(std::stod(m[6]), 0);  // rod: method L has none
+  EXPECT_GT(std::stod(m[8]), 0);  // bar scale, mm
+  EXPECT_GE(std::stod(m[10]), std::stod(m[4]));
 }
 
 TEST_F(Cli, MethodLWithOnePlacementIsRefusedAndWritesNothing) {
