@@ -8,6 +8,7 @@
 #include "calib/core/error.hpp"
 #include "calib/io/json_file.hpp"
 #include "calib/io/session.hpp"
+#include "calib/pipeline/line_pipeline.hpp"
 #include "support/temp_dir.hpp"
 #include "support/tolerance_cases.hpp"
 
@@ -93,6 +94,24 @@ TEST(SessionTolerances, RoundTripForBothMethods) {
     EXPECT_EQ(sessionToJson(r), sessionToJson(s)) << methodName(m);
     EXPECT_DOUBLE_EQ(r.tolerances.bar_expansion_per_k, m == Method::L ? 8e-6 : 3.2e-6);
   }
+}
+
+// Method L: the bar at its temperature (spacing and diameters by 1 + α·ΔT) and the
+// temperature's 1σ in the bar's scale; without tolerances, the nominal bar.
+TEST(SessionTolerances, MethodLBarFollowsTheTemperature) {
+  testing::TempDir dir;
+  Session s = twoCameraSession(dir.path(), Method::L);
+  EXPECT_DOUBLE_EQ(lineTargetOf(s).spacing_mm, s.bar.spacing_mm);
+  s.tolerances.given = true;
+  s.tolerances.temperature_difference_k = 10;
+  s.tolerances.temperature_sigma_k = 2;
+  s.tolerances.bar_scale_sigma = 1e-4;
+  const double stretch = 1 + 3.2e-6 * 10;
+  const BarTargetConfig b = lineTargetOf(s);
+  EXPECT_DOUBLE_EQ(b.spacing_mm, s.bar.spacing_mm * stretch);
+  EXPECT_DOUBLE_EQ(b.diameter_mm, s.bar.diameter_mm * stretch);
+  EXPECT_DOUBLE_EQ(b.marker_diameter_mm, s.bar.marker_diameter_mm * stretch);
+  EXPECT_DOUBLE_EQ(lineUncertaintyOf(s).spacing_scale_sigma, std::hypot(1e-4, 3.2e-6 * 2));
 }
 
 TEST(SessionTolerances, EveryMistakeNamesTheFileAndTheKey) {
