@@ -11,3 +11,7 @@ target_link_libraries(study_line_rendered PRIVATE spancal_calib spancal_warnings
 # Method L with inputs drawn from their stated tolerances (docs/accuracy.md, issue 12).
 add_executable(study_line_tolerances study_line_tolerances.cpp)
 target_link_libraries(study_line_tolerances PRIVATE spancal_calib spancal_warnings)
+
+# Which bar placements make the intrinsics observable (docs/accuracy.md, issue 12 step 5).
+add_executable(study_line_observability study_line_observability.cpp)
+target_link_libraries(study_line_observability PRIVATE spancal_calib spancal_warnings)

@@ -326,4 +326,34 @@ void assessRollSpread(const std::vector<PlacementObservation>& accepted, const G
   coverage.complete = false;
 }
 
+void assessBarTurnSpread(const GuidanceLimits& L, CoverageReport& coverage) {
+  if (!L.bar_turn_rule) return;
+  std::vector<std::string> short_of;
+  double worst = std::numeric_limits<double>::infinity();
+  for (const auto& cc : coverage.cameras) {
+    // No view yet: the coverage says so already.
+    if (std::all_of(cc.counts.begin(), cc.counts.end(), [](int n) { return n == 0; })) continue;
+    if (cc.attitude_spread_deg < L.min_bar_turn_spread_deg) {
+      short_of.push_back(cc.camera);
+      worst = std::min(worst, cc.attitude_spread_deg);
+    }
+  }
+  if (short_of.empty()) return;
+  std::string names;
+  for (const auto& n : short_of) names += (names.empty() ? "" : ", ") + n;
+  const std::string hint =
+      std::string(short_of.size() > 1 ? "cameras " : "camera ") + names +
+      fmt(": the intrinsics are being refined and the bar's direction in the image has turned by "
+          "only %.0f° so far (want %.0f°); ",
+          worst, L.min_bar_turn_spread_deg) +
+      fmt("turn the bar in the image by about ±%.0f° on the next placements, one way and the "
+          "other, and tilt it in depth (one end up to 25° nearer the cameras than the other)",
+          std::ceil(L.min_bar_turn_spread_deg / 2));
+  for (auto& cc : coverage.cameras)
+    if (std::find(short_of.begin(), short_of.end(), cc.camera) != short_of.end())
+      cc.hints.push_back(hint);
+  coverage.hints.push_back(hint);
+  coverage.complete = false;
+}
+
 }  // namespace spancal::guidance

@@ -30,6 +30,11 @@ struct GuidanceLimits {
   // frame; unset (method L, or intrinsics held as given): no such rule.
   std::optional<Eigen::Vector3d> roll_axis_target;
   double min_roll_spread_deg = 30;  // the turns about the rod should span this (docs/report.md)
+  // The same for method L's bar: while its cameras' intrinsics are refined, the bar's direction
+  // in each camera's image should span min_bar_turn_spread_deg (measured: docs/accuracy.md,
+  // "Which bar placements make the intrinsics observable").
+  bool bar_turn_rule = false;
+  double min_bar_turn_spread_deg = 35;
 };
 
 // Method L's bar: a camera sees only its range of points (the paper: 10 of 21), so a view counts
@@ -124,6 +129,12 @@ CoverageReport assessCoverage(const std::vector<PlacementObservation>& accepted,
 // rod by about ±15° on the next placements"), added to `coverage`. Nothing without the axis.
 void assessRollSpread(const std::vector<PlacementObservation>& accepted_with_pose,
                       const GuidanceLimits& limits, CoverageReport& coverage);
+
+// Method L (bar_turn_rule): per camera the spread of the bar's direction in the image over the
+// accepted views (CameraCoverage::attitude_spread_deg, as assessCoverage measures it without
+// poses), and while some camera's is below min_bar_turn_spread_deg a hint naming them and the
+// turn and the tilt in depth to make, added to `coverage`.
+void assessBarTurnSpread(const GuidanceLimits& limits, CoverageReport& coverage);
 
 // The turn about `axis` (unit, target frame) from attitude R_a to R_b (target to camera, or to
 // base): the twist of R_aᵀ·R_b about the axis (swing-twist decomposition), degrees, (−180, 180].

@@ -326,7 +326,8 @@ void parseGates(const TomlNode& g, QualityGates& q) {
 void parseGuidance(const TomlNode& g, GuidanceConfig& c) {
   g.onlyKeys({"enabled", "max_obliquity_deg", "max_edge_sigma_px", "min_rotation_change_deg",
               "min_translation_change_mm", "min_image_shift_px", "coverage_grid",
-              "min_attitude_spread_deg", "min_roll_spread_deg", "warn_only"});
+              "min_attitude_spread_deg", "min_roll_spread_deg", "min_bar_turn_spread_deg",
+              "warn_only"});
   auto& L = c.limits;
   c.enabled = g.booleanOr("enabled", c.enabled);
   L.max_obliquity_deg = positiveNumber(g, "max_obliquity_deg", L.max_obliquity_deg);
@@ -343,6 +344,9 @@ void parseGuidance(const TomlNode& g, GuidanceConfig& c) {
       positiveNumber(g, "min_attitude_spread_deg", L.min_attitude_spread_deg);
   L.min_roll_spread_deg = positiveNumber(g, "min_roll_spread_deg", L.min_roll_spread_deg);
   if (L.min_roll_spread_deg > 180) g.at("min_roll_spread_deg").fail("must be at most 180");
+  L.min_bar_turn_spread_deg =
+      positiveNumber(g, "min_bar_turn_spread_deg", L.min_bar_turn_spread_deg);
+  if (L.min_bar_turn_spread_deg > 90) g.at("min_bar_turn_spread_deg").fail("must be at most 90");
   if (g.has("warn_only")) {
     const TomlNode w = g.at("warn_only");
     for (std::size_t i = 0; i < w.size(); ++i) {
@@ -479,6 +483,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   for (double s : cfg.tolerances.intrinsics_sigma) refined = refined || s > 0;
   if (cfg.method == Method::R && refined)
     cfg.guidance.limits.roll_axis_target = cfg.rod.direction_target;
+  cfg.guidance.limits.bar_turn_rule = cfg.method == Method::L && refined;
 
   if (root.has("control")) {
     const TomlNode c = root.at("control");

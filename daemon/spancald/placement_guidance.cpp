@@ -61,6 +61,7 @@ guidance::CoverageReport coverageOf(const GuidanceConfig& config,
   guidance::CoverageReport report = guidance::assessCoverage(acc, frames, config.limits);
   // The turn about the rod needs the plates' poses (method R's detector gives them).
   guidance::assessRollSpread(posed, config.limits, report);
+  guidance::assessBarTurnSpread(config.limits, report);
   return report;
 }
 

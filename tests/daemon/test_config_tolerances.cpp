@@ -111,8 +111,12 @@ TEST(ConfigTolerances, RollAboutTheRodIsAskedForWhileIntrinsicsAreRefined) {
   ASSERT_TRUE(refined.guidance.limits.roll_axis_target.has_value());
   EXPECT_TRUE(refined.guidance.limits.roll_axis_target->isApprox(Eigen::Vector3d::UnitX()));
   EXPECT_DOUBLE_EQ(refined.guidance.limits.min_roll_spread_deg, 30);
-  EXPECT_FALSE(parse(spancal::testing::methodLConfigText(dir) + sigma)
-                   .guidance.limits.roll_axis_target.has_value());
+  EXPECT_FALSE(refined.guidance.limits.bar_turn_rule);
+  const DaemonConfig line = parse(spancal::testing::methodLConfigText(dir) + sigma);
+  EXPECT_FALSE(line.guidance.limits.roll_axis_target.has_value());
+  EXPECT_TRUE(line.guidance.limits.bar_turn_rule);
+  EXPECT_DOUBLE_EQ(line.guidance.limits.min_bar_turn_spread_deg, 35);
+  EXPECT_FALSE(parse(spancal::testing::methodLConfigText(dir)).guidance.limits.bar_turn_rule);
   // A file's covariance alone is enough.
   IntrinsicsCovariance cov = IntrinsicsCovariance::Zero();
   cov(0, 0) = 0.09;

@@ -227,6 +227,52 @@ TEST(Guidance, AsksForTheRollAboutTheRodWhileTheIntrinsicsAreRefined) {
   EXPECT_TRUE(ok.complete) << (ok.hints.empty() ? "" : ok.hints[0]);
 }
 
+// Method L: while the intrinsics are refined, the bar's direction in the image must turn by
+// min_bar_turn_spread_deg; the hint names the cameras, the turn and the tilt in depth.
+TEST(Guidance, AsksForTheBarToTurnInTheImageWhileTheIntrinsicsAreRefined) {
+  // A bar of 10 points through (u0, v0) at `deg` from the image's x axis.
+  auto bar = [](const std::string& cam, double u0, double v0, double deg) {
+    ViewObservation v;
+    v.camera = cam;
+    v.width = 1280;
+    v.height = 1024;
+    v.found = true;
+    for (int i = 0; i < 10; ++i) {
+      v.ids.push_back(i);
+      v.points_px.push_back({u0 + (i - 4.5) * 40 * std::cos(deg * kDegToRad),
+                             v0 + (i - 4.5) * 40 * std::sin(deg * kDegToRad)});
+    }
+    return v;
+  };
+  std::vector<PlacementObservation> acc{
+      {0, {bar("cam1", 640, 500, 0), bar("cam2", 640, 500, 2)}},
+      {1, {bar("cam1", 600, 520, 12), bar("cam2", 600, 520, 40)}}};
+  const std::vector<CameraFrame> frames{{"cam1", 1280, 1024}, {"cam2", 1280, 1024}};
+  GuidanceLimits L = barLimits();
+  L.grid = 1;
+  CoverageReport held = assessCoverage(acc, frames, L);
+  assessBarTurnSpread(L, held);
+  EXPECT_TRUE(held.complete) << (held.hints.empty() ? "" : held.hints[0]);
+
+  L.bar_turn_rule = true;
+  CoverageReport c = assessCoverage(acc, frames, L);
+  assessBarTurnSpread(L, c);
+  EXPECT_NEAR(c.cameras[0].attitude_spread_deg, 12, 1e-6);
+  EXPECT_NEAR(c.cameras[1].attitude_spread_deg, 38, 1e-6);
+  ASSERT_EQ(c.hints.size(), 1u);
+  EXPECT_EQ(c.hints[0],
+            "camera cam1: the intrinsics are being refined and the bar's direction in the image "
+            "has turned by only 12° so far (want 35°); turn the bar in the image by about ±18° on "
+            "the next placements, one way and the other, and tilt it in depth (one end up to 25° "
+            "nearer the cameras than the other)");
+  EXPECT_TRUE(c.cameras[1].hints.empty());
+  // Turned the other way in cam1: 37°, no hint.
+  acc.push_back({2, {bar("cam1", 700, 480, -25), bar("cam2", 700, 480, 10)}});
+  CoverageReport ok = assessCoverage(acc, frames, L);
+  assessBarTurnSpread(L, ok);
+  EXPECT_TRUE(ok.complete) << (ok.hints.empty() ? "" : ok.hints[0]);
+}
+
 TEST(Guidance, BarViewsCountFromFivePoints) {
   ViewObservation v = gridView("cam1", 640, 512);
   v.ids.resize(6);
