@@ -156,6 +156,124 @@ TEST(Guidance, CoverageNamesEmptyCellsAndAMissingAttitudeSpread) {
   EXPECT_TRUE(g.cameras[0].empty_cells.empty());
 }
 
+// The turn about an axis: a pure roll is its angle, a tilt about a perpendicular axis adds
+// nothing, and both together keep the roll (swing-twist).
+TEST(Guidance, TwistIsTheTurnAboutTheAxisAlone) {
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
+  auto R = [](const Eigen::Vector3d& rv_deg) -> Eigen::Matrix3d {
+    return makePose(rv_deg * kDegToRad, Eigen::Vector3d::Zero()).linear();
+  };
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  EXPECT_NEAR(twistDeg(I, R({17, 0, 0}), x), 17, 1e-9);
+  EXPECT_NEAR(twistDeg(I, R({-30, 0, 0}), x), -30, 1e-9);
+  EXPECT_NEAR(twistDeg(I, R({0, 12, 0}), x), 0, 1e-9);
+  // Roll 20° about the rod after a tilt of 8° about y: still 20° about the rod.
+  EXPECT_NEAR(twistDeg(I, R({0, 8, 0}) * R({20, 0, 0}), x), 20, 1e-9);
+  // Relative to a rolled first attitude, seen from a camera turned in any way.
+  const Eigen::Matrix3d C = R({5, -40, 70});
+  EXPECT_NEAR(twistDeg(C * R({10, 0, 0}), C * R({-15, 0, 0}), x), -25, 1e-9);
+  EXPECT_NEAR(rollSpreadDeg({C, C * R({10, 0, 0}), C * R({-12, 0, 0}), C * R({4, 0, 0})}, x), 22,
+              1e-9);
+  EXPECT_EQ(rollSpreadDeg({C}, x), 0);
+}
+
+// While the intrinsics are refined, method R's guidance asks for the turn about the rod until
+// the accepted placements span min_roll_spread_deg, naming the cameras and the turn to make;
+// not when the rolls span it, nor when the intrinsics are held (no axis).
+TEST(Guidance, AsksForTheRollAboutTheRodWhileTheIntrinsicsAreRefined) {
+  auto rolled = [](double roll_deg, double tilt_deg) {
+    return makePose({0, tilt_deg * kDegToRad, 0}, {0, 0, 1000}) *
+           makePose({roll_deg * kDegToRad, 0, 0}, Eigen::Vector3d::Zero());
+  };
+  // Placements tilted 0..15° but rolled only 0, 3, 5°: spread about the rod 5°, well turned.
+  std::vector<PlacementObservation> acc;
+  const double rolls[] = {0, 3, 5}, tilts[] = {0, 8, 15};
+  for (int k = 0; k < 3; ++k)
+    acc.push_back({k,
+                   {gridView("cam1", 300 + 300 * k, 512, 25, rolled(rolls[k], tilts[k])),
+                    gridView("cam2", 300 + 300 * k, 512, 25, rolled(rolls[k], tilts[k]))}});
+  const std::vector<CameraFrame> frames{{"cam1", 1280, 1024}, {"cam2", 1280, 1024}};
+  GuidanceLimits L;
+  L.grid = 1;  // coverage of the image is not what this test is about
+  CoverageReport held = assessCoverage(acc, frames, L);
+  assessRollSpread(acc, L, held);
+  EXPECT_TRUE(held.complete) << (held.hints.empty() ? "" : held.hints[0]);
+  EXPECT_TRUE(std::isnan(held.cameras[0].roll_spread_deg));
+
+  L.roll_axis_target = Eigen::Vector3d::UnitX();
+  CoverageReport c = assessCoverage(acc, frames, L);
+  assessRollSpread(acc, L, c);
+  EXPECT_NEAR(c.cameras[0].roll_spread_deg, 5, 1e-6);
+  EXPECT_NEAR(c.cameras[1].roll_spread_deg, 5, 1e-6);
+  EXPECT_FALSE(c.complete);
+  ASSERT_EQ(c.hints.size(), 1u);
+  EXPECT_EQ(c.hints[0],
+            "cameras cam1, cam2: the intrinsics are being refined and the plate has turned about "
+            "the rod by only 5° so far (want 30°); turn the plate about the rod by about ±15° on "
+            "the next placements, one way and the other, so that the intrinsics can be told from "
+            "the extrinsics");
+  EXPECT_EQ(c.cameras[1].hints.back(), c.hints[0]);
+
+  // Rolled −14° and +18°: 32°, no hint.
+  acc.push_back({3,
+                 {gridView("cam1", 400, 300, 25, rolled(-14, 2)),
+                  gridView("cam2", 400, 300, 25, rolled(-14, 2))}});
+  acc.push_back({4,
+                 {gridView("cam1", 800, 700, 25, rolled(18, 4)),
+                  gridView("cam2", 800, 700, 25, rolled(18, 4))}});
+  CoverageReport ok = assessCoverage(acc, frames, L);
+  assessRollSpread(acc, L, ok);
+  EXPECT_NEAR(ok.cameras[0].roll_spread_deg, 32, 1e-6);
+  EXPECT_TRUE(ok.complete) << (ok.hints.empty() ? "" : ok.hints[0]);
+}
+
+// Method L: while the intrinsics are refined, the bar's direction in the image must turn by
+// min_bar_turn_spread_deg; the hint names the cameras, the turn and the tilt in depth.
+TEST(Guidance, AsksForTheBarToTurnInTheImageWhileTheIntrinsicsAreRefined) {
+  // A bar of 10 points through (u0, v0) at `deg` from the image's x axis.
+  auto bar = [](const std::string& cam, double u0, double v0, double deg) {
+    ViewObservation v;
+    v.camera = cam;
+    v.width = 1280;
+    v.height = 1024;
+    v.found = true;
+    for (int i = 0; i < 10; ++i) {
+      v.ids.push_back(i);
+      v.points_px.push_back({u0 + (i - 4.5) * 40 * std::cos(deg * kDegToRad),
+                             v0 + (i - 4.5) * 40 * std::sin(deg * kDegToRad)});
+    }
+    return v;
+  };
+  std::vector<PlacementObservation> acc{
+      {0, {bar("cam1", 640, 500, 0), bar("cam2", 640, 500, 2)}},
+      {1, {bar("cam1", 600, 520, 12), bar("cam2", 600, 520, 40)}}};
+  const std::vector<CameraFrame> frames{{"cam1", 1280, 1024}, {"cam2", 1280, 1024}};
+  GuidanceLimits L;  // method L counts a view from 6 points (defaultMinPointsPerView)
+  L.min_points = 6;
+  L.grid = 1;
+  CoverageReport held = assessCoverage(acc, frames, L);
+  assessBarTurnSpread(L, held);
+  EXPECT_TRUE(held.complete) << (held.hints.empty() ? "" : held.hints[0]);
+
+  L.bar_turn_rule = true;
+  CoverageReport c = assessCoverage(acc, frames, L);
+  assessBarTurnSpread(L, c);
+  EXPECT_NEAR(c.cameras[0].attitude_spread_deg, 12, 1e-6);
+  EXPECT_NEAR(c.cameras[1].attitude_spread_deg, 38, 1e-6);
+  ASSERT_EQ(c.hints.size(), 1u);
+  EXPECT_EQ(c.hints[0],
+            "camera cam1: the intrinsics are being refined and the bar's direction in the image "
+            "has turned by only 12° so far (want 35°); turn the bar in the image by about ±18° on "
+            "the next placements, one way and the other, and tilt it in depth (one end up to 25° "
+            "nearer the cameras than the other)");
+  EXPECT_TRUE(c.cameras[1].hints.empty());
+  // Turned the other way in cam1: 37°, no hint.
+  acc.push_back({2, {bar("cam1", 700, 480, -25), bar("cam2", 700, 480, 10)}});
+  CoverageReport ok = assessCoverage(acc, frames, L);
+  assessBarTurnSpread(L, ok);
+  EXPECT_TRUE(ok.complete) << (ok.hints.empty() ? "" : ok.hints[0]);
+}
+
 TEST(Guidance, AViewCountsFromTheLimitsMinimumOfPoints) {
   ViewObservation v = gridView("cam1", 640, 512);
   v.ids.resize(6);
