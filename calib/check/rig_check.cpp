@@ -7,19 +7,15 @@
 #include <map>
 #include <set>
 
+#include "calib/check/check_common.hpp"
 #include "calib/check/chi_square.hpp"
 #include "calib/core/error.hpp"
-#include "calib/core/residual_scale.hpp"
 #include "calib/optim/pose_refinement.hpp"
 
 namespace spancal {
 namespace {
 
-std::string fmt(const char* f, double a, double b, double c) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, f, a, b, c);
-  return buf;
-}
+using namespace check_detail;
 
 // Cameras reachable from the base through placements both saw.
 std::set<std::string> linkedToBase(const std::vector<RodView>& views, const std::string& base) {
@@ -40,49 +36,6 @@ std::set<std::string> linkedToBase(const std::vector<RodView>& views, const std:
   for (const auto& v : views) base_seen = base_seen || v.camera == base;
   if (!base_seen) reached.clear();
   return reached;
-}
-
-Eigen::Matrix<double, 6, 1> changeOf(const Pose& committed, const Pose& now) {
-  const Eigen::AngleAxisd aa(now.rotation() * committed.rotation().transpose());
-  Eigen::Matrix<double, 6, 1> d;
-  d << aa.axis() * aa.angle(), now.translation() - committed.translation();
-  return d;
-}
-
-double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v) {
-  const double n = v.norm();
-  if (n == 0) return std::sqrt(cov.trace() / 3);
-  const Eigen::Vector3d u = v / n;
-  return std::sqrt(u.dot(cov * u));
-}
-
-// The fit test's reference per camera: its own residual scale in the committed calibration and the
-// dof it was estimated from. Files written before the per-camera field: reconstructed from the
-// file's per-view residuals; without those, the pooled σ0; without that, no fit test.
-struct FitReference {
-  double sigma_px = 0, dof = 0;
-  std::string source;
-};
-
-std::map<std::string, FitReference> fitReferences(const ExtrinsicsSolution& committed) {
-  std::map<std::string, FitReference> out;
-  ExtrinsicsSolution rebuilt = committed;
-  setCameraResidualScales(rebuilt);
-  for (size_t k = 0; k < committed.cameras.size(); ++k) {
-    const auto& c = committed.cameras[k];
-    const auto& r = rebuilt.cameras[k];
-    if (c.residual_dof > 0 && c.residual_sigma_px > 0)
-      out[c.camera] = {c.residual_sigma_px, c.residual_dof, "committed per-camera residual scale"};
-    else if (r.residual_dof > 0 && r.residual_sigma_px > 0)
-      out[c.camera] = {r.residual_sigma_px, r.residual_dof,
-                       "per-camera residual scale rebuilt from the committed per-view residuals "
-                       "(file older than the residual_sigma_px field)"};
-    else if (committed.sigma0_px > 0 && committed.dof > 0)
-      out[c.camera] = {committed.sigma0_px, static_cast<double>(committed.dof),
-                       "pooled σ0 of the committed calibration (the file has no per-camera or "
-                       "per-view residuals)"};
-  }
-  return out;
 }
 
 }  // namespace
@@ -260,8 +213,6 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
   const double alpha = opt.false_alarm_rate / out.tests;
   const double d_limit = std::sqrt(chiSquareQuantile(1 - alpha, 6));
 
-  bool any_moved = false, any_misfit = false;
-  double worst_sigma = 0;
   for (size_t k = 0; k < in.cameras.size(); ++k) {
     const std::string& name = in.cameras[k].name;
     auto& cc = out.cameras[committed_index[name]];
@@ -289,6 +240,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
         throw InputError("rig check: the committed calibration carries no covariance for camera " +
                          name + "; it cannot be checked against its 1σ");
       cc.change_determined = true;
+      cc.change_dof = 6;
       cc.change = changeOf(mine.T_base_cam, now.T_base_cam);
       cc.change_covariance = now.covariance + mine.covariance;
       cc.rotation_arcsec = cc.change.head<3>().norm() * kRadToArcsec;
@@ -304,51 +256,10 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
                          ": the committed and check covariances are not positive definite");
       cc.mahalanobis = std::sqrt(cc.change.dot(ldlt.solve(cc.change)));
       cc.mahalanobis_limit = d_limit;
-      worst_sigma = std::max(worst_sigma, cc.mahalanobis);
     }
-    const std::string change =
-        fmt("%.3f mm / %.1f″ (%.1fσ)", cc.translation_mm, cc.rotation_arcsec, cc.mahalanobis);
-    if (!cc.reference && cc.mahalanobis > d_limit) {
-      cc.verdict = CheckVerdict::Moved;
-      cc.message = name + " moved " + change + ": recalibrate";
-      any_moved = true;
-    } else if (misfit) {
-      cc.verdict = CheckVerdict::DoesNotFit;
-      cc.reason = fmt("its residual scale %.4f px is %.2f× the calibration's (limit %.2f×)",
-                      cc.fit_sigma_px, std::sqrt(cc.fit_ratio), std::sqrt(cc.fit_limit));
-      cc.message = name + " does not fit: " + cc.reason +
-                   "; check focus and lens, then recalibrate intrinsics and extrinsics";
-      any_misfit = true;
-    } else {
-      cc.verdict = CheckVerdict::Holds;
-      cc.message =
-          cc.reference ? name + " is the reference (base camera)" : name + " holds: " + change;
-    }
+    judgeCamera(cc, misfit);
   }
-  for (auto& cc : out.cameras)
-    if (cc.message.empty()) {
-      if (cc.reason.empty()) cc.reason = "not in the check session";
-      cc.message = cc.camera + ": cannot tell (" + cc.reason + ")";
-    }
-
-  std::string flagged;
-  int untold = 0;
-  for (const auto& cc : out.cameras) {
-    if (cc.verdict == CheckVerdict::Moved || cc.verdict == CheckVerdict::DoesNotFit)
-      flagged += (flagged.empty() ? "" : "; ") + cc.message;
-    untold += cc.verdict == CheckVerdict::CannotTell;
-  }
-  if (any_moved || any_misfit) {
-    out.verdict = any_moved ? CheckVerdict::Moved : CheckVerdict::DoesNotFit;
-    out.summary = flagged;
-  } else if (untold > 0) {
-    out.verdict = CheckVerdict::CannotTell;
-    out.summary = fmt("checked cameras within %.1fσ; ", worst_sigma, 0, 0) +
-                  std::to_string(untold) + " camera(s) could not be checked";
-  } else {
-    out.verdict = CheckVerdict::Holds;
-    out.summary = fmt("all cameras within %.1fσ: calibration holds", worst_sigma, 0, 0);
-  }
+  concludeCheck(out);
   return out;
 }
 

@@ -40,7 +40,8 @@ struct RigCheckOptions {
   // heavier than χ²/F on rendered sessions: 0.001 gives 0.16 % (1 placement) / 0.98 % (3) measured
   // (docs/check.md).
   double false_alarm_rate = 0.001;
-  int min_points = 12;  // circles a camera must show to be checked at all
+  int min_points = 12;     // method R: circles a camera must show to be checked at all
+  int min_bar_points = 6;  // method L: bar points a camera must show (10 per view on the paper's)
   CentreModel centre_model = CentreModel::AreaCentroid;
 };
 
@@ -71,6 +72,9 @@ struct CameraCheck {
   double fit_ratio = 0, fit_limit = 0;
 
   bool change_determined = false;
+  // Directions of the change the check's placements determine: 6 for method R; method L's bar
+  // seen once by a pair leaves the rotation about the bar (line_check.hpp), 5.
+  int change_dof = 0;
   Eigen::Matrix<double, 6, 1> change = Eigen::Matrix<double, 6, 1>::Zero();  // dθ rad, dt mm
   Eigen::Matrix<double, 6, 6> change_covariance = Eigen::Matrix<double, 6, 6>::Zero();
   double rotation_arcsec = 0, translation_mm = 0;              // |dθ|, |dt|

@@ -1,0 +1,110 @@
+#include "calib/check/check_common.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "calib/core/residual_scale.hpp"
+
+namespace spancal::check_detail {
+
+std::string fmt(const char* f, double a, double b, double c) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, f, a, b, c);
+  return buf;
+}
+
+Eigen::Matrix<double, 6, 1> changeOf(const Pose& committed, const Pose& now) {
+  const Eigen::AngleAxisd aa(now.rotation() * committed.rotation().transpose());
+  Eigen::Matrix<double, 6, 1> d;
+  d << aa.axis() * aa.angle(), now.translation() - committed.translation();
+  return d;
+}
+
+double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v) {
+  const double n = v.norm();
+  if (n == 0) return std::sqrt(cov.trace() / 3);
+  const Eigen::Vector3d u = v / n;
+  return std::sqrt(u.dot(cov * u));
+}
+
+std::map<std::string, FitReference> fitReferences(const ExtrinsicsSolution& committed) {
+  std::map<std::string, FitReference> out;
+  ExtrinsicsSolution rebuilt = committed;
+  setCameraResidualScales(rebuilt);
+  for (size_t k = 0; k < committed.cameras.size(); ++k) {
+    const auto& c = committed.cameras[k];
+    const auto& r = rebuilt.cameras[k];
+    if (c.residual_dof > 0 && c.residual_sigma_px > 0)
+      out[c.camera] = {c.residual_sigma_px, c.residual_dof, "committed per-camera residual scale"};
+    else if (r.residual_dof > 0 && r.residual_sigma_px > 0)
+      out[c.camera] = {r.residual_sigma_px, r.residual_dof,
+                       "per-camera residual scale rebuilt from the committed per-view residuals "
+                       "(file older than the residual_sigma_px field)"};
+    else if (committed.sigma0_px > 0 && committed.dof > 0)
+      out[c.camera] = {committed.sigma0_px, static_cast<double>(committed.dof),
+                       "pooled σ0 of the committed calibration (the file has no per-camera or "
+                       "per-view residuals)"};
+  }
+  return out;
+}
+
+void judgeCamera(CameraCheck& cc, bool misfit) {
+  const std::string& name = cc.camera;
+  std::string change =
+      fmt("%.3f mm / %.1f″ (%.1fσ)", cc.translation_mm, cc.rotation_arcsec, cc.mahalanobis);
+  if (cc.change_determined && cc.change_dof < 6)
+    change += fmt(" in the %.0f of 6 directions the check determines", cc.change_dof);
+  if (!cc.reference && cc.change_determined && cc.mahalanobis > cc.mahalanobis_limit) {
+    cc.verdict = CheckVerdict::Moved;
+    cc.message = name + " moved " + change + ": recalibrate";
+  } else if (misfit) {
+    cc.verdict = CheckVerdict::DoesNotFit;
+    cc.reason = fmt("its residual scale %.4f px is %.2f× the calibration's (limit %.2f×)",
+                    cc.fit_sigma_px, std::sqrt(cc.fit_ratio), std::sqrt(cc.fit_limit));
+    cc.message = name + " does not fit: " + cc.reason +
+                 "; check focus and lens, then recalibrate intrinsics and extrinsics";
+  } else if (!cc.reference && !cc.change_determined) {
+    cc.verdict = CheckVerdict::CannotTell;
+    if (cc.reason.empty()) cc.reason = "the check's placements do not determine its pose";
+    cc.message = name + ": cannot tell (" + cc.reason + ")";
+  } else {
+    cc.verdict = CheckVerdict::Holds;
+    cc.message =
+        cc.reference ? name + " is the reference (base camera)" : name + " holds: " + change;
+  }
+}
+
+void concludeCheck(RigCheck& out) {
+  for (auto& cc : out.cameras)
+    if (cc.message.empty()) {
+      if (cc.reason.empty()) cc.reason = "not in the check session";
+      cc.message = cc.camera + ": cannot tell (" + cc.reason + ")";
+    }
+  std::string flagged;
+  int untold = 0;
+  bool any_moved = false, any_misfit = false;
+  double worst_sigma = 0;
+  for (const auto& cc : out.cameras) {
+    if (cc.verdict == CheckVerdict::Moved || cc.verdict == CheckVerdict::DoesNotFit)
+      flagged += (flagged.empty() ? "" : "; ") + cc.message;
+    any_moved = any_moved || cc.verdict == CheckVerdict::Moved;
+    any_misfit = any_misfit || cc.verdict == CheckVerdict::DoesNotFit;
+    untold += cc.verdict == CheckVerdict::CannotTell;
+    if (cc.change_determined) worst_sigma = std::max(worst_sigma, cc.mahalanobis);
+  }
+  if (any_moved || any_misfit) {
+    out.verdict = any_moved ? CheckVerdict::Moved : CheckVerdict::DoesNotFit;
+    out.summary = flagged;
+  } else if (untold > 0) {
+    out.verdict = CheckVerdict::CannotTell;
+    out.summary = fmt("checked cameras within %.1fσ; ", worst_sigma) + std::to_string(untold) +
+                  " camera(s) could not be checked";
+  } else {
+    out.verdict = CheckVerdict::Holds;
+    out.summary = fmt("all cameras within %.1fσ: calibration holds", worst_sigma);
+  }
+}
+
+}  // namespace spancal::check_detail

@@ -1,0 +1,40 @@
+#pragma once
+// What the two methods' rig checks (rig_check.hpp, line_check.hpp) share: the fit test's
+// reference per camera, the change of a pose in the covariance convention, and the operator's
+// verdict and summary from the per-camera answers. Internal to calib/check.
+#include <map>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "calib/check/rig_check.hpp"
+#include "calib/core/extrinsics.hpp"
+#include "calib/core/pose.hpp"
+
+namespace spancal::check_detail {
+
+std::string fmt(const char* f, double a, double b = 0, double c = 0);
+
+// δ = (dθ, dt) of `now` against `committed` (calib/core/extrinsics.hpp's convention).
+Eigen::Matrix<double, 6, 1> changeOf(const Pose& committed, const Pose& now);
+
+// 1σ of a 3×3 covariance along v (RMS over the axes when v = 0).
+double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v);
+
+// The fit test's reference per camera: its own residual scale in the committed calibration and
+// the dof it was estimated from. Files written before the per-camera field: reconstructed from
+// the file's per-view residuals; without those, the pooled σ0; without that, no fit test.
+struct FitReference {
+  double sigma_px = 0, dof = 0;
+  std::string source;
+};
+std::map<std::string, FitReference> fitReferences(const ExtrinsicsSolution& committed);
+
+// Sets cc.verdict and cc.message from its tests (the change test made when change_determined;
+// `misfit`: the fit test failed) and returns whether it moved.
+void judgeCamera(CameraCheck& cc, bool misfit);
+
+// The check's verdict and summary from its cameras (a camera without a message: cannot tell).
+void concludeCheck(RigCheck& out);
+
+}  // namespace spancal::check_detail
