@@ -54,8 +54,9 @@ void judgeCamera(CameraCheck& cc, bool misfit) {
   const std::string& name = cc.camera;
   std::string change =
       fmt("%.3f mm / %.1f″ (%.1fσ)", cc.translation_mm, cc.rotation_arcsec, cc.mahalanobis);
-  if (cc.change_determined && cc.change_dof < 6)
-    change += fmt(" in the %.0f of 6 directions the check determines", cc.change_dof);
+  if (cc.change_determined && cc.change_dof < 6)  // some directions weak: say how weak
+    change += fmt(" in the %.0f of 6 directions the check determines, 1σ %.3f mm / %.1f″",
+                  cc.change_dof, cc.sigma_translation_mm, cc.sigma_rotation_arcsec);
   if (!cc.reference && cc.change_determined && cc.mahalanobis > cc.mahalanobis_limit) {
     cc.verdict = CheckVerdict::Moved;
     cc.message = name + " moved " + change + ": recalibrate";

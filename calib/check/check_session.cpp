@@ -2,10 +2,31 @@
 
 #include <cmath>
 
+#include "calib/check/line_check.hpp"
 #include "calib/core/error.hpp"
+#include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 
 namespace spancal {
+
+namespace {
+
+// A camera with views, none of them found: say what the detector said.
+void explainUnseen(SessionCheck& out) {
+  for (auto& cc : out.check.cameras) {
+    if (cc.verdict != CheckVerdict::CannotTell || cc.points > 0) continue;
+    std::string why;
+    for (const auto& d : out.detections)
+      if (d.camera == cc.camera && !d.found)
+        why += (why.empty() ? "" : "; ") + std::string("placement ") + std::to_string(d.placement) +
+               ": " + d.reason;
+    if (why.empty()) continue;
+    cc.reason = "target not found (" + why + ")";
+    cc.message = cc.camera + ": cannot tell (" + cc.reason + ")";
+  }
+}
+
+}  // namespace
 
 SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committed,
                              const RigCheckOptions& options,
@@ -38,19 +59,43 @@ SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committ
       }
       out.detections.push_back(rep);
     }
+  out.method = "R";
   out.check = checkRodRig(input, sigma, committed, options);
-  // A camera with views, none of them found: say what the detector said.
-  for (auto& cc : out.check.cameras) {
-    if (cc.verdict != CheckVerdict::CannotTell || cc.points > 0) continue;
-    std::string why;
-    for (const auto& d : out.detections)
-      if (d.camera == cc.camera && !d.found)
-        why += (why.empty() ? "" : "; ") + std::string("placement ") + std::to_string(d.placement) +
-               ": " + d.reason;
-    if (why.empty()) continue;
-    cc.reason = "target not found (" + why + ")";
-    cc.message = cc.camera + ": cannot tell (" + cc.reason + ")";
-  }
+  explainUnseen(out);
+  return out;
+}
+
+SessionCheck checkLineSession(const Session& s, const ExtrinsicsSolution& committed,
+                              const RigCheckOptions& options, const LineDetectorOptions& detector) {
+  if (s.method != Method::L)
+    throw InputError(s.dir.string() + ": session is for method " + methodName(s.method) +
+                     ", not L");
+  SessionCheck out;
+  LineSolveInput input;
+  input.target = s.bar;
+  for (const auto& c : s.cameras) input.cameras.push_back({c.name, c.intrinsics});
+  const BarTarget target(s.bar);
+  for (const auto& placement : s.placements)
+    for (const auto& view : placement.views) {
+      CheckViewDetection rep{placement.index, view.camera, view.image.string(), false, "", 0, 0};
+      try {
+        const LineDetection d =
+            detectBar(loadViewImage(s, view), target, s.camera(view.camera).intrinsics, view.camera,
+                      placement.index, detector);
+        rep.found = true;
+        rep.circles = static_cast<int>(d.view.points.size());
+        double s2 = 0;
+        for (const auto& p : d.view.points) s2 += p.sigma_px * p.sigma_px;
+        rep.centre_sigma_px = rep.circles > 0 ? std::sqrt(s2 / rep.circles) : 0;
+        input.views.push_back(d.view);
+      } catch (const SolveError& e) {
+        rep.reason = e.what();  // the detector's refusal: this view is left out
+      }
+      out.detections.push_back(rep);
+    }
+  out.method = "L";
+  out.check = checkLineRig(input, committed, options);
+  explainUnseen(out);
   return out;
 }
 
@@ -94,6 +139,7 @@ nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_f
       j["sigma_rotation_arcsec"] = cc.sigma_rotation_arcsec;
       j["sigma_translation_mm"] = cc.sigma_translation_mm;
       j["mahalanobis"] = cc.mahalanobis;
+      j["change_dof"] = cc.change_dof;
       j["mahalanobis_limit"] = cc.mahalanobis_limit;
     }
     cams.push_back(j);
@@ -108,6 +154,7 @@ nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_f
                      {"circles", d.circles},
                      {"centre_sigma_px", d.centre_sigma_px}});
   return {{"format", "spancal-check"},
+          {"method", c.method},
           {"format_version", 1},
           {"verdict", checkVerdictName(c.check.verdict)},
           {"summary", c.check.summary},

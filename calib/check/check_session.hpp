@@ -1,7 +1,9 @@
 #pragma once
-// A check session on disk (docs/session-format.md, method R) against a committed extrinsics
-// file: detect every view, then the rig check (rig_check.hpp). Reads images, writes nothing;
-// the caller records the result (checkToJson) — a check never touches the extrinsics.
+// A check session on disk (docs/session-format.md) against a committed extrinsics file: detect
+// every view, then the method's rig check (method R: rig_check.hpp, method L: line_check.hpp).
+// Reads images, writes nothing; the caller records the result (checkToJson) — a check never
+// touches the extrinsics. The method's choice is CalibrationMethod::check()
+// (calib/pipeline/calibration_method.hpp).
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -9,6 +11,7 @@
 #include "calib/check/rig_check.hpp"
 #include "calib/detect/circle_grid_detector.hpp"
 #include "calib/io/session.hpp"
+#include "calib/line/line_detector.hpp"
 
 namespace spancal {
 
@@ -16,12 +19,13 @@ struct CheckViewDetection {
   int placement = 0;
   std::string camera, image;
   bool found = false;
-  std::string reason;  // why the view was refused
-  int circles = 0;
+  std::string reason;          // why the view was refused
+  int circles = 0;             // circles (method R) or bar points (method L) detected
   double centre_sigma_px = 0;  // RMS of the detector's predicted centre σ
 };
 
 struct SessionCheck {
+  std::string method;  // "R", "L"
   RigCheck check;
   std::vector<CheckViewDetection> detections;
 };
@@ -32,6 +36,12 @@ struct SessionCheck {
 SessionCheck checkRodSession(const Session& session, const ExtrinsicsSolution& committed,
                              const RigCheckOptions& options = {},
                              const CircleGridDetectorOptions& detector = {});
+
+// The same for a method-L session (the bar, line_detector.hpp): a view whose bar is not found
+// is listed with the detector's reason.
+SessionCheck checkLineSession(const Session& session, const ExtrinsicsSolution& committed,
+                              const RigCheckOptions& options = {},
+                              const LineDetectorOptions& detector = {});
 
 // The check's record (docs/session-format.md, check.json).
 nlohmann::json checkToJson(const SessionCheck& check, const std::string& committed_file,

@@ -88,6 +88,11 @@ class RodMethod final : public CalibrationMethod {
                                                             : CentreModel::AreaCentroid;
     return report::buildRodReport(s, std::get<RodPipelineResult>(result.detail), ro);
   }
+
+  SessionCheck check(const Session& s, const ExtrinsicsSolution& committed,
+                     const RigCheckOptions& options) const override {
+    return checkRodSession(s, committed, options);
+  }
 };
 
 // Method L (docs/design.md): the bar placed freely, calib/pipeline/line_pipeline.hpp.
@@ -143,6 +148,11 @@ class LineMethod final : public CalibrationMethod {
   report::CalibrationReport report(const Session& s, const CalibrationResult& result,
                                    const report::ReportOptions& options) const override {
     return report::buildLineReport(s, std::get<LinePipelineResult>(result.detail), options);
+  }
+
+  SessionCheck check(const Session& s, const ExtrinsicsSolution& committed,
+                     const RigCheckOptions& options) const override {
+    return checkLineSession(s, committed, options);
   }
 };
 

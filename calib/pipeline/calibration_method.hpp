@@ -7,6 +7,8 @@
 //   image --detect()--> ViewDetection (a refusal is a value, with the reason)
 //   session --calibrate()--> CalibrationResult (solution + covariance, checks, per-view detail)
 //   CalibrationResult --report()--> the report's model (no second solve)
+//   check session + committed extrinsics --check()--> SessionCheck (has the rig moved?
+//   calib/check; nothing is written)
 #include <memory>
 #include <optional>
 #include <string>
@@ -15,6 +17,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "calib/check/check_session.hpp"
 #include "calib/core/camera.hpp"
 #include "calib/core/extrinsics.hpp"
 #include "calib/core/pose.hpp"
@@ -92,10 +95,19 @@ class CalibrationMethod {
                                       const CalibrationOptions& options) const = 0;
   virtual report::CalibrationReport report(const Session& session, const CalibrationResult& result,
                                            const report::ReportOptions& options) const = 0;
+  // The rig check of a check session against the committed extrinsics (docs/check.md). Throws
+  // InputError (session, images, a committed file the check cannot use).
+  virtual SessionCheck check(const Session& session, const ExtrinsicsSolution& committed,
+                             const RigCheckOptions& options) const = 0;
 };
 
 // The registry: the method of a session or configuration.
 const CalibrationMethod& calibrationMethod(Method m);
+
+inline SessionCheck checkSession(const Session& s, const ExtrinsicsSolution& committed,
+                                 const RigCheckOptions& o = {}) {
+  return calibrationMethod(s.method).check(s, committed, o);
+}
 
 inline CalibrationResult calibrateSession(const Session& s, const CalibrationOptions& o = {}) {
   return calibrationMethod(s.method).calibrate(s, o);

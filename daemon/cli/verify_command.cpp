@@ -7,6 +7,7 @@
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/pipeline/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 
 namespace spancal::cli {
@@ -17,6 +18,7 @@ struct VerifyArgs {
   std::string dir, against;
   double false_alarm = 0.001;  // measured false alarms at this rate: docs/check.md
   int min_points = 12;
+  int min_bar_points = 6;
 };
 
 }  // namespace
@@ -34,23 +36,26 @@ Runner addVerifyCommand(CLI::App& app) {
       ->check(CLI::Range(1e-9, 0.5))
       ->capture_default_str();
   cmd->add_option("--min-points", args->min_points,
-                  "Circles a camera must show to be checked at all")
+                  "Method R: circles a camera must show to be checked at all")
       ->check(CLI::Range(4, 100000))
+      ->capture_default_str();
+  cmd->add_option("--min-bar-points", args->min_bar_points,
+                  "Method L: bar points a camera must show to be checked at all")
+      ->check(CLI::Range(3, 100000))
       ->capture_default_str();
   return [args]() {
     const Session s = loadSession(args->dir);
-    if (s.method != Method::R)
-      throw InputError(args->dir + ": the rig check supports method R sessions only");
     ExtrinsicsMetadata meta;
     const ExtrinsicsSolution committed = readExtrinsicsJson(args->against, &meta);
     RigCheckOptions opt;
     opt.false_alarm_rate = args->false_alarm;
     opt.min_points = args->min_points;
-    const SessionCheck c = checkRodSession(s, committed, opt);
+    opt.min_bar_points = args->min_bar_points;
+    const SessionCheck c = checkSession(s, committed, opt);
     for (const auto& d : c.detections)
       if (!d.found)
-        std::printf("placement %d, %s: target not found: %s\n", d.placement, d.camera.c_str(),
-                    d.reason.c_str());
+        std::printf("placement %d, %s: %s not found: %s\n", d.placement, d.camera.c_str(),
+                    calibrationMethod(s.method).targetName().c_str(), d.reason.c_str());
     for (const auto& cc : c.check.cameras) {
       std::printf("%s\n", cc.message.c_str());
       if (cc.verdict == CheckVerdict::CannotTell) continue;
@@ -64,9 +69,10 @@ Runner addVerifyCommand(CLI::App& app) {
         std::printf("    fit %s\n", cc.fit_reference.c_str());
       if (cc.change_determined)
         std::printf(
-            "    change %.4f mm (1σ %.4f) / %.2f″ (1σ %.2f), %.2fσ against a limit of %.2fσ\n",
+            "    change %.4f mm (1σ %.4f) / %.2f″ (1σ %.2f), %.2fσ against a limit of %.2fσ"
+            " (%d of 6 directions determined)\n",
             cc.translation_mm, cc.sigma_translation_mm, cc.rotation_arcsec,
-            cc.sigma_rotation_arcsec, cc.mahalanobis, cc.mahalanobis_limit);
+            cc.sigma_rotation_arcsec, cc.mahalanobis, cc.mahalanobis_limit, cc.change_dof);
     }
     std::printf("%s (revision %d, %d placement%s, false-alarm rate %.3g)\n",
                 c.check.summary.c_str(), meta.revision, c.check.placements,

@@ -7,11 +7,15 @@
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/pipeline/calibration_method.hpp"
+
+#include <map>
+#include <set>
 
 namespace spancal::daemon {
 
 void parseCheckSection(const TomlNode& t, DaemonConfig& cfg) {
-  t.onlyKeys({"false_alarm", "min_points", "placements"});
+  t.onlyKeys({"false_alarm", "min_points", "min_bar_points", "placements"});
   if (t.has("false_alarm")) {
     const double a = t.at("false_alarm").number();
     if (!(a > 0 && a < 1)) t.at("false_alarm").fail("must lie between 0 and 1 (e.g. 0.01)");
@@ -22,6 +26,11 @@ void parseCheckSection(const TomlNode& t, DaemonConfig& cfg) {
     if (n < 1 || n > 100000) t.at("min_points").fail("must be between 1 and 100000");
     cfg.check.min_points = static_cast<int>(n);
   }
+  if (t.has("min_bar_points")) {
+    const std::int64_t n = t.at("min_bar_points").integer();
+    if (n < 3 || n > 100000) t.at("min_bar_points").fail("must be between 3 and 100000");
+    cfg.check.min_bar_points = static_cast<int>(n);
+  }
   if (t.has("placements")) {
     const std::int64_t n = t.at("placements").integer();
     if (n < 1 || n > static_cast<std::int64_t>(cfg.plan.size()))
@@ -30,16 +39,20 @@ void parseCheckSection(const TomlNode& t, DaemonConfig& cfg) {
                 " placements (a check runs the first ones)");
     cfg.check.placements = static_cast<int>(n);
   }
-  if (cfg.method != Method::R)
-    t.fail("the rig check supports method R only (docs/check.md); remove [check]");
 }
 
 std::vector<PlanPlacement> checkPlan(const DaemonConfig& config) {
-  if (config.method != Method::R) return {};
-  const auto n = std::min<std::size_t>(
-      config.plan.size(), static_cast<std::size_t>(std::max(config.check.placements, 0)));
-  std::vector<PlanPlacement> plan(config.plan.begin(),
-                                  config.plan.begin() + static_cast<std::ptrdiff_t>(n));
+  // Method R: the first placements of the plan (each seen by every pair of pin groups). Method
+  // L: a bar placement is seen by the cameras of its shots only, so the first placements of
+  // each such set of cameras, in plan order: every camera the plan calibrates is checked.
+  std::vector<PlanPlacement> plan;
+  std::map<std::set<std::string>, int> taken;
+  for (const auto& p : config.plan) {
+    std::set<std::string> cams;
+    if (config.method == Method::L)
+      for (const auto& s : p.shots) cams.insert(s.cameras.begin(), s.cameras.end());
+    if (taken[cams]++ < config.check.placements) plan.push_back(p);
+  }
   for (auto& p : plan) p.prompt = "check placement {k} of {n}: " + p.prompt;
   return plan;
 }
@@ -52,7 +65,8 @@ CheckRun runCheckSession(const Session& session, const std::filesystem::path& co
     RigCheckOptions opt;
     opt.false_alarm_rate = config.false_alarm;
     opt.min_points = config.min_points;
-    const SessionCheck c = checkRodSession(session, committed, opt);
+    opt.min_bar_points = config.min_bar_points;
+    const SessionCheck c = checkSession(session, committed, opt);
     writeFileAtomically(session.dir / "check.json",
                         checkToJson(c, committed_file.string(), revision).dump(2) + "\n", 0644);
     run.ok = true;
@@ -71,6 +85,7 @@ CheckRun runCheckSession(const Session& session, const std::filesystem::path& co
         j["rotation_arcsec"] = cc.rotation_arcsec;
         j["mahalanobis"] = cc.mahalanobis;
         j["mahalanobis_limit"] = cc.mahalanobis_limit;
+        j["change_dof"] = cc.change_dof;
       }
       if (cc.fit_tested) {
         j["fit_ratio"] = cc.fit_ratio;
@@ -79,6 +94,7 @@ CheckRun runCheckSession(const Session& session, const std::filesystem::path& co
       cams.push_back(j);
     }
     run.status = {{"session_id", session.id},
+                  {"method", c.method},
                   {"verdict", run.verdict},
                   {"summary", run.summary},
                   {"committed_revision", revision},

@@ -15,7 +15,8 @@
 
 namespace spancal::daemon {
 
-// [check] false_alarm (0 < α < 1), min_points (>= 1), placements (1 .. plan size). Throws
+// [check] false_alarm (0 < α < 1), min_points (>= 1, method R), min_bar_points (>= 3, method L),
+// placements (1 .. plan size; method L: per set of cameras the plan places the bar for). Throws
 // InputError at the key.
 void parseCheckSection(const TomlNode& check, DaemonConfig& config);
 

@@ -59,13 +59,15 @@ struct SessionStorage {
   int keep = 20;  // most recent sessions kept; older ones removed after each session
 };
 
-// [check]: the check session (docs/check.md): the first `placements` placements of the plan,
-// tested against the committed extrinsics at the false-alarm rate `false_alarm` (the chance
-// that a check of an unmoved rig says "moved" or "does not fit"), cameras with fewer than
-// `min_points` circles "cannot tell". Method R only.
+// [check]: the check session (docs/check.md): the first `placements` placements of the plan
+// (method L: of each camera pair the plan places the bar for), tested against the committed
+// extrinsics at the false-alarm rate `false_alarm` (the chance that a check of an unmoved rig
+// says "moved" or "does not fit"), cameras with fewer than `min_points` circles (method R) or
+// `min_bar_points` bar points (method L) "cannot tell".
 struct CheckConfig {
   double false_alarm = 0.001;  // measured: docs/check.md "Thresholds"
   int min_points = 12;
+  int min_bar_points = 6;
   int placements = 1;
 };
 
@@ -95,7 +97,8 @@ struct DaemonConfig {
   int cameraIndex(const std::string& name) const;  // -1 if absent
 };
 
-// The check session's plan: the first check.placements placements of the plan (method R).
+// The check session's plan: the first check.placements placements of the plan (method L: of
+// each set of cameras its placements are for).
 std::vector<PlanPlacement> checkPlan(const DaemonConfig& config);
 
 // Throws InputError "FILE:LINE: key.path: what is wrong".

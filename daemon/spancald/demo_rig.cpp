@@ -43,8 +43,8 @@ void loadViews(const Session& s,
 
 DemoRig::DemoRig(const fs::path& dir, const DemoRigOptions& o) : dir_(dir) {
   const fs::path rendered = dir / "rendered";
-  if (o.check_placements < 0 || (o.check_placements > 0 && o.method != Method::R))
-    throw InputError("demo rig: check placements are rendered for method R only");
+  if (o.check_placements < 0) throw InputError("demo rig: check placements must be >= 0");
+  method_ = o.method;
   if (o.method == Method::R) {
     RodSimOptions so;
     so.cameras = o.cameras;
@@ -77,10 +77,22 @@ DemoRig::DemoRig(const fs::path& dir, const DemoRigOptions& o) : dir_(dir) {
     c.render_options.blur_sigma_px = o.blur_sigma_px;
     c.render_options.seed = o.seed;
     writeSimulatedLineSession(rendered, c);
+    if (o.check_placements > 0) {
+      // The same rig (paperRig is fixed), placements of their own: check placement k is for
+      // pair 1 + k % (cameras − 1), as the plan's (and so the check plan's) placements are.
+      check_line_config_ = c;
+      check_line_config_.placements = o.check_placements * (o.cameras - 1);
+      check_line_config_.evaluation_placements = 0;
+      check_line_config_.seed = o.seed * 7919 + 104729;
+      check_line_config_.render = false;  // renderCheck() renders from the (moved) truth
+      check_line_config_.render_options.seed = check_line_config_.seed;
+      check_line_ = simulateLineSession(check_line_config_);
+    }
   }
   session_ = loadSession(rendered);
   truth_ = readGroundTruth(rendered / kGroundTruthFile);
   loadViews(session_, views_);
+  if (o.method == Method::L && o.check_placements > 0) renderCheck();
   for (std::size_t i = 0; i < session_.cameras.size(); ++i) {
     auto c = std::make_unique<acquire::fake::FakeCameraControl>();
     c->camera = static_cast<int>(i);
@@ -173,12 +185,38 @@ void DemoRig::show(int placement, const std::string& group, bool all) {
 }
 
 void DemoRig::renderCheck() {
-  const fs::path out = dir_ / ("rendered_check_" + std::to_string(check_renders_++));
-  const Session s = writeSimulatedRodSession(out, check_sim_, check_render_);
   std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>> views;
-  loadViews(loadSession(out), views);
+  if (method_ == Method::R) {
+    const fs::path out = dir_ / ("rendered_check_" + std::to_string(check_renders_++));
+    const Session s = writeSimulatedRodSession(out, check_sim_, check_render_);
+    loadViews(loadSession(out), views);
+  } else {
+    const BarTarget target(check_line_config_.target);
+    for (const auto& pl : check_line_.placements)
+      for (const auto& name : pl.cameras)
+        for (std::size_t i = 0; i < check_line_.truth.size(); ++i)
+          if (check_line_.truth[i].name == name) {
+            RenderOptions ro = check_line_config_.render_options;
+            ro.seed = check_line_config_.seed * 7919 +
+                      static_cast<std::uint64_t>(pl.truth.placement) * 31 + i +
+                      static_cast<std::uint64_t>(check_renders_) * 1000003;
+            views[{pl.truth.placement, static_cast<int>(i)}] = {
+                renderBarImage(
+                    target, check_line_.truth[i], pl, ro, check_line_config_.clutter_discs,
+                    check_line_config_.seed + static_cast<std::uint64_t>(pl.truth.placement)),
+                ""};
+          }
+    ++check_renders_;
+  }
   std::lock_guard lock(mutex_);
   check_views_ = std::move(views);
+}
+
+std::vector<Pose> DemoRig::checkTruth() const {
+  if (method_ == Method::R) return check_sim_.truth.T_base_cam;
+  std::vector<Pose> T;
+  for (const auto& c : check_line_.truth) T.push_back(c.T_base_cam);
+  return T;
 }
 
 void DemoRig::showCheck(int placement, const std::string& group) {
@@ -188,11 +226,14 @@ void DemoRig::showCheck(int placement, const std::string& group) {
 
 void DemoRig::moveCamera(int camera, const Eigen::Vector3d& dtheta_rad,
                          const Eigen::Vector3d& dt_mm) {
-  if (check_sim_.input.views.empty())
+  const bool rod = method_ == Method::R;
+  if (rod ? check_sim_.input.views.empty() : check_line_.placements.empty())
     throw InputError("demo rig: moveCamera needs check placements (DemoRigOptions)");
-  if (camera < 0 || camera >= static_cast<int>(check_sim_.truth.T_base_cam.size()))
-    throw InputError("demo rig: no camera " + std::to_string(camera));
-  Pose& T = check_sim_.truth.T_base_cam[static_cast<std::size_t>(camera)];
+  const int n =
+      static_cast<int>(rod ? check_sim_.truth.T_base_cam.size() : check_line_.truth.size());
+  if (camera < 0 || camera >= n) throw InputError("demo rig: no camera " + std::to_string(camera));
+  Pose& T = rod ? check_sim_.truth.T_base_cam[static_cast<std::size_t>(camera)]
+                : check_line_.truth[static_cast<std::size_t>(camera)].T_base_cam;
   if (dtheta_rad.norm() > 0)
     T.linear() = Eigen::AngleAxisd(dtheta_rad.norm(), dtheta_rad.normalized()).toRotationMatrix() *
                  T.linear();

@@ -20,6 +20,7 @@
 #include "acquire/gpio_pipe_backend.hpp"
 #include "acquire/rig.hpp"
 #include "calib/io/session.hpp"
+#include "calib/line/line_simulation.hpp"
 #include "calib/sim/rod_session.hpp"
 #include "daemon/spancald/config.hpp"
 
@@ -33,8 +34,9 @@ struct DemoRigOptions {
   double rod_spacing_mm = 2340;  // method R: distance between neighbouring pin groups
   double blur_sigma_px = 0.8;
   double noise_sigma = 2.0;
-  // Method R: placements rendered apart from the calibration's (other attitudes, other image
-  // noise) for check sessions (docs/check.md): showCheck() shows them.
+  // Placements rendered apart from the calibration's (other attitudes, other image noise) for
+  // check sessions (docs/check.md): showCheck() shows them. Method L: per camera pair, in the
+  // plan's order of pairs (the check plan's, config checkPlan()).
   int check_placements = 0;
 };
 
@@ -76,7 +78,7 @@ class DemoRig {
   // The calibration's views are not touched. Throws InputError without check placements.
   void moveCamera(int camera, const Eigen::Vector3d& dtheta_rad, const Eigen::Vector3d& dt_mm);
   // The true T_base_cam the check views are rendered from.
-  const std::vector<Pose>& checkTruth() const { return check_sim_.truth.T_base_cam; }
+  std::vector<Pose> checkTruth() const;
 
   acquire::fake::FakeCameraControl& camera(int i) { return *ctl_[static_cast<std::size_t>(i)]; }
 
@@ -88,11 +90,14 @@ class DemoRig {
  private:
   void renderCheck();
 
+  Method method_ = Method::R;
   Session session_;
   GroundTruth truth_;
   std::filesystem::path dir_;
   RodSimulation check_sim_;  // the check placements (renumbered from 0) and the rig's truth
   RenderOptions check_render_;
+  LineSimSession check_line_;  // method L: the check placements and the rig's truth
+  LineSimConfig check_line_config_;
   int check_renders_ = 0;
   std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>> check_views_;
   // view image and group per (placement index in session order, camera index)

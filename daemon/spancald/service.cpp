@@ -429,9 +429,7 @@ void Service::captureAndDetect(const act::Capture& c) {
 Reply Service::startSession(const std::string& source, bool check) {
   if (check && machine_.phase() == Phase::Idle) {
     std::string why;
-    if (config_.method != Method::R)
-      why = "the rig check supports method R only (docs/check.md)";
-    else if (!store_.currentOrNone())
+    if (!store_.currentOrNone())
       why = "nothing is committed yet: calibrate first";
     if (!why.empty()) {
       Reply refused;

@@ -1,9 +1,9 @@
-// The check session end to end on the real acquisition path (docs/check.md): three in-process
-// Aravis fake cameras deliver rendered views (daemon/spancald/demo_rig.hpp). A calibration
-// session is run and committed; then check sessions with placements rendered apart from the
-// calibration's (their own attitudes and image noise): the unmoved rig holds; with one camera's
-// true pose moved by 0.1 mm / 20″ after the commit, the check fails naming that camera. The
-// committed extrinsics never change.
+// The check session end to end on the real acquisition path (docs/check.md), for both methods:
+// three in-process Aravis fake cameras deliver rendered views (daemon/spancald/demo_rig.hpp). A
+// calibration session is run and committed; then check sessions with placements rendered apart
+// from the calibration's (their own attitudes and image noise; method L: one bar placement per
+// camera pair): the unmoved rig holds; with one camera's true pose moved by 0.1 mm / 20″ after
+// the commit, the check fails naming that camera. The committed extrinsics never change.
 #include <fstream>
 #include <iterator>
 
@@ -47,14 +47,20 @@ bool lampLevel(const Running& r, const std::string& role) {
   return level;
 }
 
-class ServiceCheck : public ::testing::Test {
+class ServiceCheck : public ::testing::TestWithParam<Method> {
  protected:
+  bool lineMethod() const { return GetParam() == Method::L; }
+  // Placements of a check session: method L places the bar once per camera pair.
+  int checkPlacements() const { return lineMethod() ? 2 : 1; }
+
   void SetUp() override {
     DemoRigOptions o;
+    o.method = GetParam();
     o.cameras = 3;
-    o.placements = 3;
+    o.placements = lineMethod() ? 8 : 3;
     o.check_placements = 1;
     o.seed = 3;
+    if (lineMethod()) o.blur_sigma_px = 0.7, o.noise_sigma = 1.0;
     rig = std::make_unique<DemoRig>(dir.path(), o);
     config = parseConfig(
         rig->configText(dir.path(), "[gates]\nmin_views_per_camera = 3\n[check]\nplacements = 1\n"),
@@ -98,7 +104,7 @@ class ServiceCheck : public ::testing::Test {
     }
     const json started = waitStatus(c, [](const json& j) { return j["phase"] != "idle"; });
     EXPECT_EQ(started["session_kind"], "check") << started.dump();
-    EXPECT_EQ(started["placements"], 1) << started.dump();
+    EXPECT_EQ(started["placements"], checkPlacements()) << started.dump();
     // A check never commits: refused while it runs.
     const json commit = request(c, R"({"cmd":"commit"})");
     EXPECT_EQ(commit["ok"], false) << commit.dump();
@@ -131,7 +137,7 @@ class ServiceCheck : public ::testing::Test {
   bool good_lamp = false, bad_lamp = false;
 };
 
-TEST_F(ServiceCheck, UnmovedRigHolds) {
+TEST_P(ServiceCheck, UnmovedRigHolds) {
   const json s = runCheck("client");
   const json& last = s["last_check"];
   EXPECT_EQ(last["verdict"], "holds") << last.dump(2);
@@ -143,8 +149,9 @@ TEST_F(ServiceCheck, UnmovedRigHolds) {
     EXPECT_EQ(cam["verdict"], "holds") << cam.dump();
     if (cam.contains("mahalanobis")) {
       EXPECT_LT(cam["mahalanobis"].get<double>(), cam["mahalanobis_limit"].get<double>());
-      // The check's estimate agrees with the committed one to the calibration's accuracy.
-      EXPECT_LT(cam["translation_mm"].get<double>(), 0.1) << cam.dump();
+      // The check's estimate agrees with the committed one to the calibration's accuracy
+      // (method L: to the check's, below).
+      if (!lineMethod()) EXPECT_LT(cam["translation_mm"].get<double>(), 0.1) << cam.dump();
     }
   }
   EXPECT_TRUE(good_lamp);
@@ -153,8 +160,18 @@ TEST_F(ServiceCheck, UnmovedRigHolds) {
   const json rec = record(s);
   EXPECT_EQ(rec["format"], "spancal-check");
   EXPECT_EQ(rec["verdict"], "holds");
-  EXPECT_EQ(rec["placements"], 1);
-  for (const auto& cam : rec["cameras"]) EXPECT_EQ(cam["fit_tested"], true) << cam.dump();
+  EXPECT_EQ(rec["placements"], checkPlacements());
+  EXPECT_EQ(rec["method"], methodName(GetParam()));
+  for (const auto& cam : rec["cameras"]) {
+    EXPECT_EQ(cam["fit_tested"], true) << cam.dump();
+    // One bar placement per pair determines 5 of a camera's 6 directions, some weakly: the
+    // change found is within a few of its own 1σ, not within the calibration's.
+    if (cam.contains("change_dof")) {
+      EXPECT_EQ(cam["change_dof"], lineMethod() ? 5 : 6) << cam.dump();
+      EXPECT_LT(cam["translation_mm"].get<double>(), 4 * cam["sigma_translation_mm"].get<double>())
+          << cam.dump();
+    }
+  }
   const auto session_dir = config.sessions.dir / last["session_id"].get<std::string>();
   const std::string html = readAll(session_dir / "check.html");
   EXPECT_NE(html.find("data-key=\"verdict\">holds"), std::string::npos);
@@ -164,7 +181,7 @@ TEST_F(ServiceCheck, UnmovedRigHolds) {
   EXPECT_EQ(result["outcome"], "holds") << result.dump();
 }
 
-TEST_F(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
+TEST_P(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
   // cam3 bumped after the calibration: 20″ about base x and 0.1 mm along base x.
   const int moved = 2;
   const std::string name = config.cameras[moved].name;
@@ -179,8 +196,12 @@ TEST_F(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
     if (cam["name"] == name) {
       EXPECT_EQ(cam["verdict"], "moved") << cam.dump();
       EXPECT_GT(cam["mahalanobis"].get<double>(), cam["mahalanobis_limit"].get<double>());
-      // The change found is the movement (0.1 mm, 20″) within a few of its 1σ.
-      EXPECT_NEAR(cam["rotation_arcsec"].get<double>(), 20, 6) << cam.dump();
+      // The change found is the movement (0.1 mm, 20″) within a few of its 1σ. One bar
+      // placement leaves the rotation about the bar undetermined: the change in the other 5.
+      if (lineMethod())
+        EXPECT_EQ(cam["change_dof"], 5) << cam.dump();
+      else
+        EXPECT_NEAR(cam["rotation_arcsec"].get<double>(), 20, 6) << cam.dump();
     } else {
       EXPECT_NE(cam["verdict"], "moved") << cam.dump();
     }
@@ -193,6 +214,9 @@ TEST_F(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
   EXPECT_NE(s["message"].get<std::string>().find(name + " moved"), std::string::npos)
       << s["message"];
 }
+
+INSTANTIATE_TEST_SUITE_P(Methods, ServiceCheck, ::testing::Values(Method::R, Method::L),
+                         [](const auto& method) { return methodName(method.param); });
 
 }  // namespace
 }  // namespace spancal::daemon
