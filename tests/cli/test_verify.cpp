@@ -1,6 +1,6 @@
 // spancal verify as an operator runs it: an unmoved rig holds (exit 0), a camera moved in the
 // committed file is named (exit 3), a camera the check cannot judge says so (exit 4), and the
-// committed file is never touched.
+// committed file is never touched; for method R and method L sessions.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -149,6 +149,70 @@ TEST_F(Verify, BadInputNamesTheFileAndWritesNothing) {
   EXPECT_NE(r.output.find("covariance"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(check / "check.json"));
   EXPECT_EQ(testing::runCli("verify " + check.string()).exit_code, 2);
+}
+
+// Method L: a 3-camera bar session; the check is its last placement of each pair (one bar
+// placement per pair determines 5 of each camera's 6 directions).
+class VerifyLine : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    const fs::path all = dir_->path() / "all";
+    const CliRun sim = testing::runCli("simulate line --out " + all.string() +
+                                       " --cameras 3 --placements 10 --seed 21");
+    ASSERT_EQ(sim.exit_code, 0) << sim.output;
+    calib_ = subSession(all, dir_->path() / "calib", [](int p) { return p < 8; });
+    const CliRun solve = testing::runCli("solve " + calib_.string() + " --no-leave-one-out");
+    ASSERT_EQ(solve.exit_code, 0) << solve.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path checkSession(const std::string& name) {
+    return subSession(dir_->path() / "all", dir_->path() / name, [](int p) { return p >= 8; });
+  }
+  static testing::TempDir* dir_;
+  static fs::path calib_;
+};
+testing::TempDir* VerifyLine::dir_ = nullptr;
+fs::path VerifyLine::calib_;
+
+TEST_F(VerifyLine, UnmovedRigHoldsAMovedCameraIsNamed) {
+  const fs::path committed = calib_ / kExtrinsicsJson;
+  const nlohmann::json e = readJson(committed);
+  EXPECT_EQ(e["method"], "L-bundle");
+  for (const auto& c : e["cameras"]) EXPECT_GT(c["residual_dof"].get<double>(), 0) << c.dump();
+  const fs::path check = checkSession("unmoved");
+  const std::string before = bytes(committed);
+  CliRun r = testing::runCli("verify " + check.string() + " --against " + committed.string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("calibration holds"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("5 of 6 directions"), std::string::npos) << r.output;
+  EXPECT_EQ(bytes(committed), before);
+  nlohmann::json rec = readJson(check / "check.json");
+  EXPECT_EQ(rec["method"], "L");
+  EXPECT_EQ(rec["verdict"], "holds");
+  EXPECT_EQ(rec["placements"], 2);
+
+  // cam3 is now 0.1 mm along base x and 20″ about it from where the file says.
+  nlohmann::json moved = e;
+  for (auto& c : moved["cameras"])
+    if (c["name"] == "cam3") {
+      const double a = 20.0 / 206264.806;
+      auto T = c["T_base_cam"];
+      for (int col = 0; col < 3; ++col) {
+        const double r1 = T[1][col], r2 = T[2][col];
+        T[1][col] = std::cos(a) * r1 - std::sin(a) * r2;
+        T[2][col] = std::sin(a) * r1 + std::cos(a) * r2;
+      }
+      T[0][3] = T[0][3].get<double>() + 0.1;
+      c["T_base_cam"] = T;
+    }
+  const fs::path file = dir_->path() / "moved-extrinsics.json";
+  writeJson(file, moved);
+  r = testing::runCli("verify " + check.string() + " --against " + file.string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("cam3 moved"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("cam2 moved"), std::string::npos) << r.output;
+  EXPECT_EQ(readJson(check / "check.json")["verdict"], "moved");
 }
 
 }  // namespace

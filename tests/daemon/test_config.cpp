@@ -260,7 +260,7 @@ namespace spancal::daemon {
 namespace {
 
 // [check] (docs/check.md): defaults without the section, values read, each defect named; the
-// GPIO "check" input role is known; method L has no check.
+// GPIO "check" input role is known; method L's check plan takes each camera pair's first.
 TEST(Config, CheckSectionLoadsAndItsDefectsAreNamed) {
   TempDir dir;
   const std::string text = spancal::testing::validConfigText(dir);
@@ -288,10 +288,23 @@ TEST(Config, CheckSectionLoadsAndItsDefectsAreNamed) {
         dir, replaced(text, "[sessions]\n", "[check]\n" + std::string(line) + "\n[sessions]\n"));
     EXPECT_TRUE(std::regex_search(msg, std::regex(expect))) << line << " -> " << msg;
   }
+  // Method L: the first placements of each camera pair the plan places the bar for (the plan
+  // alternates cam1-cam2 and cam1-cam3).
+  const DaemonConfig l = parseConfig(methodLText(dir), dir.path() / "spancald.toml");
+  ASSERT_EQ(checkPlan(l).size(), 2u);
+  EXPECT_EQ(checkPlan(l)[0].shots[0].cameras, (std::vector<std::string>{"cam1", "cam2"}));
+  EXPECT_EQ(checkPlan(l)[1].shots[0].cameras, (std::vector<std::string>{"cam1", "cam3"}));
+  EXPECT_EQ(l.check.min_bar_points, 6);
+  const DaemonConfig l2 =
+      parseConfig(replaced(methodLText(dir), "[sessions]\n",
+                           "[check]\nplacements = 2\nmin_bar_points = 8\n[sessions]\n"),
+                  dir.path() / "spancald.toml");
+  EXPECT_EQ(checkPlan(l2).size(), 4u);
+  EXPECT_EQ(l2.check.min_bar_points, 8);
   const std::string msg = errorOf(
-      dir, replaced(methodLText(dir), "[sessions]\n", "[check]\nplacements = 1\n[sessions]\n"));
-  EXPECT_NE(msg.find("method R only"), std::string::npos) << msg;
-  EXPECT_TRUE(checkPlan(parseConfig(methodLText(dir), dir.path() / "spancald.toml")).empty());
+      dir, replaced(methodLText(dir), "[sessions]\n", "[check]\nmin_bar_points = 2\n[sessions]\n"));
+  EXPECT_TRUE(std::regex_search(msg, std::regex(R"(check\.min_bar_points: must be between 3)")))
+      << msg;
 }
 
 }  // namespace
