@@ -455,6 +455,10 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
           kRadToArcsec;
       cc.sigma_translation_mm =
           sigmaAlong(cc.change_covariance.bottomRightCorner<3, 3>(), cc.change.tail<3>());
+      const Mat6 Linv = Lc.inverse();
+      cc.change_weight = Linv.transpose() * s.vectors *
+                         s.values.cwiseQuotient((1 + s.values.array()).matrix()).asDiagonal() *
+                         s.vectors.transpose() * Linv;
       cc.mahalanobis = std::sqrt(d2);
       cc.mahalanobis_limit = std::sqrt(chiSquareQuantile(1 - alpha, rank));
     } else if (name != base) {

@@ -254,6 +254,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
       if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0))
         throw InputError("rig check: camera " + name +
                          ": the committed and check covariances are not positive definite");
+      cc.change_weight = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
       cc.mahalanobis = std::sqrt(cc.change.dot(ldlt.solve(cc.change)));
       cc.mahalanobis_limit = d_limit;
     }

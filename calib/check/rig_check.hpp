@@ -79,7 +79,10 @@ struct CameraCheck {
   Eigen::Matrix<double, 6, 6> change_covariance = Eigen::Matrix<double, 6, 6>::Zero();
   double rotation_arcsec = 0, translation_mm = 0;              // |dθ|, |dt|
   double sigma_rotation_arcsec = 0, sigma_translation_mm = 0;  // 1σ along dθ, along dt
-  double mahalanobis = 0;                                      // √d², "σ" in messages
+  // d² = δᵀ W δ: W = (Σ_check + Σ_committed)⁻¹, over the directions the check determines
+  // (method L: zero along the others). For any δ, e.g. the change against a moved file.
+  Eigen::Matrix<double, 6, 6> change_weight = Eigen::Matrix<double, 6, 6>::Zero();
+  double mahalanobis = 0;  // √d², "σ" in messages
   double mahalanobis_limit = 0;
   std::string message;  // one line for the operator
 };

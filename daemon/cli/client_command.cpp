@@ -197,8 +197,10 @@ void printStatus(const nlohmann::json& status) {
   if (status.contains("committed")) printCommitted(status["committed"]);
   if (status.contains("last_check") && status["last_check"].is_object()) {
     const auto& c = status["last_check"];
-    std::printf("last check: %s (session %s): %s\n", str(c, "verdict").c_str(),
-                str(c, "session_id").c_str(), str(c, "summary").c_str());
+    std::printf("last check: %s (session %s%s): %s\n", str(c, "verdict").c_str(),
+                str(c, "session_id").c_str(),
+                c.value("before_restart", false) ? ", before the service restarted" : "",
+                str(c, "summary").c_str());
     if (c.contains("cameras") && c["cameras"].is_array())
       for (const auto& cam : c["cameras"]) std::printf("  %s\n", str(cam, "message").c_str());
   }

@@ -9,6 +9,7 @@
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/pipeline/calibration_method.hpp"
 
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -115,6 +116,35 @@ CheckRun runCheckSession(const Session& session, const std::filesystem::path& co
     run.status = {{"session_id", session.id}, {"verdict", "failed"}, {"summary", run.error}};
   }
   return run;
+}
+
+void saveLastCheck(const std::filesystem::path& sessions_dir, const nlohmann::json& status) {
+  try {
+    writeFileAtomically(sessions_dir / kLastCheckFile, status.dump(2) + "\n", 0644);
+  } catch (const std::exception& e) {
+    spdlog::warn("cannot keep the last check for a restart: {}", e.what());
+  }
+}
+
+nlohmann::json loadLastCheck(const std::filesystem::path& sessions_dir) {
+  const std::filesystem::path file = sessions_dir / kLastCheckFile;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) return nullptr;
+  try {
+    // A small file the service wrote; anything large or malformed is not one.
+    if (std::filesystem::file_size(file) > (1u << 20)) throw InputError("larger than 1 MiB");
+    std::ifstream in(file, std::ios::binary);
+    nlohmann::json j = nlohmann::json::parse(in);
+    if (!j.is_object() || !j.contains("verdict") || !j["verdict"].is_string() ||
+        !j.contains("session_id") || !j["session_id"].is_string())
+      throw InputError("not a check's answer (verdict, session_id)");
+    j["before_restart"] = true;
+    j["note"] = "from before the service restarted (" + file.string() + ")";
+    return j;
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: ignored, not the last check's answer: {}", file.string(), e.what());
+    return nullptr;
+  }
 }
 
 }  // namespace spancal::daemon

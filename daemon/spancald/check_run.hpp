@@ -34,4 +34,12 @@ struct CheckRun {
 CheckRun runCheckSession(const Session& session, const std::filesystem::path& committed_file,
                          int revision, const CheckConfig& config);
 
+// The last check's answer across restarts: `status` shows it until the next check, and the
+// service keeps it in <sessions dir>/last_check.json (kLastCheckFile). Saving logs a failure and
+// never throws; loading gives null when there is none, and logs and ignores a file it cannot
+// read; a loaded answer carries "before_restart": true and "note" saying so.
+inline constexpr const char* kLastCheckFile = "last_check.json";
+void saveLastCheck(const std::filesystem::path& sessions_dir, const nlohmann::json& status);
+nlohmann::json loadLastCheck(const std::filesystem::path& sessions_dir);
+
 }  // namespace spancal::daemon

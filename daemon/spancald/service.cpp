@@ -73,6 +73,7 @@ Service::Service(DaemonConfig config, ServiceParts parts)
   machine_.setCheckPlan(checkPlan(config_));
   if (!parts_.frames || !parts_.detector || !parts_.solver)
     throw InputError("service: frame source, detector and solver are all required");
+  last_check_ = loadLastCheck(config_.sessions.dir);
   if (store_.staleRemoved() > 0)
     spdlog::warn("removed {} stale temporary file(s) from an interrupted commit in {}",
                  store_.staleRemoved(), config_.output.dir.string());
@@ -276,6 +277,7 @@ void Service::on(const act::Check& c) {
     }
     postJob([this, c, run] {
       last_check_ = run.status;
+      saveLastCheck(config_.sessions.dir, last_check_);
       handle(ev::Checked{c.job, run.ok, run.verdict, run.summary});
     });
   });
@@ -429,8 +431,7 @@ void Service::captureAndDetect(const act::Capture& c) {
 Reply Service::startSession(const std::string& source, bool check) {
   if (check && machine_.phase() == Phase::Idle) {
     std::string why;
-    if (!store_.currentOrNone())
-      why = "nothing is committed yet: calibrate first";
+    if (!store_.currentOrNone()) why = "nothing is committed yet: calibrate first";
     if (!why.empty()) {
       Reply refused;
       refused.accepted = false;

@@ -4,12 +4,14 @@
 // from the calibration's (their own attitudes and image noise; method L: one bar placement per
 // camera pair): the unmoved rig holds; with one camera's true pose moved by 0.1 mm / 20″ after
 // the commit, the check fails naming that camera. The committed extrinsics never change.
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 
 #include <gtest/gtest.h>
 
 #include "calib/io/extrinsics_file.hpp"
+#include "daemon/spancald/check_run.hpp"
 #include "daemon/spancald/demo_rig.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "service_harness.hpp"
@@ -141,6 +143,8 @@ TEST_P(ServiceCheck, UnmovedRigHolds) {
   const json s = runCheck("client");
   const json& last = s["last_check"];
   EXPECT_EQ(last["verdict"], "holds") << last.dump(2);
+  for (const auto& cam : last["cameras"])  // the figures docs/check.md quotes
+    std::printf("%s\n", cam["message"].get<std::string>().c_str());
   EXPECT_NE(last["summary"].get<std::string>().find("calibration holds"), std::string::npos)
       << last.dump();
   EXPECT_EQ(last["committed_revision"], revision);
@@ -151,7 +155,9 @@ TEST_P(ServiceCheck, UnmovedRigHolds) {
       EXPECT_LT(cam["mahalanobis"].get<double>(), cam["mahalanobis_limit"].get<double>());
       // The check's estimate agrees with the committed one to the calibration's accuracy
       // (method L: to the check's, below).
-      if (!lineMethod()) EXPECT_LT(cam["translation_mm"].get<double>(), 0.1) << cam.dump();
+      if (!lineMethod()) {
+        EXPECT_LT(cam["translation_mm"].get<double>(), 0.1) << cam.dump();
+      }
     }
   }
   EXPECT_TRUE(good_lamp);
@@ -179,6 +185,30 @@ TEST_P(ServiceCheck, UnmovedRigHolds) {
                       std::chrono::seconds(5)));
   const json result = json::parse(readAll(session_dir / "result.json"));
   EXPECT_EQ(result["outcome"], "holds") << result.dump();
+
+  // A restart keeps the answer, marked as from before it.
+  {
+    Running again(config, partsFor(*rig, config));
+    ControlClient c(again.config.control.socket.string());
+    ASSERT_TRUE(c.connected());
+    const json st = request(c, R"({"cmd":"status"})")["status"];
+    const json& kept = st["last_check"];
+    ASSERT_TRUE(kept.is_object()) << st.dump();
+    EXPECT_EQ(kept["before_restart"], true) << kept.dump();
+    EXPECT_NE(kept["note"].get<std::string>().find("before the service restarted"),
+              std::string::npos);
+    EXPECT_EQ(kept["session_id"], last["session_id"]);
+    EXPECT_EQ(kept["verdict"], "holds");
+    EXPECT_EQ(kept["cameras"], last["cameras"]);
+  }
+  // A file that is not a check's answer is ignored (logged), the service starts.
+  {
+    std::ofstream(config.sessions.dir / kLastCheckFile) << "\xff\xfe not json";
+    Running again(config, partsFor(*rig, config));
+    ControlClient c(again.config.control.socket.string());
+    ASSERT_TRUE(c.connected());
+    EXPECT_TRUE(request(c, R"({"cmd":"status"})")["status"]["last_check"].is_null());
+  }
 }
 
 TEST_P(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
@@ -189,6 +219,8 @@ TEST_P(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
   const json s = runCheck("gpio");
   const json& last = s["last_check"];
   EXPECT_EQ(last["verdict"], "moved") << last.dump(2);
+  for (const auto& cam : last["cameras"])  // the figures docs/check.md quotes
+    std::printf("%s\n", cam["message"].get<std::string>().c_str());
   EXPECT_NE(last["summary"].get<std::string>().find(name + " moved"), std::string::npos)
       << last.dump();
   EXPECT_NE(last["summary"].get<std::string>().find("recalibrate"), std::string::npos);
@@ -198,10 +230,11 @@ TEST_P(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
       EXPECT_GT(cam["mahalanobis"].get<double>(), cam["mahalanobis_limit"].get<double>());
       // The change found is the movement (0.1 mm, 20″) within a few of its 1σ. One bar
       // placement leaves the rotation about the bar undetermined: the change in the other 5.
-      if (lineMethod())
+      if (lineMethod()) {
         EXPECT_EQ(cam["change_dof"], 5) << cam.dump();
-      else
+      } else {
         EXPECT_NEAR(cam["rotation_arcsec"].get<double>(), 20, 6) << cam.dump();
+      }
     } else {
       EXPECT_NE(cam["verdict"], "moved") << cam.dump();
     }

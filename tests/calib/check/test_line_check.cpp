@@ -97,6 +97,9 @@ TEST(LineCheck, UnmovedRigHolds) {
         // One placement per pair: a bar is a line, the rotation about it is not determined.
         EXPECT_EQ(cc.change_dof, per_pair == 1 ? 5 : 6) << cc.message;
         EXPECT_LT(cc.mahalanobis, cc.mahalanobis_limit) << cc.message;
+        // The weight reproduces the distance (the benchmark judges moved files with it).
+        EXPECT_NEAR(cc.change.dot(cc.change_weight * cc.change), std::pow(cc.mahalanobis, 2),
+                    1e-6 * (1 + std::pow(cc.mahalanobis, 2)));
         EXPECT_LT(cc.fixed_rms_px, 3 * cc.free_rms_px) << cc.message;
       }
     }
