@@ -2,3 +2,5 @@
 # (docs/accuracy.md, "Has the rig moved?").
 add_executable(study_check study_check.cpp)
 target_link_libraries(study_check PRIVATE spancal_calib spancal_warnings)
+add_executable(study_check_line study_check_line.cpp)
+target_link_libraries(study_check_line PRIVATE spancal_calib spancal_warnings)
