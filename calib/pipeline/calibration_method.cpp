@@ -126,6 +126,11 @@ class RodMethod final : public CalibrationMethod {
                                                             : CentreModel::AreaCentroid;
     return report::buildRodReport(s, std::get<RodPipelineResult>(result.detail), ro);
   }
+
+  SessionCheck check(const Session& s, const ExtrinsicsSolution& committed,
+                     const RigCheckOptions& options) const override {
+    return checkRodSession(s, committed, options);
+  }
 };
 
 // Method L (docs/design.md): the bar placed freely, calib/pipeline/line_pipeline.hpp.
@@ -170,6 +175,11 @@ class LineMethod final : public CalibrationMethod {
     report::ReportOptions ro = options;
     ro.guidance.min_points = defaultMinPointsPerView();
     return report::buildLineReport(s, std::get<LinePipelineResult>(result.detail), ro);
+  }
+
+  SessionCheck check(const Session& s, const ExtrinsicsSolution& committed,
+                     const RigCheckOptions& options) const override {
+    return checkLineSession(s, committed, options);
   }
 };
 

@@ -15,7 +15,8 @@
 
 namespace spancal::daemon {
 
-// [check] false_alarm (0 < α < 1), min_points (>= 1), placements (1 .. plan size). Throws
+// [check] false_alarm (0 < α < 1), min_points (>= 1, method R), min_bar_points (>= 3, method L),
+// placements (1 .. plan size; method L: per set of cameras the plan places the bar for). Throws
 // InputError at the key.
 void parseCheckSection(const TomlNode& check, DaemonConfig& config);
 
@@ -32,5 +33,13 @@ struct CheckRun {
 // session folder and logs each camera's answer. Never throws.
 CheckRun runCheckSession(const Session& session, const std::filesystem::path& committed_file,
                          int revision, const CheckConfig& config);
+
+// The last check's answer across restarts: `status` shows it until the next check, and the
+// service keeps it in <sessions dir>/last_check.json (kLastCheckFile). Saving logs a failure and
+// never throws; loading gives null when there is none, and logs and ignores a file it cannot
+// read; a loaded answer carries "before_restart": true and "note" saying so.
+inline constexpr const char* kLastCheckFile = "last_check.json";
+void saveLastCheck(const std::filesystem::path& sessions_dir, const nlohmann::json& status);
+nlohmann::json loadLastCheck(const std::filesystem::path& sessions_dir);
 
 }  // namespace spancal::daemon
