@@ -62,14 +62,14 @@ RenderedRig renderRig(const Options& o, int r) {
   RenderedRig out;
   out.sim = simulateLineSession(c);
   const BarTarget target(c.target);
-  const std::vector<BarView> truth = out.sim.input.views;
-  std::vector<BarView> detected(truth.size());
+  const std::vector<TargetView> truth = out.sim.input.views;
+  std::vector<TargetView> detected(truth.size());
   std::vector<char> found(truth.size(), 0);
   std::atomic<size_t> next{0};
   std::mutex m;
   auto work = [&] {
     for (size_t i; (i = next++) < truth.size();) {
-      const BarView& v = truth[i];
+      const TargetView& v = truth[i];
       size_t cam = 0;
       while (out.sim.truth[cam].name != v.camera) ++cam;
       const LineSimPlacement& pl = out.sim.placements[static_cast<size_t>(v.placement)];
@@ -84,10 +84,10 @@ RenderedRig renderRig(const Options& o, int r) {
         detected[i] = d.view;
         found[i] = 1;
         std::map<int, Eigen::Vector2d> t;
-        for (const auto& p : v.points) t[p.id] = p.px;
-        for (const auto& p : d.view.points)
+        for (const auto& p : v.circles) t[p.id] = p.centre_px;
+        for (const auto& p : d.view.circles)
           if (t.count(p.id)) {
-            out.det_ss += (p.px - t[p.id]).squaredNorm();
+            out.det_ss += (p.centre_px - t[p.id]).squaredNorm();
             out.sig_ss += 2 * p.sigma_px * p.sigma_px;
             out.det_n += 2;
           }

@@ -35,8 +35,8 @@ std::vector<double> listArg(int argc, char** argv, int i, std::vector<double> fa
 double imageTurnSpreadDeg(const LineSolveInput& in, const std::string& camera) {
   std::vector<double> dirs;
   for (const auto& v : in.views) {
-    if (v.camera != camera || v.points.size() < 2) continue;
-    const Eigen::Vector2d d = v.points.back().px - v.points.front().px;
+    if (v.camera != camera || v.circles.size() < 2) continue;
+    const Eigen::Vector2d d = v.circles.back().centre_px - v.circles.front().centre_px;
     dirs.push_back(std::atan2(d.y(), d.x()));
   }
   double spread = 0;

@@ -83,9 +83,9 @@ SessionCheck checkLineSession(const Session& s, const ExtrinsicsSolution& commit
             detectBar(loadViewImage(s, view), target, s.camera(view.camera).intrinsics, view.camera,
                       placement.index, detector);
         rep.found = true;
-        rep.circles = static_cast<int>(d.view.points.size());
+        rep.circles = static_cast<int>(d.view.circles.size());
         double s2 = 0;
-        for (const auto& p : d.view.points) s2 += p.sigma_px * p.sigma_px;
+        for (const auto& p : d.view.circles) s2 += p.sigma_px * p.sigma_px;
         rep.centre_sigma_px = rep.circles > 0 ? std::sqrt(s2 / rep.circles) : 0;
         input.views.push_back(d.view);
       } catch (const SolveError& e) {

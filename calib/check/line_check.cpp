@@ -95,7 +95,7 @@ struct FreeFit {
   std::map<std::string, int> free_index;
   std::map<std::string, Mat6> L;         // committed covariance = L Lᵀ
   std::map<std::string, double> weight;  // 1 / σ of the camera's residuals
-  std::vector<BarView> views;
+  std::vector<TargetView> views;
   std::map<int, int> bar_index;  // placement -> index of its bar
 
   Eigen::VectorXd z;
@@ -110,7 +110,7 @@ struct FreeFit {
     return applyChange(committed.at(cam), L.at(cam) * zz.segment<6>(6 * it->second));
   }
   // Residuals of one view, px (unweighted).
-  Eigen::VectorXd residual(const BarView& v, const Eigen::VectorXd& zz, const Vec6& bar) const {
+  Eigen::VectorXd residual(const TargetView& v, const Eigen::VectorXd& zz, const Vec6& bar) const {
     const auto r =
         lineViewResiduals(*target, *K.at(v.camera), pose(v.camera, zz), barOf(v.placement, bar), v);
     Eigen::VectorXd out(2 * static_cast<Eigen::Index>(r.size()));
@@ -122,7 +122,7 @@ struct FreeFit {
   // z and its bar only).
   void linearise(Eigen::VectorXd& r, Eigen::MatrixXd& J) const {
     Eigen::Index m = 0;
-    for (const auto& v : views) m += 2 * static_cast<Eigen::Index>(v.points.size());
+    for (const auto& v : views) m += 2 * static_cast<Eigen::Index>(v.circles.size());
     r.setZero(m);
     J.setZero(m, nx());
     Eigen::Index row = 0;
@@ -235,12 +235,13 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
     if (!intr.count(v.camera))
       throw InputError("rig check: a view of placement " + std::to_string(v.placement) +
                        " names camera " + v.camera + ", not in the check session");
-    for (const auto& p : v.points)
-      if (p.id < 0 || p.id >= target.size() || !std::isfinite(p.px.x()) || !std::isfinite(p.px.y()))
+    for (const auto& p : v.circles)
+      if (p.id < 0 || p.id >= target.size() || !std::isfinite(p.centre_px.x()) ||
+          !std::isfinite(p.centre_px.y()))
         throw InputError("rig check: camera " + v.camera + ", placement " +
                          std::to_string(v.placement) + ": point id " + std::to_string(p.id) +
                          " is off the bar or not finite");
-    points[v.camera] += static_cast<int>(v.points.size());
+    points[v.camera] += static_cast<int>(v.circles.size());
     views[v.camera] += 1;
   }
 
@@ -255,12 +256,12 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
                          std::to_string(opt.min_bar_points) + ")";
   std::map<int, std::set<std::string>> seen;
   for (const auto& v : check.views)
-    if (!unusable.count(v.camera) && v.points.size() >= 3) seen[v.placement].insert(v.camera);
+    if (!unusable.count(v.camera) && v.circles.size() >= 3) seen[v.placement].insert(v.camera);
   FreeFit fit;
   fit.target = &target;
   fit.base = base;
   for (const auto& v : check.views)
-    if (!unusable.count(v.camera) && v.points.size() >= 3 && seen[v.placement].size() >= 2)
+    if (!unusable.count(v.camera) && v.circles.size() >= 3 && seen[v.placement].size() >= 2)
       fit.views.push_back(v);
   std::set<std::string> used;
   for (const auto& v : fit.views) used.insert(v.camera);
@@ -293,7 +294,7 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
 
   // The committed poses; the cameras whose change is estimated and their covariance factors.
   const std::map<std::string, FitReference> reference = fitReferences(committed);
-  std::vector<LineCamera> cams;
+  std::vector<NamedCamera> cams;
   std::map<std::string, Pose> T_committed;
   for (const auto& c : check.cameras)
     if (used.count(c.name) || c.name == base) {
@@ -349,12 +350,12 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
 
   std::map<std::string, double> fixed_ssr, npts, det_ss, det_n, share;
   std::map<int, double> placement_points;
-  for (const auto& v : fit.views) placement_points[v.placement] += v.points.size();
+  for (const auto& v : fit.views) placement_points[v.placement] += v.circles.size();
   for (const auto& vr : fixed.views) fixed_ssr[vr.camera] += vr.rms_px * vr.rms_px * vr.points;
   for (const auto& v : fit.views) {
-    npts[v.camera] += v.points.size();
-    share[v.camera] += 6.0 * v.points.size() / placement_points[v.placement];
-    for (const auto& p : v.points)
+    npts[v.camera] += v.circles.size();
+    share[v.camera] += 6.0 * v.circles.size() / placement_points[v.placement];
+    for (const auto& p : v.circles)
       if (p.sigma_px > 0) det_ss[v.camera] += p.sigma_px * p.sigma_px, det_n[v.camera] += 1;
   }
   // Residual weights: the camera's committed residual scale (so that the check's information is
@@ -380,7 +381,7 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
   {
     Eigen::Index row = 0;
     for (const auto& v : fit.views) {
-      const Eigen::Index n = 2 * static_cast<Eigen::Index>(v.points.size());
+      const Eigen::Index n = 2 * static_cast<Eigen::Index>(v.circles.size());
       free_ssr[v.camera] += r.segment(row, n).squaredNorm() / std::pow(fit.weight[v.camera], 2);
       row += n;
     }

@@ -138,7 +138,7 @@ TEST(LineCheck, NoisierImagesDoNotFit) {
   LineSimConfig c;
   for (auto& v : r.check.views)
     if (v.camera == "cam2")
-      for (auto& p : v.points) p.px += Eigen::Vector2d(0.01, -0.01) * ((p.id % 2) ? 1 : -1);
+      for (auto& p : v.circles) p.centre_px += Eigen::Vector2d(0.01, -0.01) * ((p.id % 2) ? 1 : -1);
   const RigCheck k = checkLineRig(r.check, r.committed);
   EXPECT_EQ(camera(k, "cam2").verdict, CheckVerdict::DoesNotFit) << camera(k, "cam2").message;
   EXPECT_EQ(k.verdict, CheckVerdict::DoesNotFit);
@@ -147,7 +147,7 @@ TEST(LineCheck, NoisierImagesDoNotFit) {
 TEST(LineCheck, CamerasItCannotJudgeSaySo) {
   Rig r = makeRig(7, 1);
   LineSolveInput check = r.check;
-  std::erase_if(check.views, [](const BarView& v) { return v.camera == "cam3"; });
+  std::erase_if(check.views, [](const TargetView& v) { return v.camera == "cam3"; });
   RigCheck c = checkLineRig(check, r.committed);
   EXPECT_EQ(c.verdict, CheckVerdict::CannotTell);
   EXPECT_NE(camera(c, "cam3").message.find("not seen"), std::string::npos);
@@ -155,7 +155,7 @@ TEST(LineCheck, CamerasItCannotJudgeSaySo) {
 
   // The base camera not seen: every placement is seen by one camera only.
   check = r.check;
-  std::erase_if(check.views, [](const BarView& v) { return v.camera == "cam1"; });
+  std::erase_if(check.views, [](const TargetView& v) { return v.camera == "cam1"; });
   c = checkLineRig(check, r.committed);
   EXPECT_EQ(c.verdict, CheckVerdict::CannotTell);
   EXPECT_NE(c.summary.find("too few cameras"), std::string::npos) << c.summary;
@@ -163,7 +163,7 @@ TEST(LineCheck, CamerasItCannotJudgeSaySo) {
   // Too few points.
   check = r.check;
   for (auto& v : check.views)
-    if (v.camera == "cam2") v.points.resize(4);
+    if (v.camera == "cam2") v.circles.resize(4);
   c = checkLineRig(check, r.committed);
   EXPECT_NE(camera(c, "cam2").reason.find("too few bar points"), std::string::npos);
 }
@@ -171,7 +171,7 @@ TEST(LineCheck, CamerasItCannotJudgeSaySo) {
 TEST(LineCheck, BadInputIsRefusedByName) {
   Rig r = makeRig(8, 1);
   LineSolveInput check = r.check;
-  check.views.front().points.front().px.x() = std::nan("");
+  check.views.front().circles.front().centre_px.x() = std::nan("");
   EXPECT_THROW(checkLineRig(check, r.committed), InputError);
   ExtrinsicsSolution file = r.committed;
   file.cameras[1].covariance.setZero();
