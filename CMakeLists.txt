@@ -19,6 +19,15 @@ endif()
 option(SPANCAL_WERROR "Treat warnings as errors (developers, CI)" OFF)
 option(SPANCAL_BUILD_TESTS "Build the test suite" ON)
 option(SPANCAL_BUILD_BENCH "Build the benchmarks" ON)
+# Debug information compressed (zlib) in objects and programs: uncompressed, a RelWithDebInfo
+# tree with its ~35 test and bench programs took 7.1 GB (each links Eigen/Ceres-heavy calib/ at
+# ~250 MB) and a CI machine whose shared disk was nearly full failed at `ar` with ENOSPC. gdb,
+# addr2line and the sanitizers read compressed sections.
+option(SPANCAL_COMPRESS_DEBUG "Compress debug sections (-gz) in Debug and RelWithDebInfo" ON)
+if(SPANCAL_COMPRESS_DEBUG)
+  add_compile_options($<$<CONFIG:Debug,RelWithDebInfo>:-gz>)
+  add_link_options($<$<CONFIG:Debug,RelWithDebInfo>:-gz>)
+endif()
 
 # Warnings apply to our targets only (not to third-party headers, which are SYSTEM).
 add_library(spancal_warnings INTERFACE)
