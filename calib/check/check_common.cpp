@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "calib/check/chi_square.hpp"
 #include "calib/core/residual_scale.hpp"
 
 namespace spancal::check_detail {
@@ -27,6 +28,22 @@ double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v) {
   if (n == 0) return std::sqrt(cov.trace() / 3);
   const Eigen::Vector3d u = v / n;
   return std::sqrt(u.dot(cov * u));
+}
+
+bool fitTest(CameraCheck& cc, const std::map<std::string, FitReference>& reference,
+             const std::string& camera, double alpha) {
+  const auto r = reference.find(camera);
+  if (r == reference.end() || cc.fit_dof <= 0) {
+    cc.fit_reference = "not tested: the committed file carries no residual scale";
+    return false;
+  }
+  cc.fit_tested = true;
+  cc.fit_reference_sigma_px = r->second.sigma_px;
+  cc.fit_reference_dof = r->second.dof;
+  cc.fit_reference = r->second.source;
+  cc.fit_ratio = std::pow(cc.fit_sigma_px / r->second.sigma_px, 2);
+  cc.fit_limit = fisherQuantile(1 - alpha, cc.fit_dof, r->second.dof);
+  return cc.fit_ratio > cc.fit_limit;
 }
 
 std::map<std::string, FitReference> fitReferences(const ExtrinsicsSolution& committed) {

@@ -30,6 +30,12 @@ struct FitReference {
 };
 std::map<std::string, FitReference> fitReferences(const ExtrinsicsSolution& committed);
 
+// The fit test of one camera (docs/check.md): its residual scale now, cc.fit_sigma_px from
+// cc.fit_dof, against its reference by an F test at level `alpha`. Fills cc's fit_* fields and
+// returns whether the camera misfits (false when it has no reference or no dof: not tested).
+bool fitTest(CameraCheck& cc, const std::map<std::string, FitReference>& reference,
+             const std::string& camera, double alpha);
+
 // Sets cc.verdict and cc.message from its tests (the change test made when change_determined;
 // `misfit`: the fit test failed) and returns whether it moved.
 void judgeCamera(CameraCheck& cc, bool misfit);

@@ -423,18 +423,7 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
     const int rank = ch == change.end() ? 0 : static_cast<int>(ch->second.s.values.size());
     cc.fit_dof = 2 * npts[name] - share[name] - rank;
     cc.fit_sigma_px = cc.fit_dof > 0 ? std::sqrt(free_ssr[name] / cc.fit_dof) : 0;
-    bool misfit = false;
-    if (const auto ref = reference.find(name); ref != reference.end() && cc.fit_dof > 0) {
-      cc.fit_tested = true;
-      cc.fit_reference_sigma_px = ref->second.sigma_px;
-      cc.fit_reference_dof = ref->second.dof;
-      cc.fit_reference = ref->second.source;
-      cc.fit_ratio = std::pow(cc.fit_sigma_px / ref->second.sigma_px, 2);
-      cc.fit_limit = fisherQuantile(1 - alpha, cc.fit_dof, ref->second.dof);
-      misfit = cc.fit_ratio > cc.fit_limit;
-    } else {
-      cc.fit_reference = "not tested: the committed file carries no residual scale";
-    }
+    const bool misfit = fitTest(cc, reference, name, alpha);
     if (ch != change.end() && rank > 0) {
       const Spectrum& s = ch->second.s;
       const Mat6& Lc = fit.L.at(name);

@@ -221,18 +221,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
     cc.detector_sigma_px = std::sqrt(det_ss[name] / npts[name]);
     cc.fit_dof = 2 * npts[name] - dof_share[name] - (cc.reference ? 0 : 6);
     cc.fit_sigma_px = cc.fit_dof > 0 ? std::sqrt(free_ssr[name] / cc.fit_dof) : 0;
-    bool misfit = false;
-    if (const auto r = reference.find(name); r != reference.end() && cc.fit_dof > 0) {
-      cc.fit_tested = true;
-      cc.fit_reference_sigma_px = r->second.sigma_px;
-      cc.fit_reference_dof = r->second.dof;
-      cc.fit_reference = r->second.source;
-      cc.fit_ratio = std::pow(cc.fit_sigma_px / r->second.sigma_px, 2);
-      cc.fit_limit = fisherQuantile(1 - alpha, cc.fit_dof, r->second.dof);
-      misfit = cc.fit_ratio > cc.fit_limit;
-    } else {
-      cc.fit_reference = "not tested: the committed file carries no residual scale";
-    }
+    const bool misfit = fitTest(cc, reference, name, alpha);
     if (!cc.reference) {
       const auto& mine = committed.cameras[committed_index[name]];
       const auto& now = fit.free.extrinsics.cameras[k];
