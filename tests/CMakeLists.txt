@@ -9,7 +9,7 @@ function(spancal_add_test name)
 endfunction()
 
 add_subdirectory(calib)
-foreach(part acquire daemon systemd cli process)
+foreach(part acquire daemon systemd cli process tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -25,6 +25,8 @@ fi
 # ccache: key on paths relative to the checkout, so a fresh clone elsewhere (CI) reuses the cache.
 export CCACHE_BASEDIR="$top" CCACHE_NOHASHDIR=true
 
+"$top/tools/check-disk.sh" "$build"
+
 jobs=$(nproc)
 cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSPANCAL_WERROR=ON ${SPANCAL_CMAKE_ARGS:-}
 cmake --build "$build" -j "$jobs"
