@@ -1,5 +1,6 @@
 // Fuzz-style test of the configuration loader (docs/reliability.md): 1500 deterministic
-// mutations of a valid spancald.toml. Each parse either succeeds or throws InputError naming
+// mutations of each of three valid spancald.toml files (method R, method R with every
+// [tolerances] key, method L). Each parse either succeeds or throws InputError naming
 // the file (anything else fails the test), none takes over 10 s, and nothing is written (the
 // loader only reads: no folder, socket or file appears).
 #include <gtest/gtest.h>
@@ -14,6 +15,7 @@
 #include "daemon_fixture.hpp"
 #include "support/mutate.hpp"
 #include "support/temp_dir.hpp"
+#include "support/tolerance_cases.hpp"
 
 namespace spancal::daemon {
 namespace {
@@ -27,12 +29,35 @@ std::map<std::string, std::uintmax_t> listing(const fs::path& dir) {
   return out;
 }
 
-TEST(ConfigFuzz, MutatedConfigurationsAreParsedOrRefusedWithTheFileName) {
+enum class Seed { MethodR, MethodRWithTolerances, MethodL };
+
+std::string seedText(Seed s, const spancal::testing::TempDir& dir) {
+  switch (s) {
+    case Seed::MethodR:
+      return spancal::testing::validConfigText(dir);
+    case Seed::MethodRWithTolerances:
+      return spancal::testing::validConfigText(dir) + "\n" + spancal::testing::kFullTolerancesToml;
+    case Seed::MethodL:
+      return spancal::testing::methodLConfigText(dir);
+  }
+  return {};
+}
+
+class ConfigFuzz : public ::testing::TestWithParam<Seed> {};
+
+TEST_P(ConfigFuzz, MutatedConfigurationsAreParsedOrRefusedWithTheFileName) {
   spancal::testing::TempDir dir;
-  const std::string seed = spancal::testing::validConfigText(dir);
+  const std::string seed = seedText(GetParam(), dir);
   const fs::path file = dir.path() / "spancald.toml";
   const auto before = listing(dir.path());
-  std::mt19937_64 rng(4242);
+  {  // the seed itself is valid, so that the mutations test what they mean to
+    const DaemonConfig c = parseConfig(seed, file);
+    ASSERT_NO_THROW((void)checkEnvironment(c));
+    if (GetParam() == Seed::MethodRWithTolerances) {
+      ASSERT_TRUE(c.tolerances.given);
+    }
+  }
+  std::mt19937_64 rng(4242 + static_cast<int>(GetParam()));
   const int n = 1500;
   int parsed = 0, refused = 0;
   std::string other, unnamed;
@@ -63,6 +88,23 @@ TEST(ConfigFuzz, MutatedConfigurationsAreParsedOrRefusedWithTheFileName) {
   std::printf("spancald.toml: %d mutations, %d parsed, %d refused; slowest %.1f ms\n", n, parsed,
               refused, worst_ms);
 }
+
+std::string seedName(const ::testing::TestParamInfo<Seed>& p) {
+  switch (p.param) {
+    case Seed::MethodR:
+      return "MethodR";
+    case Seed::MethodRWithTolerances:
+      return "MethodRWithTolerances";
+    case Seed::MethodL:
+      return "MethodL";
+  }
+  return "unknown";
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, ConfigFuzz,
+                         ::testing::Values(Seed::MethodR, Seed::MethodRWithTolerances,
+                                           Seed::MethodL),
+                         seedName);
 
 }  // namespace
 }  // namespace spancal::daemon
