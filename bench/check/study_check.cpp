@@ -30,7 +30,12 @@
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 
+#include "bench/support/command_line.hpp"
+#include "bench/support/rig_check_study.hpp"
+#include "bench/support/rod_views.hpp"
+
 using namespace spancal;
+using namespace spancal::study;
 
 namespace {
 
@@ -58,29 +63,22 @@ RenderedRig renderRig(const Options& o, int r) {
   const CircleGridTarget target(sim.input.target);
   const PlanarScene scene = sceneFromCircleGrid(target);
   std::vector<TargetView> views;
+  RenderOptions ro;
+  ro.noise_sigma = o.noise;
+  ro.blur_sigma_px = o.blur;
   for (const TargetView& v : sim.input.views) {
-    size_t cam = 0;
-    while (sim.input.cameras[cam].name != v.camera) ++cam;
-    const auto& K = sim.input.cameras[cam].intrinsics;
-    const int group = v.group >= 0 ? v.group : sim.input.rod.camera_group.at(v.camera);
-    const Pose T = sim.truth.T_base_cam[cam].inverse() * sim.truth.T_base_rod.at(v.placement) *
-                   Pose(Eigen::Translation3d(sim.input.rod.offset(group)));
-    RenderOptions ro;
-    ro.seed = so.seed * 7919u + static_cast<uint64_t>(v.placement) * 13u + cam;
-    ro.noise_sigma = o.noise;
-    ro.blur_sigma_px = o.blur;
-    CircleGridDetectorOptions dopt;
-    dopt.camera = K;
-    const CircleGridDetection d = detectCircleGrid(render(K, T, scene, ro), target, dopt);
+    const RodView where = rodView(sim, v);
+    const auto& K = sim.input.cameras[where.camera].intrinsics;
+    const CircleGridDetection d = renderAndDetectRodView(sim, target, scene, v, where, so.seed, ro);
     if (!d.found()) continue;
     TargetView rv = v;
-    rv.group = group;
+    rv.group = where.group;
     double s2 = 0;
     for (const auto& c : d.circles) {
       rv.circles.push_back({c.id, c.centre_px});
       s2 += c.centre_sigma_px * c.centre_sigma_px;
-      const Eigen::Vector2d truth =
-          predictCircleCentre(K, target.circle(c.id), T, CentreModel::AreaCentroid);
+      const Eigen::Vector2d truth = predictCircleCentre(K, target.circle(c.id), where.T_cam_target,
+                                                        CentreModel::AreaCentroid);
       out.det_ss += (c.centre_px - truth).squaredNorm();
       out.det_n += 2;
     }
@@ -105,65 +103,31 @@ RodInput subset(const RodInput& in, const std::vector<double>& sigma, int first,
   return s;
 }
 
-// The committed file with camera k moved by `magnitude` along axis a (0-2 rotation about base
-// x y z in arcsec, 3-5 translation along base x y z in mm).
-ExtrinsicsSolution moved(const ExtrinsicsSolution& s, size_t k, int a, double magnitude) {
-  ExtrinsicsSolution m = s;
-  Pose& T = m.cameras[k].T_base_cam;
-  if (a < 3)
-    T.linear() = Eigen::AngleAxisd(magnitude / kRadToArcsec, Eigen::Vector3d::Unit(a)) * T.linear();
-  else
-    T.translation() += magnitude * Eigen::Vector3d::Unit(a - 3);
-  return m;
-}
-
-struct Tally {
-  int checks = 0, false_alarms = 0, misfits = 0, cannot_tell = 0;
-  double d2_sum = 0;
-  int d2_n = 0;
+struct Tally : VerdictTally {
   std::vector<double> d2;         // every non-base camera's Mahalanobis² (χ²(6) if honest)
   std::vector<double> fit_ratio;  // every camera's (σ_check/σ_committed)², F(ν, ν_ref) if honest
   std::vector<double> fit_tail;  // its F cdf: uniform on (0, 1) if honest
   int fit_tests = 0;             // camera fit tests
   double ratio_det_sum = 0;      // (σ_check / detector σ)²
-  // [axis][magnitude index] -> detections of the moved camera
-  std::map<int, std::map<size_t, int>> detected;
+  MovementDetections detected;   // of the moved camera
 };
 
-const char* kAxis[6] = {"rotation about x (″)",     "rotation about y (″)",
-                        "rotation about z (″)",     "translation along x (mm)",
-                        "translation along y (mm)", "translation along z (mm)"};
-
-std::vector<double> grid(int axis) {
-  std::vector<double> g;
-  const double start = axis < 3 ? 0.25 : 0.001;  // arcsec / mm
-  for (double m = start; m < (axis < 3 ? 100 : 1); m *= 1.2) g.push_back(m);
-  return g;
-}
+// Movements searched: up to 100″ and 1 mm.
+std::vector<double> grid(int axis) { return movementGrid(axis, 100, 1); }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--rigs")
-      o.rigs = std::stoi(v);
-    else if (k == "--checks")
-      o.checks = std::stoi(v);
-    else if (k == "--cameras")
-      o.cameras = std::stoi(v);
-    else if (k == "--noise")
-      o.noise = std::stod(v);
-    else if (k == "--blur")
-      o.blur = std::stod(v);
-    else if (k == "--seed")
-      o.seed = std::stoul(v);
-    else {
-      std::fprintf(stderr, "unknown option %s\n", k.c_str());
-      return 2;
-    }
-  }
+  if (!CommandLine()
+           .option("--rigs", o.rigs)
+           .option("--checks", o.checks)
+           .option("--cameras", o.cameras)
+           .option("--noise", o.noise)
+           .option("--blur", o.blur)
+           .option("--seed", o.seed)
+           .parse(argc, argv))
+    return 2;
   if (o.rigs < 1 || o.checks < 1 || o.cameras < 2) {
     std::fprintf(stderr, "need --rigs >= 1, --checks >= 1, --cameras >= 2\n");
     return 2;
@@ -200,10 +164,7 @@ int main(int argc, char** argv) {
             opt.false_alarm_rate = alpha;
             Tally& t = tallies[{alpha, P}];
             const RigCheck unmoved = judgeRodCheck(fit, committed.extrinsics, opt);
-            ++t.checks;
-            t.false_alarms += unmoved.verdict == CheckVerdict::Moved;
-            t.misfits += unmoved.verdict == CheckVerdict::DoesNotFit;
-            t.cannot_tell += unmoved.verdict == CheckVerdict::CannotTell;
+            t.add(unmoved.verdict);
             for (const auto& cc : unmoved.cameras) {
               if (cc.change_determined) t.d2.push_back(cc.mahalanobis * cc.mahalanobis);
               if (!cc.fit_tested) continue;
@@ -222,14 +183,15 @@ int main(int argc, char** argv) {
             while (fit.input.cameras[in_k].name != ck.camera) ++in_k;
             const Pose& T_free = fit.free.extrinsics.cameras[in_k].T_base_cam;
             const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(ck.change_covariance);
-            for (int a = 0; a < 6; ++a) {
+            for (int a = 0; a < kMovementAxes; ++a) {
               const auto g = grid(a);
               for (size_t m = 0; m < g.size(); ++m) {
-                const Pose& T_moved = moved(committed.extrinsics, k, a, g[m]).cameras[k].T_base_cam;
+                const Pose T_moved =
+                    movedAlongAxis(committed.extrinsics.cameras[k].T_base_cam, a, g[m]);
                 const Eigen::AngleAxisd aa(T_free.rotation() * T_moved.rotation().transpose());
                 Eigen::Matrix<double, 6, 1> d;
                 d << aa.axis() * aa.angle(), T_free.translation() - T_moved.translation();
-                t.detected[a][m] += std::sqrt(d.dot(ldlt.solve(d))) > ck.mahalanobis_limit;
+                t.detected.add(a, m, std::sqrt(d.dot(ldlt.solve(d))) > ck.mahalanobis_limit);
               }
             }
           }
@@ -250,16 +212,8 @@ int main(int argc, char** argv) {
       "detection error vs true centroid %.4f px RMS per axis; detector's predicted σ %.4f px; "
       "calibration σ0 %.4f px (RMS over rigs)\n\n",
       std::sqrt(det_ss / det_n), std::sqrt(sigma_ss / det_n), std::sqrt(sigma0_ss / sigma0_n));
-  std::printf(
-      "False alarms on the unmoved rig by the false-alarm rate set (nominal α):\n\n"
-      "| α set | check placements | checks | reported moved | does not fit | false alarms "
-      "(either) | cannot tell |\n|---|---|---|---|---|---|---|\n");
-  for (const auto& [key, t] : tallies) {
-    const int either = t.false_alarms + t.misfits;
-    std::printf("| %.4g | %d | %d | %d (%.2f %%) | %d (%.2f %%) | %d (%.2f %%) | %d |\n", key.first,
-                key.second, t.checks, t.false_alarms, 100.0 * t.false_alarms / t.checks, t.misfits,
-                100.0 * t.misfits / t.checks, either, 100.0 * either / t.checks, t.cannot_tell);
-  }
+  printFalseAlarmHeader("check placements");
+  for (const auto& [key, t] : tallies) printFalseAlarmRow(key.first, key.second, t);
   std::printf(
       "\nChange test (any α): d² is χ²(6) if both covariances are honest\n\n"
       "| check placements | non-base cameras | mean d² (6) | d² above χ²₆ 99 %% (1 %%) | above "
@@ -307,26 +261,12 @@ int main(int argc, char** argv) {
   std::printf("\n|---|");
   for (size_t i = 0; i < 2 * alphas.size(); ++i) std::printf("---|");
   std::printf("\n");
-  for (int a = 0; a < 6; ++a) {
-    std::printf("| %s |", kAxis[a]);
+  for (int a = 0; a < kMovementAxes; ++a) {
+    std::printf("| %s |", kAxisName[a]);
     for (const double alpha : alphas)
       for (int P : {1, 3}) {
         const Tally& t = tallies[{alpha, P}];
-        const auto g = grid(a);
-        double found = -1;
-        for (size_t m = 0; m < g.size(); ++m) {
-          const auto da = t.detected.find(a);
-          if (da == t.detected.end()) break;
-          const auto it = da->second.find(m);
-          if (it != da->second.end() && it->second >= 0.95 * t.checks) {
-            found = g[m];
-            break;
-          }
-        }
-        if (found < 0)
-          std::printf(" not within the grid |");
-        else
-          std::printf(a < 3 ? " %.1f |" : " %.3f |", found);
+        printSmallestDetectedCell(a, t.detected.smallestDetected(a, grid(a), t.checks));
       }
     std::printf("\n");
   }

@@ -1,6 +1,6 @@
 # Accuracy of method R from rendered images to extrinsics (docs/accuracy.md).
 add_executable(study_rod_rendered study_rod_rendered.cpp)
-target_link_libraries(study_rod_rendered PRIVATE spancal_calib spancal_warnings)
+target_link_libraries(study_rod_rendered PRIVATE spancal_bench_support spancal_warnings)
 
 # Solve time and memory against cameras and placements (docs/performance.md).
 add_executable(bench_solve_scaling bench_solve_scaling.cpp)
@@ -8,8 +8,8 @@ target_link_libraries(bench_solve_scaling PRIVATE spancal_calib spancal_warnings
 
 # Method R with inputs drawn from their stated tolerances (docs/accuracy.md, issue 12).
 add_executable(study_rod_tolerances study_rod_tolerances.cpp)
-target_link_libraries(study_rod_tolerances PRIVATE spancal_calib spancal_warnings)
+target_link_libraries(study_rod_tolerances PRIVATE spancal_bench_support spancal_warnings)
 
 # Which attitudes make the intrinsics observable (docs/accuracy.md, issue 12 step 5).
 add_executable(study_rod_observability study_rod_observability.cpp)
-target_link_libraries(study_rod_observability PRIVATE spancal_calib spancal_warnings)
+target_link_libraries(study_rod_observability PRIVATE spancal_bench_support spancal_warnings)
