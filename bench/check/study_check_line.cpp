@@ -33,7 +33,11 @@
 #include "calib/line/line_simulation.hpp"
 #include "calib/line/line_solver.hpp"
 
+#include "bench/support/command_line.hpp"
+#include "bench/support/rig_check_study.hpp"
+
 using namespace spancal;
+using namespace spancal::study;
 
 namespace {
 
@@ -115,63 +119,40 @@ LineSolveInput subset(const LineSolveInput& in, const std::vector<int>& placemen
   return s;
 }
 
-struct Tally {
-  int checks = 0, moved = 0, misfits = 0, cannot_tell = 0;
-};
 struct Stats {
   std::vector<double> d2_tail;   // χ²(r) cdf of every judged camera's d²: uniform if honest
   std::vector<double> d2, rank;  // d² and its dof
   std::vector<double> fit_ratio, fit_tail;
-  std::map<int, int> ranks;  // change_dof -> cameras
-  // [axis][magnitude index] -> detections of the moved camera; checks it was judged in
-  std::map<int, std::map<size_t, int>> detected;
+  std::map<int, int> ranks;     // change_dof -> cameras
+  MovementDetections detected;  // of the moved camera, in `judged` checks
   int judged = 0;
   std::map<int, std::vector<std::pair<double, double>>> linearity;  // axis -> (linear, full) d
 };
 
-const char* kAxis[6] = {"rotation about x (″)",     "rotation about y (″)",
-                        "rotation about z (″)",     "translation along x (mm)",
-                        "translation along y (mm)", "translation along z (mm)"};
-
-std::vector<double> grid(int axis) {
-  std::vector<double> g;
-  const double start = axis < 3 ? 0.25 : 0.001;  // arcsec / mm
-  for (double m = start; m < (axis < 3 ? 2000 : 20); m *= 1.2) g.push_back(m);
-  return g;
-}
+// Movements searched: up to 2000″ and 20 mm (method L's checks see less than method R's).
+std::vector<double> grid(int axis) { return movementGrid(axis, 2000, 20); }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   Options o;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--rigs")
-      o.rigs = std::stoi(v);
-    else if (k == "--checks")
-      o.checks = std::stoi(v);
-    else if (k == "--calibration")
-      o.calibration = std::stoi(v);
-    else if (k == "--threads")
-      o.threads = std::stoi(v);
-    else if (k == "--noise")
-      o.noise = std::stod(v);
-    else if (k == "--blur")
-      o.blur = std::stod(v);
-    else if (k == "--seed")
-      o.seed = std::stoul(v);
-    else {
-      std::fprintf(stderr, "unknown option %s\n", k.c_str());
-      return 2;
-    }
-  }
+  if (!CommandLine()
+           .option("--rigs", o.rigs)
+           .option("--checks", o.checks)
+           .option("--calibration", o.calibration)
+           .option("--threads", o.threads)
+           .option("--noise", o.noise)
+           .option("--blur", o.blur)
+           .option("--seed", o.seed)
+           .parse(argc, argv))
+    return 2;
   if (o.rigs < 1 || o.checks < 1 || o.calibration < 4 || o.calibration % 2) {
     std::fprintf(stderr, "need --rigs >= 1, --checks >= 1, an even --calibration >= 4\n");
     return 2;
   }
   const std::vector<double> alphas = {0.01, 0.005, 0.002, 0.001, 0.0005};
-  std::map<std::pair<double, int>, Tally> tallies;  // by (α, placements per pair)
-  std::map<int, Stats> stats;                       // by placements per pair, at α = 0.001
+  std::map<std::pair<double, int>, VerdictTally> tallies;  // by (α, placements per pair)
+  std::map<int, Stats> stats;                              // by placements per pair, at α = 0.001
   double det_ss = 0, sig_ss = 0, sigma0_ss = 0, rot_ss = 0, tr_ss = 0;
   int det_n = 0, refused = 0, views = 0, rigs_done = 0;
   const std::string moved_cam = "cam3";
@@ -220,11 +201,7 @@ int main(int argc, char** argv) {
             RigCheckOptions opt;
             opt.false_alarm_rate = alpha;
             const RigCheck c = checkLineRig(check, committed, opt);
-            Tally& t = tallies[{alpha, per_pair}];
-            ++t.checks;
-            t.moved += c.verdict == CheckVerdict::Moved;
-            t.misfits += c.verdict == CheckVerdict::DoesNotFit;
-            t.cannot_tell += c.verdict == CheckVerdict::CannotTell;
+            tallies[{alpha, per_pair}].add(c.verdict);
             if (alpha != 0.001) continue;
             Stats& s = stats[per_pair];
             for (const auto& cc : c.cameras) {
@@ -244,32 +221,22 @@ int main(int argc, char** argv) {
               // The linearisation against a full check of a moved file, at the issue's
               // movement (20″, 0.1 mm), on each rig's first block.
               if (b == 0)
-                for (int a = 0; a < 6; ++a) {
-                  Eigen::Matrix<double, 6, 1> D = Eigen::Matrix<double, 6, 1>::Zero();
-                  D(a) = a < 3 ? 20 / kRadToArcsec : 0.1;
-                  const Eigen::Matrix<double, 6, 1> d = cc.change - D;
-                  ExtrinsicsSolution file = committed;
-                  for (auto& fc : file.cameras)
-                    if (fc.camera == moved_cam) {
-                      if (a < 3)
-                        fc.T_base_cam.linear() = Eigen::AngleAxisd(D(a), Eigen::Vector3d::Unit(a)) *
-                                                 fc.T_base_cam.linear();
-                      else
-                        fc.T_base_cam.translation() += D.tail<3>();
-                    }
-                  const RigCheck full = checkLineRig(check, file, opt);
+                for (int a = 0; a < kMovementAxes; ++a) {
+                  const double magnitude = isRotationAxis(a) ? 20 : 0.1;  // arcsec / mm
+                  const Eigen::Matrix<double, 6, 1> d = cc.change - axisMovement(a, magnitude);
+                  const RigCheck full =
+                      checkLineRig(check, withCameraMoved(committed, moved_cam, a, magnitude), opt);
                   for (const auto& fc : full.cameras)
                     if (fc.camera == moved_cam)
                       s.linearity[a].push_back(
                           {std::sqrt(d.dot(cc.change_weight * d)), fc.mahalanobis});
                 }
-              for (int a = 0; a < 6; ++a) {
+              for (int a = 0; a < kMovementAxes; ++a) {
                 const auto g = grid(a);
                 for (size_t m = 0; m < g.size(); ++m) {
-                  Eigen::Matrix<double, 6, 1> D = Eigen::Matrix<double, 6, 1>::Zero();
-                  D(a) = a < 3 ? g[m] / kRadToArcsec : g[m];
-                  const Eigen::Matrix<double, 6, 1> d = cc.change - D;
-                  s.detected[a][m] += std::sqrt(d.dot(cc.change_weight * d)) > cc.mahalanobis_limit;
+                  const Eigen::Matrix<double, 6, 1> d = cc.change - axisMovement(a, g[m]);
+                  s.detected.add(a, m,
+                                 std::sqrt(d.dot(cc.change_weight * d)) > cc.mahalanobis_limit);
                 }
               }
             }
@@ -300,16 +267,9 @@ int main(int argc, char** argv) {
   for (const auto& [c, x] : truth_ss[0])
     std::printf("| %s | %.5f | %.5f | %.5f |\n", c.c_str(), std::sqrt(x / truth_n[0][c]),
                 std::sqrt(truth_ss[1][c] / truth_n[1][c]), std::sqrt(ref_ss[c] / rigs_done));
-  std::printf(
-      "\nFalse alarms on the unmoved rig by the false-alarm rate set (nominal α):\n\n"
-      "| α set | placements per pair | checks | reported moved | does not fit | false alarms "
-      "(either) | cannot tell |\n|---|---|---|---|---|---|---|\n");
-  for (const auto& [key, t] : tallies) {
-    const int either = t.moved + t.misfits;
-    std::printf("| %.4g | %d | %d | %d (%.2f %%) | %d (%.2f %%) | %d (%.2f %%) | %d |\n", key.first,
-                key.second, t.checks, t.moved, 100.0 * t.moved / t.checks, t.misfits,
-                100.0 * t.misfits / t.checks, either, 100.0 * either / t.checks, t.cannot_tell);
-  }
+  std::printf("\n");
+  printFalseAlarmHeader("placements per pair");
+  for (const auto& [key, t] : tallies) printFalseAlarmRow(key.first, key.second, t);
   std::printf(
       "\nChange and fit tests (any α): the χ²(r) cdf of d² and the F cdf of the fit ratio are "
       "uniform if honest\n\n| placements per pair | directions determined (cameras) | mean d² / "
@@ -340,25 +300,11 @@ int main(int argc, char** argv) {
       "base = cam1's frame: z its optical axis, x roughly along the bar)\n\n| axis | 1 per pair "
       "| 3 per pair |\n|---|---|---|\n",
       moved_cam.c_str());
-  for (int a = 0; a < 6; ++a) {
-    std::printf("| %s |", kAxis[a]);
+  for (int a = 0; a < kMovementAxes; ++a) {
+    std::printf("| %s |", kAxisName[a]);
     for (int P : {1, 3}) {
       const Stats& s = stats[P];
-      const auto g = grid(a);
-      double found = -1;
-      for (size_t m = 0; m < g.size() && s.judged > 0; ++m) {
-        const auto da = s.detected.find(a);
-        if (da == s.detected.end()) break;
-        const auto it = da->second.find(m);
-        if (it != da->second.end() && it->second >= 0.95 * s.judged) {
-          found = g[m];
-          break;
-        }
-      }
-      if (found < 0)
-        std::printf(" not within the grid |");
-      else
-        std::printf(a < 3 ? " %.1f |" : " %.3f |", found);
+      printSmallestDetectedCell(a, s.detected.smallestDetected(a, grid(a), s.judged));
     }
     std::printf("\n");
   }
@@ -368,7 +314,7 @@ int main(int argc, char** argv) {
       "first block)\n\n| axis | placements per pair | checks | mean d linearised | mean d full "
       "| largest relative difference |\n|---|---|---|---|---|---|\n",
       moved_cam.c_str());
-  for (int a = 0; a < 6; ++a)
+  for (int a = 0; a < kMovementAxes; ++a)
     for (int P : {1, 3}) {
       const auto& v = stats[P].linearity[a];
       double l = 0, f = 0, worst = 0;
@@ -377,7 +323,7 @@ int main(int argc, char** argv) {
         worst = std::max(worst, std::abs(x - y) / std::max(y, 1e-9));
       }
       const double n = std::max<double>(1, static_cast<double>(v.size()));
-      std::printf("| %s | %d | %zu | %.1f | %.1f | %.1f %% |\n", kAxis[a], P, v.size(), l / n,
+      std::printf("| %s | %d | %zu | %.1f | %.1f | %.1f %% |\n", kAxisName[a], P, v.size(), l / n,
                   f / n, 100 * worst);
     }
   return 0;
