@@ -17,134 +17,46 @@
 // --render-only stops after detection; --diag prints per-session figures on stderr.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <fstream>
 #include <map>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "calib/detect/circle_grid_detector.hpp"
-#include "calib/geometry/disc_projection.hpp"
 #include "calib/render/render.hpp"
 #include "calib/rod/rod_gate.hpp"
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 
+#include "bench/support/command_line.hpp"
+#include "bench/support/drawn_inputs.hpp"
+#include "bench/support/rod_views.hpp"
+
 using namespace spancal;
+using namespace spancal::study;
 
 namespace {
-
-struct Acc {
-  double rot2 = 0, tr2 = 0, prot2 = 0, ptr2 = 0;
-  int n = 0, refused = 0;
-  void add(const Pose& truth, const Pose& est, const Matrix6d& C) {
-    const PoseDifference d = poseDifference(truth, est);
-    rot2 += d.rotation_arcsec * d.rotation_arcsec;
-    tr2 += d.translation_mm * d.translation_mm;
-    addPredicted(C);
-  }
-  void addPredicted(const Matrix6d& C) {
-    prot2 += C.topLeftCorner<3, 3>().trace() * kRadToArcsec * kRadToArcsec;
-    ptr2 += C.bottomRightCorner<3, 3>().trace();
-    ++n;
-  }
-  double rot() const { return std::sqrt(rot2 / n); }
-  double tr() const { return std::sqrt(tr2 / n); }
-  double prot() const { return std::sqrt(prot2 / n); }
-  double ptr() const { return std::sqrt(ptr2 / n); }
-};
-
-// One session's detections with the true area centroid of every detected circle.
-struct Detected {
-  std::vector<TargetView> views;
-  std::vector<std::vector<Eigen::Vector2d>> truth;  // per view, per circle
-};
-
-std::string cachePath(const std::string& dir, int session) {
-  return dir + "/session_" + std::to_string(session) + ".txt";
-}
-
-bool readCache(const std::string& path, Detected& d) {
-  std::ifstream f(path);
-  if (!f) return false;
-  size_t nv = 0;
-  std::string tag;
-  if (!(f >> tag >> nv) || tag != "views") return false;
-  for (size_t i = 0; i < nv; ++i) {
-    TargetView v;
-    size_t nc = 0;
-    if (!(f >> tag >> v.placement >> v.group >> v.camera >> nc) || tag != "view") return false;
-    std::vector<Eigen::Vector2d> t;
-    for (size_t k = 0; k < nc; ++k) {
-      CircleObservation o;
-      Eigen::Vector2d x;
-      if (!(f >> o.id >> o.centre_px.x() >> o.centre_px.y() >> o.sigma_px >> o.area_px >> x.x() >>
-            x.y()))
-        return false;
-      v.circles.push_back(o);
-      t.push_back(x);
-    }
-    d.views.push_back(v);
-    d.truth.push_back(t);
-  }
-  return true;
-}
-
-void writeCache(const std::string& path, const Detected& d) {
-  std::ofstream f(path + ".tmp");
-  f.precision(17);
-  f << "views " << d.views.size() << "\n";
-  for (size_t i = 0; i < d.views.size(); ++i) {
-    const TargetView& v = d.views[i];
-    f << "view " << v.placement << " " << v.group << " " << v.camera << " " << v.circles.size()
-      << "\n";
-    for (size_t k = 0; k < v.circles.size(); ++k) {
-      const CircleObservation& o = v.circles[k];
-      f << o.id << " " << o.centre_px.x() << " " << o.centre_px.y() << " " << o.sigma_px << " "
-        << o.area_px << " " << d.truth[i][k].x() << " " << d.truth[i][k].y() << "\n";
-    }
-  }
-  f.close();
-  std::rename((path + ".tmp").c_str(), path.c_str());
-}
 
 Detected renderAndDetect(const RodSimulation& sim, const RodSimOptions& o, double noise_grey,
                          double blur_px, int supersample) {
   const CircleGridTarget target(sim.input.target);
   const PlanarScene scene = sceneFromCircleGrid(target);
+  RenderOptions ro;
+  ro.noise_sigma = noise_grey;
+  ro.blur_sigma_px = blur_px;
+  ro.supersample = supersample;
   Detected out;
   for (const TargetView& v : sim.input.views) {
-    const size_t cam = v.camera == sim.input.cameras[0].name ? 0 : 1;
-    const auto& intr = sim.input.cameras[cam].intrinsics;
-    const int group = v.group >= 0 ? v.group : sim.input.rod.camera_group.at(v.camera);
-    const Pose T = sim.truth.T_base_cam[cam].inverse() * sim.truth.T_base_rod.at(v.placement) *
-                   Pose(Eigen::Translation3d(sim.input.rod.offset(group)));
-    RenderOptions ro;
-    ro.seed = o.seed * 7919u + static_cast<uint64_t>(v.placement) * 13u + cam;
-    ro.noise_sigma = noise_grey;
-    ro.blur_sigma_px = blur_px;
-    ro.supersample = supersample;
-    const cv::Mat img = render(intr, T, scene, ro);
-    CircleGridDetectorOptions dopt;
-    dopt.camera = intr;
-    const CircleGridDetection d = detectCircleGrid(img, target, dopt);
+    const RodView where = rodView(sim, v);
+    const CircleGridDetection d = renderAndDetectRodView(sim, target, scene, v, where, o.seed, ro);
     if (!d.found()) continue;
+    const auto& intr = sim.input.cameras[where.camera].intrinsics;
     TargetView rv = v;
-    rv.group = group;
+    rv.group = where.group;
     std::vector<Eigen::Vector2d> t;
-    const auto lin = intr.linearArray();
-    const auto dist = intr.dist.asArray();
-    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
     for (const auto& c : d.circles) {
       rv.circles.push_back({c.id, c.centre_px, c.centre_sigma_px, c.area_px});
-      const auto& tc = target.circle(c.id);
-      double px[2];
-      discImageCentroid(lin.data(), dist.data(), R.data(), T.translation().data(),
-                        tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm, px);
-      t.emplace_back(px[0], px[1]);
+      t.push_back(trueCentroid(intr, where.T_cam_target, target.circle(c.id)));
     }
     out.views.push_back(rv);
     out.truth.push_back(t);
@@ -155,37 +67,27 @@ Detected renderAndDetect(const RodSimulation& sim, const RodSimOptions& o, doubl
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> pos;
-  std::string cache;
-  int first = 0;
-  bool render_only = false, diag = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--cache" && i + 1 < argc)
-      cache = argv[++i];
-    else if (a == "--first" && i + 1 < argc)
-      first = std::atoi(argv[++i]);
-    else if (a == "--render-only")
-      render_only = true;
-    else if (a == "--diag")
-      diag = true;
-    else
-      pos.push_back(a);
-  }
-  auto arg = [&](size_t k, const char* d) { return k < pos.size() ? pos[k].c_str() : d; };
-  const int sessions = std::atoi(arg(0, "50"));
-  const double noise_grey = std::atof(arg(1, "2.0"));
-  const double blur_px = std::atof(arg(2, "0.8"));
-  const int supersample = std::atoi(arg(3, "4"));
+  SessionRunOptions run;
+  int sessions = 50, supersample = 4;
+  double noise_grey = 2.0, blur_px = 0.8;
+  CommandLine cl;
+  addSessionRunOptions(cl, run)
+      .positional("sessions", sessions)
+      .positional("noise_grey", noise_grey)
+      .positional("blur_px", blur_px)
+      .positional("supersample", supersample);
+  if (!cl.parse(argc, argv)) return 2;
+  const std::string& cache = run.cache;
+  const int first = run.first;
+  const bool render_only = run.render_only, diag = run.diag;
   // Stated tolerances (issue 12): a good separate intrinsics calibration, drilled pins, a plate.
-  const std::array<double, 10> isig = {0.3, 0.3, 0.3, 0.3, 0, 0.001, 0, 0.0002, 0.0002, 0};
-  const double offset_sigma = 0.02, scale_sigma = 1e-4;
+  const IntrinsicsSigma& isig = kRodIntrinsicsSigma;
+  const double offset_sigma = kRodOffsetSigmaMm, scale_sigma = kRodPlateScaleSigma;
   std::printf(
       "# method R with drawn inputs: %d rendered sessions, noise %.1f grey, blur %.1f px\n\n",
       sessions, noise_grey, blur_px);
-  std::map<std::string, Acc> acc;
-  double det2 = 0, pred2 = 0;
-  long det_n = 0;
+  std::map<std::string, PoseErrorAcc> acc;
+  DetectionErrorSums det_all;
   for (int trial = first; trial < first + sessions; ++trial) {
     RodSimOptions o;
     o.cameras = 2;
@@ -200,35 +102,23 @@ int main(int argc, char** argv) {
       continue;
     }
     Detected det;
-    if (cache.empty() || !readCache(cachePath(cache, trial), det)) {
+    if (cache.empty() || !readCache(cachePath(cache, trial), true, det)) {
       det = renderAndDetect(sim, o, noise_grey, blur_px, supersample);
-      if (!cache.empty()) writeCache(cachePath(cache, trial), det);
+      if (!cache.empty()) writeCache(cachePath(cache, trial), true, det);
     }
     if (render_only) {
       std::fprintf(stderr, "trial %d rendered\n", trial);
       continue;
     }
-    double tdet2 = 0;
-    long tdet_n = 0;
-    for (size_t i = 0; i < det.views.size(); ++i)
-      for (size_t k = 0; k < det.views[i].circles.size(); ++k) {
-        tdet2 += (det.views[i].circles[k].centre_px - det.truth[i][k]).squaredNorm();
-        pred2 += 2 * std::pow(det.views[i].circles[k].sigma_px, 2);
-        tdet_n += 2;
-      }
-    det2 += tdet2;
-    det_n += tdet_n;
+    DetectionErrorSums det_session;
+    det_session.add(det);
+    det_all.add(det_session);
     const std::vector<TargetView>& views = det.views;
     // The inputs as given: drawn from the stated covariance around the truth.
     std::mt19937_64 rng(o.seed * 31u);
     std::normal_distribution<double> N;
     RodInput given = sim.input;
-    for (auto& c : given.cameras) {
-      CameraIntrinsics& K = c.intrinsics;
-      K.fx += isig[0] * N(rng), K.fy += isig[1] * N(rng), K.cx += isig[2] * N(rng),
-          K.cy += isig[3] * N(rng);
-      K.dist.k1 += isig[5] * N(rng), K.dist.p1 += isig[7] * N(rng), K.dist.p2 += isig[8] * N(rng);
-    }
+    for (auto& c : given.cameras) drawIntrinsics(c.intrinsics, isig, rng, N);
     for (size_t g = 1; g < given.rod.group_offsets_mm.size(); ++g)
       given.rod.group_offsets_mm[g] += offset_sigma * N(rng);
     const double s = 1 + scale_sigma * N(rng);
@@ -236,10 +126,7 @@ int main(int argc, char** argv) {
          {&given.target.pitch_x_mm, &given.target.pitch_y_mm, &given.target.large_diameter_mm,
           &given.target.normal_diameter_mm, &given.target.small_diameter_mm})
       *v *= s;
-    IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
-    for (int i = 0; i < 10; ++i)
-      C(i, i) = isig[static_cast<size_t>(i)] * isig[static_cast<size_t>(i)];
-    given.uncertainty.intrinsics.assign(given.cameras.size(), C);
+    given.uncertainty.intrinsics.assign(given.cameras.size(), diagonalCovariance(isig));
     given.uncertainty.group_offset_sigma_mm.assign(given.rod.group_offsets_mm.size(), 0);
     for (size_t g = 1; g < given.rod.group_offsets_mm.size(); ++g)
       given.uncertainty.group_offset_sigma_mm[g] = offset_sigma;
@@ -265,7 +152,7 @@ int main(int argc, char** argv) {
             sim.truth.T_base_cam[1], h.parameters.T_base_cam[1],
             h.extrinsics.cameras[1].covariance);
         const RodSolution r = solveRodJoint(g);
-        Acc& a = acc[P + "drawn inputs, refined (default)"];
+        PoseErrorAcc& a = acc[P + "drawn inputs, refined (default)"];
         a.add(sim.truth.T_base_cam[1], r.parameters.T_base_cam[1],
               r.extrinsics.cameras[1].covariance);
         const RodGate gate = checkRodModelFit(g, r);
@@ -276,7 +163,7 @@ int main(int argc, char** argv) {
         }
         // Cramér-Rao bound of the joint problem with the priors, at the truth, at this
         // session's detection noise.
-        const double sig = std::sqrt(tdet2 / static_cast<double>(std::max(1L, tdet_n)));
+        const double sig = det_session.errorRms();
         acc[P + "CRB with the priors (at the truth)"].addPredicted(
             rodCramerRaoBound(g, sim.truth, sig)[1]);
         if (diag) {
@@ -302,20 +189,7 @@ int main(int argc, char** argv) {
   std::printf(
       "detection error vs true area centroid: %.4f px RMS per axis (detector's predicted σ: "
       "%.4f px RMS)\n\n",
-      std::sqrt(det2 / static_cast<double>(std::max(1L, det_n))),
-      std::sqrt(pred2 / static_cast<double>(std::max(1L, det_n))));
-  std::printf(
-      "| configuration | sessions | rotation error RMS (arcsec) | predicted 1σ | ratio | "
-      "translation error RMS (mm) | predicted 1σ | ratio | gate refusals "
-      "|\n|---|---|---|---|---|---|---|---|---|\n");
-  for (const auto& [k, a] : acc) {
-    if (k.find("CRB") != std::string::npos) {
-      std::printf("| %s | %d | | %.3f | | | %.4f | | |\n", k.c_str(), a.n, a.prot(), a.ptr());
-      continue;
-    }
-    std::printf("| %s | %d | %.3f | %.3f | %.2f | %.4f | %.4f | %.2f | %d |\n", k.c_str(), a.n,
-                a.rot(), a.prot(), a.rot() / a.prot(), a.tr(), a.ptr(), a.tr() / a.ptr(),
-                a.refused);
-  }
+      det_all.errorRms(), det_all.predictedRms());
+  printPoseErrorTable(acc);
   return 0;
 }

@@ -70,6 +70,23 @@ double DetectionErrorSums::errorRms() const {
   return std::sqrt(error_ss / static_cast<double>(std::max(1L, n)));
 }
 
+void DetectionErrorSums::add(const DetectionErrorSums& o) {
+  error_ss += o.error_ss;
+  predicted_ss += o.predicted_ss;
+  n += o.n;
+}
+
+double DetectionErrorSums::predictedRms() const {
+  return std::sqrt(predicted_ss / static_cast<double>(std::max(1L, n)));
+}
+
+CommandLine& addSessionRunOptions(CommandLine& cl, SessionRunOptions& o) {
+  return cl.option("--cache", o.cache)
+      .option("--first", o.first)
+      .flag("--render-only", o.render_only)
+      .flag("--diag", o.diag);
+}
+
 std::string cachePath(const std::string& dir, int session) {
   return dir + "/session_" + std::to_string(session) + ".txt";
 }

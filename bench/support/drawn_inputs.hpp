@@ -17,6 +17,8 @@
 #include "calib/optim/covariance.hpp"
 #include "calib/optim/observation.hpp"
 
+#include "bench/support/command_line.hpp"
+
 namespace spancal::study {
 
 // 1σ of each intrinsic in IntrinsicsCovariance's order (fx fy cx cy skew k1 k2 p1 p2 k3); 0: the
@@ -69,8 +71,21 @@ struct DetectionErrorSums {
   double error_ss = 0, predicted_ss = 0;
   long n = 0;
   void add(const Detected& d);
-  double errorRms() const;  // px per axis (0 when empty)
+  void add(const DetectionErrorSums& o);
+  double errorRms() const;      // px per axis (0 when empty)
+  double predictedRms() const;  // px per axis (0 when empty)
 };
+
+// The tolerance studies' run options: --cache DIR keeps each session's detections (and the true
+// centroids) in DIR/session_N.txt and reads them back when present; --first N starts at session
+// N (to split the rendering over processes); --render-only stops after detection; --diag prints
+// per-session figures on stderr.
+struct SessionRunOptions {
+  std::string cache;
+  int first = 0;
+  bool render_only = false, diag = false;
+};
+CommandLine& addSessionRunOptions(CommandLine& cl, SessionRunOptions& o);
 
 // The cache file of session `session` in `dir`.
 std::string cachePath(const std::string& dir, int session);

@@ -2,6 +2,8 @@
 
 #include <Eigen/Geometry>
 
+#include "calib/geometry/disc_projection.hpp"
+
 namespace spancal::study {
 
 RodView rodView(const RodSimulation& sim, const TargetView& v) {
@@ -22,6 +24,18 @@ CircleGridDetection renderAndDetectRodView(const RodSimulation& sim, const Circl
   CircleGridDetectorOptions dopt;
   dopt.camera = K;
   return detectCircleGrid(render(K, where.T_cam_target, scene, ro), target, dopt);
+}
+
+Eigen::Vector2d trueCentroid(const CameraIntrinsics& K, const Pose& T_cam_target,
+                             const TargetCircle& c) {
+  const auto lin = K.linearArray();
+  const auto dist = K.dist.asArray();
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T_cam_target.rotation();
+  const Eigen::Vector3d t = T_cam_target.translation();
+  double px[2];
+  discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
+                    c.centre_target.y(), c.diameter_mm, px);
+  return {px[0], px[1]};
 }
 
 }  // namespace spancal::study

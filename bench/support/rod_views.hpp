@@ -26,4 +26,8 @@ CircleGridDetection renderAndDetectRodView(const RodSimulation& sim, const Circl
                                            const RodView& where, std::uint64_t session_seed,
                                            RenderOptions ro);
 
+// The true image area centroid of plate circle `c` seen at T_cam_target (disc_projection.hpp).
+Eigen::Vector2d trueCentroid(const CameraIntrinsics& K, const Pose& T_cam_target,
+                             const TargetCircle& c);
+
 }  // namespace spancal::study
