@@ -23,12 +23,15 @@
 #include <vector>
 
 #include "calib/core/error.hpp"
-#include "calib/geometry/disc_projection.hpp"
 #include "calib/line/line_detector.hpp"
 #include "calib/line/line_simulation.hpp"
 #include "calib/line/line_solver.hpp"
 
+#include "bench/support/command_line.hpp"
+#include "bench/support/line_sessions.hpp"
+
 using namespace spancal;
+using namespace spancal::study;
 
 namespace {
 
@@ -47,17 +50,6 @@ struct Axes {
   Stats u, v;
   void add(const Eigen::Vector2d& e) { u.add(e.x()), v.add(e.y()); }
 };
-
-Eigen::Vector2d centroidOf(const CameraIntrinsics& K, const Pose& T_cam_target, double x_mm,
-                           double diameter_mm) {
-  const auto lin = K.linearArray();
-  const auto dist = K.dist.asArray();
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T_cam_target.rotation();
-  const Eigen::Vector3d t = T_cam_target.translation();
-  double px[2];
-  discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), x_mm, 0.0, diameter_mm, px, 64);
-  return {px[0], px[1]};
-}
 
 // Error of an estimate of T_base_cam2, base-frame components: rotation vector (arcsec) and
 // translation (mm).
@@ -87,12 +79,17 @@ double rmsNorm(const std::vector<Eigen::Matrix<double, 6, 1>>& e, int first) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int trials = argc > 1 ? std::atoi(argv[1]) : 20;
-  const double noise_grey = argc > 2 ? std::atof(argv[2]) : 2.0;
-  const double blur_px = argc > 3 ? std::atof(argv[3]) : 0.7;
-  const int placements = argc > 4 ? std::atoi(argv[4]) : 40;
-  const int supersample = argc > 5 ? std::atoi(argv[5]) : 16;
-  const int first_trial = argc > 6 ? std::atoi(argv[6]) : 0;
+  int trials = 20, placements = 40, supersample = 16, first_trial = 0;
+  double noise_grey = 2.0, blur_px = 0.7;
+  if (!CommandLine()
+           .positional("trials", trials)
+           .positional("noise_grey", noise_grey)
+           .positional("blur_px", blur_px)
+           .positional("placements", placements)
+           .positional("supersample", supersample)
+           .positional("first_trial", first_trial)
+           .parse(argc, argv))
+    return 2;
 
   std::vector<Estimator> est;
   auto add = [&](const std::string& name, auto f) { est.push_back({name, f, {}, {}, {}, {}, {}}); };
@@ -190,15 +187,8 @@ int main(int argc, char** argv) {
   };
 
   for (int trial = first_trial; trial < first_trial + trials; ++trial) {
-    LineSimConfig cfg;
-    cfg.seed = 7000 + static_cast<std::uint64_t>(trial);
-    cfg.placements = placements;
-    cfg.evaluation_placements = 0;
-    cfg.noise_px = 0;
-    cfg.centre = SimCentreModel::AreaCentroid;
-    cfg.free.enabled = true;
-    cfg.render = true;
-    cfg.render_options = RenderOptions{supersample, blur_px, noise_grey, 8, 1, 0, 0};
+    const LineSimConfig cfg =
+        renderedFreeSession(trial, placements, noise_grey, blur_px, supersample);
     const auto t0 = std::chrono::steady_clock::now();
     const LineSimSession sim = simulateLineSession(cfg);
     const auto t1 = std::chrono::steady_clock::now();
@@ -226,10 +216,7 @@ int main(int argc, char** argv) {
       }
       in.views.push_back(d.view);
       in_grey.views.push_back(g.view);
-      const LineSimPlacement& pl = sim.placements[static_cast<size_t>(im.placement)];
-      Pose T_base_target;
-      barScene(target, pl, 0, 0, &T_base_target);
-      const Pose T = c.T_base_cam.inverse() * T_base_target;
+      const Pose T = barInCamera(target, sim.placements[static_cast<size_t>(im.placement)], c);
       // Display tilt seen from this camera: angle between its normal and the ray to the bar.
       const Eigen::Vector3d n_cam = T.linear().col(2);
       const Eigen::Vector3d mid = T * Eigen::Vector3d(0.5 * target.length(), 0, 0);
@@ -242,7 +229,7 @@ int main(int argc, char** argv) {
       for (size_t k = 0; k < d.view.circles.size(); ++k) {
         const auto& p = d.view.circles[k];
         const double x = target.position(p.id);
-        const Eigen::Vector2d truth = centroidOf(c.intrinsics, T, x, target.diameter(p.id));
+        const Eigen::Vector2d truth = trueBarCentroid(c.intrinsics, T, x, target.diameter(p.id));
         const Eigen::Vector2d proj = c.intrinsics.project(T * Eigen::Vector3d(x, 0, 0));
         const Eigen::Vector2d err = p.centre_px - truth;
         const double r = (p.centre_px - Eigen::Vector2d(c.intrinsics.cx, c.intrinsics.cy)).norm();
