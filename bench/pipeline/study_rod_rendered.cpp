@@ -7,17 +7,19 @@
 // Prints Markdown tables for docs/accuracy.md.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <vector>
 
 #include "calib/detect/circle_grid_detector.hpp"
-#include "calib/geometry/disc_projection.hpp"
 #include "calib/render/render.hpp"
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 
+#include "bench/support/command_line.hpp"
+#include "bench/support/rod_views.hpp"
+
 using namespace spancal;
+using namespace spancal::study;
 
 namespace {
 
@@ -36,17 +38,6 @@ struct Stats {
   }
 };
 
-Eigen::Vector2d trueCentroid(const CameraIntrinsics& cam, const Pose& T, const TargetCircle& c) {
-  const auto lin = cam.linearArray();
-  const auto dist = cam.dist.asArray();
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
-  const Eigen::Vector3d t = T.translation();
-  double px[2];
-  discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
-                    c.centre_target.y(), c.diameter_mm, px);
-  return {px[0], px[1]};
-}
-
 // Error of camera 2 (index 1) in base-frame components: rotation (rad) and translation (mm).
 Eigen::Matrix<double, 6, 1> errorVector(const Pose& truth, const Pose& est) {
   const Eigen::AngleAxisd aa(est.rotation() * truth.rotation().transpose());
@@ -64,9 +55,14 @@ struct Config {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int trials = argc > 1 ? std::atoi(argv[1]) : 20;
-  const double noise_grey = argc > 2 ? std::atof(argv[2]) : 2.0;
-  const double blur_px = argc > 3 ? std::atof(argv[3]) : 0.8;
+  int trials = 20;
+  double noise_grey = 2.0, blur_px = 0.8;
+  if (!CommandLine()
+           .positional("trials", trials)
+           .positional("noise_grey", noise_grey)
+           .positional("blur_px", blur_px)
+           .parse(argc, argv))
+    return 2;
   std::printf(
       "# method R on rendered images: %d trials, noise %.2f grey levels (8-bit), blur %.2f px\n\n",
       trials, noise_grey, blur_px);
@@ -89,29 +85,22 @@ int main(int argc, char** argv) {
       const CircleGridTarget target(sim.input.target);
       const PlanarScene scene = sceneFromCircleGrid(target);
       std::vector<TargetView> views;
+      RenderOptions ro;
+      ro.noise_sigma = noise_grey;
+      ro.blur_sigma_px = blur_px;
+      ro.supersample = 16;
       for (const TargetView& v : sim.input.views) {
-        const int cam = v.camera == sim.input.cameras[0].name ? 0 : 1;
-        const auto& intr = sim.input.cameras[static_cast<size_t>(cam)].intrinsics;
-        const int group = v.group >= 0 ? v.group : sim.input.rod.camera_group.at(v.camera);
-        const Pose T = sim.truth.T_base_cam[static_cast<size_t>(cam)].inverse() *
-                       sim.truth.T_base_rod.at(v.placement) *
-                       Pose(Eigen::Translation3d(sim.input.rod.offset(group)));
-        RenderOptions ro;
-        ro.seed =
-            o.seed * 7919u + static_cast<uint64_t>(v.placement) * 13u + static_cast<uint64_t>(cam);
-        ro.noise_sigma = noise_grey;
-        ro.blur_sigma_px = blur_px;
-        ro.supersample = 16;
-        const cv::Mat img = render(intr, T, scene, ro);
-        CircleGridDetectorOptions dopt;
-        dopt.camera = intr;
-        const CircleGridDetection d = detectCircleGrid(img, target, dopt);
+        const RodView where = rodView(sim, v);
+        const auto& intr = sim.input.cameras[where.camera].intrinsics;
+        const Pose& T = where.T_cam_target;
+        const CircleGridDetection d =
+            renderAndDetectRodView(sim, target, scene, v, where, o.seed, ro);
         if (!d.found()) {
           ++refused;
           continue;
         }
         TargetView rv = v;
-        rv.group = group;
+        rv.group = where.group;
         for (const auto& c : d.circles) {
           rv.circles.push_back({c.id, c.centre_px});
           const Eigen::Vector2d truth = trueCentroid(intr, T, target.circle(c.id));
