@@ -10,26 +10,20 @@
 //                            [image_turns=2,8,20] [depth_tilts=2,10,25]
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "calib/line/line_simulation.hpp"
 #include "calib/line/line_solver.hpp"
 
+#include "bench/support/command_line.hpp"
+#include "bench/support/drawn_inputs.hpp"
+
 using namespace spancal;
+using namespace spancal::study;
 
 namespace {
-
-std::vector<double> listArg(int argc, char** argv, int i, std::vector<double> fallback) {
-  if (argc <= i) return fallback;
-  std::vector<double> v;
-  std::stringstream ss(argv[i]);
-  for (std::string item; std::getline(ss, item, ',');) v.push_back(std::atof(item.c_str()));
-  return v;
-}
 
 // Largest angle between the image directions of the bar's views in `camera` (degrees, ≤ 90).
 double imageTurnSpreadDeg(const LineSolveInput& in, const std::string& camera) {
@@ -51,12 +45,18 @@ double imageTurnSpreadDeg(const LineSolveInput& in, const std::string& camera) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int seeds = argc > 1 ? std::atoi(argv[1]) : 3;
-  const double noise = argc > 2 ? std::atof(argv[2]) : 0.005;
-  const int placements = argc > 3 ? std::atoi(argv[3]) : 12;
-  const auto turns = listArg(argc, argv, 4, {2, 8, 20});
-  const auto tilts = listArg(argc, argv, 5, {2, 10, 25});
-  const double isig[10] = {1.0, 1.0, 1.0, 1.0, 0, 0.005, 0, 0, 0, 0};
+  int seeds = 3, placements = 12;
+  double noise = 0.005;
+  std::vector<double> turns = {2, 8, 20}, tilts = {2, 10, 25};
+  if (!CommandLine()
+           .positional("seeds", seeds)
+           .positional("noise_px", noise)
+           .positional("placements", placements)
+           .positional("image_turns", turns)
+           .positional("depth_tilts", tilts)
+           .parse(argc, argv))
+    return 2;
+  const IntrinsicsSigma& isig = kLineIntrinsicsSigma;
   std::printf(
       "# method L: error budget of camera 2 against the bar's turn in the image and tilt in depth "
       "(%d seeds, %.4f px noise, %d placements)\n\n"
@@ -80,10 +80,9 @@ int main(int argc, char** argv) {
         cfg.free.max_depth_tilt_deg = tilt;
         try {
           LineSimSession sim = simulateLineSession(cfg);
-          IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
-          for (int i = 0; i < 10; ++i) C(i, i) = isig[i] * isig[i];
+          const IntrinsicsCovariance C = diagonalCovariance(isig);
           for (const auto& c : sim.input.cameras) sim.input.uncertainty.intrinsics[c.name] = C;
-          sim.input.uncertainty.spacing_scale_sigma = 1e-4;
+          sim.input.uncertainty.spacing_scale_sigma = kLineSpacingSigma;
           const LineSolveReport rep = solveLineDetailed(sim.input);
           const std::string cam2 = sim.input.cameras.at(1).name;
           const ErrorBudget* b = nullptr;

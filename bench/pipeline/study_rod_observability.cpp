@@ -11,9 +11,6 @@
 // the largest minus the smallest turn about the rod), RMS over the seeds.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,27 +18,25 @@
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 
+#include "bench/support/command_line.hpp"
+#include "bench/support/drawn_inputs.hpp"
+
 using namespace spancal;
-
-namespace {
-
-std::vector<double> listArg(int argc, char** argv, int i, std::vector<double> fallback) {
-  if (argc <= i) return fallback;
-  std::vector<double> v;
-  std::stringstream ss(argv[i]);
-  for (std::string item; std::getline(ss, item, ',');) v.push_back(std::atof(item.c_str()));
-  return v;
-}
-
-}  // namespace
+using namespace spancal::study;
 
 int main(int argc, char** argv) {
-  const int seeds = argc > 1 ? std::atoi(argv[1]) : 3;
-  const double noise = argc > 2 ? std::atof(argv[2]) : 0.005;
-  const auto rolls = listArg(argc, argv, 3, {0, 25});
-  const auto tilts = listArg(argc, argv, 4, {1, 3, 10, 20});
-  const auto counts = listArg(argc, argv, 5, {5, 10, 20, 40});
-  const double isig[10] = {0.3, 0.3, 0.3, 0.3, 0, 0.001, 0, 0.0002, 0.0002, 0};
+  int seeds = 3;
+  double noise = 0.005;
+  std::vector<double> rolls = {0, 25}, tilts = {1, 3, 10, 20}, counts = {5, 10, 20, 40};
+  if (!CommandLine()
+           .positional("seeds", seeds)
+           .positional("noise_px", noise)
+           .positional("rolls", rolls)
+           .positional("tilts", tilts)
+           .positional("placements", counts)
+           .parse(argc, argv))
+    return 2;
+  const IntrinsicsSigma& isig = kRodIntrinsicsSigma;
   std::printf(
       "# method R: error budget of camera 2 against attitude spread and placements (%d seeds, "
       "%.4f px noise)\n\n",
@@ -70,11 +65,9 @@ int main(int argc, char** argv) {
             const double sp = guidance::rollSpreadDeg(attitudes, Eigen::Vector3d::UnitX());
             simulateRodObservations(sim.input, sim.truth, CentreModel::AreaCentroid, noise,
                                     o.seed * 13 + 1);
-            IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
-            for (int i = 0; i < 10; ++i) C(i, i) = isig[i] * isig[i];
-            sim.input.uncertainty.intrinsics.assign(2, C);
-            sim.input.uncertainty.group_offset_sigma_mm = {0, 0.02};
-            sim.input.uncertainty.plate_scale_sigma = 1e-4;
+            sim.input.uncertainty.intrinsics.assign(2, diagonalCovariance(isig));
+            sim.input.uncertainty.group_offset_sigma_mm = {0, kRodOffsetSigmaMm};
+            sim.input.uncertainty.plate_scale_sigma = kRodPlateScaleSigma;
             const RodSolution s = solveRodJoint(sim.input);
             const ErrorBudget& b = s.budget.at(0);
             n_r += b.noise_arcsec * b.noise_arcsec, n_t += b.noise_mm * b.noise_mm;
