@@ -9,14 +9,16 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 
 #include "calib/line/line_checks.hpp"
 #include "calib/line/line_simulation.hpp"
 #include "calib/line/line_solver.hpp"
 #include "calib/optim/covariance.hpp"
 
+#include "bench/support/command_line.hpp"
+
 using namespace spancal;
+using namespace spancal::study;
 
 namespace {
 
@@ -39,10 +41,15 @@ PoseDifference err(const ExtrinsicsSolution& s, const LineSimSession& sim) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int trials = argc > 1 ? std::atoi(argv[1]) : 20;
-  const double noise = argc > 2 ? std::atof(argv[2]) : 0.02;
-  const int placements = argc > 3 ? std::atoi(argv[3]) : 40;
-  const double diameter = argc > 4 ? std::atof(argv[4]) : 6.0;  // circle diameter, mm
+  int trials = 20, placements = 40;
+  double noise = 0.02, diameter = 6.0;  // diameter: circle diameter, mm
+  if (!CommandLine()
+           .positional("trials", trials)
+           .positional("noise_px", noise)
+           .positional("placements", placements)
+           .positional("diameter_mm", diameter)
+           .parse(argc, argv))
+    return 2;
 
   ErrAcc lin_all, lin_cr, adj_all, adj_cr, adj_bias, adj_disc, adj_huber;
   Acc pred_rot, pred_tr, crb_rot, crb_tr, metric, metric_true, metric_bias, bias_px, solve_ms;

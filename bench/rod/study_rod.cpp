@@ -10,8 +10,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -20,9 +18,13 @@
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 
+#include "bench/support/command_line.hpp"
+#include "bench/support/rod_views.hpp"
+
 namespace {
 
 using namespace spancal;
+using namespace spancal::study;
 
 Eigen::Matrix<double, 6, 1> errorVector(const Pose& truth, const Pose& est) {
   const Eigen::AngleAxisd aa(est.rotation() * truth.rotation().transpose());
@@ -50,13 +52,6 @@ struct Accumulator {
   double predTr() const { return std::sqrt(pred_tr / n); }
 };
 
-std::vector<int> parseList(const std::string& s) {
-  std::vector<int> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');) out.push_back(std::stoi(item));
-  return out;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -64,23 +59,14 @@ int main(int argc, char** argv) {
   double noise = 0.05;
   unsigned long seed = 1;
   std::vector<int> placements = {1, 5};
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--trials")
-      trials = std::stoi(v);
-    else if (k == "--noise")
-      noise = std::stod(v);
-    else if (k == "--placements")
-      placements = parseList(v);
-    else if (k == "--cameras")
-      cameras = std::stoi(v);
-    else if (k == "--seed")
-      seed = std::stoul(v);
-    else {
-      std::fprintf(stderr, "unknown option %s\n", k.c_str());
-      return 2;
-    }
-  }
+  if (!CommandLine()
+           .option("--trials", trials)
+           .option("--noise", noise)
+           .option("--placements", placements)
+           .option("--cameras", cameras)
+           .option("--seed", seed)
+           .parse(argc, argv))
+    return 2;
   if (trials < 2 || noise <= 0 || cameras < 2) {
     std::fprintf(stderr, "need --trials >= 2, --noise > 0, --cameras >= 2\n");
     return 2;
@@ -113,10 +99,9 @@ int main(int argc, char** argv) {
         // Size of the perspective bias on this rig: area centroid vs projected centre.
         const CircleGridTarget target(sim.input.target);
         for (const auto& v : sim.input.views) {
-          size_t c = 0;
-          while (sim.input.cameras[c].name != v.camera) ++c;
-          const Pose T = sim.truth.T_base_cam[c].inverse() * sim.truth.T_base_rod.at(v.placement) *
-                         Pose(Eigen::Translation3d(sim.input.rod.offset(v.group)));
+          const RodView where = rodView(sim, v);
+          const size_t c = where.camera;
+          const Pose& T = where.T_cam_target;
           for (const auto& obs : v.circles) {
             const TargetCircle& tc = target.circle(obs.id);
             const CameraIntrinsics& K = sim.input.cameras[c].intrinsics;

@@ -8,7 +8,7 @@
 
 namespace spancal::study {
 
-bool parseNumber(const std::string& text, int& value) {
+bool parseValue(const std::string& text, int& value) {
   char* end = nullptr;
   errno = 0;
   const long v = std::strtol(text.c_str(), &end, 10);
@@ -17,7 +17,7 @@ bool parseNumber(const std::string& text, int& value) {
   return true;
 }
 
-bool parseNumber(const std::string& text, unsigned long& value) {
+bool parseValue(const std::string& text, unsigned long& value) {
   char* end = nullptr;
   errno = 0;
   const unsigned long v = std::strtoul(text.c_str(), &end, 10);
@@ -26,7 +26,7 @@ bool parseNumber(const std::string& text, unsigned long& value) {
   return true;
 }
 
-bool parseNumber(const std::string& text, double& value) {
+bool parseValue(const std::string& text, double& value) {
   char* end = nullptr;
   errno = 0;
   const double v = std::strtod(text.c_str(), &end);
@@ -35,36 +35,35 @@ bool parseNumber(const std::string& text, double& value) {
   return true;
 }
 
+bool parseValue(const std::string& text, std::string& value) {
+  value = text;
+  return true;
+}
+
 namespace {
 
 template <typename T>
-std::function<bool(const std::string&)> numberSetter(T& value) {
-  return [&value](const std::string& text) { return parseNumber(text, value); };
+bool parseList(const std::string& text, std::vector<T>& values) {
+  std::vector<T> v;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    T x{};
+    if (!parseValue(item, x)) return false;
+    v.push_back(x);
+  }
+  if (v.empty()) return false;
+  values = v;
+  return true;
 }
 
 }  // namespace
 
-CommandLine& CommandLine::option(const std::string& name, int& value) {
-  named_.push_back({name, numberSetter(value)});
-  return *this;
+bool parseValue(const std::string& text, std::vector<int>& values) {
+  return parseList(text, values);
 }
 
-CommandLine& CommandLine::option(const std::string& name, unsigned long& value) {
-  named_.push_back({name, numberSetter(value)});
-  return *this;
-}
-
-CommandLine& CommandLine::option(const std::string& name, double& value) {
-  named_.push_back({name, numberSetter(value)});
-  return *this;
-}
-
-CommandLine& CommandLine::option(const std::string& name, std::string& value) {
-  named_.push_back({name, [&value](const std::string& text) {
-                      value = text;
-                      return true;
-                    }});
-  return *this;
+bool parseValue(const std::string& text, std::vector<double>& values) {
+  return parseList(text, values);
 }
 
 CommandLine& CommandLine::flag(const std::string& name, bool& value) {
@@ -74,32 +73,6 @@ CommandLine& CommandLine::flag(const std::string& name, bool& value) {
                       return true;
                     },
                     false});
-  return *this;
-}
-
-CommandLine& CommandLine::positional(const std::string& name, int& value) {
-  positional_.push_back({name, numberSetter(value)});
-  return *this;
-}
-
-CommandLine& CommandLine::positional(const std::string& name, double& value) {
-  positional_.push_back({name, numberSetter(value)});
-  return *this;
-}
-
-CommandLine& CommandLine::positional(const std::string& name, std::vector<double>& values) {
-  positional_.push_back({name, [&values](const std::string& text) {
-                           std::vector<double> v;
-                           std::stringstream ss(text);
-                           for (std::string item; std::getline(ss, item, ',');) {
-                             double x = 0;
-                             if (!parseNumber(item, x)) return false;
-                             v.push_back(x);
-                           }
-                           if (v.empty()) return false;
-                           values = v;
-                           return true;
-                         }});
   return *this;
 }
 

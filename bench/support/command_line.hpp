@@ -11,17 +11,31 @@
 
 namespace spancal::study {
 
+// Whole-string conversions (no trailing characters, in range); false otherwise. A list is
+// comma-separated ("2,8,20") and not empty.
+bool parseValue(const std::string& text, int& value);
+bool parseValue(const std::string& text, unsigned long& value);
+bool parseValue(const std::string& text, double& value);
+bool parseValue(const std::string& text, std::string& value);
+bool parseValue(const std::string& text, std::vector<int>& values);
+bool parseValue(const std::string& text, std::vector<double>& values);
+
 class CommandLine {
  public:
-  CommandLine& option(const std::string& name, int& value);
-  CommandLine& option(const std::string& name, unsigned long& value);
-  CommandLine& option(const std::string& name, double& value);
-  CommandLine& option(const std::string& name, std::string& value);
+  // `--name value`; T: any type parseValue takes.
+  template <typename T>
+  CommandLine& option(const std::string& name, T& value) {
+    named_.push_back({name, setter(value), true});
+    return *this;
+  }
+  // `--name` alone sets value to true.
   CommandLine& flag(const std::string& name, bool& value);
-  CommandLine& positional(const std::string& name, int& value);
-  CommandLine& positional(const std::string& name, double& value);
-  // A comma-separated list ("2,8,20").
-  CommandLine& positional(const std::string& name, std::vector<double>& values);
+  // The next positional argument.
+  template <typename T>
+  CommandLine& positional(const std::string& name, T& value) {
+    positional_.push_back({name, setter(value), true});
+    return *this;
+  }
 
   // argv[1..argc); false (reason printed) on the first argument it cannot use.
   bool parse(int argc, char** argv) const;
@@ -29,6 +43,10 @@ class CommandLine {
  private:
   // Stores `text` in the bound variable; false when it is not a value of that variable's type.
   using Setter = std::function<bool(const std::string& text)>;
+  template <typename T>
+  static Setter setter(T& value) {
+    return [&value](const std::string& text) { return parseValue(text, value); };
+  }
   struct Named {
     std::string name;
     Setter set;
@@ -37,10 +55,5 @@ class CommandLine {
   std::vector<Named> named_;
   std::vector<Named> positional_;
 };
-
-// Whole-string conversions (no trailing characters, in range); false otherwise.
-bool parseNumber(const std::string& text, int& value);
-bool parseNumber(const std::string& text, unsigned long& value);
-bool parseNumber(const std::string& text, double& value);
 
 }  // namespace spancal::study

@@ -1,6 +1,6 @@
 #include "bench/support/line_sessions.hpp"
 
-#include "calib/geometry/disc_projection.hpp"
+#include "bench/support/disc_truth.hpp"
 
 namespace spancal::study {
 
@@ -27,13 +27,7 @@ Pose barInCamera(const BarTarget& target, const LineSimPlacement& placement,
 
 Eigen::Vector2d trueBarCentroid(const CameraIntrinsics& K, const Pose& T_cam_target, double x_mm,
                                 double diameter_mm) {
-  const auto lin = K.linearArray();
-  const auto dist = K.dist.asArray();
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T_cam_target.rotation();
-  const Eigen::Vector3d t = T_cam_target.translation();
-  double px[2];
-  discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), x_mm, 0.0, diameter_mm, px, 64);
-  return {px[0], px[1]};
+  return trueDiscCentroid(K, T_cam_target, x_mm, 0.0, diameter_mm, 64);
 }
 
 }  // namespace spancal::study

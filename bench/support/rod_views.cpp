@@ -2,7 +2,7 @@
 
 #include <Eigen/Geometry>
 
-#include "calib/geometry/disc_projection.hpp"
+#include "bench/support/disc_truth.hpp"
 
 namespace spancal::study {
 
@@ -28,14 +28,7 @@ CircleGridDetection renderAndDetectRodView(const RodSimulation& sim, const Circl
 
 Eigen::Vector2d trueCentroid(const CameraIntrinsics& K, const Pose& T_cam_target,
                              const TargetCircle& c) {
-  const auto lin = K.linearArray();
-  const auto dist = K.dist.asArray();
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T_cam_target.rotation();
-  const Eigen::Vector3d t = T_cam_target.translation();
-  double px[2];
-  discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
-                    c.centre_target.y(), c.diameter_mm, px);
-  return {px[0], px[1]};
+  return trueDiscCentroid(K, T_cam_target, c.centre_target.x(), c.centre_target.y(), c.diameter_mm);
 }
 
 }  // namespace spancal::study
