@@ -75,9 +75,7 @@ int main(int argc, char** argv) {
       .positional("blur_px", blur_px)
       .positional("supersample", supersample);
   if (!cl.parse(argc, argv)) return 2;
-  const std::string& cache = run.cache;
-  const int first = run.first;
-  const bool render_only = run.render_only, diag = run.diag;
+  const SessionCache cache(run.cache, false);
   // Stated tolerances (drawn_inputs.hpp): the paper's cameras calibrated separately, the
   // display's pixel pitch.
   const IntrinsicsSigma& isig = kLineIntrinsicsSigma;
@@ -89,11 +87,10 @@ int main(int argc, char** argv) {
   std::map<std::string, PoseErrorAcc> acc;
   DetectionErrorSums det_all;
   int failed = 0;
-  for (int trial = first; trial < first + sessions; ++trial) {
+  for (int trial = run.first; trial < run.first + sessions; ++trial) {
     LineSimConfig cfg = renderedFreeSession(trial, placements, noise_grey, blur_px, supersample);
     Detected det;
-    const std::string path = cache.empty() ? "" : cachePath(cache, trial);
-    const bool cached = !path.empty() && readCache(path, false, det);
+    const bool cached = cache.read(trial, det);
     cfg.render = !cached;
     LineSimSession sim;
     try {
@@ -104,9 +101,9 @@ int main(int argc, char** argv) {
     }
     if (!cached) {
       det = detect(sim);
-      if (!path.empty()) writeCache(path, false, det);
+      cache.write(trial, det);
     }
-    if (render_only) {
+    if (run.render_only) {
       std::fprintf(stderr, "trial %d rendered\n", trial);
       continue;
     }
@@ -166,7 +163,7 @@ int main(int argc, char** argv) {
         acc[P + "CRB, exact inputs"].addPredicted(
             lineCramerRao(target, exact.cameras, "cam1", exact.views, T_true, P_true, sig, true)
                 .at("cam2"));
-        if (diag) {
+        if (run.diag) {
           const PoseDifference d = poseDifference(truth, posesOf(r.adjusted).at("cam2"));
           const Matrix6d& Cr = r.adjusted.cameras[1].covariance;
           std::fprintf(
@@ -189,7 +186,7 @@ int main(int argc, char** argv) {
     }
     std::fprintf(stderr, "trial %d done\n", trial);
   }
-  if (render_only) return 0;
+  if (run.render_only) return 0;
   std::printf("detection error vs true area centroid: %.4f px RMS per axis; %d sessions failed\n\n",
               det_all.errorRms(), failed);
   printPoseErrorTable(acc);

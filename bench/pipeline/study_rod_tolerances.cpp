@@ -77,9 +77,7 @@ int main(int argc, char** argv) {
       .positional("blur_px", blur_px)
       .positional("supersample", supersample);
   if (!cl.parse(argc, argv)) return 2;
-  const std::string& cache = run.cache;
-  const int first = run.first;
-  const bool render_only = run.render_only, diag = run.diag;
+  const SessionCache cache(run.cache, true);
   // Stated tolerances (issue 12): a good separate intrinsics calibration, drilled pins, a plate.
   const IntrinsicsSigma& isig = kRodIntrinsicsSigma;
   const double offset_sigma = kRodOffsetSigmaMm, scale_sigma = kRodPlateScaleSigma;
@@ -88,7 +86,7 @@ int main(int argc, char** argv) {
       sessions, noise_grey, blur_px);
   std::map<std::string, PoseErrorAcc> acc;
   DetectionErrorSums det_all;
-  for (int trial = first; trial < first + sessions; ++trial) {
+  for (int trial = run.first; trial < run.first + sessions; ++trial) {
     RodSimOptions o;
     o.cameras = 2;
     o.placements = 10;
@@ -102,11 +100,11 @@ int main(int argc, char** argv) {
       continue;
     }
     Detected det;
-    if (cache.empty() || !readCache(cachePath(cache, trial), true, det)) {
+    if (!cache.read(trial, det)) {
       det = renderAndDetect(sim, o, noise_grey, blur_px, supersample);
-      if (!cache.empty()) writeCache(cachePath(cache, trial), true, det);
+      cache.write(trial, det);
     }
-    if (render_only) {
+    if (run.render_only) {
       std::fprintf(stderr, "trial %d rendered\n", trial);
       continue;
     }
@@ -166,7 +164,7 @@ int main(int argc, char** argv) {
         const double sig = det_session.errorRms();
         acc[P + "CRB with the priors (at the truth)"].addPredicted(
             rodCramerRaoBound(g, sim.truth, sig)[1]);
-        if (diag) {
+        if (run.diag) {
           const PoseDifference d =
               poseDifference(sim.truth.T_base_cam[1], r.parameters.T_base_cam[1]);
           const Matrix6d& Cr = r.extrinsics.cameras[1].covariance;
@@ -185,7 +183,7 @@ int main(int argc, char** argv) {
     }
     std::fprintf(stderr, "trial %d done\n", trial);
   }
-  if (render_only) return 0;
+  if (run.render_only) return 0;
   std::printf(
       "detection error vs true area centroid: %.4f px RMS per axis (detector's predicted σ: "
       "%.4f px RMS)\n\n",

@@ -87,12 +87,13 @@ CommandLine& addSessionRunOptions(CommandLine& cl, SessionRunOptions& o) {
       .flag("--diag", o.diag);
 }
 
-std::string cachePath(const std::string& dir, int session) {
-  return dir + "/session_" + std::to_string(session) + ".txt";
+std::string SessionCache::path(int session) const {
+  return dir_ + "/session_" + std::to_string(session) + ".txt";
 }
 
-bool readCache(const std::string& path, bool with_group, Detected& d) {
-  std::ifstream f(path);
+bool SessionCache::read(int session, Detected& d) const {
+  if (dir_.empty()) return false;
+  std::ifstream f(path(session));
   if (!f) return false;
   size_t nv = 0;
   std::string tag;
@@ -101,7 +102,7 @@ bool readCache(const std::string& path, bool with_group, Detected& d) {
     TargetView v;
     size_t nc = 0;
     if (!(f >> tag >> v.placement) || tag != "view") return false;
-    if (with_group && !(f >> v.group)) return false;
+    if (with_group_ && !(f >> v.group)) return false;
     if (!(f >> v.camera >> nc)) return false;
     std::vector<Eigen::Vector2d> t;
     for (size_t k = 0; k < nc; ++k) {
@@ -119,14 +120,16 @@ bool readCache(const std::string& path, bool with_group, Detected& d) {
   return true;
 }
 
-void writeCache(const std::string& path, bool with_group, const Detected& d) {
-  std::ofstream f(path + ".tmp");
+void SessionCache::write(int session, const Detected& d) const {
+  if (dir_.empty()) return;
+  const std::string p = path(session);
+  std::ofstream f(p + ".tmp");
   f.precision(17);
   f << "views " << d.views.size() << "\n";
   for (size_t i = 0; i < d.views.size(); ++i) {
     const TargetView& v = d.views[i];
     f << "view " << v.placement << " ";
-    if (with_group) f << v.group << " ";
+    if (with_group_) f << v.group << " ";
     f << v.camera << " " << v.circles.size() << "\n";
     for (size_t k = 0; k < v.circles.size(); ++k) {
       const CircleObservation& o = v.circles[k];
@@ -135,7 +138,7 @@ void writeCache(const std::string& path, bool with_group, const Detected& d) {
     }
   }
   f.close();
-  std::rename((path + ".tmp").c_str(), path.c_str());
+  std::rename((p + ".tmp").c_str(), p.c_str());
 }
 
 }  // namespace spancal::study

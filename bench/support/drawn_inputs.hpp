@@ -10,6 +10,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "calib/core/camera.hpp"
@@ -87,13 +88,21 @@ struct SessionRunOptions {
 };
 CommandLine& addSessionRunOptions(CommandLine& cl, SessionRunOptions& o);
 
-// The cache file of session `session` in `dir`.
-std::string cachePath(const std::string& dir, int session);
-// A cache file: "views N", then per view "view placement [group] camera circles" and a line per
-// circle "id u v sigma area true_u true_v". with_group: method R's views carry their pin group.
-// readCache is false (d unspecified) when the file is missing or not in that form.
-bool readCache(const std::string& path, bool with_group, Detected& d);
-// Written to path.tmp, then renamed over path.
-void writeCache(const std::string& path, bool with_group, const Detected& d);
+// The sessions' detections kept in dir/session_N.txt (no directory: nothing is kept). A file:
+// "views N", then per view "view placement [group] camera circles" and a line per circle
+// "id u v sigma area true_u true_v"; with_group: method R's views carry their pin group.
+class SessionCache {
+ public:
+  SessionCache(std::string dir, bool with_group) : dir_(std::move(dir)), with_group_(with_group) {}
+  // False (d unspecified) without a directory, or when the file is missing or not in that form.
+  bool read(int session, Detected& d) const;
+  // Written to the file's name + ".tmp", then renamed over it.
+  void write(int session, const Detected& d) const;
+
+ private:
+  std::string path(int session) const;
+  std::string dir_;
+  bool with_group_ = false;
+};
 
 }  // namespace spancal::study
