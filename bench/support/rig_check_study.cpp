@@ -14,8 +14,13 @@ std::vector<double> movementGrid(int axis, double rotation_limit_arcsec,
   std::vector<double> g;
   const bool rot = isRotationAxis(axis);
   const double start = rot ? 0.25 : 0.001;  // arcsec / mm
-  for (double m = start; m < (rot ? rotation_limit_arcsec : translation_limit_mm); m *= 1.2)
+  const double limit = rot ? rotation_limit_arcsec : translation_limit_mm;
+  // Each size is the one before ×1.2 (repeated products, as the documented grids were made).
+  double m = start;
+  while (m < limit) {
     g.push_back(m);
+    m *= 1.2;
+  }
   return g;
 }
 
