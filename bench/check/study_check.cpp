@@ -39,10 +39,9 @@ using namespace spancal::study;
 
 namespace {
 
-struct Options {
-  int rigs = 4, checks = 50, cameras = 3;
-  double noise = 2, blur = 0.7;
-  unsigned long seed = 1;
+struct Options : RigStudyOptions {
+  Options() : RigStudyOptions{4, 50, 2, 0.7, 1} {}
+  int cameras = 3;
 };
 
 struct RenderedRig {
@@ -119,15 +118,8 @@ std::vector<double> grid(int axis) { return movementGrid(axis, 100, 1); }
 
 int main(int argc, char** argv) {
   Options o;
-  if (!CommandLine()
-           .option("--rigs", o.rigs)
-           .option("--checks", o.checks)
-           .option("--cameras", o.cameras)
-           .option("--noise", o.noise)
-           .option("--blur", o.blur)
-           .option("--seed", o.seed)
-           .parse(argc, argv))
-    return 2;
+  CommandLine cl;
+  if (!addRigStudyOptions(cl, o).option("--cameras", o.cameras).parse(argc, argv)) return 2;
   if (o.rigs < 1 || o.checks < 1 || o.cameras < 2) {
     std::fprintf(stderr, "need --rigs >= 1, --checks >= 1, --cameras >= 2\n");
     return 2;

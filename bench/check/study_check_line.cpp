@@ -41,10 +41,9 @@ using namespace spancal::study;
 
 namespace {
 
-struct Options {
-  int rigs = 4, checks = 30, calibration = 20, threads = 2;
-  double noise = 1, blur = 0.7;
-  unsigned long seed = 1;
+struct Options : RigStudyOptions {
+  Options() : RigStudyOptions{4, 30, 1, 0.7, 1} {}
+  int calibration = 20, threads = 2;
 };
 
 struct RenderedRig {
@@ -136,16 +135,9 @@ std::vector<double> grid(int axis) { return movementGrid(axis, 2000, 20); }
 
 int main(int argc, char** argv) {
   Options o;
-  if (!CommandLine()
-           .option("--rigs", o.rigs)
-           .option("--checks", o.checks)
-           .option("--calibration", o.calibration)
-           .option("--threads", o.threads)
-           .option("--noise", o.noise)
-           .option("--blur", o.blur)
-           .option("--seed", o.seed)
-           .parse(argc, argv))
-    return 2;
+  CommandLine cl;
+  addRigStudyOptions(cl, o).option("--calibration", o.calibration).option("--threads", o.threads);
+  if (!cl.parse(argc, argv)) return 2;
   if (o.rigs < 1 || o.checks < 1 || o.calibration < 4 || o.calibration % 2) {
     std::fprintf(stderr, "need --rigs >= 1, --checks >= 1, an even --calibration >= 4\n");
     return 2;

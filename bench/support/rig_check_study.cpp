@@ -9,6 +9,14 @@ const char* const kAxisName[kMovementAxes] = {
     "rotation about x (″)",     "rotation about y (″)",     "rotation about z (″)",
     "translation along x (mm)", "translation along y (mm)", "translation along z (mm)"};
 
+CommandLine& addRigStudyOptions(CommandLine& cl, RigStudyOptions& o) {
+  return cl.option("--rigs", o.rigs)
+      .option("--checks", o.checks)
+      .option("--noise", o.noise)
+      .option("--blur", o.blur)
+      .option("--seed", o.seed);
+}
+
 std::vector<double> movementGrid(int axis, double rotation_limit_arcsec,
                                  double translation_limit_mm) {
   std::vector<double> g;

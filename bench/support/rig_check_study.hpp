@@ -11,7 +11,18 @@
 #include "calib/check/rig_check.hpp"
 #include "calib/core/extrinsics.hpp"
 
+#include "bench/support/command_line.hpp"
+
 namespace spancal::study {
+
+// The options both studies take: --rigs (seeded rigs), --checks (blocks of check placements per
+// rig), --noise (grey levels), --blur (px), --seed (of the first rig).
+struct RigStudyOptions {
+  int rigs = 4, checks = 1;
+  double noise = 1, blur = 0.7;
+  unsigned long seed = 1;
+};
+CommandLine& addRigStudyOptions(CommandLine& cl, RigStudyOptions& o);
 
 // Axes 0-2: rotation about base x y z (arcsec); 3-5: translation along base x y z (mm).
 constexpr int kMovementAxes = 6;
