@@ -3,21 +3,22 @@
 #include <cmath>
 #include <map>
 
+#include "calib/core/method.hpp"
+
 namespace spancal {
 
 void setCameraResidualScales(ExtrinsicsSolution& s) {
   for (auto& c : s.cameras) c.residual_sigma_px = c.residual_dof = 0;
-  // Method R's rod pose and method L's joint bundle ("L-bundle": P_f, α, β and, with the
-  // area-centroid model, the display's roll) are shared by a placement's views; the pair-wise
-  // scheme repeats the base camera's views per pair and has no such split.
-  const bool rod = s.method.rfind("R", 0) == 0, bar = s.method == "L-bundle";
-  if ((!rod && !bar) || s.views.empty()) return;
+  // The method's table says whether its solution shares parameters among a placement's views
+  // (method R's rod pose, method L's joint bundle) and how many.
+  const MethodTraits* m = methodOfSolution(s.method);
+  if (!m || !m->shares_placement_parameters(s.method) || s.views.empty()) return;
   std::map<int, double> placement_points;
   for (const auto& v : s.views) placement_points[v.placement] += v.points;
   // Parameters per placement: 6 for the rod pose; for the bar what the solution's dof leaves
   // after the cameras' poses (5 or 6).
-  double per_placement = 6;
-  if (bar) {
+  double per_placement = m->placement_parameters;
+  if (per_placement == 0) {
     double n = 0;
     for (const auto& v : s.views) n += v.points;
     const double cams = static_cast<double>(s.cameras.size()) - 1;

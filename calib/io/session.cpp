@@ -2,12 +2,15 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <set>
+#include <stdexcept>
+#include <utility>
 
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/io/json_file.hpp"
+#include "calib/io/method_parts.hpp"
 #include "calib/io/spec_reader.hpp"
 
 namespace spancal {
@@ -63,19 +66,24 @@ nlohmann::json tolerancesToJson(const SessionTolerances& t, Method m) {
                    {"temperature_difference_k", t.temperature_difference_k},
                    {"temperature_sigma_k", t.temperature_sigma_k}};
   // The method's own inputs only: readTolerances refuses a 1σ for what the method has not.
-  if (m == Method::R) {
-    j["rod_offset_sigma_mm"] = t.rod_offset_sigma_mm;
-    j["plate_scale_sigma"] = t.plate_scale_sigma;
-    j["rod_expansion_per_k"] = t.rod_expansion_per_k;
-    j["plate_expansion_per_k"] = t.plate_expansion_per_k;
-  } else {
-    j["bar_scale_sigma"] = t.bar_scale_sigma;
-    j["bar_expansion_per_k"] = t.bar_expansion_per_k;
-  }
+  for (const char* key : methodTraits(m).tolerance_keys) j[key] = toleranceValue(t, key);
   return j;
 }
 
-std::string methodName(Method m) { return m == Method::R ? "R" : "L"; }
+double toleranceValue(const SessionTolerances& t, std::string_view key) {
+  static const std::pair<const char*, double SessionTolerances::*> fields[] = {
+      {"rod_offset_sigma_mm", &SessionTolerances::rod_offset_sigma_mm},
+      {"plate_scale_sigma", &SessionTolerances::plate_scale_sigma},
+      {"bar_scale_sigma", &SessionTolerances::bar_scale_sigma},
+      {"temperature_difference_k", &SessionTolerances::temperature_difference_k},
+      {"temperature_sigma_k", &SessionTolerances::temperature_sigma_k},
+      {"rod_expansion_per_k", &SessionTolerances::rod_expansion_per_k},
+      {"plate_expansion_per_k", &SessionTolerances::plate_expansion_per_k},
+      {"bar_expansion_per_k", &SessionTolerances::bar_expansion_per_k}};
+  for (const auto& [name, field] : fields)
+    if (key == name) return t.*field;
+  throw std::logic_error("no tolerance '" + std::string(key) + "'");
+}
 
 int Session::cameraIndex(const std::string& name) const {
   for (size_t i = 0; i < cameras.size(); ++i)
@@ -111,13 +119,9 @@ Session loadSession(const std::filesystem::path& dir) {
   s.id = root.at("id").string();
   s.created = root.stringOr("created", "");
   const std::string method = root.at("method").string();
-  if (method == "R") {
-    s.method = Method::R;
-  } else if (method == "L") {
-    s.method = Method::L;
-  } else {
-    root.at("method").fail("expected \"R\" or \"L\", got \"" + method + "\"");
-  }
+  const MethodTraits* traits = methodByName(method);
+  if (!traits) root.at("method").fail("expected " + methodChoices() + ", got \"" + method + "\"");
+  s.method = traits->method;
 
   const JsonNode cams = root.at("cameras");
   if (cams.size() < 2) cams.fail("at least 2 cameras are needed");
@@ -146,17 +150,9 @@ Session loadSession(const std::filesystem::path& dir) {
   const spec::KnownCamera known_camera = [&s](const std::string& c) {
     return s.cameraIndex(c) >= 0;
   };
-  const JsonNode target = root.at("target");
-  const std::string type = target.at("type").string();
-  if (s.method == Method::R) {
-    if (type != "circle_grid") target.at("type").fail("method R needs a \"circle_grid\" target");
-    s.grid = spec::readCircleGridTarget(target);
-    s.rod = spec::readRod(root.at("rod"), "groups", known_camera);
-  } else {
-    if (type != "bar") target.at("type").fail("method L needs a \"bar\" target");
-    if (root.has("rod")) root.at("rod").fail("method L has no rod (the bar is placed freely)");
-    s.bar = spec::readBarTarget(target, known_camera);
-  }
+  spec::visitMethod(s.method, [&](auto parts) {
+    parts.read(root, s, spec::PartsFormat{true, "groups"}, known_camera);
+  });
 
   if (root.has("tolerances")) s.tolerances = spec::readTolerances(root.at("tolerances"), s.method);
 
@@ -178,8 +174,7 @@ Session loadSession(const std::filesystem::path& dir) {
     // Method R: one view per camera and pin group; L: one per camera.
     std::set<std::pair<std::string, std::string>> seen;
     if (views.size() > s.cameras.size() * std::max<size_t>(1, s.rod.groups.size()))
-      views.fail("more views than cameras" +
-                 std::string(s.method == Method::R ? " times pin groups" : ""));
+      views.fail(spec::visitMethod(s.method, [](auto parts) { return parts.kTooManyViews; }));
     for (size_t k = 0; k < views.size(); ++k) {
       const JsonNode v = views.at(k);
       v.onlyKeys({"camera", "group", "image"});
@@ -188,14 +183,8 @@ Session loadSession(const std::filesystem::path& dir) {
       if (s.cameraIndex(view.camera) < 0)
         v.at("camera").fail("unknown camera '" + view.camera + "'");
       view.image = insidePath(v.at("image"));
-      if (s.method == Method::R) {
-        view.group = v.at("group").string();
-        bool known = false;
-        for (const auto& g : s.rod.groups) known = known || g.name == view.group;
-        if (!known) v.at("group").fail("unknown rod group '" + view.group + "'");
-      } else if (v.has("group")) {
-        v.at("group").fail("method L has no pin groups");
-      }
+      view.group =
+          spec::visitMethod(s.method, [&](auto parts) { return parts.readViewGroup(v, s.rod); });
       if (!seen.insert({view.camera, view.group}).second)
         v.at("camera").fail("camera '" + view.camera + "' twice in this placement" +
                             (view.group.empty() ? "" : " on group '" + view.group + "'"));
@@ -216,33 +205,13 @@ nlohmann::json sessionToJson(const Session& s) {
   j["base_camera"] = s.base_camera;
   for (const auto& c : s.cameras)
     j["cameras"].push_back({{"name", c.name}, {"intrinsics", c.intrinsics_file.string()}});
-  if (s.method == Method::R) {
-    const auto& g = s.grid;
-    j["target"] = {
-        {"type", "circle_grid"},
-        {"cols", g.cols},
-        {"rows", g.rows},
-        {"pitch_x_mm", g.pitch_x_mm},
-        {"pitch_y_mm", g.pitch_y_mm},
-        {"large_diameter_mm", g.large_diameter_mm},
-        {"normal_diameter_mm", g.normal_diameter_mm},
-        {"small_diameter_mm", g.small_diameter_mm},
-        {"plate_margin_mm", g.plate_margin_mm},
-        {"polarity", g.polarity == Polarity::WhiteOnBlack ? "white_on_black" : "black_on_white"}};
-    const auto& d = s.rod.direction_target;
-    j["rod"]["direction_target"] = {d.x(), d.y(), d.z()};
-    for (const auto& grp : s.rod.groups)
-      j["rod"]["groups"].push_back(
-          {{"name", grp.name}, {"offset_mm", grp.offset_mm}, {"cameras", grp.cameras}});
-  } else {
-    j["target"] = barTargetToJson(s.bar);
-  }
+  spec::visitMethod(s.method, [&](auto parts) { parts.write(s, j); });
   j["placements"] = nlohmann::json::array();
   for (const auto& p : s.placements) {
     nlohmann::json pj{{"index", p.index}, {"views", nlohmann::json::array()}};
     for (const auto& v : p.views) {
       nlohmann::json vj{{"camera", v.camera}, {"image", v.image.string()}};
-      if (s.method == Method::R) vj["group"] = v.group;
+      spec::visitMethod(s.method, [&](auto parts) { parts.writeViewGroup(v, vj); });
       pj["views"].push_back(vj);
     }
     j["placements"].push_back(pj);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -13,6 +14,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/core/camera.hpp"
+#include "calib/core/method.hpp"
 #include "calib/line/bar_target.hpp"
 #include "calib/target/circle_grid_target.hpp"
 
@@ -61,6 +63,10 @@ struct SessionTolerances {
   double bar_expansion_per_k = 3.2e-6;
 };
 
+// The field of a method's tolerance key ("rod_offset_sigma_mm", …; MethodTraits::tolerance_keys);
+// throws std::logic_error for a key SessionTolerances has not.
+double toleranceValue(const SessionTolerances& t, std::string_view key);
+
 // Method R's rod: pin groups at offsets along the translation direction (target frame).
 struct RodGroupSpec {
   std::string name;
@@ -82,8 +88,6 @@ struct SessionPlacement {
   int index = 0;
   std::vector<SessionView> views;
 };
-
-enum class Method { R, L };
 
 struct Session {
   std::filesystem::path dir;
@@ -115,8 +119,6 @@ nlohmann::json tolerancesToJson(const SessionTolerances& tolerances, Method m);
 // Reads one view's image (8- or 16-bit, one channel) and checks it against the camera's
 // intrinsics; throws InputError naming the file and the camera.
 cv::Mat loadViewImage(const Session& session, const SessionView& view);
-
-std::string methodName(Method m);
 
 class JsonNode;
 // The "target" object of a method-R session (docs/session-format.md) or of a target file given

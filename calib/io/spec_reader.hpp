@@ -15,6 +15,7 @@
 #include <string>
 
 #include "calib/core/error.hpp"
+#include "calib/core/method.hpp"
 #include "calib/io/session.hpp"
 #include "calib/line/bar_target.hpp"
 #include "calib/target/circle_grid_target.hpp"
@@ -229,16 +230,9 @@ SessionTolerances readTolerances(const Node& t, Method m) {
       readTolerance(t, "plate_expansion_per_k", r.plate_expansion_per_k, 1e-3, per_k);
   r.bar_expansion_per_k =
       readTolerance(t, "bar_expansion_per_k", r.bar_expansion_per_k, 1e-3, per_k);
-  if (m == Method::L) {
-    for (const char* key : {"rod_offset_sigma_mm", "plate_scale_sigma"})
-      if (t.has(key) && t.at(key).number() > 0)
-        t.at(key).fail("method L has no rod or plate; the bar's scale is bar_scale_sigma");
-  } else if (r.bar_scale_sigma > 0) {
-    t.at("bar_scale_sigma")
-        .fail(
-            "method R has no bar; the plate's scale is plate_scale_sigma, the rod's "
-            "rod_offset_sigma_mm");
-  }
+  const MethodTraits& method = methodTraits(m);
+  for (const char* key : method.refused_tolerances)
+    if (t.has(key) && t.at(key).number() > 0) t.at(key).fail(method.refused_tolerance_message);
   return r;
 }
 

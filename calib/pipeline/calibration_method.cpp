@@ -1,6 +1,8 @@
 #include "calib/pipeline/calibration_method.hpp"
 
 #include <algorithm>
+#include <initializer_list>
+#include <stdexcept>
 
 #include "calib/core/error.hpp"
 #include "calib/detect/circle_grid_detector.hpp"
@@ -131,6 +133,11 @@ class RodMethod final : public CalibrationMethod {
                      const RigCheckOptions& options) const override {
     return checkRodSession(s, committed, options);
   }
+
+  std::unique_ptr<RigSimulation> simulateRig(const std::filesystem::path& dir,
+                                             const RigSimOptions& options) const override {
+    return simulateRodRigSession(dir, options);
+  }
 };
 
 // Method L (docs/design.md): the bar placed freely, calib/pipeline/line_pipeline.hpp.
@@ -181,6 +188,11 @@ class LineMethod final : public CalibrationMethod {
                      const RigCheckOptions& options) const override {
     return checkLineSession(s, committed, options);
   }
+
+  std::unique_ptr<RigSimulation> simulateRig(const std::filesystem::path& dir,
+                                             const RigSimOptions& options) const override {
+    return simulateLineRigSession(dir, options);
+  }
 };
 
 }  // namespace
@@ -188,13 +200,10 @@ class LineMethod final : public CalibrationMethod {
 const CalibrationMethod& calibrationMethod(Method m) {
   static const RodMethod rod;
   static const LineMethod line;
-  switch (m) {
-    case Method::R:
-      return rod;
-    case Method::L:
-      return line;
-  }
-  throw InputError("unknown calibration method");
+  for (const CalibrationMethod* c : std::initializer_list<const CalibrationMethod*>{&rod, &line})
+    if (c->method() == m) return *c;
+  throw std::logic_error("calibration method " + std::to_string(static_cast<int>(m)) +
+                         " is not in the registry");
 }
 
 }  // namespace spancal

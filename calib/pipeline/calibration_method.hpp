@@ -10,6 +10,11 @@
 //   CalibrationResult --report()--> the report's model (no second solve)
 //   check session + committed extrinsics --check()--> SessionCheck (has the rig moved?
 //   calib/check; nothing is written)
+//   --simulateRig()--> a rendered rig of the method's target (the daemon's demo and tests)
+// Names and facts that need no computation (the name in files, the guidance rules, the
+// residual's dof split, the demo's defaults) are the table of calib/core/method.hpp; what a
+// method's part of the files holds is calib/io/method_parts.hpp.
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -27,6 +32,7 @@
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/report/report_builder.hpp"
+#include "calib/sim/rig_simulation.hpp"
 
 namespace spancal {
 
@@ -113,9 +119,15 @@ class CalibrationMethod {
   // InputError (session, images, a committed file the check cannot use).
   virtual SessionCheck check(const Session& session, const ExtrinsicsSolution& committed,
                              const RigCheckOptions& options) const = 0;
+  // A known rig of this method's target rendered into the session directory `dir`, with its
+  // check placements (calib/sim/rig_simulation.hpp): what spancald's demo and end-to-end tests
+  // put on their fake cameras.
+  virtual std::unique_ptr<RigSimulation> simulateRig(const std::filesystem::path& dir,
+                                                     const RigSimOptions& options) const = 0;
 };
 
-// The registry: the method of a session or configuration.
+// The registry: the method of a session or configuration. A lookup in its list of methods
+// (the table's order, calib/core/method.hpp); throws std::logic_error for a Method not in it.
 const CalibrationMethod& calibrationMethod(Method m);
 
 inline SessionCheck checkSession(const Session& s, const ExtrinsicsSolution& committed,

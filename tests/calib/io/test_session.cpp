@@ -104,6 +104,62 @@ TEST(Session, RodAndTargetMistakesAreReadAsInTheConfig) {
   }
 }
 
+// The method's name and its parts of the file (calib/io/method_parts.hpp): any name but the
+// table's, binary bytes included, is refused with the choices; a method's target, views and
+// their groups are checked with the same words as before the parts moved out of session.cpp.
+TEST(Session, MethodNameAndMethodPartsAreChecked) {
+  using namespace std::string_literals;
+  struct Case {
+    std::function<void(nlohmann::json&)> edit;
+    std::string expect;
+  };
+  const auto sixViews = [](nlohmann::json& j) {
+    auto& views = j["placements"][0]["views"];
+    for (const char* g : {"A", "B"})
+      for (const char* c : {"cam1", "cam2"})
+        views.push_back({{"camera", c}, {"group", g}, {"image", "x.png"}});
+  };
+  const Case cases[] = {
+      {[](nlohmann::json& j) { j["method"] = "X"; }, R"(method: expected "R" or "L", got "X")"},
+      {[](nlohmann::json& j) { j["method"] = "r"; }, R"(method: expected "R" or "L", got "r")"},
+      {[](nlohmann::json& j) { j["method"] = "R\0"s; }, R"(method: expected "R" or "L", got "R)"},
+      {[](nlohmann::json& j) { j["method"] = "\xc3\xbf"; }, R"(method: expected "R" or "L")"},
+      {[](nlohmann::json& j) { j["method"] = 1; }, "method: expected a string"},
+      {[](nlohmann::json& j) { j["target"]["type"] = "bar"; },
+       R"(target.type: method R needs a "circle_grid" target)"},
+      {[](nlohmann::json& j) { j["placements"][0]["views"][0]["group"] = "Z"; },
+       "placements[0].views[0].group: unknown rod group 'Z'"},
+      {[](nlohmann::json& j) { j["placements"][0]["views"][0].erase("group"); },
+       "placements[0].views[0].group: missing required key"},
+      {sixViews, "placements[0].views: more views than cameras times pin groups"},
+      {[](nlohmann::json& j) {
+         j["method"] = "L";
+         j.erase("rod");
+       },
+       R"(target.type: method L needs a "bar" target)"},
+  };
+  for (const Case& c : cases) {
+    testing::TempDir dir;
+    saveSession(twoCameraRodSession(dir.path()));
+    editSessionJson(dir.path(), c.edit);
+    const std::string msg = loadError(dir.path());
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << c.expect << " | " << msg;
+  }
+  // Method L: one view per camera, and the limit's words say so.
+  testing::TempDir dir;
+  saveSession(twoCameraRodSession(dir.path()));
+  editSessionJson(dir.path(), [](nlohmann::json& j) {
+    j["method"] = "L";
+    j.erase("rod");
+    j["target"] = {{"type", "bar"}, {"num_points", 21}};
+    for (auto& v : j["placements"][0]["views"]) v.erase("group");
+    j["placements"][0]["views"].push_back({{"camera", "cam1"}, {"image", "x.png"}});
+  });
+  const std::string msg = loadError(dir.path());
+  EXPECT_NE(msg.find("placements[0].views: more views than cameras"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find("pin groups"), std::string::npos) << msg;
+}
+
 TEST(Session, MisspeltKeyIsRefused) {
   testing::TempDir dir;
   saveSession(twoCameraRodSession(dir.path()));
