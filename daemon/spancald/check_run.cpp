@@ -50,7 +50,7 @@ std::vector<PlanPlacement> checkPlan(const DaemonConfig& config) {
   std::map<std::set<std::string>, int> taken;
   for (const auto& p : config.plan) {
     std::set<std::string> cams;
-    if (config.method == Method::L)
+    if (methodTraits(config.method).placement_per_camera_set)
       for (const auto& s : p.shots) cams.insert(s.cameras.begin(), s.cameras.end());
     if (taken[cams]++ < config.check.placements) plan.push_back(p);
   }

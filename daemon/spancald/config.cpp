@@ -12,6 +12,7 @@
 #include "calib/core/error.hpp"
 #include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
+#include "calib/io/method_parts.hpp"
 #include "calib/io/spec_reader.hpp"
 #include "calib/line/bar_target.hpp"
 #include "calib/pipeline/calibration_method.hpp"
@@ -228,33 +229,25 @@ void parseGpio(const TomlNode& g, DaemonConfig& cfg) {
 void parseMethod(const TomlNode& m, DaemonConfig& cfg) {
   m.onlyKeys({"type", "target", "rod"});
   const spec::KnownCamera known = [&cfg](const std::string& c) { return cfg.cameraIndex(c) >= 0; };
-  const std::string type = m.at("type").string();
-  if (type == "R") {
-    cfg.method = Method::R;
-    if (m.has("target")) cfg.grid = spec::readCircleGridTarget(m.at("target"), cfg.grid);
-    cfg.rod = spec::readRod(m.at("rod"), "group", known);
-  } else if (type == "L") {
-    cfg.method = Method::L;
-    if (m.has("rod")) m.at("rod").fail("method L has no rod (the bar is placed freely)");
-    if (m.has("target")) cfg.bar = spec::readBarTarget(m.at("target"), known, cfg.bar);
-  } else {
-    m.at("type").fail("expected \"R\" or \"L\"");
-  }
+  const MethodTraits* traits = methodByName(m.at("type").string());
+  if (!traits) m.at("type").fail("expected " + methodChoices());
+  cfg.method = traits->method;
+  spec::visitMethod(cfg.method, [&](auto parts) {
+    parts.read(m, cfg, spec::PartsFormat{false, "group"}, known);
+  });
 }
 
-// Method R: each placement visits pin groups (default every group, in rod order).
-// Method L: each placement is one shot of the bar where a set of cameras (a pair: the base and
-// one other) sees it; `placements = N` takes the pairs in turn.
+// The method's parts (calib/io/method_parts.hpp) say what a placement's shots are. Method R:
+// each placement visits pin groups (default every group, in rod order). Method L: each
+// placement is one shot of the bar where a set of cameras (a pair: the base and one other)
+// sees it; `placements = N` takes the pairs in turn.
 void parsePlan(const TomlNode& p, DaemonConfig& cfg) {
   p.onlyKeys({"placements", "prompt", "placement"});
   if (p.has("placements") == p.has("placement"))
     p.fail("give either 'placements' (a count) or [[plan.placement]] entries");
-  const bool rod = cfg.method == Method::R;
   const std::string default_prompt = p.stringOr(
-      "prompt", rod ? "Set the rod to attitude {k} of {n} and seat the target on each group"
-                    : "Place the bar freely in a new attitude ({k} of {n})");
-  std::vector<PlanShot> all_groups;
-  for (const auto& g : cfg.rod.groups) all_groups.push_back({g.name, g.cameras});
+      "prompt", spec::visitMethod(cfg.method, [](auto parts) { return parts.kDefaultPrompt; }));
+  const spec::KnownCamera known = [&cfg](const std::string& c) { return cfg.cameraIndex(c) >= 0; };
   std::vector<PlanShot> pairs;
   const std::string base = cfg.baseCamera().name;
   for (const auto& c : cfg.cameras)
@@ -262,8 +255,9 @@ void parsePlan(const TomlNode& p, DaemonConfig& cfg) {
   if (p.has("placements")) {
     const int n = positive(p, "placements", 0, 1, kMaxPlacements);
     for (int k = 0; k < n; ++k)
-      cfg.plan.push_back(
-          {default_prompt, rod ? all_groups : std::vector<PlanShot>{pairs[k % pairs.size()]}});
+      cfg.plan.push_back({default_prompt, spec::visitMethod(cfg.method, [&](auto parts) {
+                            return parts.defaultShots(cfg, pairs, k);
+                          })});
     return;
   }
   const TomlNode list = p.at("placement");
@@ -274,34 +268,8 @@ void parsePlan(const TomlNode& p, DaemonConfig& cfg) {
     const TomlNode e = list.at(i);
     e.onlyKeys({"prompt", "groups", "cameras"});
     PlanPlacement pl{e.stringOr("prompt", default_prompt), {}};
-    if (rod) {
-      if (e.has("cameras"))
-        e.at("cameras").fail("method R: a placement names pin groups ('groups'), not cameras");
-      if (!e.has("groups")) {
-        pl.shots = all_groups;
-      } else {
-        const auto names = e.at("groups").strings();
-        for (std::size_t k = 0; k < names.size(); ++k) {
-          const auto it = std::find_if(cfg.rod.groups.begin(), cfg.rod.groups.end(),
-                                       [&](const RodGroupSpec& g) { return g.name == names[k]; });
-          if (it == cfg.rod.groups.end())
-            e.at("groups").at(k).fail("unknown pin group '" + names[k] + "'");
-          pl.shots.push_back({it->name, it->cameras});
-        }
-      }
-    } else {
-      if (e.has("groups")) e.at("groups").fail("method L has no pin groups; give 'cameras'");
-      const TomlNode cams = e.at("cameras");
-      const auto names = cams.strings();
-      if (names.size() < 2) cams.fail("the bar must be seen by at least 2 cameras at once");
-      std::set<std::string> seen;
-      for (std::size_t k = 0; k < names.size(); ++k) {
-        if (cfg.cameraIndex(names[k]) < 0)
-          cams.at(k).fail("unknown camera '" + names[k] + "' (not in [[camera]])");
-        if (!seen.insert(names[k]).second) cams.at(k).fail("camera '" + names[k] + "' twice");
-      }
-      pl.shots.push_back({"", names});
-    }
+    pl.shots =
+        spec::visitMethod(cfg.method, [&](auto parts) { return parts.readShots(e, cfg, known); });
     cfg.plan.push_back(pl);
   }
 }
@@ -448,14 +416,11 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   if (root.has("tolerances"))
     cfg.tolerances = spec::readTolerances(root.at("tolerances"), cfg.method);
   // Method R: every camera must be seen from some pin group, or it cannot be calibrated.
-  for (const auto& c : cfg.cameras) {
-    if (cfg.method != Method::R) break;
-    bool seen = false;
-    for (const auto& g : cfg.rod.groups)
-      seen = seen || std::find(g.cameras.begin(), g.cameras.end(), c.name) != g.cameras.end();
-    if (!seen)
-      root.at("method").at("rod").fail("camera '" + c.name + "' is in no pin group's cameras");
-  }
+  std::vector<std::string> camera_names;
+  for (const auto& c : cfg.cameras) camera_names.push_back(c.name);
+  spec::visitMethod(cfg.method, [&](auto parts) {
+    parts.requireEveryCameraSeen(root.at("method"), cfg, camera_names);
+  });
   for (const auto& in : cfg.gpio.inputs) {
     const auto role = parseInputRole(in.role);
     if (!role || role->kind != InputRole::Kind::Seated) continue;
@@ -482,9 +447,10 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   bool refined = false;
   for (const auto& c : cfg.cameras) refined = refined || c.intrinsics_covariance.has_value();
   for (double s : cfg.tolerances.intrinsics_sigma) refined = refined || s > 0;
-  if (cfg.method == Method::R && refined)
+  const MethodTraits& traits = methodTraits(cfg.method);
+  if (traits.roll_about_rod_rule && refined)
     cfg.guidance.limits.roll_axis_target = cfg.rod.direction_target;
-  cfg.guidance.limits.bar_turn_rule = cfg.method == Method::L && refined;
+  cfg.guidance.limits.bar_turn_rule = traits.bar_turn_rule && refined;
 
   if (root.has("control")) {
     const TomlNode c = root.at("control");

@@ -110,12 +110,8 @@ std::vector<InputUncertaintyNote> describeInputUncertainty(const DaemonConfig& c
     else
       notes.push_back({true, std::string(what) + ": taken as exact (no [tolerances] " + key + ")"});
   };
-  if (cfg.method == Method::R) {
-    scale("rod offsets", t.rod_offset_sigma_mm, "rod_offset_sigma_mm");
-    scale("plate scale", t.plate_scale_sigma, "plate_scale_sigma");
-  } else {
-    scale("bar scale", t.bar_scale_sigma, "bar_scale_sigma");
-  }
+  for (const ScaleTolerance& s : methodTraits(cfg.method).scale_tolerances)
+    scale(s.label, toleranceValue(t, s.key), s.key);
   if (t.temperature_difference_k != 0 || t.temperature_sigma_k > 0)
     notes.push_back({false, "temperature: " + num(t.temperature_difference_k) + " K from the " +
                                 "reference, 1σ " + num(t.temperature_sigma_k) + " K"});

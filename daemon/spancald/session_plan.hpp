@@ -7,17 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "calib/core/method.hpp"
 #include "calib/guidance/guidance.hpp"
 
 namespace spancal::daemon {
 
-// One shot of a placement: the target seated where `cameras` see it (method R: on pin group
-// `group`; method L: the bar placed freely where a pair of cameras sees it, group empty),
+// One shot of a placement (calib/core/method.hpp): the target seated where `cameras` see it,
 // confirmed, then one frame set.
-struct PlanShot {
-  std::string group;
-  std::vector<std::string> cameras;
-};
+using PlanShot = PlacementShot;
 struct PlanPlacement {
   std::string prompt;  // what the operator is told to do
   std::vector<PlanShot> shots;

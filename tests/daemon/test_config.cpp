@@ -84,6 +84,17 @@ TEST(Config, EveryDefectNamesFileLineAndKey) {
       {"bad target", "cols = 7", "cols = 6", R"(method\.target: )"},
       {"method L with a rod", "type = \"R\"", "type = \"L\"",
        R"(method\.rod: method L has no rod)"},
+      // The method's name is looked up in the method table (calib/core/method.hpp): any other
+      // string, control and non-ASCII characters included, is refused with the choices.
+      {"unknown method", "type = \"R\"", "type = \"X\"",
+       R"(spancald\.toml:\d+: method\.type: expected "R" or "L"$)"},
+      {"method in lower case", "type = \"R\"", "type = \"r\"",
+       R"(method\.type: expected "R" or "L")"},
+      {"method with a control byte", "type = \"R\"", "type = \"R\\u0001\"",
+       R"(method\.type: expected "R" or "L")"},
+      {"method not ASCII", "type = \"R\"", "type = \"\\u00ff\"",
+       R"(method\.type: expected "R" or "L")"},
+      {"method not a string", "type = \"R\"", "type = 1", R"(method\.type: expected a string)"},
       // The target and rod reader shared with session.json (calib/io/spec_reader.hpp): the
       // same mistakes, the same words (tests/calib/io/test_session.cpp has the session's side).
       {"offset not finite", "offset_mm = 2340", "offset_mm = nan",
