@@ -138,21 +138,24 @@ int run(const fs::path& out, const DemoRigOptions& o) {
 
 int main(int argc, char** argv) {
   CLI::App app{"spancald-demo: the calibration service on fake cameras rendering a known rig"};
-  std::string out = "out/demo-daemon", method = "R", level = "info";
+  std::string out = "out/demo-daemon", method = allMethodTraits().front().name, level = "info";
   DemoRigOptions o;
   app.add_option("--out", out, "folder for everything the demo writes (must be empty)");
-  app.add_option("--method", method, "R (circle grid on a rod) or L (bar)")
-      ->check(CLI::IsMember({"R", "L"}));
+  std::string methods;
+  for (const auto& m : allMethodTraits())
+    methods += std::string(methods.empty() ? "" : " or ") + m.name + " (" + m.description + ")";
+  app.add_option("--method", method, methods)->check(CLI::IsMember(methodNames()));
   app.add_option("--cameras", o.cameras, "cameras (R: 2..6; L: 2 or 3)")->check(CLI::Range(2, 6));
   app.add_option("--placements", o.placements, "placements of the rod or the bar")
       ->check(CLI::Range(1, 60));
   app.add_option("--seed", o.seed, "seed of the rig, the placements and the image noise");
   app.add_option("--log-level", level, "trace, debug, info, warn, error");
   CLI11_PARSE(app, argc, argv);
-  o.method = method == "L" ? Method::L : Method::R;
-  if (o.method == Method::L && !app.count("--placements")) o.placements = 8;
-  if (o.method == Method::L && !app.count("--seed")) o.seed = 2;
-  if (o.method == Method::R && !app.count("--seed")) o.seed = 3;
+  // The method's rendered rig unless the command line says otherwise (calib/core/method.hpp).
+  const MethodTraits& traits = *methodByName(method);
+  o.method = traits.method;
+  if (!app.count("--placements")) o.placements = traits.demo_placements;
+  if (!app.count("--seed")) o.seed = traits.demo_seed;
   setupLogging(level);
   try {
     return run(out, o);

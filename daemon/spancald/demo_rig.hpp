@@ -1,10 +1,10 @@
 #pragma once
 // A known rig on in-process Aravis fake cameras (acquire/fake_camera.hpp), for the end-to-end
 // tests, the latency benchmark and the demo: every camera's view of every placement is rendered
-// once (calib/sim: method R's circle grid on a rod, or method L's bar), and a camera's fake
-// delivers its view of the target while the target is where that camera sees it (`show`), a
-// blank frame otherwise. Frames go through the real acquisition path (CameraRig, triggers,
-// frame sets, RigFrameSource); only the sensor is simulated.
+// once (by the method, CalibrationMethod::simulateRig: R's circle grid on a rod, L's bar), and a
+// camera's fake delivers its view of the target while the target is where that camera sees it
+// (`show`), a blank frame otherwise. Frames go through the real acquisition path (CameraRig,
+// triggers, frame sets, RigFrameSource); only the sensor is simulated.
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -20,7 +20,7 @@
 #include "acquire/gpio_pipe_backend.hpp"
 #include "acquire/rig.hpp"
 #include "calib/io/session.hpp"
-#include "calib/line/line_simulation.hpp"
+#include "calib/sim/rig_simulation.hpp"
 #include "calib/sim/rod_session.hpp"
 #include "daemon/spancald/config.hpp"
 
@@ -90,18 +90,13 @@ class DemoRig {
  private:
   void renderCheck();
 
-  Method method_ = Method::R;
   Session session_;
   GroundTruth truth_;
   std::filesystem::path dir_;
-  RodSimulation check_sim_;  // the check placements (renumbered from 0) and the rig's truth
-  RenderOptions check_render_;
-  LineSimSession check_line_;  // method L: the check placements and the rig's truth
-  LineSimConfig check_line_config_;
+  std::unique_ptr<RigSimulation> sim_;  // the method's: the check placements and rig's truth
   int check_renders_ = 0;
-  std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>> check_views_;
-  // view image and group per (placement index in session order, camera index)
-  std::map<std::pair<int, int>, std::pair<cv::Mat, std::string>> views_;
+  RenderedViews check_views_;
+  RenderedViews views_;  // per (placement index in session order, camera index)
   std::vector<std::unique_ptr<acquire::fake::FakeCameraControl>> ctl_;
   struct Shown {
     int placement = -1;
