@@ -113,7 +113,8 @@ std::string DemoRig::configText(const fs::path& dir, const std::string& extra) c
   toml::table doc;
   doc.insert("method", std::move(method));
   doc.insert("plan", tomlTable(parts.at("plan")));
-  t << "\n" << doc << "\n\n";
+  // Written as the rest of the file: double-quoted strings, no indentation.
+  t << "\n" << toml::toml_formatter(doc, toml::format_flags::allow_unicode_strings) << "\n\n";
   t << "[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n\n";
   t << "[output]\ndir = \"" << (dir / "extrinsics").string() << "\"\n\n";
   t << "[sessions]\ndir = \"" << (dir / "sessions").string() << "\"\nkeep = 3\n\n";
