@@ -11,11 +11,7 @@
 
 namespace spancal {
 
-namespace {
-
-// Bytes outside printable ASCII shown as \xNN: a message must stay valid UTF-8 (it may be
-// sent back as JSON) even when it quotes the bytes that broke the parse.
-std::string printable(const std::string& s) {
+std::string printableBytes(const std::string& s) {
   std::string out;
   for (unsigned char c : s) {
     if (c >= 0x20 && c < 0x7f) {
@@ -28,6 +24,8 @@ std::string printable(const std::string& s) {
   }
   return out;
 }
+
+namespace {
 
 // Where the parser is, for duplicate-key and depth messages.
 struct Frame {
@@ -117,13 +115,13 @@ nlohmann::json parseJsonStrict(const std::string& text, const std::string& name)
     const auto pos = msg.find("parse error");
     if (pos != std::string::npos) msg = msg.substr(pos);
     throw InputError(name + ":" + std::to_string(line) + ":" + std::to_string(col) +
-                     ": invalid JSON: " + printable(msg));
+                     ": invalid JSON: " + printableBytes(msg));
   } catch (const nlohmann::json::exception& e) {
     // out_of_range.406: a number beyond double's range ("1e999").
     std::string msg = e.what();
     const auto pos = msg.find("] ");
     if (pos != std::string::npos) msg = msg.substr(pos + 2);
-    throw InputError(name + ": " + pathOf(stack) + ": invalid JSON: " + printable(msg));
+    throw InputError(name + ": " + pathOf(stack) + ": invalid JSON: " + printableBytes(msg));
   }
 }
 

@@ -45,6 +45,10 @@ class JsonNode {
   std::string path_;
 };
 
+// Bytes outside printable ASCII shown as \xNN: a message stays valid UTF-8 (it may be sent
+// back as JSON) and whole (a NUL would end it) even when it quotes the bytes at fault.
+std::string printableBytes(const std::string& s);
+
 // Parses a whole file (a regular file of at most kMaxJsonFileBytes, calib/io/input_file.hpp);
 // throws InputError "FILE:LINE:COL: ..." on syntax errors.
 nlohmann::json readJsonFile(const std::filesystem::path& file);

@@ -120,7 +120,9 @@ Session loadSession(const std::filesystem::path& dir) {
   s.created = root.stringOr("created", "");
   const std::string method = root.at("method").string();
   const MethodTraits* traits = methodByName(method);
-  if (!traits) root.at("method").fail("expected " + methodChoices() + ", got \"" + method + "\"");
+  if (!traits)
+    root.at("method").fail("expected " + methodChoices() + ", got \"" + printableBytes(method) +
+                           "\"");
   s.method = traits->method;
 
   const JsonNode cams = root.at("cameras");

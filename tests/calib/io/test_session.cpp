@@ -122,8 +122,10 @@ TEST(Session, MethodNameAndMethodPartsAreChecked) {
   const Case cases[] = {
       {[](nlohmann::json& j) { j["method"] = "X"; }, R"(method: expected "R" or "L", got "X")"},
       {[](nlohmann::json& j) { j["method"] = "r"; }, R"(method: expected "R" or "L", got "r")"},
-      {[](nlohmann::json& j) { j["method"] = "R\0"s; }, R"(method: expected "R" or "L", got "R)"},
-      {[](nlohmann::json& j) { j["method"] = "\xc3\xbf"; }, R"(method: expected "R" or "L")"},
+      {[](nlohmann::json& j) { j["method"] = "R\0"s; },
+       R"(method: expected "R" or "L", got "R\x00")"},
+      {[](nlohmann::json& j) { j["method"] = "\xc3\xbf"; },
+       R"(method: expected "R" or "L", got "\xC3\xBF")"},
       {[](nlohmann::json& j) { j["method"] = 1; }, "method: expected a string"},
       {[](nlohmann::json& j) { j["target"]["type"] = "bar"; },
        R"(target.type: method R needs a "circle_grid" target)"},
