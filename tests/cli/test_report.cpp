@@ -94,7 +94,9 @@ TEST(CliReport, RefusesAMissingSessionWithAMessage) {
 }
 
 TEST(CliFocus, PrintsLiveFiguresForFakeCameras) {
-  const CliRun r = run("focus --fake 3 --frames 3 --fps 10");
+  // 2 frames/s: the frame timeout is 2/fps + 200 ms = 1.2 s. At 10/s (400 ms) a loaded machine
+  // (a package build beside the suite) missed a fake camera's rendered frame once.
+  const CliRun r = run("focus --fake 3 --frames 3 --fps 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(count(r.output, "focus update "), 3u) << r.output;
   // Camera 0 shows the sharp target, camera 1 the blurred one, camera 2 a flat grey image.
