@@ -2,11 +2,12 @@
 # Usage: tools/check-disk.sh BUILD_DIR. Exits 1 with a message when the file system that holds (or
 # will hold) BUILD_DIR has too little free space for a build: a nearly full disk otherwise fails
 # deep in the build, at `ar` or `ld` (No space left on device). A RelWithDebInfo tree from
-# nothing takes 2.7 GB (docs/install.md); 4 GB leaves room for ccache and the tests' scratch
-# files, 1 GB for an incremental build (BUILD_DIR already configured).
+# nothing takes 2.7–2.9 GB (README.md): the limit, 3 GB (1 GB for an incremental build, BUILD_DIR
+# already configured), sits just above that on purpose — a refusal must never stop a build that
+# would have fitted; it only says early and plainly what ENOSPC would say late.
 set -euo pipefail
 build=${1:?usage: check-disk.sh BUILD_DIR}
-need_mb=4096
+need_mb=3072
 [ -f "$build/CMakeCache.txt" ] && need_mb=1024
 probe=$build
 while [ ! -d "$probe" ]; do probe=$(dirname "$probe"); done

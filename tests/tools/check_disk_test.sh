@@ -27,8 +27,8 @@ expect() {
   fi
 }
 expect 10m no 1
-expect 3g no 1
-expect 5g no 0
+expect 2g no 1
+expect 4g no 0
 expect 512m yes 1
 expect 2g yes 0
 exit $fail
