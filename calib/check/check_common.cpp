@@ -30,6 +30,15 @@ double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v) {
   return std::sqrt(u.dot(cov * u));
 }
 
+void sizeChange(CameraCheck& cc) {
+  cc.rotation_arcsec = cc.change.head<3>().norm() * kRadToArcsec;
+  cc.translation_mm = cc.change.tail<3>().norm();
+  cc.sigma_rotation_arcsec =
+      sigmaAlong(cc.change_covariance.topLeftCorner<3, 3>(), cc.change.head<3>()) * kRadToArcsec;
+  cc.sigma_translation_mm =
+      sigmaAlong(cc.change_covariance.bottomRightCorner<3, 3>(), cc.change.tail<3>());
+}
+
 bool fitTest(CameraCheck& cc, const std::map<std::string, FitReference>& reference,
              const std::string& camera, double alpha) {
   const auto r = reference.find(camera);

@@ -30,6 +30,9 @@ struct FitReference {
 };
 std::map<std::string, FitReference> fitReferences(const ExtrinsicsSolution& committed);
 
+// cc's rotation and translation of cc.change, and their 1σ along it from cc.change_covariance.
+void sizeChange(CameraCheck& cc);
+
 // The fit test of one camera (docs/check.md): its residual scale now, cc.fit_sigma_px from
 // cc.fit_dof, against its reference by an F test at level `alpha`. Fills cc's fit_* fields and
 // returns whether the camera misfits (false when it has no reference or no dof: not tested).

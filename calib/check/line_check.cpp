@@ -438,13 +438,7 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
           Lc * (s.vectors * s.values.cwiseInverse().asDiagonal() * s.vectors.transpose()) *
           Lc.transpose();
       cc.change_covariance = committed.cameras[committed_index[name]].covariance + check_cov;
-      cc.rotation_arcsec = cc.change.head<3>().norm() * kRadToArcsec;
-      cc.translation_mm = cc.change.tail<3>().norm();
-      cc.sigma_rotation_arcsec =
-          sigmaAlong(cc.change_covariance.topLeftCorner<3, 3>(), cc.change.head<3>()) *
-          kRadToArcsec;
-      cc.sigma_translation_mm =
-          sigmaAlong(cc.change_covariance.bottomRightCorner<3, 3>(), cc.change.tail<3>());
+      sizeChange(cc);
       const Mat6 Linv = Lc.inverse();
       cc.change_weight = Linv.transpose() * s.vectors *
                          s.values.cwiseQuotient((1 + s.values.array()).matrix()).asDiagonal() *

@@ -232,13 +232,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
       cc.change_dof = 6;
       cc.change = changeOf(mine.T_base_cam, now.T_base_cam);
       cc.change_covariance = now.covariance + mine.covariance;
-      cc.rotation_arcsec = cc.change.head<3>().norm() * kRadToArcsec;
-      cc.translation_mm = cc.change.tail<3>().norm();
-      cc.sigma_rotation_arcsec =
-          sigmaAlong(cc.change_covariance.topLeftCorner<3, 3>(), cc.change.head<3>()) *
-          kRadToArcsec;
-      cc.sigma_translation_mm =
-          sigmaAlong(cc.change_covariance.bottomRightCorner<3, 3>(), cc.change.tail<3>());
+      sizeChange(cc);
       const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cc.change_covariance);
       if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0))
         throw InputError("rig check: camera " + name +
