@@ -121,7 +121,7 @@ TEST(GvLoopback, ThreeCamerasOnOwnAddressesGiveCompleteMatchedSets) {
     for (auto* g : gv) g_object_unref(g);
     return fail.str();
   });
-  if (r.skipped) GTEST_SKIP() << r.text;
+  if (r.skipped) SPANCAL_CANNOT_RUN(r.text);
   EXPECT_EQ(r.text, "");
 }
 
@@ -176,7 +176,7 @@ TEST(GvLoopback, CameraThatDisappearsGivesIncompleteSetsThenReconnects) {
     }
     return fail.str();
   });
-  if (r.skipped) GTEST_SKIP() << r.text;
+  if (r.skipped) SPANCAL_CANNOT_RUN(r.text);
   EXPECT_EQ(r.text, "");
 }
 

@@ -15,6 +15,7 @@
 #include "control_client.hpp"
 #include "daemon/spancald/control_server.hpp"
 #include "daemon/spancald/notify.hpp"
+#include "support/cannot_run.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal::daemon {
@@ -107,7 +108,7 @@ TEST(ControlServer, PeerRule) {
 }
 
 TEST(ControlServer, PeerWithTheWrongUidIsRefused) {
-  if (::geteuid() != 0) GTEST_SKIP() << "needs root to connect as another uid";
+  if (::geteuid() != 0) SPANCAL_CANNOT_RUN("needs root: it connects as uid 65534 (setuid)");
   Server s;
   // Let the child reach the socket through the file system; the uid check must stop it.
   ::chmod(s.dir.path().c_str(), 0777);

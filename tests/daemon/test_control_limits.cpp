@@ -16,6 +16,7 @@
 
 #include "control_client.hpp"
 #include "daemon/spancald/control_server.hpp"
+#include "support/cannot_run.hpp"
 #include "support/mutate.hpp"
 #include "support/temp_dir.hpp"
 
@@ -165,7 +166,8 @@ TEST(ControlLimits, PeerRuleHonoursSupplementaryGroups) {
 }
 
 TEST(ControlLimits, PeerInAnAllowedSupplementaryGroupIsLetIn) {
-  if (::geteuid() != 0) GTEST_SKIP() << "needs root to connect as another user";
+  if (::geteuid() != 0)
+    SPANCAL_CANNOT_RUN("needs root: it connects as uid 65534 (setuid, setgroups)");
   Server s([](ControlConfig& c) { c.allowed_gids = {4242}; });
   ::chmod(s.dir.path().c_str(), 0777);
   ::chmod(s.path().c_str(), 0666);

@@ -424,7 +424,7 @@ TEST(SpancaldProcess, SessionsKillsAndStopOverGigEVisionFakes) {
   fs::create_directories(dir);
   const auto r = acquire::testing::run_in_netns(
       kCameras, [&] { return scenario(dir); }, 500);
-  if (r.skipped) GTEST_SKIP() << r.text;
+  if (r.skipped) SPANCAL_CANNOT_RUN(r.text);
   EXPECT_TRUE(r.text.empty()) << r.text;
   if (r.text.empty()) fs::remove_all(dir);
 }

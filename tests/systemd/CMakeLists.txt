@@ -1,8 +1,12 @@
-# Checks of the systemd unit files (systemd/).
-add_test(NAME systemd_units
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_units.sh ${PROJECT_SOURCE_DIR}/systemd /bin/true 2.5)
-set_tests_properties(systemd_units PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
-# Negative control: the same check with an unreachable limit must fail.
-add_test(NAME systemd_units_limit_is_enforced
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_units.sh ${PROJECT_SOURCE_DIR}/systemd /bin/true 0.5)
-set_tests_properties(systemd_units_limit_is_enforced PROPERTIES WILL_FAIL TRUE SKIP_RETURN_CODE 77 TIMEOUT 120)
+# Checks of the systemd unit files (systemd/), in two parts (check_units.sh): the units, and
+# sysusers/tmpfiles with the file permissions they give (root only).
+set(units_check sh ${CMAKE_CURRENT_SOURCE_DIR}/check_units.sh ${PROJECT_SOURCE_DIR}/systemd /bin/true)
+add_test(NAME systemd_units COMMAND ${units_check} 2.5 units)
+add_test(NAME systemd_permissions COMMAND ${units_check} 2.5 permissions)
+set_tests_properties(systemd_units systemd_permissions PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+# Negative control: the same check with an unreachable limit must fail at the exposure score,
+# not for any other reason (a bare WILL_FAIL passed on any failure, a missing file too).
+add_test(NAME systemd_units_limit_is_enforced COMMAND ${units_check} 0.5 units)
+set_tests_properties(systemd_units_limit_is_enforced PROPERTIES
+                     PASS_REGULAR_EXPRESSION "FAIL: exposure [0-9.]+ > 0\\.5" SKIP_RETURN_CODE 77
+                     TIMEOUT 120)

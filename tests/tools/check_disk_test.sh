@@ -1,16 +1,18 @@
 #!/bin/sh
-# tools/check-disk.sh on small file systems (tmpfs of a set size; root only, else skipped):
-# refuses below its need with a message naming the folder, passes above it.
+# tools/check-disk.sh on small file systems (tmpfs of a set size; root only): refuses below
+# its need with a message naming the folder, passes above it. Not root: cannot_run (fails
+# under CI, skipped elsewhere).
 set -u
 check=$1
-[ "$(id -u)" -eq 0 ] || { echo "skipped: mounting a tmpfs needs root"; exit 77; }
+. "$(dirname "$0")/../support/cannot_run.sh"
+[ "$(id -u)" -eq 0 ] || cannot_run "needs root to mount a tmpfs of a set size; run as root"
 dir=$(mktemp -d)
 trap 'umount "$dir" 2>/dev/null; rmdir "$dir"' EXIT
 fail=0
 # expect SIZE CONFIGURED WANT_RC
 expect() {
   umount "$dir" 2>/dev/null
-  mount -t tmpfs -o "size=$1" tmpfs "$dir" || { echo "skipped: cannot mount a tmpfs"; exit 77; }
+  mount -t tmpfs -o "size=$1" tmpfs "$dir" || cannot_run "root, but mount -t tmpfs failed (no CAP_SYS_ADMIN?)"
   if [ "$2" = yes ]; then
     mkdir -p "$dir/b" && touch "$dir/b/CMakeCache.txt"
     out=$("$check" "$dir/b" 2>&1)
