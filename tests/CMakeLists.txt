@@ -1,11 +1,31 @@
-# tests/ mirrors the component folders. spancal_add_test(NAME SOURCES ... LIBS ...) builds one
-# GoogleTest executable and registers its tests with CTest.
+# tests/ mirrors the component folders. spancal_add_test(NAME SOURCES ... LIBS ... [SERIAL ...])
+# builds one GoogleTest executable and registers its tests with CTest. SERIAL names (gtest
+# patterns, Suite.Test) the tests that time themselves (CPU seconds, latencies): they are
+# RUN_SERIAL, so that `ctest -j` never runs them beside other tests on a loaded machine.
 function(spancal_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;SERIAL" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main spancal_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 600)
+  if(ARG_SERIAL)
+    list(JOIN ARG_SERIAL ":" serial)
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "-${serial}"
+                         PROPERTIES TIMEOUT 600)
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "${serial}"
+                         PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 600)
+  endif()
+endfunction()
+
+# A network-namespace test run where none can be made (tests/acquire/no_namespaces): under
+# CI=true it must fail naming what is missing, elsewhere be skipped saying so (the output is
+# checked: a bare WILL_FAIL would pass on any failure).
+function(spancal_add_cannot_run_test program test)
+  add_test(NAME ${program}_without_namespaces_cannot_pass
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/support/expect_cannot_run.sh
+                   $<TARGET_FILE:no_namespaces> $<TARGET_FILE:${program}> ${test})
+  set_tests_properties(${program}_without_namespaces_cannot_pass PROPERTIES TIMEOUT 60)
 endfunction()
 
 add_subdirectory(calib)

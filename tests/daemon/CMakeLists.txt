@@ -10,7 +10,8 @@ spancal_add_test(test_daemon_commit_crash SOURCES test_commit_crash.cpp LIBS spa
 target_compile_definitions(test_daemon_commit_crash PRIVATE COMMIT_WRITER="$<TARGET_FILE:commit_writer>")
 add_dependencies(test_daemon_commit_crash commit_writer)
 spancal_add_test(test_daemon_session SOURCES test_session_machine.cpp LIBS spancald_core)
-spancal_add_test(test_daemon_control SOURCES test_control.cpp LIBS spancald_core)
+spancal_add_test(test_daemon_control SOURCES test_control.cpp LIBS spancald_core
+                 SERIAL Notify.WatchdogPingsAtHalfTheRequestedInterval)  # 8-11 pings in 1 s
 spancal_add_test(test_daemon_e2e SOURCES test_service_e2e.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_faults SOURCES test_service_faults.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_fake_cameras SOURCES test_service_fake_cameras.cpp LIBS spancald_demo)
@@ -23,8 +24,14 @@ add_test(NAME daemon_demo
 set_tests_properties(daemon_demo PROPERTIES TIMEOUT 300)
 # Reliability (docs/reliability.md): the control server's limits, the real process under
 # hostile input, and config/commit/session checks.
-spancal_add_test(test_daemon_control_limits SOURCES test_control_limits.cpp LIBS spancald_core)
-spancal_add_test(test_daemon_process SOURCES test_spancald_process.cpp LIBS spancald_core)
+# Timed: answers within 1 s beside a flooding peer, an idle close within 3.5 s.
+spancal_add_test(test_daemon_control_limits SOURCES test_control_limits.cpp LIBS spancald_core
+                 SERIAL ControlLimits.OneFloodingPeerDoesNotStarveTheOthers
+                        ControlLimits.IdleConnectionsAreClosedWatchersAreNot)
+# Timed: < 0.6 s of CPU in 2 s while connections are held, status within 2 s.
+spancal_add_test(test_daemon_process SOURCES test_spancald_process.cpp LIBS spancald_core
+                 SERIAL SpancaldProcess.IdleConnectionsBeyondTheLimitAreRefusedWithoutSpinning
+                        SpancaldProcess.DescriptorExhaustionIsAnsweredWithoutSpinning)
 target_compile_definitions(test_daemon_process PRIVATE SPANCALD_BINARY="$<TARGET_FILE:spancald>"
                                                        SPANCAL_BINARY="$<TARGET_FILE:spancal>")
 add_dependencies(test_daemon_process spancald spancal)

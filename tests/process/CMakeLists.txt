@@ -11,3 +11,6 @@ target_compile_definitions(test_rig_tools PRIVATE SPANCALD_BIN="$<TARGET_FILE:sp
                                                  SPANCAL_CLI="$<TARGET_FILE:spancal>")
 target_include_directories(test_rig_tools PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(test_rig_tools spancald spancal)
+# Both scenarios where no network namespace can be made: they cannot pass (tests/CMakeLists.txt).
+spancal_add_cannot_run_test(test_spancald_process SpancaldProcess.SessionsKillsAndStopOverGigEVisionFakes)
+spancal_add_cannot_run_test(test_rig_tools RigTools.CamerasConfigInitCheckAndTheImageSizeRefusal)
