@@ -2,6 +2,8 @@
 // against GigE Vision fakes on their own 127.0.0.x (a network namespace the test makes), the
 // written file checked by `spancald --check`, and spancald refusing at start a camera whose
 // image size is not its intrinsics' (the 2048x2048 fake sensor with 512x512 intrinsics).
+// What needs no camera runs without a namespace, anywhere: --check refusing a tolerance or a roi
+// at its line and key, and `spancal gpio watch/pulse/list` through the pipe backend.
 #include <arv.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -24,6 +26,7 @@
 #include "calib/io/intrinsics_file.hpp"
 #include "tests/acquire/netns.hpp"
 #include "tests/daemon/control_client.hpp"
+#include "tests/support/temp_dir.hpp"
 
 namespace spancal {
 namespace {
@@ -94,7 +97,6 @@ std::string camerasAndConfigInit(const fs::path& dir) {
     fail << "config init overwrote an existing file without --force\n";
   writeIntrinsics(dir / "cam1.yaml", 2048, 2048);
   writeIntrinsics(dir / "cam2.yaml", 2048, 2048);
-  // The generated GPIO section names the PC's chip; this test has none.
   std::string text;
   {
     std::ifstream in(cfg);
@@ -123,18 +125,101 @@ std::string camerasAndConfigInit(const fs::path& dir) {
       fail << "spancald --check: no '" << want << "' in " << check.out << "\n";
   if (check.out.find("note:") != std::string::npos)
     fail << "spancald --check: an input taken as exact in the generated file: " << check.out;
+
+  // Intrinsics of 512x512 and no roi: spancald starts, but refuses the camera, naming it.
+  const fs::path small = dir / "small.toml";
+  std::string s2 = std::regex_replace(text, std::regex("roi = \\[0, 0, 2048, 2048\\][^\n]*\n"), "");
+  s2 = std::regex_replace(s2, std::regex("backend = \"libgpiod\""), "backend = \"none\"");
+  s2 += "\n[control]\nsocket = \"" + (dir / "c.sock").string() + "\"\nallowed_groups = []\n" +
+        "[output]\ndir = \"" + (dir / "out").string() + "\"\n[sessions]\ndir = \"" +
+        (dir / "sessions").string() + "\"\n";
+  std::ofstream(small) << s2;
+  writeIntrinsics(dir / "cam2.yaml", 512, 512);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string log = (dir / "small.log").string();
+    std::freopen(log.c_str(), "w", stdout);
+    std::freopen(log.c_str(), "a", stderr);
+    ::execl(daemon.c_str(), daemon.c_str(), "--config", small.c_str(), nullptr);
+    _exit(127);
+  }
+  json st;
+  for (int i = 0; i < 200 && !st.is_object(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    testing::ControlClient c((dir / "c.sock").string());
+    if (!c.connected()) continue;
+    if (const auto l = c.request(R"({"cmd":"status"})")) st = json::parse(*l, nullptr, false);
+  }
+  const std::string why =
+      st.is_object() ? st["status"]["unavailable_cameras"].value("cam2", "") : std::string();
+  if (why.find("delivers 2048x2048 images") == std::string::npos ||
+      why.find("are for 512x512") == std::string::npos)
+    fail << "cam2 with 512x512 intrinsics on a 2048x2048 sensor: status " << st.dump() << "\n";
+  if (st.is_object() && st["status"]["unavailable_cameras"].contains("cam1"))
+    fail << "cam1 refused too: " << st.dump() << "\n";
+  testing::ControlClient c((dir / "c.sock").string());
+  const auto refused = c.request(R"({"cmd":"start"})");
+  if (!refused || refused->find("cam2") == std::string::npos ||
+      json::parse(*refused, nullptr, false).value("ok", true))
+    fail << "start with cam2 refused should name it: " << refused.value_or("(none)") << "\n";
+  ::kill(pid, SIGTERM);
+  ::waitpid(pid, nullptr, 0);
+  for (auto* f : fakes) g_object_unref(f);
+  return fail.str();
+}
+
+// A configuration as `spancal config init` writes it for two GigE Vision cameras of 2048x2048 on
+// lo, with intrinsics of that size and the socket in the test's folder: what the refusals and
+// the GPIO tools below start from, so that they need no camera and no network namespace.
+std::string twoCameraConfig(const fs::path& dir) {
+  std::string t;
+  for (int i = 0; i < 2; ++i) {
+    const std::string name = "cam" + std::to_string(i + 1);
+    writeIntrinsics(dir / (name + ".yaml"), 2048, 2048);
+    t += "[[camera]]\nname = \"" + name + "\"\nserial = \"TOOL" + std::to_string(i) + "\"\n" +
+         (i == 0 ? "role = \"base\"\n" : "") + "intrinsics = \"" + name +
+         ".yaml\"\nroi = [0, 0, 2048, 2048]\npixel_format = \"Mono8\"\nexposure_us = 4000.0\n" +
+         "packet_size = 9000\npacket_delay_ns = " + std::to_string(66000 * i) +
+         "\npacket_socket = false\n\n";
+  }
+  t +=
+      "[trigger]\nmode = \"software\"\n\n"
+      "[gpio]\nbackend = \"libgpiod\"\nchip = \"gpiochip0\"\ndebounce_ms = 10\n"
+      "[[gpio.input]]\nrole = \"foot_switch\"\nline = 17\nactive_low = true\nbias = \"pull-up\"\n\n"
+      "[[gpio.output]]\nrole = \"lamp_ready\"\nline = 22\n\n"
+      "[method]\ntype = \"R\"\n[method.rod]\ndirection_target = [1.0, 0.0, 0.0]\n"
+      "[[method.rod.group]]\nname = \"A\"\noffset_mm = 0.0\ncameras = [\"cam1\"]\n"
+      "[[method.rod.group]]\nname = \"B\"\noffset_mm = 2340.0\ncameras = [\"cam2\"]\n\n"
+      "[plan]\nplacements = 6\n\n"
+      "[tolerances]\n"
+      "intrinsics_sigma = { fx = 0.3, fy = 0.3, cx = 0.3, cy = 0.3, k1 = 0.001, p1 = 0.0002, "
+      "p2 = 0.0002 }\n"
+      "rod_offset_sigma_mm = 0.02\nplate_scale_sigma = 1e-4\ntemperature_difference_k = 0\n"
+      "temperature_sigma_k = 2\n\n";
+  return t + "[control]\nsocket = \"" + (dir / "control.sock").string() + "\"\n";
+}
+
+// `spancald --check` refusing one changed value at a time in `text` (which --check accepts),
+// and `spancal gpio watch/pulse/list` on its GPIO section through the pipe backend.
+std::string checkRefusalsAndGpioTools(const fs::path& dir, const std::string& text) {
+  std::ostringstream fail;
+  const std::string cli = SPANCAL_CLI, daemon = SPANCALD_BIN;
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    if (at == std::string::npos) {
+      fail << "the configuration has no '" << from << "' to change\n";
+      return text;
+    }
+    return std::string(text).replace(at, from.size(), to);
+  };
   // A plate tolerance in percent: refused by --check at its line and key.
   const fs::path pct = dir / "bad-tolerance.toml";
-  std::ofstream(pct) << std::regex_replace(text, std::regex("plate_scale_sigma = 1e-4"),
-                                           "plate_scale_sigma = 0.01%")
-                     << "\n[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n";
+  std::ofstream(pct) << replaced("plate_scale_sigma = 1e-4", "plate_scale_sigma = 0.01%");
   const ShellRun percent = sh(daemon + " --config " + pct.string() + " --check");
   if (percent.code != 1 || percent.out.find("bad-tolerance.toml:") == std::string::npos)
     fail << "plate_scale_sigma = 0.01%: exit " << percent.code << ": " << percent.out << "\n";
   const fs::path big = dir / "big-tolerance.toml";
-  std::ofstream(big) << std::regex_replace(text, std::regex("plate_scale_sigma = 1e-4"),
-                                           "plate_scale_sigma = 0.5")
-                     << "\n[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n";
+  std::ofstream(big) << replaced("plate_scale_sigma = 1e-4", "plate_scale_sigma = 0.5");
   const ShellRun half = sh(daemon + " --config " + big.string() + " --check");
   if (half.code != 1 ||
       !std::regex_search(
@@ -145,8 +230,7 @@ std::string camerasAndConfigInit(const fs::path& dir) {
 
   // A roi that is not the intrinsics' size: refused by --check, naming the file, line and key.
   const fs::path bad = dir / "bad-roi.toml";
-  std::ofstream(bad) << std::regex_replace(text, std::regex("roi = \\[0, 0, 2048, 2048\\]"),
-                                           "roi = [0, 0, 1024, 1024]");
+  std::ofstream(bad) << replaced("roi = [0, 0, 2048, 2048]", "roi = [0, 0, 1024, 1024]");
   const ShellRun roi = sh(daemon + " --config " + bad.string() + " --check");
   if (roi.code != 1 || roi.out.find("camera[0].roi") == std::string::npos ||
       roi.out.find("are for 2048x2048") == std::string::npos)
@@ -154,8 +238,7 @@ std::string camerasAndConfigInit(const fs::path& dir) {
 
   // gpio watch with the configured debounce, fed through the pipe backend's FIFO; pulse; list.
   const fs::path gcfg = dir / "gpio.toml", fifo = dir / "gpio.fifo";
-  std::ofstream(gcfg) << std::regex_replace(text, std::regex("backend = \"libgpiod\""),
-                                            "backend = \"pipe\"");
+  std::ofstream(gcfg) << replaced("backend = \"libgpiod\"", "backend = \"pipe\"");
   ::mkfifo(fifo.c_str(), 0600);
   const int wfd = ::open(fifo.c_str(), O_RDWR | O_CLOEXEC);
   std::thread presser([&] {
@@ -201,46 +284,19 @@ std::string camerasAndConfigInit(const fs::path& dir) {
   if (list.code != 1 || list.out.find("no GPIO chips") == std::string::npos)
     fail << "gpio list without chips: " << list.out << "\n";
 
-  // Intrinsics of 512x512 and no roi: spancald starts, but refuses the camera, naming it.
-  const fs::path small = dir / "small.toml";
-  std::string s2 = std::regex_replace(text, std::regex("roi = \\[0, 0, 2048, 2048\\][^\n]*\n"), "");
-  s2 = std::regex_replace(s2, std::regex("backend = \"libgpiod\""), "backend = \"none\"");
-  s2 += "\n[control]\nsocket = \"" + (dir / "c.sock").string() + "\"\nallowed_groups = []\n" +
-        "[output]\ndir = \"" + (dir / "out").string() + "\"\n[sessions]\ndir = \"" +
-        (dir / "sessions").string() + "\"\n";
-  std::ofstream(small) << s2;
-  writeIntrinsics(dir / "cam2.yaml", 512, 512);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const std::string log = (dir / "small.log").string();
-    std::freopen(log.c_str(), "w", stdout);
-    std::freopen(log.c_str(), "a", stderr);
-    ::execl(daemon.c_str(), daemon.c_str(), "--config", small.c_str(), nullptr);
-    _exit(127);
-  }
-  json st;
-  for (int i = 0; i < 200 && !st.is_object(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    testing::ControlClient c((dir / "c.sock").string());
-    if (!c.connected()) continue;
-    if (const auto l = c.request(R"({"cmd":"status"})")) st = json::parse(*l, nullptr, false);
-  }
-  const std::string why =
-      st.is_object() ? st["status"]["unavailable_cameras"].value("cam2", "") : std::string();
-  if (why.find("delivers 2048x2048 images") == std::string::npos ||
-      why.find("are for 512x512") == std::string::npos)
-    fail << "cam2 with 512x512 intrinsics on a 2048x2048 sensor: status " << st.dump() << "\n";
-  if (st.is_object() && st["status"]["unavailable_cameras"].contains("cam1"))
-    fail << "cam1 refused too: " << st.dump() << "\n";
-  testing::ControlClient c((dir / "c.sock").string());
-  const auto refused = c.request(R"({"cmd":"start"})");
-  if (!refused || refused->find("cam2") == std::string::npos ||
-      json::parse(*refused, nullptr, false).value("ok", true))
-    fail << "start with cam2 refused should name it: " << refused.value_or("(none)") << "\n";
-  ::kill(pid, SIGTERM);
-  ::waitpid(pid, nullptr, 0);
-  for (auto* f : fakes) g_object_unref(f);
   return fail.str();
+}
+
+TEST(RigTools, CheckRefusalsAndGpioToolsNeedNoCamera) {
+  spancal::testing::TempDir dir;
+  const std::string text = twoCameraConfig(dir.path());
+  std::ofstream(dir.path() / "spancald.toml") << text;
+  const ShellRun ok = sh(std::string(SPANCALD_BIN) + " --config " +
+                         (dir.path() / "spancald.toml").string() + " --check");
+  ASSERT_EQ(ok.code, 0) << "the unchanged configuration must pass --check:\n" << ok.out;
+  ASSERT_NE(ok.out.find(": OK (2 cameras"), std::string::npos) << ok.out;
+  const std::string fail = checkRefusalsAndGpioTools(dir.path(), text);
+  EXPECT_TRUE(fail.empty()) << fail;
 }
 
 TEST(RigTools, CamerasConfigInitCheckAndTheImageSizeRefusal) {
@@ -250,7 +306,7 @@ TEST(RigTools, CamerasConfigInitCheckAndTheImageSizeRefusal) {
   fs::create_directories(dir);
   const auto r = acquire::testing::run_in_netns(
       2, [&] { return camerasAndConfigInit(dir); }, 120);
-  if (r.skipped) GTEST_SKIP() << r.text;
+  if (r.skipped) SPANCAL_CANNOT_RUN(r.text);
   EXPECT_TRUE(r.text.empty()) << r.text;
   if (r.text.empty()) fs::remove_all(dir);
 }
