@@ -120,19 +120,40 @@ inline json request(ControlClient& c, const std::string& line) {
   return a ? json::parse(*a) : json();
 }
 
+// The status object of an answer, or null if the answer carries none: the service answers
+// {"ok":false,"error":"the service did not answer within 5 s"} while its own thread is busy
+// (a solve or commit on a loaded machine), and that is no status to read fields from.
+inline json statusOf(const json& answer) {
+  if (answer.is_object() && answer.contains("status") && answer["status"].is_object())
+    return answer["status"];
+  return json();
+}
+
 // Waits until status satisfies `pred` (status polled through the socket: the service must
-// answer while it captures and solves).
+// answer while it captures and solves). `pred` sees status objects only; an answer without
+// one is waited past, and named in the failure if nothing else came. Returns the last status
+// (null if none came).
 inline json waitStatus(ControlClient& c, const std::function<bool(const json&)>& pred,
                        int seconds = 30) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-  json s;
+  json s, last;
   while (std::chrono::steady_clock::now() < end) {
-    s = request(c, R"({"cmd":"status"})")["status"];
-    if (pred(s)) return s;
+    const auto a = c.request(R"({"cmd":"status"})", 10000);
+    last = a ? json::parse(*a, nullptr, false) : json("(no answer within 10 s)");
+    if (const json now = statusOf(last); now.is_object()) {
+      s = now;
+      if (pred(s)) return s;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ADD_FAILURE() << "timed out; last status " << s.dump();
+  ADD_FAILURE() << "timed out after " << seconds << " s; last status " << s.dump()
+                << "; last answer " << last.dump();
   return s;
+}
+
+// The status now (a status object, waiting past answers that carry none; see statusOf).
+inline json currentStatus(ControlClient& c, int seconds = 30) {
+  return waitStatus(c, [](const json&) { return true; }, seconds);
 }
 
 // Called before each confirm with the status that asks for it (placement and group to show).
@@ -144,8 +165,8 @@ inline int runPlan(Running& r, ControlClient& c, const BeforeConfirm& before = {
   int confirms = 0;
   for (int guard = 0; guard < 200; ++guard) {
     json s = waitStatus(c, [](const json& j) { return j["phase"] != "capturing"; });
-    if (s["phase"] != "waiting-confirm") return confirms;
-    const std::string before_msg = s["message"];
+    if (!s.is_object() || s["phase"] != "waiting-confirm") return confirms;
+    const std::string before_msg = s.value("message", "");
     if (before) before(s);
     r.press();
     ++confirms;
@@ -155,7 +176,7 @@ inline int runPlan(Running& r, ControlClient& c, const BeforeConfirm& before = {
           return j["phase"] != "waiting-confirm" || j["message"] != before_msg;
         },
         30);
-    if (after["message"].get<std::string>().find("rejected") != std::string::npos) {
+    if (after.is_object() && after.value("message", "").find("rejected") != std::string::npos) {
       ADD_FAILURE() << "shot rejected: " << after["message"];
       return confirms;
     }

@@ -74,19 +74,24 @@ class ServiceCheck : public ::testing::TestWithParam<Method> {
     ASSERT_TRUE(c.connected());
     // Nothing committed yet: a check is refused with the reason, and no session is started.
     const json refused = request(c, R"({"cmd":"check"})");
-    EXPECT_EQ(refused["ok"], false) << refused.dump();
-    EXPECT_NE(refused["message"].get<std::string>().find("nothing is committed"), std::string::npos)
+    ASSERT_TRUE(refused.is_object()) << "no answer to check: " << refused;
+    EXPECT_EQ(refused.value("ok", true), false) << refused.dump();
+    EXPECT_NE(refused.value("message", "").find("nothing is committed"), std::string::npos)
         << refused.dump();
-    ASSERT_EQ(request(c, R"({"cmd":"start"})")["ok"], true);
+    const json started = request(c, R"({"cmd":"start"})");
+    ASSERT_TRUE(started.is_object() && started.value("ok", false))
+        << "the calibration did not start: " << started;
     runPlan(r, c, [&](const json& s) {
       rig->show(s["placement"].get<int>() - 1, s["group"].get<std::string>());
     });
     const json s = waitStatus(
         c, [](const json& j) { return j["phase"] == "idle"; }, 120);
-    ASSERT_TRUE(s["committed"].is_object()) << s.dump();
+    ASSERT_TRUE(s.is_object() && s.contains("committed") && s["committed"].is_object())
+        << "the calibration session ended without a committed revision; last status " << s;
     committed_json = readAll(config.output.dir / kExtrinsicsJson);
     committed_yaml = readAll(config.output.dir / kExtrinsicsYaml);
-    revision = s["committed"]["revision"];
+    revision = s["committed"].value("revision", -1);
+    ASSERT_GT(revision, 0) << "committed without a revision number: " << s;
     // The committed file carries each camera's own residual scale for the fit test.
     const ExtrinsicsSolution e = readExtrinsicsJson(config.output.dir / kExtrinsicsJson);
     for (const auto& cam : e.cameras) EXPECT_GT(cam.residual_dof, 0) << cam.camera;
@@ -191,7 +196,7 @@ TEST_P(ServiceCheck, UnmovedRigHolds) {
     Running again(config, partsFor(*rig, config));
     ControlClient c(again.config.control.socket.string());
     ASSERT_TRUE(c.connected());
-    const json st = request(c, R"({"cmd":"status"})")["status"];
+    const json st = currentStatus(c);
     const json& kept = st["last_check"];
     ASSERT_TRUE(kept.is_object()) << st.dump();
     EXPECT_EQ(kept["before_restart"], true) << kept.dump();
@@ -207,7 +212,7 @@ TEST_P(ServiceCheck, UnmovedRigHolds) {
     Running again(config, partsFor(*rig, config));
     ControlClient c(again.config.control.socket.string());
     ASSERT_TRUE(c.connected());
-    EXPECT_TRUE(request(c, R"({"cmd":"status"})")["status"]["last_check"].is_null());
+    EXPECT_TRUE(currentStatus(c)["last_check"].is_null());
   }
 }
 
