@@ -402,7 +402,7 @@ TEST(CapturePath, AThrowingTriggerFrameSourceOrDetectorFailsTheShotWithTheReason
     nlohmann::json st;
     for (int i = 0; i < 500; ++i) {
       st = service.request({{"cmd", "status"}})["status"];
-      if (st["phase"] != "capturing") return st;
+      if (st.is_object() && st["phase"] != "capturing") return st;
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     ADD_FAILURE() << "stuck in capturing: " << st.dump();

@@ -159,7 +159,7 @@ TEST(ServiceEndToEnd, CameraLostMidSessionAndFailingGateKeepTheCommittedFile) {
   r.press();
   waitStatus(c, [](const json& j) { return j["phase"] == "waiting-confirm" && j["shot"] == 2; });
   frames->lose(rig.session.cameras[1].name);
-  const std::string before = request(c, R"({"cmd":"status"})")["status"]["message"];
+  const std::string before = currentStatus(c)["message"];
   r.press();
   json s = waitStatus(
       c, [&](const json& j) { return j["message"] != before && j["phase"] == "waiting-confirm"; });

@@ -232,7 +232,7 @@ TEST(ServiceFakeCameras, TargetNotVisibleAndDoubleConfirmAreRefusedWithTheReason
 
   // Nothing in view: rejected, the reason is the detector's, the same shot is asked again.
   rig.showNothing();
-  std::string before = request(c, R"({"cmd":"status"})")["status"]["message"];
+  std::string before = currentStatus(c)["message"];
   r.press();
   json s = waitStatus(
       c, [&](const json& j) { return j["phase"] == "waiting-confirm" && j["message"] != before; });
@@ -289,13 +289,13 @@ TEST(ServiceFakeCameras, PlacementRepeatedAtTheSamePoseIsRejectedAsTooClose) {
   ASSERT_EQ(request(c, R"({"cmd":"start"})")["ok"], true);
   auto take = [&](int placement, const std::string& group) {
     rig.show(placement, group);
-    const std::string before = request(c, R"({"cmd":"status"})")["status"]["message"];
+    const std::string before = currentStatus(c)["message"];
     r.press();
     return waitStatus(c, [&](const json& j) {
       return j["phase"] == "waiting-confirm" && j["message"] != before;
     });
   };
-  json s = request(c, R"({"cmd":"status"})")["status"];
+  json s = currentStatus(c);
   const int shots = s["shots"];
   for (int k = 0; k < shots; ++k) {
     s = take(0, s["group"]);

@@ -88,7 +88,7 @@ TEST(ServiceFaults, CameraMissingAtStartIsNamedAndNoSessionStartsUntilItIsBack) 
   ASSERT_TRUE(c.connected());
 
   // The service runs and says which camera is missing, and why.
-  json s = request(c, R"({"cmd":"status"})")["status"];
+  json s = currentStatus(c);
   ASSERT_TRUE(s["unavailable_cameras"].contains("cam2")) << s.dump();
   EXPECT_EQ(s["unavailable_cameras"].size(), 1u) << s.dump();
   EXPECT_NE(s["unavailable_cameras"]["cam2"].get<std::string>().find("not answering"),
@@ -187,7 +187,7 @@ TEST(ServiceFaults, PeerWithTheWrongUidIsRefusedAndChangesNothing) {
   EXPECT_EQ(readText(r.config.output.dir / kExtrinsicsJson), committed);
   if (peer_uid) {
     ControlClient c(r.config.control.socket.string());
-    const json s = request(c, R"({"cmd":"status"})")["status"];
+    const json s = currentStatus(c);
     EXPECT_EQ(s["phase"], "idle") << s.dump();
     EXPECT_EQ(s["committed"]["session_id"], "earlier-session") << s.dump();
   } else {
