@@ -29,6 +29,17 @@ if(SPANCAL_COMPRESS_DEBUG)
   add_link_options($<$<CONFIG:Debug,RelWithDebInfo>:-gz>)
 endif()
 
+# AddressSanitizer + UndefinedBehaviorSanitizer on every target, for `tools/test.sh --sanitize`
+# (its own tree, build-sanitize/; docs/reliability.md): memory errors that do not crash and
+# undefined behaviour become test failures. -fno-sanitize-recover: undefined behaviour stops
+# the program like an ASan error instead of printing a line a passing test would hide.
+option(SPANCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(SPANCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Warnings apply to our targets only (not to third-party headers, which are SYSTEM).
 add_library(spancal_warnings INTERFACE)
 target_compile_options(spancal_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
