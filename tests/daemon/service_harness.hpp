@@ -153,7 +153,8 @@ inline json waitStatus(ControlClient& c, const std::function<bool(const json&)>&
 
 // The status now (a status object, waiting past answers that carry none; see statusOf).
 inline json currentStatus(ControlClient& c, int seconds = 30) {
-  return waitStatus(c, [](const json&) { return true; }, seconds);
+  return waitStatus(
+      c, [](const json&) { return true; }, seconds);
 }
 
 // Called before each confirm with the status that asks for it (placement and group to show).
