@@ -7,8 +7,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -196,33 +199,66 @@ TEST(Notify, WatchdogPingsAtHalfTheRequestedInterval) {
   FakeSystemd sd;
   ::setenv("WATCHDOG_USEC", "200000", 1);
   ::setenv("WATCHDOG_PID", std::to_string(::getpid()).c_str(), 1);
+  using Clock = std::chrono::steady_clock;
+  const auto made_before = Clock::now();
   SystemdNotifier n;
+  const auto made_after = Clock::now();
   ASSERT_TRUE(n.watchdogPeriod().has_value());
-  EXPECT_EQ(n.watchdogPeriod()->count(), 100000);
-  // Drive it the way the service loop does for 1 s: sleep what it returns.
-  std::vector<std::chrono::steady_clock::time_point> pings;
-  const auto start = std::chrono::steady_clock::now();
+  const auto period = *n.watchdogPeriod();
+  EXPECT_EQ(period.count(), 100000);
+  std::atomic<int> received{0};
+  const auto start = Clock::now();
   std::thread rx([&] {
-    while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(1150))
-      if (auto m = sd.next(200); m && *m == "WATCHDOG=1")
-        pings.push_back(std::chrono::steady_clock::now());
+    while (Clock::now() - start < std::chrono::milliseconds(1150))
+      if (auto m = sd.next(200); m && *m == "WATCHDOG=1") ++received;
   });
-  // When each ping was sent: watchdogIfDue() returns the whole period right after it pinged.
-  std::vector<std::chrono::steady_clock::time_point> sent;
-  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(1)) {
-    const auto before = std::chrono::steady_clock::now();
+  // Not within the clock's resolution of the construction (a call there would return the
+  // whole period too, without pinging).
+  std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  // Called far more often than it pings, as the service loop calls it when jobs wake it: the
+  // notifier alone decides when to ping. Each call is bracketed by the clock, so the notifier's
+  // own reading of it (and its last ping's) lies inside a known window.
+  struct Call {
+    Clock::time_point before, after;
+    std::chrono::microseconds wait;
+  };
+  std::vector<Call> calls;
+  while (Clock::now() - start < std::chrono::seconds(1)) {
+    const auto before = Clock::now();
     const auto wait = n.watchdogIfDue();
-    if (wait == *n.watchdogPeriod()) sent.push_back(before);
-    std::this_thread::sleep_for(wait);
+    calls.push_back({before, Clock::now(), wait});
+    std::this_thread::sleep_for(
+        std::min<std::chrono::microseconds>(wait, std::chrono::milliseconds(1)));
   }
   rx.join();
-  // 10 pings expected; a loaded machine may delay some, never add any. The spacing is judged
-  // where the pings are sent: on the receiving side a late wake-up shortens the next gap.
-  EXPECT_GE(pings.size(), 8u);
-  EXPECT_LE(pings.size(), 11u);
-  EXPECT_EQ(sent.size(), pings.size());
-  for (std::size_t i = 1; i < sent.size(); ++i)
-    EXPECT_GE(sent[i] - sent[i - 1], std::chrono::milliseconds(99)) << "ping " << i << " too early";
+  // Where the last ping was made: between these two instants (first: the construction).
+  Clock::time_point ping_before = made_before, ping_after = made_after;
+  int pings = 0;
+  const auto slack = std::chrono::microseconds(1);  // the notifier truncates to microseconds
+  for (std::size_t i = 0; i < calls.size(); ++i) {
+    const Call& c = calls[i];
+    if (c.wait == period) {
+      // Pinged: never before the period since the last ping.
+      EXPECT_GE(c.after - ping_before, period) << "call " << i << " pinged early";
+      ping_before = c.before, ping_after = c.after;
+      ++pings;
+      continue;
+    }
+    // Not pinged: it was not due, and it said how long until it is.
+    EXPECT_LT(c.before - ping_after, period) << "call " << i << " was due and did not ping";
+    const auto since_min =
+        std::chrono::duration_cast<std::chrono::microseconds>(c.before - ping_after);
+    const auto since_max =
+        std::chrono::duration_cast<std::chrono::microseconds>(c.after - ping_before);
+    EXPECT_LE(c.wait, period - since_min + slack) << "call " << i;
+    EXPECT_GE(c.wait, period - since_max - slack) << "call " << i;
+  }
+  // 10 pings in 1 s; a loaded machine may delay the caller (fewer), never add any: the k-th
+  // ping comes k periods after the construction at the earliest.
+  EXPECT_GT(calls.size(), 100u) << "the calls must come far more often than the pings";
+  EXPECT_GE(pings, 8);
+  EXPECT_LE(pings, (calls.back().after - made_before) / period);
+  EXPECT_EQ(received.load(), pings) << "every ping sent, none other";
 }
 
 TEST(Notify, NoSocketMeansNoOp) {
