@@ -15,6 +15,11 @@ spancal_add_test(test_daemon_e2e SOURCES test_service_e2e.cpp LIBS spancald_core
 spancal_add_test(test_daemon_faults SOURCES test_service_faults.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_fake_cameras SOURCES test_service_fake_cameras.cpp LIBS spancald_demo)
 spancal_add_test(test_daemon_check SOURCES test_service_check.cpp LIBS spancald_demo)
+# The control socket fuzzed through the real service in every session state
+# (docs/reliability.md). It holds the service to issue 21's strict protocol (every command
+# refuses the keys and values it does not know, naming the key); before that is merged it fails
+# on every line a lax command carries out.
+spancal_add_test(test_daemon_service_fuzz SOURCES test_service_fuzz.cpp LIBS spancald_demo)
 # The demo of tools/demo.sh must keep working: a whole session on fake cameras, committed
 # within its bounds (exit status 0).
 add_test(NAME daemon_demo
