@@ -228,8 +228,9 @@ TEST_P(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
     if (cam["name"] == name) {
       EXPECT_EQ(cam["verdict"], "moved") << cam.dump();
       EXPECT_GT(cam["mahalanobis"].get<double>(), cam["mahalanobis_limit"].get<double>());
-      // The change found is the movement (0.1 mm, 20″) within a few of its 1σ. One bar
-      // placement leaves the rotation about the bar undetermined: the change in the other 5.
+      // The change found is the movement (0.1 mm, 20″) within a few of its 1σ (asserted on
+      // the record below, which states the 1σ). One bar placement leaves the rotation about
+      // the bar undetermined: the change in the other 5.
       if (lineMethod()) {
         EXPECT_EQ(cam["change_dof"], 5) << cam.dump();
       } else {
@@ -243,6 +244,18 @@ TEST_P(ServiceCheck, CameraMovedAfterTheCommitIsNamed) {
   EXPECT_FALSE(good_lamp);
   const json rec = record(s);
   EXPECT_EQ(rec["verdict"], "moved");
+  // The size of the change the record reports is the movement applied, within a few of the 1σ
+  // it states along the change (3σ: the seed is fixed, one draw), for both methods.
+  for (const auto& cam : rec["cameras"]) {
+    if (cam["name"] != name) continue;
+    ASSERT_TRUE(cam.contains("sigma_translation_mm")) << cam.dump();
+    EXPECT_NEAR(cam["translation_mm"].get<double>(), 0.1,
+                3 * cam["sigma_translation_mm"].get<double>())
+        << cam.dump();
+    EXPECT_NEAR(cam["rotation_arcsec"].get<double>(), 20.0,
+                3 * cam["sigma_rotation_arcsec"].get<double>())
+        << cam.dump();
+  }
   // The status the client prints names the camera too.
   EXPECT_NE(s["message"].get<std::string>().find(name + " moved"), std::string::npos)
       << s["message"];
