@@ -5,3 +5,6 @@ install(FILES spancal.sysusers.conf DESTINATION lib/sysusers.d RENAME spancal.co
 install(FILES spancal.tmpfiles.conf DESTINATION lib/tmpfiles.d RENAME spancal.conf)
 install(FILES 60-spancal-gpio.rules DESTINATION lib/udev/rules.d)
 install(FILES spancal.sysctl.conf DESTINATION lib/sysctl.d RENAME 60-spancal.conf)
+# Examples a site copies and fills in (docs/output-format.md, "Learning of a commit").
+install(FILES spancal-commit-hook.path spancal-commit-hook.service
+        DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples/systemd)

@@ -10,6 +10,7 @@
 #include "calib/core/error.hpp"
 #include "calib/core/residual_scale.hpp"
 #include "calib/io/atomic_file.hpp"
+#include "calib/io/camera_model_file.hpp"
 #include "calib/io/json_file.hpp"
 #include "spancal_version.hpp"
 
@@ -50,6 +51,21 @@ nlohmann::json refinedIntrinsicsJson(const CameraExtrinsics& c) {
           {"covariance", matrixRows(c.intrinsics_covariance)},
           {"image_width", c.intrinsics.width},
           {"image_height", c.intrinsics.height}};
+}
+
+// The intrinsics the extrinsics were solved with (refined or as given): what a reader must pair
+// them with. Absent when the solver left none (a closed-form result without its inputs).
+bool hasIntrinsics(const CameraExtrinsics& c) {
+  return c.intrinsics.fx > 0 && c.intrinsics.width > 0;
+}
+
+nlohmann::json intrinsicsJson(const CameraExtrinsics& c) {
+  const CameraIntrinsics& k = c.intrinsics;
+  return {{"source", intrinsicsSource(c)},
+          {"camera_matrix", {{k.fx, k.skew, k.cx}, {0.0, k.fy, k.cy}, {0.0, 0.0, 1.0}}},
+          {"distortion_coefficients", {k.dist.k1, k.dist.k2, k.dist.p1, k.dist.p2, k.dist.k3}},
+          {"image_width", k.width},
+          {"image_height", k.height}};
 }
 
 nlohmann::json budgetJson(const ErrorBudget& b) {
@@ -109,6 +125,7 @@ nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& solution,
                             {"covariance", matrixRows(c.covariance)},
                             {"points", c.points},
                             {"rms_px", c.rms_px}});
+    if (hasIntrinsics(c)) j["cameras"].back()["intrinsics"] = intrinsicsJson(c);
     if (c.intrinsics_refined) j["cameras"].back()["refined_intrinsics"] = refinedIntrinsicsJson(c);
     if (c.has_budget) j["cameras"].back()["error_budget"] = budgetJson(c.budget);
     if (c.residual_dof > 0) {
@@ -150,6 +167,14 @@ std::string extrinsicsToYaml(const ExtrinsicsSolution& solution, const Extrinsic
        << c.rms_px;
     if (c.residual_dof > 0)
       fs << "residual_sigma_px" << c.residual_sigma_px << "residual_dof" << c.residual_dof;
+    if (hasIntrinsics(c)) {
+      const CameraIntrinsics& k = c.intrinsics;
+      const cv::Mat K = (cv::Mat_<double>(3, 3) << k.fx, k.skew, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+      const cv::Mat D =
+          (cv::Mat_<double>(1, 5) << k.dist.k1, k.dist.k2, k.dist.p1, k.dist.p2, k.dist.k3);
+      fs << "intrinsics_source" << intrinsicsSource(c) << "image_width" << k.width << "image_height"
+         << k.height << "camera_matrix" << K << "distortion_coefficients" << D;
+    }
     fs << "}";
   }
   fs << "]";
@@ -161,6 +186,29 @@ void writeExtrinsics(const std::filesystem::path& dir, const ExtrinsicsSolution&
   writeFileAtomically(dir / kExtrinsicsYaml, extrinsicsToYaml(s, meta), mode);
   writeFileAtomically(dir / kExtrinsicsJson, extrinsicsToJson(s, meta).dump(2) + "\n", mode);
 }
+
+namespace {
+
+// A camera's "intrinsics" object back into `e` (intrinsics, intrinsics_refined); validated.
+void readIntrinsicsJson(const JsonNode& n, CameraExtrinsics& e) {
+  const std::string source = n.at("source").string();
+  if (source != "refined" && source != "given") n.at("source").fail("expected refined or given");
+  e.intrinsics_refined = source == "refined";
+  const JsonNode K = n.at("camera_matrix"), D = n.at("distortion_coefficients");
+  if (K.size() != 3 || K.at(0).size() != 3 || K.at(1).size() != 3) K.fail("expected a 3x3 matrix");
+  if (D.size() != 5) D.fail("expected 5 numbers (k1 k2 p1 p2 k3)");
+  CameraIntrinsics& k = e.intrinsics;
+  k.fx = K.at(0).at(0).number(), k.skew = K.at(0).at(1).number(), k.cx = K.at(0).at(2).number();
+  k.fy = K.at(1).at(1).number(), k.cy = K.at(1).at(2).number();
+  double d[5];
+  for (size_t i = 0; i < 5; ++i) d[i] = D.at(i).number();
+  k.dist = Distortion::fromArray(d);
+  k.width = n.at("image_width").integer();
+  k.height = n.at("image_height").integer();
+  k.validate(e.camera + " intrinsics");
+}
+
+}  // namespace
 
 ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file, ExtrinsicsMetadata* meta) {
   const nlohmann::json doc = readJsonFile(file);
@@ -218,6 +266,7 @@ ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file, Extrins
       if (!(e.residual_sigma_px > 0) || !(e.residual_dof > 0) || !std::isfinite(e.residual_dof))
         c.at("residual_sigma_px").fail("expected residual_sigma_px and residual_dof > 0");
     }
+    if (c.has("intrinsics")) readIntrinsicsJson(c.at("intrinsics"), e);
     s.cameras.push_back(e);
   }
   if (root.has("views")) {

@@ -265,8 +265,12 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
       {"commit", "Commit a solved session that passed its gates (auto_commit = false)"},
       {"history", "List the committed revisions"},
       {"export", "Print the committed extrinsics (--format yaml|json|kalibr)"},
-      {"watch", "Follow the session's events until it ends"}};
+      {"watch",
+       "Follow the session's events until it ends; --commits: one line per committed revision"}};
   auto as_json = std::make_shared<bool>(false);
+  auto commits = std::make_shared<bool>(false);
+  auto out_dir = std::make_shared<std::string>("/var/lib/spancald/extrinsics");
+  auto count = std::make_shared<int>(0);
   for (const auto& [name, help] : simple) {
     auto* cmd = app.add_subcommand(name, help);
     cmd->add_option("--socket", *socket, "spancald's control socket")->capture_default_str();
@@ -276,7 +280,17 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
       cmd->add_option("--format", *format, "yaml, json or kalibr")
           ->capture_default_str()
           ->check(CLI::IsMember({"yaml", "json", "kalibr"}));
-    out.emplace_back(cmd, [socket, format, verb, as_json]() {
+    if (verb == "watch") {
+      cmd->add_flag("--commits", *commits,
+                    "follow the extrinsics folder instead of the session: the current revision, "
+                    "then one line per commit (needs only read access: group spancal-read)");
+      cmd->add_option("--dir", *out_dir, "with --commits: spancald's [output] dir")
+          ->capture_default_str();
+      cmd->add_option("--count", *count, "with --commits: stop after this many lines (0: never)")
+          ->check(CLI::NonNegativeNumber);
+    }
+    out.emplace_back(cmd, [socket, format, verb, as_json, commits, out_dir, count]() {
+      if (verb == "watch" && *commits) return watchCommits(*out_dir, *count, *as_json);
       ControlConnection c(*socket);
       nlohmann::json request{{"cmd", verb}};
       if (verb == "export") request["format"] = *format;

@@ -2,6 +2,7 @@
 # the same code the service runs.
 add_library(spancald_core STATIC
   commit_store.cpp
+  revision_files.cpp
   config.cpp
   check_run.cpp
   config_checks.cpp
@@ -19,10 +20,12 @@ add_library(spancald_core STATIC
   session_machine.cpp
   toml_node.cpp)
 target_include_directories(spancald_core PUBLIC ${PROJECT_SOURCE_DIR})
+# SHA-256 of the committed files (revision_files.cpp: SHA256SUMS).
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 target_link_libraries(spancald_core
   PUBLIC spancal_calib spancal_acquire PkgConfig::TOMLPP nlohmann_json::nlohmann_json
          spdlog::spdlog PkgConfig::SYSTEMD
-  PRIVATE spancal_version spancal_warnings)
+  PRIVATE OpenSSL::Crypto spancal_version spancal_warnings)
 
 add_executable(spancald main.cpp)
 target_link_libraries(spancald PRIVATE spancald_core spancal_version CLI11::CLI11 spancal_warnings)

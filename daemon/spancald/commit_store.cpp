@@ -1,17 +1,19 @@
 #include "daemon/spancald/commit_store.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
-
-#include <opencv2/core.hpp>
 
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
@@ -22,9 +24,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kChecksumKey = "checksum";
 constexpr const char* kHighWaterFile = "last_revision";  // in history/
-constexpr std::string_view kYamlChecksumLine = "checksum: \"";
+constexpr const char* kLegacyDir = "legacy";             // in history/
 
 std::string readAll(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -34,23 +35,69 @@ std::string readAll(const fs::path& p) {
   return ss.str();
 }
 
-// "r000012.json" -> 12; -1 for any other name.
-int revisionOfName(const std::string& n, std::string* ext = nullptr) {
-  if (n.size() != 12 || n[0] != 'r' || n[7] != '.') return -1;
-  const std::string e = n.substr(8);
-  if (e != "json" && e != "yaml") return -1;
-  for (int i = 1; i < 7; ++i)
-    if (n[static_cast<std::size_t>(i)] < '0' || n[static_cast<std::size_t>(i)] > '9') return -1;
-  if (ext) *ext = e;
-  return std::atoi(n.c_str() + 1);
+[[noreturn]] void failErrno(const fs::path& p, const char* call) {
+  throw InputError(p.string() + ": " + call + " failed: " + std::strerror(errno));
 }
 
-std::optional<CommitRecord> verifiedOrNone(const fs::path& p) {
+void fsyncDir(const fs::path& d) {
+  const int fd = ::open(d.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) failErrno(d, "open");
+  const int rc = ::fsync(fd);
+  const int saved = errno;
+  ::close(fd);
+  errno = saved;
+  if (rc != 0) failErrno(d, "fsync");
+}
+
+std::string tempName(const std::string& what) {
+  std::random_device rd;
+  return std::string(kAtomicTempPrefix) + what + "-" + std::to_string(rd());
+}
+
+// Replaces (or creates) the symbolic link `at` by one to `target` in one rename(2).
+void replaceSymlink(const fs::path& at, const std::string& target) {
+  const fs::path tmp = at.parent_path() / tempName(at.filename().string());
+  if (::symlink(target.c_str(), tmp.c_str()) != 0) failErrno(tmp, "symlink");
+  if (::rename(tmp.c_str(), at.c_str()) != 0) {
+    const int saved = errno;
+    ::unlink(tmp.c_str());
+    errno = saved;
+    failErrno(at, "rename");
+  }
+  fsyncDir(at.parent_path());
+}
+
+std::string revisionName(int revision) {
+  char name[16];
+  std::snprintf(name, sizeof name, "r%06d", revision);
+  return name;
+}
+
+// "r000012.json" (the layout before revision folders) -> 12; -1 for any other name.
+int legacyRevision(const std::string& n, std::string* ext = nullptr) {
+  if (n.size() != 12 || n[7] != '.' || revisionOfDirName(n.substr(0, 7)) < 0) return -1;
+  const std::string e = n.substr(8);
+  if (e != "json" && e != "yaml") return -1;
+  if (ext) *ext = e;
+  return revisionOfDirName(n.substr(0, 7));
+}
+
+std::optional<CommitRecord> verifiedFileOrNone(const fs::path& p) {
   std::error_code ec;
   if (!fs::is_regular_file(p, ec)) return std::nullopt;
   try {
     return verifyCommittedFile(p);
   } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+std::optional<CommitRecord> verifiedDirOrNone(const fs::path& d, int revision,
+                                              std::string* why = nullptr) {
+  try {
+    return verifyRevisionDir(d, revision);
+  } catch (const std::exception& e) {
+    if (why) *why = e.what();
     return std::nullopt;
   }
 }
@@ -63,103 +110,23 @@ bool finite(const ExtrinsicsSolution& s) {
   return std::isfinite(s.sigma0_px);
 }
 
+// A folder's permission bits for files of mode m: search wherever read is granted.
+unsigned dirBits(unsigned m) {
+  return 0700 | (m & 0070) | ((m & 0040) ? 0010 : 0) | (m & 0007) | ((m & 0004) ? 0001 : 0);
+}
+
+bool isSymlink(const fs::path& p) {
+  std::error_code ec;
+  return fs::is_symlink(fs::symlink_status(p, ec));
+}
+
 }  // namespace
 
-std::uint64_t fnv1a64(std::string_view bytes) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
-
-std::string checksumText(std::string_view bytes) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "fnv1a64:%016llx",
-                static_cast<unsigned long long>(fnv1a64(bytes)));
-  return buf;
-}
-
-std::string committedJson(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta) {
-  nlohmann::json j = extrinsicsToJson(s, meta);
-  j[kChecksumKey] = checksumText(j.dump());
-  return j.dump(2) + "\n";
-}
-
-std::string committedYaml(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta) {
-  std::string y = extrinsicsToYaml(s, meta);
-  if (y.empty() || y.back() != '\n') y += '\n';
-  return y + std::string(kYamlChecksumLine) + checksumText(y) + "\"\n";
-}
-
-CommitRecord verifyCommittedJson(const std::string& text, const std::string& name) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(name + ": not valid JSON: " + e.what());
-  }
-  if (!j.is_object() || !j.contains(kChecksumKey) || !j[kChecksumKey].is_string())
-    throw InputError(name + ": no checksum");
-  const std::string stored = j[kChecksumKey];
-  j.erase(kChecksumKey);
-  if (checksumText(j.dump()) != stored)
-    throw InputError(name + ": checksum mismatch (the file is damaged or was edited)");
-  CommitRecord r;
-  try {
-    r.revision = j.at("revision").get<int>();
-    r.created = j.at("created").get<std::string>();
-    r.session_id = j.at("session_id").get<std::string>();
-    r.method = j.at("method").get<std::string>();
-    if (!j.at("cameras").is_array() || j.at("cameras").empty())
-      throw InputError(name + ": no cameras");
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(name + ": " + e.what());
-  }
-  r.checksum = stored;
-  return r;
-}
-
-CommitRecord verifyCommittedYaml(const std::string& text, const std::string& name) {
-  const std::size_t at = text.rfind(std::string("\n") + std::string(kYamlChecksumLine));
-  if (at == std::string::npos) throw InputError(name + ": no checksum line");
-  const std::string body = text.substr(0, at + 1);
-  const std::size_t start = at + 1 + kYamlChecksumLine.size();
-  const std::size_t end = text.find('"', start);
-  if (end == std::string::npos || text.compare(end, std::string::npos, "\"\n") != 0)
-    throw InputError(name + ": malformed checksum line");
-  const std::string stored = text.substr(start, end - start);
-  if (checksumText(body) != stored)
-    throw InputError(name + ": checksum mismatch (the file is damaged or was edited)");
-  CommitRecord r;
-  try {
-    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    if (!fs.isOpened()) throw InputError(name + ": OpenCV cannot read it");
-    if (std::string(fs["format"]) != "spancal-extrinsics")
-      throw InputError(name + ": wrong format");
-    r.revision = static_cast<int>(fs["revision"]);
-    r.created = std::string(fs["created"]);
-    r.session_id = std::string(fs["session_id"]);
-    r.method = std::string(fs["method"]);
-    const cv::FileNode cams = fs["cameras"];
-    if (!cams.isSeq() || cams.size() == 0) throw InputError(name + ": no cameras");
-    for (const auto& c : cams) {
-      cv::Mat T;
-      c["T_base_cam"] >> T;
-      if (T.rows != 4 || T.cols != 4) throw InputError(name + ": T_base_cam is not 4x4");
-    }
-  } catch (const cv::Exception& e) {
-    throw InputError(name + ": OpenCV: " + e.what());
-  }
-  r.checksum = stored;
-  return r;
-}
-
-CommitRecord verifyCommittedFile(const fs::path& file) {
-  const std::string text = readAll(file);
-  if (file.extension() == ".json") return verifyCommittedJson(text, file.string());
-  return verifyCommittedYaml(text, file.string());
+int revisionOfDirName(const std::string& n) {
+  if (n.size() != 7 || n[0] != 'r') return -1;
+  for (std::size_t i = 1; i < 7; ++i)
+    if (n[i] < '0' || n[i] > '9') return -1;
+  return std::atoi(n.c_str() + 1);
 }
 
 CommitStore::CommitStore(CommitStoreOptions options) : options_(std::move(options)) {
@@ -167,11 +134,8 @@ CommitStore::CommitStore(CommitStoreOptions options) : options_(std::move(option
   fs::create_directories(options_.dir / "history", ec);
   if (ec) throw InputError(options_.dir.string() + ": cannot create: " + ec.message());
   if (options_.gid) {
-    // Directory mode: the file mode plus search permission where read is granted, set-gid so
-    // every file created inside gets the group at creation.
-    const unsigned m = options_.mode;
-    const unsigned dmode =
-        02000 | 0700 | (m & 0070) | ((m & 0040) ? 0010 : 0) | (m & 0007) | ((m & 0004) ? 0001 : 0);
+    // Set-gid, so every file and folder created inside gets the group at creation.
+    const unsigned dmode = 02000 | dirBits(options_.mode);
     for (const fs::path& d : {options_.dir, options_.dir / "history"}) {
       // Already right (tmpfiles.d sets it; the unit's RestrictSUIDSGID= forbids us to)?
       struct stat st {};
@@ -183,39 +147,90 @@ CommitStore::CommitStore(CommitStoreOptions options) : options_(std::move(option
       if (::chmod(d.c_str(), dmode) != 0) throw InputError(d.string() + ": chmod failed");
     }
   }
-  stale_removed_ =
-      removeStaleTemporaries(options_.dir) + removeStaleTemporaries(options_.dir / "history");
+  removeTemporaries();
+  migrateLegacy();
   repair();
+  if (currentTarget() >= 0) ensureCompatLinks();
 }
 
-fs::path CommitStore::historyFile(int revision, const std::string& ext) const {
-  char name[32];
-  std::snprintf(name, sizeof name, "r%06d.%s", revision, ext.c_str());
-  return options_.dir / "history" / name;
+void CommitStore::removeTemporaries() {
+  // Files, folders (a revision being written or pruned) and links (the next `current`).
+  for (const fs::path& d : {options_.dir, options_.dir / "history"}) {
+    std::error_code ec;
+    std::vector<fs::path> stale;
+    for (const auto& e : fs::directory_iterator(d, ec))
+      if (e.path().filename().string().rfind(kAtomicTempPrefix, 0) == 0) stale.push_back(e.path());
+    for (const auto& p : stale)
+      if (fs::remove_all(p, ec) > 0 && !ec) ++stale_removed_;
+  }
+}
+
+fs::path CommitStore::revisionDir(int revision) const {
+  return options_.dir / "history" / revisionName(revision);
+}
+
+fs::path CommitStore::makeDir(const fs::path& p) const {
+  const unsigned bits = dirBits(options_.mode);
+  if (::mkdir(p.c_str(), bits) != 0) failErrno(p, "mkdir");
+  // The umask may have narrowed the bits; keep the inherited set-gid bit when widening them.
+  struct stat st {};
+  if (::stat(p.c_str(), &st) != 0) failErrno(p, "stat");
+  if ((st.st_mode & 0777) != bits && ::chmod(p.c_str(), bits | (st.st_mode & S_ISGID)) != 0)
+    failErrno(p, "chmod (the service's umask narrows folder modes: set UMask=0027 or wider)");
+  return p;
+}
+
+int CommitStore::currentTarget() const {
+  std::error_code ec;
+  const fs::path t = fs::read_symlink(options_.dir / kCurrentLink, ec);
+  if (ec || t.parent_path() != "history") return -1;
+  return revisionOfDirName(t.filename().string());
+}
+
+void CommitStore::makeCurrent(int revision) {
+  replaceSymlink(options_.dir / kCurrentLink, "history/" + revisionName(revision));
+  ensureCompatLinks();
+}
+
+void CommitStore::ensureCompatLinks() {
+  for (const char* name : {kExtrinsicsYaml, kExtrinsicsJson}) {
+    const fs::path at = options_.dir / name;
+    const std::string target = std::string(kCurrentLink) + "/" + name;
+    std::error_code ec;
+    if (isSymlink(at) && fs::read_symlink(at, ec) == target) continue;
+    replaceSymlink(at, target);
+  }
 }
 
 std::optional<CommitRecord> CommitStore::current() const {
-  const fs::path p = options_.dir / kExtrinsicsJson;
-  if (!fs::exists(p)) return std::nullopt;
-  return verifyCommittedFile(p);
+  // Through the link's target, read once: a commit swapping `current` meanwhile cannot give
+  // this check files of two revisions.
+  if (!isSymlink(options_.dir / kCurrentLink)) return std::nullopt;
+  const int r = currentTarget();
+  if (r < 0)
+    throw InputError((options_.dir / kCurrentLink).string() +
+                     ": does not name a folder history/rNNNNNN");
+  return verifyRevisionDir(revisionDir(r), r);
 }
 
 std::optional<CommitRecord> CommitStore::currentOrNone() const {
-  return verifiedOrNone(options_.dir / kExtrinsicsJson);
+  try {
+    return current();
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
 }
 
 int CommitStore::highWaterMark() const {
-  int mark = 0;
+  int mark = std::max(0, currentTarget());
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(options_.dir / "history", ec))
-    mark = std::max(mark, revisionOfName(e.path().filename().string()));
-  {
-    std::ifstream in(options_.dir / "history" / kHighWaterFile);
-    int stored = 0;
-    if (in >> stored) mark = std::max(mark, stored);
+  for (const auto& e : fs::directory_iterator(options_.dir / "history", ec)) {
+    const std::string n = e.path().filename().string();
+    mark = std::max({mark, revisionOfDirName(n), legacyRevision(n)});
   }
-  for (const char* name : {kExtrinsicsYaml, kExtrinsicsJson})
-    if (const auto r = verifiedOrNone(options_.dir / name)) mark = std::max(mark, r->revision);
+  std::ifstream in(options_.dir / "history" / kHighWaterFile);
+  int stored = 0;
+  if (in >> stored) mark = std::max(mark, stored);
   return mark;
 }
 
@@ -223,94 +238,122 @@ std::vector<CommitRecord> CommitStore::history() const {
   std::vector<CommitRecord> out;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(options_.dir / "history", ec)) {
-    const std::string n = e.path().filename().string();
-    if (n.size() != 12 || n[0] != 'r' || e.path().extension() != ".json") continue;
-    CommitRecord r;
-    try {
-      r = verifyCommittedFile(e.path());
-    } catch (const InputError&) {
-      r.revision = std::atoi(n.c_str() + 1);
-    }
-    out.push_back(r);
+    const int r = revisionOfDirName(e.path().filename().string());
+    if (r < 0) continue;
+    if (const auto v = verifiedDirOrNone(e.path(), r))
+      out.push_back(*v);
+    else
+      out.push_back(CommitRecord{r, "", "", "", ""});
   }
   std::sort(out.begin(), out.end(),
             [](const CommitRecord& a, const CommitRecord& b) { return a.revision > b.revision; });
   return out;
 }
 
-void CommitStore::repair() {
-  // Every verified copy, by revision and kind.
-  struct Copies {
+// The layout before revision folders: each complete pair into a folder of its own.
+void CommitStore::migrateLegacy() {
+  const fs::path hist = options_.dir / "history";
+  std::vector<fs::path> legacy;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(hist, ec))
+    if (legacyRevision(e.path().filename().string()) >= 0) legacy.push_back(e.path());
+  for (const char* name : {kExtrinsicsYaml, kExtrinsicsJson})
+    if (!isSymlink(options_.dir / name) && fs::is_regular_file(options_.dir / name, ec))
+      legacy.push_back(options_.dir / name);
+  if (legacy.empty()) return;
+  struct Pair {
     std::optional<fs::path> yaml, json;
-    CommitRecord yaml_rec, json_rec;
+    CommitRecord y, j;
   };
-  std::map<int, Copies> copies;
-  auto add = [&](const fs::path& p, const std::string& ext) {
-    const auto r = verifiedOrNone(p);
-    if (!r) return;
-    Copies& c = copies[r->revision];
-    if (ext == "yaml" && !c.yaml) c.yaml = p, c.yaml_rec = *r;
-    if (ext == "json" && !c.json) c.json = p, c.json_rec = *r;
-  };
-  const auto cur_yaml = verifiedOrNone(options_.dir / kExtrinsicsYaml);
-  const auto cur_json = verifiedOrNone(options_.dir / kExtrinsicsJson);
-  add(options_.dir / kExtrinsicsYaml, "yaml");
-  add(options_.dir / kExtrinsicsJson, "json");
+  std::map<int, Pair> pairs;
+  for (const auto& p : legacy) {
+    const auto r = verifiedFileOrNone(p);
+    if (!r) continue;
+    Pair& c = pairs[r->revision];
+    if (p.extension() == ".yaml" && !c.yaml) c.yaml = p, c.y = *r;
+    if (p.extension() == ".json" && !c.json) c.json = p, c.j = *r;
+  }
+  std::set<int> migrated;
+  for (const auto& [rev, c] : pairs) {
+    if (!c.yaml || !c.json || c.y.session_id != c.j.session_id || c.y.created != c.j.created)
+      continue;
+    std::error_code e2;
+    if (!fs::exists(revisionDir(rev), e2)) {
+      std::vector<std::pair<std::string, std::string>> files{{kExtrinsicsJson, readAll(*c.json)},
+                                                             {kExtrinsicsYaml, readAll(*c.yaml)}};
+      files.emplace_back(kManifestFile, manifestText(files));
+      const fs::path tmp = makeDir(hist / tempName(revisionName(rev)));
+      for (const auto& [name, content] : files)
+        writeFileAtomically(tmp / name, content, options_.mode);
+      if (::rename(tmp.c_str(), revisionDir(rev).c_str()) != 0)
+        failErrno(revisionDir(rev), "rename");
+      fsyncDir(hist);
+      repair_log_.push_back("migrated revision " + std::to_string(rev) + " to history/" +
+                            revisionName(rev) + "/ (written before camera model files: none)");
+    }
+    migrated.insert(rev);
+  }
+  // Nothing is deleted that is not in a folder now: the rest is kept for a person to look at.
+  for (const auto& p : legacy) {
+    const auto r = verifiedFileOrNone(p);
+    if (r && migrated.count(r->revision)) {
+      fs::remove(p, ec);
+      continue;
+    }
+    if (!fs::exists(hist / kLegacyDir)) makeDir(hist / kLegacyDir);
+    const std::string name = (p.parent_path() == hist ? "" : "current-") + p.filename().string();
+    fs::rename(p, hist / kLegacyDir / name, ec);
+    repair_log_.push_back(p.string() + " is part of no complete revision; moved to history/" +
+                          kLegacyDir + "/" + name);
+  }
+  fsyncDir(hist);
+  fsyncDir(options_.dir);
+}
+
+void CommitStore::repair() {
+  std::map<int, CommitRecord> valid;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(options_.dir / "history", ec)) {
-    std::string ext;
-    if (revisionOfName(e.path().filename().string(), &ext) >= 0) add(e.path(), ext);
+    const int r = revisionOfDirName(e.path().filename().string());
+    if (r < 0) continue;
+    if (const auto v = verifiedDirOrNone(e.path(), r)) valid[r] = *v;
   }
-  // The newest revision with both files of one commit (same session and time).
-  int chosen = -1;
-  for (auto it = copies.rbegin(); it != copies.rend(); ++it) {
-    const Copies& c = it->second;
-    if (c.yaml && c.json && c.yaml_rec.session_id == c.json_rec.session_id &&
-        c.yaml_rec.created == c.json_rec.created) {
-      chosen = it->first;
-      break;
-    }
-  }
-  if (chosen < 0) {
-    if (cur_yaml || cur_json)
-      repair_log_.push_back(
-          "no complete revision anywhere; the current files are left as they are");
+  const int target = currentTarget();
+  const bool has_link = isSymlink(options_.dir / kCurrentLink);
+  if (valid.empty()) {
+    if (has_link)
+      repair_log_.push_back("no complete revision anywhere; `current` is left as it is");
     return;
   }
-  const int newest_current =
-      std::max(cur_yaml ? cur_yaml->revision : -1, cur_json ? cur_json->revision : -1);
-  const bool current_ok =
-      cur_yaml && cur_json && cur_yaml->revision == chosen && cur_json->revision == chosen;
-  if (!current_ok) {
-    if (chosen < newest_current) {
-      // The current files hold a newer revision than any complete pair: writing `chosen`
-      // would roll the calibration back. Leave them and say so.
-      repair_log_.push_back("revision " + std::to_string(newest_current) +
-                            " is incomplete (one file damaged, no history copy); left as is, "
-                            "not rolled back to revision " +
-                            std::to_string(chosen));
-      return;
-    }
-    const Copies& c = copies[chosen];
-    // Read both sources before writing either (a source may be the file being replaced).
-    const std::string yaml = readAll(*c.yaml), json = readAll(*c.json);
-    if (!(cur_yaml && cur_yaml->revision == chosen))
-      writeFileAtomically(options_.dir / kExtrinsicsYaml, yaml, options_.mode);
-    if (!(cur_json && cur_json->revision == chosen))
-      writeFileAtomically(options_.dir / kExtrinsicsJson, json, options_.mode);
+  const int newest = valid.rbegin()->first;
+  if (target == newest) return;
+  if (target >= 0 && valid.count(target)) {
+    makeCurrent(newest);
     repaired_ = true;
-    repair_log_.push_back("finished the interrupted commit of revision " + std::to_string(chosen) +
-                          " from its verified copies");
+    repair_log_.push_back("finished the interrupted commit of revision " + std::to_string(newest) +
+                          " (its folder was complete; `current` still named revision " +
+                          std::to_string(target) + ")");
+    return;
   }
-  // The history copy of the revision in use, when damaged or missing.
-  for (const char* ext : {"yaml", "json"}) {
-    const fs::path h = historyFile(chosen, ext);
-    if (verifiedOrNone(h)) continue;
-    writeFileAtomically(h, readAll(options_.dir / (std::string("extrinsics.") + ext)),
-                        options_.mode);
-    repair_log_.push_back("restored " + h.filename().string() + " from the current " +
-                          std::string(ext) + " file");
+  // `current` is missing, names nothing, or its revision does not verify.
+  std::string why = "no `current` link";
+  int held = -1;
+  if (target >= 0) {
+    verifiedDirOrNone(revisionDir(target), target, &why);
+    for (const char* name : {kExtrinsicsJson, kExtrinsicsYaml})
+      if (const auto r = verifiedFileOrNone(revisionDir(target) / name))
+        held = std::max(held, r->revision);
+  } else if (has_link) {
+    why = "`current` does not name a folder history/rNNNNNN";
   }
+  if (held > newest) {
+    repair_log_.push_back("revision " + std::to_string(held) + " is damaged (" + why +
+                          "); left as is, not rolled back to revision " + std::to_string(newest));
+    return;
+  }
+  makeCurrent(newest);
+  repaired_ = true;
+  repair_log_.push_back("made revision " + std::to_string(newest) + " current (" + why + ")");
 }
 
 CommitRecord CommitStore::commit(const ExtrinsicsSolution& solution,
@@ -321,38 +364,43 @@ CommitRecord CommitStore::commit(const ExtrinsicsSolution& solution,
   meta.session_id = session_id;
   meta.created = utcNowIso8601();
   meta.revision = highWaterMark() + 1;
+  const RevisionContent content = revisionContent(solution, meta);  // may refuse: nothing written
   // The number is taken before any file of it exists: a crash from here on never lets a later
   // commit reuse it for other content.
-  writeFileAtomically(options_.dir / "history" / kHighWaterFile,
-                      std::to_string(meta.revision) + "\n", options_.mode);
-  const std::string json = committedJson(solution, meta);
-  const std::string yaml = committedYaml(solution, meta);
-  writeFileAtomically(historyFile(meta.revision, "yaml"), yaml, options_.mode);
-  writeFileAtomically(historyFile(meta.revision, "json"), json, options_.mode);
-  writeFileAtomically(options_.dir / kExtrinsicsYaml, yaml, options_.mode);
-  writeFileAtomically(options_.dir / kExtrinsicsJson, json, options_.mode);
+  const fs::path hist = options_.dir / "history";
+  writeFileAtomically(hist / kHighWaterFile, std::to_string(meta.revision) + "\n", options_.mode);
+  const fs::path tmp = makeDir(hist / tempName(revisionName(meta.revision)));
+  for (const auto& [name, text] : content.files)
+    writeFileAtomically(tmp / name, text, options_.mode);
+  const fs::path dir = revisionDir(meta.revision);
+  if (::rename(tmp.c_str(), dir.c_str()) != 0) failErrno(dir, "rename");
+  fsyncDir(hist);
+  makeCurrent(meta.revision);
+  notes_ = content.notes;
   prune();
-  return verifyCommittedJson(json, "committed revision");
+  return verifyCommittedJson(content.files.front().second, "committed revision");
 }
 
 void CommitStore::prune() {
-  // By every history file name (an interrupted pruning may have left one file of a pair).
+  // By every folder name, verified or not (an interrupted commit or pruning leaves none: they
+  // work under temporary names).
   std::set<int> revisions;
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(options_.dir / "history", ec)) {
-    const int r = revisionOfName(e.path().filename().string());
+  const fs::path hist = options_.dir / "history";
+  for (const auto& e : fs::directory_iterator(hist, ec)) {
+    const int r = revisionOfDirName(e.path().filename().string());
     if (r >= 0) revisions.insert(r);
   }
   const std::size_t keep = static_cast<std::size_t>(std::max(options_.history, 1));
-  const auto cur = currentOrNone();
+  const int cur = currentTarget();
   std::size_t kept = 0;
   for (auto it = revisions.rbegin(); it != revisions.rend(); ++it) {
-    if (kept < keep || (cur && cur->revision == *it)) {
+    if (kept < keep || *it == cur) {
       ++kept;
       continue;
     }
-    fs::remove(historyFile(*it, "yaml"), ec);
-    fs::remove(historyFile(*it, "json"), ec);
+    const fs::path doomed = hist / tempName("prune-" + revisionName(*it));
+    if (::rename(revisionDir(*it).c_str(), doomed.c_str()) == 0) fs::remove_all(doomed, ec);
   }
 }
 

@@ -1,26 +1,36 @@
 #pragma once
-// The committed extrinsics and their history (docs/daemon.md, "Commit store").
+// The committed calibration and its history (docs/daemon.md, "Commit store";
+// docs/output-format.md).
 //
-//   <dir>/extrinsics.yaml, extrinsics.json        the current calibration
-//   <dir>/history/r<NNNNNN>.yaml, r<NNNNNN>.json  every committed revision (newest `history`)
+//   <dir>/history/r<NNNNNN>/           one committed revision, whole (revision_files.hpp):
+//                                      extrinsics.{json,yaml}, camera_<name>.{yaml,cameramodel},
+//                                      SHA256SUMS
+//   <dir>/current -> history/r<NNNNNN> the revision in use (a relative symbolic link)
+//   <dir>/extrinsics.yaml, .json       links to current/extrinsics.*, for existing readers
+//   <dir>/history/last_revision        the highest revision number ever started
 //
-// Each file is replaced atomically (calib/io/atomic_file.hpp), so a reader sees a previous
-// version or the new one, whole. Both carry a checksum (FNV-1a 64 of the content; for YAML
-// the bytes before the final `checksum:` line, for JSON the document without its `checksum`
-// key, as nlohmann::json::dump() prints it), so a reader can tell a complete file from
-// anything else. A commit writes the history copy first and the current files last: a crash
-// at any point leaves the previous current files in place.
-// Repair at start (docs/reliability.md): the checksums decide, never the newest file name.
-// Every copy of every revision (the current pair and history) is verified; the newest revision
-// with a verified YAML and a verified JSON of the same commit is the one in use; the current
-// pair is rewritten only to that revision and only when it is newer than every verified
-// current file, so a valid current pair is never rolled back; a missing or damaged history copy
-// of it is restored from the current pair. Revision numbers are never reused: the highest one
-// ever started is kept in history/last_revision (written before any file of a new revision),
-// and a new revision is above it and above every file name found. Pruning counts revisions by
-// every history file name, so an interrupted pruning leaves nothing behind for good.
-// Files get the configured mode; the group comes from the directory's set-gid bit (set at
-// start), so a file never appears with the wrong group, not even between create and rename.
+// A commit writes the revision into a temporary folder in history/ (every file fsync'ed, then
+// the folder), renames the folder to r<NNNNNN> (fsync history/), then makes it current by
+// rename(2) of a temporary link over `current` (fsync <dir>): one revision becomes current in
+// one step, and a reader that opens `current` once and its files relative to it (openat)
+// never sees files of two revisions. A crash at any point leaves the previous revision current.
+// Repair at start (docs/reliability.md): the checksums decide, never the newest name. Every
+// revision folder is verified (SHA256SUMS and the extrinsics files' own checksums); the newest
+// verified revision is the one in use; `current` is moved only to a revision newer than every
+// verified file `current` holds, so a valid current revision is never rolled back (a damaged
+// current revision is left as it is and said so: the repair log names the file). A revision is
+// stored once, in history/ (the link is not a copy), so there is no second copy to restore.
+// Revision numbers are never reused: the highest one ever started is kept in
+// history/last_revision (written before any file of a new revision), and a new revision is
+// above it and above every folder name found. Pruning removes a revision by renaming its folder
+// to a temporary name first, then deleting it; temporaries (files, folders, links) are removed
+// at start, so an interrupted pruning leaves nothing behind for good. The layout before
+// revision folders (history/r<NNNNNN>.{json,yaml}, regular current files) is migrated at start:
+// each complete pair becomes a revision folder (without camera model files: those files did not
+// record the given intrinsics), files that verify as no complete pair go to history/legacy/.
+// Files get the configured mode, folders that mode plus search where it grants read; the group
+// comes from the directory's set-gid bit (set at start, inherited by new folders), so a file
+// never appears with the wrong group, not even between create and rename.
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -29,29 +39,11 @@
 
 #include "calib/core/extrinsics.hpp"
 #include "calib/io/extrinsics_file.hpp"
+#include "daemon/spancald/revision_files.hpp"
 
 namespace spancal::daemon {
 
-struct CommitRecord {
-  int revision = 0;
-  std::string created;
-  std::string session_id;
-  std::string method;
-  std::string checksum;
-};
-
-std::uint64_t fnv1a64(std::string_view bytes);
-std::string checksumText(std::string_view bytes);  // "fnv1a64:<16 hex digits>"
-
-// The two file bodies of one revision, checksums included.
-std::string committedJson(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta);
-std::string committedYaml(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta);
-
-// Parse and verify a committed file's text; throw InputError (naming `name`) on any defect:
-// syntax, missing checksum, checksum mismatch.
-CommitRecord verifyCommittedJson(const std::string& text, const std::string& name);
-CommitRecord verifyCommittedYaml(const std::string& text, const std::string& name);
-CommitRecord verifyCommittedFile(const std::filesystem::path& file);  // by extension
+inline constexpr const char* kCurrentLink = "current";
 
 struct CommitStoreOptions {
   std::filesystem::path dir;
@@ -62,8 +54,8 @@ struct CommitStoreOptions {
 
 class CommitStore {
  public:
-  // Creates the folders, sets the group, removes stale temporaries and repairs the current
-  // pair from history when a commit was interrupted. Throws InputError naming the folder.
+  // Creates the folders, sets the group, removes stale temporaries, migrates the old layout and
+  // finishes an interrupted commit. Throws InputError naming the folder.
   explicit CommitStore(CommitStoreOptions options);
 
   int staleRemoved() const { return stale_removed_; }
@@ -71,27 +63,40 @@ class CommitStore {
   // What the start-up repair did, one line each (empty: nothing); for the log.
   const std::vector<std::string>& repairLog() const { return repair_log_; }
 
-  // The current revision (verified), if any. Throws InputError when extrinsics.json exists but
-  // does not verify; currentOrNone() returns nullopt then.
+  // The current revision, verified whole. Throws InputError when `current` exists but does not
+  // verify; currentOrNone() returns nullopt then.
   std::optional<CommitRecord> current() const;
   std::optional<CommitRecord> currentOrNone() const;
-  // The highest revision number ever used (files or the persisted mark).
+  // The highest revision number ever used (folders, the persisted mark, the current link).
   int highWaterMark() const;
-  // Writes a new revision (history first, then the current pair); returns it. Refuses a
-  // solution with no cameras or non-finite numbers (InputError), before writing anything.
+  // Writes a new revision and makes it current; returns it. Refuses a solution with no cameras,
+  // non-finite numbers or without its intrinsics (InputError), before writing anything.
   CommitRecord commit(const ExtrinsicsSolution& solution, const std::string& session_id);
-  // Revisions in history/, newest first (unverifiable files are listed with an empty checksum).
+  // Revisions in history/, newest first (a folder that does not verify is listed with an empty
+  // checksum).
   std::vector<CommitRecord> history() const;
-  std::filesystem::path historyFile(int revision, const std::string& ext) const;
+  std::filesystem::path revisionDir(int revision) const;
+  // What the last commit left out (e.g. a camera mrcal cannot express), for the log.
+  const std::vector<std::string>& lastCommitNotes() const { return notes_; }
   const CommitStoreOptions& options() const { return options_; }
 
  private:
+  void removeTemporaries();
+  void migrateLegacy();
   void repair();
   void prune();
+  void makeCurrent(int revision);
+  void ensureCompatLinks();
+  std::filesystem::path makeDir(const std::filesystem::path& p) const;
+  int currentTarget() const;  // the revision `current` names, -1 without one
   CommitStoreOptions options_;
   int stale_removed_ = 0;
   bool repaired_ = false;
   std::vector<std::string> repair_log_;
+  std::vector<std::string> notes_;
 };
+
+// "r000012" -> 12; -1 for any other name.
+int revisionOfDirName(const std::string& name);
 
 }  // namespace spancal::daemon

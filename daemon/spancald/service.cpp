@@ -286,6 +286,8 @@ void Service::on(const act::Check& c) {
 void Service::on(const act::Commit& c) {
   try {
     const CommitRecord r = store_.commit(machine_.lastSolve()->solution, c.session_id);
+    for (const auto& note : store_.lastCommitNotes())
+      spdlog::warn("revision {}: {}", r.revision, note);
     events_.push_back(ev::Committed{r.revision});
   } catch (const std::exception& e) {
     events_.push_back(ev::CommitFailed{e.what()});
@@ -337,7 +339,7 @@ void Service::writeReport(const act::SessionEnded& e, int committed_revision) {
   ro.gates_source = "spancald [gates]";
   // The diff is against what was committed before this session.
   const int before = e.outcome == "committed" ? committed_revision - 1 : committed_revision;
-  if (before > 0) ro.previous = store_.historyFile(before, "json");
+  if (before > 0) ro.previous = store_.revisionDir(before) / kExtrinsicsJson;
   solving_->post([dir = recorder_->dir(), ro, id = e.session_id, result = solved->result] {
     try {
       writeSessionReport(loadSession(dir), *result, ro);

@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "calib/core/error.hpp"
+#include "calib/io/camera_model_file.hpp"
 #include "daemon/spancald/service.hpp"
 
 namespace spancal::daemon {
@@ -95,17 +96,29 @@ nlohmann::json Service::exportJson(const std::string& format) const {
 
 std::string kalibrCamchain(const ExtrinsicsSolution& s, const DaemonConfig& config) {
   std::ostringstream y;
-  y.precision(12);
+  y.precision(17);
   y << "# Kalibr camchain exported by spancald (T_cn_cnm1 maps camera n-1 into camera n, m)\n";
+  y << "# Kalibr numbers cameras from cam0; spancal's names are in each rostopic and below.\n";
   const Pose* previous = nullptr;
   for (std::size_t n = 0; n < s.cameras.size(); ++n) {
     const auto& c = s.cameras[n];
+    // The intrinsics the extrinsics were solved with, as committed; a revision written before
+    // they were committed has only the configured ones, and the export says so.
+    const bool committed = c.intrinsics.fx > 0 && c.intrinsics.width > 0;
     const int idx = config.cameraIndex(c.camera);
-    if (idx < 0) throw InputError("export: camera '" + c.camera + "' is not in the configuration");
-    const CameraIntrinsics& k = config.cameras[static_cast<std::size_t>(idx)].intrinsics;
+    if (!committed && idx < 0)
+      throw InputError("export: camera '" + c.camera +
+                       "' has no committed intrinsics and is not in the configuration");
+    const CameraIntrinsics& k =
+        committed ? c.intrinsics : config.cameras[static_cast<std::size_t>(idx)].intrinsics;
     if (k.dist.k3 != 0 || k.skew != 0)
       throw InputError("export: camera '" + c.camera +
                        "' has k3 or skew, which Kalibr's pinhole-radtan model cannot express");
+    y << "# cam" << n << " = spancal camera '" << c.camera << "', intrinsics "
+      << (committed ? intrinsicsSource(c)
+                    : "as configured (the revision predates committed "
+                      "intrinsics)")
+      << "\n";
     y << "cam" << n << ":\n";
     y << "  camera_model: pinhole\n";
     y << "  intrinsics: [" << k.fx << ", " << k.fy << ", " << k.cx << ", " << k.cy << "]\n";

@@ -2,7 +2,16 @@
 spancal_add_test(test_daemon_config SOURCES test_config.cpp test_config_tolerances.cpp
                  LIBS spancald_core)
 target_compile_definitions(test_daemon_config PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-spancal_add_test(test_daemon_commit SOURCES test_commit_store.cpp LIBS spancald_core)
+spancal_add_test(test_daemon_commit SOURCES test_commit_store.cpp test_commit_revision.cpp
+                 LIBS spancald_core)
+# The reading example of docs/output-format.md, built as a reader would build it, run by the test.
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
+add_executable(read_revision_example ${PROJECT_SOURCE_DIR}/docs/examples/read_revision.cpp)
+target_link_libraries(read_revision_example PRIVATE opencv_core OpenSSL::Crypto spancal_warnings)
+target_compile_definitions(test_daemon_commit PRIVATE
+  READ_REVISION_EXAMPLE="$<TARGET_FILE:read_revision_example>"
+  READ_REVISION_PY="${PROJECT_SOURCE_DIR}/docs/examples/read_revision.py")
+add_dependencies(test_daemon_commit read_revision_example)
 add_executable(commit_writer commit_writer.cpp)
 target_link_libraries(commit_writer PRIVATE spancald_core spancal_warnings)
 target_include_directories(commit_writer PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -31,3 +40,9 @@ add_dependencies(test_daemon_process spancald spancal)
 spancal_add_test(test_daemon_reliability SOURCES test_reliability.cpp test_config_fuzz.cpp
                  LIBS spancald_core)
 target_compile_definitions(test_daemon_reliability PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Issue 19: the committed revision as camera models, through a whole service session.
+spancal_add_test(test_daemon_camera_models SOURCES test_service_camera_models.cpp
+                 LIBS spancald_demo)
+spancal_add_test(test_daemon_watch_commits SOURCES test_watch_commits.cpp LIBS spancald_core)
+target_compile_definitions(test_daemon_watch_commits PRIVATE SPANCAL_BINARY="$<TARGET_FILE:spancal>")
+add_dependencies(test_daemon_watch_commits spancal)

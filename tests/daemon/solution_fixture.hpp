@@ -23,6 +23,11 @@ inline ExtrinsicsSolution testSolution(int k = 0) {
       c.sigma_rotation_arcsec.setConstant(2.0);
       c.sigma_translation_mm.setConstant(0.05);
     }
+    // The intrinsics the extrinsics go with (a commit refuses a solution without them); cam2's
+    // as refined by the adjustment.
+    c.intrinsics = {1600.0 + i, 1600.5 + i, 640.0, 512.0, 0.0, {-0.1, 0.05, 1e-4, -2e-4, 0.0},
+                    1280,       1024};
+    c.intrinsics_refined = i == 1;
     c.points = 300;
     c.rms_px = 0.04;
     s.cameras.push_back(c);

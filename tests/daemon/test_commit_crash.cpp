@@ -2,8 +2,10 @@
 // moments while committing, ≥100 times, while a reader thread parses every version of the
 // current files it can open. Every file the reader opens must verify (complete, checksum
 // right). The negative control rewrites the file in place and must be caught.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -45,6 +47,11 @@ class ShmDir {
 
 struct ReaderCounts {
   std::atomic<int> opened{0}, verified{0}, corrupt{0};
+  // Whole revisions read through one open of `current` (docs/output-format.md): every file of
+  // SHA256SUMS hashed, the JSON and YAML of one revision.
+  // A revision pruned while it was read (the writer commits far faster than any site) is
+  // neither: its folder is gone, not mixed.
+  std::atomic<int> revisions{0}, mixed{0}, pruned{0};
   int interrupted = 0;  // kills that left a temporary file: the writer died mid-write
   std::atomic<int> max_revision{0};
   std::string first_error;
@@ -68,9 +75,51 @@ pid_t startWriter(const std::filesystem::path& dir, const char* mode) {
   return ok ? pid : -1;
 }
 
+std::string readAt(int dirfd, const std::string& name) {
+  const int fd = ::openat(dirfd, name.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(name + ": cannot open");
+  std::string out;
+  char buf[8192];
+  for (ssize_t k; (k = ::read(fd, buf, sizeof buf)) > 0;) out.append(buf, static_cast<size_t>(k));
+  ::close(fd);
+  return out;
+}
+
+// One revision as a reader reads it: `current` opened once, each file relative to it.
+void readRevision(const std::filesystem::path& dir, ReaderCounts& n, std::mutex& m) {
+  const int dfd = ::open((dir / "current").c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd < 0) return;  // nothing committed yet
+  try {
+    std::istringstream manifest(readAt(dfd, "SHA256SUMS"));
+    std::string line;
+    int files = 0;
+    while (std::getline(manifest, line)) {
+      if (sha256Hex(readAt(dfd, line.substr(66))) != line.substr(0, 64))
+        throw InputError(line.substr(66) + ": SHA-256 differs");
+      ++files;
+    }
+    const CommitRecord j = verifyCommittedJson(readAt(dfd, "extrinsics.json"), "json");
+    const CommitRecord y = verifyCommittedYaml(readAt(dfd, "extrinsics.yaml"), "yaml");
+    if (files < 3 || j.revision != y.revision) throw InputError("files of two revisions");
+    ++n.revisions;
+  } catch (const InputError& e) {
+    struct stat st {};
+    if (::fstat(dfd, &st) == 0 && st.st_nlink == 0) {
+      ++n.pruned;
+      ::close(dfd);
+      return;
+    }
+    ++n.mixed;
+    std::lock_guard lock(m);
+    if (n.first_error.empty()) n.first_error = e.what();
+  }
+  ::close(dfd);
+}
+
 void readLoop(const std::filesystem::path& dir, const std::atomic<bool>& stop, ReaderCounts& n,
-              std::mutex& m) {
+              std::mutex& m, bool whole) {
   while (!stop.load()) {
+    if (whole) readRevision(dir, n, m);
     for (const char* name : {"extrinsics.json", "extrinsics.yaml"}) {
       std::ifstream in(dir / name);
       if (!in) continue;
@@ -96,7 +145,8 @@ void readLoop(const std::filesystem::path& dir, const std::atomic<bool>& stop, R
 void runKillLoop(const std::filesystem::path& dir, const char* mode, int kills, ReaderCounts& n) {
   std::mutex m;
   std::atomic<bool> stop{false};
-  std::thread reader([&] { readLoop(dir, stop, n, m); });
+  const bool whole = std::string(mode) == "atomic";
+  std::thread reader([&] { readLoop(dir, stop, n, m, whole); });
   std::mt19937 rng(42);
   std::uniform_int_distribution<int> delay_us(0, 20000);
   for (int k = 0; k < kills; ++k) {
@@ -124,6 +174,8 @@ TEST(CommitCrash, KillNineDuringCommitsNeverLeavesAPartialFile) {
   ReaderCounts n;
   runKillLoop(dir.path(), "atomic", 120, n);
   EXPECT_EQ(n.corrupt, 0) << n.first_error;
+  EXPECT_EQ(n.mixed, 0) << n.first_error;
+  EXPECT_GT(n.revisions, 50) << "the reader read too few whole revisions";
   EXPECT_GT(n.verified, 100) << "the reader saw too few versions for the test to mean much";
   EXPECT_GE(n.max_revision, 5) << "the writers committed too little before being killed";
   EXPECT_GE(n.interrupted, 1) << "no kill landed in the middle of a write";
@@ -134,10 +186,11 @@ TEST(CommitCrash, KillNineDuringCommitsNeverLeavesAPartialFile) {
   EXPECT_EQ(verifyCommittedFile(dir.path() / "extrinsics.json").revision,
             verifyCommittedFile(dir.path() / "extrinsics.yaml").revision);
   std::printf(
-      "atomic: 120 kills (%d mid-write), %d versions read, %d verified, %d corrupt, "
-      "last revision %d\n",
-      n.interrupted, n.opened.load(), n.verified.load(), n.corrupt.load(),
-      store.current()->revision);
+      "atomic: 120 kills (%d mid-write), %d versions read, %d verified, %d corrupt; %d whole "
+      "revisions read through current/, %d mixed or damaged, %d pruned while read; last "
+      "revision %d\n",
+      n.interrupted, n.opened.load(), n.verified.load(), n.corrupt.load(), n.revisions.load(),
+      n.mixed.load(), n.pruned.load(), store.current()->revision);
 }
 
 TEST(CommitCrash, NegativeControlWriteInPlaceIsCaught) {

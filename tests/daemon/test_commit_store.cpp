@@ -99,17 +99,26 @@ TEST(CommitStore, FilesGetTheModeAndTheGroup) {
   EXPECT_EQ(st.st_gid, gid);
   ASSERT_EQ(::stat((dir.path() / "out").c_str(), &st), 0);
   EXPECT_TRUE(st.st_mode & S_ISGID);
-  ASSERT_EQ(::stat((dir.path() / "out" / "history" / "r000001.yaml").c_str(), &st), 0);
+  ASSERT_EQ(::stat((dir.path() / "out" / "history" / "r000001" / "camera_cam2.yaml").c_str(), &st),
+            0);
   EXPECT_EQ(st.st_mode & 07777, 0640u);
+  EXPECT_EQ(st.st_gid, gid);
+  // The revision folder: searchable by the group, set-gid inherited.
+  ASSERT_EQ(::stat((dir.path() / "out" / "history" / "r000001").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 02750u);
+  EXPECT_EQ(st.st_gid, gid);
 }
 
 TEST(CommitStore, StaleTemporariesRemovedAtStart) {
   TempDir dir;
   { CommitStore({dir.path(), 0640, std::nullopt, 3}).commit(testSolution(1), "s"); }
   dir.write(std::string(kAtomicTempPrefix) + "extrinsics.json-123", "{partial");
-  dir.write(std::string("history/") + std::string(kAtomicTempPrefix) + "r000002.json-9", "{");
+  dir.write(std::string("history/") + std::string(kAtomicTempPrefix) + "r000002-9/extrinsics.json",
+            "{");
+  std::filesystem::create_symlink("history/r000002",
+                                  dir.path() / (std::string(kAtomicTempPrefix) + "current-5"));
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
-  EXPECT_EQ(store.staleRemoved(), 2);
+  EXPECT_EQ(store.staleRemoved(), 3);  // a file, a half-written revision folder, a link
   for (const auto& e : std::filesystem::recursive_directory_iterator(dir.path()))
     EXPECT_EQ(e.path().filename().string().find(kAtomicTempPrefix), std::string::npos) << e.path();
   EXPECT_EQ(store.current()->revision, 1);
@@ -122,14 +131,16 @@ TEST(CommitStore, InterruptedCommitIsFinishedFromHistoryAtStart) {
     s.commit(testSolution(1), "one");
     s.commit(testSolution(2), "two");
   }
-  // As if killed after the history copy and the new YAML, before the new JSON.
-  std::filesystem::copy_file(dir.path() / "history" / "r000001.json",
-                             dir.path() / "extrinsics.json",
-                             std::filesystem::copy_options::overwrite_existing);
+  // As if killed after revision 2's folder was renamed into place, before `current` was
+  // swapped.
+  std::filesystem::remove(dir.path() / "current");
+  std::filesystem::create_symlink("history/r000001", dir.path() / "current");
+  EXPECT_EQ(verifyCommittedFile(dir.path() / "extrinsics.yaml").revision, 1);
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
   EXPECT_TRUE(store.repaired());
   EXPECT_EQ(store.current()->revision, 2);
   EXPECT_EQ(verifyCommittedFile(dir.path() / "extrinsics.yaml").revision, 2);
+  EXPECT_EQ(verifyCommittedFile(dir.path() / "extrinsics.json").revision, 2);
   CommitStore clean({dir.path(), 0640, std::nullopt, 3});
   EXPECT_FALSE(clean.repaired());
 }
@@ -142,6 +153,15 @@ TEST(CommitStore, RefusesSolutionsThatCannotBeRight) {
   bad.cameras[1].T_base_cam.translation().x() = std::nan("");
   EXPECT_THROW(store.commit(bad, "nan"), InputError);
   EXPECT_THROW(store.commit(ExtrinsicsSolution{}, "empty"), InputError);
+  // Without the intrinsics its extrinsics were solved with: refused, naming the camera.
+  ExtrinsicsSolution bare = testSolution(3);
+  bare.cameras[2].intrinsics = CameraIntrinsics{};
+  try {
+    store.commit(bare, "bare");
+    ADD_FAILURE() << "committed a solution without intrinsics";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("camera 'cam3'"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(store.current()->session_id, "good");
   EXPECT_EQ(store.history().size(), 1u);
 }

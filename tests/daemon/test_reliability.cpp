@@ -12,6 +12,7 @@
 
 #include "acquire/fake_camera.hpp"
 #include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
 #include "daemon/spancald/commit_store.hpp"
 #include "daemon/spancald/config.hpp"
 #include "daemon/spancald/config_checks.hpp"
@@ -194,10 +195,13 @@ void flipByte(const fs::path& p, std::size_t at) {
   std::ofstream(p, std::ios::binary | std::ios::trunc) << s;
 }
 
-// The three ways the issue saw a valid revision N rolled back to N-1 at start.
-TEST(CommitRepair, DamagedOrMissingNewestHistoryNeverRollsBackAValidCurrentPair) {
+// The ways the issue saw a valid revision N rolled back to N-1 at start, in the layout of
+// revision folders: a revision is stored once (history/r<N>/, `current` links to it), so damage
+// to it is damage to the current revision. A revision with any file that still verifies is never
+// replaced by an older one; one with nothing left is (there is nothing to keep), and said so.
+TEST(CommitRepair, ADamagedCurrentRevisionIsNeverRolledBackWhileAnyOfItVerifies) {
   for (const std::string& how :
-       std::vector<std::string>{"flip yaml", "flip json", "delete yaml", "delete both"}) {
+       std::vector<std::string>{"flip yaml", "flip json", "delete yaml", "flip camera model"}) {
     TempDir dir;
     {
       CommitStore s(storeAt(dir));
@@ -205,24 +209,33 @@ TEST(CommitRepair, DamagedOrMissingNewestHistoryNeverRollsBackAValidCurrentPair)
       s.commit(spancal::testing::testSolution(2), "two");
     }
     const fs::path out = dir.path() / "out";
-    const std::string yaml = readFile(out / "extrinsics.yaml"),
-                      json = readFile(out / "extrinsics.json");
-    const fs::path hy = out / "history/r000002.yaml", hj = out / "history/r000002.json";
-    if (how == "flip yaml") flipByte(hy, 40);
-    if (how == "flip json") flipByte(hj, 40);
-    if (how == "delete yaml") fs::remove(hy);
-    if (how == "delete both") fs::remove(hy), fs::remove(hj);
+    const fs::path r2 = out / "history/r000002";
+    if (how == "flip yaml") flipByte(r2 / "extrinsics.yaml", 40);
+    if (how == "flip json") flipByte(r2 / "extrinsics.json", 40);
+    if (how == "delete yaml") fs::remove(r2 / "extrinsics.yaml");
+    if (how == "flip camera model") flipByte(r2 / "camera_cam2.cameramodel", 200);
     CommitStore store(storeAt(dir));
     EXPECT_FALSE(store.repaired()) << how;
-    EXPECT_EQ(store.current()->revision, 2) << how;
-    EXPECT_EQ(readFile(out / "extrinsics.yaml"), yaml) << how << ": current yaml rewritten";
-    EXPECT_EQ(readFile(out / "extrinsics.json"), json) << how << ": current json rewritten";
-    // The history copy of the revision in use is restored from the current pair.
-    EXPECT_EQ(verifyCommittedFile(hy).revision, 2) << how;
-    EXPECT_EQ(verifyCommittedFile(hj).revision, 2) << how;
+    EXPECT_EQ(fs::read_symlink(out / "current"), "history/r000002") << how;
+    EXPECT_FALSE(store.currentOrNone()) << how << ": a damaged revision verified";
     ASSERT_FALSE(store.repairLog().empty()) << how;
-    has(store.repairLog().back(), "restored r000002.");
+    has(store.repairLog().back(), "not rolled back to revision 1");
   }
+  // Nothing of revision 2 left but its folder: revision 1 becomes current, and the log says why.
+  TempDir dir;
+  {
+    CommitStore s(storeAt(dir));
+    s.commit(spancal::testing::testSolution(1), "one");
+    s.commit(spancal::testing::testSolution(2), "two");
+  }
+  const fs::path out = dir.path() / "out";
+  fs::remove(out / "history/r000002/extrinsics.yaml");
+  fs::remove(out / "history/r000002/extrinsics.json");
+  CommitStore store(storeAt(dir));
+  EXPECT_TRUE(store.repaired());
+  EXPECT_EQ(store.current()->revision, 1);
+  ASSERT_FALSE(store.repairLog().empty());
+  has(store.repairLog().back(), "made revision 1 current");
 }
 
 TEST(CommitRepair, ChecksumsChooseTheNewestValidRevision) {
@@ -233,24 +246,30 @@ TEST(CommitRepair, ChecksumsChooseTheNewestValidRevision) {
     s.commit(spancal::testing::testSolution(2), "two");
   }
   const fs::path out = dir.path() / "out";
-  // Both current files damaged: revision 2 from its history copies, not 1.
-  flipByte(out / "extrinsics.yaml", 30);
-  flipByte(out / "extrinsics.json", 30);
+  // `current` names revision 1 (killed between the folder's rename and the link's): the newest
+  // complete revision, 2, is made current.
+  fs::remove(out / "current");
+  fs::create_symlink("history/r000001", out / "current");
   {
     CommitStore store(storeAt(dir));
     EXPECT_TRUE(store.repaired());
     EXPECT_EQ(store.current()->revision, 2);
     EXPECT_EQ(verifyCommittedFile(out / "extrinsics.yaml").revision, 2);
   }
-  // The current JSON damaged and its history copy too, the YAML valid: revision 2 is
-  // incomplete; it is left alone (never replaced by revision 1), and said so.
-  flipByte(out / "extrinsics.json", 30);
-  flipByte(out / "history/r000002.json", 30);
+  // A newer folder name that does not verify is not chosen: revision 3's folder with a damaged
+  // manifest entry stays out of use.
+  fs::create_directories(out / "history/r000003");
+  for (const char* f : {"extrinsics.json", "extrinsics.yaml", "SHA256SUMS"})
+    fs::copy_file(out / "history/r000002" / f, out / "history/r000003" / f);
+  flipByte(out / "history/r000003/SHA256SUMS", 3);
   CommitStore store(storeAt(dir));
   EXPECT_FALSE(store.repaired());
-  EXPECT_EQ(verifyCommittedFile(out / "extrinsics.yaml").revision, 2);
-  ASSERT_FALSE(store.repairLog().empty());
-  has(store.repairLog().front(), "not rolled back to revision 1");
+  EXPECT_EQ(store.current()->revision, 2);
+  // The current link itself gone: the newest complete revision is made current.
+  fs::remove(out / "current");
+  CommitStore relinked(storeAt(dir));
+  EXPECT_TRUE(relinked.repaired());
+  EXPECT_EQ(relinked.current()->revision, 2);
 }
 
 TEST(CommitRepair, RevisionNumbersAreNeverReused) {
@@ -260,31 +279,26 @@ TEST(CommitRepair, RevisionNumbersAreNeverReused) {
     CommitStore s(storeAt(dir));
     s.commit(spancal::testing::testSolution(1), "one");
   }
-  // Killed between the two history writes of revision 2: only its YAML exists.
+  // Revision 2 written, but damaged before `current` moved on (its JSON gone): it is no
+  // revision, yet its number is spent.
   {
     CommitStore s(storeAt(dir));
     s.commit(spancal::testing::testSolution(2), "two");
   }
-  fs::remove(out / "history/r000002.json");
-  fs::copy_file(out / "history/r000001.json", out / "extrinsics.json",
-                fs::copy_options::overwrite_existing);
-  fs::copy_file(out / "history/r000001.yaml", out / "extrinsics.yaml",
-                fs::copy_options::overwrite_existing);
-  const std::string orphan = readFile(out / "history/r000002.yaml");
+  fs::remove(out / "history/r000002/extrinsics.json");
+  fs::remove(out / "current");
+  fs::create_symlink("history/r000001", out / "current");
   {
     CommitStore s(storeAt(dir));
     EXPECT_EQ(s.current()->revision, 1);
     const CommitRecord r = s.commit(spancal::testing::testSolution(3), "three");
     EXPECT_EQ(r.revision, 3) << "revision 2 was started once: its number is spent";
   }
-  // Even with every trace of revision 3 gone but the persisted mark, 3 is not given again.
-  fs::remove(out / "history/r000003.yaml");
-  fs::remove(out / "history/r000003.json");
-  fs::copy_file(out / "history/r000001.json", out / "extrinsics.json",
-                fs::copy_options::overwrite_existing);
-  fs::copy_file(out / "history/r000001.yaml", out / "extrinsics.yaml",
-                fs::copy_options::overwrite_existing);
-  fs::remove(out / "history/r000002.yaml");
+  // Even with every trace of revisions 2 and 3 gone but the persisted mark, 3 is not given again.
+  fs::remove_all(out / "history/r000003");
+  fs::remove_all(out / "history/r000002");
+  fs::remove(out / "current");
+  fs::create_symlink("history/r000001", out / "current");
   CommitStore s(storeAt(dir));
   EXPECT_EQ(s.highWaterMark(), 3);
   EXPECT_EQ(s.commit(spancal::testing::testSolution(4), "four").revision, 4);
@@ -293,19 +307,24 @@ TEST(CommitRepair, RevisionNumbersAreNeverReused) {
 TEST(CommitRepair, AnInterruptedPruningLeavesNothingForGood) {
   TempDir dir;
   const fs::path out = dir.path() / "out";
+  {
+    CommitStore s(storeAt(dir, 2));
+    for (int k = 1; k <= 3; ++k)
+      s.commit(spancal::testing::testSolution(k), "s" + std::to_string(k));
+  }
+  // As if pruning had been killed while deleting revision 1 (renamed to a temporary name
+  // first), and an old folder holding only part of a revision.
+  fs::rename(out / "history/r000002",
+             out / (std::string("history/") + std::string(kAtomicTempPrefix) + "prune-r000002-7"));
+  fs::create_directories(out / "history/r000000");
+  std::ofstream(out / "history/r000000/extrinsics.yaml") << "orphan";
   CommitStore s(storeAt(dir, 2));
-  for (int k = 1; k <= 3; ++k) s.commit(spancal::testing::testSolution(k), "s" + std::to_string(k));
-  // As if pruning had removed r000001.json and been killed before r000001.yaml... and an
-  // older orphan from a cut-short pruning long ago.
-  std::ofstream(out / "history/r000001.yaml") << "orphan";
-  EXPECT_TRUE(fs::exists(out / "history/r000001.yaml"));
   s.commit(spancal::testing::testSolution(4), "s4");
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(out / "history"))
     names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
-  EXPECT_EQ(names, (std::vector<std::string>{"last_revision", "r000003.json", "r000003.yaml",
-                                             "r000004.json", "r000004.yaml"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"last_revision", "r000003", "r000004"}));
 }
 
 // --- session pruning ---
