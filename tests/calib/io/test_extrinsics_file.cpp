@@ -153,3 +153,51 @@ TEST(ExtrinsicsFile, RefinedIntrinsicsAndErrorBudgetAreWrittenAndTheIntrinsicsEx
 
 }  // namespace
 }  // namespace spancal
+
+namespace spancal {
+namespace {
+
+// Issue 19: every camera's entry carries the intrinsics its extrinsics were solved with, flagged
+// refined or given, in both files; read back from the JSON; absent when the solver left none.
+TEST(ExtrinsicsFile, EveryCameraCarriesTheIntrinsicsItWasSolvedWith) {
+  ExtrinsicsSolution s = sample();
+  for (std::size_t k = 0; k < s.cameras.size(); ++k)
+    s.cameras[k].intrinsics = {1600.0 + static_cast<double>(k), 1600.5, 640.25, 512.75, 0,
+                               {-0.07, 0.01, 1e-4, -1e-4, 0},   1280,   1024};
+  s.cameras[1].intrinsics_refined = true;
+  s.cameras.back().intrinsics = CameraIntrinsics{};  // none: not written
+  const nlohmann::json j = extrinsicsToJson(s, {"sess", "2026-12-18T00:00:00Z", 2});
+  EXPECT_EQ(j["cameras"][0]["intrinsics"]["source"], "given");
+  EXPECT_EQ(j["cameras"][1]["intrinsics"]["source"], "refined");
+  EXPECT_EQ(j["cameras"][1]["intrinsics"]["camera_matrix"][0][2].get<double>(), 640.25);
+  EXPECT_EQ(j["cameras"][1]["intrinsics"]["distortion_coefficients"][0].get<double>(), -0.07);
+  EXPECT_FALSE(j["cameras"].back().contains("intrinsics"));
+  testing::TempDir dir;
+  writeFileAtomically(dir.path() / "e.json", j.dump(2), 0644);
+  const ExtrinsicsSolution back = readExtrinsicsJson(dir.path() / "e.json");
+  EXPECT_TRUE(back.cameras[1].intrinsics_refined);
+  EXPECT_FALSE(back.cameras[0].intrinsics_refined);
+  EXPECT_EQ(back.cameras[1].intrinsics.fx, 1601.0);
+  EXPECT_EQ(back.cameras[1].intrinsics.cy, 512.75);
+  EXPECT_EQ(back.cameras[1].intrinsics.dist.p2, -1e-4);
+  EXPECT_EQ(back.cameras.back().intrinsics.fx, 0);
+  cv::FileStorage y(extrinsicsToYaml(s, {"sess", "2026-12-18T00:00:00Z", 2}),
+                    cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  EXPECT_EQ(std::string(y["cameras"][1]["intrinsics_source"]), "refined");
+  cv::Mat K;
+  y["cameras"][0]["camera_matrix"] >> K;
+  EXPECT_EQ(K.at<double>(1, 1), 1600.5);
+  // A source other than refined or given is refused, naming the key.
+  nlohmann::json bad = j;
+  bad["cameras"][0]["intrinsics"]["source"] = "guessed";
+  writeFileAtomically(dir.path() / "bad.json", bad.dump(), 0644);
+  try {
+    readExtrinsicsJson(dir.path() / "bad.json");
+    ADD_FAILURE() << "source 'guessed' accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("source"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace spancal
