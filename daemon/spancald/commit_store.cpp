@@ -54,9 +54,12 @@ std::string tempName(const std::string& what) {
   return std::string(kAtomicTempPrefix) + what + "-" + std::to_string(rd());
 }
 
-// Replaces (or creates) the symbolic link `at` by one to `target` in one rename(2).
-void replaceSymlink(const fs::path& at, const std::string& target) {
-  const fs::path tmp = at.parent_path() / tempName(at.filename().string());
+// Replaces (or creates) the symbolic link `at` by one to `target` in one rename(2). The
+// temporary link is made in `scratch` (history/), not beside `at`: the only change a watcher of
+// <dir> sees during a commit is then the rename onto `current` (systemd's PathChanged= on
+// <dir>, docs/output-format.md). Dangling there, it resolves once renamed into place.
+void replaceSymlink(const fs::path& at, const std::string& target, const fs::path& scratch) {
+  const fs::path tmp = scratch / tempName(at.filename().string());
   if (::symlink(target.c_str(), tmp.c_str()) != 0) failErrno(tmp, "symlink");
   if (::rename(tmp.c_str(), at.c_str()) != 0) {
     const int saved = errno;
@@ -65,6 +68,7 @@ void replaceSymlink(const fs::path& at, const std::string& target) {
     failErrno(at, "rename");
   }
   fsyncDir(at.parent_path());
+  fsyncDir(scratch);
 }
 
 std::string revisionName(int revision) {
@@ -188,7 +192,8 @@ int CommitStore::currentTarget() const {
 }
 
 void CommitStore::makeCurrent(int revision) {
-  replaceSymlink(options_.dir / kCurrentLink, "history/" + revisionName(revision));
+  replaceSymlink(options_.dir / kCurrentLink, "history/" + revisionName(revision),
+                 options_.dir / "history");
   ensureCompatLinks();
 }
 
@@ -198,7 +203,7 @@ void CommitStore::ensureCompatLinks() {
     const std::string target = std::string(kCurrentLink) + "/" + name;
     std::error_code ec;
     if (isSymlink(at) && fs::read_symlink(at, ec) == target) continue;
-    replaceSymlink(at, target);
+    replaceSymlink(at, target, options_.dir / "history");
   }
 }
 

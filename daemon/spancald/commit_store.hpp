@@ -11,26 +11,26 @@
 //
 // A commit writes the revision into a temporary folder in history/ (every file fsync'ed, then
 // the folder), renames the folder to r<NNNNNN> (fsync history/), then makes it current by
-// rename(2) of a temporary link over `current` (fsync <dir>): one revision becomes current in
-// one step, and a reader that opens `current` once and its files relative to it (openat)
-// never sees files of two revisions. A crash at any point leaves the previous revision current.
-// Repair at start (docs/reliability.md): the checksums decide, never the newest name. Every
-// revision folder is verified (SHA256SUMS and the extrinsics files' own checksums); the newest
-// verified revision is the one in use; `current` is moved only to a revision newer than every
-// verified file `current` holds, so a valid current revision is never rolled back (a damaged
-// current revision is left as it is and said so: the repair log names the file). A revision is
-// stored once, in history/ (the link is not a copy), so there is no second copy to restore.
-// Revision numbers are never reused: the highest one ever started is kept in
-// history/last_revision (written before any file of a new revision), and a new revision is
-// above it and above every folder name found. Pruning removes a revision by renaming its folder
-// to a temporary name first, then deleting it; temporaries (files, folders, links) are removed
-// at start, so an interrupted pruning leaves nothing behind for good. The layout before
-// revision folders (history/r<NNNNNN>.{json,yaml}, regular current files) is migrated at start:
-// each complete pair becomes a revision folder (without camera model files: those files did not
-// record the given intrinsics), files that verify as no complete pair go to history/legacy/.
-// Files get the configured mode, folders that mode plus search where it grants read; the group
-// comes from the directory's set-gid bit (set at start, inherited by new folders), so a file
-// never appears with the wrong group, not even between create and rename.
+// rename(2) of a temporary link (made in history/) over `current` (fsync <dir>), the only change
+// to <dir> itself a commit makes (what a PathChanged= on <dir> sees): one revision becomes current
+// in one step, and a reader that opens `current` once and its files relative to it (openat) never
+// sees files of two revisions. A crash at any point leaves the previous revision current. Repair at
+// start (docs/reliability.md): the checksums decide, never the newest name. Every revision folder
+// is verified (SHA256SUMS and the extrinsics files' own checksums); the newest verified revision is
+// the one in use; `current` is moved only to a revision newer than every verified file `current`
+// holds, so a valid current revision is never rolled back (a damaged current revision is left as it
+// is and said so: the repair log names the file). A revision is stored once, in history/ (the link
+// is not a copy), so there is no second copy to restore. Revision numbers are never reused: the
+// highest one ever started is kept in history/last_revision (written before any file of a new
+// revision), and a new revision is above it and above every folder name found. Pruning removes a
+// revision by renaming its folder to a temporary name first, then deleting it; temporaries (files,
+// folders, links) are removed at start, so an interrupted pruning leaves nothing behind for good.
+// The layout before revision folders (history/r<NNNNNN>.{json,yaml}, regular current files) is
+// migrated at start: each complete pair becomes a revision folder (without camera model files:
+// those files did not record the given intrinsics), files that verify as no complete pair go to
+// history/legacy/. Files get the configured mode, folders that mode plus search where it grants
+// read; the group comes from the directory's set-gid bit (set at start, inherited by new folders),
+// so a file never appears with the wrong group, not even between create and rename.
 #include <cstdint>
 #include <filesystem>
 #include <optional>

@@ -2,6 +2,7 @@
 // `sha256sum -c` checks, made current in one step; the old layout is migrated.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/inotify.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -203,6 +204,35 @@ TEST(CommitRevision, TheOldLayoutIsMigratedAtStart) {
   EXPECT_EQ(store.commit(testSolution(5), "new").revision, 4);
   CommitStore again({out, 0640, std::nullopt, 5});
   EXPECT_TRUE(again.repairLog().empty());
+}
+
+// What systemd's PathChanged= on the folder sees (its inotify mask for PATH_CHANGED): during a
+// commit the only change to <dir> itself is the new `current` moved in, after the revision is
+// complete — so the example .path unit starts its service once per revision, never early.
+TEST(CommitRevision, ACommitChangesTheFolderOnlyByMovingCurrentIn) {
+  TempDir dir;
+  CommitStore store({dir.path(), 0640, std::nullopt, 2});
+  store.commit(testSolution(1), "one");  // the first also makes the extrinsics.* links
+  const int fd = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  const std::uint32_t path_changed = IN_DELETE_SELF | IN_MOVE_SELF | IN_ATTRIB | IN_CLOSE_WRITE |
+                                     IN_CREATE | IN_DELETE | IN_MOVED_FROM | IN_MOVED_TO;
+  ASSERT_GE(::inotify_add_watch(fd, dir.path().c_str(), path_changed), 0);
+  std::vector<std::string> seen;
+  for (int k = 2; k <= 4; ++k) {  // 3 and 4 prune as well (history = 2)
+    store.commit(testSolution(k), "s" + std::to_string(k));
+    alignas(inotify_event) char buf[4096];
+    for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;)
+      for (ssize_t at = 0; at < n;) {
+        const auto* e = reinterpret_cast<const inotify_event*>(buf + at);
+        seen.push_back(std::string(e->len ? e->name : "<dir>") +
+                       ((e->mask & IN_MOVED_TO) ? " moved in" : " other"));
+        at += static_cast<ssize_t>(sizeof(inotify_event) + e->len);
+      }
+    EXPECT_EQ(seen, std::vector<std::string>{"current moved in"}) << "commit " << k;
+    seen.clear();
+  }
+  ::close(fd);
 }
 
 // The reading examples of docs/output-format.md, as a reader runs them: both verify the

@@ -1,7 +1,7 @@
 #!/bin/sh
 # Checks the example units of systemd/ (spancal-commit-hook.path and .service): `systemd-analyze
-# verify` is clean for both, the path unit watches the `current` link of the default
-# [output] dir and starts the service. Exit 77 (CTest SKIP) where systemd-analyze is absent;
+# verify` is clean for both, the path unit watches the default [output] dir (what a commit
+# changes once, tests/daemon/test_commit_revision.cpp) and starts the service. Exit 77 (CTest SKIP) where systemd-analyze is absent;
 # under CI=true that is a failure.
 set -eu
 SRC=$1            # the systemd/ folder
@@ -19,7 +19,7 @@ out=$(cd "$work" && systemd-analyze verify --man=no ./spancal-commit-hook.path .
   echo "FAIL: systemd-analyze verify:"; echo "$out"; exit 1; }
 if [ -n "$out" ]; then echo "FAIL: systemd-analyze verify is not clean:"; echo "$out"; exit 1; fi
 echo "verify: clean"
-for key in 'PathChanged=/var/lib/spancald/extrinsics/current' 'Unit=spancal-commit-hook.service'; do
+for key in 'PathChanged=/var/lib/spancald/extrinsics' 'Unit=spancal-commit-hook.service'; do
   grep -q "^$key\$" "$SRC/spancal-commit-hook.path" || { echo "FAIL: the path unit lacks $key"; exit 1; }
 done
 grep -q '^SupplementaryGroups=spancal-read$' "$SRC/spancal-commit-hook.service" \

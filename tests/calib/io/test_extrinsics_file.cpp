@@ -161,6 +161,8 @@ namespace {
 // refined or given, in both files; read back from the JSON; absent when the solver left none.
 TEST(ExtrinsicsFile, EveryCameraCarriesTheIntrinsicsItWasSolvedWith) {
   ExtrinsicsSolution s = sample();
+  s.cameras.push_back(s.cameras[1]);
+  s.cameras.back().camera = "cam3";
   for (std::size_t k = 0; k < s.cameras.size(); ++k)
     s.cameras[k].intrinsics = {1600.0 + static_cast<double>(k), 1600.5, 640.25, 512.75, 0,
                                {-0.07, 0.01, 1e-4, -1e-4, 0},   1280,   1024};
