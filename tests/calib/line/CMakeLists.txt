@@ -4,3 +4,5 @@ spancal_add_test(test_calib_line
                          test_line_leave_one_out.cpp test_line_rendered_bias.cpp
                          test_line_tolerances.cpp
                  LIBS spancal_calib)
+# Monte Carlo coverage of the 1σ (issue 21): its own executable, so that it runs apart.
+spancal_add_test(test_calib_line_coverage SOURCES test_line_coverage.cpp LIBS spancal_calib)
