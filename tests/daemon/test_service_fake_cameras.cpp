@@ -16,6 +16,7 @@
 #include "daemon/spancald/demo_rig.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "service_harness.hpp"
+#include "support/sigma_check.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal::daemon {
@@ -65,18 +66,17 @@ Result runSession(DemoRig& rig, const TempDir& dir, const std::string& extra,
   return out;
 }
 
-void expectNear(const GroundTruth& truth, const ExtrinsicsSolution& got, double mm, double arcsec) {
+// Every non-base camera within 5σ of its own 1σ of the rendered rig, that 1σ within the band
+// `limits` states (tests/support/sigma_check.hpp).
+void expectWithinSigma(const GroundTruth& truth, const ExtrinsicsSolution& got,
+                       const SigmaLimits& limits) {
   ASSERT_EQ(got.cameras.size(), truth.cameras.size());
   for (std::size_t k = 1; k < truth.cameras.size(); ++k) {
     const CameraExtrinsics* e = nullptr;
     for (const auto& x : got.cameras)
       if (x.camera == truth.cameras[k]) e = &x;
     ASSERT_NE(e, nullptr) << truth.cameras[k];
-    const PoseDifference d = poseDifference(truth.T_base_cam[k], e->T_base_cam);
-    std::printf("%s: error %.4f mm, %.2f arcsec (1 sigma %.4f mm)\n", e->camera.c_str(),
-                d.translation_mm, d.rotation_arcsec, e->sigma_translation_mm.norm());
-    EXPECT_LT(d.translation_mm, mm) << e->camera;
-    EXPECT_LT(d.rotation_arcsec, arcsec) << e->camera;
+    EXPECT_EQ(errorBeyondSigma(truth.T_base_cam[k], *e, limits), "");
   }
 }
 
@@ -92,7 +92,8 @@ TEST(ServiceFakeCameras, MethodRThreeCamerasAlongALongerRod) {
   EXPECT_DOUBLE_EQ(rig.session().rod.groups[2].offset_mm, 4680);
   std::vector<std::string> hints;
   const Result r = runSession(rig, dir, "[gates]\nmin_views_per_camera = 3\n", &hints);
-  expectNear(rig.truth(), r.committed, 0.3, 15.0);
+  // 1σ measured on this rig 0.0135 / 0.0224 mm, 1.90 / 1.85″ (cam2 / cam3); band ×3 either way.
+  expectWithinSigma(rig.truth(), r.committed, {5, 0.005, 0.06, 0.6, 6});
   // Intrinsics held as given: no call for the turn about the rod.
   for (const auto& h : hints) EXPECT_EQ(h.find("about the rod"), std::string::npos) << h;
   // The record re-solves offline (what `spancal solve` does) to the committed calibration.
@@ -137,7 +138,8 @@ TEST(ServiceFakeCameras, MethodRWithStatedTolerancesRefinesTheIntrinsicsWithThei
                               "intrinsics_sigma = { fx = 0.3, fy = 0.3, cx = 0.3, cy = 0.3 }\n"
                               "rod_offset_sigma_mm = 0.02\nplate_scale_sigma = 1e-4\n",
                               &hints);
-  expectNear(rig.truth(), r.committed, 0.3, 15.0);
+  // 1σ measured on this rig 0.0633 mm, 7.01″ (intrinsics priors dominate); band ×3 either way.
+  expectWithinSigma(rig.truth(), r.committed, {5, 0.02, 0.2, 2, 21});
   // The intrinsics are refined: after the first placement the guidance asks for the turn.
   bool roll_hint = false;
   for (const auto& h : hints)
@@ -189,7 +191,8 @@ TEST(ServiceFakeCameras, MethodLThreeCamerasInPairs) {
   o.noise_sigma = 1.0;
   DemoRig rig(dir.path(), o);
   const Result r = runSession(rig, dir, "[gates]\nmin_views_per_camera = 3\n");
-  expectNear(rig.truth(), r.committed, 0.5, 30.0);
+  // 1σ measured on this rig 0.0398 / 0.0298 mm, 7.73 / 5.73″ (cam2 / cam3); band ×3 either way.
+  expectWithinSigma(rig.truth(), r.committed, {5, 0.01, 0.12, 2, 23});
   EXPECT_EQ(r.committed.method.rfind("L", 0), 0u) << r.committed.method;
   // The record is a method-L session that re-solves offline to the committed calibration.
   ASSERT_EQ(r.recorded.method, Method::L);

@@ -5,7 +5,7 @@
 // into the FIFO of the pipe GPIO backend; requests through the control socket.
 //
 // One scenario, in order (each step needs the state the previous one left):
-//   1. a whole method-R session to a committed revision 1, within 1 mm / 60" of the rig;
+//   1. a whole method-R session to a committed revision 1, within 5σ of the rig;
 //   2. kill -9 in the middle of a second session, restart: revision 1 byte-for-byte;
 //   3. a third session killed -9 the moment its commit creates its first file (inotify),
 //      restart: the current pair is revision 1 unchanged or revision 2 whole (checksums,
@@ -37,6 +37,7 @@
 #include "daemon/spancald/demo_rig.hpp"
 #include "tests/acquire/netns.hpp"
 #include "tests/daemon/control_client.hpp"
+#include "tests/support/sigma_check.hpp"
 
 extern char** environ;
 
@@ -327,13 +328,10 @@ std::string scenario(const fs::path& dir) {
     for (std::size_t k = 1; k < truth.cameras.size(); ++k) {
       for (const auto& c : got.cameras) {
         if (c.camera != truth.cameras[k]) continue;
-        const PoseDifference e = poseDifference(truth.T_base_cam[k], c.T_base_cam);
-        std::printf("process test: %s error %.4f mm, %.2f arcsec\n", c.camera.c_str(),
-                    e.translation_mm, e.rotation_arcsec);
-        std::fflush(stdout);
-        if (e.translation_mm > 1.0 || e.rotation_arcsec > 60)
-          s.fail << c.camera << " off by " << e.translation_mm << " mm, " << e.rotation_arcsec
-                 << " arcsec; ";
+        // Within 5σ of its own 1σ (sigma_check.hpp); the 1σ measured on this rig 0.0135 /
+        // 0.0224 mm, 1.90 / 1.85″ (cam2 / cam3), its band ×3 either way.
+        s.fail << spancal::testing::errorBeyondSigma(truth.T_base_cam[k], c,
+                                                     {5, 0.005, 0.06, 0.6, 6});
       }
     }
     // 2. kill -9 in the middle of the next session.
