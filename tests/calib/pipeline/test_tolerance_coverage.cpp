@@ -155,7 +155,12 @@ TEST(ToleranceCoverage, MethodLThreeCamerasWithEveryToleranceStated) {
   tol.temperature_difference_k = 2;
   tol.temperature_sigma_k = 1;
   constexpr double kNoisePx = 0.02;
-  constexpr int kTrials = 40;
+  // Found by this test (issue 21, docs/accuracy.md "Coverage tests"): with three cameras the
+  // mean d² runs high — 7.77 (cam2) and 7.23 (cam3) over 150 trials, 6.3σ and 4.3σ above 6 —
+  // while two cameras (10 placements, 100 trials: 6.54) and three with exact inputs are
+  // covered: the 1σ is ~10 % too small here. N = 100 keeps the test able to see it; kept
+  // failing for the integrator.
+  constexpr int kTrials = 100;
 
   LineSimConfig cfg;
   cfg.cameras = paperRig(true);
