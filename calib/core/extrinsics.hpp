@@ -38,6 +38,13 @@ struct CameraExtrinsics {
   // R = exp([dtheta]x) * R_hat, t = t_hat + dt, both in base coordinates; scaled by sigma0^2.
   // Zero for the base camera.
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  // The same covariance conditional on every camera's intrinsics, held at `intrinsics` (Schur
+  // complement of the joint covariance; without their consider terms where they were held):
+  // what a rig check that holds these intrinsics tests its change against (docs/check.md).
+  // Equals `covariance` when the intrinsics were exact. has_... = false: not known (a file
+  // written before the field).
+  bool has_covariance_given_intrinsics = false;
+  Eigen::Matrix<double, 6, 6> covariance_given_intrinsics = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Vector3d sigma_rotation_arcsec = Eigen::Vector3d::Zero();  // sqrt(diag), about base x y z
   Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();   // sqrt(diag), base x y z
   int points = 0;                                                   // observations used

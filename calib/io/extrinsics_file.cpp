@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include <array>
 #include <cmath>
 
 #include "calib/core/error.hpp"
@@ -63,6 +64,42 @@ nlohmann::json budgetJson(const ErrorBudget& b) {
           {"total", part(b.total_arcsec, b.total_mm)}};
 }
 
+template <int N>
+void readMatrix(const JsonNode& m, Eigen::Matrix<double, N, N>& out) {
+  const std::string shape = std::to_string(N) + "x" + std::to_string(N);
+  if (m.size() != N) m.fail("expected a " + shape + " matrix");
+  for (size_t r = 0; r < N; ++r) {
+    const JsonNode row = m.at(r);
+    if (row.size() != N) row.fail("expected " + std::to_string(N) + " numbers");
+    for (size_t k = 0; k < N; ++k)
+      out(static_cast<int>(r), static_cast<int>(k)) = row.at(k).number();
+  }
+}
+
+// refinedIntrinsicsJson read back.
+void readRefinedIntrinsics(const JsonNode& j, CameraExtrinsics& e) {
+  const JsonNode values = j.at("values");
+  std::array<double, 10> v{};
+  for (size_t i = 0; i < 10; ++i) v[i] = values.at(kIntrinsicNames[i]).number();
+  CameraIntrinsics& K = e.intrinsics;
+  K.fx = v[0], K.fy = v[1], K.cx = v[2], K.cy = v[3], K.skew = v[4];
+  K.dist = Distortion::fromArray(v.data() + 5);
+  K.width = j.at("image_width").integer();
+  K.height = j.at("image_height").integer();
+  try {
+    K.validate("refined intrinsics");
+  } catch (const InputError& err) {
+    values.fail(err.what());
+  }
+  if (j.has("shift_sigma")) {
+    const JsonNode sh = j.at("shift_sigma");
+    for (size_t i = 0; i < 10; ++i)
+      e.intrinsics_shift_sigma[i] = sh.numberOr(kIntrinsicNames[i], 0);
+  }
+  if (j.has("covariance")) readMatrix(j.at("covariance"), e.intrinsics_covariance);
+  e.intrinsics_refined = true;
+}
+
 }  // namespace
 
 std::string writtenBy() { return std::string("spancal ") + kVersion; }
@@ -110,6 +147,9 @@ nlohmann::json extrinsicsToJson(const ExtrinsicsSolution& solution,
                             {"points", c.points},
                             {"rms_px", c.rms_px}});
     if (c.intrinsics_refined) j["cameras"].back()["refined_intrinsics"] = refinedIntrinsicsJson(c);
+    if (c.has_covariance_given_intrinsics)  // what the rig check tests against (docs/check.md)
+      j["cameras"].back()["covariance_given_intrinsics"] =
+          matrixRows(c.covariance_given_intrinsics);
     if (c.has_budget) j["cameras"].back()["error_budget"] = budgetJson(c.budget);
     if (c.residual_dof > 0) {
       j["cameras"].back()["residual_sigma_px"] = c.residual_sigma_px;
@@ -198,16 +238,14 @@ ExtrinsicsSolution readExtrinsicsJson(const std::filesystem::path& file, Extrins
       e.sigma_rotation_arcsec(static_cast<int>(k)) = sr.at(k).number();
       e.sigma_translation_mm(static_cast<int>(k)) = st.at(k).number();
     }
-    if (c.has("covariance")) {  // the rig check tests against it (calib/check/rig_check.hpp)
-      const JsonNode cov = c.at("covariance");
-      if (cov.size() != 6) cov.fail("expected a 6x6 matrix");
-      for (size_t r = 0; r < 6; ++r) {
-        const JsonNode row = cov.at(r);
-        if (row.size() != 6) row.fail("expected 6 numbers");
-        for (size_t k = 0; k < 6; ++k)
-          e.covariance(static_cast<int>(r), static_cast<int>(k)) = row.at(k).number();
-      }
+    if (c.has("covariance")) readMatrix(c.at("covariance"), e.covariance);
+    // The rig check's reference (docs/check.md); older files lack it and the check says so.
+    if (c.has("covariance_given_intrinsics")) {
+      readMatrix(c.at("covariance_given_intrinsics"), e.covariance_given_intrinsics);
+      e.has_covariance_given_intrinsics = true;
     }
+    // The intrinsics the extrinsics were solved with, where the solve refined them.
+    if (c.has("refined_intrinsics")) readRefinedIntrinsics(c.at("refined_intrinsics"), e);
     e.rms_px = c.numberOr("rms_px", 0);
     e.points = c.integerOr("points", 0);
     // Written since the rig check's F test (calib/core/residual_scale.hpp); older files lack it

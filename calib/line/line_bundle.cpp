@@ -477,6 +477,12 @@ void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out)
                      "; check that each camera sees each of its placements with 3 or more points "
                      "and that the placements are not all parallel");
   }
+  // Held intrinsics' consider terms out: the joint covariance given the intrinsics' values.
+  Eigen::MatrixXd held = cr.covariance;
+  for (size_t k = 0; k < book.considered.size(); ++k)
+    if (book.considered_source[k] == 1) held -= cr.by_source[3 + k];
+  const Eigen::Index u0 = n_pose < cr.offset.size() ? cr.offset[n_pose] : held.rows();
+  const Eigen::Index nu = held.rows() - u0;
   for (size_t i = 0; i < names.size(); ++i) {
     const Pose6& p = b.cams.at(names[i]);
     auto part = [&](const Eigen::MatrixXd& M) {
@@ -484,6 +490,9 @@ void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out)
     };
     const Matrix6d C = part(cr.covariance);
     out.covariance[names[i]] = C;
+    out.covariance_given_intrinsics[names[i]] = pose6CovarianceToPerturbation(
+        p, conditionalCovariance(held.block(cr.offset[i], cr.offset[i], 6, 6),
+                                 held.block(cr.offset[i], u0, 6, nu), held.block(u0, u0, nu, nu)));
     std::array<Matrix6d, 4> by{Matrix6d::Zero(), Matrix6d::Zero(), Matrix6d::Zero(),
                                Matrix6d::Zero()};
     by[0] = part(cr.by_source[0]);
@@ -512,6 +521,7 @@ void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out)
 
 void noiseOnlyBudget(LineBundleResult& out) {
   for (const auto& [name, C] : out.covariance) {
+    out.covariance_given_intrinsics[name] = C;  // exact intrinsics
     ErrorBudget e;
     e.camera = name;
     e.total_arcsec = e.noise_arcsec = traceRotArcsec(C);

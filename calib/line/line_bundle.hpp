@@ -77,6 +77,8 @@ struct LineRefinedInputs {
 struct LineBundleResult {
   std::map<std::string, Pose> T_base_cam;  // every camera, the base at identity
   std::map<std::string, Eigen::Matrix<double, 6, 6>> covariance;  // non-base, scaled by sigma0^2
+  // The same given the intrinsics (calib/core/extrinsics.hpp's covariance_given_intrinsics).
+  std::map<std::string, Eigen::Matrix<double, 6, 6>> covariance_given_intrinsics;
   std::vector<BarPlacement> placements;
   std::vector<ViewResidual> views;
   int observations = 0;  // scalar residuals / 2

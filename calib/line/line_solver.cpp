@@ -74,6 +74,14 @@ ExtrinsicsSolution toSolution(const std::string& method, const std::string& base
   return s;
 }
 
+// Each camera's covariance given the intrinsics (extrinsics.hpp), where the adjustment made it.
+void recordConditional(ExtrinsicsSolution& s,
+                       const std::map<std::string, Eigen::Matrix<double, 6, 6>>& given) {
+  for (auto& e : s.cameras)
+    if (const auto it = given.find(e.camera); it != given.end())
+      e.covariance_given_intrinsics = it->second, e.has_covariance_given_intrinsics = true;
+}
+
 // The inputs as the adjustment left them, and the budget, into the solution's cameras.
 void recordInputs(LineSolveReport& rep) {
   for (auto& e : rep.adjusted.cameras) {
@@ -225,6 +233,7 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
     const LineBundleResult b = adjust(input.cameras, used, T_lin, init);
     rep.adjusted = toSolution("L-bundle", base, input.cameras, b.T_base_cam, b.covariance, b.views,
                               b.sigma0_px, b.dof);
+    recordConditional(rep.adjusted, b.covariance_given_intrinsics);
     rep.placements = b.placements;
     rep.refined = b.refined;
     rep.budget = b.budget;
@@ -233,7 +242,7 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
   }
   // Pair-wise to base: each camera with the base camera on their common placements.
   std::map<std::string, Pose> T{{base, Pose::Identity()}};
-  std::map<std::string, Eigen::Matrix<double, 6, 6>> cov;
+  std::map<std::string, Eigen::Matrix<double, 6, 6>> cov, cov_given;
   std::vector<ViewResidual> views;
   double ssr = 0;
   int dof = 0;
@@ -257,6 +266,8 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
                pair_placements.count(c.name) ? pair_placements[c.name] : init);
     T[c.name] = b.T_base_cam.at(c.name);
     if (b.covariance.count(c.name)) cov[c.name] = b.covariance.at(c.name);
+    if (b.covariance_given_intrinsics.count(c.name))
+      cov_given[c.name] = b.covariance_given_intrinsics.at(c.name);
     for (const auto& v : b.views) {
       views.push_back(v);
       ssr += v.rms_px * v.rms_px * v.points;
@@ -272,6 +283,7 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
   // The base camera's views appear once per pair; sigma0 pools the pairs' own residuals.
   rep.adjusted = toSolution("L-pairwise", base, input.cameras, T, cov, views,
                             dof > 0 ? std::sqrt(ssr / dof) : 0, dof);
+  recordConditional(rep.adjusted, cov_given);
   for (const auto& [pl, p] : placements) rep.placements.push_back(p);
   recordInputs(rep);
   return rep;

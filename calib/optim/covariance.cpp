@@ -4,6 +4,7 @@
 #include <ceres/manifold.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <map>
 
@@ -160,6 +161,23 @@ CovarianceResult normalEquationCovariance(ceres::Problem& problem, const Covaria
     c0 += static_cast<size_t>(sz);
   }
   return out;
+}
+
+Eigen::MatrixXd conditionalCovariance(const Eigen::MatrixXd& C_aa, const Eigen::MatrixXd& C_ab,
+                                      const Eigen::MatrixXd& C_bb) {
+  const Eigen::Index nb = C_bb.rows();
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(nb);
+  for (Eigen::Index i = 0; i < nb; ++i)
+    if (C_bb(i, i) > 0 && std::isfinite(C_bb(i, i))) s(i) = 1 / std::sqrt(C_bb(i, i));
+  if (nb == 0 || s.isZero(0)) return C_aa;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(s.asDiagonal() * C_bb * s.asDiagonal());
+  const Eigen::VectorXd& l = es.eigenvalues();
+  Eigen::VectorXd inv = Eigen::VectorXd::Zero(nb);
+  for (Eigen::Index i = 0; i < nb; ++i)
+    if (l(i) > 1e-12 * l.maxCoeff()) inv(i) = 1 / l(i);
+  const Eigen::MatrixXd B = C_ab * s.asDiagonal() * es.eigenvectors();
+  const Eigen::MatrixXd out = C_aa - B * inv.asDiagonal() * B.transpose();
+  return 0.5 * (out + out.transpose());
 }
 
 Eigen::Matrix3d so3LeftJacobian(const Eigen::Vector3d& r) {

@@ -70,6 +70,13 @@ struct CovarianceResult {
 CovarianceResult normalEquationCovariance(ceres::Problem& problem, const CovarianceRequest& request,
                                           const std::string& who);
 
+// Covariance of a given b held at its value, from the joint covariance [C_aa C_ab; C_ba C_bb]:
+// the Schur complement C_aa − C_ab C_bb⁺ C_ba. Components of b with zero variance (held exactly)
+// drop out; C_bb⁺ is taken on unit-diagonal scaling, its eigenvalues below 1e-12 of the largest
+// dropped (fx in px², k1 unitless).
+Eigen::MatrixXd conditionalCovariance(const Eigen::MatrixXd& C_aa, const Eigen::MatrixXd& C_ab,
+                                      const Eigen::MatrixXd& C_bb);
+
 // J_l(r) = I + (1 - cos θ)/θ² [r]× + (θ - sin θ)/θ³ [r]×², θ = |r|.
 Eigen::Matrix3d so3LeftJacobian(const Eigen::Vector3d& r);
 

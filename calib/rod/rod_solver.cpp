@@ -466,6 +466,11 @@ void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook&
   req.considered = book.considered;
   const CovarianceResult cr =
       normalEquationCovariance(jp.problem, req, "method R joint adjustment");
+  // Held intrinsics' consider terms out: the joint covariance given the intrinsics' values.
+  Eigen::MatrixXd held = cr.covariance;
+  for (size_t k = 0; k < book.considered.size(); ++k)
+    if (book.considered_source[k] == 0) held -= cr.by_source[4 + k];
+  const Eigen::Index u0 = cr.offset[n_pose], nu = held.rows() - u0;
   for (size_t i = 0; i < which.size(); ++i) {
     const Pose6& p = jp.cam[which[i]];
     auto part = [&](const Eigen::MatrixXd& M) {
@@ -473,6 +478,10 @@ void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook&
     };
     CameraExtrinsics& e = sol.extrinsics.cameras[which[i]];
     e.covariance = part(cr.covariance);
+    e.covariance_given_intrinsics = pose6CovarianceToPerturbation(
+        p, conditionalCovariance(held.block(cr.offset[i], cr.offset[i], 6, 6),
+                                 held.block(cr.offset[i], u0, 6, nu), held.block(u0, u0, nu, nu)));
+    e.has_covariance_given_intrinsics = true;
     e.sigma_rotation_arcsec = sigmaRotationArcsec(e.covariance);
     e.sigma_translation_mm = sigmaTranslationMm(e.covariance);
     std::array<Matrix6d, 4> by{Matrix6d::Zero(), Matrix6d::Zero(), Matrix6d::Zero(),
@@ -532,6 +541,8 @@ void noiseBudget(RodSolution& sol, int base) {
     sol.budget.push_back(b);
     sol.extrinsics.cameras[c].has_budget = true;
     sol.extrinsics.cameras[c].budget = b;
+    sol.extrinsics.cameras[c].covariance_given_intrinsics = e.covariance;  // exact intrinsics
+    sol.extrinsics.cameras[c].has_covariance_given_intrinsics = true;
   }
 }
 
