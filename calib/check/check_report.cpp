@@ -49,6 +49,9 @@ std::string checkReportHtml(const SessionCheck& c, const Session& s,
   h += "<p><span class=\"verdict\" style=\"background:" + verdictColour(k.verdict) +
        "\" data-key=\"verdict\">" + xmlEscape(checkVerdictName(k.verdict)) + "</span></p>";
   h += "<p><b data-key=\"summary\">" + xmlEscape(k.summary) + "</b></p>";
+  for (size_t i = 0; i < k.notes.size(); ++i)
+    h += "<p class=\"note\" data-key=\"notes." + std::to_string(i) + "\">" + xmlEscape(k.notes[i]) +
+         "</p>";
   h += "<p class=\"note\">Nothing was committed: the extrinsics file is unchanged. The change is "
        "the check's own estimate of each camera against the committed one, relative to the base "
        "camera; its distance is Mahalanobis over both covariances (docs/check.md).</p>";

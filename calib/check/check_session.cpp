@@ -1,7 +1,9 @@
 #include "calib/check/check_session.hpp"
 
 #include <cmath>
+#include <map>
 
+#include "calib/check/check_inputs.hpp"
 #include "calib/check/line_check.hpp"
 #include "calib/core/error.hpp"
 #include "calib/pipeline/line_pipeline.hpp"
@@ -26,6 +28,29 @@ void explainUnseen(SessionCheck& out) {
   }
 }
 
+// The committed camera models for the check (check_inputs.hpp), by camera name.
+CheckIntrinsics intrinsicsFor(const Session& s, const ExtrinsicsSolution& committed,
+                              std::map<std::string, CameraIntrinsics>& by_name) {
+  std::vector<NamedCamera> given;
+  for (const auto& c : s.cameras) given.push_back({c.name, c.intrinsics});
+  CheckIntrinsics ci = checkIntrinsics(given, committed);
+  for (const auto& c : ci.cameras) by_name[c.name] = c.intrinsics;
+  return ci;
+}
+
+// A view's camera model (a camera the session does not list: Session::camera names it).
+const CameraIntrinsics& modelOf(const Session& s,
+                                const std::map<std::string, CameraIntrinsics>& by_name,
+                                const std::string& camera) {
+  const auto it = by_name.find(camera);
+  return it != by_name.end() ? it->second : s.camera(camera).intrinsics;
+}
+
+// The intrinsics notes first: they say which model every figure after them was computed with.
+void addNotes(SessionCheck& out, const CheckIntrinsics& ci) {
+  out.check.notes.insert(out.check.notes.begin(), ci.notes.begin(), ci.notes.end());
+}
+
 }  // namespace
 
 SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committed,
@@ -33,12 +58,15 @@ SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committ
                              const CircleGridDetectorOptions& detector) {
   SessionCheck out;
   RodInput input = rodInputFromSession(s);
+  std::map<std::string, CameraIntrinsics> K;
+  const CheckIntrinsics ci = intrinsicsFor(s, committed, K);
+  input.cameras = ci.cameras;
   const CircleGridTarget target(s.grid);
   std::vector<double> sigma;
   for (const auto& placement : s.placements)
     for (const auto& view : placement.views) {
       CircleGridDetectorOptions det = detector;
-      det.camera = s.camera(view.camera).intrinsics;
+      det.camera = modelOf(s, K, view.camera);
       const CircleGridDetection d = detectCircleGrid(loadViewImage(s, view), target, det);
       CheckViewDetection rep{placement.index,
                              view.camera,
@@ -61,6 +89,7 @@ SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committ
     }
   out.method = "R";
   out.check = checkRodRig(input, sigma, committed, options);
+  addNotes(out, ci);
   explainUnseen(out);
   return out;
 }
@@ -72,15 +101,19 @@ SessionCheck checkLineSession(const Session& s, const ExtrinsicsSolution& commit
                      ", not L");
   SessionCheck out;
   LineSolveInput input;
-  input.target = s.bar;
-  for (const auto& c : s.cameras) input.cameras.push_back({c.name, c.intrinsics});
+  // The bar at the check's temperature, as the solve takes it (detection: the nominal bar, as
+  // the solve's).
+  input.target = lineTargetOf(s);
+  std::map<std::string, CameraIntrinsics> K;
+  const CheckIntrinsics ci = intrinsicsFor(s, committed, K);
+  input.cameras = ci.cameras;
   const BarTarget target(s.bar);
   for (const auto& placement : s.placements)
     for (const auto& view : placement.views) {
       CheckViewDetection rep{placement.index, view.camera, view.image.string(), false, "", 0, 0};
       try {
         const LineDetection d =
-            detectBar(loadViewImage(s, view), target, s.camera(view.camera).intrinsics, view.camera,
+            detectBar(loadViewImage(s, view), target, modelOf(s, K, view.camera), view.camera,
                       placement.index, detector);
         rep.found = true;
         rep.circles = static_cast<int>(d.view.circles.size());
@@ -95,6 +128,7 @@ SessionCheck checkLineSession(const Session& s, const ExtrinsicsSolution& commit
     }
   out.method = "L";
   out.check = checkLineRig(input, committed, options);
+  addNotes(out, ci);
   explainUnseen(out);
   return out;
 }
@@ -158,6 +192,7 @@ nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_f
           {"format_version", 1},
           {"verdict", checkVerdictName(c.check.verdict)},
           {"summary", c.check.summary},
+          {"notes", c.check.notes},
           {"committed_file", committed_file},
           {"committed_revision", committed_revision},
           {"placements", c.check.placements},

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "calib/check/check_common.hpp"
+#include "calib/check/check_inputs.hpp"
 #include "calib/check/chi_square.hpp"
 #include "calib/core/error.hpp"
 #include "calib/line/line_bundle.hpp"
@@ -305,9 +306,14 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
   if (!intr.count(base))
     throw InputError("rig check: the check session lacks the base camera " + base);
   fit.committed = T_committed;
+  // Each change is whitened by, and tested against, the committed covariance given the
+  // intrinsics the check holds (check_inputs.hpp).
+  std::vector<std::string> marginal_only;
+  std::map<std::string, Mat6> committed_cov;
   for (const auto& name : used) {
     if (name == base) continue;
-    const Mat6& C = committed.cameras[committed_index[name]].covariance;
+    const Mat6& C = committed_cov[name] =
+        committedChangeCovariance(committed.cameras[committed_index[name]], marginal_only);
     const Eigen::LLT<Mat6> llt(C);
     if (C.isZero(0) || llt.info() != Eigen::Success)
       throw InputError(
@@ -437,7 +443,7 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
       const Mat6 check_cov =
           Lc * (s.vectors * s.values.cwiseInverse().asDiagonal() * s.vectors.transpose()) *
           Lc.transpose();
-      cc.change_covariance = committed.cameras[committed_index[name]].covariance + check_cov;
+      cc.change_covariance = committed_cov.at(name) + check_cov;
       sizeChange(cc);
       const Mat6 Linv = Lc.inverse();
       cc.change_weight = Linv.transpose() * s.vectors *
@@ -450,6 +456,7 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
     }
     judgeCamera(cc, misfit);
   }
+  if (!marginal_only.empty()) out.notes.push_back(marginalCovarianceNote(marginal_only));
   concludeCheck(out);
   return out;
 }

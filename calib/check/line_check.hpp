@@ -1,13 +1,14 @@
 #pragma once
 // Has the rig moved? The rig check for method L (the bar target of Liu, Zhang, Wei 2008),
 // beyond the paper: one to a few bar placements, each seen by two or more cameras, against the
-// committed extrinsics; the intrinsics are held.
+// committed extrinsics; the intrinsics are held (at the committed camera models, check_inputs.hpp).
 //
 //   fixed  — the committed T_base_cam held, only the bar of each placement fitted (eq. 7 plus the
 //            display's roll, line_bundle.hpp's area-centroid model): its RMS is how well the
 //            committed calibration still predicts the images (reported, not tested).
 //   free   — Gauss–Newton on the change δ_c of every non-base camera together with the bars,
-//            δ_c = L_c z_c in the committed covariance's Cholesky factor (Σ_c = L_c L_cᵀ), the
+//            δ_c = L_c z_c in the Cholesky factor of the committed covariance given the
+//            intrinsics (Σ_c = L_c L_cᵀ; check_inputs.hpp), the
 //            image residuals weighted by each camera's committed residual scale. A bar is a line:
 //            a camera that sees one placement only can turn about that line without changing what
 //            it sees (its rotation about the bar is fixed only by the display's tilt, through the
@@ -30,10 +31,11 @@
 
 namespace spancal {
 
-// `check`: the check session's bar, cameras (with the intrinsics the committed calibration was
-// made with) and views. Throws InputError when the check names a camera the committed file does
-// not have, the committed file lacks the covariance of a camera the check sees, or the bar is
-// malformed; a camera it cannot judge gets "cannot tell" with the reason.
+// `check`: the check session's bar (at the check's temperature, lineTargetOf), cameras (with
+// the committed camera models, checkIntrinsics()) and views. Throws InputError when the check names
+// a camera the committed file does not have, the committed file lacks the covariance of a camera
+// the check sees, or the bar is malformed; a camera it cannot judge gets "cannot tell" with the
+// reason.
 RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& committed,
                       const RigCheckOptions& options = {});
 

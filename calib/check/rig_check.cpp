@@ -8,6 +8,7 @@
 #include <set>
 
 #include "calib/check/check_common.hpp"
+#include "calib/check/check_inputs.hpp"
 #include "calib/check/chi_square.hpp"
 #include "calib/core/error.hpp"
 #include "calib/optim/pose_refinement.hpp"
@@ -212,6 +213,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
   for (const auto& c : in.cameras) out.tests += reference.count(c.name) ? 1 : 0;
   const double alpha = opt.false_alarm_rate / out.tests;
   const double d_limit = std::sqrt(chiSquareQuantile(1 - alpha, 6));
+  std::vector<std::string> marginal_only;
 
   for (size_t k = 0; k < in.cameras.size(); ++k) {
     const std::string& name = in.cameras[k].name;
@@ -231,7 +233,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
       cc.change_determined = true;
       cc.change_dof = 6;
       cc.change = changeOf(mine.T_base_cam, now.T_base_cam);
-      cc.change_covariance = now.covariance + mine.covariance;
+      cc.change_covariance = now.covariance + committedChangeCovariance(mine, marginal_only);
       sizeChange(cc);
       const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cc.change_covariance);
       if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0))
@@ -243,6 +245,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
     }
     judgeCamera(cc, misfit);
   }
+  if (!marginal_only.empty()) out.notes.push_back(marginalCovarianceNote(marginal_only));
   concludeCheck(out);
   return out;
 }

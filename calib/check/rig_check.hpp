@@ -2,7 +2,8 @@
 // Has the rig moved? A check of committed extrinsics against a short session (one to a few
 // placements of the method-R target), beyond both papers.
 //
-// Two fits of the check's images, intrinsics held fixed:
+// Two fits of the check's images, intrinsics held fixed (at the committed camera models:
+// check_inputs.hpp):
 //   free  — the check alone, solved as a calibration (closed form + joint adjustment,
 //           rod_solver.hpp): T_base_cam of every camera it determines, with covariance Σ_check
 //           (scaled by the check's own σ0², as every solution's).
@@ -12,7 +13,9 @@
 //   change  δ = (dθ, dt) of the free estimate against the committed one (convention of
 //           calib/core/extrinsics.hpp: R_check = exp([dθ]×) R_committed, t_check = t_committed
 //           + dt, base coordinates), and its Mahalanobis distance
-//           d² = δᵀ (Σ_check + Σ_committed)⁻¹ δ, χ²(6) for an unmoved camera;
+//           d² = δᵀ (Σ_check + Σ_committed)⁻¹ δ, χ²(6) for an unmoved camera, Σ_committed the
+//           committed covariance given the intrinsics (the check holds them: their share of
+//           the marginal covariance is not in the change; check_inputs.hpp);
 //   fit     the free fit's residual scale² over the camera's share of the degrees of freedom,
 //           divided by the camera's own residual scale² in the committed calibration
 //           (calib/core/residual_scale.hpp): F(ν_check, ν_committed) for an unchanged camera,
@@ -93,6 +96,9 @@ struct RigCheck {
   std::string summary;  // one line for the operator
   int placements = 0;
   int tests = 0;  // tests the false-alarm rate was split over
+  // How the check was made, where the operator should know: intrinsics files that differ from
+  // the committed models, a committed file without the covariance given the intrinsics.
+  std::vector<std::string> notes;
 };
 
 // The part of a check that does not depend on the committed file: the usable views and the
@@ -119,7 +125,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
 
 // fitRodCheck + judgeRodCheck.
 // `check`: the check session's cameras, target, rod and views (observations filled; cameras
-// must carry the intrinsics the committed calibration was made with). `view_sigma_px`: the
+// carry the committed camera models, checkIntrinsics() in check_inputs.hpp). `view_sigma_px`: the
 // detector's predicted 1σ per centre coordinate for each view (parallel to check.views).
 // `committed`: the extrinsics in use, with covariance. Throws InputError when the check names
 // a camera the committed file does not have, or a different base camera; never throws for a
