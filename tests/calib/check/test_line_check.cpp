@@ -3,6 +3,9 @@
 // what one bar placement per pair leaves undetermined is said.
 #include <gtest/gtest.h>
 
+#include <random>
+
+#include "calib/check/check_inputs.hpp"
 #include "calib/check/line_check.hpp"
 #include "calib/core/error.hpp"
 #include "calib/core/residual_scale.hpp"
@@ -166,6 +169,71 @@ TEST(LineCheck, CamerasItCannotJudgeSaySo) {
     if (v.camera == "cam2") v.circles.resize(4);
   c = checkLineRig(check, r.committed);
   EXPECT_NE(camera(c, "cam2").reason.find("too few bar points"), std::string::npos);
+}
+
+// Issue 19: the rig's intrinsics files off by draws of a good separate calibration's 1σ (f ±1
+// px of 5934, k1 ±0.005), stated, refined by the solve; two checks of one placement per pair.
+TEST(LineCheck, RefinedCalibrationHoldsWithTheCommittedModels) {
+  LineSimConfig c;
+  c.cameras = paperRig(true);
+  c.target.camera_ranges["cam3"] = {11, 20};
+  c.placements = kCalibration + 4;
+  c.evaluation_placements = 0;
+  c.noise_px = kNoisePx;
+  c.seed = 9;
+  const LineSimSession sim = simulateLineSession(c);
+  LineSolveInput calib = sim.input;
+  calib.views.clear();
+  for (const auto& v : sim.input.views)
+    if (v.placement < kCalibration) calib.views.push_back(v);
+  IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
+  C.diagonal() << 1, 1, 1, 1, 0, 0.005 * 0.005, 0, 0, 0, 0;
+  std::mt19937_64 rng(99);
+  std::normal_distribution<double> N;
+  for (auto& cam : calib.cameras) {
+    CameraIntrinsics& K = cam.intrinsics;
+    for (double* v : {&K.fx, &K.fy, &K.cx, &K.cy}) *v += N(rng);
+    K.dist.k1 += 0.005 * N(rng);
+    calib.uncertainty.intrinsics[cam.name] = C;
+  }
+  LineSolveOptions so;
+  so.base_camera = "cam1";
+  ExtrinsicsSolution committed = solveLine(calib, so);
+  setCameraResidualScales(committed);
+  for (const auto& e : committed.cameras) {
+    EXPECT_TRUE(e.intrinsics_refined) << e.camera;
+    if (e.camera == "cam1") continue;
+    ASSERT_TRUE(e.has_covariance_given_intrinsics) << e.camera;
+    EXPECT_LT(e.covariance_given_intrinsics.trace(), e.covariance.trace()) << e.camera;
+  }
+  double d2_models = 0, d2_files = 0;
+  for (int k = 0; k < 2; ++k) {
+    LineSolveInput check = sim.input;
+    check.cameras = calib.cameras;  // the rig's files
+    check.views.clear();
+    for (const auto& v : sim.input.views)
+      if (v.placement == kCalibration + 2 * k || v.placement == kCalibration + 2 * k + 1)
+        check.views.push_back(v);
+    for (const auto& cc : checkLineRig(check, committed).cameras)
+      d2_files += cc.mahalanobis * cc.mahalanobis;
+    const CheckIntrinsics ci = checkIntrinsics(check.cameras, committed);
+    EXPECT_EQ(ci.notes.size(), 3u);  // every file differs from its refined model
+    check.cameras = ci.cameras;
+    const RigCheck held = checkLineRig(check, committed);
+    EXPECT_EQ(held.verdict, CheckVerdict::Holds) << held.summary;
+    EXPECT_TRUE(held.notes.empty());
+    for (const auto& cc : held.cameras) d2_models += cc.mahalanobis * cc.mahalanobis;
+    // A camera moved 0.1 mm / 20″ is still named.
+    const ExtrinsicsSolution file = movedFile(
+        committed, "cam3", Eigen::Vector3d(1, 1, 0).normalized() * 20 / kRadToArcsec, {0.1, 0, 0});
+    const RigCheck m = checkLineRig(check, file);
+    EXPECT_EQ(camera(m, "cam3").verdict, CheckVerdict::Moved) << camera(m, "cam3").message;
+    EXPECT_EQ(camera(m, "cam2").verdict, CheckVerdict::Holds) << camera(m, "cam2").message;
+  }
+  // 4 distances of χ²(5): mean 5, the sum's 1σ 6; the files held add the intrinsics' error.
+  EXPECT_GT(d2_models, 2.0);
+  EXPECT_LT(d2_models, 45.0);
+  EXPECT_GT(d2_files, 3 * d2_models);
 }
 
 TEST(LineCheck, BadInputIsRefusedByName) {
