@@ -3,6 +3,9 @@
 // detected 95 % of the time, per axis, with one and with three check placements.
 //
 //   study_check [--rigs 4] [--checks 50] [--cameras 3] [--noise 2] [--blur 0.7] [--seed 1]
+//   study_check --intrinsics-off [--calibration-placements 8] [--cache DIR] [--move-arcsec 10]
+//               [--move-mm 0.05] [--alpha 0.001] ...: after a calibration that refined the
+//               intrinsics (refined_mode.hpp)
 //
 // Each rig (seeded) is rendered at 5 calibration placements and 3·checks further placements;
 // the calibration's joint solution is the committed file, every block of 3 further placements is
@@ -30,6 +33,7 @@
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 
+#include "bench/check/refined_mode.hpp"
 #include "bench/support/command_line.hpp"
 #include "bench/support/rig_check_study.hpp"
 #include "bench/support/rod_views.hpp"
@@ -118,11 +122,28 @@ std::vector<double> grid(int axis) { return movementGrid(axis, 100, 1); }
 
 int main(int argc, char** argv) {
   Options o;
+  RefinedStudyOptions ref;
+  bool intrinsics_off = false;
   CommandLine cl;
-  if (!addRigStudyOptions(cl, o).option("--cameras", o.cameras).parse(argc, argv)) return 2;
-  if (o.rigs < 1 || o.checks < 1 || o.cameras < 2) {
-    std::fprintf(stderr, "need --rigs >= 1, --checks >= 1, --cameras >= 2\n");
+  addRigStudyOptions(cl, o)
+      .option("--cameras", o.cameras)
+      .flag("--intrinsics-off", intrinsics_off)
+      .option("--calibration-placements", ref.calibration_placements)
+      .option("--cache", ref.cache)
+      .option("--move-arcsec", ref.move_arcsec)
+      .option("--move-mm", ref.move_mm)
+      .option("--alpha", ref.alpha);
+  if (!cl.parse(argc, argv)) return 2;
+  if (o.rigs < 1 || o.checks < 1 || o.cameras < 2 || ref.calibration_placements < 2) {
+    std::fprintf(stderr,
+                 "need --rigs >= 1, --checks >= 1, --cameras >= 2, --calibration-placements >= "
+                 "2\n");
     return 2;
+  }
+  if (intrinsics_off) {
+    static_cast<RigStudyOptions&>(ref) = o;
+    ref.cameras = o.cameras;
+    return runRefinedStudy(ref);
   }
   // Every check is judged at each false-alarm rate of the sweep (the fit is the same): the
   // tests' tails decide which nominal rate gives the measured rate wanted (docs/check.md).
