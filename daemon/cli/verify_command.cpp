@@ -56,6 +56,7 @@ Runner addVerifyCommand(CLI::App& app) {
       if (!d.found)
         std::printf("placement %d, %s: %s not found: %s\n", d.placement, d.camera.c_str(),
                     calibrationMethod(s.method).targetName().c_str(), d.reason.c_str());
+    for (const auto& n : c.check.notes) std::printf("note: %s\n", n.c_str());
     for (const auto& cc : c.check.cameras) {
       std::printf("%s\n", cc.message.c_str());
       if (cc.verdict == CheckVerdict::CannotTell) continue;

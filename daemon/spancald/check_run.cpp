@@ -73,6 +73,7 @@ CheckRun runCheckSession(const Session& session, const std::filesystem::path& co
     run.ok = true;
     run.verdict = checkVerdictName(c.check.verdict);
     run.summary = c.check.summary;
+    for (const auto& n : c.check.notes) spdlog::warn("check {}: {}", session.id, n);
     nlohmann::json cams = nlohmann::json::array();
     for (const auto& cc : c.check.cameras) {
       if (cc.verdict == CheckVerdict::Holds)
@@ -98,6 +99,7 @@ CheckRun runCheckSession(const Session& session, const std::filesystem::path& co
                   {"method", c.method},
                   {"verdict", run.verdict},
                   {"summary", run.summary},
+                  {"notes", c.check.notes},
                   {"committed_revision", revision},
                   {"placements", c.check.placements},
                   {"record", (session.dir / "check.json").string()},
