@@ -227,13 +227,14 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
     if (!cc.reference) {
       const auto& mine = committed.cameras[committed_index[name]];
       const auto& now = fit.free.extrinsics.cameras[k];
-      if (mine.covariance.isZero(0))
+      const Eigen::Matrix<double, 6, 6>& ref = committedChangeCovariance(mine, marginal_only);
+      if (ref.isZero(0))
         throw InputError("rig check: the committed calibration carries no covariance for camera " +
                          name + "; it cannot be checked against its 1σ");
       cc.change_determined = true;
       cc.change_dof = 6;
       cc.change = changeOf(mine.T_base_cam, now.T_base_cam);
-      cc.change_covariance = now.covariance + committedChangeCovariance(mine, marginal_only);
+      cc.change_covariance = now.covariance + ref;
       sizeChange(cc);
       const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(cc.change_covariance);
       if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0))

@@ -243,6 +243,7 @@ TEST(LineCheck, BadInputIsRefusedByName) {
   EXPECT_THROW(checkLineRig(check, r.committed), InputError);
   ExtrinsicsSolution file = r.committed;
   file.cameras[1].covariance.setZero();
+  file.cameras[1].covariance_given_intrinsics.setZero();
   try {
     checkLineRig(r.check, file);
     FAIL();

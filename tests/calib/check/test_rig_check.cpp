@@ -224,7 +224,8 @@ TEST(RigCheck, RefusesInputItCannotJudge) {
   nan_sigma[0] = std::nan("");
   EXPECT_THROW(checkRodRig(r.check, nan_sigma, r.committed), InputError);
   ExtrinsicsSolution no_cov = r.committed;
-  for (auto& c : no_cov.cameras) c.covariance.setZero();
+  for (auto& c : no_cov.cameras)  // a file without covariance (nor the one given the intrinsics)
+    c.covariance.setZero(), c.has_covariance_given_intrinsics = false;
   RigCheck dummy;
   EXPECT_THROW(dummy = checkRodRig(r.check, sigmas(r.check), no_cov), InputError);
 }
