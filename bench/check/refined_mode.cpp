@@ -139,9 +139,9 @@ void printTables(const RefinedStudyOptions& o, const std::map<int, Tally>& talli
   const double q99 = chiSquareQuantile(0.99, 6);
   std::printf(
       "| calibration; what the check holds and tests against | checks | reported moved | does "
-      "not fit | false alarms | mean d² (χ²₆: 6) | d² > χ²₆ 99 %% (1 %%) | moved camera named "
-      "(%.0f″ about y + %.3f mm along x) | files reported differing |\n"
-      "|---|---|---|---|---|---|---|---|---|\n",
+      "not fit | false alarms | cannot tell | mean d² (χ²₆: 6) | d² > χ²₆ 99 %% (1 %%) | moved "
+      "camera named (%.0f″ about y + %.3f mm along x) | files reported differing |\n"
+      "|---|---|---|---|---|---|---|---|---|---|\n",
       o.move_arcsec, o.move_mm);
   for (const auto& [w, t] : tallies) {
     double sum = 0;
@@ -149,9 +149,9 @@ void printTables(const RefinedStudyOptions& o, const std::map<int, Tally>& talli
     for (double d : t.d2) sum += d, above += d > q99;
     const double n = static_cast<double>(std::max<size_t>(1, t.d2.size()));
     const int either = t.moved + t.misfits;
-    std::printf("| %s | %d | %d | %d | %d (%.2f %%) | %.2f | %.2f %% | %d of %d | %d |\n",
+    std::printf("| %s | %d | %d | %d | %d (%.2f %%) | %d | %.2f | %.2f %% | %d of %d | %d |\n",
                 kWays[w].name, t.checks, t.moved, t.misfits, either, 100.0 * either / t.checks,
-                sum / n, 100.0 * above / n, t.named, t.moved_checks, t.noted);
+                t.cannot_tell, sum / n, 100.0 * above / n, t.named, t.moved_checks, t.noted);
   }
   std::printf(
       "\nSmallest movement of the last camera detected in ≥ 95 %% of the checks (grid ×1.2):\n\n"
@@ -178,6 +178,7 @@ int runRefinedStudy(const RefinedStudyOptions& o) {
   DetectionErrorSums det;
   double shift_ss = 0;
   int shift_n = 0;
+  std::string example_note;
   try {
     for (int r = 0; r < o.rigs; ++r) {
       RodSimOptions so;
@@ -217,6 +218,7 @@ int runRefinedStudy(const RefinedStudyOptions& o) {
             const CheckIntrinsics ci = checkIntrinsics(check.cameras, committed);
             check.cameras = ci.cameras;
             t.noted += !ci.notes.empty();
+            if (!ci.notes.empty() && example_note.empty()) example_note = ci.notes.front();
           }
           const RodCheckFit fit = fitRodCheck(check, sigma, committed.base_camera, opt);
           judge(fit, way.conditional ? committed : withoutConditional(committed), opt, o, t);
@@ -238,6 +240,7 @@ int runRefinedStudy(const RefinedStudyOptions& o) {
       "the refined calibration's intrinsics moved %.2f prior σ RMS from the files\n\n",
       det.errorRms(), det.predictedRms(), std::sqrt(shift_ss / std::max(1, shift_n)));
   printTables(o, tallies);
+  std::printf("\nThe note of the first check with the rig's files: \"%s\"\n", example_note.c_str());
   return 0;
 }
 
