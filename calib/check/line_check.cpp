@@ -315,7 +315,8 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
     const Mat6& C = committed_cov[name] =
         committedChangeCovariance(committed.cameras[committed_index[name]], marginal_only);
     const Eigen::LLT<Mat6> llt(C);
-    if (C.isZero(0) || llt.info() != Eigen::Success)
+    if (committed.cameras[committed_index[name]].covariance.isZero(0) || C.isZero(0) ||
+        llt.info() != Eigen::Success)
       throw InputError(
           "rig check: the committed calibration carries no positive-definite "
           "covariance for camera " +

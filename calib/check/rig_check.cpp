@@ -228,7 +228,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
       const auto& mine = committed.cameras[committed_index[name]];
       const auto& now = fit.free.extrinsics.cameras[k];
       const Eigen::Matrix<double, 6, 6>& ref = committedChangeCovariance(mine, marginal_only);
-      if (ref.isZero(0))
+      if (mine.covariance.isZero(0) || ref.isZero(0))  // a file without covariances
         throw InputError("rig check: the committed calibration carries no covariance for camera " +
                          name + "; it cannot be checked against its 1σ");
       cc.change_determined = true;
