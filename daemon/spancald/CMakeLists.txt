@@ -10,9 +10,11 @@ add_library(spancald_core STATIC
   placement_guidance.cpp
   quality_gates.cpp
   real_seams.cpp
+  request_schema.cpp
   service.cpp
   worker.cpp
   input_role.cpp
+  instance_lock.cpp
   service_report.cpp
   session_report.cpp
   session_recorder.cpp

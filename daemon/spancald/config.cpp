@@ -4,6 +4,7 @@
 #include <pwd.h>
 
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -26,6 +27,14 @@ namespace spancal::daemon {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Upper bounds of settings with no natural one: each far above any real rig, low enough that a
+// slip (a unit, a digit too many) is refused at load instead of sizing buffers or waits.
+constexpr double kMaxExposureUs = 10'000'000;  // 10 s
+constexpr int kMaxPacketSize = 9216;           // bytes: the largest Ethernet jumbo frame
+constexpr int kMaxBufferCount = 64;            // frames in flight per camera
+constexpr int kMaxKept = 1000;                 // history copies, sessions kept
+constexpr int kMaxWaitMs = 60'000;             // set window/timeout, hold-off, frame timeout
 
 fs::path resolve(const fs::path& p, const fs::path& config_file) {
   if (p.is_absolute() || p.empty()) return p;
@@ -51,18 +60,27 @@ int positive(const TomlNode& t, const std::string& key, int fallback, int min = 
   return static_cast<int>(v);
 }
 
-double positiveNumber(const TomlNode& t, const std::string& key, double fallback) {
+double positiveNumber(const TomlNode& t, const std::string& key, double fallback,
+                      double max = std::numeric_limits<double>::max(),
+                      const std::string& unit = "") {
   if (!t.has(key)) return fallback;
   const double v = t.at(key).number();
   if (!(v > 0)) t.at(key).fail("must be > 0");
+  if (v > max)
+    t.at(key).fail("must be > 0 and at most " + std::to_string(static_cast<long long>(max)) +
+                   (unit.empty() ? "" : " ") + unit + ", got " + spec::shortNumber(v));
   return v;
 }
 
+// An unsigned 32-bit register or id (GigE Vision action keys, uids, gids).
+std::uint32_t uint32At(const TomlNode& n, std::int64_t max = 0xFFFFFFFFLL) {
+  const std::int64_t v = n.integer();
+  if (v < 0 || v > max) n.fail("must be between 0 and " + std::to_string(max));
+  return static_cast<std::uint32_t>(v);
+}
+
 std::uint32_t groupId(const TomlNode& n) {
-  if (n.isInteger()) {
-    if (n.integer() < 0) n.fail("gid must be >= 0");
-    return static_cast<std::uint32_t>(n.integer());
-  }
+  if (n.isInteger()) return uint32At(n, 0xFFFFFFFELL);  // (gid_t)-1 means "no change"
   const std::string name = n.string();
   const ::group* g = ::getgrnam(name.c_str());
   if (!g) n.fail("no group named '" + name + "' on this system");
@@ -70,10 +88,7 @@ std::uint32_t groupId(const TomlNode& n) {
 }
 
 std::uint32_t userId(const TomlNode& n) {
-  if (n.isInteger()) {
-    if (n.integer() < 0) n.fail("uid must be >= 0");
-    return static_cast<std::uint32_t>(n.integer());
-  }
+  if (n.isInteger()) return uint32At(n, 0xFFFFFFFELL);  // (uid_t)-1 means "no change"
   const std::string name = n.string();
   const ::passwd* p = ::getpwnam(name.c_str());
   if (!p) n.fail("no user named '" + name + "' on this system");
@@ -107,16 +122,19 @@ CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
     a.pixel_format = atKey(c.at("pixel_format"), [&] {
       return acquire::pixel_format_from_string(c.at("pixel_format").string());
     });
-  if (c.has("exposure_us")) a.exposure_us = positiveNumber(c, "exposure_us", 0);
+  // Bounds that catch a unit slip long before a camera is asked (docs/reliability.md).
+  if (c.has("exposure_us"))
+    a.exposure_us = positiveNumber(c, "exposure_us", 0, kMaxExposureUs, "µs (10 s)");
   if (c.has("gain")) a.gain = c.at("gain").number();
-  if (c.has("packet_size")) a.packet_size = positive(c, "packet_size", 0, 576);
+  if (c.has("packet_size"))
+    a.packet_size = positive(c, "packet_size", 0, 576, kMaxPacketSize);  // the largest jumbo frame
   if (c.has("packet_delay_ns")) {
     a.packet_delay_ns = c.at("packet_delay_ns").integer();
     if (a.packet_delay_ns < 0 || a.packet_delay_ns > 1'000'000'000)
       c.at("packet_delay_ns").fail("must be between 0 and 1000000000 ns");
   }
   a.packet_socket = c.booleanOr("packet_socket", a.packet_socket);
-  a.buffer_count = positive(c, "buffer_count", a.buffer_count, 2);
+  a.buffer_count = positive(c, "buffer_count", a.buffer_count, 2, kMaxBufferCount);
   // roi = [x, y, width, height] on the sensor; the intrinsics must be of that size, and at
   // start the camera's image size is checked against them (acquire::CameraConfig).
   if (c.has("roi")) {
@@ -148,13 +166,10 @@ acquire::TriggerConfig parseTrigger(const TomlNode& t) {
                    [&] { return acquire::trigger_mode_from_string(t.at("mode").string()); });
   c.line = t.stringOr("line", c.line);
   c.activation = t.stringOr("activation", c.activation);
-  c.action_device_key =
-      static_cast<std::uint32_t>(t.integerOr("action_device_key", c.action_device_key));
-  c.action_group_key =
-      static_cast<std::uint32_t>(t.integerOr("action_group_key", c.action_group_key));
-  c.action_group_mask =
-      static_cast<std::uint32_t>(t.integerOr("action_group_mask", c.action_group_mask));
-  c.free_run_fps = positiveNumber(t, "free_run_fps", c.free_run_fps);
+  if (t.has("action_device_key")) c.action_device_key = uint32At(t.at("action_device_key"));
+  if (t.has("action_group_key")) c.action_group_key = uint32At(t.at("action_group_key"));
+  if (t.has("action_group_mask")) c.action_group_mask = uint32At(t.at("action_group_mask"));
+  c.free_run_fps = positiveNumber(t, "free_run_fps", c.free_run_fps, 1000, "frames/s");
   return c;
 }
 
@@ -397,8 +412,8 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   if (root.has("trigger")) {
     const TomlNode t = root.at("trigger");
     cfg.trigger = parseTrigger(t);
-    cfg.sets.window_ns = positive(t, "set_window_ms", 50) * 1'000'000LL;
-    cfg.sets.timeout_ns = positive(t, "set_timeout_ms", 200) * 1'000'000LL;
+    cfg.sets.window_ns = positive(t, "set_window_ms", 50, 1, kMaxWaitMs) * 1'000'000LL;
+    cfg.sets.timeout_ns = positive(t, "set_timeout_ms", 200, 1, kMaxWaitMs) * 1'000'000LL;
     if (cfg.sets.timeout_ns < cfg.sets.window_ns)
       t.at("set_timeout_ms").fail("must be at least set_window_ms");
   }
@@ -455,7 +470,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   if (root.has("control")) {
     const TomlNode c = root.at("control");
     c.onlyKeys({"socket", "allowed_users", "allowed_groups", "max_message_bytes", "max_connections",
-                "idle_timeout_s"});
+                "idle_timeout_s", "max_watchers"});
     cfg.control.socket = c.stringOr("socket", cfg.control.socket.string());
     if (c.has("allowed_users"))
       for (std::size_t i = 0; i < c.at("allowed_users").size(); ++i)
@@ -471,8 +486,13 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
       c.at("max_connections")
           .fail("at most " + std::to_string(kMaxControlConnections) +
                 " (the unit's LimitNOFILE leaves room for that many and the cameras)");
-    cfg.control.idle_timeout = std::chrono::seconds(
-        positive(c, "idle_timeout_s", static_cast<int>(cfg.control.idle_timeout.count())));
+    cfg.control.idle_timeout = std::chrono::seconds(positive(
+        c, "idle_timeout_s", static_cast<int>(cfg.control.idle_timeout.count()), 1, 86400));
+    // At least one slot stays for requests: watchers never hold every connection.
+    const int conns = static_cast<int>(cfg.control.max_connections);
+    cfg.control.max_watchers = static_cast<std::size_t>(
+        positive(c, "max_watchers", std::min(static_cast<int>(cfg.control.max_watchers), conns - 1),
+                 0, conns - 1));
   }
   if (root.has("output")) {
     const TomlNode o = root.at("output");
@@ -484,24 +504,26 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
       cfg.output.group_name =
           o.at("group").isInteger() ? std::to_string(*cfg.output.gid) : o.at("group").string();
     }
-    cfg.output.history = positive(o, "history", cfg.output.history, 0);
+    cfg.output.history = positive(o, "history", cfg.output.history, 0, kMaxKept);
   }
   if (root.has("sessions")) {
     const TomlNode s = root.at("sessions");
     s.onlyKeys({"dir", "keep"});
     cfg.sessions.dir = resolve(s.stringOr("dir", cfg.sessions.dir.string()), file);
-    cfg.sessions.keep = positive(s, "keep", cfg.sessions.keep);
+    cfg.sessions.keep = positive(s, "keep", cfg.sessions.keep, 1, kMaxKept);
   }
   if (root.has("session")) {
     const TomlNode s = root.at("session");
     s.onlyKeys({"auto_commit", "confirm_holdoff_ms", "frame_timeout_ms"});
     cfg.behaviour.auto_commit = s.booleanOr("auto_commit", cfg.behaviour.auto_commit);
     cfg.behaviour.confirm_holdoff =
-        std::chrono::milliseconds(positive(s, "confirm_holdoff_ms", 500, 0));
-    cfg.behaviour.frame_timeout = std::chrono::milliseconds(positive(s, "frame_timeout_ms", 2000));
+        std::chrono::milliseconds(positive(s, "confirm_holdoff_ms", 500, 0, kMaxWaitMs));
+    cfg.behaviour.frame_timeout =
+        std::chrono::milliseconds(positive(s, "frame_timeout_ms", 2000, 1, kMaxWaitMs));
   }
   if (root.has("check")) parseCheckSection(root.at("check"), cfg);
   checkConfigPaths(root, cfg);
+  checkAgainstTargetAndPlan(root, cfg);
   return cfg;
 }
 

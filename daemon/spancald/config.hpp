@@ -42,8 +42,12 @@ struct ControlConfig {
   std::size_t max_message_bytes = 64 * 1024;
   // Connections open at once (each costs a descriptor; the unit's LimitNOFILE is far above).
   std::size_t max_connections = 64;
-  // A connection that sends nothing this long is closed (a watcher is not).
+  // A connection that completes no request line this long is closed (a watcher is not): a
+  // byte now and then without a newline does not keep it open.
   std::chrono::seconds idle_timeout{300};
+  // Connections that may "watch" at once; the server also keeps at least one slot for requests
+  // (min(max_watchers, max_connections - 1)), so watchers can never take every slot.
+  std::size_t max_watchers = 16;
   // The uid counted as the service's own; unset: geteuid(). Not in the file: a seam for tests
   // that run as one user and need a peer the rule refuses.
   std::optional<std::uint32_t> service_uid;

@@ -2,9 +2,12 @@
 
 #include <sys/un.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "calib/io/spec_reader.hpp"
+#include "daemon/spancald/control_server.hpp"
 
 namespace spancal::daemon {
 
@@ -63,11 +66,86 @@ void checkConfigPaths(const TomlNode& root, const DaemonConfig& cfg) {
         .fail("sessions.dir (" + sessions.string() + ") is inside output.dir (" + out.string() +
               "): use separate folders");
   const std::size_t max_socket = sizeof(sockaddr_un{}.sun_path) - 1;
-  if (cfg.control.socket.empty()) keyNode(root, "control", "socket").fail("must not be empty");
+  const TomlNode socket_key = keyNode(root, "control", "socket");
+  if (cfg.control.socket.empty()) socket_key.fail("must not be empty");
   if (cfg.control.socket.string().size() > max_socket)
-    keyNode(root, "control", "socket")
-        .fail("path is " + std::to_string(cfg.control.socket.string().size()) +
-              " bytes; a Unix socket path holds at most " + std::to_string(max_socket));
+    socket_key.fail("path is " + std::to_string(cfg.control.socket.string().size()) +
+                    " bytes; a Unix socket path holds at most " + std::to_string(max_socket));
+  const fs::path socket = normal(cfg.control.socket);
+  for (const char* pseudo : {"/proc", "/sys"})
+    if (within(socket, pseudo))
+      socket_key.fail(socket.string() + " is under " + pseudo +
+                      ", not a place for a socket; use e.g. /run/spancald/control.sock");
+  for (const auto& [folder, key] : {std::pair{out, "output.dir"}, {sessions, "sessions.dir"}})
+    if (within(socket, folder))
+      socket_key.fail(socket.string() + " is inside " + key + " (" + folder.string() +
+                      "): the socket must not share a folder with the files the service keeps; "
+                      "use e.g. /run/spancald/control.sock");
+}
+
+void checkAgainstTargetAndPlan(const TomlNode& root, const DaemonConfig& cfg) {
+  // The most points one view of each camera can hold.
+  std::vector<std::pair<std::string, int>> most;  // camera, points; with why in `source`
+  std::string source;
+  if (cfg.method == Method::R) {
+    const int n = cfg.grid.cols * cfg.grid.rows;
+    for (const auto& c : cfg.cameras) most.push_back({c.name, n});
+    source = "the " + std::to_string(cfg.grid.cols) + "x" + std::to_string(cfg.grid.rows) +
+             " grid has " + std::to_string(n) + " circles";
+  } else {
+    for (const auto& c : cfg.cameras) {
+      const auto r = cfg.bar.camera_ranges.find(c.name);
+      most.push_back(
+          {c.name, r == cfg.bar.camera_ranges.end() ? cfg.bar.num_points : r->second.size()});
+    }
+  }
+  auto limitFor = [&](const char* table, const char* key, int value, int min) {
+    for (const auto& [camera, n] : most) {
+      if (value <= n) continue;
+      const std::string why = cfg.method == Method::R
+                                  ? source
+                                  : "camera " + camera + " sees at most " + std::to_string(n) +
+                                        " of the bar's " + std::to_string(cfg.bar.num_points) +
+                                        " points (method.target.camera_ranges)";
+      keyNode(root, table, key)
+          .fail(std::string(table) + "." + key + " = " + std::to_string(value) +
+                " can never be met: " + why + "; accepted: " + std::to_string(min) + ".." +
+                std::to_string(n));
+    }
+  };
+  limitFor("gates", "min_points_per_view", cfg.gates.min_points_per_view, 4);
+  if (cfg.method == Method::R)
+    limitFor("check", "min_points", cfg.check.min_points, 1);
+  else
+    limitFor("check", "min_bar_points", cfg.check.min_bar_points, 3);
+
+  for (std::size_t i = 0; i < cfg.rod.groups.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (std::abs(cfg.rod.groups[i].offset_mm - cfg.rod.groups[j].offset_mm) < 1e-3)
+        root.at("method")
+            .at("rod")
+            .at("group")
+            .at(i)
+            .at("offset_mm")
+            .fail("groups '" + cfg.rod.groups[j].name + "' and '" + cfg.rod.groups[i].name +
+                  "' are both at " + spec::shortNumber(cfg.rod.groups[i].offset_mm) +
+                  " mm: each pin group needs an offset of its own along the rod");
+
+  if (root.has("gates") && root.at("gates").has("min_views_per_camera")) {
+    for (const auto& c : cfg.cameras) {
+      int views = 0;
+      for (const auto& pl : cfg.plan)
+        for (const auto& shot : pl.shots)
+          views += std::count(shot.cameras.begin(), shot.cameras.end(), c.name) > 0 ? 1 : 0;
+      if (cfg.gates.min_views_per_camera > views)
+        root.at("gates")
+            .at("min_views_per_camera")
+            .fail(std::to_string(cfg.gates.min_views_per_camera) +
+                  " can never be met: the plan gives camera " + c.name + " " +
+                  std::to_string(views) + " view(s); accepted: 1.." + std::to_string(views) +
+                  " (or more placements in [plan])");
+    }
+  }
 }
 
 std::vector<std::string> checkEnvironment(const DaemonConfig& cfg) {
@@ -78,6 +156,11 @@ std::vector<std::string> checkEnvironment(const DaemonConfig& cfg) {
   if (!fs::is_directory(folder, ec))
     problems.push_back(cfg.file.string() + ": control.socket: folder " + folder.string() +
                        " does not exist (systemd-tmpfiles --create makes /run/spancald)");
+  if (const auto kind = nonSocketAt(cfg.control.socket.string()))
+    problems.push_back(cfg.file.string() + ": control.socket: " + cfg.control.socket.string() +
+                       " is " + *kind +
+                       ", not a socket: the start would refuse it (spancald replaces only a stale "
+                       "socket); move it away or choose another path");
   return problems;
 }
 

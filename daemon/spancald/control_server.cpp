@@ -19,6 +19,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/json_file.hpp"
+#include "daemon/spancald/request_schema.hpp"
 
 namespace spancal::daemon {
 
@@ -33,7 +34,68 @@ bool contains(const std::vector<std::uint32_t>& v, std::uint32_t x) {
   return std::find(v.begin(), v.end(), x) != v.end();
 }
 
+std::string kindOf(const std::string& path, const struct stat& st) {
+  if (S_ISREG(st.st_mode)) return "a regular file";
+  if (S_ISDIR(st.st_mode)) return "a directory";
+  if (S_ISFIFO(st.st_mode)) return "a FIFO";
+  if (S_ISCHR(st.st_mode)) return "a character device";
+  if (S_ISBLK(st.st_mode)) return "a block device";
+  if (S_ISLNK(st.st_mode)) {
+    std::string target(4096, '\0');
+    const ssize_t n = ::readlink(path.c_str(), target.data(), target.size());
+    return "a symbolic link" +
+           (n > 0 ? " to " + target.substr(0, static_cast<std::size_t>(n)) : "");
+  }
+  return "not a socket";
+}
+
 }  // namespace
+
+std::optional<std::string> nonSocketAt(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0 || S_ISSOCK(st.st_mode)) return std::nullopt;
+  return kindOf(path, st);
+}
+
+void clearStaleSocket(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) return;
+    throw InputError(path + ": cannot inspect the socket path: " + std::strerror(errno));
+  }
+  if (!S_ISSOCK(st.st_mode))
+    throw InputError(path + ": is " + kindOf(path, st) +
+                     ", not a socket; spancald replaces only a stale socket of its own, never "
+                     "another file: move it away or set [control] socket to another path");
+  // A socket: stale unless someone answers. Non-blocking, so a full listen backlog (EAGAIN)
+  // reads as "answers" instead of blocking the start.
+  sockaddr_un addr{};
+  if (path.size() >= sizeof addr.sun_path)
+    throw InputError(path + ": socket path too long (max " +
+                     std::to_string(sizeof addr.sun_path - 1) + ")");
+  addr.sun_family = AF_UNIX;
+  std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  if (fd < 0) throw InputError(path + ": socket: " + std::strerror(errno));
+  const int r = ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+  const int err = errno;
+  if (r == 0 || err == EAGAIN || err == EINPROGRESS) {
+    ucred cred{};
+    socklen_t len = sizeof cred;
+    const bool known = r == 0 && ::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0;
+    ::close(fd);
+    throw InputError(path + ": another process " +
+                     (known ? "(pid " + std::to_string(cred.pid) + ") " : std::string()) +
+                     "answers on this socket: is spancald already running? Not taking it over "
+                     "(stop the other one, or set [control] socket to another path)");
+  }
+  ::close(fd);
+  if (err != ECONNREFUSED)
+    throw InputError(path + ": cannot tell whether the socket is in use: " + std::strerror(err));
+  if (::unlink(path.c_str()) != 0 && errno != ENOENT)
+    throw InputError(path + ": cannot remove the stale socket: " + std::strerror(errno));
+  spdlog::info("control: removed the stale socket {} (nobody answered on it)", path);
+}
 
 bool peerAllowed(const PeerCredentials& p, const ControlConfig& cfg, uid_t service_uid) {
   if (p.uid == 0 || p.uid == service_uid) return true;
@@ -104,9 +166,9 @@ ControlServer::ControlServer(ControlConfig config, Handler handler)
                      std::to_string(sizeof addr.sun_path - 1) + ")");
   addr.sun_family = AF_UNIX;
   std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+  clearStaleSocket(path);
   listen_fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
   if (listen_fd_ < 0) throw InputError(path + ": socket: " + std::strerror(errno));
-  ::unlink(path.c_str());  // a socket file left by a previous run
   // Bind under a restrictive umask so the socket never exists with a wider mode.
   const mode_t old = ::umask(0117);
   const int b = ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
@@ -116,6 +178,8 @@ ControlServer::ControlServer(ControlConfig config, Handler handler)
     ::close(listen_fd_);
     throw InputError(path + ": cannot listen: " + why);
   }
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0) bound_ = {st.st_dev, st.st_ino};
   wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
   reserve_fd_ = ::eventfd(0, EFD_CLOEXEC);
   thread_ = std::thread([this] { loop(); });
@@ -133,7 +197,11 @@ ControlServer::~ControlServer() {
   ::close(listen_fd_);
   ::close(wake_fd_);
   if (reserve_fd_ >= 0) ::close(reserve_fd_);
-  ::unlink(config_.socket.c_str());
+  // Only the socket this server bound: never a file put at the path since.
+  struct stat st {};
+  if (::lstat(config_.socket.c_str(), &st) == 0 && S_ISSOCK(st.st_mode) &&
+      std::make_pair(st.st_dev, st.st_ino) == bound_)
+    ::unlink(config_.socket.c_str());
 }
 
 ControlServer::Counters ControlServer::counters() const {
@@ -197,21 +265,12 @@ bool ControlServer::acceptOne() {
     accept_paused_until_ = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
     return false;
   }
-  if (clients_.size() >= config_.max_connections) {
-    {
-      std::lock_guard lock(mutex_);
-      ++counters_.refused_full;
-    }
-    refuse(fd, "too many connections (" + std::to_string(clients_.size()) +
-                   " open, limit [control] max_connections = " +
-                   std::to_string(config_.max_connections) + "); try again later");
-    return true;
-  }
   ucred cred{};
   socklen_t len = sizeof cred;
   Client c;
   c.fd = fd;
-  c.last_input = std::chrono::steady_clock::now();
+  c.last_line = std::chrono::steady_clock::now();
+  c.round = round_;
   if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) != 0) {
     ::close(fd);
     return true;
@@ -229,13 +288,77 @@ bool ControlServer::acceptOne() {
                    " may not control spancald (neither the user nor any of its groups is allowed)");
     return true;
   }
+  // Only an allowed peer may make room: one the rule refuses never closes anyone's connection.
+  if (clients_.size() >= config_.max_connections && !makeRoom()) {
+    {
+      std::lock_guard lock(mutex_);
+      ++counters_.refused_full;
+    }
+    refuse(fd, "too many connections (" + std::to_string(clients_.size()) +
+                   " open, limit [control] max_connections = " +
+                   std::to_string(config_.max_connections) + "); try again later");
+    return true;
+  }
   {
     std::lock_guard lock(mutex_);
     ++counters_.accepted;
   }
   clients_.push_back(std::move(c));
   open_ = clients_.size();
+  // A request sent right after connect is answered now, before a later connection in this
+  // round could need the slot.
+  Client& added = clients_.back();
+  try {
+    readFrom(added);
+    flush(added);
+  } catch (const std::exception& e) {
+    spdlog::error("control: dropping pid {}: {}", added.peer.pid, e.what());
+    added.out.clear();
+    added.closing = true;
+  }
   return true;
+}
+
+bool ControlServer::makeRoom() {
+  // The plain connection whose last complete line is oldest; one accepted in this round has
+  // not yet had a poll round to send its request, so it is spared.
+  auto victim = clients_.end();
+  for (auto it = clients_.begin(); it != clients_.end(); ++it)
+    if (!it->watching && it->round != round_ &&
+        (victim == clients_.end() || it->last_line < victim->last_line))
+      victim = it;
+  if (victim == clients_.end()) return false;
+  const auto idle = std::chrono::duration_cast<std::chrono::seconds>(
+      std::chrono::steady_clock::now() - victim->last_line);
+  // Logged at most every 10 s: a flood of connections must not flood the journal too.
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_full_log_ > std::chrono::seconds(10)) {
+    last_full_log_ = now;
+    spdlog::warn(
+        "control: all {} connections taken; closing the longest idle ones to make room (pid {}, "
+        "{} s since its last request; {} closed so far)",
+        clients_.size(), victim->peer.pid, idle.count(), counters().evicted + 1);
+  }
+  refuse(victim->fd,
+         "too many connections (" + std::to_string(clients_.size()) +
+             " open, limit [control] max_connections = " + std::to_string(config_.max_connections) +
+             "): this one, " + std::to_string(idle.count()) +
+             " s since its last request (the longest), is closed to make room");
+  clients_.erase(victim);
+  open_ = clients_.size();
+  std::lock_guard lock(mutex_);
+  ++counters_.evicted;
+  return true;
+}
+
+std::size_t ControlServer::watchers() const {
+  return static_cast<std::size_t>(
+      std::count_if(clients_.begin(), clients_.end(), [](const Client& c) { return c.watching; }));
+}
+
+std::size_t ControlServer::watcherLimit() const {
+  return std::min(config_.max_watchers,
+                  config_.max_connections > 0 ? config_.max_connections - 1 : 0);
 }
 
 void ControlServer::handleLine(Client& c, const std::string& line) {
@@ -256,8 +379,20 @@ void ControlServer::handleLine(Client& c, const std::string& line) {
       ++counters_.requests;
     }
     if ((*req)["cmd"] == "watch") {
-      c.watching = true;
-      queue(c, {{"ok", true}, {"watching", true}});
+      if (const auto refused = checkRequest(*req)) {
+        queue(c, error(*refused));
+      } else if (!c.watching && watchers() >= watcherLimit()) {
+        {
+          std::lock_guard lock(mutex_);
+          ++counters_.refused_watchers;
+        }
+        queue(c, error("too many watchers (" + std::to_string(watchers()) +
+                       " watching, limit [control] max_watchers = " +
+                       std::to_string(watcherLimit()) + "); try again later"));
+      } else {
+        c.watching = true;
+        queue(c, {{"ok", true}, {"watching", true}});
+      }
       return;
     }
     nlohmann::json answer;
@@ -295,9 +430,10 @@ void ControlServer::readFrom(Client& c) {
       return;
     }
     total += static_cast<std::size_t>(n);
-    c.last_input = std::chrono::steady_clock::now();
     for (ssize_t i = 0; i < n; ++i) {
       const char ch = buf[i];
+      // Idleness counts from the last complete line: bytes without a newline keep nothing open.
+      if (ch == '\n') c.last_line = std::chrono::steady_clock::now();
       if (c.skipping) {
         if (ch == '\n') c.skipping = false;
         continue;
@@ -339,7 +475,7 @@ void ControlServer::flush(Client& c) {
 
 void ControlServer::loop() {
   using Clock = std::chrono::steady_clock;
-  for (;;) {
+  for (;; ++round_) {
     std::vector<std::string> events;
     {
       std::lock_guard lock(mutex_);
@@ -356,13 +492,13 @@ void ControlServer::loop() {
             c.closing = true;
           }
         }
-      } else if (!c.closing && now - c.last_input > config_.idle_timeout) {
+      } else if (!c.closing && now - c.last_line > config_.idle_timeout) {
         {
           std::lock_guard lock(mutex_);
           ++counters_.idle_closed;
         }
         c.out += answerLine(error("idle for " + std::to_string(config_.idle_timeout.count()) +
-                                  " s; connection closed"));
+                                  " s (no complete request line); connection closed"));
         c.closing = true;
       }
     }

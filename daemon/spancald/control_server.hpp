@@ -10,12 +10,18 @@
 // max_message_bytes, one that is not a strict JSON object with a string "cmd" (invalid UTF-8,
 // a key twice, too deep), or a handler that throws gets an error line, and answers are dumped
 // with invalid UTF-8 replaced, so no byte a peer sends can end the thread or the service.
-// Bounded: at most max_connections at once (one more is told so and closed; at the process's
-// descriptor limit a reserve descriptor is spent to say so, never a busy loop), a connection
-// that sends nothing for idle_timeout is closed (watchers excepted), reading is capped per poll
-// round so one peer cannot starve the rest, and a peer that does not read its answers is
-// dropped once its output backlog exceeds a bound.
-// "watch" turns a connection into a subscriber: it then receives every broadcast() event.
+// Bounded, and the operator always gets an answer: at most max_connections at once; when they
+// are all taken a new connection makes room by closing the connection whose last complete
+// request line is oldest (watchers excepted; each closed one is told why), and only when every
+// other slot was taken in the same poll round is the new one refused. At the process's
+// descriptor limit a reserve descriptor is spent to say so, never a busy loop. A connection
+// that completes no line for idle_timeout is closed (watchers excepted): idleness counts from
+// the last newline, so a byte now and then does not keep it. Reading is capped per poll round so
+// one peer cannot starve the rest, and a peer that does not read its answers is dropped once
+// its output backlog exceeds a bound.
+// "watch" turns a connection into a subscriber: it then receives every broadcast() event. At
+// most min(max_watchers, max_connections - 1) watch at once; one more is refused and stays a
+// plain connection, so watchers never hold every slot.
 // One thread polls the listening socket and every connection; the handler runs on it.
 #include <sys/types.h>
 
@@ -27,6 +33,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -53,6 +60,16 @@ std::optional<nlohmann::json> parseRequestLine(const std::string& line, std::str
 // An answer line: JSON with invalid UTF-8 replaced (U+FFFD), newline-terminated.
 std::string answerLine(const nlohmann::json& j);
 
+// Before binding `path`: nothing there, or a socket nobody answers on (a previous run's,
+// removed). Anything else is refused with an InputError naming the path and what it is: a
+// regular file, a directory, a FIFO, a symbolic link… is never removed, and a socket a process
+// answers on (another spancald) is never taken over — the message names that process's pid.
+void clearStaleSocket(const std::string& path);
+
+// What `path` names now if that is not a socket or nothing ("a regular file", "a directory",
+// "a symbolic link to …"): what clearStaleSocket would refuse without connecting (--check).
+std::optional<std::string> nonSocketAt(const std::string& path);
+
 // True when the peer may control the service (the rule above).
 bool peerAllowed(const PeerCredentials& peer, const ControlConfig& cfg, uid_t service_uid);
 
@@ -60,8 +77,8 @@ class ControlServer {
  public:
   using Handler =
       std::function<nlohmann::json(const nlohmann::json& request, const PeerCredentials& peer)>;
-  // Binds (replacing a stale socket file), sets mode 0660, starts the poll thread.
-  // Throws InputError naming the path.
+  // Binds (replacing only a stale socket: clearStaleSocket), sets mode 0660, starts the poll
+  // thread. Throws InputError naming the path.
   ControlServer(ControlConfig config, Handler handler);
   ~ControlServer();
   ControlServer(const ControlServer&) = delete;
@@ -71,7 +88,8 @@ class ControlServer {
   void broadcast(const nlohmann::json& event);
   struct Counters {
     std::uint64_t accepted = 0, refused_peers = 0, requests = 0, malformed = 0, oversized = 0,
-                  refused_full = 0, idle_closed = 0, handler_errors = 0;
+                  refused_full = 0, idle_closed = 0, handler_errors = 0, evicted = 0,
+                  refused_watchers = 0;
   };
   Counters counters() const;
 
@@ -80,7 +98,8 @@ class ControlServer {
 
   struct Client {
     int fd = -1;
-    std::chrono::steady_clock::time_point last_input;
+    std::chrono::steady_clock::time_point last_line;  // last complete line, or the accept
+    std::uint64_t round = 0;                          // the poll round it was accepted in
     PeerCredentials peer;
     std::string in, out;
     bool skipping = false;  // inside an oversized line, dropping bytes up to its newline
@@ -90,6 +109,9 @@ class ControlServer {
   void loop();
   void acceptPending();
   bool acceptOne();  // false: nothing (more) to accept now
+  bool makeRoom();   // closes the longest-idle plain connection; false: none may be closed
+  std::size_t watchers() const;
+  std::size_t watcherLimit() const;
   void refuse(int fd, const std::string& why);
   void readFrom(Client& c);
   void handleLine(Client& c, const std::string& line);
@@ -101,9 +123,12 @@ class ControlServer {
   uid_t service_uid_;
   int listen_fd_ = -1;
   int wake_fd_ = -1;
-  int reserve_fd_ = -1;  // spent to answer one connection at the descriptor limit
+  int reserve_fd_ = -1;              // spent to answer one connection at the descriptor limit
+  std::pair<dev_t, ino_t> bound_{};  // the socket file bound, removed at the end if still there
   std::chrono::steady_clock::time_point accept_paused_until_{};
   std::vector<Client> clients_;  // poll thread only
+  std::uint64_t round_ = 0;      // poll rounds so far (poll thread only)
+  std::chrono::steady_clock::time_point last_full_log_{};
   std::atomic<std::size_t> open_{0};
   mutable std::mutex mutex_;  // guards pending_ and counters_
   std::vector<std::string> pending_;

@@ -79,18 +79,37 @@ int run(const fs::path& out, const DemoRigOptions& o) {
     std::cerr << "the session did not start: " << st["message"] << "\n";
     return 1;
   }
+  // The rendered placements are fixed by the seed: a shot the service refuses (too close to an
+  // earlier one, too oblique…) is refused again when pressed again, so after a few refusals of
+  // one shot the demo stops and says why instead of pressing on.
+  constexpr int kMaxRefusals = 3;
+  std::pair<int, int> shot{-1, -1};
+  int refusals = 0;
   for (int guard = 0; guard < 1000; ++guard) {
     st = waitStatus(
         service, [](const json& j) { return j["phase"] != "capturing"; }, 60);
     if (st["phase"] != "waiting-confirm") break;
-    rig.show(st["placement"].get<int>() - 1, st["group"].get<std::string>());
+    const std::pair<int, int> now{st["placement"].get<int>(), st["shot"].get<int>()};
+    refusals = now == shot ? refusals + 1 : 0;
+    shot = now;
+    if (refusals >= kMaxRefusals) {
+      service.stop();
+      std::cerr << "spancald demo: placement " << now.first << " shot " << now.second
+                << " was refused " << refusals << " times: " << st["message"].get<std::string>()
+                << "\nthe rendered placements of this seed do not satisfy the service's "
+                   "guidance; try another --seed or another --placements\n";
+      return 1;
+    }
+    rig.show(now.first - 1, st["group"].get<std::string>());
     const std::string before = st["message"];
     std::this_thread::sleep_for(std::chrono::milliseconds(60));  // past the bounce hold-off
     if (!pressInput(pipe, gpio, "foot_switch")) throw InputError("GPIO foot switch did not settle");
+    // The press is taken once the shot is captured (phase "capturing") or judged; a capture
+    // faster than this poll is caught by the 10 s bound, not waited on for a minute.
     waitStatus(
         service,
         [&](const json& j) { return j["phase"] != "waiting-confirm" || j["message"] != before; },
-        60);
+        10);
   }
   st = waitStatus(
       service, [](const json& j) { return j["phase"] == "idle"; }, 300);

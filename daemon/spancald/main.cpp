@@ -70,6 +70,10 @@ int main(int argc, char** argv) {
   signal(SIGPIPE, SIG_IGN);
 
   try {
+    // Before any camera or GPIO line is opened: a second instance on this output folder or
+    // socket is refused here, naming the process that holds it, and the first keeps both.
+    auto instance_lock = std::make_unique<daemon::InstanceLock>(config->output.dir, "output.dir");
+    daemon::clearStaleSocket(config->control.socket.string());
     std::unique_ptr<acquire::GpioController> gpio;
     if (config->gpio_backend == "libgpiod") {
       gpio = std::make_unique<acquire::GpioController>(
@@ -99,6 +103,7 @@ int main(int argc, char** argv) {
     parts.detector = daemon::makeDetector(*config);
     parts.solver = daemon::makeSolver(*config);
     parts.gpio = gpio.get();
+    parts.instance_lock = std::move(instance_lock);
     daemon::Service service(*config, std::move(parts));
     service.run(g_stop);
     spdlog::info("stopping");

@@ -14,6 +14,7 @@
 #include "calib/core/error.hpp"
 #include "daemon/spancald/check_run.hpp"
 #include "daemon/spancald/input_role.hpp"
+#include "daemon/spancald/request_schema.hpp"
 #include "daemon/spancald/session_report.hpp"
 
 namespace spancal::daemon {
@@ -67,6 +68,9 @@ CommitStoreOptions storeOptions(const DaemonConfig& c) {
 Service::Service(DaemonConfig config, ServiceParts parts)
     : config_(std::move(config)),
       parts_(std::move(parts)),
+      lock_(parts_.instance_lock
+                ? std::move(parts_.instance_lock)
+                : std::make_unique<InstanceLock>(config_.output.dir, "output.dir")),
       store_(storeOptions(config_)),
       machine_(config_.plan, cameraNames(config_), config_.gates, config_.behaviour,
                guidanceSetup(config_)) {
@@ -472,6 +476,8 @@ void Service::drainEvents() {
 }
 
 nlohmann::json Service::answer(const nlohmann::json& req) {
+  // The schema first: nothing below sees a key or a value it does not expect.
+  if (const auto refused = checkRequest(req)) return {{"ok", false}, {"error", *refused}};
   const std::string cmd = req["cmd"];
   auto reply = [&](const Reply& r) {
     return nlohmann::json{{"ok", r.accepted}, {"message", r.message}, {"status", statusJson()}};
@@ -510,12 +516,9 @@ nlohmann::json Service::answer(const nlohmann::json& req) {
                    {"verified", !r.checksum.empty()}});
     return {{"ok", true}, {"history", h}};
   }
-  if (cmd == "export") return exportJson(req.value("format", "yaml"));
-  return {{"ok", false},
-          {"error",
-           "unknown command '" + cmd +
-               "' (status, start, check, confirm, abort, retry, commit, history, export, watch, "
-               "ping)"}};
+  if (cmd == "export") return exportJson(requestString(req, "format"));
+  // "watch" is the control server's (it turns the connection into a subscriber).
+  return {{"ok", false}, {"error", "'" + cmd + "' is answered by the control socket only"}};
 }
 
 void Service::gpioLoop() {

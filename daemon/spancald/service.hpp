@@ -21,6 +21,7 @@
 #include "daemon/spancald/commit_store.hpp"
 #include "daemon/spancald/config.hpp"
 #include "daemon/spancald/control_server.hpp"
+#include "daemon/spancald/instance_lock.hpp"
 #include "daemon/spancald/notify.hpp"
 #include "daemon/spancald/seams.hpp"
 #include "daemon/spancald/session_machine.hpp"
@@ -34,12 +35,16 @@ struct ServiceParts {
   std::unique_ptr<TargetDetector> detector;
   std::unique_ptr<SessionSolver> solver;
   acquire::GpioController* gpio = nullptr;  // optional; not owned
+  // The output folder's lock, when the caller took it before opening the cameras (main: a
+  // second instance is refused before it touches a camera); otherwise the service takes it.
+  std::unique_ptr<InstanceLock> instance_lock;
 };
 
 class Service {
  public:
-  // Opens the commit store (cleans stale temporaries, repairs) and the control socket.
-  // Throws InputError naming what cannot be used.
+  // Takes the output folder's lock (instance_lock.hpp), opens the commit store (cleans stale
+  // temporaries, repairs) and the control socket. Throws InputError naming what cannot be used
+  // (another instance holding the folder or answering on the socket included).
   Service(DaemonConfig config, ServiceParts parts);
   ~Service();
   Service(const Service&) = delete;
@@ -93,6 +98,8 @@ class Service {
 
   DaemonConfig config_;
   ServiceParts parts_;
+  // Before the store: a second instance must not repair or commit beside the first.
+  std::unique_ptr<InstanceLock> lock_;
   CommitStore store_;
   SessionMachine machine_;
   SystemdNotifier notifier_;

@@ -79,7 +79,12 @@ std::size_t TomlNode::size() const {
 
 std::string TomlNode::string() const {
   if (!node_ || !node_->is_string()) fail(std::string("expected a string, got ") + typeName(node_));
-  return node_->as_string()->get();
+  const std::string& v = node_->as_string()->get();
+  // A NUL ("\u0000") would cut a path short where the system reads it ("a\u0000b" is "a").
+  if (const auto at = v.find('\0'); at != std::string::npos)
+    fail("contains a NUL byte (\\u0000, character " + std::to_string(at + 1) +
+         "); no setting takes one");
+  return v;
 }
 
 double TomlNode::number() const {

@@ -1,5 +1,6 @@
 # Tests of the spancald service (daemon/spancald).
 spancal_add_test(test_daemon_config SOURCES test_config.cpp test_config_tolerances.cpp
+                                            test_config_bounds.cpp
                  LIBS spancald_core)
 target_compile_definitions(test_daemon_config PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 spancal_add_test(test_daemon_commit SOURCES test_commit_store.cpp LIBS spancald_core)
@@ -10,7 +11,8 @@ spancal_add_test(test_daemon_commit_crash SOURCES test_commit_crash.cpp LIBS spa
 target_compile_definitions(test_daemon_commit_crash PRIVATE COMMIT_WRITER="$<TARGET_FILE:commit_writer>")
 add_dependencies(test_daemon_commit_crash commit_writer)
 spancal_add_test(test_daemon_session SOURCES test_session_machine.cpp LIBS spancald_core)
-spancal_add_test(test_daemon_control SOURCES test_control.cpp LIBS spancald_core)
+spancal_add_test(test_daemon_control SOURCES test_control.cpp test_control_schema.cpp
+                 LIBS spancald_core)
 spancal_add_test(test_daemon_e2e SOURCES test_service_e2e.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_faults SOURCES test_service_faults.cpp LIBS spancald_core)
 spancal_add_test(test_daemon_fake_cameras SOURCES test_service_fake_cameras.cpp LIBS spancald_demo)
@@ -31,3 +33,11 @@ add_dependencies(test_daemon_process spancald spancal)
 spancal_add_test(test_daemon_reliability SOURCES test_reliability.cpp test_config_fuzz.cpp
                  LIBS spancald_core)
 target_compile_definitions(test_daemon_reliability PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The socket path and the output folder's lock in process (the real binary: tests/process), and
+# the operator answered while 1000 connections are held (the real spancald and spancal).
+spancal_add_test(test_daemon_instance_guard SOURCES test_instance_guard.cpp LIBS spancald_core)
+spancal_add_test(test_daemon_control_operator SOURCES test_control_operator.cpp LIBS spancald_core)
+target_compile_definitions(test_daemon_control_operator
+                           PRIVATE SPANCALD_BINARY="$<TARGET_FILE:spancald>"
+                                   SPANCAL_BINARY="$<TARGET_FILE:spancal>")
+add_dependencies(test_daemon_control_operator spancald spancal)

@@ -1,8 +1,9 @@
 // The control server bounded and unbreakable (docs/reliability.md): invalid UTF-8 and other
 // hostile bytes answered with an error (never a crash), answers with invalid UTF-8 replaced,
-// duplicate keys refused, a connection limit with a clear refusal, an idle timeout that
-// spares watchers, supplementary groups in the peer rule, one flooding peer not starving the
-// rest, and 1200 mutated request lines through a live server.
+// duplicate keys refused, a connection limit that closes the longest idle connection to make
+// room, an idle timeout counted from the last complete line that spares watchers, watchers
+// capped, supplementary groups in the peer rule, one flooding peer not starving the rest, and
+// 1200 mutated request lines through a live server.
 #include <grp.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -89,30 +90,76 @@ TEST(ControlLimits, DuplicateKeysAndDeepNestingAreRefused) {
   EXPECT_NE(b["error"].get<std::string>().find("nested deeper"), std::string::npos) << b;
 }
 
-TEST(ControlLimits, ConnectionLimitRefusesClearlyAndRecovers) {
+// All slots taken: a new connection is answered, and the connection whose last request is
+// oldest is told why and closed to make room (it used to be the new one that was refused).
+TEST(ControlLimits, ConnectionLimitClosesTheLongestIdleToMakeRoom) {
   Server s([](ControlConfig& c) { c.max_connections = 4; });
   std::vector<std::unique_ptr<ControlClient>> held;
   for (int i = 0; i < 4; ++i) {
     held.push_back(std::make_unique<ControlClient>(s.path()));
     EXPECT_EQ(parse(held.back()->request(R"({"cmd":"echo","text":"in"})"))["echo"], "in");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  // held[0] asked first, but held[1] is the one idle longest once held[0] asks again.
+  EXPECT_EQ(parse(held[0]->request(R"({"cmd":"echo","text":"again"})"))["echo"], "again");
   ControlClient fifth(s.path());
-  const json refused = parse(fifth.line());
-  EXPECT_NE(refused["error"].get<std::string>().find("too many connections (4 open"),
+  EXPECT_EQ(parse(fifth.request(R"({"cmd":"echo","text":"new"})"))["echo"], "new");
+  const json closed = parse(held[1]->line());
+  EXPECT_NE(closed["error"].get<std::string>().find("too many connections (4 open"),
             std::string::npos)
-      << refused;
-  EXPECT_FALSE(fifth.line(500).has_value()) << "closed after the refusal";
-  held.pop_back();
-  // The slot is free again once the server has seen the close.
-  bool answered = false;
-  for (int tries = 0; tries < 20 && !answered; ++tries) {
-    ControlClient again(s.path());
-    const auto a = again.request(R"({"cmd":"echo","text":"back"})", 1000);
-    answered = a && json::parse(*a).value("echo", "") == "back";
-    if (!answered) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      << closed;
+  EXPECT_NE(closed["error"].get<std::string>().find("closed to make room"), std::string::npos);
+  EXPECT_FALSE(held[1]->line(500).has_value()) << "closed after being told";
+  for (int i : {0, 2, 3})
+    EXPECT_EQ(
+        parse(held[static_cast<std::size_t>(i)]->request(R"({"cmd":"echo","text":"x"})"))["echo"],
+        "x")
+        << i;
+  EXPECT_EQ(s.server->counters().evicted, 1u);
+}
+
+// Idleness counts from the last complete line: a byte every 300 ms without a newline does not
+// keep a connection past idle_timeout; complete requests at the same pace do.
+TEST(ControlLimits, TricklingBytesDoNotKeepAConnection) {
+  Server s([](ControlConfig& c) { c.idle_timeout = std::chrono::seconds(1); });
+  ControlClient trickle(s.path()), busy(s.path());
+  std::optional<std::string> told;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 12 && !told; ++i) {
+    trickle.send(i == 0 ? "{" : " ");
+    EXPECT_EQ(parse(busy.request(R"({"cmd":"echo","text":"b"})"))["echo"], "b") << i;
+    told = trickle.line(300);
   }
-  EXPECT_TRUE(answered);
-  EXPECT_GE(s.server->counters().refused_full, 1u);
+  ASSERT_TRUE(told.has_value()) << "the trickling connection was never closed";
+  EXPECT_NE(json::parse(*told)["error"].get<std::string>().find("idle for 1 s"), std::string::npos)
+      << *told;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(3500));
+  EXPECT_EQ(parse(busy.request(R"({"cmd":"echo","text":"still"})"))["echo"], "still");
+}
+
+// Watchers are capped below max_connections: one more "watch" is refused (and stays a plain
+// connection, which can be closed to make room), so a request always finds a slot.
+TEST(ControlLimits, WatchersAreCappedAndLeaveASlotForRequests) {
+  Server s([](ControlConfig& c) { c.max_connections = 4; });  // max_watchers 16: capped at 3
+  std::vector<std::unique_ptr<ControlClient>> w;
+  for (int i = 0; i < 4; ++i) {
+    w.push_back(std::make_unique<ControlClient>(s.path()));
+    const json a = parse(w.back()->request(R"({"cmd":"watch"})"));
+    if (i < 3) {
+      EXPECT_EQ(a["watching"], true) << i;
+    } else {
+      EXPECT_NE(a["error"].get<std::string>().find(
+                    "too many watchers (3 watching, limit [control] max_watchers = 3)"),
+                std::string::npos)
+          << a;
+    }
+  }
+  ControlClient op(s.path());
+  EXPECT_EQ(parse(op.request(R"({"cmd":"echo","text":"answered"})"))["echo"], "answered");
+  s.server->broadcast({{"event", "still"}});
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(parse(w[static_cast<std::size_t>(i)]->line())["event"], "still");
+  EXPECT_EQ(s.server->counters().refused_watchers, 1u);
 }
 
 TEST(ControlLimits, IdleConnectionsAreClosedWatchersAreNot) {

@@ -11,3 +11,9 @@ target_compile_definitions(test_rig_tools PRIVATE SPANCALD_BIN="$<TARGET_FILE:sp
                                                  SPANCAL_CLI="$<TARGET_FILE:spancal>")
 target_include_directories(test_rig_tools PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(test_rig_tools spancald spancal)
+# The socket path and a second instance (docs/reliability.md): the real binary, no namespace.
+spancal_add_test(test_instance_guard SOURCES test_instance_guard.cpp LIBS spancald_core)
+target_compile_definitions(test_instance_guard PRIVATE SPANCALD_BIN="$<TARGET_FILE:spancald>"
+                                                      SPANCAL_CLI="$<TARGET_FILE:spancal>")
+target_include_directories(test_instance_guard PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(test_instance_guard spancald spancal)
