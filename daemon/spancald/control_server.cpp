@@ -320,11 +320,11 @@ bool ControlServer::acceptOne() {
 }
 
 bool ControlServer::makeRoom() {
-  // The plain connection whose last complete line is oldest; one accepted in this round has
-  // not yet had a poll round to send its request, so it is spared.
+  // The plain connection whose last complete line is oldest; one accepted in this round that
+  // has sent no line yet has not had a poll round to send its request, so it is spared.
   auto victim = clients_.end();
   for (auto it = clients_.begin(); it != clients_.end(); ++it)
-    if (!it->watching && it->round != round_ &&
+    if (!it->watching && (it->spoke || it->round != round_) &&
         (victim == clients_.end() || it->last_line < victim->last_line))
       victim = it;
   if (victim == clients_.end()) return false;
@@ -433,7 +433,10 @@ void ControlServer::readFrom(Client& c) {
     for (ssize_t i = 0; i < n; ++i) {
       const char ch = buf[i];
       // Idleness counts from the last complete line: bytes without a newline keep nothing open.
-      if (ch == '\n') c.last_line = std::chrono::steady_clock::now();
+      if (ch == '\n') {
+        c.last_line = std::chrono::steady_clock::now();
+        c.spoke = true;
+      }
       if (c.skipping) {
         if (ch == '\n') c.skipping = false;
         continue;

@@ -100,6 +100,7 @@ class ControlServer {
     int fd = -1;
     std::chrono::steady_clock::time_point last_line;  // last complete line, or the accept
     std::uint64_t round = 0;                          // the poll round it was accepted in
+    bool spoke = false;                               // has sent a complete line
     PeerCredentials peer;
     std::string in, out;
     bool skipping = false;  // inside an oversized line, dropping bytes up to its newline

@@ -155,7 +155,8 @@ TEST(ControlLimits, WatchersAreCappedAndLeaveASlotForRequests) {
     }
   }
   ControlClient op(s.path());
-  EXPECT_EQ(parse(op.request(R"({"cmd":"echo","text":"answered"})"))["echo"], "answered");
+  const json answered = parse(op.request(R"({"cmd":"echo","text":"answered"})"));
+  EXPECT_EQ(answered["echo"], "answered") << answered;
   s.server->broadcast({{"event", "still"}});
   for (int i = 0; i < 3; ++i)
     EXPECT_EQ(parse(w[static_cast<std::size_t>(i)]->line())["event"], "still");
