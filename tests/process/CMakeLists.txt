@@ -14,3 +14,9 @@ add_dependencies(test_rig_tools spancald spancal)
 # Both scenarios where no network namespace can be made: they cannot pass (tests/CMakeLists.txt).
 spancal_add_cannot_run_test(test_spancald_process SpancaldProcess.SessionsKillsAndStopOverGigEVisionFakes)
 spancal_add_cannot_run_test(test_rig_tools RigTools.CamerasConfigInitCheckAndTheImageSizeRefusal)
+# The socket path and a second instance (docs/reliability.md): the real binary, no namespace.
+spancal_add_test(test_instance_guard SOURCES test_instance_guard.cpp LIBS spancald_core)
+target_compile_definitions(test_instance_guard PRIVATE SPANCALD_BIN="$<TARGET_FILE:spancald>"
+                                                      SPANCAL_CLI="$<TARGET_FILE:spancal>")
+target_include_directories(test_instance_guard PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(test_instance_guard spancald spancal)
