@@ -1,5 +1,6 @@
 #include "calib/check/check_common.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -21,6 +22,20 @@ Eigen::Matrix<double, 6, 1> changeOf(const Pose& committed, const Pose& now) {
   Eigen::Matrix<double, 6, 1> d;
   d << aa.axis() * aa.angle(), now.translation() - committed.translation();
   return d;
+}
+
+Eigen::VectorXd rowLeverage(const Eigen::MatrixXd& J) {
+  Eigen::VectorXd d = J.colwise().norm().transpose();
+  for (Eigen::Index i = 0; i < d.size(); ++i) d(i) = d(i) > 0 ? 1 / d(i) : 0;
+  const Eigen::MatrixXd Js = J * d.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Js.transpose() * Js);
+  const Eigen::VectorXd& l = es.eigenvalues();
+  const double lmax = l.size() ? l.maxCoeff() : 0;
+  Eigen::VectorXd h = Eigen::VectorXd::Zero(J.rows());
+  for (Eigen::Index k = 0; k < l.size(); ++k)
+    if (lmax > 0 && l(k) > 1e-6 * lmax)  // row i's share of direction k: (js_i·v_k)² / λ_k
+      h += (Js * es.eigenvectors().col(k)).array().square().matrix() / l(k);
+  return h;
 }
 
 double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v) {

@@ -33,6 +33,13 @@ std::map<std::string, FitReference> fitReferences(const ExtrinsicsSolution& comm
 // cc's rotation and translation of cc.change, and their 1σ along it from cc.change_covariance.
 void sizeChange(CameraCheck& cc);
 
+// Leverage of each residual row of a least-squares fit with Jacobian J (rows whitened as the fit
+// weighs them): the diagonal of the hat matrix J (JᵀJ)⁺ Jᵀ. A camera's residuals have, in
+// expectation, (their count − the sum of their leverages) degrees of freedom; the leverages sum
+// to the rank of J. Columns are scaled to unit norm first; directions whose scaled information
+// is below 1e-6 of the largest count as undetermined (no leverage).
+Eigen::VectorXd rowLeverage(const Eigen::MatrixXd& J);
+
 // The fit test of one camera (docs/check.md): its residual scale now, cc.fit_sigma_px from
 // cc.fit_dof, against its reference by an F test at level `alpha`. Fills cc's fit_* fields and
 // returns whether the camera misfits (false when it has no reference or no dof: not tested).

@@ -355,13 +355,10 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
   bo.disc_centroid_model = true;
   fixed = adjustLine(target, cams, base, fit.views, T_nonbase, fixed.placements, bo);
 
-  std::map<std::string, double> fixed_ssr, npts, det_ss, det_n, share;
-  std::map<int, double> placement_points;
-  for (const auto& v : fit.views) placement_points[v.placement] += v.circles.size();
+  std::map<std::string, double> fixed_ssr, npts, det_ss, det_n;
   for (const auto& vr : fixed.views) fixed_ssr[vr.camera] += vr.rms_px * vr.rms_px * vr.points;
   for (const auto& v : fit.views) {
     npts[v.camera] += v.circles.size();
-    share[v.camera] += 6.0 * v.circles.size() / placement_points[v.placement];
     for (const auto& p : v.circles)
       if (p.sigma_px > 0) det_ss[v.camera] += p.sigma_px * p.sigma_px, det_n[v.camera] += 1;
   }
@@ -384,12 +381,16 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
   Eigen::MatrixXd J, A;
   fit.linearise(r, J);
   fit.reduced(r, J, A, b);
-  std::map<std::string, double> free_ssr;
+  // Each camera's dof: its residuals less their leverage in the free fit (the cameras' and the
+  // bars' parameters are not shared in proportion to the points: check_common.hpp).
+  std::map<std::string, double> free_ssr, leverage;
   {
+    const Eigen::VectorXd h = rowLeverage(J);
     Eigen::Index row = 0;
     for (const auto& v : fit.views) {
       const Eigen::Index n = 2 * static_cast<Eigen::Index>(v.circles.size());
       free_ssr[v.camera] += r.segment(row, n).squaredNorm() / std::pow(fit.weight[v.camera], 2);
+      leverage[v.camera] += h.segment(row, n).sum();
       row += n;
     }
   }
@@ -428,7 +429,7 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
     cc.detector_sigma_px = det_n[name] > 0 ? std::sqrt(det_ss[name] / det_n[name]) : 0;
     const auto ch = change.find(name);
     const int rank = ch == change.end() ? 0 : static_cast<int>(ch->second.s.values.size());
-    cc.fit_dof = 2 * npts[name] - share[name] - rank;
+    cc.fit_dof = 2 * npts[name] - leverage[name];
     cc.fit_sigma_px = cc.fit_dof > 0 ? std::sqrt(free_ssr[name] / cc.fit_dof) : 0;
     const bool misfit = fitTest(cc, reference, name, alpha);
     if (ch != change.end() && rank > 0) {

@@ -39,6 +39,70 @@ std::set<std::string> linkedToBase(const std::vector<TargetView>& views, const s
   return reached;
 }
 
+Pose perturbed(const Pose& T, const Eigen::Matrix<double, 6, 1>& d) {
+  Pose out = T;
+  const Eigen::Vector3d w = d.head<3>();
+  if (w.norm() > 0)
+    out.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * T.linear();
+  out.translation() = T.translation() + d.tail<3>();
+  return out;
+}
+
+// Each camera's leverage in the free fit (check_common.hpp: rowLeverage): the Jacobian of every
+// view's image residuals (equally weighted, as solveRodJoint weighs them; the check's input has
+// no priors) in the non-base cameras' poses and the rod poses, by central differences.
+std::map<std::string, double> freeFitLeverage(const RodCheckFit& fit, CentreModel model) {
+  const RodInput& in = fit.input;
+  const CircleGridTarget target(in.target);
+  std::map<std::string, Eigen::Index> cam_col;
+  Eigen::Index cols = 0;
+  for (const auto& c : in.cameras)
+    if (c.name != fit.base_camera) cam_col[c.name] = cols, cols += 6;
+  std::map<int, Eigen::Index> rod_col;
+  for (const auto& v : in.views)
+    if (!rod_col.count(v.placement)) rod_col[v.placement] = cols, cols += 6;
+  Eigen::Index rows = 0;
+  for (const auto& v : in.views) rows += 2 * static_cast<Eigen::Index>(v.circles.size());
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, cols);
+  static const double h[6] = {1e-6, 1e-6, 1e-6, 1e-4, 1e-4, 1e-4};  // rad, mm
+  Eigen::Index row = 0;
+  for (const auto& v : in.views) {
+    size_t c = 0;
+    while (in.cameras[c].name != v.camera) ++c;
+    const Pose cam = fit.free.parameters.T_base_cam[c];
+    const Pose rod = fit.free.parameters.T_base_rod.at(v.placement);
+    const Pose offset(Eigen::Translation3d(in.rod.offset(v.group)));
+    const auto predict = [&](const Pose& Tc, const Pose& Tr) {
+      Eigen::VectorXd p(2 * static_cast<Eigen::Index>(v.circles.size()));
+      for (size_t i = 0; i < v.circles.size(); ++i)
+        p.segment<2>(2 * static_cast<Eigen::Index>(i)) =
+            predictCircleCentre(in.cameras[c].intrinsics, target.circle(v.circles[i].id),
+                                Tc.inverse() * Tr * offset, model);
+      return p;
+    };
+    const Eigen::Index n = 2 * static_cast<Eigen::Index>(v.circles.size());
+    for (int i = 0; i < 6; ++i) {
+      Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+      d(i) = h[i];
+      if (const auto it = cam_col.find(v.camera); it != cam_col.end())
+        J.block(row, it->second + i, n, 1) =
+            (predict(perturbed(cam, d), rod) - predict(perturbed(cam, -d), rod)) / (2 * h[i]);
+      J.block(row, rod_col[v.placement] + i, n, 1) =
+          (predict(cam, perturbed(rod, d)) - predict(cam, perturbed(rod, -d))) / (2 * h[i]);
+    }
+    row += n;
+  }
+  const Eigen::VectorXd lev = rowLeverage(J);
+  std::map<std::string, double> out;
+  row = 0;
+  for (const auto& v : in.views) {
+    const Eigen::Index n = 2 * static_cast<Eigen::Index>(v.circles.size());
+    out[v.camera] += lev.segment(row, n).sum();
+    row += n;
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string checkVerdictName(CheckVerdict v) {
@@ -179,14 +243,10 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
   const std::map<std::string, FitReference> reference = fitReferences(committed);
   std::map<int, std::vector<size_t>> by_placement;
   for (size_t i = 0; i < in.views.size(); ++i) by_placement[in.views[i].placement].push_back(i);
-  std::map<std::string, double> free_ssr, fixed_ssr, det_ss, npts, dof_share;
+  std::map<std::string, double> free_ssr, fixed_ssr, det_ss, npts;
   for (const auto& [p, idx] : by_placement) {
     std::vector<TargetView> views;
-    double n_here = 0;
-    for (size_t i : idx) {
-      views.push_back(in.views[i]);
-      n_here += static_cast<double>(in.views[i].circles.size());
-    }
+    for (size_t i : idx) views.push_back(in.views[i]);
     const Pose T_rod_free = fit.free.parameters.T_base_rod.at(p);
     const Pose T_rod_fixed = fitRodPose(in, views, T_committed, T_rod_free, opt.centre_model);
     for (size_t i : idx) {
@@ -203,7 +263,6 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
       fixed_ssr[v.camera] += fx.ssr_px2;
       det_ss[v.camera] += fit.sigma_px[i] * fit.sigma_px[i] * ff.points;
       npts[v.camera] += ff.points;
-      dof_share[v.camera] += 6.0 * ff.points / n_here;  // the rod pose, shared by its views
     }
   }
 
@@ -212,6 +271,9 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
   out.tests = static_cast<int>(in.cameras.size() - 1);
   for (const auto& c : in.cameras) out.tests += reference.count(c.name) ? 1 : 0;
   const double alpha = opt.false_alarm_rate / out.tests;
+  // Each camera's dof: its residuals less their leverage in the free fit (its own pose and the
+  // rod poses are not shared in proportion to the points).
+  std::map<std::string, double> leverage = freeFitLeverage(fit, opt.centre_model);
   const double d_limit = std::sqrt(chiSquareQuantile(1 - alpha, 6));
   std::vector<std::string> marginal_only;
 
@@ -221,7 +283,7 @@ RigCheck judgeRodCheck(const RodCheckFit& fit, const ExtrinsicsSolution& committ
     cc.free_rms_px = std::sqrt(free_ssr[name] / npts[name]);
     cc.fixed_rms_px = std::sqrt(fixed_ssr[name] / npts[name]);
     cc.detector_sigma_px = std::sqrt(det_ss[name] / npts[name]);
-    cc.fit_dof = 2 * npts[name] - dof_share[name] - (cc.reference ? 0 : 6);
+    cc.fit_dof = 2 * npts[name] - leverage[name];
     cc.fit_sigma_px = cc.fit_dof > 0 ? std::sqrt(free_ssr[name] / cc.fit_dof) : 0;
     const bool misfit = fitTest(cc, reference, name, alpha);
     if (!cc.reference) {
