@@ -43,9 +43,11 @@ struct CameraTally {
   int fit_tests = 0;
   int change_tests = 0;
   double fit_ratio_sum = 0, fit_dof = 0;  // for the record: (s_check/s_committed)², its dof
+  double ssr_sum = 0, fit_dof_sum = 0;    // for the record: Σ free-fit SSR / σ², Σ fit_dof
 };
 
 struct Tally {
+  double sigma_px = 0;  // the noise added: SSR / σ² against the dof each check assigned
   int checks = 0, alarms = 0, cannot_tell = 0;
   std::map<std::string, CameraTally> cameras;
 
@@ -59,6 +61,8 @@ struct Tally {
         ++t.fit_tests;
         t.fit_ratio_sum += cc.fit_ratio;
         t.fit_dof = cc.fit_dof;
+        t.fit_dof_sum += cc.fit_dof;
+        t.ssr_sum += cc.free_rms_px * cc.free_rms_px * cc.points / (sigma_px * sigma_px);
         t.fit_tail += fisherCdf(cc.fit_ratio, cc.fit_dof, cc.fit_reference_dof) > kTail;
       }
       if (!cc.change_determined) continue;
@@ -94,13 +98,13 @@ struct Tally {
       EXPECT_EQ(t.fit_tests, checks) << what << ", " << cam << ": fit test not made";
       std::printf("coverage: %s, %s mean fit ratio (s_check/s_committed)² = %.3f (dof %.1f)\n",
                   what.c_str(), cam.c_str(), t.fit_ratio_sum / t.fit_tests, t.fit_dof);
+      std::printf("coverage: %s, %s mean free-fit SSR/σ² = %.2f, mean fit dof = %.2f\n",
+                  what.c_str(), cam.c_str(), t.ssr_sum / t.fit_tests, t.fit_dof_sum / t.fit_tests);
       const Band tail = binomialBand(t.fit_tests, 1 - kTail);
       printBand(what + ", " + cam + " fit tests beyond F 90 %", t.fit_tail, tail, t.fit_tests);
-      // Found by this test (issue 21, docs/accuracy.md "Coverage tests"): each camera's dof share
-      // (rod or bar poses split in proportion to points, calib/core/residual_scale.cpp and the
-      // checks) is not its hat-matrix share: the base camera is given too many dof and the others
-      // too few, so the base camera's ratio runs low and the others' high (method L, one bar per
-      // pair: true 28 / 14.5 against 34 / 12). Kept failing where it does, for the integrator.
+      // Found by this test (issue 21, docs/accuracy.md "Coverage tests"): a camera's dof is its
+      // residual count less its hat-matrix leverage, not a share of the placement's pose in
+      // proportion to its points (method L, one bar per pair: 28 / 14.5, not 34 / 12).
       EXPECT_TRUE(tail.contains(t.fit_tail))
           << what << ", " << cam << ": " << t.fit_tail << " of " << t.fit_tests
           << " fit tests beyond the F 90 % point, outside [" << tail.lo << ", " << tail.hi
@@ -139,6 +143,7 @@ TEST(CheckCoverage, RodCheckOfUnmovedRigs) {
   opt.centre_model = kModel;
   std::mt19937_64 rng(6101);
   Tally tally;
+  tally.sigma_px = kNoisePx;
   for (int t = 0; t < kChecks; ++t) {
     RodInput calib = sim.input, check = sim.input;
     calib.views = pick(sim.input.views, 0, kCalibration, kNoisePx, rng);
@@ -169,6 +174,7 @@ TEST(CheckCoverage, LineCheckOfUnmovedRigs) {
   so.base_camera = "cam1";
   std::mt19937_64 rng(6201);
   Tally tally;
+  tally.sigma_px = kNoisePx;
   for (int t = 0; t < kChecks; ++t) {
     LineSolveInput calib = sim.input, check = sim.input;
     calib.views = pick(sim.input.views, 0, kCalibration, kNoisePx, rng);
