@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -439,13 +440,27 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
       double d2 = 0;
       for (Eigen::Index i = 0; i < u.size(); ++i)
         d2 += s.values(i) / (1 + s.values(i)) * u(i) * u(i);
+      // The change is known only modulo the directions the check does not determine (e.g. a
+      // rotation about the bar's line). Reported: the representative with the least norm in
+      // (rad, mm) — the Euclidean projection off those directions — not the whitened fit's
+      // own (least in committed σ, which can carry 100″ about the bar for a 20″ move); its
+      // covariance projected alike. d² does not depend on it (W is zero along them).
+      Mat6 P = Mat6::Identity();
+      if (rank < 6) {  // I − V Vᵀ projects on the undetermined z; L_c maps them to (rad, mm)
+        const Eigen::SelfAdjointEigenSolver<Mat6> es(Mat6::Identity() -
+                                                     s.vectors * s.vectors.transpose());
+        const Eigen::MatrixXd N = Lc * es.eigenvectors().rightCols(6 - rank);
+        const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(N).householderQ() *
+                                  Eigen::MatrixXd::Identity(6, 6 - rank);
+        P -= Q * Q.transpose();
+      }
       cc.change_determined = true;
       cc.change_dof = rank;
-      cc.change = Lc * (s.vectors * u);
+      cc.change = P * (Lc * (s.vectors * u));
       const Mat6 check_cov =
           Lc * (s.vectors * s.values.cwiseInverse().asDiagonal() * s.vectors.transpose()) *
           Lc.transpose();
-      cc.change_covariance = committed_cov.at(name) + check_cov;
+      cc.change_covariance = P * (committed_cov.at(name) + check_cov) * P.transpose();
       sizeChange(cc);
       const Mat6 Linv = Lc.inverse();
       cc.change_weight = Linv.transpose() * s.vectors *
