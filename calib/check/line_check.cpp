@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -355,13 +356,10 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
   bo.disc_centroid_model = true;
   fixed = adjustLine(target, cams, base, fit.views, T_nonbase, fixed.placements, bo);
 
-  std::map<std::string, double> fixed_ssr, npts, det_ss, det_n, share;
-  std::map<int, double> placement_points;
-  for (const auto& v : fit.views) placement_points[v.placement] += v.circles.size();
+  std::map<std::string, double> fixed_ssr, npts, det_ss, det_n;
   for (const auto& vr : fixed.views) fixed_ssr[vr.camera] += vr.rms_px * vr.rms_px * vr.points;
   for (const auto& v : fit.views) {
     npts[v.camera] += v.circles.size();
-    share[v.camera] += 6.0 * v.circles.size() / placement_points[v.placement];
     for (const auto& p : v.circles)
       if (p.sigma_px > 0) det_ss[v.camera] += p.sigma_px * p.sigma_px, det_n[v.camera] += 1;
   }
@@ -384,12 +382,16 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
   Eigen::MatrixXd J, A;
   fit.linearise(r, J);
   fit.reduced(r, J, A, b);
-  std::map<std::string, double> free_ssr;
+  // Each camera's dof: its residuals less their leverage in the free fit (the cameras' and the
+  // bars' parameters are not shared in proportion to the points: check_common.hpp).
+  std::map<std::string, double> free_ssr, leverage;
   {
+    const Eigen::VectorXd h = rowLeverage(J);
     Eigen::Index row = 0;
     for (const auto& v : fit.views) {
       const Eigen::Index n = 2 * static_cast<Eigen::Index>(v.circles.size());
       free_ssr[v.camera] += r.segment(row, n).squaredNorm() / std::pow(fit.weight[v.camera], 2);
+      leverage[v.camera] += h.segment(row, n).sum();
       row += n;
     }
   }
@@ -428,7 +430,7 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
     cc.detector_sigma_px = det_n[name] > 0 ? std::sqrt(det_ss[name] / det_n[name]) : 0;
     const auto ch = change.find(name);
     const int rank = ch == change.end() ? 0 : static_cast<int>(ch->second.s.values.size());
-    cc.fit_dof = 2 * npts[name] - share[name] - rank;
+    cc.fit_dof = 2 * npts[name] - leverage[name];
     cc.fit_sigma_px = cc.fit_dof > 0 ? std::sqrt(free_ssr[name] / cc.fit_dof) : 0;
     const bool misfit = fitTest(cc, reference, name, alpha);
     if (ch != change.end() && rank > 0) {
@@ -438,13 +440,27 @@ RigCheck checkLineRig(const LineSolveInput& check, const ExtrinsicsSolution& com
       double d2 = 0;
       for (Eigen::Index i = 0; i < u.size(); ++i)
         d2 += s.values(i) / (1 + s.values(i)) * u(i) * u(i);
+      // The change is known only modulo the directions the check does not determine (e.g. a
+      // rotation about the bar's line). Reported: the representative with the least norm in
+      // (rad, mm) — the Euclidean projection off those directions — not the whitened fit's
+      // own (least in committed σ, which can carry 100″ about the bar for a 20″ move); its
+      // covariance projected alike. d² does not depend on it (W is zero along them).
+      Mat6 P = Mat6::Identity();
+      if (rank < 6) {  // I − V Vᵀ projects on the undetermined z; L_c maps them to (rad, mm)
+        const Eigen::SelfAdjointEigenSolver<Mat6> es(Mat6::Identity() -
+                                                     s.vectors * s.vectors.transpose());
+        const Eigen::MatrixXd N = Lc * es.eigenvectors().rightCols(6 - rank);
+        const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(N).householderQ() *
+                                  Eigen::MatrixXd::Identity(6, 6 - rank);
+        P -= Q * Q.transpose();
+      }
       cc.change_determined = true;
       cc.change_dof = rank;
-      cc.change = Lc * (s.vectors * u);
+      cc.change = P * (Lc * (s.vectors * u));
       const Mat6 check_cov =
           Lc * (s.vectors * s.values.cwiseInverse().asDiagonal() * s.vectors.transpose()) *
           Lc.transpose();
-      cc.change_covariance = committed_cov.at(name) + check_cov;
+      cc.change_covariance = P * (committed_cov.at(name) + check_cov) * P.transpose();
       sizeChange(cc);
       const Mat6 Linv = Lc.inverse();
       cc.change_weight = Linv.transpose() * s.vectors *
