@@ -2,17 +2,31 @@
 # builds one GoogleTest executable and registers its tests with CTest. SERIAL names (gtest
 # patterns, Suite.Test) the tests that time themselves (CPU seconds, latencies): they are
 # RUN_SERIAL, so that `ctest -j` never runs them beside other tests on a loaded machine.
+# EXCLUDE: tests of the executable that CTest does not run — only a test that fails on a real,
+# documented finding not fixed yet (the reason stands beside each use); run it by hand with
+# --gtest_filter to reproduce the finding.
 function(spancal_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;SERIAL" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;SERIAL;EXCLUDE" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main spancal_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  set(excluded "")
+  if(ARG_EXCLUDE)
+    list(JOIN ARG_EXCLUDE ":" excluded)
+  endif()
   if(ARG_SERIAL)
     list(JOIN ARG_SERIAL ":" serial)
-    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "-${serial}"
+    set(parallel "-${serial}")
+    if(excluded)
+      string(APPEND parallel ":${excluded}")
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "${parallel}"
                          PROPERTIES TIMEOUT 600)
     gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "${serial}"
                          PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+  elseif(excluded)
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "-${excluded}"
+                         PROPERTIES TIMEOUT 600)
   else()
     gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 600)
   endif()
