@@ -11,6 +11,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "support/cannot_run.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/camera_model_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
@@ -287,7 +288,7 @@ TEST(CommitRevision, TheReadingExamplesCheckTheManifestAndLoadEveryCamera) {
     EXPECT_NE(rc, 0) << out;
     EXPECT_NE(out.find("camera_cam3.yaml: damaged"), std::string::npos) << out;
   } else {
-    GTEST_SKIP() << "python3-mrcal is not installed: the Python example did not run";
+    SPANCAL_CANNOT_RUN("python3-mrcal is not installed: the Python example did not run");
   }
 }
 
@@ -305,7 +306,7 @@ TEST(CommitRevision, MrcalProjectsAsSpancalDoes) {
   }
   const auto m = spancal::testing::mrcalProject(dir.path() / "current" / "camera_cam3.cameramodel",
                                                 p, dir.path());
-  if (!spancal::testing::requireMrcal(m)) GTEST_SKIP() << "python3-mrcal is not installed";
+  if (!spancal::testing::requireMrcal(m)) SPANCAL_CANNOT_RUN("python3-mrcal is not installed");
   ASSERT_EQ(m.px.size(), 100u) << m.error;
   double worst = 0;
   for (int i = 0; i < 100; ++i)

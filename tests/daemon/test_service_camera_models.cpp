@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "support/cannot_run.hpp"
 #include "calib/io/camera_model_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
@@ -198,7 +199,7 @@ TEST(ServiceCameraModels, RefinedIntrinsicsReachEveryConsumerOfTheCommit) {
               std::string::npos)
         << kalibr;
   }
-  if (!mrcal_ran) GTEST_SKIP() << "python3-mrcal is not installed: the mrcal part did not run";
+  if (!mrcal_ran) SPANCAL_CANNOT_RUN("python3-mrcal is not installed: the mrcal part did not run");
 }
 
 }  // namespace

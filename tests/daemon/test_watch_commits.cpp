@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "support/cannot_run.hpp"
 #include "daemon/spancald/commit_store.hpp"
 #include "solution_fixture.hpp"
 #include "support/temp_dir.hpp"
@@ -129,10 +130,8 @@ TEST(WatchCommits, AMissingFolderIsNamed) {
 // As the measurement software runs it: a user in the folder's group only. Needs root (to make
 // the users); a negative control shows the permissions are what lets it read.
 TEST(WatchCommits, WorksForAUserInTheReadOnlyGroupOnly) {
-  const char* ci = std::getenv("CI");
   if (::geteuid() != 0 || std::system("command -v setpriv >/dev/null 2>&1") != 0) {
-    if (ci && std::string(ci) == "true") FAIL() << "needs root and setpriv (CI=true)";
-    GTEST_SKIP() << "needs root and setpriv to run as another user";
+    SPANCAL_CANNOT_RUN("needs root and setpriv to run as another user");
   }
   TempDir dir;
   fs::permissions(dir.path(), fs::perms(0755));
