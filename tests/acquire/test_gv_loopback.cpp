@@ -132,7 +132,10 @@ TEST(GvLoopback, CameraThatDisappearsGivesIncompleteSetsThenReconnects) {
     ArvGvFakeCamera* gv[2] = {start_gv_fake(0, &fills[0]), start_gv_fake(1, &fills[1])};
     if (!gv[0] || !gv[1]) return std::string("GV fakes did not start");
     RigConfig cfg = gv_rig_config(2);
-    cfg.sets.timeout_ns = 500'000'000;
+    // 2 s, not less: the fakes serve their frames from this process's threads, and at load
+    // ~11 (a full build beside the suite) camera 0 once missed a 500 ms deadline, failing the
+    // "only camera 1 missing" check below for a reason that is not the one under test.
+    cfg.sets.timeout_ns = 2'000'000'000;
     cfg.reconnect.missed_sets_before_lost = 2;
     cfg.reconnect.initial_backoff = 200ms;
     cfg.reconnect.max_backoff = 800ms;
