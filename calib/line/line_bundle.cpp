@@ -333,7 +333,12 @@ LineBundleResult solveBuilt(Built& b, const std::vector<NamedCamera>& cameras,
                             const BarTarget& target) {
   if (options.fix_cameras)
     for (auto& [name, p6] : b.cams) b.problem->SetParameterBlockConstant(p6.data());
-  const ceres::Solver::Options so = jointAdjustment(options.max_iterations).solverOptions();
+  // Dogleg (solver_options.hpp): with intrinsics under priors LM ended 162 of the 192 solves
+  // of the 3-camera tolerance coverage test at its cap, most still ≥ 0.5σ short of the minimum
+  // in the extrinsics (mean d² 7.7 for 6, docs/accuracy.md "Coverage tests").
+  AdjustmentOptions ao = jointAdjustment(options.max_iterations);
+  ao.trust_region = ceres::DOGLEG;
+  const ceres::Solver::Options so = ao.solverOptions();
   ceres::Solver::Summary summary;
   ceres::Solve(so, b.problem.get(), &summary);
   if (!summary.IsSolutionUsable())

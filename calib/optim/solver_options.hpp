@@ -1,9 +1,10 @@
 #pragma once
-// The Levenberg-Marquardt settings of every adjustment in calib/ (per-view pose, rod poses,
-// joint adjustments of methods R and L, intrinsics), in one place as COLMAP's
+// The trust-region settings of every adjustment in calib/ (per-view pose, rod poses, joint
+// adjustments of methods R and L, intrinsics), in one place as COLMAP's
 // BundleAdjustmentOptions: the estimators differ only in the linear solver their structure
-// calls for and their iteration budget. Tolerances are tight because the estimates are used
-// at the 0.001 px level (docs/accuracy.md); LM stops long before them on converged problems.
+// calls for, their iteration budget and, for method L, the trust-region strategy. Tolerances
+// are tight because the estimates are used at the 0.001 px level (docs/accuracy.md); the
+// solver stops long before them on converged problems.
 #include <ceres/solver.h>
 
 namespace spancal {
@@ -17,10 +18,17 @@ struct AdjustmentOptions {
   double parameter_tolerance = 1e-13;
   double gradient_tolerance = 1e-16;
   int num_threads = 1;  // the daemon runs one solve per session; detection owns the cores
+  // Levenberg-Marquardt damps every step by μ·diag(JᵀJ); along a direction whose curvature is
+  // far below its columns' diagonal (method L's intrinsics against the bar's range, held only
+  // by their priors; the display rolls) the damped step is a small fraction of the Gauss-Newton
+  // one and LM crawls to its iteration cap short of the minimum. Dogleg takes the Gauss-Newton
+  // step whenever it lies in the trust region.
+  ceres::TrustRegionStrategyType trust_region = ceres::LEVENBERG_MARQUARDT;
 
   ceres::Solver::Options solverOptions() const {
     ceres::Solver::Options o;
     o.linear_solver_type = linear_solver;
+    o.trust_region_strategy_type = trust_region;
     o.max_num_iterations = max_iterations;
     o.function_tolerance = function_tolerance;
     o.parameter_tolerance = parameter_tolerance;

@@ -155,11 +155,9 @@ TEST(ToleranceCoverage, MethodLThreeCamerasWithEveryToleranceStated) {
   tol.temperature_difference_k = 2;
   tol.temperature_sigma_k = 1;
   constexpr double kNoisePx = 0.02;
-  // Found by this test (issue 21, docs/accuracy.md "Coverage tests"): with three cameras the
-  // mean d² runs high — 7.77 (cam2) and 7.23 (cam3) over 150 trials, 6.3σ and 4.3σ above 6 —
-  // while two cameras (10 placements, 100 trials: 6.54) and three with exact inputs are
-  // covered: the 1σ is ~10 % too small here. N = 100 keeps the test able to see it; CTest
-  // leaves it out until the cause is found (tests/calib/pipeline/CMakeLists.txt).
+  // This test found LM stopping at its iteration cap 1–2σ short of the minimum (mean d² 7.70 /
+  // 7.45; line_bundle.cpp now uses dogleg, docs/accuracy.md "Coverage tests"); N = 100 keeps
+  // it able to see a 1σ ~10 % off (N = 40 passed with the fault).
   constexpr int kTrials = 100;
 
   LineSimConfig cfg;
