@@ -8,6 +8,7 @@
 #include "calib/detect/circle_grid_detector.hpp"
 #include "calib/geometry/planar_pose.hpp"
 #include "calib/line/line_detector.hpp"
+#include "calib/pipeline/result_records.hpp"
 
 namespace spancal {
 
@@ -117,16 +118,9 @@ class RodMethod final : public CalibrationMethod {
     for (const auto& p : r.leave_one_out.placements)
       if (!p.skipped.empty()) ++out.leave_one_out.skipped;
     out.model_fit = {true, r.gate.pass, r.gate.pass ? "" : r.gate.message()};
+    out.record = rodResultRecord(s, r, o.leave_one_out, po.solver.centre_model);
     out.detail = std::move(r);
     return out;
-  }
-
-  report::CalibrationReport report(const Session& s, const CalibrationResult& result,
-                                   const report::ReportOptions& options) const override {
-    report::ReportOptions ro = options;
-    ro.centre_model = result.options.projected_centre_model ? CentreModel::ProjectedCentre
-                                                            : CentreModel::AreaCentroid;
-    return report::buildRodReport(s, std::get<RodPipelineResult>(result.detail), ro);
   }
 
   SessionCheck check(const Session& s, const ExtrinsicsSolution& committed,
@@ -173,15 +167,9 @@ class LineMethod final : public CalibrationMethod {
     out.leave_one_out.prediction_rms_px = loo.predicted_rms_px;
     out.leave_one_out.skipped = static_cast<int>(loo.skipped.size());
     out.model_fit = {true, r.gate.pass, r.gate.pass ? "" : r.gate.message()};
+    out.record = lineResultRecord(s, r, o.leave_one_out);
     out.detail = std::move(r);
     return out;
-  }
-
-  report::CalibrationReport report(const Session& s, const CalibrationResult& result,
-                                   const report::ReportOptions& options) const override {
-    report::ReportOptions ro = options;
-    ro.guidance.min_points = defaultMinPointsPerView();
-    return report::buildLineReport(s, std::get<LinePipelineResult>(result.detail), ro);
   }
 
   SessionCheck check(const Session& s, const ExtrinsicsSolution& committed,

@@ -6,8 +6,9 @@
 //
 //   target --detector()--> ViewDetector (the target's geometry built once)
 //   image --ViewDetector::detect()--> ViewDetection (a refusal is a value, with the reason)
-//   session --calibrate()--> CalibrationResult (solution + covariance, checks, per-view detail)
-//   CalibrationResult --report()--> the report's model (no second solve)
+//   session --calibrate()--> CalibrationResult (solution + covariance, checks, per-view detail,
+//   and its result record: what is written as solution.json and what the report is built from,
+//   calib/pipeline/result_records.hpp; no second solve)
 //   check session + committed extrinsics --check()--> SessionCheck (has the rig moved?
 //   calib/check; nothing is written)
 //   --simulateRig()--> a rendered rig of the method's target (the daemon's demo and tests)
@@ -27,11 +28,11 @@
 #include "calib/core/camera.hpp"
 #include "calib/core/extrinsics.hpp"
 #include "calib/core/pose.hpp"
+#include "calib/io/result_record.hpp"
 #include "calib/io/session.hpp"
 #include "calib/optim/observation.hpp"
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
-#include "calib/report/report_builder.hpp"
 #include "calib/sim/rig_simulation.hpp"
 
 namespace spancal {
@@ -83,8 +84,12 @@ struct CalibrationResult {
   std::vector<ViewDetectionReport> detections;
   LeaveOneOutSummary leave_one_out;
   ModelFitSummary model_fit;
-  // The method's own stages (closed form / linear solution, its checks), for the report.
+  // The method's own stages (closed form / linear solution, its checks), for the offline tool's
+  // summary. The report reads only `record`.
   std::variant<RodPipelineResult, LinePipelineResult> detail;
+  // The solve described whole (calib/io/result_record.hpp), computed with the inputs as the
+  // adjustment left them.
+  ResultRecord record;
 };
 
 // Detects one method's target in camera images. Built once per target by
@@ -113,8 +118,6 @@ class CalibrationMethod {
   // extrinsics, naming the camera).
   virtual CalibrationResult calibrate(const Session& session,
                                       const CalibrationOptions& options) const = 0;
-  virtual report::CalibrationReport report(const Session& session, const CalibrationResult& result,
-                                           const report::ReportOptions& options) const = 0;
   // The rig check of a check session against the committed extrinsics (docs/check.md). Throws
   // InputError (session, images, a committed file the check cannot use).
   virtual SessionCheck check(const Session& session, const ExtrinsicsSolution& committed,

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "calib/core/error.hpp"
+#include "calib/optim/pose_refinement.hpp"
 
 namespace spancal {
 
@@ -75,6 +76,32 @@ int groupIndex(const Session& s, const std::string& name) {
   throw InputError(s.dir.string() + ": unknown rod group '" + name + "'");
 }
 
+// The paper's reverse calculation with the inputs as the joint adjustment left them: each view's
+// own plate pose re-fitted with the refined intrinsics and plate scale (the step-1 poses were
+// fitted with the given ones), the distances against the refined rod offsets. With the given
+// inputs the reverse calculation tests the refined extrinsics against intrinsics they do not
+// belong to (issue 19: 0.0002 mm became 0.0555 mm).
+std::vector<ReverseCheckPair> refinedReverseCalculation(const RodInput& given,
+                                                        const RodSolution& joint,
+                                                        CentreModel model) {
+  const RodInput in = refinedRodInput(given, joint.refined);
+  RodSolution sol = joint;
+  const CircleGridTarget target(in.target);
+  TargetPoseOptions po;
+  po.centre_model = model;
+  for (size_t i = 0; i < sol.view_poses.size() && i < in.views.size(); ++i) {
+    RodViewPose& vp = sol.view_poses[i];
+    for (const auto& c : in.cameras)
+      if (c.name == vp.camera)
+        vp.T_cam_target =
+            refineTargetPose(
+                c.intrinsics, target, in.views[i].circles, vp.T_cam_target, po,
+                "camera '" + vp.camera + "' placement " + std::to_string(vp.placement + 1))
+                .T_cam_target;
+  }
+  return reverseCalculation(in, sol);
+}
+
 }  // namespace
 
 void requireEveryCameraDetected(const Session& s,
@@ -126,7 +153,7 @@ RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& op
   requireEveryCameraDetected(s, out.detections, "the target");
   out.closed_form = solveRodClosedForm(out.input, options.solver);
   out.joint = refineRodJoint(out.input, out.closed_form, options.solver);
-  out.reverse = reverseCalculation(out.input, out.joint);
+  out.reverse = refinedReverseCalculation(out.input, out.joint, options.solver.centre_model);
   out.gate = checkRodModelFit(out.input, out.joint);
   if (options.leave_one_out && s.placements.size() >= 2)
     out.leave_one_out = leaveOnePlacementOut(out.input, out.joint, options.solver);

@@ -1,10 +1,13 @@
-// spancal report SESSION_DIR: solve the session and write the calibration report (HTML with
-// inline SVG plots and images, docs/report.md). The quality gates are the daemon's own
-// (daemon/spancald/quality_gates.hpp, limits from --config or the daemon's defaults), so the
-// report says what the service would decide.
+// spancal report SESSION_DIR: the calibration report (HTML with inline SVG plots and images,
+// docs/report.md) of a session, built from its solve's result record (solution.json, written by
+// `spancal solve` and the service); a session without one is solved here, and says so. The quality
+// gates are the daemon's own (daemon/spancald/quality_gates.hpp, limits from --config or the
+// daemon's defaults), so the report says what the service would decide.
 #include <cstdio>
 #include <filesystem>
 #include <optional>
+
+#include "calib/pipeline/calibration_method.hpp"
 
 #include "daemon/cli/commands.hpp"
 #include "daemon/spancald/config.hpp"
@@ -36,7 +39,9 @@ std::optional<fs::path> newestHistory(const fs::path& dir) {
 
 Runner addReportCommand(CLI::App& app) {
   auto* cmd =
-      app.add_subcommand("report", "Solve a session and write its calibration report (HTML)");
+      app.add_subcommand("report",
+                         "Write a solved session's calibration report (HTML; solves a session "
+                         "without its solution.json)");
   auto a = std::make_shared<ReportArgs>();
   cmd->add_option("SESSION_DIR", a->dir, "Session directory (docs/session-format.md)")->required();
   cmd->add_option("--out", a->out, "Report file (default SESSION_DIR/report.html)");
@@ -44,11 +49,11 @@ Runner addReportCommand(CLI::App& app) {
                   "Previous extrinsics.json to diff against (default: the newest in "
                   "SESSION_DIR/history/, if any)");
   cmd->add_option("--config", a->config, "spancald configuration whose [gates] to apply");
-  cmd->add_flag("--no-leave-one-out", a->no_leave_one_out, "Skip the leave-one-out check");
+  cmd->add_flag("--no-leave-one-out", a->no_leave_one_out,
+                "Skip the leave-one-out check when the session must be solved");
   cmd->add_flag("--no-images", a->no_images, "Do not embed camera images");
   return [a]() {
     daemon::SessionReportOptions o;
-    o.leave_one_out = !a->no_leave_one_out;
     o.images = !a->no_images;
     o.out = a->out;
     if (!a->config.empty()) {
@@ -59,7 +64,17 @@ Runner addReportCommand(CLI::App& app) {
       o.previous = fs::path(a->previous);
     else
       o.previous = newestHistory(a->dir);
-    const report::CalibrationReport r = daemon::writeSessionReport(a->dir, o);
+    const Session s = loadSession(a->dir);
+    std::string why;
+    std::optional<ResultRecord> rec = daemon::solvedRecord(s, &why);
+    if (!rec) {
+      // Not silent: solving takes the solve's time (method L: seconds) where reading takes ms.
+      std::fprintf(stderr, "%s: solving the session\n", why.c_str());
+      CalibrationOptions co;
+      co.leave_one_out = !a->no_leave_one_out;
+      rec = calibrateSession(s, co).record;
+    }
+    const report::CalibrationReport r = daemon::writeSessionReport(s, *rec, o);
     const fs::path out = a->out.empty() ? fs::path(a->dir) / "report.html" : fs::path(a->out);
     std::printf("quality gates: %s\n", r.gatesPass() ? "pass" : "FAIL");
     for (const auto& g : r.gates)

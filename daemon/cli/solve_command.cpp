@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "calib/core/error.hpp"
+#include "calib/io/atomic_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/pipeline/calibration_method.hpp"
@@ -159,7 +160,8 @@ void printSummary(const RodPipelineResult& r) {
 }  // namespace
 
 Runner addSolveCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("solve", "Detect, solve and write DIR/extrinsics.{yaml,json}");
+  auto* cmd = app.add_subcommand(
+      "solve", "Detect, solve and write DIR/extrinsics.{yaml,json} and DIR/solution.json");
   auto args = std::make_shared<SolveArgs>();
   cmd->add_option("DIR", args->dir, "Session directory (docs/session-format.md)")->required();
   cmd->add_option("--max-rms-px", args->max_rms_px,
@@ -183,14 +185,24 @@ Runner addSolveCommand(CLI::App& app) {
       throw SolveError("the model does not fit the session; nothing written:\n" +
                        r.model_fit.message);
     const ExtrinsicsSolution& result = r.solution;
-    for (const auto& c : result.cameras)
+    ResultRecord record = r.record;
+    record.gates_source = "spancal solve --max-rms-px";
+    for (const auto& c : result.cameras) {
+      record.gates.push_back({"max_camera_rms_px", c.camera, c.rms_px, args->max_rms_px, true,
+                              c.rms_px <= args->max_rms_px, " px"});
       if (c.rms_px > args->max_rms_px)
         throw SolveError("camera '" + c.camera + "': reprojection RMS " + std::to_string(c.rms_px) +
                          " px exceeds --max-rms-px " + std::to_string(args->max_rms_px) +
                          "; nothing written");
+    }
+    // Checked before anything is written: a record that cannot be written refuses the solve.
+    const std::string record_text = resultRecordToJson(record).dump(1) + "\n";
     writeExtrinsics(s.dir, result, {s.id, utcNowIso8601(), 1});
     std::printf("\nwrote %s and %s\n", (s.dir / kExtrinsicsYaml).c_str(),
                 (s.dir / kExtrinsicsJson).c_str());
+    writeFileAtomically(s.dir / kResultRecordFile, record_text);
+    std::printf("wrote %s (the result record: `spancal report` reads it)\n",
+                (s.dir / kResultRecordFile).c_str());
     for (const auto& f : writeRefinedIntrinsics(s.dir, result))
       std::printf("wrote %s (refined intrinsics)\n", f.c_str());
     return 0;

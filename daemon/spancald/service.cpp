@@ -258,6 +258,7 @@ void Service::on(const act::Solve& s) {
     try {
       const Session session = rec->write();
       o = parts_.solver->solve(session);
+      if (o.ok && o.result) writeRecord(session, *o.result);
     } catch (const std::exception& e) {
       o.error = std::string("cannot record the session: ") + e.what();
     }
@@ -325,6 +326,17 @@ void Service::on(const act::SessionEnded& e) {
     spdlog::info("removed {} old session(s) (keep {})", removed, config_.sessions.keep);
   result["event"] = "ended";
   publish(result);
+}
+
+// The solve's result record next to the session record (calib/io/result_record.hpp): what
+// `spancal report` reads instead of solving again. One that cannot be written is logged; it
+// never changes the outcome.
+void Service::writeRecord(const Session& session, const CalibrationResult& result) const {
+  try {
+    writeSolveRecord(session, result, config_.gates, "spancald [gates]");
+  } catch (const std::exception& x) {
+    spdlog::warn("session {}: cannot write {}: {}", session.id, kResultRecordFile, x.what());
+  }
 }
 
 // Every solved session gets its report (docs/report.md), built from the solve's own result

@@ -89,6 +89,7 @@ class Service {
   void on(const act::SessionEnded& a);
   void on(const act::Check& a);
   void writeReport(const act::SessionEnded& e, int committed_revision);
+  void writeRecord(const Session& session, const CalibrationResult& result) const;
   nlohmann::json answer(const nlohmann::json& req);
   nlohmann::json statusJson() const;
   nlohmann::json guidanceStatus() const;  // last shot's verdict and the coverage hints (machine's)

@@ -24,22 +24,25 @@ std::string unitOf(const std::string& gate) {
   return "";
 }
 
-// The daemon's gate evaluation, carried into the report model.
-void fillGates(report::CalibrationReport& r, const Session& s, const CalibrationResult& result,
-               const QualityGates& g, const std::string& source) {
-  std::map<std::string, int> views;
-  for (const auto& c : r.cameras) views[c.name] = c.views_used;
-  std::vector<std::string> names;
-  for (const auto& c : s.cameras) names.push_back(c.name);
-  const SolveDiagnostics diag = diagnosticsOf(result);
-  const GateReport gr = evaluateGates(g, r.solution, views, names, diag);
+std::vector<report::GateResult> gateRows(const QualityGates& g, const ExtrinsicsSolution& sol,
+                                         const std::map<std::string, int>& views,
+                                         const std::vector<std::string>& names,
+                                         const SolveDiagnostics& diag) {
+  std::vector<report::GateResult> out;
+  const GateReport gr = evaluateGates(g, sol, views, names, diag);
   for (const auto& c : gr.checks)
-    r.gates.push_back(
+    out.push_back(
         {c.gate, c.subject, c.value, c.limit, !c.gate.starts_with("min_"), c.pass, unitOf(c.gate)});
   for (const auto& f : gr.failures)
     if (f.find(" not in the solution") != std::string::npos)
-      r.gates.push_back({"in_solution", f.substr(0, f.find(':')), 0, 1, false, false, ""});
-  r.gates_source = source;
+      out.push_back({"in_solution", f.substr(0, f.find(':')), 0, 1, false, false, ""});
+  return out;
+}
+
+std::vector<std::string> cameraNames(const Session& s) {
+  std::vector<std::string> names;
+  for (const auto& c : s.cameras) names.push_back(c.name);
+  return names;
 }
 
 }  // namespace
@@ -55,20 +58,59 @@ SolveDiagnostics diagnosticsOf(const CalibrationResult& result) {
   return d;
 }
 
-report::CalibrationReport writeSessionReport(const fs::path& session_dir,
-                                             const SessionReportOptions& options) {
-  const Session s = loadSession(session_dir);
-  CalibrationOptions co;
-  co.leave_one_out = options.leave_one_out;
-  return writeSessionReport(s, calibrateSession(s, co), options);
+SolveDiagnostics diagnosticsOf(const ResultRecord& rec) {
+  SolveDiagnostics d;
+  d.leave_one_out_run = rec.leave_one_out.run;
+  d.leave_one_out_arcsec = rec.leave_one_out.max_shift_arcsec;
+  d.leave_one_out_mm = rec.leave_one_out.max_shift_mm;
+  d.model_fit_checked = rec.model_fit.checked;
+  d.model_fit_pass = rec.model_fit.pass;
+  d.model_fit_message = rec.model_fit.message;
+  return d;
+}
+
+std::optional<ResultRecord> solvedRecord(const Session& s, std::string* why) {
+  const fs::path file = s.dir / kResultRecordFile;
+  if (!fs::exists(file)) {
+    if (why) *why = std::string("no ") + kResultRecordFile;
+    return std::nullopt;
+  }
+  ResultRecord rec = readResultRecord(file);
+  const std::string mismatch = recordMismatch(rec, s);
+  if (!mismatch.empty()) {
+    if (why) *why = file.string() + " is not this session's result: " + mismatch;
+    return std::nullopt;
+  }
+  return rec;
+}
+
+fs::path writeSolveRecord(const Session& s, const CalibrationResult& result,
+                          const QualityGates& gates, const std::string& source) {
+  ResultRecord rec = result.record;
+  std::map<std::string, int> views;
+  for (const auto& v : rec.views)
+    if (v.found) ++views[v.camera];
+  for (const auto& g : gateRows(gates, rec.solution, views, cameraNames(s), diagnosticsOf(rec)))
+    rec.gates.push_back({g.gate, g.subject, g.value, g.limit, g.upper, g.pass, g.unit});
+  rec.gates_source = source;
+  return writeResultRecord(s.dir, rec, 0640);
 }
 
 report::CalibrationReport writeSessionReport(const Session& s, const CalibrationResult& result,
                                              const SessionReportOptions& options) {
+  return writeSessionReport(s, result.record, options);
+}
+
+report::CalibrationReport writeSessionReport(const Session& s, const ResultRecord& rec,
+                                             const SessionReportOptions& options) {
   report::ReportOptions ro;
   ro.images = options.images;
-  report::CalibrationReport r = calibrationMethod(result.method).report(s, result, ro);
-  fillGates(r, s, result, options.gates, options.gates_source);
+  ro.guidance.min_points = calibrationMethod(rec.method).defaultMinPointsPerView();
+  report::CalibrationReport r = report::buildReport(s, rec, ro);
+  std::map<std::string, int> views;
+  for (const auto& c : r.cameras) views[c.name] = c.views_used;
+  r.gates = gateRows(options.gates, r.solution, views, cameraNames(s), diagnosticsOf(rec));
+  r.gates_source = options.gates_source;
   // A daemon record says which revision it committed.
   if (fs::exists(s.dir / "result.json")) {
     const nlohmann::json j =

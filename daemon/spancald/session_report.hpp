@@ -1,9 +1,9 @@
 #pragma once
 // The calibration report of one recorded session (calib/report, docs/report.md), with the
 // daemon's own quality gates: what `spancal report SESSION_DIR` writes and what the service
-// writes into every session it solved. The report is built from the calibration's result
-// (calib/pipeline/calibration_method.hpp); the service passes the one it solved, so nothing is
-// solved twice.
+// writes into every session it solved. The report is built from the solve's result record
+// (calib/io/result_record.hpp): the service passes the one it solved, `spancal report` reads the
+// session's solution.json, so nothing is solved twice.
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -19,22 +19,30 @@ struct SessionReportOptions {
   std::optional<std::filesystem::path> previous;   // extrinsics.json to diff against
   QualityGates gates;                              // the limits the report judges by
   std::string gates_source = "spancald defaults";  // where they came from (shown)
-  bool leave_one_out = true;
   bool images = true;
 };
 
-// The report of `session` calibrated as `result`: evaluates the gates, takes the committed
-// revision from the session's result.json (a daemon record) and writes the HTML file. Returns
-// the report model.
+// The report of `session` from its result record (calib/io/result_record.hpp; nothing is
+// solved): evaluates the gates, takes the committed revision from the session's result.json (a
+// daemon record) and writes the HTML file. Returns the report model.
+report::CalibrationReport writeSessionReport(const Session& session, const ResultRecord& record,
+                                             const SessionReportOptions& options);
+// The same from a solve's result (its record).
 report::CalibrationReport writeSessionReport(const Session& session,
                                              const CalibrationResult& result,
                                              const SessionReportOptions& options);
 // What the gates need of a calibration: leave-one-out and the model fit.
 SolveDiagnostics diagnosticsOf(const CalibrationResult& result);
+SolveDiagnostics diagnosticsOf(const ResultRecord& record);
 
-// Loads and calibrates the session (`spancal report DIR`), then as above. Throws InputError /
-// SolveError with the session's path when it cannot be read or solved.
-report::CalibrationReport writeSessionReport(const std::filesystem::path& session_dir,
-                                             const SessionReportOptions& options);
+// The session's solution.json when it is the result of this session (recordMismatch); nullopt
+// with `why` ("no solution.json", or why it is not this session's) otherwise. Throws InputError
+// naming the file and key when there is one that cannot be read.
+std::optional<ResultRecord> solvedRecord(const Session& session, std::string* why);
+
+// Writes the solve's result record into the session folder with the quality gates `gates`
+// evaluated into it (source: where their limits came from); returns the file.
+std::filesystem::path writeSolveRecord(const Session& session, const CalibrationResult& result,
+                                       const QualityGates& gates, const std::string& source);
 
 }  // namespace spancal::daemon

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "calib/pipeline/calibration_method.hpp"
+#include "calib/report/report_builder.hpp"
 #include "calib/sim/line_session.hpp"
 #include "calib/sim/rod_session.hpp"
 #include "support/temp_dir.hpp"
@@ -67,8 +68,9 @@ TEST(CalibrationMethod, MethodRResultIsThePipelinesWithItsChecksAndItsReport) {
   EXPECT_TRUE(r.model_fit.checked);
   EXPECT_EQ(r.model_fit.pass, direct.gate.pass) << r.model_fit.message;
   EXPECT_EQ(r.detections.size(), direct.detections.size());
-  // The report from the result carries the same solution and checks, with no second solve.
-  const report::CalibrationReport rep = calibrationMethod(r.method).report(s, r, {});
+  // The report from the result record carries the same solution and checks, with no second
+  // solve.
+  const report::CalibrationReport rep = report::buildReport(s, r.record);
   EXPECT_EQ(rep.method, 'R');
   EXPECT_NEAR(rep.loo_max_shift_mm, r.leave_one_out.max_shift_mm, 1e-12);
   EXPECT_EQ(rep.solution.cameras.size(), r.solution.cameras.size());
@@ -98,7 +100,7 @@ TEST(CalibrationMethod, MethodLLeaveOneOutRunsWithCamerasInPairs) {
   EXPECT_TRUE(r.leave_one_out.run);
   EXPECT_GT(r.leave_one_out.max_shift_mm, 0);
   EXPECT_GT(r.leave_one_out.prediction_rms_px, 0);
-  const report::CalibrationReport rep = calibrationMethod(r.method).report(s, r, {});
+  const report::CalibrationReport rep = report::buildReport(s, r.record);
   EXPECT_EQ(rep.method, 'L');
   EXPECT_TRUE(rep.loo_run);
 }

@@ -5,6 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "calib/pipeline/result_records.hpp"
 #include "calib/report/html_report.hpp"
 #include "calib/report/report_builder.hpp"
 #include "calib/report/svg.hpp"
@@ -120,7 +121,8 @@ TEST(Report, MethodRSessionRendersAndShowsTheSolveResult) {
   writeSimulatedRodSession(dir.path() / "s", simulateRodRig(so), ro);
   const Session s = loadSession(dir.path() / "s");
   const RodPipelineResult res = solveRodSession(s);
-  CalibrationReport r = buildRodReport(s, res);
+  const ResultRecord rec = rodResultRecord(s, res, true, CentreModel::AreaCentroid);
+  CalibrationReport r = buildReport(s, rec);
   ASSERT_TRUE(r.loo_run);
   // Gates as a caller fills them: one passing, one failing.
   r.gates.push_back({"max_rms_px", "fit", r.fit_rms_px, 0.5, true, true, " px"});
@@ -162,7 +164,7 @@ TEST(Report, MethodRSessionRendersAndShowsTheSolveResult) {
           v.rms_px, 5e-5);
   // A committed file in the session directory is reported with its revision.
   writeExtrinsics(s.dir, res.joint.extrinsics, {s.id, "2026-12-12T00:00:00Z", 4});
-  const testing::XmlDoc d2(renderHtml(buildRodReport(s, res, {false, 360, {}, {}})));
+  const testing::XmlDoc d2(renderHtml(buildReport(s, rec, {false, 360, {}})));
   ASSERT_TRUE(d2.ok()) << d2.error();
   EXPECT_EQ(d2.key("committed_revision"), "revision 4");
   EXPECT_EQ(d2.number("count(//s:image)"), 0);  // images off
@@ -199,7 +201,9 @@ TEST(Report, MethodLSessionRendersAndShowsTheSolveResult) {
   writeSimulatedLineSession(dir.path() / "s", c);
   const Session s = loadSession(dir.path() / "s");
   const LinePipelineResult res = solveLineSession(s);
-  const CalibrationReport r = buildLineReport(s, res);
+  ReportOptions lo;
+  lo.guidance.min_points = 6;  // a camera sees its range of the bar (LineMethod)
+  const CalibrationReport r = buildReport(s, lineResultRecord(s, res, true), lo);
   ASSERT_TRUE(r.loo_run);
   const testing::XmlDoc d(renderHtml(r));
   ASSERT_TRUE(d.ok()) << d.error();
@@ -220,7 +224,7 @@ TEST(Report, MethodLSessionRendersAndShowsTheSolveResult) {
   T.translation() += Eigen::Vector3d(2, 0, 0);
   T.linear() = T.linear() *
                Eigen::AngleAxisd(60 / kRadToArcsec, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  const testing::XmlDoc db(renderHtml(buildLineReport(s, bad)));
+  const testing::XmlDoc db(renderHtml(buildReport(s, lineResultRecord(s, bad, true), lo)));
   ASSERT_TRUE(db.ok()) << db.error();
   const double bad_mm = std::stod(db.key("check.headline").substr(4));
   EXPECT_GT(bad_mm, 5 * rms_mm) << db.key("check.headline");
