@@ -4,11 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/io/result_record.hpp"
 #include "cli_run.hpp"
 #include "support/temp_dir.hpp"
 
@@ -85,6 +87,71 @@ TEST(CliReport, ADaemonSessionGivesTheCommittedRevisionAndItsHistoryTheDiff) {
   EXPECT_NE(html.find("data-key=\"committed_revision\">revision 9<"), std::string::npos);
   EXPECT_NE(html.find("data-key=\"diff.cam2.mm\">1.0000<"), std::string::npos);
   EXPECT_NE(html.find("r000008.json (revision 8"), std::string::npos);
+}
+
+// The solve's record is the report's source: a solved session reports without solving — with its
+// images removed after the solve it could not be solved again — and its figures are the solve's.
+TEST(CliReport, ASolvedSessionIsReportedFromItsRecordWithoutSolving) {
+  testing::TempDir dir;
+  const auto s = dir.path() / "s";
+  ASSERT_EQ(run("simulate rod --out " + s.string() + " --placements 2 --seed 6").exit_code, 0);
+  const CliRun solved = run("solve " + s.string());
+  ASSERT_EQ(solved.exit_code, 0) << solved.output;
+  EXPECT_NE(solved.output.find("wrote " + (s / kResultRecordFile).string()), std::string::npos)
+      << solved.output;
+  const ResultRecord rec = readResultRecord(s / kResultRecordFile);
+  std::filesystem::remove_all(s / "images");
+  const CliRun r = run("report " + s.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("solving the session"), std::string::npos) << r.output;
+  double ss = 0;
+  int n = 0;
+  for (const auto& c : rec.solution.cameras) {
+    ss += c.rms_px * c.rms_px * c.points;
+    n += c.points;
+  }
+  char fit[64];
+  std::snprintf(fit, sizeof fit, "fit rms %.4f px", std::sqrt(ss / n));
+  EXPECT_NE(r.output.find(fit), std::string::npos) << fit << "\n" << r.output;
+  const std::string html = slurp(s / "report.html");
+  EXPECT_EQ(count(html, "data:image/png;base64,"), 0u);
+  EXPECT_NE(html.find("is not there (removed after the solve?)"), std::string::npos);
+  // Without the record the session must be solved, and cannot be: it says so and fails.
+  std::filesystem::remove(s / kResultRecordFile);
+  const CliRun unsolved = run("report " + s.string());
+  EXPECT_EQ(unsolved.exit_code, 1) << unsolved.output;
+  EXPECT_NE(unsolved.output.find("no solution.json: solving the session"), std::string::npos)
+      << unsolved.output;
+}
+
+TEST(CliReport, ASessionWithoutAMatchingRecordIsSolvedAndSaysSo) {
+  testing::TempDir dir;
+  const auto s = dir.path() / "s";
+  ASSERT_EQ(run("simulate rod --out " + s.string() + " --placements 2 --seed 6").exit_code, 0);
+  const CliRun fresh = run("report " + s.string());
+  ASSERT_EQ(fresh.exit_code, 0) << fresh.output;
+  EXPECT_NE(fresh.output.find("no solution.json: solving the session"), std::string::npos)
+      << fresh.output;
+  ASSERT_EQ(run("solve " + s.string()).exit_code, 0);
+  // session.json edited after the solve: the record is not its result.
+  std::ofstream(s / "session.json", std::ios::app) << "\n";
+  const CliRun edited = run("report " + s.string());
+  ASSERT_EQ(edited.exit_code, 0) << edited.output;
+  EXPECT_NE(edited.output.find("solution.json is not this session's result: session.json or its "
+                               "list of images changed since the solve"),
+            std::string::npos)
+      << edited.output;
+  EXPECT_NE(edited.output.find(": solving the session"), std::string::npos) << edited.output;
+  // A record that cannot be read is an error naming it and the key, not a reason to solve.
+  std::string text = slurp(s / kResultRecordFile);
+  text.replace(text.find("\"format\": \"spancal-result\""), 26, "\"format\": 7");
+  std::ofstream(s / kResultRecordFile) << text;
+  const CliRun broken = run("report " + s.string());
+  EXPECT_EQ(broken.exit_code, 1) << broken.output;
+  EXPECT_NE(broken.output.find((s / kResultRecordFile).string() + ": format: expected a string"),
+            std::string::npos)
+      << broken.output;
+  EXPECT_EQ(broken.output.find("solving the session"), std::string::npos) << broken.output;
 }
 
 TEST(CliReport, RefusesAMissingSessionWithAMessage) {

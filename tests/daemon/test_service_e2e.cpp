@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "calib/io/extrinsics_file.hpp"
+#include "calib/io/result_record.hpp"
 #include "calib/sim/rod_session.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "service_harness.hpp"
@@ -120,6 +121,22 @@ TEST(ServiceEndToEnd, ScriptedSessionCommitsTheRenderedRig) {
   EXPECT_EQ(rec.placements.size(), 3u);
   EXPECT_TRUE(std::filesystem::exists(r.config.sessions.dir / id / "events.jsonl"));
   EXPECT_TRUE(std::filesystem::exists(r.config.sessions.dir / id / "result.json"));
+  // The solve's result record next to it, of this session, with the committed extrinsics and the
+  // service's gates: what `spancal report` reads instead of solving again.
+  const ResultRecord record = readResultRecord(r.config.sessions.dir / id / kResultRecordFile);
+  EXPECT_EQ(recordMismatch(record, rec), "");
+  ASSERT_EQ(record.solution.cameras.size(), got.cameras.size());
+  for (std::size_t k = 0; k < got.cameras.size(); ++k) {
+    EXPECT_EQ(record.solution.cameras[k].camera, got.cameras[k].camera);
+    EXPECT_LT(poseDifference(record.solution.cameras[k].T_base_cam, got.cameras[k].T_base_cam)
+                  .translation_mm,
+              1e-9);
+    EXPECT_EQ(record.solution.cameras[k].points, got.cameras[k].points);
+  }
+  EXPECT_EQ(record.gates_source, "spancald [gates]");
+  EXPECT_FALSE(record.gates.empty());
+  for (const auto& g : record.gates) EXPECT_TRUE(g.pass) << g.gate << " " << g.subject;
+  EXPECT_EQ(record.views.size(), 3u * rig.session.cameras.size());
   // History and export.
   EXPECT_EQ(request(c, R"({"cmd":"history"})")["history"].size(), 1u);
   const json k = request(c, R"({"cmd":"export","format":"kalibr"})");

@@ -5,6 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "calib/pipeline/calibration_method.hpp"
 #include "calib/pipeline/result_records.hpp"
 #include "calib/report/html_report.hpp"
 #include "calib/report/report_builder.hpp"
@@ -231,6 +232,86 @@ TEST(Report, MethodLSessionRendersAndShowsTheSolveResult) {
   EXPECT_EQ(r.targets.size(), 3u);  // one bar per placement in the rig views
   EXPECT_EQ(d.strings("//h:h2[@id='diff']").size(), 1u);
   EXPECT_FALSE(d.key("diff.none").empty());
+}
+
+// The session at `dir` stating tolerances of its intrinsics (and its target's scale), with every
+// camera's intrinsics file off the truth the images were rendered with by about 1σ.
+Session withIntrinsicsOff(const std::filesystem::path& dir, double target_scale_sigma) {
+  Session s = loadSession(dir);
+  s.tolerances.given = true;
+  s.tolerances.intrinsics_sigma = {0.5, 0.5, 0.5, 0.5, 0, 0.002, 0, 0, 0, 0};
+  (s.method == Method::R ? s.tolerances.plate_scale_sigma : s.tolerances.bar_scale_sigma) =
+      target_scale_sigma;
+  double sign = 1;
+  for (auto& c : s.cameras) {
+    c.intrinsics.fx += 0.5 * sign;
+    c.intrinsics.fy -= 0.5 * sign;
+    c.intrinsics.cx += 0.5;
+    c.intrinsics.cy -= 0.5 * sign;
+    sign = -sign;
+  }
+  saveSession(s);
+  return loadSession(dir);
+}
+
+// Issue 19: with stated tolerances the adjustment refines the intrinsics and the target's scale,
+// and its extrinsics belong to those. The report's residuals are the solver's: the residual RMS
+// of each camera and overall equals the solve's fit, and the camera models shown are the refined.
+void expectTheSolversResiduals(const Session& s) {
+  const CalibrationResult res = calibrateSession(s);
+  ReportOptions o;
+  o.guidance.min_points = calibrationMethod(s.method).defaultMinPointsPerView();
+  const CalibrationReport r = buildReport(s, res.record, o);
+  double ss = 0;
+  int n = 0;
+  for (const auto& c : res.solution.cameras) {
+    const CameraSection* sec = r.camera(c.camera);
+    ASSERT_NE(sec, nullptr);
+    EXPECT_EQ(static_cast<int>(sec->residuals.size()), c.points) << c.camera;
+    EXPECT_NEAR(sec->rms_px, c.rms_px, 1e-9 * c.rms_px) << methodName(s.method) << " " << c.camera;
+    ss += c.rms_px * c.rms_px * c.points;
+    n += c.points;
+    // Refined by more than the equality's tolerance could hide: the given intrinsics would give
+    // other residuals.
+    EXPECT_TRUE(c.intrinsics_refined) << c.camera;
+    const CameraIntrinsics& given = s.camera(c.camera).intrinsics;
+    EXPECT_GT(std::abs(c.intrinsics.fx - given.fx) + std::abs(c.intrinsics.cx - given.cx), 0.05)
+        << c.camera;
+    EXPECT_EQ(sec->intrinsics.fx, c.intrinsics.fx) << "the report shows another camera model";
+    std::printf("%s %s: report rms %.10f px, solve rms %.10f px (fx given %.3f, refined %.3f)\n",
+                methodName(s.method).c_str(), c.camera.c_str(), sec->rms_px, c.rms_px, given.fx,
+                c.intrinsics.fx);
+  }
+  const double fit = std::sqrt(ss / n);
+  EXPECT_NEAR(r.fit_rms_px, fit, 1e-9 * fit);
+  std::printf("%s overall: report rms %.10f px, solve %.10f px\n", methodName(s.method).c_str(),
+              r.fit_rms_px, fit);
+  EXPECT_NE(res.record.refined.target_scale, 1.0);
+}
+
+TEST(Report, MethodRResidualsAreTheSolversWithRefinedIntrinsics) {
+  testing::TempDir dir;
+  RodSimOptions so;
+  so.placements = 3;
+  so.seed = 5;
+  RenderOptions ro;
+  ro.supersample = 8;
+  ro.noise_sigma = 2.0;
+  ro.blur_sigma_px = 0.8;
+  writeSimulatedRodSession(dir.path() / "s", simulateRodRig(so), ro);
+  expectTheSolversResiduals(withIntrinsicsOff(dir.path() / "s", 1e-4));
+}
+
+TEST(Report, MethodLResidualsAreTheSolversWithRefinedIntrinsics) {
+  testing::TempDir dir;
+  LineSimConfig c;
+  c.placements = 3;
+  c.seed = 7;
+  c.centre = SimCentreModel::AreaCentroid;
+  c.render_options.supersample = 8;
+  c.render_options.noise_sigma = 2.0;
+  writeSimulatedLineSession(dir.path() / "s", c);
+  expectTheSolversResiduals(withIntrinsicsOff(dir.path() / "s", 1e-4));
 }
 
 }  // namespace
