@@ -287,6 +287,30 @@ void expectTheSolversResiduals(const Session& s) {
   std::printf("%s overall: report rms %.10f px, solve %.10f px\n", methodName(s.method).c_str(),
               r.fit_rms_px, fit);
   EXPECT_NE(res.record.refined.target_scale, 1.0);
+  std::printf("%s %s\n", methodName(s.method).c_str(), r.method_check.headline.c_str());
+  if (const auto* rod = std::get_if<RodPipelineResult>(&res.detail)) {
+    // The reverse calculation with the given inputs, as before issue 19, for comparison.
+    double rss = 0;
+    int np = 0;
+    for (const auto& p : reverseCalculation(rod->input, rod->joint)) {
+      rss += p.rms_deviation_mm * p.rms_deviation_mm * p.points;
+      np += p.points;
+    }
+    double ref_ss = 0;
+    int ref_n = 0;
+    for (const auto& p : rod->reverse) {
+      ref_ss += p.rms_deviation_mm * p.rms_deviation_mm * p.points;
+      ref_n += p.points;
+    }
+    ASSERT_GT(np, 0);
+    ASSERT_EQ(ref_n, np);
+    const double given_mm = std::sqrt(rss / np), refined_mm = std::sqrt(ref_ss / ref_n);
+    std::printf("R reverse calculation: rms %.4f mm with the given inputs, %.4f mm as solved\n",
+                given_mm, refined_mm);
+    // The reverse calculation is the solver's: with the given intrinsics and plate it tests the
+    // extrinsics against inputs they do not belong to (issue 19: 0.0002 mm became 0.0555 mm).
+    EXPECT_LT(refined_mm, 0.2 * given_mm);
+  }
 }
 
 TEST(Report, MethodRResidualsAreTheSolversWithRefinedIntrinsics) {
