@@ -166,7 +166,9 @@ std::vector<unsigned char> thumbnailPng(const cv::Mat& image, int width_px) {
     g = small;
   }
   std::vector<unsigned char> png;
-  if (!cv::imencode(".png", g, png, {cv::IMWRITE_PNG_COMPRESSION, 9}))
+  // zlib's default level: 9 spent ~0.1 s CPU per noisy thumbnail, most of a report's time, for
+  // files ~40 % smaller (a 3-camera report: 150 KB, now 245 KB; docs/performance.md).
+  if (!cv::imencode(".png", g, png, {cv::IMWRITE_PNG_COMPRESSION, 6}))
     throw InputError("report: cannot encode an image as PNG");
   return png;
 }
