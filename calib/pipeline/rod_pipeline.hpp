@@ -35,7 +35,9 @@ struct RodPipelineResult {
   RodInput input;  // the problem as solved (refused views left out)
   RodSolution closed_form;
   RodSolution joint;
-  std::vector<ReverseCheckPair> reverse;  // the paper's reverse calculation, joint solution
+  // The paper's reverse calculation of the joint solution, with the refined intrinsics, plate
+  // scale and rod offsets (each view's own plate pose re-fitted with them).
+  std::vector<ReverseCheckPair> reverse;
   LeaveOneOutReport leave_one_out;        // empty with a single placement
   RodGate gate;                           // the model-fit gate of the joint solution
 };

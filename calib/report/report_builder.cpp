@@ -166,9 +166,9 @@ std::vector<unsigned char> thumbnailPng(const cv::Mat& image, int width_px) {
     g = small;
   }
   std::vector<unsigned char> png;
-  // zlib's default level: 9 spent ~0.1 s CPU per noisy thumbnail, most of a report's time, for
-  // files ~40 % smaller (a 3-camera report: 150 KB, now 245 KB; docs/performance.md).
-  if (!cv::imencode(".png", g, png, {cv::IMWRITE_PNG_COMPRESSION, 6}))
+  // Level 3: a 360 px thumbnail of a noisy rendered image took 0.85 s at level 9 (most of a
+  // report's time), 86 ms at 6 and 28 ms at 3, for 22.9 / 23.9 / 26.8 kB (docs/performance.md).
+  if (!cv::imencode(".png", g, png, {cv::IMWRITE_PNG_COMPRESSION, 3}))
     throw InputError("report: cannot encode an image as PNG");
   return png;
 }
