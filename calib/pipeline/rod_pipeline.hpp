@@ -38,8 +38,8 @@ struct RodPipelineResult {
   // The paper's reverse calculation of the joint solution, with the refined intrinsics, plate
   // scale and rod offsets (each view's own plate pose re-fitted with them).
   std::vector<ReverseCheckPair> reverse;
-  LeaveOneOutReport leave_one_out;        // empty with a single placement
-  RodGate gate;                           // the model-fit gate of the joint solution
+  LeaveOneOutReport leave_one_out;  // empty with a single placement
+  RodGate gate;                     // the model-fit gate of the joint solution
 };
 
 // Throws InputError (session, images) or SolveError (too little usable data, naming the
