@@ -5,6 +5,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "calib/pipeline/calibration_method.hpp"
+#include "calib/pipeline/result_records.hpp"
 #include "calib/report/html_report.hpp"
 #include "calib/report/report_builder.hpp"
 #include "calib/report/svg.hpp"
@@ -120,7 +122,8 @@ TEST(Report, MethodRSessionRendersAndShowsTheSolveResult) {
   writeSimulatedRodSession(dir.path() / "s", simulateRodRig(so), ro);
   const Session s = loadSession(dir.path() / "s");
   const RodPipelineResult res = solveRodSession(s);
-  CalibrationReport r = buildRodReport(s, res);
+  const ResultRecord rec = rodResultRecord(s, res, true, CentreModel::AreaCentroid);
+  CalibrationReport r = buildReport(s, rec);
   ASSERT_TRUE(r.loo_run);
   // Gates as a caller fills them: one passing, one failing.
   r.gates.push_back({"max_rms_px", "fit", r.fit_rms_px, 0.5, true, true, " px"});
@@ -162,7 +165,7 @@ TEST(Report, MethodRSessionRendersAndShowsTheSolveResult) {
           v.rms_px, 5e-5);
   // A committed file in the session directory is reported with its revision.
   writeExtrinsics(s.dir, res.joint.extrinsics, {s.id, "2026-12-12T00:00:00Z", 4});
-  const testing::XmlDoc d2(renderHtml(buildRodReport(s, res, {false, 360, {}, {}})));
+  const testing::XmlDoc d2(renderHtml(buildReport(s, rec, {false, 360, {}})));
   ASSERT_TRUE(d2.ok()) << d2.error();
   EXPECT_EQ(d2.key("committed_revision"), "revision 4");
   EXPECT_EQ(d2.number("count(//s:image)"), 0);  // images off
@@ -199,7 +202,9 @@ TEST(Report, MethodLSessionRendersAndShowsTheSolveResult) {
   writeSimulatedLineSession(dir.path() / "s", c);
   const Session s = loadSession(dir.path() / "s");
   const LinePipelineResult res = solveLineSession(s);
-  const CalibrationReport r = buildLineReport(s, res);
+  ReportOptions lo;
+  lo.guidance.min_points = 6;  // a camera sees its range of the bar (LineMethod)
+  const CalibrationReport r = buildReport(s, lineResultRecord(s, res, true), lo);
   ASSERT_TRUE(r.loo_run);
   const testing::XmlDoc d(renderHtml(r));
   ASSERT_TRUE(d.ok()) << d.error();
@@ -220,13 +225,117 @@ TEST(Report, MethodLSessionRendersAndShowsTheSolveResult) {
   T.translation() += Eigen::Vector3d(2, 0, 0);
   T.linear() = T.linear() *
                Eigen::AngleAxisd(60 / kRadToArcsec, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  const testing::XmlDoc db(renderHtml(buildLineReport(s, bad)));
+  const testing::XmlDoc db(renderHtml(buildReport(s, lineResultRecord(s, bad, true), lo)));
   ASSERT_TRUE(db.ok()) << db.error();
   const double bad_mm = std::stod(db.key("check.headline").substr(4));
   EXPECT_GT(bad_mm, 5 * rms_mm) << db.key("check.headline");
   EXPECT_EQ(r.targets.size(), 3u);  // one bar per placement in the rig views
   EXPECT_EQ(d.strings("//h:h2[@id='diff']").size(), 1u);
   EXPECT_FALSE(d.key("diff.none").empty());
+}
+
+// The session at `dir` stating tolerances of its intrinsics (and its target's scale), with every
+// camera's intrinsics file off the truth the images were rendered with by about 1σ.
+Session withIntrinsicsOff(const std::filesystem::path& dir, double target_scale_sigma) {
+  Session s = loadSession(dir);
+  s.tolerances.given = true;
+  s.tolerances.intrinsics_sigma = {0.5, 0.5, 0.5, 0.5, 0, 0.002, 0, 0, 0, 0};
+  (s.method == Method::R ? s.tolerances.plate_scale_sigma : s.tolerances.bar_scale_sigma) =
+      target_scale_sigma;
+  double sign = 1;
+  for (auto& c : s.cameras) {
+    c.intrinsics.fx += 0.5 * sign;
+    c.intrinsics.fy -= 0.5 * sign;
+    c.intrinsics.cx += 0.5;
+    c.intrinsics.cy -= 0.5 * sign;
+    sign = -sign;
+  }
+  saveSession(s);
+  return loadSession(dir);
+}
+
+// Issue 19: with stated tolerances the adjustment refines the intrinsics and the target's scale,
+// and its extrinsics belong to those. The report's residuals are the solver's: the residual RMS
+// of each camera and overall equals the solve's fit, and the camera models shown are the refined.
+void expectTheSolversResiduals(const Session& s) {
+  const CalibrationResult res = calibrateSession(s);
+  ReportOptions o;
+  o.guidance.min_points = calibrationMethod(s.method).defaultMinPointsPerView();
+  const CalibrationReport r = buildReport(s, res.record, o);
+  double ss = 0;
+  int n = 0;
+  for (const auto& c : res.solution.cameras) {
+    const CameraSection* sec = r.camera(c.camera);
+    ASSERT_NE(sec, nullptr);
+    EXPECT_EQ(static_cast<int>(sec->residuals.size()), c.points) << c.camera;
+    EXPECT_NEAR(sec->rms_px, c.rms_px, 1e-9 * c.rms_px) << methodName(s.method) << " " << c.camera;
+    ss += c.rms_px * c.rms_px * c.points;
+    n += c.points;
+    // Refined by more than the equality's tolerance could hide: the given intrinsics would give
+    // other residuals.
+    EXPECT_TRUE(c.intrinsics_refined) << c.camera;
+    const CameraIntrinsics& given = s.camera(c.camera).intrinsics;
+    EXPECT_GT(std::abs(c.intrinsics.fx - given.fx) + std::abs(c.intrinsics.cx - given.cx), 0.05)
+        << c.camera;
+    EXPECT_EQ(sec->intrinsics.fx, c.intrinsics.fx) << "the report shows another camera model";
+    std::printf("%s %s: report rms %.10f px, solve rms %.10f px (fx given %.3f, refined %.3f)\n",
+                methodName(s.method).c_str(), c.camera.c_str(), sec->rms_px, c.rms_px, given.fx,
+                c.intrinsics.fx);
+  }
+  const double fit = std::sqrt(ss / n);
+  EXPECT_NEAR(r.fit_rms_px, fit, 1e-9 * fit);
+  std::printf("%s overall: report rms %.10f px, solve %.10f px\n", methodName(s.method).c_str(),
+              r.fit_rms_px, fit);
+  EXPECT_NE(res.record.refined.target_scale, 1.0);
+  std::printf("%s %s\n", methodName(s.method).c_str(), r.method_check.headline.c_str());
+  if (const auto* rod = std::get_if<RodPipelineResult>(&res.detail)) {
+    // The reverse calculation with the given inputs, as before issue 19, for comparison.
+    double rss = 0;
+    int np = 0;
+    for (const auto& p : reverseCalculation(rod->input, rod->joint)) {
+      rss += p.rms_deviation_mm * p.rms_deviation_mm * p.points;
+      np += p.points;
+    }
+    double ref_ss = 0;
+    int ref_n = 0;
+    for (const auto& p : rod->reverse) {
+      ref_ss += p.rms_deviation_mm * p.rms_deviation_mm * p.points;
+      ref_n += p.points;
+    }
+    ASSERT_GT(np, 0);
+    ASSERT_EQ(ref_n, np);
+    const double given_mm = std::sqrt(rss / np), refined_mm = std::sqrt(ref_ss / ref_n);
+    std::printf("R reverse calculation: rms %.4f mm with the given inputs, %.4f mm as solved\n",
+                given_mm, refined_mm);
+    // The reverse calculation is the solver's: with the given intrinsics and plate it tests the
+    // extrinsics against inputs they do not belong to (issue 19: 0.0002 mm became 0.0555 mm).
+    EXPECT_LT(refined_mm, 0.2 * given_mm);
+  }
+}
+
+TEST(Report, MethodRResidualsAreTheSolversWithRefinedIntrinsics) {
+  testing::TempDir dir;
+  RodSimOptions so;
+  so.placements = 3;
+  so.seed = 5;
+  RenderOptions ro;
+  ro.supersample = 8;
+  ro.noise_sigma = 2.0;
+  ro.blur_sigma_px = 0.8;
+  writeSimulatedRodSession(dir.path() / "s", simulateRodRig(so), ro);
+  expectTheSolversResiduals(withIntrinsicsOff(dir.path() / "s", 1e-4));
+}
+
+TEST(Report, MethodLResidualsAreTheSolversWithRefinedIntrinsics) {
+  testing::TempDir dir;
+  LineSimConfig c;
+  c.placements = 3;
+  c.seed = 7;
+  c.centre = SimCentreModel::AreaCentroid;
+  c.render_options.supersample = 8;
+  c.render_options.noise_sigma = 2.0;
+  writeSimulatedLineSession(dir.path() / "s", c);
+  expectTheSolversResiduals(withIntrinsicsOff(dir.path() / "s", 1e-4));
 }
 
 }  // namespace
