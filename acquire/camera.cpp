@@ -489,7 +489,6 @@ void Camera::configure(const TriggerConfig& trigger) {
   read_back(trigger);
   accepted_.known_family = known.family;
   if (!known.family.empty()) spdlog::info("{}: {} defaults applied", who(), known.family);
-  spdlog::info("{} accepted: {}", who(), accepted_.summary());
   if (config_.expected_size && (accepted_.roi.width != config_.expected_size->width ||
                                 accepted_.roi.height != config_.expected_size->height)) {
     throw ConfigError(fmt::format(
@@ -500,6 +499,7 @@ void Camera::configure(const TriggerConfig& trigger) {
         config_.expected_source.empty() ? "" : " (" + config_.expected_source + ")",
         config_.expected_size->width, config_.expected_size->height));
   }
+  spdlog::info("{} accepted: {}", who(), accepted_.summary());  // only once it is
 }
 
 void Camera::read_back(const TriggerConfig& trigger) {

@@ -17,5 +17,5 @@ set(doc_dir ${CMAKE_INSTALL_DOCDIR})  # share/doc/spancal
 install(FILES ${PROJECT_SOURCE_DIR}/README.md install.md daemon.md acquire.md output-format.md
               session-format.md conventions.md report.md
         DESTINATION ${doc_dir})
-install(FILES spancald.example.toml DESTINATION ${doc_dir}/examples RENAME spancald.toml)
+install(FILES examples/spancald.toml DESTINATION ${doc_dir}/examples)
 install(FILES examples/cam1.yaml examples/cam2.yaml examples/cam3.yaml DESTINATION ${doc_dir}/examples)

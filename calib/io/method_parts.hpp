@@ -1,6 +1,6 @@
 #pragma once
 // Each method's part of session.json and spancald.toml (docs/session-format.md,
-// docs/spancald.example.toml): its target, method R's rod and the pin group a view names, the
+// docs/examples/spancald.toml): its target, method R's rod and the pin group a view names, the
 // shots of a placement in a plan. Read over both node types (JsonNode, the daemon's TomlNode),
 // hence templates; the readers around them — loadSession(), the daemon's parseConfig() — call
 // visitMethod(m, f) and never ask which method they hold. visitMethod() is the one switch on a

@@ -39,7 +39,8 @@ class GridViewDetector final : public ViewDetector {
       v.found = d.found();
       for (const auto& c : d.circles)
         v.circles.push_back({c.id, c.centre_px, c.centre_sigma_px, c.area_px});
-      if (!v.found) v.reason = "target not found: " + d.reason;
+      // The detector's reason names the target already ("target absent: …").
+      if (!v.found) v.reason = d.reason.empty() ? "target not found" : d.reason;
       if (v.found && d.circles.size() >= 4) {
         std::vector<Eigen::Vector2d> plane, image_px;
         for (const auto& c : d.circles) {

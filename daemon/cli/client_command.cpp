@@ -59,6 +59,16 @@ class ControlConnection {
     }
   }
 
+  // True when a line (or the end of the connection) is ready within timeout_ms (-1: ever).
+  bool poll(int timeout_ms) {
+    if (buffer_.find('\n') != std::string::npos) return true;
+    pollfd p{fd_, POLLIN, 0};
+    int ready = 0;
+    do ready = ::poll(&p, 1, timeout_ms);
+    while (ready < 0 && errno == EINTR);
+    return ready != 0;
+  }
+
   // Next answer or event line; throws when the service closes the connection or sends
   // nothing for timeout_ms (-1: wait for ever, for events).
   nlohmann::json receive(int timeout_ms = kAnswerTimeoutMs) {
@@ -116,9 +126,9 @@ void printGuidance(const nlohmann::json& g) {
       std::printf("warning: %s\n", joined(l["warnings"], "; ").c_str());
   }
   if (g.contains("coverage_hints") && g["coverage_hints"].is_array()) {
-    if (g["coverage_hints"].empty())
-      std::printf("coverage: complete\n");
-    else
+    if (g["coverage_hints"].empty()) {
+      if (g.value("coverage_complete", false)) std::printf("coverage: complete\n");
+    } else
       for (const auto& h : g["coverage_hints"])
         if (h.is_string()) std::printf("coverage: %s\n", h.get<std::string>().c_str());
   }
@@ -168,7 +178,11 @@ void printStatus(const nlohmann::json& status) {
         status["shots"].get<int>() > 1)
       std::printf(", shot %s of %s", status["shot"].dump().c_str(), status["shots"].dump().c_str());
   }
-  if (!str(status, "prompt").empty() && phase != "idle") {
+  // The plan's instruction only while a shot is to be taken; after the last one it is stale.
+  const bool shooting = phase == "waiting-confirm" || phase == "capturing";
+  if (phase == "awaiting-commit")
+    std::printf("\nnext: `spancal commit` to make it the calibration in force, or `spancal abort`");
+  if (!str(status, "prompt").empty() && shooting) {
     std::printf("\nnext: %s", str(status, "prompt").c_str());
     if (!str(status, "group").empty()) std::printf(" (group %s)", str(status, "group").c_str());
     if (status.contains("expected_cameras") && !status["expected_cameras"].empty())
@@ -176,6 +190,11 @@ void printStatus(const nlohmann::json& status) {
   }
   std::printf("\n");
   if (!str(status, "message").empty()) std::printf("message: %s\n", str(status, "message").c_str());
+  if (!str(status, "lamp").empty())  // what the panel shows; "not wired": no such output
+    std::printf("lamp: %s%s\n", str(status, "lamp").c_str(),
+                status.value("lamp_wired", true) || str(status, "lamp") == "off"
+                    ? ""
+                    : (" (no lamp_" + str(status, "lamp") + " output wired)").c_str());
   if (status.contains("accepted_views") && status["accepted_views"].is_object() &&
       !status["accepted_views"].empty() && phase != "idle") {
     std::string acc;
@@ -206,47 +225,65 @@ void printStatus(const nlohmann::json& status) {
   }
 }
 
-// One event of `watch`, readable: instructions, captures, verdicts with points per camera and
-// the guidance, the end with the outcome.
+// One event of `watch`, one line: the service's words (each instruction comes once, in its
+// own "say" event), the capture, the shot's points per camera with the hints a later shot can
+// still follow, the end with its outcome. The lamp the panel shows ends the line.
 void printEvent(const nlohmann::json& event) {
   const std::string kind = str(event, "event");
+  const std::string lamp = str(event, "lamp").empty() ? "" : " [lamp " + str(event, "lamp") + "]";
   if (kind == "say") {
     std::printf("%s%s\n", str(event, "level") == "warn" ? "WARNING: " : "",
                 str(event, "text").c_str());
   } else if (kind == "capture") {
-    std::printf(
-        "capturing placement %s shot %s%s\n",
-        event.value("placement", nlohmann::json()).dump().c_str(),
-        event.value("shot", nlohmann::json()).dump().c_str(),
-        str(event, "group").empty() ? "" : (" (group " + str(event, "group") + ")").c_str());
+    std::printf("capturing placement %s shot %s%s%s\n",
+                event.value("placement", nlohmann::json()).dump().c_str(),
+                event.value("shot", nlohmann::json()).dump().c_str(),
+                str(event, "group").empty() ? "" : (" (group " + str(event, "group") + ")").c_str(),
+                lamp.c_str());
   } else if (kind == "shot") {
-    std::printf("%s: %s\n", event.value("accepted", false) ? "accepted" : "REJECTED",
-                str(event, "message").c_str());
-    if (event.contains("views") && !event["views"].empty())
-      std::printf("  views: %s\n", viewsLine(event["views"]).c_str());
-    if (event.contains("guidance")) printGuidance(event["guidance"]);
-    const std::string m = str(event, "message");
-    if (const auto n = m.find("Next: "); n != std::string::npos)
-      std::printf("next: %s\n", m.substr(n + 6).c_str());
-    else if (!event.value("accepted", false))
-      std::printf("next: take the same shot again\n");
+    // The verdict and the next instruction were said already; this line adds what was seen.
+    std::string line = std::string("  ") + (event.value("accepted", false) ? "seen" : "REJECTED") +
+                       ": " + viewsLine(event.value("views", nlohmann::json::array()));
+    const auto& g = event.value("guidance", nlohmann::json::object());
+    const std::string hints = joined(g.value("coverage_hints", nlohmann::json::array()), "; ");
+    if (!hints.empty()) line += "; hint: " + hints;
+    std::printf("%s%s\n", line.c_str(), lamp.c_str());
   } else if (kind == "ended") {
-    std::printf("session %s ended: %s", str(event, "session_id").c_str(),
-                str(event, "outcome").c_str());
+    std::string line = "session " + str(event, "session_id") + " ended: " + str(event, "outcome");
     if (event.contains("committed_revision") && str(event, "outcome") == "committed")
-      std::printf(" (revision %s)", event["committed_revision"].dump().c_str());
-    std::printf("\n");
-    if (!str(event, "message").empty()) std::printf("  %s\n", str(event, "message").c_str());
+      line += " (revision " + event["committed_revision"].dump() + ")";
     if (event.contains("gates") && event["gates"].is_object() &&
         !event["gates"].value("pass", true))
-      std::printf("  gates failed: %s\n", joined(event["gates"]["failures"], "; ").c_str());
+      line += "; gates failed: " + joined(event["gates"]["failures"], "; ");
     if (event.contains("check") && event["check"].is_object() &&
         event["check"].contains("cameras") && event["check"]["cameras"].is_array())
-      for (const auto& cam : event["check"]["cameras"])
-        std::printf("  %s\n", str(cam, "message").c_str());
+      for (const auto& cam : event["check"]["cameras"]) line += "; " + str(cam, "message");
+    std::printf("%s%s\n", line.c_str(), lamp.c_str());
   } else {
     std::printf("%s\n", event.dump().c_str());  // an event this client does not know yet
   }
+}
+
+// While no event comes for a while, one line of the service's state (asked on a connection of
+// its own): the operator sees that the service and the watch are alive, and what they wait for.
+void printHeartbeat(const std::string& socket, int quiet_s) {
+  std::string line;
+  try {
+    ControlConnection c(socket);
+    c.send({{"cmd", "status"}});
+    const nlohmann::json a = c.receive();
+    const nlohmann::json st = a.value("status", nlohmann::json::object());
+    const std::string phase = str(st, "phase");
+    line = phase == "idle" ? "idle, waiting for a start" : phase;
+    if (phase == "waiting-confirm")
+      line += ", placement " + st.value("placement", nlohmann::json()).dump() + " of " +
+              st.value("placements", nlohmann::json()).dump() +
+              (str(st, "group").empty() ? "" : ", group " + str(st, "group"));
+    if (!str(st, "lamp").empty()) line += " [lamp " + str(st, "lamp") + "]";
+  } catch (const std::exception& e) {
+    line = std::string("status unavailable: ") + e.what();
+  }
+  std::printf("... %s (no event for %d s)\n", line.c_str(), quiet_s);
 }
 
 }  // namespace
@@ -271,6 +308,7 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
   auto commits = std::make_shared<bool>(false);
   auto out_dir = std::make_shared<std::string>("/var/lib/spancald/extrinsics");
   auto count = std::make_shared<int>(0);
+  auto heartbeat_s = std::make_shared<int>(30);
   for (const auto& [name, help] : simple) {
     auto* cmd = app.add_subcommand(name, help);
     cmd->add_option("--socket", *socket, "spancald's control socket")->capture_default_str();
@@ -288,8 +326,13 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
           ->capture_default_str();
       cmd->add_option("--count", *count, "with --commits: stop after this many lines (0: never)")
           ->check(CLI::NonNegativeNumber);
+      cmd->add_option("--heartbeat", *heartbeat_s,
+                      "a line of the service's state after this many seconds without an event "
+                      "(0: none)")
+          ->capture_default_str()
+          ->check(CLI::NonNegativeNumber);
     }
-    out.emplace_back(cmd, [socket, format, verb, as_json, commits, out_dir, count]() {
+    out.emplace_back(cmd, [socket, format, verb, as_json, commits, out_dir, count, heartbeat_s]() {
       if (verb == "watch" && *commits) return watchCommits(*out_dir, *count, *as_json);
       ControlConnection c(*socket);
       nlohmann::json request{{"cmd", verb}};
@@ -302,13 +345,28 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
         std::fprintf(
             stderr, "spancal: %s refused: %s\n", verb.c_str(),
             answer.value("error", answer.value("message", std::string("no reason given"))).c_str());
-        if (answer.contains("status") && !*as_json) printStatus(answer["status"]);
+        if (answer.contains("status") && !*as_json) {
+          // The service's state, without its last message: that is an earlier event's, and
+          // the reason of this refusal is the line above.
+          nlohmann::json st = answer["status"];
+          st.erase("message");
+          printStatus(st);
+        }
         return 1;
       }
       if (verb == "watch") {
         std::fflush(stdout);
+        int quiet_s = 0;
         for (;;) {  // until the session ends or the service closes the connection
-          const nlohmann::json event = c.receive(-1);
+          nlohmann::json event;
+          if (!c.poll(*heartbeat_s > 0 ? *heartbeat_s * 1000 : -1)) {
+            quiet_s += *heartbeat_s;
+            if (!*as_json) printHeartbeat(*socket, quiet_s);
+            std::fflush(stdout);
+            continue;
+          }
+          quiet_s = 0;
+          event = c.receive(-1);
           if (*as_json)
             std::printf("%s\n", event.dump().c_str());
           else
@@ -326,11 +384,12 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
       } else if (verb == "history") {
         const auto& revs = answer.contains("history") ? answer["history"] : answer;
         if (revs.is_array()) {
+          if (revs.empty()) std::printf("no revision committed yet\n");
           for (const auto& r : revs)
-            std::printf("revision %s  session %s  method %s  %s\n",
+            std::printf("revision %s  %s  session %s  method %s  %s\n",
                         r.value("revision", nlohmann::json()).dump().c_str(),
-                        str(r, "session_id").c_str(), str(r, "method").c_str(),
-                        str(r, "checksum").c_str());
+                        str(r, "created").c_str(), str(r, "session_id").c_str(),
+                        str(r, "method").c_str(), str(r, "checksum").c_str());
         } else {
           std::printf("%s\n", answer.dump(2).c_str());
         }

@@ -20,6 +20,7 @@
 #include "calib/render/render.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/spancald/config.hpp"
+#include "daemon/spancald/start_probe.hpp"
 
 namespace spancal::cli {
 
@@ -135,6 +136,13 @@ Runner addFocusCommand(CLI::App& app) {
     std::vector<acquire::CameraOpener> openers;
     if (!a->config.empty()) {
       const daemon::DaemonConfig cfg = daemon::loadConfig(a->config);
+      // While the service runs it holds the cameras: Aravis then refuses their settings with a
+      // misleading reason (a pixel format the camera offers), so say who holds them instead.
+      if (const int pid = daemon::instanceLockHolder(cfg.output.dir))
+        throw InputError("focus: the cameras of " + a->config + " are in use by spancald" +
+                         (pid > 0 ? " (pid " + std::to_string(pid) + ")" : std::string()) +
+                         ", which holds " + cfg.output.dir.string() +
+                         "; stop it first (systemctl stop spancald), then run focus");
       grid = cfg.grid;
       for (const auto& c : cfg.cameras) {
         rc.cameras.push_back(c.acquisition);

@@ -166,7 +166,15 @@ std::string initialConfig(const std::vector<acquire::DiscoveredCamera>& found) {
        "# Find the lines with `spancal gpio list`, test them with `spancal gpio watch`.\n"
        "[[gpio.input]]\nrole = \"foot_switch\"\nline = 17          # your wiring\n"
        "active_low = true\nbias = \"pull-up\"\n\n"
-       "[[gpio.output]]\nrole = \"lamp_ready\"\nline = 22\n\n";
+       "# The panel's buttons: a session starts without a terminal.\n"
+       "[[gpio.input]]\nrole = \"start\"       # a calibration session\nline = 20\n"
+       "active_low = true\nbias = \"pull-up\"\n\n"
+       "[[gpio.input]]\nrole = \"check\"       # a rig check (docs/check.md)\nline = 21\n"
+       "active_low = true\nbias = \"pull-up\"\n\n"
+       "[[gpio.output]]\nrole = \"lamp_ready\"\nline = 22\n\n"
+       "[[gpio.output]]\nrole = \"lamp_busy\"\nline = 23\n\n"
+       "[[gpio.output]]\nrole = \"lamp_good\"\nline = 24\n\n"
+       "[[gpio.output]]\nrole = \"lamp_bad\"\nline = 25\n\n";
   t << "[method]\ntype = \"R\"\n[method.rod]\ndirection_target = [1.0, 0.0, 0.0]\n"
        "# Each pin group: its offset along the rod and the cameras that see the target there.\n"
        "[[method.rod.group]]\nname = \"A\"\noffset_mm = 0.0\ncameras = [\""

@@ -22,9 +22,12 @@ struct SolveArgs {
 void printDetections(const std::vector<ViewDetectionReport>& detections) {
   std::printf("detections:\n");
   for (const auto& d : detections) {
-    if (d.found)
+    if (d.found && d.centre_sigma_px > 0)
       std::printf("  placement %3d  %-8s %2d circles  (centre 1σ %.3f px)\n", d.placement + 1,
                   d.camera.c_str(), d.circles, d.centre_sigma_px);
+    else if (d.found)  // method L's bar detector predicts no per-point 1σ: none is claimed
+      std::printf("  placement %3d  %-8s %2d points\n", d.placement + 1, d.camera.c_str(),
+                  d.circles);
     else
       std::printf("  placement %3d  %-8s REFUSED: %s\n", d.placement + 1, d.camera.c_str(),
                   d.reason.c_str());

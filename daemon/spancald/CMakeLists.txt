@@ -20,6 +20,7 @@ add_library(spancald_core STATIC
   session_report.cpp
   session_recorder.cpp
   session_machine.cpp
+  start_probe.cpp
   toml_node.cpp)
 target_include_directories(spancald_core PUBLIC ${PROJECT_SOURCE_DIR})
 # SHA-256 of the committed files (revision_files.cpp: SHA256SUMS).

@@ -79,20 +79,27 @@ std::uint32_t uint32At(const TomlNode& n, std::int64_t max = 0xFFFFFFFFLL) {
   return static_cast<std::uint32_t>(v);
 }
 
-std::uint32_t groupId(const TomlNode& n) {
-  if (n.isInteger()) return uint32At(n, 0xFFFFFFFELL);  // (gid_t)-1 means "no change"
+// A user or group by name or id. A name this system lacks is not thrown at once but recorded in
+// `unresolved` ("FILE:LINE: key: no group named …"): checkEnvironment refuses the start with
+// every one of them, so --check names them all in one run (the accounts come from the package's
+// sysusers.d, and an installer fixing them one run at a time was told of the next only after).
+std::optional<std::uint32_t> accountId(const TomlNode& n, bool group,
+                                       std::vector<std::string>& unresolved) {
+  if (n.isInteger()) return uint32At(n, 0xFFFFFFFELL);  // (id_t)-1 means "no change"
   const std::string name = n.string();
-  const ::group* g = ::getgrnam(name.c_str());
-  if (!g) n.fail("no group named '" + name + "' on this system");
-  return g->gr_gid;
-}
-
-std::uint32_t userId(const TomlNode& n) {
-  if (n.isInteger()) return uint32At(n, 0xFFFFFFFELL);  // (uid_t)-1 means "no change"
-  const std::string name = n.string();
-  const ::passwd* p = ::getpwnam(name.c_str());
-  if (!p) n.fail("no user named '" + name + "' on this system");
-  return p->pw_uid;
+  if (group) {
+    if (const ::group* g = ::getgrnam(name.c_str())) return g->gr_gid;
+  } else if (const ::passwd* p = ::getpwnam(name.c_str())) {
+    return p->pw_uid;
+  }
+  try {
+    n.fail(std::string("no ") + (group ? "group" : "user") + " named '" + name +
+           "' on this system (the package's sysusers.d makes spancal and spancal-read: "
+           "systemd-sysusers)");
+  } catch (const InputError& e) {
+    unresolved.push_back(e.what());
+  }
+  return std::nullopt;
 }
 
 CameraEntry parseCamera(const TomlNode& c, const fs::path& file) {
@@ -474,10 +481,12 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
     cfg.control.socket = c.stringOr("socket", cfg.control.socket.string());
     if (c.has("allowed_users"))
       for (std::size_t i = 0; i < c.at("allowed_users").size(); ++i)
-        cfg.control.allowed_uids.push_back(userId(c.at("allowed_users").at(i)));
+        if (const auto id = accountId(c.at("allowed_users").at(i), false, cfg.unresolved_accounts))
+          cfg.control.allowed_uids.push_back(*id);
     if (c.has("allowed_groups"))
       for (std::size_t i = 0; i < c.at("allowed_groups").size(); ++i)
-        cfg.control.allowed_gids.push_back(groupId(c.at("allowed_groups").at(i)));
+        if (const auto id = accountId(c.at("allowed_groups").at(i), true, cfg.unresolved_accounts))
+          cfg.control.allowed_gids.push_back(*id);
     cfg.control.max_message_bytes = static_cast<std::size_t>(
         positive(c, "max_message_bytes", static_cast<int>(cfg.control.max_message_bytes), 256));
     cfg.control.max_connections = static_cast<std::size_t>(
@@ -500,7 +509,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
     cfg.output.dir = resolve(o.stringOr("dir", cfg.output.dir.string()), file);
     if (o.has("mode")) cfg.output.mode = parseMode(o.at("mode"));
     if (o.has("group")) {
-      cfg.output.gid = groupId(o.at("group"));
+      cfg.output.gid = accountId(o.at("group"), true, cfg.unresolved_accounts);
       cfg.output.group_name =
           o.at("group").isInteger() ? std::to_string(*cfg.output.gid) : o.at("group").string();
     }

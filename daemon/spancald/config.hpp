@@ -1,5 +1,5 @@
 #pragma once
-// spancald's configuration (TOML; commented example: docs/spancald.example.toml). Loading
+// spancald's configuration (TOML; commented example: docs/examples/spancald.toml). Loading
 // checks everything before the service starts: an unknown key, a wrong type, a camera that
 // the plan or the rod names but that is not configured, an unreadable intrinsics file — each
 // is an InputError naming the file, the line and the key. The service never starts
@@ -103,6 +103,9 @@ struct DaemonConfig {
   // docs/session-format.md), written into every recorded session and so used by its solve.
   // Absent: every input exact, as in session.json.
   SessionTolerances tolerances;
+  // Users and groups named in [control] and [output] that this system lacks, each as
+  // "FILE:LINE: key: no group named …": checkEnvironment refuses the start with all of them.
+  std::vector<std::string> unresolved_accounts;
 
   const CameraEntry& baseCamera() const;
   int cameraIndex(const std::string& name) const;  // -1 if absent

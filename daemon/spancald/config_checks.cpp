@@ -149,7 +149,7 @@ void checkAgainstTargetAndPlan(const TomlNode& root, const DaemonConfig& cfg) {
 }
 
 std::vector<std::string> checkEnvironment(const DaemonConfig& cfg) {
-  std::vector<std::string> problems;
+  std::vector<std::string> problems = cfg.unresolved_accounts;
   fs::path folder = cfg.control.socket.parent_path();
   if (folder.empty()) folder = ".";
   std::error_code ec;

@@ -18,6 +18,7 @@
 #include "daemon/spancald/config_checks.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "daemon/spancald/service.hpp"
+#include "daemon/spancald/start_probe.hpp"
 #include "spancal_version.hpp"
 
 namespace {
@@ -40,23 +41,35 @@ int main(int argc, char** argv) {
 
   using namespace spancal;
   std::unique_ptr<daemon::DaemonConfig> config;
+  // A check says what a start would refuse; it is not itself a start that stops.
+  const char* refused = check ? "configuration refused" : "configuration refused, not starting";
   try {
     config = std::make_unique<daemon::DaemonConfig>(daemon::loadConfig(config_file));
   } catch (const std::exception& e) {
-    spdlog::critical("configuration refused, not starting: {}", e.what());
+    spdlog::critical("{}: {}", refused, e.what());
     return 1;
   }
   // What the machine must provide: checked by --check, and again before starting.
-  const std::vector<std::string> problems = daemon::checkEnvironment(*config);
-  for (const auto& p : problems) spdlog::critical("configuration refused: {}", p);
-  if (!problems.empty()) return 1;
+  std::vector<std::string> problems = daemon::checkEnvironment(*config);
+  for (const auto& p : problems) spdlog::critical("{}: {}", refused, p);
   const auto notes = daemon::describeInputUncertainty(*config);
   if (check) {
+    // What the start opens, opened (and closed): every failure it would meet, all at once.
+    const daemon::StartProbe probe = daemon::probeStart(*config, fifo);
+    for (const auto& f : probe.failures) spdlog::critical("the start would fail: {}", f);
+    if (!problems.empty() || !probe.failures.empty()) {
+      std::cout << config_file << ": REFUSED (" << problems.size() + probe.failures.size()
+                << " problem(s), listed above)\n";
+      for (const auto& n : probe.notes) std::cout << "  note: " << n << "\n";
+      return 1;
+    }
     std::cout << config_file << ": OK (" << config->cameras.size() << " cameras, "
               << config->plan.size() << " placements)\n";
+    for (const auto& n : probe.notes) std::cout << "  note: " << n << "\n";
     for (const auto& n : notes) std::cout << "  " << (n.exact ? "note: " : "") << n.text << "\n";
     return 0;
   }
+  if (!problems.empty()) return 1;
   for (const auto& n : notes) {
     if (n.exact)
       spdlog::warn("{}", n.text);

@@ -65,6 +65,28 @@ guidance::CoverageReport coverageOf(const GuidanceConfig& config,
   return report;
 }
 
+guidance::CoverageReport followableHints(guidance::CoverageReport coverage,
+                                         const std::vector<std::string>& to_come) {
+  auto coming = [&](const std::string& c) {
+    return std::find(to_come.begin(), to_come.end(), c) != to_come.end();
+  };
+  std::vector<std::string> kept;
+  // A hint naming several cameras (the turn about the rod) is in each one's list: kept while
+  // any of them has a shot to come.
+  for (const auto& h : coverage.hints) {
+    const bool followable =
+        std::any_of(coverage.cameras.begin(), coverage.cameras.end(), [&](const auto& cc) {
+          return coming(cc.camera) &&
+                 std::find(cc.hints.begin(), cc.hints.end(), h) != cc.hints.end();
+        });
+    if (followable) kept.push_back(h);
+  }
+  for (auto& cc : coverage.cameras)
+    if (!coming(cc.camera)) cc.hints.clear();
+  coverage.hints = std::move(kept);
+  return coverage;
+}
+
 nlohmann::json guidanceJson(const PlacementVerdict* last, const std::vector<std::string>& reasons,
                             const guidance::CoverageReport& coverage) {
   nlohmann::json j{{"coverage_complete", coverage.complete}, {"coverage_hints", coverage.hints}};

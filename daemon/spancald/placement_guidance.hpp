@@ -49,6 +49,13 @@ guidance::CoverageReport coverageOf(const GuidanceConfig& config,
                                     const std::vector<std::pair<int, int>>& accepted_shots,
                                     const std::vector<std::vector<ViewOutcome>>& accepted_views);
 
+// The hints of `coverage` a later shot can still follow: those of the cameras in `to_come` (the
+// cameras of the shots not yet taken). A hint after the last shot of a camera ("turn the plate
+// … on the next placements" once the plan is complete, or on a check's single placement) cannot
+// be acted on, and teaches the operator to ignore hints. `complete` keeps what the coverage is.
+guidance::CoverageReport followableHints(guidance::CoverageReport coverage,
+                                         const std::vector<std::string>& to_come);
+
 // {"last": {placement, shot, accepted, reasons[], warnings[], closest_placement,
 //  closest_image_shift_px}, "coverage_complete", "coverage_hints": [...]}; "last" is null
 // before the first detected shot. `reasons`: every reason the shot was rejected for (the

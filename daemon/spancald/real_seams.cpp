@@ -5,6 +5,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "acquire/errors.hpp"
 #include "calib/core/error.hpp"
 #include "calib/guidance/image_figures.hpp"
 #include "daemon/spancald/session_report.hpp"
@@ -53,7 +54,7 @@ RigFrameSource::RigFrameSource(acquire::RigConfig rig, std::vector<std::string> 
   const std::int64_t timeout_ns = std::chrono::nanoseconds(timeout_).count();
   config_.sets.timeout_ns = std::max(config_.sets.timeout_ns, timeout_ns);
   config_.sets.window_ns = std::max(config_.sets.window_ns, timeout_ns);
-  if (!tryStart()) retry_thread_ = std::thread([this] { retryLoop(); });
+  if (!tryStart() && !refused_) retry_thread_ = std::thread([this] { retryLoop(); });
 }
 
 RigFrameSource::~RigFrameSource() {
@@ -85,11 +86,18 @@ bool RigFrameSource::tryStart() {
   }
   // Which cameras? Open each alone (the rig names only the first that failed).
   std::map<std::string, std::string> missing;
+  bool refused = false;
   for (std::size_t i = 0; i < config_.cameras.size(); ++i) {
     try {
       acquire::Camera cam(static_cast<int>(i), config_.cameras[i], openers_[i]);
       cam.open(config_.trigger);
       cam.close();
+    } catch (const acquire::ConfigError& e) {
+      // Found, but its settings refused (an image size its intrinsics are not for): the same
+      // every time, so it is said as such and not retried (spancald --check reports it too).
+      missing[names_[i]] =
+          std::string("refused: ") + e.what() + "; fix the configuration and restart spancald";
+      refused = true;
     } catch (const std::exception& e) {
       missing[names_[i]] = std::string("missing at start: ") + e.what();
     }
@@ -99,6 +107,7 @@ bool RigFrameSource::tryStart() {
   for (const auto& [cam, why] : missing) spdlog::error("camera {}: {}", cam, why);
   std::lock_guard lock(mutex_);
   missing_ = std::move(missing);
+  refused_ = refused;
   return false;
 }
 
@@ -114,6 +123,7 @@ void RigFrameSource::retryLoop() {
       spdlog::info("rig: every camera is back; sessions can start");
       return;
     }
+    if (refused_) return;  // a configuration error now: retrying cannot help
     backoff = std::min(backoff * 2, retry_.max);
   }
 }

@@ -56,6 +56,7 @@ class RigFrameSource : public FrameSource {
   bool stop_ = false;
   std::shared_ptr<acquire::CameraRig> rig_;
   std::map<std::string, std::string> missing_;  // while the rig is not running
+  bool refused_ = false;  // a camera refused its configuration: retrying cannot help
   std::thread retry_thread_;
 };
 

@@ -167,7 +167,10 @@ void Service::stop() {
   if (loop_thread_.joinable()) loop_thread_.join();
 }
 
-void Service::publish(nlohmann::json event) { control_->broadcast(event); }
+void Service::publish(nlohmann::json event) {
+  event["lamp"] = lamp_;  // what the operator sees on the panel as the event happens
+  control_->broadcast(event);
+}
 
 void Service::handle(Event e) {
   events_.push_back(std::move(e));
@@ -195,6 +198,8 @@ void Service::on(const act::Say& s) {
 }
 
 void Service::on(const act::SetLamp& l) {
+  const char* names[] = {"ready", "busy", "good", "bad"};
+  lamp_ = names[static_cast<int>(l.lamp)];
   if (!parts_.gpio) return;
   const acquire::Lamp map[] = {acquire::Lamp::Ready, acquire::Lamp::Busy, acquire::Lamp::Good,
                                acquire::Lamp::Bad};
@@ -536,21 +541,21 @@ void Service::gpioLoop() {
       switch (role->kind) {
         case InputRole::Kind::Start:
           postJob([this] {
-            startSession("start");
+            startSession("the start input");
             drainEvents();
           });
           break;
         case InputRole::Kind::Check:
           postJob([this] {
-            startSession("check", true);
+            startSession("the check input", true);
             drainEvents();
           });
           break;
         case InputRole::Kind::Abort:
-          post(ev::Abort{"abort"});
+          post(ev::Abort{"the abort input"});
           break;
         case InputRole::Kind::Retry:
-          post(ev::Retry{"retry"});
+          post(ev::Retry{"the retry input"});
           break;
         case InputRole::Kind::Confirm:
         case InputRole::Kind::Seated:

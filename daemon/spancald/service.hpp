@@ -105,6 +105,7 @@ class Service {
   SystemdNotifier notifier_;
   std::shared_ptr<SessionRecorder> recorder_;  // the running session
   nlohmann::json last_check_;                  // the last check's answer (status)
+  std::string lamp_ = "off";  // the lamp the session shows, wired or not (status, events)
   std::map<std::pair<int, int>, std::vector<CapturedImage>>
       pending_images_;  // by (placement, shot), until the machine keeps or discards them
 

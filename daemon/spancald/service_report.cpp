@@ -42,6 +42,8 @@ nlohmann::json Service::statusJson() const {
   for (const auto& [cam, n] : s.accepted_views) acc[cam] = n;
   j["accepted_views"] = acc;
   j["guidance"] = guidanceStatus();
+  j["lamp"] = lamp_;
+  j["lamp_wired"] = parts_.gpio != nullptr && parts_.gpio->has_output("lamp_" + lamp_);
   if (s.last_gates) {
     j["gates"] = {{"pass", s.last_gates->pass}, {"failures", s.last_gates->failures}};
   }

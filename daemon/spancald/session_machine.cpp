@@ -108,8 +108,9 @@ void SessionMachine::end(Reply& r, const std::string& outcome, const std::string
   // Good: a calibration committed, or a check that found the calibration holds.
   const bool good = outcome == "committed" || (check_ && outcome == "holds");
   r.actions.push_back(act::Say{good ? act::Say::Info : act::Say::Warn, why});
-  r.actions.push_back(act::SessionEnded{session_id_, outcome});
+  // The lamp first: the ended event then carries the lamp the operator sees.
   r.actions.push_back(act::SetLamp{good ? Lamp::Good : Lamp::Bad});
+  r.actions.push_back(act::SessionEnded{session_id_, outcome});
   r.message = why;
   phase_ = Phase::Idle;
   ++serial_;  // anything still in flight is stale from now on
@@ -143,6 +144,7 @@ Reply SessionMachine::onStart(const ev::Start& e) {
   solve_.reset();
   gates_report_.reset();
   have_last_confirm_ = false;
+  committed_revision_ = 0;
   Reply r;
   r.actions.push_back(act::Say{act::Say::Info, std::string(check_ ? "check" : "session") + " " +
                                                    session_id_ + " started by " + e.source + ": " +
@@ -227,8 +229,8 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
     r.accepted = false;
     r.message = where() + " rejected: " + why;
     r.actions.push_back(act::Say{act::Say::Warn, r.message});
+    r.actions.push_back(act::SetLamp{Lamp::Bad});  // before the verdict: its event carries it
     r.actions.push_back(act::ShotJudged{placement_, shot_, false, r.message, e.views});
-    r.actions.push_back(act::SetLamp{Lamp::Bad});
     r.actions.push_back(act::Beep{600});
     r.actions.push_back(act::Discard{placement_, shot_});
     phase_ = Phase::WaitingConfirm;
@@ -324,6 +326,7 @@ Reply SessionMachine::onSolved(const ev::Solved& e) {
     phase_ = Phase::AwaitingCommit;
     r.message = "every quality gate passed: `spancal commit` to make it the calibration in force";
     r.actions.push_back(act::Say{act::Say::Info, r.message});
+    r.actions.push_back(act::SetLamp{Lamp::Ready});  // waiting for a person again, not busy
   }
   return r;
 }
@@ -331,6 +334,9 @@ Reply SessionMachine::onSolved(const ev::Solved& e) {
 Reply SessionMachine::onCommitRequest(const ev::CommitRequest& e) {
   if (check_ && phase_ != Phase::Idle)
     return refuse("commit from " + e.source + " refused: a check session commits nothing");
+  if (phase_ == Phase::Idle && committed_revision_ > 0)
+    return refuse("commit from " + e.source + " refused: session " + session_id_ +
+                  " is already committed as revision " + std::to_string(committed_revision_));
   if (phase_ != Phase::AwaitingCommit)
     return refuse("commit from " + e.source + " refused: no solved session passed its gates (" +
                   phaseName(phase_) + ")");
@@ -343,6 +349,7 @@ Reply SessionMachine::onCommitRequest(const ev::CommitRequest& e) {
 
 Reply SessionMachine::onCommitted(const ev::Committed& e) {
   Reply r;
+  committed_revision_ = e.revision;
   end(r, "committed",
       "session " + session_id_ + " committed as revision " + std::to_string(e.revision));
   return r;
@@ -423,7 +430,19 @@ SessionStatus SessionMachine::status() const {
 }
 
 guidance::CoverageReport SessionMachine::coverage() const {
-  return coverageOf(guidance_.config, guidance_.frames, accepted_, accepted_views_);
+  // Only what a shot still to come can follow: none after the plan's last shot, none in a check
+  // (it solves nothing, so coverage does not matter to it).
+  std::vector<std::string> to_come;
+  const bool shooting = phase_ == Phase::WaitingConfirm || phase_ == Phase::Capturing;
+  if (shooting && !check_)
+    for (std::size_t p = static_cast<std::size_t>(placement_); p < plan_.size(); ++p)
+      for (std::size_t s =
+               p == static_cast<std::size_t>(placement_) ? static_cast<std::size_t>(shot_) : 0;
+           s < plan_[p].shots.size(); ++s)
+        for (const auto& c : plan_[p].shots[s].cameras)
+          if (std::find(to_come.begin(), to_come.end(), c) == to_come.end()) to_come.push_back(c);
+  return followableHints(coverageOf(guidance_.config, guidance_.frames, accepted_, accepted_views_),
+                         to_come);
 }
 
 }  // namespace spancal::daemon

@@ -249,7 +249,8 @@ class SessionMachine {
   Phase phase_ = Phase::Idle;
   std::string session_id_;
   int placement_ = 0, shot_ = 0;
-  std::uint64_t serial_ = 0;  // of the capture or solve in flight
+  std::uint64_t serial_ = 0;    // of the capture or solve in flight
+  int committed_revision_ = 0;  // the last session's, once committed (a second commit is told)
   std::int64_t last_confirm_ns_ = 0;
   bool have_last_confirm_ = false;
   std::vector<std::pair<int, int>> accepted_;

@@ -2,11 +2,13 @@
 // no extrinsics file.
 #include <gtest/gtest.h>
 
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -240,7 +242,7 @@ TEST_F(Cli, ClientSpeaksJsonLinesAndReportsRefusals) {
         return {{"ok", true},
                 {"message", "session started"},
                 {"status",
-                 {{"phase", "waiting"},
+                 {{"phase", "waiting-confirm"},
                   {"placement", 1},
                   {"placements", 3},
                   {"prompt", "seat the target on group A"}}}};
@@ -304,40 +306,113 @@ TEST_F(Cli, StatusPrintsTheGuidance) {
       << s.output;
 }
 
-TEST_F(Cli, WatchFollowsTheEventsWithTheGuidanceUntilTheSessionEnds) {
+// watch: one line per event, each instruction once (in its "say" event: the shot event's
+// message repeats it and is not printed), the hints a later shot can follow, the lamp.
+TEST_F(Cli, WatchPrintsOneLinePerEventWithTheInstructionOnceUntilTheSessionEnds) {
   const auto sock = dir_->path() / "control.sock";
-  FakeControlSocket server(sock, [](const nlohmann::json& req) -> nlohmann::json {
+  const std::string prompt = "placement 2 of 3: Set the rod to attitude 2 of 3";
+  FakeControlSocket server(sock, [&](const nlohmann::json& req) -> nlohmann::json {
     EXPECT_EQ(req.at("cmd"), "watch");
+    const nlohmann::json views{{{"camera", "cam1"}, {"found", true}, {"points", 49}}};
     const nlohmann::json rejected{
         {"event", "shot"},
         {"accepted", false},
+        {"lamp", "bad"},
         {"message", "placement 2 rejected: too close to placement 1"},
+        {"views", views},
         {"guidance",
-         {{"last",
-           {{"placement", 2},
-            {"shot", 1},
-            {"accepted", false},
-            {"reasons", {"too close to placement 1 (the points moved 0 px)"}},
-            {"warnings", nlohmann::json::array()}}},
-          {"coverage_complete", false},
+         {{"coverage_complete", false},
           {"coverage_hints", {"camera cam1: no point yet in the bottom right of the image"}}}}};
     const nlohmann::json accepted{{"event", "shot"},
                                   {"accepted", true},
-                                  {"message", "placement 2 accepted. Next: attitude 3 of 3"}};
-    return nlohmann::json::array({{{"ok", true}},
-                                  rejected,
-                                  accepted,
-                                  {{"event", "ended"}, {"outcome", "committed"}},
-                                  {{"event", "never printed"}}});
+                                  {"lamp", "ready"},
+                                  {"views", views},
+                                  {"message", "placement 1 accepted. Next: " + prompt}};
+    return nlohmann::json::array(
+        {{{"ok", true}},
+         {{"event", "say"}, {"level", "info"}, {"text", "placement 1 accepted (circles: cam1 49)"}},
+         {{"event", "say"}, {"level", "info"}, {"text", prompt}},
+         accepted,
+         {{"event", "capture"}, {"placement", 2}, {"shot", 1}, {"lamp", "busy"}},
+         {{"event", "say"},
+          {"level", "warn"},
+          {"text", "placement 2 rejected: too close to placement 1"}},
+         rejected,
+         {{"event", "ended"}, {"session_id", "s1"}, {"outcome", "committed"}, {"lamp", "good"}},
+         {{"event", "never printed"}}});
   });
   const CliRun w = run("watch --socket " + sock.string());
   EXPECT_EQ(w.exit_code, 0) << w.output;
   for (const char* want :
-       {"rejected: too close to placement 1 (the points moved 0 px)",
-        "coverage: camera cam1: no point yet in the bottom right of the image",
-        "next: take the same shot again", "next: attitude 3 of 3", "ended: committed"})
+       {"WARNING: placement 2 rejected: too close to placement 1",
+        "  REJECTED: cam1 49 points; hint: camera cam1: no point yet in the bottom right of the "
+        "image [lamp bad]",
+        "  seen: cam1 49 points [lamp ready]", "capturing placement 2 shot 1 [lamp busy]",
+        "session s1 ended: committed [lamp good]"})
     EXPECT_NE(w.output.find(want), std::string::npos) << want << "\n" << w.output;
+  int lines = 0;
+  std::istringstream in(w.output);
+  for (std::string l; std::getline(in, l);) ++lines;
+  EXPECT_EQ(lines, 7) << "one line per event:\n" << w.output;
+  const auto first = w.output.find("Set the rod to attitude 2 of 3");
+  ASSERT_NE(first, std::string::npos) << w.output;
+  EXPECT_EQ(w.output.find("Set the rod to attitude 2 of 3", first + 1), std::string::npos)
+      << "the instruction twice:\n"
+      << w.output;
   EXPECT_EQ(w.output.find("never printed"), std::string::npos) << "stops at the end of the session";
+}
+
+// While no event comes, watch prints the service's state every --heartbeat seconds.
+TEST_F(Cli, WatchPrintsAHeartbeatWhileIdle) {
+  const auto sock = dir_->path() / "control-idle.sock";
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, sock.c_str(), sizeof addr.sun_path - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(::listen(fd, 4), 0);
+  // The watch connection stays open and silent for 2.6 s, then the session ends; every status
+  // request (the heartbeat's own connection) is answered "idle".
+  std::thread server([fd] {
+    int watch = -1;
+    auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);  // until it watches
+    for (;;) {
+      pollfd p{fd, POLLIN, 0};
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                            end - std::chrono::steady_clock::now())
+                            .count();
+      if (left <= 0) break;
+      if (::poll(&p, 1, static_cast<int>(left)) <= 0) continue;
+      const int c = ::accept(fd, nullptr, nullptr);
+      std::string line;
+      char ch = 0;
+      while (::read(c, &ch, 1) == 1 && ch != '\n') line += ch;
+      const std::string cmd = nlohmann::json::parse(line).value("cmd", "");
+      const std::string reply = cmd == "watch"
+                                    ? R"({"ok":true,"watching":true})"
+                                      "\n"
+                                    : R"({"ok":true,"status":{"phase":"idle","lamp":"good"}})"
+                                      "\n";
+      if (::write(c, reply.data(), reply.size()) < 0) break;
+      if (cmd == "watch") {
+        watch = c;
+        end = std::chrono::steady_clock::now() + std::chrono::milliseconds(2600);
+      } else
+        ::close(c);
+    }
+    const std::string ended = R"({"event":"ended","session_id":"s","outcome":"aborted"})"
+                              "\n";
+    if (watch >= 0 && ::write(watch, ended.data(), ended.size()) > 0) ::close(watch);
+  });
+  const CliRun w = run("watch --heartbeat 1 --socket " + sock.string());
+  server.join();
+  ::close(fd);
+  EXPECT_EQ(w.exit_code, 0) << w.output;
+  EXPECT_NE(w.output.find("... idle, waiting for a start [lamp good] (no event for 1 s)"),
+            std::string::npos)
+      << w.output;
+  EXPECT_NE(w.output.find("(no event for 2 s)"), std::string::npos) << w.output;
+  EXPECT_NE(w.output.find("session s ended: aborted"), std::string::npos) << w.output;
 }
 
 // What the service sends is shown: unavailable cameras with the reason, the committed
@@ -360,6 +435,8 @@ TEST_F(Cli, StatusShowsUnavailableCamerasCommittedRevisionAndProgress) {
                {{{"camera", "cam2"}, {"found", true}, {"points", 49}, {"reason", ""}},
                 {{"camera", "cam3"}, {"found", false}, {"points", 0}, {"reason", "no grid"}}}},
               {"unavailable_cameras", {{"cam3", "missing at start: no camera with serial 4011"}}},
+              {"lamp", "bad"},
+              {"lamp_wired", false},
               {"committed",
                {{"revision", 7},
                 {"session_id", "20261214-101010"},
@@ -372,7 +449,8 @@ TEST_F(Cli, StatusShowsUnavailableCamerasCommittedRevisionAndProgress) {
        {"placement 2 of 6, shot 2 of 2", "session 20261215-050102",
         "camera cam3 UNAVAILABLE: missing at start: no camera with serial 4011",
         "committed: revision 7 of session 20261214-101010", "accepted views: cam1 2, cam2 1",
-        "last shot: cam2 49 points, cam3 not seen (no grid)"})
+        "last shot: cam2 49 points, cam3 not seen (no grid)",
+        "lamp: bad (no lamp_bad output wired)"})
     EXPECT_NE(s.output.find(want), std::string::npos) << want << "\n" << s.output;
   const CliRun j = run("status --json --socket " + sock.string());
   EXPECT_EQ(j.exit_code, 0);
@@ -397,14 +475,15 @@ TEST_F(Cli, WatchIsReadableByDefaultAndJsonOnRequest) {
           {"session_id", "s1"},
           {"outcome", "committed"},
           {"committed_revision", 3},
-          {"message", "committed revision 3"}}});
+          {"message", "committed revision 3"},
+          {"lamp", "good"}}});
   });
   const CliRun w = run("watch --socket " + sock.string());
   EXPECT_EQ(w.exit_code, 0) << w.output;
   EXPECT_EQ(w.output.find('{'), std::string::npos) << "no raw JSON by default:\n" << w.output;
-  for (const char* want : {"Placement 1 of 2: seat the target on A",
-                           "capturing placement 1 shot 1 (group A)", "accepted: placement 1 shot 1",
-                           "views: cam1 49 points", "session s1 ended: committed (revision 3)"})
+  for (const char* want :
+       {"Placement 1 of 2: seat the target on A", "capturing placement 1 shot 1 (group A)",
+        "  seen: cam1 49 points", "session s1 ended: committed (revision 3) [lamp good]"})
     EXPECT_NE(w.output.find(want), std::string::npos) << want << "\n" << w.output;
   const CliRun j = run("watch --json --socket " + sock.string());
   EXPECT_EQ(j.exit_code, 0);

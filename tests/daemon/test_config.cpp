@@ -2,10 +2,12 @@
 // names the file, the line and the key.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <regex>
 
 #include "calib/core/error.hpp"
 #include "daemon/spancald/config.hpp"
+#include "daemon/spancald/config_checks.hpp"
 #include "daemon/spancald/input_role.hpp"
 #include "daemon_fixture.hpp"
 
@@ -209,22 +211,38 @@ TEST(Config, MissingSectionIsNamed) {
 }
 
 TEST(Config, ExampleFileInDocsLoads) {
-  // docs/spancald.example.toml must stay valid; its intrinsics paths are absolute, so copy it
-  // with the paths pointed at test files.
-  TempDir dir;
-  spancal::testing::validConfigText(dir);  // writes cam1..3.yaml
-  std::ifstream in(SPANCAL_SOURCE_DIR "/docs/spancald.example.toml");
-  ASSERT_TRUE(in) << "docs/spancald.example.toml missing";
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text =
-      std::regex_replace(ss.str(), std::regex("/etc/spancald/"), dir.path().string() + "/");
-  text =
-      std::regex_replace(text, std::regex("allowed_groups = \\[[^\\]]*\\]"), "allowed_groups = []");
-  text = std::regex_replace(text, std::regex("\ngroup = \"spancal-read\""), "\n");
-  const DaemonConfig c = parseConfig(text, dir.path() / "example.toml");
-  EXPECT_GE(c.cameras.size(), 2u);
+  // docs/examples/spancald.toml loads in place, as installed (cam1..3.yaml beside it); the
+  // groups it names may be missing here: those are refused by checkEnvironment, not the loader.
+  const std::filesystem::path file = SPANCAL_SOURCE_DIR "/docs/examples/spancald.toml";
+  const DaemonConfig c = loadConfig(file);
+  ASSERT_EQ(c.cameras.size(), 3u);
+  EXPECT_EQ(c.cameras[0].intrinsics_file, file.parent_path() / "cam1.yaml");
+  EXPECT_EQ(c.cameras[0].intrinsics.width, 1280);
   EXPECT_FALSE(c.plan.empty());
+  // Headless: the panel starts a calibration and a check; no terminal is needed.
+  for (const char* role : {"start", "check", "foot_switch"})
+    EXPECT_TRUE(std::any_of(c.gpio.inputs.begin(), c.gpio.inputs.end(),
+                            [&](const auto& input) { return input.role == role; }))
+        << "the example has no GPIO input with role " << role;
+}
+
+// Users and groups this system lacks: all of them named at once (file, line, key), by the
+// check the start and --check share, not one per run by the loader.
+TEST(Config, EveryMissingAccountIsNamedAtOnce) {
+  TempDir dir;
+  std::string text = spancal::testing::validConfigText(dir);
+  text = replaced(text, "[control]\n",
+                  "[control]\nallowed_users = [\"spancal-absent-user\"]\n"
+                  "allowed_groups = [\"spancal-absent-a\", \"spancal-absent-b\"]\n");
+  const DaemonConfig c = parseConfig(text, dir.path() / "spancald.toml");
+  const std::vector<std::string> p = checkEnvironment(c);
+  for (const char* want : {"control.allowed_users[0]: no user named 'spancal-absent-user'",
+                           "control.allowed_groups[0]: no group named 'spancal-absent-a'",
+                           "control.allowed_groups[1]: no group named 'spancal-absent-b'"})
+    EXPECT_TRUE(std::any_of(p.begin(), p.end(), [&](const std::string& x) {
+      return x.find(want) != std::string::npos && x.find("spancald.toml:") != std::string::npos;
+    })) << want;
+  EXPECT_TRUE(c.control.allowed_gids.empty()) << "no id is made up for a missing group";
 }
 
 // Roles are read once into a kind; a seated contact carries its group; near misses are unknown.

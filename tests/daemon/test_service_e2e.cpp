@@ -101,6 +101,9 @@ TEST(ServiceEndToEnd, ScriptedSessionCommitsTheRenderedRig) {
   ASSERT_TRUE(s["committed"].is_object()) << s.dump();
   EXPECT_EQ(s["committed"]["revision"], 1) << s.dump();
   EXPECT_EQ(s["accepted_views"][rig.session.cameras[1].name], 3);
+  // The panel after a commit: lamp_good lit (this rig wires lamp_good and lamp_bad).
+  EXPECT_EQ(s["lamp"], "good") << s.dump();
+  EXPECT_EQ(s["lamp_wired"], true) << s.dump();
   // Within tolerance of the rendered rig.
   const ExtrinsicsSolution got = readExtrinsicsJson(r.config.output.dir / kExtrinsicsJson);
   for (std::size_t k = 1; k < rig.truth.cameras.size(); ++k) {

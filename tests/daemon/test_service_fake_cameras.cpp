@@ -239,8 +239,11 @@ TEST(ServiceFakeCameras, TargetNotVisibleAndDoubleConfirmAreRefusedWithTheReason
   r.press();
   json s = waitStatus(
       c, [&](const json& j) { return j["phase"] == "waiting-confirm" && j["message"] != before; });
-  EXPECT_NE(s["message"].get<std::string>().find("rejected: cam1: target not found"),
+  // The detector's reason as it words it, once (it was "target not found: target absent: …").
+  EXPECT_NE(s["message"].get<std::string>().find("rejected: cam1: target absent: "),
             std::string::npos)
+      << s.dump();
+  EXPECT_EQ(s["message"].get<std::string>().find("target not found"), std::string::npos)
       << s.dump();
   EXPECT_EQ(s["shot"], 1);
   EXPECT_EQ(s["accepted_views"]["cam1"], 0);

@@ -96,6 +96,13 @@ TEST(SessionMachine, ManualCommitWaitsForTheClient) {
   EXPECT_EQ(find<act::Commit>(solved), nullptr);
   EXPECT_EQ(m.phase(), Phase::AwaitingCommit);
   EXPECT_NE(find<act::Commit>(m.handle(ev::CommitRequest{"client"})), nullptr);
+  m.handle(ev::Committed{4});
+  EXPECT_EQ(m.phase(), Phase::Idle);
+  // A second commit of the same session says what happened to the first.
+  const Reply again = m.handle(ev::CommitRequest{"client"});
+  EXPECT_FALSE(again.accepted);
+  EXPECT_NE(again.message.find("session s is already committed as revision 4"), std::string::npos)
+      << again.message;
 }
 
 TEST(SessionMachine, ShotWithACameraThatDoesNotSeeTheTargetIsRejectedWithTheReason) {
@@ -369,6 +376,30 @@ TEST(SessionMachine, GuidanceRejectsARepeatAndWarnsWhenWarnOnly) {
     EXPECT_FALSE(m.coverage().complete);
     EXPECT_FALSE(m.coverage().hints.empty());
   }
+}
+
+// A coverage hint only while a shot still to come can follow it: after the first of three
+// placements yes, after the last none (the plan is complete), and none in a check session.
+TEST(SessionMachine, CoverageHintsOnlyWhileALaterShotCanFollowThem) {
+  GuidanceConfig g;
+  g.limits.min_points = 20;
+  SessionMachine m = guidedMachine(g);
+  ASSERT_TRUE(m.handle(ev::Start{"client", "sess-h"}).accepted);
+  for (int k = 0; k < 3; ++k) {
+    const Reply c = m.handle(ev::Confirm{"foot_switch", (k + 1) * kSec});
+    const auto* cap = find<act::Capture>(c);
+    ASSERT_NE(cap, nullptr);
+    ASSERT_TRUE(m.handle(ev::Detected{cap->serial, {gridView("cam1", 40.0 * k)}}).accepted);
+    EXPECT_FALSE(m.coverage().complete) << "one region of the image only";
+    if (k < 2)
+      EXPECT_FALSE(m.coverage().hints.empty()) << "placement " << k + 1 << " of 3";
+    else
+      EXPECT_TRUE(m.coverage().hints.empty()) << "after the last shot: " << m.coverage().hints[0];
+  }
+  m.handle(ev::Abort{"client"});
+  m.setCheckPlan({PlanPlacement{"attitude {k}", {{"", {"cam1"}}}}});
+  ASSERT_TRUE(m.handle(ev::Start{"client", "check-h", {}, true}).accepted);
+  EXPECT_TRUE(m.coverage().hints.empty()) << "a check: " << m.coverage().hints[0];
 }
 
 // The service's rule selection: a repeat of an accepted shot is too close (rejected, or only

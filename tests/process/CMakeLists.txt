@@ -20,3 +20,11 @@ target_compile_definitions(test_instance_guard PRIVATE SPANCALD_BIN="$<TARGET_FI
                                                       SPANCAL_CLI="$<TARGET_FILE:spancal>")
 target_include_directories(test_instance_guard PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(test_instance_guard spancald spancal)
+# The shipped example (docs/examples/spancald.toml): --check, then a start, on GigE Vision fakes
+# in a network namespace; and a broken copy --check refuses naming every start failure.
+spancal_add_test(test_example_config SOURCES test_example_config.cpp LIBS spancald_core)
+target_compile_definitions(test_example_config PRIVATE SPANCALD_BIN="$<TARGET_FILE:spancald>"
+                                                      SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(test_example_config PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(test_example_config spancald)
+spancal_add_cannot_run_test(test_example_config ExampleConfig.ChecksAndStartsOnGigEVisionFakesAndCheckNamesEveryStartFailure)

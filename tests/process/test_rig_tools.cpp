@@ -105,18 +105,33 @@ std::string camerasAndConfigInit(const fs::path& dir) {
     text = ss.str();
   }
   for (const char* want : {"serial = \"TOOL0\"", "serial = \"TOOL1\"", "roi = [0, 0, 2048, 2048]",
-                           "packet_socket = false", "packet_delay_ns = 66000"})
+                           "packet_socket = false", "packet_delay_ns = 66000", "role = \"start\"",
+                           "role = \"check\"", "role = \"lamp_good\""})
     if (text.find(want) == std::string::npos)
       fail << "config init: no '" << want << "' in\n" << text;
   // The generated socket lives in /run/spancald, which the package's tmpfiles.d makes and
   // --check requires; this machine has no such folder, so the test points it at its own.
   // (config init writes no [control] section: the default socket is /run/spancald/control.sock.)
+  // Its folders (/var/lib/spancald) and GPIO chip are the target's: --check opens what a start
+  // opens, so they are pointed at the test's folder and the pipe backend here.
   if (text.find("[control]") == std::string::npos)
     std::ofstream(cfg, std::ios::app)
         << "\n[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n";
+  {
+    std::ifstream in(cfg);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string t =
+        std::regex_replace(ss.str(), std::regex("backend = \"libgpiod\""), "backend = \"pipe\"");
+    t += "[output]\ndir = \"" + (dir / "init-out").string() + "\"\n[sessions]\ndir = \"" +
+         (dir / "init-sessions").string() + "\"\n";
+    std::ofstream(cfg) << t;
+  }
   const ShellRun check = sh(daemon + " --config " + cfg.string() + " --check");
-  if (check.code != 0 || check.out.find(": OK (2 cameras") == std::string::npos)
-    fail << "spancald --check on the generated file: " << check.out << "\n";
+  if (check.code != 0 || check.out.find(": OK (2 cameras") == std::string::npos ||
+      check.out.find("not reachable") != std::string::npos)
+    fail << "spancald --check on the generated file (both cameras reachable): " << check.out
+         << "\n";
   // The generated file states every input's 1σ, and --check says where each comes from.
   for (const char* want : {"camera cam1: intrinsics refined, 1σ from [tolerances] intrinsics_sigma",
                            "rod offsets: 1σ 0.02", "plate scale: 1σ 0.0001",
@@ -157,6 +172,21 @@ std::string camerasAndConfigInit(const fs::path& dir) {
     fail << "cam2 with 512x512 intrinsics on a 2048x2048 sensor: status " << st.dump() << "\n";
   if (st.is_object() && st["status"]["unavailable_cameras"].contains("cam1"))
     fail << "cam1 refused too: " << st.dump() << "\n";
+  // Said as a refusal of its configuration, not as a camera missing, and not retried: a
+  // retry (1 s after the start) could never succeed. The camera is never logged "accepted".
+  if (why.rfind("refused: ", 0) != 0 || why.find("restart spancald") == std::string::npos)
+    fail << "cam2's size mismatch is not said as a refusal of its configuration: " << why << "\n";
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  {
+    std::ifstream in(dir / "small.log");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string log = ss.str();
+    if (log.find("trying to start the cameras again") != std::string::npos)
+      fail << "the rig is retried after a configuration refusal:\n" << log << "\n";
+    if (std::regex_search(log, std::regex("TOOL1[^\n]* accepted: ")))
+      fail << "the refused camera was logged as accepted:\n" << log << "\n";
+  }
   testing::ControlClient c((dir / "c.sock").string());
   const auto refused = c.request(R"({"cmd":"start"})");
   if (!refused || refused->find("cam2") == std::string::npos ||
@@ -184,7 +214,7 @@ std::string twoCameraConfig(const fs::path& dir) {
   }
   t +=
       "[trigger]\nmode = \"software\"\n\n"
-      "[gpio]\nbackend = \"libgpiod\"\nchip = \"gpiochip0\"\ndebounce_ms = 10\n"
+      "[gpio]\nbackend = \"pipe\"\nchip = \"gpiochip0\"\ndebounce_ms = 10\n"
       "[[gpio.input]]\nrole = \"foot_switch\"\nline = 17\nactive_low = true\nbias = \"pull-up\"\n\n"
       "[[gpio.output]]\nrole = \"lamp_ready\"\nline = 22\n\n"
       "[method]\ntype = \"R\"\n[method.rod]\ndirection_target = [1.0, 0.0, 0.0]\n"
@@ -196,7 +226,9 @@ std::string twoCameraConfig(const fs::path& dir) {
       "p2 = 0.0002 }\n"
       "rod_offset_sigma_mm = 0.02\nplate_scale_sigma = 1e-4\ntemperature_difference_k = 0\n"
       "temperature_sigma_k = 2\n\n";
-  return t + "[control]\nsocket = \"" + (dir / "control.sock").string() + "\"\n";
+  return t + "[control]\nsocket = \"" + (dir / "control.sock").string() + "\"\n" +
+         "[output]\ndir = \"" + (dir / "out").string() + "\"\n[sessions]\ndir = \"" +
+         (dir / "sessions").string() + "\"\n";
 }
 
 // `spancald --check` refusing one changed value at a time in `text` (which --check accepts),
@@ -236,9 +268,28 @@ std::string checkRefusalsAndGpioTools(const fs::path& dir, const std::string& te
       roi.out.find("are for 2048x2048") == std::string::npos)
     fail << "roi against intrinsics: exit " << roi.code << ": " << roi.out << "\n";
 
+  // What a start opens, opened by --check: a GPIO chip that is not there, every line named; an
+  // output folder that cannot be made. Refused, all at once, without "not starting" (a check).
+  const fs::path nogpio = dir / "no-gpio.toml";
+  std::ofstream(dir / "a-file") << "not a folder\n";
+  std::ofstream(nogpio) << std::regex_replace(
+      replaced("backend = \"pipe\"\nchip = \"gpiochip0\"",
+               "backend = \"libgpiod\"\nchip = \"no-such-chip\""),
+      std::regex("dir = \"[^\"]*/out\""), "dir = \"" + (dir / "a-file" / "out").string() + "\"");
+  const ShellRun gpio = sh(daemon + " --config " + nogpio.string() + " --check");
+  for (const char* want :
+       {"GPIO foot_switch: cannot open chip 'no-such-chip'",
+        "GPIO lamp_ready: cannot open chip 'no-such-chip'",
+        "(output.dir): cannot create:", "a-file is not a folder", "REFUSED (3 problem(s)"})
+    if (gpio.code != 1 || gpio.out.find(want) == std::string::npos)
+      fail << "--check with an absent GPIO chip: no '" << want << "' (exit " << gpio.code << "):\n"
+           << gpio.out << "\n";
+  if (gpio.out.find("not starting") != std::string::npos)
+    fail << "--check says \"not starting\": " << gpio.out << "\n";
+
   // gpio watch with the configured debounce, fed through the pipe backend's FIFO; pulse; list.
   const fs::path gcfg = dir / "gpio.toml", fifo = dir / "gpio.fifo";
-  std::ofstream(gcfg) << replaced("backend = \"libgpiod\"", "backend = \"pipe\"");
+  std::ofstream(gcfg) << text;
   ::mkfifo(fifo.c_str(), 0600);
   const int wfd = ::open(fifo.c_str(), O_RDWR | O_CLOEXEC);
   std::thread presser([&] {
