@@ -41,3 +41,7 @@ target_link_libraries(spancald_demo PUBLIC spancald_core PRIVATE spancal_warning
 # tools/demo.sh: the service on fake cameras through a scripted session (docs/daemon.md).
 add_executable(spancald-demo demo_main.cpp)
 target_link_libraries(spancald-demo PRIVATE spancald_demo CLI11::CLI11 spancal_warnings)
+
+# tools/try-live.sh: a rendered rig on GigE Vision fakes for the real spancald (not installed).
+add_executable(spancal-fake-rig fake_rig_main.cpp)
+target_link_libraries(spancal-fake-rig PRIVATE spancald_demo CLI11::CLI11 spancal_warnings)

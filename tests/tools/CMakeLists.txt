@@ -2,3 +2,7 @@
 add_test(NAME tools_check_disk
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_disk_test.sh ${PROJECT_SOURCE_DIR}/tools/check-disk.sh)
 set_tests_properties(tools_check_disk PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
+# tools/try-live.sh end to end: the real spancald on GigE Vision fakes, driven by the client.
+add_test(NAME tools_try_live
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/try_live_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(tools_try_live PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
