@@ -29,4 +29,5 @@ export CCACHE_BASEDIR="$top" CCACHE_NOHASHDIR=true
 
 jobs=$(nproc)
 cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSPANCAL_WERROR=ON ${SPANCAL_CMAKE_ARGS:-}
-cmake --build "$build" -j "$jobs"
+# SPANCAL_BUILD_TARGETS: only these (tools/demo.sh builds only what the demo needs).
+cmake --build "$build" -j "$jobs" ${SPANCAL_BUILD_TARGETS:+--target $SPANCAL_BUILD_TARGETS}
