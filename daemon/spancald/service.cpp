@@ -110,6 +110,7 @@ Service::Service(DaemonConfig config, ServiceParts parts)
 }
 
 Service::~Service() {
+  stopping_ = true;
   stop();
   stop_gpio_ = true;
   if (gpio_thread_.joinable()) gpio_thread_.join();
@@ -130,6 +131,7 @@ void Service::post(Event e) {
 }
 
 nlohmann::json Service::request(const nlohmann::json& req) {
+  if (stopping_) return {{"ok", false}, {"error", "spancald is stopping"}};
   auto promise = std::make_shared<std::promise<nlohmann::json>>();
   auto future = promise->get_future();
   postJob([this, req, promise] {
@@ -153,11 +155,13 @@ void Service::run(const std::atomic<bool>& stop) {
                                                           std::chrono::milliseconds(200));
     loopOnce(wait);
   }
+  stopping_ = true;
   notifier_.stopping();
 }
 
 void Service::start() {
   stop_loop_ = false;
+  stopping_ = false;
   loop_thread_ = std::thread([this] { run(stop_loop_); });
 }
 

@@ -120,6 +120,9 @@ class Service {
   std::atomic<bool> stop_gpio_{false};
   std::thread gpio_thread_;
   std::atomic<bool> stop_loop_{false};
+  // Set once run() returned: a request then is answered at once, not after 5 s of waiting for
+  // a loop that will not run it (a client polling status kept a stopping service alive).
+  std::atomic<bool> stopping_{false};
   std::thread loop_thread_;
 };
 
