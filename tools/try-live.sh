@@ -23,13 +23,13 @@ if [[ "${1:-}" == --inside ]]; then
   rig=$!
   daemon=
   stop() {
-    trap '' TERM INT # a second signal must not cut the clean-up short
+    trap "" TERM INT HUP # a second signal must not cut the clean-up short
     trap - EXIT
     [[ -n "$daemon" ]] && kill -TERM "$daemon" 2>/dev/null && wait "$daemon" 2>/dev/null
     kill -TERM "$rig" 2>/dev/null && wait "$rig" 2>/dev/null
     exit 0
   }
-  trap stop EXIT TERM INT
+  trap stop EXIT TERM INT HUP
   for _ in $(seq 600); do [[ -e "$out/ready" ]] && break; kill -0 "$rig" 2>/dev/null || break; sleep 0.1; done
   if [[ ! -e "$out/ready" ]]; then
     echo "try-live: the fake cameras did not start:" >&2
@@ -87,12 +87,13 @@ fi
 "${ns[@]}" bash "$0" --inside "$out" "$build" &
 inner=$!
 finish() {
-  trap - EXIT INT TERM
+  trap "" INT TERM HUP
+  trap - EXIT
   kill -TERM "$inner" 2>/dev/null || true
   wait "$inner" 2>/dev/null || true
   echo "try-live: stopped (everything it wrote is in $out)"
 }
-trap finish EXIT INT TERM
+trap finish EXIT INT TERM HUP
 
 cli=$build/daemon/cli/spancal
 sock=$out/control.sock
