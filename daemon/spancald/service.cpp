@@ -110,6 +110,7 @@ Service::Service(DaemonConfig config, ServiceParts parts)
 }
 
 Service::~Service() {
+  stopping_ = true;
   stop();
   stop_gpio_ = true;
   if (gpio_thread_.joinable()) gpio_thread_.join();
@@ -130,6 +131,7 @@ void Service::post(Event e) {
 }
 
 nlohmann::json Service::request(const nlohmann::json& req) {
+  if (stopping_) return {{"ok", false}, {"error", "spancald is stopping"}};
   auto promise = std::make_shared<std::promise<nlohmann::json>>();
   auto future = promise->get_future();
   postJob([this, req, promise] {
@@ -153,11 +155,13 @@ void Service::run(const std::atomic<bool>& stop) {
                                                           std::chrono::milliseconds(200));
     loopOnce(wait);
   }
+  stopping_ = true;
   notifier_.stopping();
 }
 
 void Service::start() {
   stop_loop_ = false;
+  stopping_ = false;
   loop_thread_ = std::thread([this] { run(stop_loop_); });
 }
 
@@ -167,7 +171,10 @@ void Service::stop() {
   if (loop_thread_.joinable()) loop_thread_.join();
 }
 
-void Service::publish(nlohmann::json event) { control_->broadcast(event); }
+void Service::publish(nlohmann::json event) {
+  event["lamp"] = lamp_;  // what the operator sees on the panel as the event happens
+  control_->broadcast(event);
+}
 
 void Service::handle(Event e) {
   events_.push_back(std::move(e));
@@ -195,6 +202,8 @@ void Service::on(const act::Say& s) {
 }
 
 void Service::on(const act::SetLamp& l) {
+  const char* names[] = {"ready", "busy", "good", "bad"};
+  lamp_ = names[static_cast<int>(l.lamp)];
   if (!parts_.gpio) return;
   const acquire::Lamp map[] = {acquire::Lamp::Ready, acquire::Lamp::Busy, acquire::Lamp::Good,
                                acquire::Lamp::Bad};
@@ -548,21 +557,21 @@ void Service::gpioLoop() {
       switch (role->kind) {
         case InputRole::Kind::Start:
           postJob([this] {
-            startSession("start");
+            startSession("the start input");
             drainEvents();
           });
           break;
         case InputRole::Kind::Check:
           postJob([this] {
-            startSession("check", true);
+            startSession("the check input", true);
             drainEvents();
           });
           break;
         case InputRole::Kind::Abort:
-          post(ev::Abort{"abort"});
+          post(ev::Abort{"the abort input"});
           break;
         case InputRole::Kind::Retry:
-          post(ev::Retry{"retry"});
+          post(ev::Retry{"the retry input"});
           break;
         case InputRole::Kind::Confirm:
         case InputRole::Kind::Seated:

@@ -106,6 +106,7 @@ class Service {
   SystemdNotifier notifier_;
   std::shared_ptr<SessionRecorder> recorder_;  // the running session
   nlohmann::json last_check_;                  // the last check's answer (status)
+  std::string lamp_ = "off";  // the lamp the session shows, wired or not (status, events)
   std::map<std::pair<int, int>, std::vector<CapturedImage>>
       pending_images_;  // by (placement, shot), until the machine keeps or discards them
 
@@ -120,6 +121,9 @@ class Service {
   std::atomic<bool> stop_gpio_{false};
   std::thread gpio_thread_;
   std::atomic<bool> stop_loop_{false};
+  // Set once run() returned: a request then is answered at once, not after 5 s of waiting for
+  // a loop that will not run it (a client polling status kept a stopping service alive).
+  std::atomic<bool> stopping_{false};
   std::thread loop_thread_;
 };
 
