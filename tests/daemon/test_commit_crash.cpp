@@ -85,6 +85,18 @@ std::string readAt(int dirfd, const std::string& name) {
   return out;
 }
 
+// Was the revision open at `dfd` pruned while it was read? Pruning renames the folder to a
+// temporary name (kAtomicTempPrefix "prune-…") and then removes its files one by one, so a
+// reader can miss a file while the folder still exists: its name, not only its link count, says
+// it is no longer a revision (at load ~11 this race was once counted as a mixed revision).
+bool beingPruned(int dfd) {
+  struct stat st {};
+  if (::fstat(dfd, &st) == 0 && st.st_nlink == 0) return true;
+  std::error_code ec;
+  const auto at = std::filesystem::read_symlink("/proc/self/fd/" + std::to_string(dfd), ec);
+  return !ec && at.filename().string().find(std::string(kAtomicTempPrefix) + "prune-") == 0;
+}
+
 // One revision as a reader reads it: `current` opened once, each file relative to it.
 void readRevision(const std::filesystem::path& dir, ReaderCounts& n, std::mutex& m) {
   const int dfd = ::open((dir / "current").c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -103,8 +115,7 @@ void readRevision(const std::filesystem::path& dir, ReaderCounts& n, std::mutex&
     if (files < 3 || j.revision != y.revision) throw InputError("files of two revisions");
     ++n.revisions;
   } catch (const InputError& e) {
-    struct stat st {};
-    if (::fstat(dfd, &st) == 0 && st.st_nlink == 0) {
+    if (beingPruned(dfd)) {
       ++n.pruned;
       ::close(dfd);
       return;
