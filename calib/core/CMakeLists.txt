@@ -1,1 +1,1 @@
-target_sources(spancal_calib PRIVATE camera.cpp method.cpp pose.cpp residual_scale.cpp)
+target_sources(spancal_calib PRIVATE camera.cpp extrinsics.cpp method.cpp pose.cpp residual_scale.cpp)

@@ -20,8 +20,20 @@ struct ViewResidual {
   double max_px = 0;
 };
 
-// 1σ of a camera's T_base_cam by source (RMS over the three axes, i.e. sqrt of the trace of the
-// rotation or translation block); the squares add up to the total.
+// A camera's 1σ (docs/conventions.md, "A camera's 1σ"): the 3-D norm of the per-axis 1σ of its
+// T_base_cam, i.e. √trace of the translation and of the rotation block of its covariance. The one
+// quantity that the quality gates judge and that the error budget's total, `spancal compare`,
+// `status`, the report and the demo print, always translation first.
+struct CameraSigma {
+  double translation_mm = 0;
+  double rotation_arcsec = 0;
+};
+// Of a covariance of [dθ (rad), dt (mm)] as CameraExtrinsics::covariance; also of one source's
+// share of it (the error budget's parts).
+CameraSigma cameraSigma(const Eigen::Matrix<double, 6, 6>& covariance);
+
+// 1σ of a camera's T_base_cam by source (cameraSigma of each source's share); the squares add
+// up to the total, which is cameraSigma of the camera's covariance.
 struct ErrorBudget {
   std::string camera;
   double noise_arcsec = 0, noise_mm = 0;            // detection noise (image residuals)
@@ -67,6 +79,9 @@ struct CameraExtrinsics {
   double residual_sigma_px = 0;
   double residual_dof = 0;
 };
+
+// cameraSigma(c.covariance): zero for the base camera.
+CameraSigma cameraSigma(const CameraExtrinsics& c);
 
 struct ExtrinsicsSolution {
   std::string method;  // e.g. "R-closed-form", "R-joint", "L-linear", "L-bundle"

@@ -440,13 +440,6 @@ LinePriors addLinePriors(Built& b, const std::vector<NamedCamera>& cameras,
   return book;
 }
 
-double traceRotArcsec(const Matrix6d& M) {
-  return std::sqrt(std::max(0.0, M.topLeftCorner<3, 3>().trace())) * kRadToArcsec;
-}
-double traceTrMm(const Matrix6d& M) {
-  return std::sqrt(std::max(0.0, M.bottomRightCorner<3, 3>().trace()));
-}
-
 // Covariance of the weighted problem (image residuals already scaled by 1/σ_d², priors
 // whitened), marginal over every refined input plus the held inputs' consider terms, and the
 // error budget by source.
@@ -502,10 +495,12 @@ void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out)
       by[static_cast<size_t>(book.considered_source[k])] += part(cr.by_source[3 + k]);
     ErrorBudget e;
     e.camera = names[i];
-    e.noise_arcsec = traceRotArcsec(by[0]), e.noise_mm = traceTrMm(by[0]);
-    e.intrinsics_arcsec = traceRotArcsec(by[1]), e.intrinsics_mm = traceTrMm(by[1]);
-    e.target_arcsec = traceRotArcsec(by[3]), e.target_mm = traceTrMm(by[3]);
-    e.total_arcsec = traceRotArcsec(C), e.total_mm = traceTrMm(C);
+    const CameraSigma s_noise = cameraSigma(by[0]), s_intr = cameraSigma(by[1]),
+                      s_target = cameraSigma(by[3]), s_total = cameraSigma(C);
+    e.noise_arcsec = s_noise.rotation_arcsec, e.noise_mm = s_noise.translation_mm;
+    e.intrinsics_arcsec = s_intr.rotation_arcsec, e.intrinsics_mm = s_intr.translation_mm;
+    e.target_arcsec = s_target.rotation_arcsec, e.target_mm = s_target.translation_mm;
+    e.total_arcsec = s_total.rotation_arcsec, e.total_mm = s_total.translation_mm;
     out.budget.push_back(e);
   }
   for (size_t k = 0; k < cams_k.size(); ++k) {
@@ -524,8 +519,9 @@ void noiseOnlyBudget(LineBundleResult& out) {
     out.covariance_given_intrinsics[name] = C;  // exact intrinsics
     ErrorBudget e;
     e.camera = name;
-    e.total_arcsec = e.noise_arcsec = traceRotArcsec(C);
-    e.total_mm = e.noise_mm = traceTrMm(C);
+    const CameraSigma s_total = cameraSigma(C);
+    e.total_arcsec = e.noise_arcsec = s_total.rotation_arcsec;
+    e.total_mm = e.noise_mm = s_total.translation_mm;
     out.budget.push_back(e);
   }
 }

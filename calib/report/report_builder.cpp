@@ -386,8 +386,8 @@ PreviousDiff diffExtrinsics(const ExtrinsicsSolution& prev, const ExtrinsicsMeta
   for (const auto& c : cur.cameras) {
     CameraMove m;
     m.camera = c.camera;
-    m.sigma_rotation_arcsec = c.sigma_rotation_arcsec.maxCoeff();
-    m.sigma_translation_mm = c.sigma_translation_mm.maxCoeff();
+    const CameraSigma sigma = cameraSigma(c);  // the camera's one 1σ (docs/conventions.md)
+    m.sigma_rotation_arcsec = sigma.rotation_arcsec, m.sigma_translation_mm = sigma.translation_mm;
     const auto it = std::find_if(prev.cameras.begin(), prev.cameras.end(),
                                  [&](const CameraExtrinsics& p) { return p.camera == c.camera; });
     if (it == prev.cameras.end()) {

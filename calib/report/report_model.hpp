@@ -82,7 +82,7 @@ struct CameraMove {
   bool in_previous = true;
   double rotation_arcsec = 0, translation_mm = 0;  // previous T_base_cam vs this one
   Eigen::Vector3d translation_delta_mm = Eigen::Vector3d::Zero();  // base frame
-  double sigma_rotation_arcsec = 0, sigma_translation_mm = 0;      // current 1σ (largest axis)
+  double sigma_rotation_arcsec = 0, sigma_translation_mm = 0;      // current 1σ (cameraSigma)
 };
 struct PreviousDiff {
   std::string source;  // file it came from

@@ -489,19 +489,16 @@ void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook&
     for (size_t k = 0; k < 4; ++k) by[k] = part(cr.by_source[k]);
     for (size_t k = 0; k < book.considered.size(); ++k)
       by[static_cast<size_t>(book.considered_source[k]) + 1] += part(cr.by_source[4 + k]);
-    auto rot = [](const Matrix6d& M) {
-      return std::sqrt(std::max(0.0, M.topLeftCorner<3, 3>().trace())) * kRadToArcsec;
-    };
-    auto tr = [](const Matrix6d& M) {
-      return std::sqrt(std::max(0.0, M.bottomRightCorner<3, 3>().trace()));
-    };
+    const CameraSigma s_noise = cameraSigma(by[0]), s_intr = cameraSigma(by[1]),
+                      s_rod = cameraSigma(by[2]), s_target = cameraSigma(by[3]),
+                      s_total = cameraSigma(e.covariance);
     ErrorBudget b;
     b.camera = e.camera;
-    b.noise_arcsec = rot(by[0]), b.noise_mm = tr(by[0]);
-    b.intrinsics_arcsec = rot(by[1]), b.intrinsics_mm = tr(by[1]);
-    b.rod_arcsec = rot(by[2]), b.rod_mm = tr(by[2]);
-    b.target_arcsec = rot(by[3]), b.target_mm = tr(by[3]);
-    b.total_arcsec = rot(e.covariance), b.total_mm = tr(e.covariance);
+    b.noise_arcsec = s_noise.rotation_arcsec, b.noise_mm = s_noise.translation_mm;
+    b.intrinsics_arcsec = s_intr.rotation_arcsec, b.intrinsics_mm = s_intr.translation_mm;
+    b.rod_arcsec = s_rod.rotation_arcsec, b.rod_mm = s_rod.translation_mm;
+    b.target_arcsec = s_target.rotation_arcsec, b.target_mm = s_target.translation_mm;
+    b.total_arcsec = s_total.rotation_arcsec, b.total_mm = s_total.translation_mm;
     sol.budget.push_back(b);
     e.has_budget = true;
     e.budget = b;
@@ -534,10 +531,9 @@ void noiseBudget(RodSolution& sol, int base) {
     const CameraExtrinsics& e = sol.extrinsics.cameras[c];
     ErrorBudget b;
     b.camera = e.camera;
-    b.total_arcsec = b.noise_arcsec =
-        std::sqrt(std::max(0.0, e.covariance.topLeftCorner<3, 3>().trace())) * kRadToArcsec;
-    b.total_mm = b.noise_mm =
-        std::sqrt(std::max(0.0, e.covariance.bottomRightCorner<3, 3>().trace()));
+    const CameraSigma s_total = cameraSigma(e.covariance);
+    b.total_arcsec = b.noise_arcsec = s_total.rotation_arcsec;
+    b.total_mm = b.noise_mm = s_total.translation_mm;
     sol.budget.push_back(b);
     sol.extrinsics.cameras[c].has_budget = true;
     sol.extrinsics.cameras[c].budget = b;

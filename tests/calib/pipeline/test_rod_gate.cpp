@@ -94,6 +94,15 @@ TEST_F(RodGateTest, CorrectSessionPasses) {
               b.noise_mm * b.noise_mm + b.intrinsics_mm * b.intrinsics_mm + b.rod_mm * b.rod_mm +
                   b.target_mm * b.target_mm,
               1e-9 + 1e-6 * b.total_mm * b.total_mm);
+  // The total is the camera's one 1σ (cameraSigma), the norm of its per-axis 1σ: what the gates
+  // judge (docs/conventions.md).
+  for (const auto& c : r.joint.extrinsics.cameras)
+    if (c.camera == b.camera) {
+      EXPECT_EQ(b.total_mm, cameraSigma(c).translation_mm);
+      EXPECT_EQ(b.total_arcsec, cameraSigma(c).rotation_arcsec);
+      EXPECT_NEAR(b.total_mm, c.sigma_translation_mm.norm(), 1e-12 * b.total_mm);
+      EXPECT_NEAR(b.total_arcsec, c.sigma_rotation_arcsec.norm(), 1e-12 * b.total_arcsec);
+    }
 }
 
 TEST_F(RodGateTest, RodOffsetTypedAs2000For2340IsRefusedByName) {
