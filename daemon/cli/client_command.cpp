@@ -144,12 +144,26 @@ std::string viewsLine(const nlohmann::json& views) {
   return out;
 }
 
+// Each camera's 1σ as the service sends it (cameraSigma: the one 1σ the gates judge,
+// docs/conventions.md), translation first as everywhere.
+void printSigma(const nlohmann::json& cameras) {
+  if (!cameras.is_array()) return;
+  for (const auto& c : cameras)
+    if (c.is_object() && c.contains("sigma_translation_mm") &&
+        c["sigma_translation_mm"].is_number() && c.contains("sigma_rotation_arcsec") &&
+        c["sigma_rotation_arcsec"].is_number())
+      std::printf("  %s 1σ %.4f mm / %.2f″\n", str(c, "name").c_str(),
+                  c["sigma_translation_mm"].get<double>(),
+                  c["sigma_rotation_arcsec"].get<double>());
+}
+
 void printCommitted(const nlohmann::json& c) {
-  if (c.is_object() && c.contains("revision"))
+  if (c.is_object() && c.contains("revision")) {
     std::printf("committed: revision %s of session %s, %s (method %s)\n",
                 c["revision"].dump().c_str(), str(c, "session_id").c_str(),
                 str(c, "created").c_str(), str(c, "method").c_str());
-  else if (c.is_object() && c.contains("error"))
+    if (c.contains("cameras")) printSigma(c["cameras"]);
+  } else if (c.is_object() && c.contains("error"))
     std::printf("committed: unreadable: %s\n", str(c, "error").c_str());
   else
     std::printf("committed: nothing yet\n");
@@ -194,13 +208,29 @@ void printStatus(const nlohmann::json& status) {
       std::printf("camera %s UNAVAILABLE: %s\n", cam.c_str(),
                   why.is_string() ? why.get<std::string>().c_str() : why.dump().c_str());
   }
+  if (status.contains("solved") && status["solved"].is_object()) {
+    const auto& sv = status["solved"];
+    std::printf("solved: session %s\n", str(sv, "session_id").c_str());
+    if (sv.contains("cameras")) printSigma(sv["cameras"]);
+    if (sv.contains("report") && sv["report"].is_object()) {
+      const auto& r = sv["report"];
+      std::printf("report: %s (%s%s%s)\n", str(r, "path").c_str(), str(r, "state").c_str(),
+                  str(r, "error").empty() ? "" : ": ", str(r, "error").c_str());
+    }
+  }
   if (status.contains("committed")) printCommitted(status["committed"]);
   if (status.contains("last_check") && status["last_check"].is_object()) {
     const auto& c = status["last_check"];
-    std::printf("last check: %s (session %s%s): %s\n", str(c, "verdict").c_str(),
-                str(c, "session_id").c_str(),
+    const std::string revision =
+        c.contains("committed_revision") && c["committed_revision"].is_number()
+            ? ", revision " + c["committed_revision"].dump()
+            : "";
+    std::printf("last check: %s (session %s%s%s): %s\n", str(c, "verdict").c_str(),
+                str(c, "session_id").c_str(), revision.c_str(),
                 c.value("before_restart", false) ? ", before the service restarted" : "",
                 str(c, "summary").c_str());
+    if (c.contains("stale") && c["stale"].is_boolean() && c["stale"].get<bool>())
+      std::printf("last check is STALE: %s\n", str(c, "stale_reason").c_str());
     if (c.contains("cameras") && c["cameras"].is_array())
       for (const auto& cam : c["cameras"]) std::printf("  %s\n", str(cam, "message").c_str());
   }

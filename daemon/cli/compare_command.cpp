@@ -33,27 +33,28 @@ Runner addCompareCommand(CLI::App& app) {
       throw InputError((d / kGroundTruthFile).string() + ": no camera '" + name + "'");
     };
     const Pose T_truth0_base = truth.T_base_cam[truthIndex(sol.base_camera)];
-    std::printf("%-8s %14s %14s %10s %12s %12s %10s\n", "camera", "rot err arcsec", "1σ arcsec",
-                "rot/1σ", "t err mm", "1σ mm", "t/1σ");
+    // Translation first, as every place that shows a camera's 1σ (docs/conventions.md).
+    std::printf("%-8s %12s %12s %10s %14s %14s %10s\n", "camera", "t err mm", "1σ mm", "t/1σ",
+                "rot err arcsec", "1σ arcsec", "rot/1σ");
     bool ok = true;
     std::string failures;
     for (const auto& c : sol.cameras) {
       if (c.camera == sol.base_camera) continue;
       const Pose T_true = T_truth0_base.inverse() * truth.T_base_cam[truthIndex(c.camera)];
       const PoseDifference e = poseDifference(T_true, c.T_base_cam);
-      const double sigma_t = c.sigma_translation_mm.norm();
-      const double sigma_r = c.sigma_rotation_arcsec.norm();
+      const CameraSigma one = cameraSigma(c);
+      const double sigma_t = one.translation_mm, sigma_r = one.rotation_arcsec;
       const double ratio_t = sigma_t > 0 ? e.translation_mm / sigma_t : 0.0;
       const double ratio_r = sigma_r > 0 ? e.rotation_arcsec / sigma_r : 0.0;
-      std::printf("%-8s %14.2f %14.2f %10.2f %12.4f %12.4f %10.2f\n", c.camera.c_str(),
-                  e.rotation_arcsec, sigma_r, ratio_r, e.translation_mm, sigma_t, ratio_t);
+      std::printf("%-8s %12.4f %12.4f %10.2f %14.2f %14.2f %10.2f\n", c.camera.c_str(),
+                  e.translation_mm, sigma_t, ratio_t, e.rotation_arcsec, sigma_r, ratio_r);
       if (*max_mm >= 0 && e.translation_mm > *max_mm)
         failures += "\n  " + c.camera + ": translation error " + std::to_string(e.translation_mm) +
                     " mm > " + std::to_string(*max_mm) + " mm";
       // No predicted σ (0) makes every error infinitely many σ: refused too.
       for (const auto& [what, err, sigma, ratio] :
-           {std::tuple{"rotation", e.rotation_arcsec, sigma_r, ratio_r},
-            std::tuple{"translation", e.translation_mm, sigma_t, ratio_t}}) {
+           {std::tuple{"translation", e.translation_mm, sigma_t, ratio_t},
+            std::tuple{"rotation", e.rotation_arcsec, sigma_r, ratio_r}}) {
         if (*max_sigma < 0) break;
         if (sigma <= 0 && err > 0)
           failures += "\n  " + c.camera + ": " + what + " error with no predicted 1σ";
@@ -65,7 +66,7 @@ Runner addCompareCommand(CLI::App& app) {
     ok = failures.empty();
     std::printf(
         "(errors of T_base_cam against the rendered rig; 1σ is the solver's predicted "
-        "uncertainty, norm over the three axes)\n");
+        "uncertainty, the 3-D norm of the per-axis 1σ as the gates judge it)\n");
     if (!ok) std::fprintf(stderr, "spancal compare: beyond the limits:%s\n", failures.c_str());
     return ok ? 0 : 1;
   };

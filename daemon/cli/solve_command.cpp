@@ -62,11 +62,11 @@ void printShifts(const std::string& camera, const std::array<double, 10>& shift_
 // its part is 0; its target part is the bar's scale).
 void printBudget(const std::vector<ErrorBudget>& budget) {
   if (budget.empty()) return;
-  std::printf("\nerror budget (1σ, arcsec / mm): noise, intrinsics, rod, target = total\n");
+  std::printf("\nerror budget (1σ, mm / arcsec): noise, intrinsics, rod, target = total\n");
   for (const auto& b : budget)
-    std::printf("  %-8s %.2f/%.4f  %.2f/%.4f  %.2f/%.4f  %.2f/%.4f = %.2f/%.4f\n", b.camera.c_str(),
-                b.noise_arcsec, b.noise_mm, b.intrinsics_arcsec, b.intrinsics_mm, b.rod_arcsec,
-                b.rod_mm, b.target_arcsec, b.target_mm, b.total_arcsec, b.total_mm);
+    std::printf("  %-8s %.4f/%.2f  %.4f/%.2f  %.4f/%.2f  %.4f/%.2f = %.4f/%.2f\n", b.camera.c_str(),
+                b.noise_mm, b.noise_arcsec, b.intrinsics_mm, b.intrinsics_arcsec, b.rod_mm,
+                b.rod_arcsec, b.target_mm, b.target_arcsec, b.total_mm, b.total_arcsec);
 }
 
 void printSummary(const LinePipelineResult& r) {

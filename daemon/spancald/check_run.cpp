@@ -115,7 +115,10 @@ CheckRun runCheckSession(const Session& session, const std::filesystem::path& co
     run.ok = false;
     run.error = e.what();
     run.summary = e.what();
-    run.status = {{"session_id", session.id}, {"verdict", "failed"}, {"summary", run.error}};
+    run.status = {{"session_id", session.id},
+                  {"verdict", "failed"},
+                  {"summary", run.error},
+                  {"committed_revision", revision}};
   }
   return run;
 }

@@ -144,10 +144,10 @@ int run(const fs::path& out, const DemoRigOptions& o) {
       continue;
     }
     const PoseDifference d = poseDifference(truth.T_base_cam[k], e->T_base_cam);
-    std::printf(
-        "  %s: %.4f mm, %.2f arcsec   (predicted 1 sigma %.4f mm, %.2f arcsec; |t| %.1f mm)\n",
-        e->camera.c_str(), d.translation_mm, d.rotation_arcsec, e->sigma_translation_mm.norm(),
-        e->sigma_rotation_arcsec.norm(), truth.T_base_cam[k].translation().norm());
+    const CameraSigma sigma = cameraSigma(*e);  // what the gates judged (docs/conventions.md)
+    std::printf("  %s: %.4f mm, %.2f arcsec   (predicted 1σ %.4f mm, %.2f arcsec; |t| %.1f mm)\n",
+                e->camera.c_str(), d.translation_mm, d.rotation_arcsec, sigma.translation_mm,
+                sigma.rotation_arcsec, truth.T_base_cam[k].translation().norm());
     ok = ok && d.translation_mm < 1.0 && d.rotation_arcsec < 60.0;
   }
   return ok ? 0 : 1;

@@ -51,10 +51,12 @@ GateReport evaluateGates(const QualityGates& g, const ExtrinsicsSolution& s,
     }
     check(r, "max_camera_rms_px", name, c->rms_px, g.max_camera_rms_px, true, " px");
     if (name == s.base_camera) continue;
-    check(r, "max_sigma_rotation_arcsec", name, c->sigma_rotation_arcsec.maxCoeff(),
-          g.max_sigma_rotation_arcsec, true, "\"");
-    check(r, "max_sigma_translation_mm", name, c->sigma_translation_mm.maxCoeff(),
-          g.max_sigma_translation_mm, true, " mm");
+    // The camera's one 1σ (docs/conventions.md), translation first as everywhere it is shown.
+    const CameraSigma sigma = cameraSigma(*c);
+    check(r, "max_sigma_translation_mm", name, sigma.translation_mm, g.max_sigma_translation_mm,
+          true, " mm");
+    check(r, "max_sigma_rotation_arcsec", name, sigma.rotation_arcsec, g.max_sigma_rotation_arcsec,
+          true, "\"");
   }
   if (diag.leave_one_out_run) {
     check(r, "max_leave_one_out_arcsec", "fit", diag.leave_one_out_arcsec,

@@ -103,6 +103,7 @@ Service::Service(DaemonConfig config, ServiceParts parts)
       config_.control,
       [this](const nlohmann::json& req, const PeerCredentials&) { return request(req); });
   if (parts_.gpio) gpio_thread_ = std::thread([this] { gpioLoop(); });
+  refreshCommittedSigma();
   const auto cur = store_.currentOrNone();
   spdlog::info("spancald: {} cameras, method {}, {} placements; committed revision {}; control {}",
                config_.cameras.size(), methodName(config_.method), config_.plan.size(),
@@ -292,6 +293,7 @@ void Service::on(const act::Commit& c) {
     const CommitRecord r = store_.commit(machine_.lastSolve()->solution, c.session_id);
     for (const auto& note : store_.lastCommitNotes())
       spdlog::warn("revision {}: {}", r.revision, note);
+    refreshCommittedSigma();
     events_.push_back(ev::Committed{r.revision});
   } catch (const std::exception& e) {
     events_.push_back(ev::CommitFailed{e.what()});
@@ -316,7 +318,7 @@ void Service::on(const act::SessionEnded& e) {
       spdlog::warn("session {}: cannot write result.json: {}", e.session_id, x.what());
     }
   }
-  writeReport(e, cur ? cur->revision : 0);
+  writeReport(e.session_id, e.outcome == "committed", cur ? cur->revision : 0);
   recorder_.reset();
   pending_images_.clear();
   const int removed =
@@ -327,31 +329,67 @@ void Service::on(const act::SessionEnded& e) {
   publish(result);
 }
 
+// A solve waiting for `commit` is reviewed first: its report is written now, and status names
+// it once it is there (docs/daemon.md). After the commit it is written again, then naming the
+// committed revision.
+void Service::on(const act::Review& r) {
+  const auto cur = store_.currentOrNone();
+  writeReport(r.session_id, false, cur ? cur->revision : 0);
+}
+
 // Every solved session gets its report (docs/report.md), built from the solve's own result
 // off the service thread. A report that cannot be written is logged; it never changes the
 // outcome.
-void Service::writeReport(const act::SessionEnded& e, int committed_revision) {
+void Service::writeReport(const std::string& session_id, bool committed_now,
+                          int committed_revision) {
   const SolveOutcome* solved = machine_.lastSolve();
   if (!recorder_ || !solved || !solved->ok) return;
+  const std::filesystem::path dir = recorder_->dir();
+  report_ = {session_id, (dir / "report.html").string(), "writing", "", report_.write + 1};
   if (!solved->result) {
     spdlog::warn("session {}: no report: the solver returned no result to build it from",
-                 e.session_id);
+                 session_id);
+    report_.state = "failed", report_.error = "the solver returned no result to build it from";
     return;
   }
   SessionReportOptions ro;
   ro.gates = config_.gates;
   ro.gates_source = "spancald [gates]";
   // The diff is against what was committed before this session.
-  const int before = e.outcome == "committed" ? committed_revision - 1 : committed_revision;
+  const int before = committed_now ? committed_revision - 1 : committed_revision;
   if (before > 0) ro.previous = store_.revisionDir(before) / kExtrinsicsJson;
-  solving_->post([dir = recorder_->dir(), ro, id = e.session_id, result = solved->result] {
+  solving_->post([this, dir, ro, id = session_id, write = report_.write, result = solved->result] {
+    std::string error;
     try {
       writeSessionReport(loadSession(dir), *result, ro);
       spdlog::info("session {}: report {}", id, (dir / "report.html").string());
     } catch (const std::exception& x) {
-      spdlog::warn("session {}: no report: {}", id, x.what());
+      error = x.what();
+      spdlog::warn("session {}: no report: {}", id, error);
     }
+    // Status learns of it on the service thread; a later write of the same report (after the
+    // commit) is newer and decides.
+    postJob([this, id, write, error] {
+      if (report_.session_id != id || report_.write != write) return;
+      report_.state = error.empty() ? "written" : "failed";
+      report_.error = error;
+      if (error.empty() && machine_.phase() == Phase::AwaitingCommit)
+        act(act::Say{act::Say::Info, "session " + id + ": report " + report_.path +
+                                         "; review it, then `spancal commit`"});
+    });
   });
+}
+
+void Service::refreshCommittedSigma() {
+  const auto cur = store_.currentOrNone();
+  committed_sigma_revision_ = cur ? cur->revision : 0;
+  committed_sigma_ = nullptr;
+  if (!cur) return;
+  try {
+    committed_sigma_ = cameraSigmaJson(readExtrinsicsJson(config_.output.dir / kExtrinsicsJson));
+  } catch (const std::exception& e) {
+    spdlog::warn("revision {}: cannot read its 1σ for status: {}", cur->revision, e.what());
+  }
 }
 
 namespace {

@@ -88,7 +88,11 @@ class Service {
   void on(const act::Commit& a);
   void on(const act::SessionEnded& a);
   void on(const act::Check& a);
-  void writeReport(const act::SessionEnded& e, int committed_revision);
+  void on(const act::Review& a);
+  // The session's report.html from the last solve, off the service thread; `committed_now`: the
+  // session has just committed `committed_revision` (the diff is against the one before).
+  void writeReport(const std::string& session_id, bool committed_now, int committed_revision);
+  void refreshCommittedSigma();
   nlohmann::json answer(const nlohmann::json& req);
   nlohmann::json statusJson() const;
   nlohmann::json guidanceStatus() const;  // last shot's verdict and the coverage hints (machine's)
@@ -105,6 +109,16 @@ class Service {
   SystemdNotifier notifier_;
   std::shared_ptr<SessionRecorder> recorder_;  // the running session
   nlohmann::json last_check_;                  // the last check's answer (status)
+  // The last solved session's report as `status` shows it: path, "writing", "written" or
+  // "failed" (with the reason), of session `session_id`.
+  struct ReportState {
+    std::string session_id, path, state, error;
+    int write = 0;  // which write; a write's answer counts only if none was started after it
+  } report_;
+  // Each camera's 1σ (cameraSigma) of the committed revision `committed_sigma_revision_`, read
+  // once per commit rather than on every status request.
+  int committed_sigma_revision_ = 0;
+  nlohmann::json committed_sigma_;
   std::map<std::pair<int, int>, std::vector<CapturedImage>>
       pending_images_;  // by (placement, shot), until the machine keeps or discards them
 
@@ -121,6 +135,10 @@ class Service {
   std::atomic<bool> stop_loop_{false};
   std::thread loop_thread_;
 };
+
+// Each non-base camera's 1σ (cameraSigma, docs/conventions.md) as status shows it:
+// [{"name", "sigma_translation_mm", "sigma_rotation_arcsec"}].
+nlohmann::json cameraSigmaJson(const ExtrinsicsSolution& s);
 
 // Kalibr-style camchain YAML of committed extrinsics: camN with intrinsics, distortion,
 // resolution and T_cn_cnm1 (camera n-1 into camera n).

@@ -17,7 +17,38 @@ std::string readText(const std::filesystem::path& p) {
   return ss.str();
 }
 
+// The last check as status shows it: the revision it checked, and stale once another is
+// committed (its verdict is about a calibration no longer in force).
+nlohmann::json lastCheckStatus(nlohmann::json check, int committed_revision) {
+  if (!check.is_object()) return check;
+  // A record from before the field, or the committed revision unreadable: cannot tell.
+  if (!check.contains("committed_revision") || !check["committed_revision"].is_number_integer() ||
+      committed_revision < 0) {
+    check["stale"] = nullptr;
+    return check;
+  }
+  const int checked = check["committed_revision"].get<int>();
+  check["stale"] = checked != committed_revision;
+  if (checked != committed_revision)
+    check["stale_reason"] = "it checked revision " + std::to_string(checked) + "; revision " +
+                            std::to_string(committed_revision) +
+                            " is committed since: run a check of it (`spancal check`)";
+  return check;
+}
+
 }  // namespace
+
+nlohmann::json cameraSigmaJson(const ExtrinsicsSolution& s) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& c : s.cameras) {
+    if (c.camera == s.base_camera) continue;
+    const CameraSigma sigma = cameraSigma(c);
+    a.push_back({{"name", c.camera},
+                 {"sigma_translation_mm", sigma.translation_mm},
+                 {"sigma_rotation_arcsec", sigma.rotation_arcsec}});
+  }
+  return a;
+}
 
 nlohmann::json Service::statusJson() const {
   const SessionStatus s = machine_.status();
@@ -31,8 +62,7 @@ nlohmann::json Service::statusJson() const {
                    {"prompt", s.prompt},
                    {"expected_cameras", s.expected_cameras},
                    {"message", s.last_message},
-                   {"session_kind", s.check ? "check" : "calibration"},
-                   {"last_check", last_check_}};
+                   {"session_kind", s.check ? "check" : "calibration"}};
   nlohmann::json views = nlohmann::json::array();
   for (const auto& v : s.last_views)
     views.push_back(
@@ -45,16 +75,32 @@ nlohmann::json Service::statusJson() const {
   if (s.last_gates) {
     j["gates"] = {{"pass", s.last_gates->pass}, {"failures", s.last_gates->failures}};
   }
+  // The last solve of this (or the last) session: each camera's 1σ as the gates judged it, and
+  // its report — there before `commit` when the session waits for one (docs/daemon.md).
+  if (const SolveOutcome* solved = machine_.lastSolve(); solved && solved->ok && !s.check) {
+    nlohmann::json sj{{"session_id", s.session_id}, {"cameras", cameraSigmaJson(solved->solution)}};
+    if (report_.session_id == s.session_id) {
+      sj["report"] = {{"path", report_.path}, {"state", report_.state}};
+      if (!report_.error.empty()) sj["report"]["error"] = report_.error;
+    }
+    j["solved"] = sj;
+  }
+  int committed_revision = 0;
   try {
     const auto cur = store_.current();
+    if (cur) committed_revision = cur->revision;
     j["committed"] = cur ? nlohmann::json{{"revision", cur->revision},
                                           {"session_id", cur->session_id},
                                           {"created", cur->created},
                                           {"method", cur->method}}
                          : nlohmann::json(nullptr);
+    if (cur && committed_sigma_revision_ == cur->revision && committed_sigma_.is_array())
+      j["committed"]["cameras"] = committed_sigma_;
   } catch (const InputError& e) {
     j["committed"] = {{"error", e.what()}};
+    committed_revision = -1;
   }
+  j["last_check"] = lastCheckStatus(last_check_, committed_revision);
   nlohmann::json unavailable = nlohmann::json::object();
   for (const auto& [cam, why] : parts_.frames->unavailable()) unavailable[cam] = why;
   j["unavailable_cameras"] = unavailable;

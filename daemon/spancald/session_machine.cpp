@@ -322,8 +322,11 @@ Reply SessionMachine::onSolved(const ev::Solved& e) {
     r.message = "every quality gate passed: committing";
   } else {
     phase_ = Phase::AwaitingCommit;
-    r.message = "every quality gate passed: `spancal commit` to make it the calibration in force";
+    r.message =
+        "every quality gate passed: review the report (`spancal status` names it), then "
+        "`spancal commit` to make it the calibration in force";
     r.actions.push_back(act::Say{act::Say::Info, r.message});
+    r.actions.push_back(act::Review{session_id_});
   }
   return r;
 }

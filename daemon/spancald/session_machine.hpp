@@ -8,7 +8,7 @@
 //   Capturing --detected: every camera of the shot sees the target--> accept, next shot
 //                        (or Solving after the last shot of the last placement)
 //   Capturing --detected: some camera does not--> reject with the reason, same shot again
-//   Solving --solved + every gate passes--> commit (auto) or AwaitingCommit
+//   Solving --solved + every gate passes--> commit (auto) or AwaitingCommit (act::Review)
 //   Solving --solve failed / a gate fails--> Idle; the committed extrinsics stay
 //   any --abort--> Idle (the committed extrinsics stay); retry redoes the last shot.
 // A check session (ev::Start::check, docs/check.md) runs the check plan the same way, then
@@ -152,6 +152,11 @@ struct Check {
 struct Commit {
   std::string session_id;
 };
+// The last solve passed its gates and waits for `commit` (auto_commit = false): write its report
+// now, so that the person who decides has it to review before committing.
+struct Review {
+  std::string session_id;
+};
 struct SessionEnded {
   std::string session_id;
   // "committed", "rejected", "aborted", "failed"; a check: its verdict ("holds", "moved",
@@ -161,7 +166,7 @@ struct SessionEnded {
 }  // namespace act
 using Action =
     std::variant<act::Say, act::SetLamp, act::Beep, act::Capture, act::ShotJudged, act::Keep,
-                 act::Discard, act::Solve, act::Commit, act::SessionEnded, act::Check>;
+                 act::Discard, act::Solve, act::Commit, act::SessionEnded, act::Check, act::Review>;
 
 struct Reply {
   bool accepted = true;  // false: the input was refused (message says why)

@@ -23,8 +23,8 @@ struct PlanPlacement {
 struct QualityGates {
   double max_rms_px = 0.5;                // reprojection RMS of the whole fit
   double max_camera_rms_px = 0.8;         // of any one camera
-  double max_sigma_rotation_arcsec = 30;  // 1σ, any axis, any camera
-  double max_sigma_translation_mm = 1.0;  // 1σ, any axis, any camera
+  double max_sigma_rotation_arcsec = 30;  // a camera's 1σ (cameraSigma: the 3-D norm)
+  double max_sigma_translation_mm = 1.0;  // a camera's 1σ (docs/conventions.md)
   int min_views_per_camera = 3;           // accepted views per camera (coverage)
   int min_points_per_view = 20;           // circles a view needs to be accepted
   double max_leave_one_out_arcsec = 60;   // worst rotation change leaving one placement out

@@ -145,7 +145,7 @@ TEST_F(Cli, MethodLSummaryPrintsTheRefinedInputsAndTheErrorBudget) {
   const CliRun solve = run("solve " + d.string() + " --no-leave-one-out");
   ASSERT_EQ(solve.exit_code, 0) << solve.output;
   for (const char* want : {"refined inputs (shift in units of their prior 1σ", "bar scale 1.0",
-                           "error budget (1σ, arcsec / mm): noise, intrinsics, "
+                           "error budget (1σ, mm / arcsec): noise, intrinsics, "
                            "rod, target = total",
                            "model-fit gate: pass"})
     EXPECT_NE(solve.output.find(want), std::string::npos) << want << " in\n" << solve.output;
@@ -154,11 +154,11 @@ TEST_F(Cli, MethodLSummaryPrintsTheRefinedInputsAndTheErrorBudget) {
       R"(\n  cam2 +([0-9.]+)/([0-9.]+) +([0-9.]+)/([0-9.]+) +([0-9.]+)/([0-9.]+) +([0-9.]+)/([0-9.]+) = ([0-9.]+)/([0-9.]+)\n)");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(solve.output, m, line)) << solve.output;
-  EXPECT_GT(std::stod(m[2]), 0);  // noise, mm
-  EXPECT_GT(std::stod(m[4]), 0);  // intrinsics, mm
-  EXPECT_EQ(std::stod(m[6]), 0);  // rod: method L has none
-  EXPECT_GT(std::stod(m[8]), 0);  // bar scale, mm
-  EXPECT_GE(std::stod(m[10]), std::stod(m[4]));
+  EXPECT_GT(std::stod(m[1]), 0);  // noise, mm
+  EXPECT_GT(std::stod(m[3]), 0);  // intrinsics, mm
+  EXPECT_EQ(std::stod(m[5]), 0);  // rod: method L has none
+  EXPECT_GT(std::stod(m[7]), 0);  // bar scale, mm
+  EXPECT_GE(std::stod(m[9]), std::stod(m[3]));
 }
 
 TEST_F(Cli, MethodLWithOnePlacementIsRefusedAndWritesNothing) {

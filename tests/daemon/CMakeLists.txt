@@ -69,3 +69,8 @@ target_compile_definitions(test_daemon_control_operator
                            PRIVATE SPANCALD_BINARY="$<TARGET_FILE:spancald>"
                                    SPANCAL_BINARY="$<TARGET_FILE:spancal>")
 add_dependencies(test_daemon_control_operator spancald spancal)
+# Issue 19 items 5 and 6: one 1σ through gates, budget, compare and status; the report before
+# `commit`; a stale last check. Runs the real `spancal` for status, compare and solve.
+spancal_add_test(test_daemon_review SOURCES test_service_review.cpp LIBS spancald_core)
+target_compile_definitions(test_daemon_review PRIVATE SPANCAL_CLI="$<TARGET_FILE:spancal>")
+add_dependencies(test_daemon_review spancal)

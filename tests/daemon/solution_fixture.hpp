@@ -19,9 +19,12 @@ inline ExtrinsicsSolution testSolution(int k = 0) {
     if (i > 0) {
       c.T_base_cam = makePose(Eigen::Vector3d(0, 0.1 * i + 1e-5 * k, 0),
                               Eigen::Vector3d(2340.0 * i + 0.01 * k, 5.0, -3.0));
-      c.covariance = Eigen::Matrix<double, 6, 6>::Identity() * 1e-6;
+      // 2″ and 0.05 mm per axis: the camera's 1σ (cameraSigma) is √3 times that.
       c.sigma_rotation_arcsec.setConstant(2.0);
       c.sigma_translation_mm.setConstant(0.05);
+      c.covariance.setZero();
+      c.covariance.diagonal() << (c.sigma_rotation_arcsec / kRadToArcsec).cwiseAbs2(),
+          c.sigma_translation_mm.cwiseAbs2();
     }
     // The intrinsics the extrinsics go with (a commit refuses a solution without them); cam2's
     // as refined by the adjustment.

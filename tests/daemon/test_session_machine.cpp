@@ -274,11 +274,13 @@ TEST(QualityGates, EachGateCanFailAndSaysWhy) {
   tight.max_rms_px = 0.01;
   failsWith(tight, views, d, "fit: max_rms_px 0.04 px > 0.01 px");
   tight = g;
-  tight.max_sigma_rotation_arcsec = 1;
-  failsWith(tight, views, d, "cam2: max_sigma_rotation_arcsec 2\" > 1\"");
+  // The gates judge the camera's 1σ, the 3-D norm (docs/conventions.md): 2″ and 0.05 mm per
+  // axis are 2√3″ and 0.05√3 mm, so a limit between the two readings fails.
+  tight.max_sigma_rotation_arcsec = 3;
+  failsWith(tight, views, d, "cam2: max_sigma_rotation_arcsec 3.464\" > 3\"");
   tight = g;
-  tight.max_sigma_translation_mm = 0.01;
-  failsWith(tight, views, d, "cam3: max_sigma_translation_mm 0.05 mm > 0.01 mm");
+  tight.max_sigma_translation_mm = 0.07;
+  failsWith(tight, views, d, "cam3: max_sigma_translation_mm 0.0866 mm > 0.07 mm");
   auto few = views;
   few["cam2"] = 1;
   failsWith(g, few, d, "cam2: min_views_per_camera 1 < 3");
