@@ -182,7 +182,9 @@ void printStatus(const nlohmann::json& status) {
         status["shots"].get<int>() > 1)
       std::printf(", shot %s of %s", status["shot"].dump().c_str(), status["shots"].dump().c_str());
   }
-  if (!str(status, "prompt").empty() && phase != "idle") {
+  if (phase == "awaiting-commit") {
+    std::printf("\nnext: review the report, then `spancal commit` (or `spancal abort`)");
+  } else if (!str(status, "prompt").empty() && phase != "idle") {
     std::printf("\nnext: %s", str(status, "prompt").c_str());
     if (!str(status, "group").empty()) std::printf(" (group %s)", str(status, "group").c_str());
     if (status.contains("expected_cameras") && !status["expected_cameras"].empty())

@@ -154,6 +154,10 @@ TEST_F(ServiceReview, OneSigmaEverywhereReportBeforeCommitAndAStaleCheck) {
   // The client prints it, and the report's path.
   const CliRun printed = runCli("status --socket " + socket());
   ASSERT_EQ(printed.exit_code, 0) << printed.output;
+  std::printf("spancal status while awaiting commit:\n%s", printed.output.c_str());
+  EXPECT_NE(printed.output.find("next: review the report, then `spancal commit`"),
+            std::string::npos)
+      << printed.output;
   EXPECT_NE(printed.output.find("report: " + report_path.string() + " (written)"),
             std::string::npos)
       << printed.output;
@@ -270,6 +274,7 @@ TEST_F(ServiceReview, OneSigmaEverywhereReportBeforeCommitAndAStaleCheck) {
   const std::string why = stale.value("stale_reason", "");
   EXPECT_NE(why.find("checked revision 1; revision 2 is committed"), std::string::npos) << why;
   const CliRun old = runCli("status --socket " + socket());
+  std::printf("spancal status after revision 2:\n%s", old.output.c_str());
   EXPECT_NE(old.output.find("last check is STALE: it checked revision 1"), std::string::npos)
       << old.output;
 }

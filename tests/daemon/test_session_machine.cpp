@@ -78,6 +78,7 @@ TEST(SessionMachine, WholeSessionToCommit) {
   EXPECT_EQ(m.acceptedShots().size(), 6u);
   const Reply solved = m.handle(ev::Solved{job, goodSolve()});
   ASSERT_NE(find<act::Commit>(solved), nullptr) << solved.message;
+  EXPECT_EQ(find<act::Review>(solved), nullptr);  // auto commit: the report follows the commit
   const Reply done = m.handle(ev::Committed{7});
   EXPECT_NE(done.message.find("committed as revision 7"), std::string::npos);
   ASSERT_NE(find<act::SessionEnded>(done), nullptr);
@@ -95,6 +96,9 @@ TEST(SessionMachine, ManualCommitWaitsForTheClient) {
   const Reply solved = m.handle(ev::Solved{job, goodSolve()});
   EXPECT_EQ(find<act::Commit>(solved), nullptr);
   EXPECT_EQ(m.phase(), Phase::AwaitingCommit);
+  // Its report is written for review before the commit (the service carries it out).
+  ASSERT_NE(find<act::Review>(solved), nullptr) << solved.message;
+  EXPECT_EQ(find<act::Review>(solved)->session_id, "s");
   EXPECT_NE(find<act::Commit>(m.handle(ev::CommitRequest{"client"})), nullptr);
 }
 
