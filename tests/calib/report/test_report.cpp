@@ -144,6 +144,12 @@ TEST(Report, MethodRSessionRendersAndShowsTheSolveResult) {
   EXPECT_NEAR(value(d, "diff.cam2.mm"), 1.0, 1e-4);
   EXPECT_NEAR(value(d, "diff.cam2.arcsec"), 10.0, 0.01);
   EXPECT_NEAR(value(d, "diff.cam1.mm"), 0.0, 1e-9);
+  // "1σ now" is the camera's 1σ (cameraSigma, docs/conventions.md), not its largest axis.
+  ASSERT_EQ(r.previous->cameras.size(), 2u);
+  EXPECT_EQ(r.previous->cameras[1].sigma_translation_mm,
+            cameraSigma(res.joint.extrinsics.cameras[1]).translation_mm);
+  EXPECT_EQ(r.previous->cameras[1].sigma_rotation_arcsec,
+            cameraSigma(res.joint.extrinsics.cameras[1]).rotation_arcsec);
   EXPECT_NEAR(value(d, "loo_rms_px"), res.leave_one_out.prediction_rms_px, 5e-5);
   EXPECT_NEAR(value(d, "loo_max_shift_mm"), res.leave_one_out.max_shift_mm, 5e-5);
   // The reverse calculation: one row per placement, headline shown.
