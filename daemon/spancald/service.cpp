@@ -380,18 +380,6 @@ void Service::writeReport(const std::string& session_id, bool committed_now,
   });
 }
 
-void Service::refreshCommittedSigma() {
-  const auto cur = store_.currentOrNone();
-  committed_sigma_revision_ = cur ? cur->revision : 0;
-  committed_sigma_ = nullptr;
-  if (!cur) return;
-  try {
-    committed_sigma_ = cameraSigmaJson(readExtrinsicsJson(config_.output.dir / kExtrinsicsJson));
-  } catch (const std::exception& e) {
-    spdlog::warn("revision {}: cannot read its 1σ for status: {}", cur->revision, e.what());
-  }
-}
-
 namespace {
 
 // Every camera of the shot without an image, for the same reason.

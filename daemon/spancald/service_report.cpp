@@ -1,6 +1,9 @@
-// Service answers that only read state: status, export (YAML, JSON, Kalibr camchain).
+// Service answers that only read state: status, export (YAML, JSON, Kalibr camchain), and the
+// committed revision's 1σ that status shows.
 #include <fstream>
 #include <sstream>
+
+#include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
 #include "calib/io/camera_model_file.hpp"
@@ -48,6 +51,19 @@ nlohmann::json cameraSigmaJson(const ExtrinsicsSolution& s) {
                  {"sigma_rotation_arcsec", sigma.rotation_arcsec}});
   }
   return a;
+}
+
+// Read once per commit (and at start), not on every status request.
+void Service::refreshCommittedSigma() {
+  const auto cur = store_.currentOrNone();
+  committed_sigma_revision_ = cur ? cur->revision : 0;
+  committed_sigma_ = nullptr;
+  if (!cur) return;
+  try {
+    committed_sigma_ = cameraSigmaJson(readExtrinsicsJson(config_.output.dir / kExtrinsicsJson));
+  } catch (const std::exception& e) {
+    spdlog::warn("revision {}: cannot read its 1σ for status: {}", cur->revision, e.what());
+  }
 }
 
 nlohmann::json Service::statusJson() const {
