@@ -6,7 +6,7 @@
 # extrinsics file, and print the error of every camera against the rig it rendered (mm and
 # arcsec). No systemd, no /run. Ends with one line: PASS or FAIL and the criterion.
 #   tools/demo.sh [--out DIR] [spancald-demo arguments: --method L, --cameras 4, --seed 1, …]
-# DIR (default out/demo-daemon) is emptied first and gets everything the demo writes; the build
+# DIR (default out/demo-daemon; new, empty, or a previous demo's) is emptied first and gets everything the demo writes; the build
 # log goes to a temporary file, named when the build fails.
 set -uo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -20,7 +20,18 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 criterion="every camera's committed extrinsics within 1 mm and 60 arcsec of the rendered rig"
+# Emptied only if it is a demo's own folder (its marker file) or empty: `--out ~` must not
+# delete a home directory.
+if [[ -e $out && ! -d $out ]]; then
+  echo "FAIL: --out $out is not a folder; $criterion not tested"
+  exit 2
+fi
+if [[ -d $out && -n $(ls -A "$out") && ! -f $out/.spancal-demo ]]; then
+  echo "FAIL: --out $out is a folder with files that no demo wrote (no .spancal-demo in it): name an empty or new folder; $criterion not tested"
+  exit 2
+fi
 rm -rf "$out"
+mkdir -p "$out" && : >"$out/.spancal-demo"
 log=$(mktemp "${TMPDIR:-/tmp}/spancal-demo-build.XXXXXX")
 echo "spancal demo: installing what is missing and building spancald-demo (log: $log)…"
 if ! SPANCAL_BUILD_TARGETS=spancald-demo "$top/tools/bootstrap.sh" >"$log" 2>&1; then

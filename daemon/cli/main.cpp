@@ -4,6 +4,8 @@
 #include <cstring>
 #include <iostream>
 #include <map>
+#include <string>
+#include <vector>
 
 #include "calib/core/error.hpp"
 #include "daemon/cli/commands.hpp"
@@ -27,6 +29,63 @@ std::size_t editDistance(const std::string& a, const std::string& b) {
   return row[b.size()];
 }
 
+// The names in `names` closest to `word` (edit distance ≤ 2, or `word` a prefix), quoted.
+std::string closest(const std::string& word, const std::vector<std::string>& names) {
+  std::size_t best = std::string::npos;
+  for (const auto& n : names) best = std::min(best, editDistance(word, n));
+  std::string close;
+  for (const auto& n : names)
+    if ((editDistance(word, n) == best && best <= 2) || (word.size() >= 2 && n.rfind(word, 0) == 0))
+      close += (close.empty() ? "'" : " or '") + n + "'";
+  return close;
+}
+
+// Walks the command words (`spancal gpio list`) and then the long options of the command they
+// name. Returns 2 after saying what is wrong and what was probably meant, or 0.
+int refuseUnknownWords(CLI::App& app, int argc, char** argv) {
+  CLI::App* at = &app;
+  std::string path = "spancal";
+  int i = 1;
+  for (; i < argc && argv[i][0] != '-'; ++i) {
+    const std::string word = argv[i];
+    const auto subs = at->get_subcommands({});
+    if (subs.empty()) break;
+    const auto it = std::find_if(subs.begin(), subs.end(),
+                                 [&](const CLI::App* s) { return s->get_name() == word; });
+    if (it != subs.end()) {
+      at = *it;
+      path += " " + word;
+      continue;
+    }
+    // A command that takes positional arguments besides its subcommands: the word is one.
+    if (!at->get_options([](const CLI::Option* o) { return o->get_positional(); }).empty()) break;
+    std::vector<std::string> names;
+    for (const CLI::App* s : subs) names.push_back(s->get_name());
+    const std::string close = closest(word, names);
+    std::cerr << path << ": unknown command '" << word << "'"
+              << (close.empty() ? "" : "; did you mean " + close + "?") << "\n"
+              << "Run '" << path << " --help' for the commands.\n";
+    return 2;
+  }
+  if (at == &app) return 0;  // options before any command: CLI11 says what is wrong
+  std::vector<std::string> longs;
+  for (const CLI::Option* o : at->get_options())
+    for (const auto& n : o->get_lnames()) longs.push_back("--" + n);
+  for (; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--") break;  // what follows is positional
+    if (word.rfind("--", 0) != 0) continue;
+    const std::string name = word.substr(0, word.find('='));
+    if (std::find(longs.begin(), longs.end(), name) != longs.end()) continue;
+    const std::string close = closest(name, longs);
+    std::cerr << path << ": unknown option '" << name << "'"
+              << (close.empty() ? "" : "; did you mean " + close + "?") << "\n"
+              << "Run '" << path << " --help' for its options.\n";
+    return 2;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -48,26 +107,9 @@ int main(int argc, char** argv) {
   for (auto& [sub, run] : spancal::cli::addClientCommands(app)) runners[sub] = std::move(run);
   for (auto& [sub, run] : spancal::cli::addRigCommands(app)) runners[sub] = std::move(run);
 
-  // A first word that is no command: name the closest ones instead of CLI11's "A subcommand
-  // is required".
-  if (argc > 1 && argv[1][0] != '-') {
-    const std::string word = argv[1];
-    std::vector<std::string> names;
-    for (const CLI::App* s : app.get_subcommands({})) names.push_back(s->get_name());
-    if (std::find(names.begin(), names.end(), word) == names.end()) {
-      std::size_t best = std::string::npos;
-      for (const auto& n : names) best = std::min(best, editDistance(word, n));
-      std::string close;
-      for (const auto& n : names)
-        if ((editDistance(word, n) == best && best <= 2) ||
-            (word.size() >= 2 && n.rfind(word, 0) == 0))
-          close += (close.empty() ? "'" : " or '") + n + "'";
-      std::cerr << "spancal: unknown command '" << word << "'"
-                << (close.empty() ? "" : "; did you mean " + close + "?") << "\n"
-                << "Run 'spancal --help' for the commands.\n";
-      return 2;
-    }
-  }
+  // A word that names no command, or an option the command lacks: name the closest ones
+  // instead of CLI11's "A subcommand is required" or "not expected: DIR --max-rms".
+  if (const int refused = refuseUnknownWords(app, argc, argv); refused != 0) return refused;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -511,6 +511,28 @@ TEST_F(Cli, VersionHelpDefaultsAndMistypedCommands) {
   const CliRun far = run("xyzzy");
   EXPECT_EQ(far.exit_code, 2);
   EXPECT_NE(far.output.find("unknown command 'xyzzy'"), std::string::npos) << far.output;
+  // Below the first word too (issue 22): a mistyped subcommand and a mistyped option.
+  const CliRun nested = run("gpio lst");
+  EXPECT_EQ(nested.exit_code, 2);
+  EXPECT_NE(nested.output.find("spancal gpio: unknown command 'lst'; did you mean 'list'?"),
+            std::string::npos)
+      << nested.output;
+  EXPECT_NE(nested.output.find("Run 'spancal gpio --help'"), std::string::npos) << nested.output;
+  const CliRun option = run("solve /nowhere --max-rms 0.5");
+  EXPECT_EQ(option.exit_code, 2);
+  EXPECT_NE(option.output.find("spancal solve: unknown option '--max-rms'; did you mean "
+                               "'--max-rms-px'?"),
+            std::string::npos)
+      << option.output;
+  const CliRun spelled = run("solve /nowhere --max-rms-px=0.5 --no-leave-one-ot");
+  EXPECT_EQ(spelled.exit_code, 2);
+  EXPECT_NE(spelled.output.find("unknown option '--no-leave-one-ot'; did you mean "
+                                "'--no-leave-one-out'?"),
+            std::string::npos)
+      << spelled.output;
+  // A known option with '=' is not refused: the solve itself names the missing folder.
+  const CliRun known = run("solve /nowhere --max-rms-px=0.5");
+  EXPECT_EQ(known.output.find("unknown option"), std::string::npos) << known.output;
 }
 
 // compare fails a camera whose error is far beyond its predicted 1σ: here the ground truth of

@@ -12,3 +12,7 @@ add_test(NAME tools_man_page
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/man_page_test.py
                  ${PROJECT_SOURCE_DIR}/docs/man/spancal.1 $<TARGET_FILE:spancal>)
 set_tests_properties(tools_man_page PROPERTIES TIMEOUT 60)
+# tools/demo.sh empties --out only when it is a demo's own folder (or empty or new).
+add_test(NAME tools_demo_out
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_out_test.sh ${PROJECT_SOURCE_DIR}/tools/demo.sh)
+set_tests_properties(tools_demo_out PROPERTIES TIMEOUT 60)
