@@ -47,6 +47,12 @@ target_compile_options(spancal_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
 if(SPANCAL_WERROR)
   target_compile_options(spancal_warnings INTERFACE -Werror)
 endif()
+# GCC 12 with -fsanitize=address warns "may be used uninitialized" inside libstdc++'s <regex>
+# (std::function in _NFA's states, tests/daemon/test_config.cpp): a false positive of the
+# instrumented code that stopped the sanitizer build under -Werror. The normal builds keep it.
+if(SPANCAL_SANITIZE)
+  target_compile_options(spancal_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
 
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
