@@ -11,7 +11,6 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
-#include "support/cannot_run.hpp"
 #include "calib/io/camera_model_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
@@ -23,6 +22,7 @@
 #include "daemon/spancald/real_seams.hpp"
 #include "mrcal_check.hpp"
 #include "service_harness.hpp"
+#include "support/cannot_run.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal::daemon {

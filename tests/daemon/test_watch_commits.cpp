@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "support/cannot_run.hpp"
 #include "daemon/spancald/commit_store.hpp"
 #include "solution_fixture.hpp"
+#include "support/cannot_run.hpp"
 #include "support/temp_dir.hpp"
 
 namespace spancal::daemon {
