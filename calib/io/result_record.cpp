@@ -391,6 +391,17 @@ json resultRecordToJson(const ResultRecord& r) {
     outlines.push_back({{"placement", o.placement}, {"closed", o.closed}, {"points_base", pts}});
   }
   j["targets"] = outlines;
+  json stages = json::array();
+  for (const auto& st : r.stages) {
+    json sc = json::array();
+    for (const auto& c : st.cameras)
+      sc.push_back({{"camera", c.camera},
+                    {"rms_px", c.rms_px},
+                    {"rotation_change_arcsec", c.rotation_change_arcsec},
+                    {"translation_change_mm", c.translation_change_mm}});
+    stages.push_back({{"name", st.name}, {"cameras", sc}});
+  }
+  j["stages"] = stages;
   j["notes"] = r.notes;
   requireFinite(j, "");
   return j;
@@ -532,6 +543,19 @@ ResultRecord resultRecordFromJson(const json& doc, const std::string& file) {
     for (size_t k = 0, np = boundedSize(pts, 64); k < np; ++k)
       out.points_base.push_back(readVec3(pts.at(k)));
     r.targets.push_back(out);
+  }
+  const JsonNode stages = root.at("stages");
+  for (size_t i = 0, n = boundedSize(stages, 16); i < n; ++i) {
+    const JsonNode st = stages.at(i);
+    RecordStage out{st.at("name").string(), {}};
+    const JsonNode sc = st.at("cameras");
+    for (size_t k = 0, nc = boundedSize(sc, kMaxSessionCameras); k < nc; ++k) {
+      const JsonNode c = sc.at(k);
+      out.cameras.push_back({c.at("camera").string(), nonNegative(c.at("rms_px")),
+                             nonNegative(c.at("rotation_change_arcsec")),
+                             nonNegative(c.at("translation_change_mm"))});
+    }
+    r.stages.push_back(out);
   }
   r.notes = readStrings(root.at("notes"), 1000);
   return r;

@@ -78,6 +78,19 @@ struct RecordRefinedInputs {
   int passes = 0;
 };
 
+// One stage of the solve, in the order solved (R: closed form, joint adjustment; L: linear
+// solution, bundle adjustment); the last is `solution`. Per camera its fit and how far the final
+// T_base_cam is from the stage's: what the offline summary prints, whatever the method.
+struct RecordStage {
+  std::string name;
+  struct Camera {
+    std::string camera;
+    double rms_px = 0;
+    double rotation_change_arcsec = 0, translation_change_mm = 0;  // to the final T_base_cam
+  };
+  std::vector<Camera> cameras;
+};
+
 struct RecordModelFit {
   bool checked = false;
   bool pass = true;
@@ -146,6 +159,7 @@ struct ResultRecord {
   // (intrinsics_refined says which), residual scale and dof, error budget; per view RMS.
   ExtrinsicsSolution solution;
   RecordRefinedInputs refined;
+  std::vector<RecordStage> stages;
   std::vector<RecordView> views;
   RecordModelFit model_fit;
   RecordLeaveOneOut leave_one_out;

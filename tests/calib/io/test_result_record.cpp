@@ -78,6 +78,8 @@ ResultRecord sampleRecord(const Session& s) {
     sol.views.push_back({0, c.camera, 100 + k, 0.0043 + k * 1e-4, 0.012 + k * 1e-3});
   }
   r.refined = {1.00002, 0.2, {0, 2340.01}, {0, 0.5}, 0.0046, 3};
+  r.stages = {{"closed form", {{"cam1", 0.0051, 0, 0}, {"cam2", 0.0062, 1.25, 0.0125}}},
+              {"joint adjustment", {{"cam1", 0.0044, 0, 0}, {"cam2", 0.0045, 0, 0}}}};
   for (int k = 0; k < 2; ++k) {
     RecordView v;
     v.placement = 0;
@@ -140,6 +142,8 @@ TEST(ResultRecord, WrittenAndReadBackWhole) {
   EXPECT_EQ(back.views[2].reason, "target not found: blurred");
   EXPECT_EQ(back.leave_one_out.placements[1].skipped, "one view");
   EXPECT_EQ(back.refined.group_offsets_mm[1], 2340.01);
+  ASSERT_EQ(back.stages.size(), 2u);
+  EXPECT_EQ(back.stages[0].cameras[1].rotation_change_arcsec, 1.25);
   EXPECT_EQ(back.inputs[1].covariance_source, "tolerances");
   EXPECT_EQ(back.session_inputs["tolerances"]["plate_scale_sigma"], 1e-4);
   EXPECT_TRUE(recordMismatch(back, s).empty()) << recordMismatch(back, s);
@@ -195,6 +199,9 @@ TEST(ResultRecord, BrokenFilesAreRefusedNamingTheFileAndKey) {
        "/x/solution.json: solution.cameras[0].points: expected a count >= 0"},
       {"flag as a number", [](json& j) { j["views"][0]["fitted"] = 1; },
        "/x/solution.json: views[0].fitted: expected true or false"},
+      {"a stage's change below zero",
+       [](json& j) { j["stages"][0]["cameras"][1]["translation_change_mm"] = -1; },
+       "/x/solution.json: stages[0].cameras[1].translation_change_mm: expected a number >= 0"},
       {"a table row short of a cell",
        [](json& j) { j["checks"]["method_check"]["rows"][0] = {"1"}; },
        "/x/solution.json: checks.method_check.rows[0]: expected 2 cells"},
