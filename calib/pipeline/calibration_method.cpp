@@ -2,13 +2,16 @@
 
 #include <algorithm>
 #include <initializer_list>
+#include <iterator>
 #include <stdexcept>
 
 #include "calib/core/error.hpp"
 #include "calib/detect/circle_grid_detector.hpp"
 #include "calib/geometry/planar_pose.hpp"
 #include "calib/line/line_detector.hpp"
+#include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/result_records.hpp"
+#include "calib/pipeline/rod_pipeline.hpp"
 
 namespace spancal {
 
@@ -19,6 +22,29 @@ std::optional<std::string> sizeMismatch(const CameraIntrinsics& in, const cv::Ma
   if (image.cols == in.width && image.rows == in.height) return std::nullopt;
   return "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
          ", the intrinsics are for " + std::to_string(in.width) + "x" + std::to_string(in.height);
+}
+
+// The solve's stages in order, the last being the final solution: each camera's fit and how
+// far the final T_base_cam is from the stage's (generic, for every reader of the record).
+std::vector<RecordStage> stagesOf(
+    std::initializer_list<std::pair<const char*, const ExtrinsicsSolution*>> stages) {
+  const ExtrinsicsSolution& last = *std::prev(stages.end())->second;
+  std::vector<RecordStage> out;
+  for (const auto& [name, sol] : stages) {
+    RecordStage st{name, {}};
+    for (const auto& c : sol->cameras) {
+      RecordStage::Camera sc{c.camera, c.rms_px, 0, 0};
+      for (const auto& f : last.cameras)
+        if (f.camera == c.camera) {
+          const PoseDifference d = poseDifference(c.T_base_cam, f.T_base_cam);
+          sc.rotation_change_arcsec = d.rotation_arcsec;
+          sc.translation_change_mm = d.translation_mm;
+        }
+      st.cameras.push_back(sc);
+    }
+    out.push_back(std::move(st));
+  }
+  return out;
 }
 
 // Method R's detector: the circle grid, built once.
@@ -106,21 +132,10 @@ class RodMethod final : public CalibrationMethod {
     RodPipelineOptions po;
     po.leave_one_out = o.leave_one_out;
     if (o.projected_centre_model) po.solver.centre_model = CentreModel::ProjectedCentre;
-    RodPipelineResult r = solveRodSession(s, po);
-    CalibrationResult out;
-    out.method = Method::R;
-    out.options = o;
-    out.solution = r.joint.extrinsics;
-    out.detections = r.detections;
-    out.leave_one_out.run = o.leave_one_out && s.placements.size() >= 2;
-    out.leave_one_out.max_shift_arcsec = r.leave_one_out.max_shift_arcsec;
-    out.leave_one_out.max_shift_mm = r.leave_one_out.max_shift_mm;
-    out.leave_one_out.prediction_rms_px = r.leave_one_out.prediction_rms_px;
-    for (const auto& p : r.leave_one_out.placements)
-      if (!p.skipped.empty()) ++out.leave_one_out.skipped;
-    out.model_fit = {true, r.gate.pass, r.gate.pass ? "" : r.gate.message()};
-    out.record = rodResultRecord(s, r, o.leave_one_out, po.solver.centre_model);
-    out.detail = std::move(r);
+    const RodPipelineResult r = solveRodSession(s, po);
+    CalibrationResult out{rodResultRecord(s, r, o.leave_one_out, po.solver.centre_model)};
+    out.record.stages = stagesOf(
+        {{"closed form", &r.closed_form.extrinsics}, {"joint adjustment", &r.joint.extrinsics}});
     return out;
   }
 
@@ -151,25 +166,10 @@ class LineMethod final : public CalibrationMethod {
   CalibrationResult calibrate(const Session& s, const CalibrationOptions& o) const override {
     LinePipelineOptions po;
     po.leave_one_out = o.leave_one_out;
-    LinePipelineResult r = solveLineSession(s, po);
-    CalibrationResult out;
-    out.method = Method::L;
-    out.options = o;
-    out.solution = r.report.adjusted;
-    out.detections = r.detections;
-    const LeaveOneOutCheck& loo = r.leave_one_out;
-    out.leave_one_out.run = o.leave_one_out && !loo.placements.empty();
-    for (const auto& p : loo.placements) {
-      out.leave_one_out.max_shift_arcsec =
-          std::max(out.leave_one_out.max_shift_arcsec, p.rotation_change_arcsec);
-      out.leave_one_out.max_shift_mm =
-          std::max(out.leave_one_out.max_shift_mm, p.translation_change_mm);
-    }
-    out.leave_one_out.prediction_rms_px = loo.predicted_rms_px;
-    out.leave_one_out.skipped = static_cast<int>(loo.skipped.size());
-    out.model_fit = {true, r.gate.pass, r.gate.pass ? "" : r.gate.message()};
-    out.record = lineResultRecord(s, r, o.leave_one_out);
-    out.detail = std::move(r);
+    const LinePipelineResult r = solveLineSession(s, po);
+    CalibrationResult out{lineResultRecord(s, r, o.leave_one_out)};
+    out.record.stages = stagesOf(
+        {{"linear solution", &r.report.linear}, {"bundle adjustment", &r.report.adjusted}});
     return out;
   }
 

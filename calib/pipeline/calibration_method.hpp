@@ -6,9 +6,9 @@
 //
 //   target --detector()--> ViewDetector (the target's geometry built once)
 //   image --ViewDetector::detect()--> ViewDetection (a refusal is a value, with the reason)
-//   session --calibrate()--> CalibrationResult (solution + covariance, checks, per-view detail,
-//   and its result record: what is written as solution.json and what the report is built from,
-//   calib/pipeline/result_records.hpp; no second solve)
+//   session --calibrate()--> CalibrationResult: the result record (solution + covariance, the
+//   stages, checks, per-view residuals; calib/pipeline/result_records.hpp), what is written as
+//   solution.json and what the summary and the report are built from (no second solve)
 //   check session + committed extrinsics --check()--> SessionCheck (has the rig moved?
 //   calib/check; nothing is written)
 //   --simulateRig()--> a rendered rig of the method's target (the daemon's demo and tests)
@@ -19,7 +19,6 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -31,8 +30,6 @@
 #include "calib/io/result_record.hpp"
 #include "calib/io/session.hpp"
 #include "calib/optim/observation.hpp"
-#include "calib/pipeline/line_pipeline.hpp"
-#include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/sim/rig_simulation.hpp"
 
 namespace spancal {
@@ -60,35 +57,12 @@ struct CalibrationOptions {
   bool projected_centre_model = false;
 };
 
-// Leaving each placement out in turn (docs/design.md): how far the extrinsics move and how well
-// the left-out placement is predicted.
-struct LeaveOneOutSummary {
-  bool run = false;
-  double max_shift_arcsec = 0, max_shift_mm = 0;  // largest over placements and cameras
-  double prediction_rms_px = 0;
-  int skipped = 0;  // placements that could not be left out (listed in the detail)
-};
-
-// Does the model explain the images (calib/rod/rod_gate.hpp, calib/line/line_gate.hpp)? A
-// session that does not fit is not a calibration, whatever its residuals.
-struct ModelFitSummary {
-  bool checked = false;  // false: the method ran no gate
-  bool pass = true;
-  std::string message;  // the findings, one per line, naming what stands out
-};
-
+// What calibrate() returns: the result record and nothing method-specific. The record
+// (calib/io/result_record.hpp) carries what any reader needs — the solution with each camera's
+// model, the stages before it, every check as generic findings, the views with their residuals
+// — so the offline tool's summary, the report and the service read one type whatever the
+// method. It is what `spancal solve` and the service write as solution.json.
 struct CalibrationResult {
-  Method method = Method::R;
-  CalibrationOptions options;   // as calibrated (the report models the centres the same way)
-  ExtrinsicsSolution solution;  // the joint adjustment, with covariance
-  std::vector<ViewDetectionReport> detections;
-  LeaveOneOutSummary leave_one_out;
-  ModelFitSummary model_fit;
-  // The method's own stages (closed form / linear solution, its checks), for the offline tool's
-  // summary. The report reads only `record`.
-  std::variant<RodPipelineResult, LinePipelineResult> detail;
-  // The solve described whole (calib/io/result_record.hpp), computed with the inputs as the
-  // adjustment left them.
   ResultRecord record;
 };
 

@@ -1,5 +1,8 @@
+#include <algorithm>
 #include <cstdio>
-#include <iostream>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
@@ -20,13 +23,16 @@ struct SolveArgs {
   bool centre_model = false;
 };
 
-void printDetections(const std::vector<ViewDetectionReport>& detections) {
+constexpr const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew",
+                                             "k1", "k2", "p1", "p2", "k3"};
+
+void printDetections(const std::vector<RecordView>& views) {
   std::printf("detections:\n");
-  for (const auto& d : detections) {
+  for (const auto& d : views) {
     if (d.found && d.centre_sigma_px > 0)
       std::printf("  placement %3d  %-8s %2d circles  (centre 1σ %.3f px)\n", d.placement + 1,
                   d.camera.c_str(), d.circles, d.centre_sigma_px);
-    else if (d.found)  // method L's bar detector predicts no per-point 1σ: none is claimed
+    else if (d.found)  // a detector that predicts no per-point 1σ: none is claimed
       std::printf("  placement %3d  %-8s %2d points\n", d.placement + 1, d.camera.c_str(),
                   d.circles);
     else
@@ -35,129 +41,142 @@ void printDetections(const std::vector<ViewDetectionReport>& detections) {
   }
 }
 
-void printCameras(const ExtrinsicsSolution& sol, const ExtrinsicsSolution& initial) {
-  std::printf("  %-8s %28s %22s %22s %8s %10s\n", "camera", "translation mm", "1σ mm", "1σ arcsec",
-              "rms px", "vs initial");
-  for (size_t k = 0; k < sol.cameras.size(); ++k) {
-    const auto& c = sol.cameras[k];
-    const auto& cf = initial.cameras[k];
+// The final solution per camera; "vs" is its translation change from the first stage.
+void printCameras(const ResultRecord& r) {
+  const ExtrinsicsSolution& sol = r.solution;
+  const RecordStage* first = r.stages.size() >= 2 ? &r.stages.front() : nullptr;
+  int fitted = 0;
+  for (const auto& v : r.views) fitted += v.fitted;
+  std::printf("\nextrinsics T_base_cam (base %s), %s over %d views", sol.base_camera.c_str(),
+              r.stages.empty() ? sol.method.c_str() : r.stages.back().name.c_str(), fitted);
+  if (first) std::printf(" (vs the %s)", first->name.c_str());
+  std::printf(":\n  %-8s %28s %22s %22s %8s %10s\n", "camera", "translation mm", "1σ mm",
+              "1σ arcsec", "rms px", "vs first");
+  for (const auto& c : sol.cameras) {
     const Eigen::Vector3d t = c.T_base_cam.translation();
-    const PoseDifference moved = poseDifference(cf.T_base_cam, c.T_base_cam);
+    double moved = 0;
+    if (first)
+      for (const auto& sc : first->cameras)
+        if (sc.camera == c.camera) moved = sc.translation_change_mm;
     std::printf(
         "  %-8s (%9.3f %8.3f %8.3f) (%6.3f %6.3f %6.3f) (%6.2f %6.2f %6.2f) %8.4f %7.3f mm\n",
         c.camera.c_str(), t.x(), t.y(), t.z(), c.sigma_translation_mm.x(),
         c.sigma_translation_mm.y(), c.sigma_translation_mm.z(), c.sigma_rotation_arcsec.x(),
-        c.sigma_rotation_arcsec.y(), c.sigma_rotation_arcsec.z(), c.rms_px, moved.translation_mm);
+        c.sigma_rotation_arcsec.y(), c.sigma_rotation_arcsec.z(), c.rms_px, moved);
   }
   std::printf("  sigma0 %.4f px, dof %d\n", sol.sigma0_px, sol.dof);
 }
 
-constexpr const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew",
-                                             "k1", "k2", "p1", "p2", "k3"};
-
-void printShifts(const std::string& camera, const std::array<double, 10>& shift_sigma) {
-  std::printf("  %-8s", camera.c_str());
-  for (size_t i = 0; i < 10; ++i)
-    if (shift_sigma[i] != 0) std::printf(" %s %+.2fσ", kIntrinsicNames[i], shift_sigma[i]);
-  std::printf("\n");
+void printStages(const std::vector<RecordStage>& stages) {
+  if (stages.empty()) return;
+  std::printf("\nstages (rms; the final T_base_cam's change from the stage's):\n");
+  for (const auto& st : stages)
+    for (size_t k = 0; k < st.cameras.size(); ++k) {
+      const auto& c = st.cameras[k];
+      std::printf("  %-18s %-8s %8.4f px %9.4f mm %8.2f arcsec\n", k == 0 ? st.name.c_str() : "",
+                  c.camera.c_str(), c.rms_px, c.translation_change_mm, c.rotation_change_arcsec);
+    }
 }
 
-// One table for both methods: the 1σ of every non-base camera by source (method L has no rod:
-// its part is 0; its target part is the bar's scale).
-void printBudget(const std::vector<ErrorBudget>& budget) {
-  if (budget.empty()) return;
-  std::printf("\nerror budget (1σ, mm / arcsec): noise, intrinsics, rod, target = total\n");
-  for (const auto& b : budget)
+// The inputs with a stated 1σ as the adjustment left them (none refined: nothing printed).
+void printRefined(const ResultRecord& r) {
+  const RecordRefinedInputs& ref = r.refined;
+  if (ref.passes == 0) return;
+  std::printf(
+      "\nrefined inputs (shift in units of their prior 1σ; %d passes, image residuals weighted "
+      "with σ %.4f px):\n",
+      ref.passes, ref.residual_sigma_px);
+  for (const auto& c : r.solution.cameras) {
+    if (!c.intrinsics_refined) continue;
+    std::printf("  %-8s", c.camera.c_str());
+    for (size_t i = 0; i < 10; ++i)
+      if (c.intrinsics_shift_sigma[i] != 0)
+        std::printf(" %s %+.2fσ", kIntrinsicNames[i], c.intrinsics_shift_sigma[i]);
+    std::printf("\n");
+  }
+  for (size_t g = 1; g < ref.group_offsets_mm.size(); ++g)
+    std::printf("  rod group %zu offset %.4f mm (%+.2fσ)\n", g, ref.group_offsets_mm[g],
+                g < ref.group_offset_shift_sigma.size() ? ref.group_offset_shift_sigma[g] : 0.0);
+  std::printf("  scale of %s %.7f (%+.2fσ)\n", calibrationMethod(r.method).targetName().c_str(),
+              ref.target_scale, ref.target_scale_shift_sigma);
+}
+
+// Every non-base camera's 1σ by source (a method without a rod has 0 there).
+void printBudget(const ExtrinsicsSolution& sol) {
+  bool header = false;
+  for (const auto& c : sol.cameras) {
+    if (!c.has_budget) continue;
+    if (!header)
+      std::printf("\nerror budget (1σ, mm / arcsec): noise, intrinsics, rod, target = total\n");
+    header = true;
+    const ErrorBudget& b = c.budget;
     std::printf("  %-8s %.4f/%.2f  %.4f/%.2f  %.4f/%.2f  %.4f/%.2f = %.4f/%.2f\n", b.camera.c_str(),
                 b.noise_mm, b.noise_arcsec, b.intrinsics_mm, b.intrinsics_arcsec, b.rod_mm,
                 b.rod_arcsec, b.target_mm, b.target_arcsec, b.total_mm, b.total_arcsec);
-}
-
-void printSummary(const LinePipelineResult& r) {
-  printDetections(r.detections);
-  std::printf(
-      "\nextrinsics T_base_cam (base %s), bundle adjustment over %zu views (vs the linear "
-      "solution):\n",
-      r.report.adjusted.base_camera.c_str(), r.input.views.size());
-  printCameras(r.report.adjusted, r.report.linear);
-  if (!r.leave_one_out.placements.empty())
-    std::printf(
-        "\nleave-one-placement-out: prediction rms %.4f px (fitted %.4f px) over %zu "
-        "placements\n",
-        r.leave_one_out.predicted_rms_px, r.leave_one_out.fitted_rms_px,
-        r.leave_one_out.placements.size());
-  for (const auto& sk : r.leave_one_out.skipped)
-    std::printf("  placement %d not checked: %s\n", sk.placement + 1, sk.reason.c_str());
-  const LineRefinedInputs& ref = r.report.refined;
-  if (r.input.uncertainty.any()) {
-    std::printf(
-        "\nrefined inputs (shift in units of their prior 1σ; %d passes, image residuals "
-        "weighted with σ %.4f px):\n",
-        ref.passes, ref.residual_sigma_px);
-    for (const auto& c : r.input.cameras) {
-      const auto it = ref.intrinsics_shift_sigma.find(c.name);
-      if (it != ref.intrinsics_shift_sigma.end()) printShifts(c.name, it->second);
-    }
-    std::printf("  bar scale %.7f (%+.2fσ)\n", ref.spacing_scale, ref.spacing_shift_sigma);
   }
-  printBudget(r.report.budget);
-  std::printf("\nmodel-fit gate: %s\n", r.gate.pass ? "pass" : "REFUSED");
-  for (const auto& c : r.gate.cameras)
-    std::printf("  %-8s sigma0 %.4f px (%.2f× predicted), imaged size %+.3f %%\n", c.camera.c_str(),
-                c.sigma0_px, c.chi2_ratio, 100 * c.size_error);
 }
 
-void printSummary(const RodPipelineResult& r) {
-  printDetections(r.detections);
-  std::printf(
-      "\nextrinsics T_base_cam (base %s), joint adjustment over %zu views (vs the "
-      "closed form):\n",
-      r.joint.extrinsics.base_camera.c_str(), r.input.views.size());
-  printCameras(r.joint.extrinsics, r.closed_form.extrinsics);
-  std::printf("  closed form rms:");
-  for (const auto& c : r.closed_form.extrinsics.cameras)
-    std::printf(" %s %.4f px", c.camera.c_str(), c.rms_px);
+void printModelFit(const RecordModelFit& m) {
+  if (!m.checked) {
+    std::printf("\nmodel-fit gate: not run\n");
+    return;
+  }
+  std::printf("\nmodel-fit gate: %s", m.pass ? "pass" : "REFUSED");
+  if (m.predicted_sigma_px > 0)
+    std::printf(" (sigma0 %.4f px, detector predicts %.4f px)", m.sigma0_px, m.predicted_sigma_px);
   std::printf("\n");
-  if (!r.reverse.empty()) {
-    std::printf(
-        "\nreverse calculation (paper sec. 4.3; distance of corresponding points vs rod "
-        "offset):\n");
-    for (const auto& p : r.reverse)
-      std::printf(
-          "  placement %3d  %s-%s  %2d points  expected %.1f mm  mean %+.4f  rms %.4f  max %.4f "
-          "mm\n",
-          p.placement + 1, p.camera_a.c_str(), p.camera_b.c_str(), p.points, p.expected_mm,
-          p.mean_deviation_mm, p.rms_deviation_mm, p.max_abs_deviation_mm);
-  }
-  const RodRefinedInputs& ref = r.joint.refined;
-  if (r.input.uncertainty.any()) {
-    std::printf(
-        "\nrefined inputs (shift in units of their prior 1σ; %d passes, image residuals "
-        "weighted with σ %.4f px):\n",
-        ref.passes, ref.residual_sigma_px);
-    for (size_t k = 0; k < r.input.cameras.size(); ++k)
-      printShifts(r.input.cameras[k].name, ref.intrinsics_shift_sigma[k]);
-    for (size_t g = 1; g < ref.group_offsets_mm.size(); ++g)
-      std::printf("  rod group %zu offset %.4f mm (%+.2fσ)\n", g, ref.group_offsets_mm[g],
-                  ref.offset_shift_sigma[g]);
-    std::printf("  plate scale %.7f (%+.2fσ)\n", ref.plate_scale, ref.plate_scale_shift_sigma);
-  }
-  printBudget(r.joint.budget);
-  std::printf("\nmodel-fit gate: %s (sigma0 %.4f px, detector predicts %.4f px)\n",
-              r.gate.pass ? "pass" : "REFUSED", r.gate.sigma0_px, r.gate.predicted_sigma_px);
-  for (const auto& c : r.gate.cameras)
+  for (const auto& c : m.cameras)
     std::printf("  %-8s sigma0 %.4f px (%.2f× predicted), imaged size %+.3f %%\n", c.camera.c_str(),
                 c.sigma0_px, c.chi2_ratio, 100 * c.size_error);
-  if (!r.leave_one_out.placements.empty()) {
-    const auto& l = r.leave_one_out;
-    std::printf(
-        "\nleave-one-placement-out: prediction rms %.4f px over %d points; extrinsics move "
-        "up to %.2f arcsec / %.4f mm\n",
-        l.prediction_rms_px, l.predicted_points, l.max_shift_arcsec, l.max_shift_mm);
-    for (const auto& p : l.placements)
-      if (!p.skipped.empty())
-        std::printf("  placement %d not checked: %s\n", p.placement + 1, p.skipped.c_str());
+}
+
+void printLeaveOneOut(const RecordLeaveOneOut& l) {
+  if (!l.run) return;  // the record's notes say why
+  std::printf(
+      "\nleave-one-placement-out: prediction rms %.4f px (fitted %.4f px) over %zu placements; "
+      "extrinsics move up to %.4f mm / %.2f arcsec\n",
+      l.prediction_rms_px, l.fitted_rms_px, l.placements.size() - static_cast<size_t>(l.skipped),
+      l.max_shift_mm, l.max_shift_arcsec);
+  for (const auto& p : l.placements)
+    if (!p.checked)
+      std::printf("  placement %d not checked: %s\n", p.placement + 1, p.skipped.c_str());
+}
+
+// The method's own check, as the table the report shows.
+void printCheckTable(const RecordCheckTable& t) {
+  if (t.title.empty()) return;
+  std::printf("\n%s:\n", t.title.c_str());
+  if (!t.unavailable.empty()) {
+    std::printf("  not available: %s\n", t.unavailable.c_str());
+    return;
   }
+  std::vector<size_t> width(t.columns.size());
+  for (size_t i = 0; i < t.columns.size(); ++i) {
+    width[i] = t.columns[i].size();
+    for (const auto& row : t.rows) width[i] = std::max(width[i], row[i].size());
+  }
+  const auto line = [&](const std::vector<std::string>& cells) {
+    std::string s = " ";
+    for (size_t i = 0; i < cells.size() && i < width.size(); ++i)
+      s += "  " + std::string(width[i] - std::min(width[i], cells[i].size()), ' ') + cells[i];
+    std::printf("%s\n", s.c_str());
+  };
+  line(t.columns);
+  for (const auto& row : t.rows) line(row);
+  if (!t.headline.empty()) std::printf("  %s\n", t.headline.c_str());
+}
+
+// The offline summary, from the result record alone: the same for every method.
+void printSummary(const ResultRecord& r) {
+  printDetections(r.views);
+  printCameras(r);
+  printStages(r.stages);
+  printRefined(r);
+  printBudget(r.solution);
+  printModelFit(r.model_fit);
+  printLeaveOneOut(r.leave_one_out);
+  printCheckTable(r.method_check);
+  for (const auto& n : r.notes) std::printf("note: %s\n", n.c_str());
 }
 
 }  // namespace
@@ -177,18 +196,17 @@ Runner addSolveCommand(CLI::App& app) {
     CalibrationOptions o;
     o.leave_one_out = !args->no_leave_one_out;
     o.projected_centre_model = args->centre_model;
-    const CalibrationResult r = [&] {
+    ResultRecord record = [&] {
       Progress p("solve: detecting and solving " + std::to_string(s.placements.size()) +
                  " placements (method " + methodName(s.method) + ")");
-      return calibrateSession(s, o);
+      return calibrateSession(s, o).record;
     }();
-    std::visit([](const auto& detail) { printSummary(detail); }, r.detail);
+    printSummary(record);
     // A session the model does not explain is not a calibration (docs/design.md).
-    if (r.model_fit.checked && !r.model_fit.pass)
+    if (record.model_fit.checked && !record.model_fit.pass)
       throw SolveError("the model does not fit the session; nothing written:\n" +
-                       r.model_fit.message);
-    const ExtrinsicsSolution& result = r.solution;
-    ResultRecord record = r.record;
+                       record.model_fit.message);
+    const ExtrinsicsSolution& result = record.solution;
     record.gates_source = "spancal solve --max-rms-px";
     for (const auto& c : result.cameras) {
       record.gates.push_back({"max_camera_rms_px", c.camera, c.rms_px, args->max_rms_px, true,

@@ -219,7 +219,7 @@ SolveOutcome MethodSolver::solve(const Session& session) const {
   SolveOutcome o;
   try {
     auto result = std::make_shared<CalibrationResult>(calibrateSession(session, options_));
-    o.solution = result->solution;
+    o.solution = result->record.solution;
     o.diagnostics = diagnosticsOf(*result);
     o.result = std::move(result);
     o.ok = true;

@@ -48,14 +48,7 @@ std::vector<std::string> cameraNames(const Session& s) {
 }  // namespace
 
 SolveDiagnostics diagnosticsOf(const CalibrationResult& result) {
-  SolveDiagnostics d;
-  d.leave_one_out_run = result.leave_one_out.run;
-  d.leave_one_out_arcsec = result.leave_one_out.max_shift_arcsec;
-  d.leave_one_out_mm = result.leave_one_out.max_shift_mm;
-  d.model_fit_checked = result.model_fit.checked;
-  d.model_fit_pass = result.model_fit.pass;
-  d.model_fit_message = result.model_fit.message;
-  return d;
+  return diagnosticsOf(result.record);
 }
 
 SolveDiagnostics diagnosticsOf(const ResultRecord& rec) {

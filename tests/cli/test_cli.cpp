@@ -61,7 +61,7 @@ TEST_F(Cli, SolvesAndComparesASimulatedSession) {
   const auto d = copy("ok");
   const CliRun solve = run("solve " + d.string());
   ASSERT_EQ(solve.exit_code, 0) << solve.output;
-  EXPECT_NE(solve.output.find("reverse calculation"), std::string::npos);
+  EXPECT_NE(solve.output.find("Reverse calculation (Wu et al. 2018"), std::string::npos);
   EXPECT_TRUE(wroteExtrinsics(d));
   const CliRun cmp = run("compare " + d.string() + " --max-translation-mm 0.1");
   EXPECT_EQ(cmp.exit_code, 0) << cmp.output;
@@ -146,10 +146,11 @@ TEST_F(Cli, MethodLSummaryPrintsTheRefinedInputsAndTheErrorBudget) {
   std::ofstream(d / kSessionFile) << j.dump(2);
   const CliRun solve = run("solve " + d.string() + " --no-leave-one-out");
   ASSERT_EQ(solve.exit_code, 0) << solve.output;
-  for (const char* want : {"refined inputs (shift in units of their prior 1σ", "bar scale 1.0",
-                           "error budget (1σ, mm / arcsec): noise, intrinsics, "
-                           "rod, target = total",
-                           "model-fit gate: pass"})
+  for (const char* want :
+       {"refined inputs (shift in units of their prior 1σ", "scale of the bar 1.0",
+        "error budget (1σ, mm / arcsec): noise, intrinsics, "
+        "rod, target = total",
+        "model-fit gate: pass"})
     EXPECT_NE(solve.output.find(want), std::string::npos) << want << " in\n" << solve.output;
   // cam2's line: five parts, the rod's 0, the bar's and the intrinsics' not.
   const std::regex line(

@@ -264,13 +264,13 @@ Session withIntrinsicsOff(const std::filesystem::path& dir, double target_scale_
 // and its extrinsics belong to those. The report's residuals are the solver's: the residual RMS
 // of each camera and overall equals the solve's fit, and the camera models shown are the refined.
 void expectTheSolversResiduals(const Session& s) {
-  const CalibrationResult res = calibrateSession(s);
+  const ResultRecord rec = calibrateSession(s).record;
   ReportOptions o;
   o.guidance.min_points = calibrationMethod(s.method).defaultMinPointsPerView();
-  const CalibrationReport r = buildReport(s, res.record, o);
+  const CalibrationReport r = buildReport(s, rec, o);
   double ss = 0;
   int n = 0;
-  for (const auto& c : res.solution.cameras) {
+  for (const auto& c : rec.solution.cameras) {
     const CameraSection* sec = r.camera(c.camera);
     ASSERT_NE(sec, nullptr);
     EXPECT_EQ(static_cast<int>(sec->residuals.size()), c.points) << c.camera;
@@ -292,10 +292,15 @@ void expectTheSolversResiduals(const Session& s) {
   EXPECT_NEAR(r.fit_rms_px, fit, 1e-9 * fit);
   std::printf("%s overall: report rms %.10f px, solve %.10f px\n", methodName(s.method).c_str(),
               r.fit_rms_px, fit);
-  EXPECT_NE(res.record.refined.target_scale, 1.0);
+  EXPECT_NE(rec.refined.target_scale, 1.0);
   std::printf("%s %s\n", methodName(s.method).c_str(), r.method_check.headline.c_str());
-  if (const auto* rod = std::get_if<RodPipelineResult>(&res.detail)) {
-    // The reverse calculation with the given inputs, as before issue 19, for comparison.
+  if (s.method == Method::R) {
+    // The reverse calculation with the given inputs, as before issue 19, for comparison: the
+    // pipeline's own solve (the record keeps only the solver's).
+    RodPipelineOptions po;
+    po.leave_one_out = false;
+    const RodPipelineResult direct = solveRodSession(s, po);
+    const RodPipelineResult* rod = &direct;
     double rss = 0;
     int np = 0;
     for (const auto& p : reverseCalculation(rod->input, rod->joint)) {
