@@ -11,13 +11,18 @@
 #include "calib/pipeline/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/cli/progress.hpp"
+#include "daemon/spancald/revision_files.hpp"
 
 namespace spancal::cli {
 
 namespace {
 
+using daemon::RevisionContent;
+using daemon::revisionContent;
+
 struct SolveArgs {
   std::string dir;
+  std::string out;  // the calibration's files (empty: DIR)
   double max_rms_px = 1.0;
   bool no_leave_one_out = false;
   bool centre_model = false;
@@ -179,13 +184,25 @@ void printSummary(const ResultRecord& r) {
   for (const auto& n : r.notes) std::printf("note: %s\n", n.c_str());
 }
 
+// The calibration's files as a committed revision holds them (daemon/spancald/revision_files.hpp:
+// extrinsics.{json,yaml}, a model file per camera, SHA256SUMS), so an offline calibration gives a
+// measurement system the same set as the service. The one call of revisionContent here.
+RevisionContent offlineRevision(const Session& s, const ResultRecord& record) {
+  return revisionContent(record.solution, {s.id, utcNowIso8601(), 1});
+}
+
 }  // namespace
 
 Runner addSolveCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
-      "solve", "Detect, solve and write DIR/extrinsics.{yaml,json} and DIR/solution.json");
+      "solve",
+      "Detect, solve and write DIR/solution.json and the calibration's files (extrinsics.{yaml,"
+      "json}, camera_<name>.yaml/.cameramodel, SHA256SUMS) into DIR or --out");
   auto args = std::make_shared<SolveArgs>();
   cmd->add_option("DIR", args->dir, "Session directory (docs/session-format.md)")->required();
+  cmd->add_option("--out", args->out,
+                  "Folder for the calibration's files (default DIR; created if missing); "
+                  "solution.json stays in DIR, where `spancal report` reads it");
   cmd->add_option("--max-rms-px", args->max_rms_px,
                   "Refuse (write nothing) when a camera's reprojection RMS exceeds this");
   cmd->add_flag("--no-leave-one-out", args->no_leave_one_out, "Skip the leave-one-out check");
@@ -193,6 +210,9 @@ Runner addSolveCommand(CLI::App& app) {
                 "Model centres as projected circle centres (the papers' biased model)");
   return [args]() {
     const Session s = loadSession(args->dir);
+    const std::filesystem::path out = args->out.empty() ? s.dir : std::filesystem::path(args->out);
+    if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
+      throw InputError("--out " + out.string() + ": exists and is not a folder; give a folder");
     CalibrationOptions o;
     o.leave_one_out = !args->no_leave_one_out;
     o.projected_centre_model = args->centre_model;
@@ -206,9 +226,8 @@ Runner addSolveCommand(CLI::App& app) {
     if (record.model_fit.checked && !record.model_fit.pass)
       throw SolveError("the model does not fit the session; nothing written:\n" +
                        record.model_fit.message);
-    const ExtrinsicsSolution& result = record.solution;
     record.gates_source = "spancal solve --max-rms-px";
-    for (const auto& c : result.cameras) {
+    for (const auto& c : record.solution.cameras) {
       record.gates.push_back({"max_camera_rms_px", c.camera, c.rms_px, args->max_rms_px, true,
                               c.rms_px <= args->max_rms_px, " px"});
       if (c.rms_px > args->max_rms_px)
@@ -216,15 +235,27 @@ Runner addSolveCommand(CLI::App& app) {
                          " px exceeds --max-rms-px " + std::to_string(args->max_rms_px) +
                          "; nothing written");
     }
-    // Checked before anything is written: a record that cannot be written refuses the solve.
+    // Both made before anything is written: a record or model file that cannot be made refuses
+    // the solve.
     const std::string record_text = resultRecordToJson(record).dump(1) + "\n";
-    writeExtrinsics(s.dir, result, {s.id, utcNowIso8601(), 1});
-    std::printf("\nwrote %s and %s\n", (s.dir / kExtrinsicsYaml).c_str(),
-                (s.dir / kExtrinsicsJson).c_str());
+    const RevisionContent files = offlineRevision(s, record);
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (!std::filesystem::is_directory(out))
+      throw InputError("--out " + out.string() + ": not a folder I can create (" + ec.message() +
+                       "); nothing written");
+    // SHA256SUMS is the list's last file: until it is written `sha256sum -c` fails on a half-
+    // written set.
+    std::printf("\n");
+    for (const auto& [name, content] : files.files) {
+      writeFileAtomically(out / name, content);
+      std::printf("wrote %s\n", (out / name).c_str());
+    }
+    for (const auto& n : files.notes) std::printf("note: %s\n", n.c_str());
     writeFileAtomically(s.dir / kResultRecordFile, record_text);
     std::printf("wrote %s (the result record: `spancal report` reads it)\n",
                 (s.dir / kResultRecordFile).c_str());
-    for (const auto& f : writeRefinedIntrinsics(s.dir, result))
+    for (const auto& f : writeRefinedIntrinsics(out, record.solution))
       std::printf("wrote %s (refined intrinsics)\n", f.c_str());
     return 0;
   };
