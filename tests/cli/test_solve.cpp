@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <regex>
@@ -161,6 +162,8 @@ void expectModelFiles(const fs::path& dir, const ResultRecord& r, const fs::path
     ASSERT_EQ(mp.px.size(), px.size()) << mp.error;
     double worst = 0;
     for (size_t i = 0; i < px.size(); ++i) worst = std::max(worst, (mp.px[i] - px[i]).norm());
+    std::printf("%s: mrcal vs spancal, %zu points: largest difference %.3g px\n", c.camera.c_str(),
+                px.size(), worst);
     EXPECT_LT(worst, 1e-6) << c.camera;
   }
 }
