@@ -59,7 +59,7 @@ struct CalibrationOptions {
 
 // What calibrate() returns: the result record and nothing method-specific. The record
 // (calib/io/result_record.hpp) carries what any reader needs — the solution with each camera's
-// model, the stages before it, every check as generic findings, the views with their residuals
+// model, the solve's stages, every check as generic findings, the views with their residuals
 // — so the offline tool's summary, the report and the service read one type whatever the
 // method. It is what `spancal solve` and the service write as solution.json.
 struct CalibrationResult {
