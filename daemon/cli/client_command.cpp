@@ -162,9 +162,31 @@ void printSigma(const nlohmann::json& cameras) {
     if (c.is_object() && c.contains("sigma_translation_mm") &&
         c["sigma_translation_mm"].is_number() && c.contains("sigma_rotation_arcsec") &&
         c["sigma_rotation_arcsec"].is_number())
-      std::printf("  %s 1σ %.4f mm / %.2f″\n", str(c, "name").c_str(),
-                  c["sigma_translation_mm"].get<double>(),
-                  c["sigma_rotation_arcsec"].get<double>());
+      std::printf("  %s 1σ %.4f mm / %.2f″%s\n", str(c, "name").c_str(),
+                  c["sigma_translation_mm"].get<double>(), c["sigma_rotation_arcsec"].get<double>(),
+                  str(c, "intrinsics").empty()
+                      ? ""
+                      : (", intrinsics " + str(c, "intrinsics")).c_str());
+}
+
+// One revision of `history` as its result record says (the service's historyJson).
+void printRevision(const nlohmann::json& r) {
+  std::printf("revision %s  committed %s  session %s  method %s",
+              r.value("revision", nlohmann::json()).dump().c_str(), str(r, "created").c_str(),
+              str(r, "session_id").c_str(), str(r, "method").c_str());
+  if (!str(r, "solved").empty()) std::printf("  solved %s", str(r, "solved").c_str());
+  std::printf("\n");
+  if (!str(r, "error").empty()) {
+    std::printf("  DOES NOT VERIFY: %s\n", str(r, "error").c_str());
+    return;
+  }
+  if (!str(r, "note").empty()) std::printf("  %s\n", str(r, "note").c_str());
+  if (!r.contains("cameras") || !r["cameras"].is_array()) return;
+  for (const auto& c : r["cameras"])
+    if (c.value("base", false))
+      std::printf("  %s base camera, intrinsics %s\n", str(c, "name").c_str(),
+                  str(c, "intrinsics").c_str());
+  printSigma(r["cameras"]);
 }
 
 void printCommitted(const nlohmann::json& c) {
@@ -173,6 +195,8 @@ void printCommitted(const nlohmann::json& c) {
                 c["revision"].dump().c_str(), str(c, "session_id").c_str(),
                 str(c, "created").c_str(), str(c, "method").c_str());
     if (c.contains("cameras")) printSigma(c["cameras"]);
+    if (!str(c, "cameras_error").empty())
+      std::printf("  no 1σ: %s\n", str(c, "cameras_error").c_str());
   } else if (c.is_object() && c.contains("error"))
     std::printf("committed: unreadable: %s\n", str(c, "error").c_str());
   else
@@ -409,17 +433,16 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
       if (*as_json) return 0;
       if (verb == "export") {
         std::fputs(answer.value("content", std::string()).c_str(), stdout);
+      // Not in the content (a script's file stays the revision's bytes): on stderr.
+      if (!str(answer, "note").empty())
+        std::fprintf(stderr, "spancal export: %s\n", str(answer, "note").c_str());
       } else if (verb == "status") {
         printStatus(answer.contains("status") ? answer["status"] : answer);
       } else if (verb == "history") {
         const auto& revs = answer.contains("history") ? answer["history"] : answer;
         if (revs.is_array()) {
           if (revs.empty()) std::printf("no revision committed yet\n");
-          for (const auto& r : revs)
-            std::printf("revision %s  %s  session %s  method %s  %s\n",
-                        r.value("revision", nlohmann::json()).dump().c_str(),
-                        str(r, "created").c_str(), str(r, "session_id").c_str(),
-                        str(r, "method").c_str(), str(r, "checksum").c_str());
+          for (const auto& r : revs) printRevision(r);
         } else {
           std::printf("%s\n", answer.dump(2).c_str());
         }

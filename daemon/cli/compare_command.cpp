@@ -4,9 +4,9 @@
 #include <tuple>
 
 #include "calib/core/error.hpp"
-#include "calib/io/extrinsics_file.hpp"
 #include "calib/sim/rod_session.hpp"
 #include "daemon/cli/commands.hpp"
+#include "daemon/cli/result_source.hpp"
 
 namespace spancal::cli {
 
@@ -16,16 +16,25 @@ Runner addCompareCommand(CLI::App& app) {
   auto dir = std::make_shared<std::string>();
   auto max_mm = std::make_shared<double>(-1);
   auto max_sigma = std::make_shared<double>(5);
-  cmd->add_option("DIR", *dir, "Session directory")->required();
+  auto revision = std::make_shared<std::string>();
+  cmd->add_option("DIR", *dir, "Session directory (its ground truth; its solution.json unless --revision)")
+      ->required();
+  cmd->add_option("--revision", *revision,
+                  "Compare a committed revision instead (its folder, a file in it, or spancald's "
+                  "[output] dir): its result record");
   cmd->add_option("--max-translation-mm", *max_mm,
                   "Exit 1 when any camera's translation error exceeds this (-1: no limit)");
   cmd->add_option("--max-sigma", *max_sigma,
                   "Exit 1 when any camera's rotation or translation error exceeds this many "
                   "predicted 1σ (-1: no limit)");
-  return [dir, max_mm, max_sigma]() {
-    const std::filesystem::path d(*dir);
+  return [dir, max_mm, max_sigma, revision]() {
+    namespace fs = std::filesystem;
+    const fs::path d(*dir);
     const GroundTruth truth = readGroundTruth(d / kGroundTruthFile);
-    const ExtrinsicsSolution sol = readExtrinsicsJson(d / kExtrinsicsJson);
+    // The result record's solution, as every consumer reads it (result_source.hpp).
+    const ResultSource result = readResultSource(revision->empty() ? d : fs::path(*revision),
+                                                 "compare");
+    const ExtrinsicsSolution& sol = result.record.solution;
     // Truth is in the frame of its first camera; the result in its base camera's frame.
     auto truthIndex = [&](const std::string& name) {
       for (size_t k = 0; k < truth.cameras.size(); ++k)

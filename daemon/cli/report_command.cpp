@@ -46,8 +46,9 @@ Runner addReportCommand(CLI::App& app) {
   cmd->add_option("SESSION_DIR", a->dir, "Session directory (docs/session-format.md)")->required();
   cmd->add_option("--out", a->out, "Report file (default SESSION_DIR/report.html)");
   cmd->add_option("--previous", a->previous,
-                  "Previous extrinsics.json to diff against (default: the newest in "
-                  "SESSION_DIR/history/, if any)");
+                  "Previous calibration to diff against: a committed revision (its folder, a "
+                  "file in it, or spancald's [output] dir), read from its result record "
+                  "(default: the newest SESSION_DIR/history/rNNNNNN.json, if any)");
   cmd->add_option("--config", a->config, "spancald configuration whose [gates] to apply");
   cmd->add_flag("--no-leave-one-out", a->no_leave_one_out,
                 "Skip the leave-one-out check when the session must be solved");

@@ -1,14 +1,15 @@
-// spancal verify: has the rig moved? A check session against the committed extrinsics
-// (calib/check). Reads the session and the committed file, writes only DIR/check.json.
+// spancal verify: has the rig moved? A check session against a committed revision (calib/check),
+// read through readCommittedResult, or a solved session (result_source.hpp): its result record's
+// camera models, T_base_cam and covariances. Reads both, writes only DIR/check.json.
 #include <cmath>
 #include <cstdio>
 
 #include "calib/check/check_session.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
-#include "calib/io/extrinsics_file.hpp"
 #include "calib/pipeline/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
+#include "daemon/cli/result_source.hpp"
 
 namespace spancal::cli {
 
@@ -30,7 +31,11 @@ Runner addVerifyCommand(CLI::App& app) {
       "exit 0 holds, 3 moved or does not fit, 4 cannot tell");
   auto args = std::make_shared<VerifyArgs>();
   cmd->add_option("DIR", args->dir, "Check session directory (docs/session-format.md)")->required();
-  cmd->add_option("--against", args->against, "Committed extrinsics.json to check")->required();
+  cmd->add_option("--against", args->against,
+                  "The calibration to check: a committed revision (its folder history/rNNNNNN, a "
+                  "file in it, or spancald's [output] dir for the current one) or a session "
+                  "solved by `spancal solve`")
+      ->required();
   cmd->add_option("--false-alarm", args->false_alarm,
                   "Probability that an unmoved rig is reported moved, per check")
       ->check(CLI::Range(1e-9, 0.5))
@@ -45,8 +50,10 @@ Runner addVerifyCommand(CLI::App& app) {
       ->capture_default_str();
   return [args]() {
     const Session s = loadSession(args->dir);
-    ExtrinsicsMetadata meta;
-    const ExtrinsicsSolution committed = readExtrinsicsJson(args->against, &meta);
+    const ResultSource result = readResultSource(args->against, "verify");
+    const ExtrinsicsSolution& committed = result.record.solution;
+    const std::string record_file = result.file.string();
+    const int revision = result.revision;
     RigCheckOptions opt;
     opt.false_alarm_rate = args->false_alarm;
     opt.min_points = args->min_points;
@@ -76,10 +83,10 @@ Runner addVerifyCommand(CLI::App& app) {
             cc.sigma_rotation_arcsec, cc.mahalanobis, cc.mahalanobis_limit, cc.change_dof);
     }
     std::printf("%s (revision %d, %d placement%s, false-alarm rate %.3g)\n",
-                c.check.summary.c_str(), meta.revision, c.check.placements,
+                c.check.summary.c_str(), revision, c.check.placements,
                 c.check.placements == 1 ? "" : "s", opt.false_alarm_rate);
     writeFileAtomically(std::filesystem::path(args->dir) / "check.json",
-                        checkToJson(c, args->against, meta.revision).dump(2) + "\n", 0644);
+                        checkToJson(c, record_file, revision).dump(2) + "\n", 0644);
     switch (c.check.verdict) {
       case CheckVerdict::Holds:
         return 0;

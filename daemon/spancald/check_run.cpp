@@ -6,8 +6,8 @@
 #include "calib/check/check_session.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
-#include "calib/io/extrinsics_file.hpp"
 #include "calib/pipeline/calibration_method.hpp"
+#include "daemon/spancald/revision_files.hpp"
 
 #include <fstream>
 #include <map>
@@ -58,11 +58,21 @@ std::vector<PlanPlacement> checkPlan(const DaemonConfig& config) {
   return plan;
 }
 
-CheckRun runCheckSession(const Session& session, const std::filesystem::path& committed_file,
+CheckRun runCheckSession(const Session& session, const std::filesystem::path& revision_dir,
                          int revision, const CheckConfig& config) {
   CheckRun run;
   try {
-    const ExtrinsicsSolution committed = readExtrinsicsJson(committed_file);
+    const std::filesystem::path committed_file = revision_dir / kResultRecordFile;
+    ExtrinsicsSolution committed;
+    try {
+      committed = readCommittedResult(revision_dir, revision).record.solution;
+    } catch (const RevisionPredatesRecord& e) {
+      // Its extrinsics.json may lack the camera models or the covariance given them: a check
+      // against it could count twice what it holds, or pair the wrong intrinsics.
+      throw InputError(std::string("check refused: ") + e.what() +
+                       " (the check tests against the camera models and covariance of the "
+                       "revision's result record)");
+    }
     RigCheckOptions opt;
     opt.false_alarm_rate = config.false_alarm;
     opt.min_points = config.min_points;

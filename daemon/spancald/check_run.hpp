@@ -1,6 +1,6 @@
 #pragma once
 // spancald's check session (docs/check.md): the [check] section of the configuration, the
-// check's plan, and the run of a recorded check session against the committed extrinsics —
+// check's plan, and the run of a recorded check session against the committed revision —
 // detection and calib/check's rig check, its record (check.json) and report page (check.html)
 // in the session folder. Nothing is committed; the extrinsics file is only read.
 #include <filesystem>
@@ -28,10 +28,12 @@ struct CheckRun {
   nlohmann::json status;  // what `status` shows as last_check
 };
 
-// Runs the check of `session` (recorded by the service) against `committed_file` (the
-// committed extrinsics.json, revision `revision`); writes check.json and check.html into the
-// session folder and logs each camera's answer. Never throws.
-CheckRun runCheckSession(const Session& session, const std::filesystem::path& committed_file,
+// Runs the check of `session` (recorded by the service) against the committed revision in
+// `revision_dir` (revision `revision`), read through readCommittedResult: the camera models,
+// T_base_cam and covariances of its result record. A revision without one (committed by an
+// older spancald) is refused, saying so. Writes check.json and check.html into the session
+// folder and logs each camera's answer. Never throws.
+CheckRun runCheckSession(const Session& session, const std::filesystem::path& revision_dir,
                          int revision, const CheckConfig& config);
 
 // The last check's answer across restarts: `status` shows it until the next check, and the

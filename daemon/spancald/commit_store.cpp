@@ -361,15 +361,15 @@ void CommitStore::repair() {
   repair_log_.push_back("made revision " + std::to_string(newest) + " current (" + why + ")");
 }
 
-CommitRecord CommitStore::commit(const ExtrinsicsSolution& solution,
-                                 const std::string& session_id) {
+CommitRecord CommitStore::commit(const ResultRecord& record) {
+  const ExtrinsicsSolution& solution = record.solution;
   if (solution.cameras.empty()) throw InputError("commit refused: the solution has no cameras");
   if (!finite(solution)) throw InputError("commit refused: the solution has non-finite values");
   ExtrinsicsMetadata meta;
-  meta.session_id = session_id;
+  meta.session_id = record.session_id;
   meta.created = utcNowIso8601();
   meta.revision = highWaterMark() + 1;
-  const RevisionContent content = revisionContent(solution, meta);  // may refuse: nothing written
+  const RevisionContent content = revisionContent(record, meta);  // may refuse: nothing written
   // The number is taken before any file of it exists: a crash from here on never lets a later
   // commit reuse it for other content.
   const fs::path hist = options_.dir / "history";

@@ -3,8 +3,8 @@
 // docs/output-format.md).
 //
 //   <dir>/history/r<NNNNNN>/           one committed revision, whole (revision_files.hpp):
-//                                      extrinsics.{json,yaml}, camera_<name>.{yaml,cameramodel},
-//                                      SHA256SUMS
+//                                      extrinsics.{json,yaml}, solution.json (the result record),
+//                                      camera_<name>.{yaml,cameramodel}, SHA256SUMS
 //   <dir>/current -> history/r<NNNNNN> the revision in use (a relative symbolic link)
 //   <dir>/extrinsics.yaml, .json       links to current/extrinsics.*, for existing readers
 //   <dir>/history/last_revision        the highest revision number ever started
@@ -43,8 +43,6 @@
 
 namespace spancal::daemon {
 
-inline constexpr const char* kCurrentLink = "current";
-
 struct CommitStoreOptions {
   std::filesystem::path dir;
   unsigned mode = 0640;
@@ -69,9 +67,11 @@ class CommitStore {
   std::optional<CommitRecord> currentOrNone() const;
   // The highest revision number ever used (folders, the persisted mark, the current link).
   int highWaterMark() const;
-  // Writes a new revision and makes it current; returns it. Refuses a solution with no cameras,
-  // non-finite numbers or without its intrinsics (InputError), before writing anything.
-  CommitRecord commit(const ExtrinsicsSolution& solution, const std::string& session_id);
+  // Writes a new revision of the result record `record` (its session's, solution.json, and the
+  // files derived from it: revisionContent) and makes it current; returns it. Refuses a
+  // solution with no cameras, non-finite numbers or without its intrinsics (InputError), before
+  // writing anything.
+  CommitRecord commit(const ResultRecord& record);
   // Revisions in history/, newest first (a folder that does not verify is listed with an empty
   // checksum).
   std::vector<CommitRecord> history() const;

@@ -120,7 +120,9 @@ int run(const fs::path& out, const DemoRigOptions& o) {
   }
 
   const fs::path file = config.output.dir / kExtrinsicsJson;
-  const ExtrinsicsSolution got = readExtrinsicsJson(file);
+  // The committed revision's result record, as every consumer reads it.
+  const CommittedResult committed = readCommittedResult(resolveRevisionDir(config.output.dir));
+  const ExtrinsicsSolution& got = committed.record.solution;
   std::cout << "\ncommitted revision " << st["committed"]["revision"] << " of session "
             << st["committed"]["session_id"].get<std::string>() << ": " << file.string() << " (and "
             << kExtrinsicsYaml << ")\n"

@@ -157,7 +157,11 @@ CommitRecord verifyCommittedFile(const fs::path& file) {
   return verifyCommittedYaml(text, file.string());
 }
 
-RevisionContent revisionContent(const ExtrinsicsSolution& s, const ExtrinsicsMetadata& meta) {
+RevisionContent revisionContent(const ResultRecord& record, const ExtrinsicsMetadata& meta) {
+  if (meta.session_id != record.session_id)
+    throw InputError("commit refused: the result record is of session '" + record.session_id +
+                     "', the revision is written for session '" + meta.session_id + "'");
+  const ExtrinsicsSolution& s = record.solution;
   RevisionContent out;
   for (const auto& c : s.cameras) {
     try {
@@ -193,6 +197,8 @@ RevisionContent revisionContent(const ExtrinsicsSolution& s, const ExtrinsicsMet
   }
   out.files.emplace_back(kExtrinsicsJson, withChecksum(std::move(j)));
   out.files.emplace_back(kExtrinsicsYaml, committedYaml(s, meta));
+  // As writeResultRecord writes it into the session folder.
+  out.files.emplace_back(kResultRecordFile, resultRecordToJson(record).dump(1) + "\n");
   out.files.insert(out.files.end(), models.begin(), models.end());
   out.files.emplace_back(kManifestFile, manifestText(out.files));
   return out;
@@ -204,13 +210,15 @@ std::string manifestText(const std::vector<std::pair<std::string, std::string>>&
   return m;
 }
 
-CommitRecord verifyRevisionDir(const fs::path& dir, int expect_revision) {
+namespace {
+
+// verifyRevisionDir, and the names its SHA256SUMS lists.
+CommitRecord verifyRevision(const fs::path& dir, int expect_revision, std::set<std::string>& listed) {
   const fs::path manifest = dir / kManifestFile;
   std::error_code ec;
   if (!fs::is_regular_file(manifest, ec)) throw InputError(manifest.string() + ": missing");
   std::istringstream lines(readAll(manifest));
   std::string line;
-  std::set<std::string> listed;
   int n = 0;
   while (std::getline(lines, line)) {
     ++n;
@@ -235,6 +243,73 @@ CommitRecord verifyRevisionDir(const fs::path& dir, int expect_revision) {
   if (expect_revision >= 0 && j.revision != expect_revision)
     throw InputError(dir.string() + ": holds revision " + std::to_string(j.revision));
   return j;
+}
+
+bool sameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b) {
+  return a.linearArray() == b.linearArray() && a.dist.asArray() == b.dist.asArray() &&
+         a.width == b.width && a.height == b.height;
+}
+
+}  // namespace
+
+CommitRecord verifyRevisionDir(const fs::path& dir, int expect_revision) {
+  std::set<std::string> listed;
+  return verifyRevision(dir, expect_revision, listed);
+}
+
+CommittedResult readCommittedResult(const fs::path& dir, int expect_revision) {
+  CommittedResult out;
+  out.dir = dir;
+  std::set<std::string> listed;
+  out.commit = verifyRevision(dir, expect_revision, listed);
+  const fs::path file = dir / kResultRecordFile;
+  if (!listed.count(kResultRecordFile)) {
+    RevisionPredatesRecord e(dir.string() + ": revision " + std::to_string(out.commit.revision) +
+                             " predates the result record (its SHA256SUMS lists no " +
+                             kResultRecordFile +
+                             "; an older spancald committed it): calibrate again to commit one");
+    e.revision = out.commit.revision;
+    throw e;
+  }
+  out.record = readResultRecord(file);  // names the file and key at fault
+  // The manifest says the files are as written; these say they were written together: a
+  // record of another session (or another solve) put into the folder, manifest and all, is not
+  // this revision's result.
+  if (out.record.session_id != out.commit.session_id)
+    throw InputError(file.string() + ": the result record of session '" + out.record.session_id +
+                     "', not of the revision's session '" + out.commit.session_id +
+                     "' (extrinsics.json): the folder mixes two results");
+  const ExtrinsicsSolution ext = readExtrinsicsJson(dir / kExtrinsicsJson);
+  const ExtrinsicsSolution& rs = out.record.solution;
+  if (ext.base_camera != rs.base_camera || ext.cameras.size() != rs.cameras.size())
+    throw InputError(file.string() + ": its cameras or base camera are not extrinsics.json's");
+  for (std::size_t k = 0; k < rs.cameras.size(); ++k) {
+    const CameraExtrinsics &a = rs.cameras[k], &b = ext.cameras[k];
+    const std::string what = a.camera != b.camera                         ? "name"
+                             : a.T_base_cam.matrix() != b.T_base_cam.matrix() ? "T_base_cam"
+                             : !sameIntrinsics(a.intrinsics, b.intrinsics)    ? "intrinsics"
+                             : a.intrinsics_refined != b.intrinsics_refined   ? "intrinsics source"
+                                                                              : "";
+    if (!what.empty())
+      throw InputError(file.string() + ": camera '" + a.camera + "': its " + what +
+                       " differs from extrinsics.json's: the folder mixes two results");
+  }
+  return out;
+}
+
+fs::path resolveRevisionDir(const fs::path& path) {
+  std::error_code ec;
+  fs::path p = fs::canonical(path, ec);
+  if (ec) throw InputError(path.string() + ": " + ec.message());
+  if (fs::is_regular_file(p, ec)) p = p.parent_path();
+  if (fs::is_regular_file(p / kManifestFile, ec)) return p;
+  // spancald's [output] dir: `current` resolved once.
+  const fs::path cur = fs::canonical(p / kCurrentLink, ec);
+  if (!ec && fs::is_regular_file(cur / kManifestFile, ec)) return cur;
+  throw InputError(path.string() +
+                   ": not a committed revision (no SHA256SUMS in it, nor a `current` revision): "
+                   "name a revision folder history/rNNNNNN, a file in one, or spancald's "
+                   "[output] dir");
 }
 
 }  // namespace spancal::daemon

@@ -285,8 +285,7 @@ void Service::on(const act::Check& c) {
   solving_->post([this, c, rec, revision] {
     CheckRun run;
     try {
-      run = runCheckSession(rec->write(), config_.output.dir / kExtrinsicsJson, revision,
-                            config_.check);
+      run = runCheckSession(rec->write(), store_.revisionDir(revision), revision, config_.check);
     } catch (const std::exception& e) {
       run.error = run.summary = std::string("cannot record the session: ") + e.what();
     }
@@ -300,7 +299,11 @@ void Service::on(const act::Check& c) {
 
 void Service::on(const act::Commit& c) {
   try {
-    const CommitRecord r = store_.commit(machine_.lastSolve()->solution, c.session_id);
+    // The session's own record, or nothing: a revision never lacks its result record.
+    if (!recorder_ || recorder_->dir().filename() != c.session_id)
+      throw InputError("commit refused: session " + c.session_id + " has no folder to read");
+    const CommitRecord r =
+        store_.commit(recordToCommit(recorder_->dir(), machine_.lastSolve()->solution));
     for (const auto& note : store_.lastCommitNotes())
       spdlog::warn("revision {}: {}", r.revision, note);
     refreshCommittedSigma();
@@ -378,7 +381,7 @@ void Service::writeReport(const std::string& session_id, bool committed_now,
   ro.gates_source = "spancald [gates]";
   // The diff is against what was committed before this session.
   const int before = committed_now ? committed_revision - 1 : committed_revision;
-  if (before > 0) ro.previous = store_.revisionDir(before) / kExtrinsicsJson;
+  if (before > 0) ro.previous = store_.revisionDir(before);
   solving_->post([this, dir, ro, id = session_id, write = report_.write, result = solved->result] {
     std::string error;
     try {
@@ -554,17 +557,7 @@ nlohmann::json Service::answer(const nlohmann::json& req) {
   if (cmd == "abort") return run(ev::Abort{"client"});
   if (cmd == "retry") return run(ev::Retry{"client"});
   if (cmd == "commit") return run(ev::CommitRequest{"client"});
-  if (cmd == "history") {
-    nlohmann::json h = nlohmann::json::array();
-    for (const auto& r : store_.history())
-      h.push_back({{"revision", r.revision},
-                   {"created", r.created},
-                   {"session_id", r.session_id},
-                   {"method", r.method},
-                   {"checksum", r.checksum},
-                   {"verified", !r.checksum.empty()}});
-    return {{"ok", true}, {"history", h}};
-  }
+  if (cmd == "history") return {{"ok", true}, {"history", historyJson(store_)}};
   if (cmd == "export") return exportJson(requestString(req, "format"));
   // "watch" is the control server's (it turns the connection into a subscriber).
   return {{"ok", false}, {"error", "'" + cmd + "' is answered by the control socket only"}};

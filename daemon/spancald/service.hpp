@@ -118,7 +118,7 @@ class Service {
     int write = 0;  // which write; a write's answer counts only if none was started after it
   } report_;
   // Each camera's 1σ (cameraSigma) of the committed revision `committed_sigma_revision_`, read
-  // once per commit rather than on every status request.
+  // once per commit rather than on every status request; a string: why it cannot be read.
   int committed_sigma_revision_ = 0;
   nlohmann::json committed_sigma_;
   std::map<std::pair<int, int>, std::vector<CapturedImage>>
@@ -142,11 +142,16 @@ class Service {
 };
 
 // Each non-base camera's 1σ (cameraSigma, docs/conventions.md) as status shows it:
-// [{"name", "sigma_translation_mm", "sigma_rotation_arcsec"}].
+// [{"name", "sigma_translation_mm", "sigma_rotation_arcsec", "intrinsics": refined | given}].
 nlohmann::json cameraSigmaJson(const ExtrinsicsSolution& s);
 
-// Kalibr-style camchain YAML of committed extrinsics: camN with intrinsics, distortion,
-// resolution and T_cn_cnm1 (camera n-1 into camera n).
-std::string kalibrCamchain(const ExtrinsicsSolution& s, const DaemonConfig& config);
+// Kalibr-style camchain YAML of a committed result's solution: camN with the intrinsics the
+// extrinsics were solved with, distortion, resolution and T_cn_cnm1 (camera n-1 into camera n).
+std::string kalibrCamchain(const ExtrinsicsSolution& s);
+
+// `history`: every revision, newest first, as its result record says — session, method, commit
+// and solve dates, each camera's 1σ (cameraSigma) and intrinsics source; a revision without a
+// record ("record": false, "note") or that does not verify ("error") is listed as such.
+nlohmann::json historyJson(const CommitStore& store);
 
 }  // namespace spancal::daemon

@@ -1,5 +1,6 @@
-// Service answers that only read state: status, export (YAML, JSON, Kalibr camchain), and the
-// committed revision's 1σ that status shows.
+// Service answers that only read state: status, history, export (YAML, JSON, Kalibr camchain),
+// and the committed revision's 1σ that status shows — each from the revision's result record
+// (readCommittedResult).
 #include <fstream>
 #include <sstream>
 
@@ -48,9 +49,55 @@ nlohmann::json cameraSigmaJson(const ExtrinsicsSolution& s) {
     const CameraSigma sigma = cameraSigma(c);
     a.push_back({{"name", c.camera},
                  {"sigma_translation_mm", sigma.translation_mm},
-                 {"sigma_rotation_arcsec", sigma.rotation_arcsec}});
+                 {"sigma_rotation_arcsec", sigma.rotation_arcsec},
+                 {"intrinsics", intrinsicsSource(c)}});
   }
   return a;
+}
+
+nlohmann::json historyJson(const CommitStore& store) {
+  nlohmann::json h = nlohmann::json::array();
+  for (const auto& r : store.history()) {
+    nlohmann::json e{{"revision", r.revision}, {"verified", !r.checksum.empty()}};
+    try {
+      const CommittedResult c = readCommittedResult(store.revisionDir(r.revision), r.revision);
+      const ResultRecord& rec = c.record;
+      nlohmann::json cams = nlohmann::json::array();
+      for (const auto& cam : rec.solution.cameras) {
+        nlohmann::json j{{"name", cam.camera}, {"intrinsics", intrinsicsSource(cam)}};
+        if (cam.camera == rec.solution.base_camera) {
+          j["base"] = true;
+        } else {
+          const CameraSigma sigma = cameraSigma(cam);
+          j["sigma_translation_mm"] = sigma.translation_mm;
+          j["sigma_rotation_arcsec"] = sigma.rotation_arcsec;
+        }
+        cams.push_back(j);
+      }
+      e.update({{"created", c.commit.created},
+                {"session_id", rec.session_id},
+                {"method", rec.solution.method},
+                {"solved", rec.created},
+                {"written_by", rec.written_by},
+                {"checksum", c.commit.checksum},
+                {"record", true},
+                {"cameras", cams}});
+    } catch (const RevisionPredatesRecord& x) {
+      // Its files verify; its extrinsics.json is not read for figures (docs/output-format.md).
+      e.update({{"created", r.created},
+                {"session_id", r.session_id},
+                {"method", r.method},
+                {"checksum", r.checksum},
+                {"record", false},
+                {"note", x.what()}});
+    } catch (const std::exception& x) {
+      e["verified"] = false;
+      e["record"] = false;
+      e["error"] = x.what();
+    }
+    h.push_back(e);
+  }
+  return h;
 }
 
 // Read once per commit (and at start), not on every status request.
@@ -60,8 +107,11 @@ void Service::refreshCommittedSigma() {
   committed_sigma_ = nullptr;
   if (!cur) return;
   try {
-    committed_sigma_ = cameraSigmaJson(readExtrinsicsJson(config_.output.dir / kExtrinsicsJson));
+    committed_sigma_ = cameraSigmaJson(
+        readCommittedResult(store_.revisionDir(cur->revision), cur->revision).record.solution);
   } catch (const std::exception& e) {
+    // Said in status (cameras_error), not only logged: the 1σ is missing for a reason.
+    committed_sigma_ = e.what();
     spdlog::warn("revision {}: cannot read its 1σ for status: {}", cur->revision, e.what());
   }
 }
@@ -114,6 +164,8 @@ nlohmann::json Service::statusJson() const {
                          : nlohmann::json(nullptr);
     if (cur && committed_sigma_revision_ == cur->revision && committed_sigma_.is_array())
       j["committed"]["cameras"] = committed_sigma_;
+    if (cur && committed_sigma_revision_ == cur->revision && committed_sigma_.is_string())
+      j["committed"]["cameras_error"] = committed_sigma_;
   } catch (const InputError& e) {
     j["committed"] = {{"error", e.what()}};
     committed_revision = -1;
@@ -132,33 +184,37 @@ nlohmann::json Service::guidanceStatus() const {
 }
 
 nlohmann::json Service::exportJson(const std::string& format) const {
-  const auto dir = config_.output.dir;
   const auto cur = store_.current();
   if (!cur) return {{"ok", false}, {"error", "nothing committed yet"}};
-  if (format == "yaml")
+  if (format != "yaml" && format != "json" && format != "kalibr")
+    return {{"ok", false}, {"error", "unknown export format '" + format + "' (yaml, json, kalibr)"}};
+  // The revision folder, not the links: the files exported are of the revision verified.
+  const auto dir = store_.revisionDir(cur->revision);
+  try {
+    const CommittedResult c = readCommittedResult(dir, cur->revision);
+    const std::string content =
+        format == "kalibr" ? kalibrCamchain(c.record.solution)
+                           : readText(dir / (format == "yaml" ? kExtrinsicsYaml : kExtrinsicsJson));
+    return {{"ok", true}, {"format", format}, {"revision", cur->revision}, {"content", content}};
+  } catch (const RevisionPredatesRecord& e) {
+    if (format == "kalibr")
+      return {{"ok", false},
+              {"error", std::string("export refused: ") + e.what() +
+                            " (the Kalibr export carries the intrinsics the extrinsics were "
+                            "solved with, which only the record holds; --format json exports "
+                            "the revision's extrinsics.json as it is)"}};
+    // The revision's own file, verified by its SHA256SUMS, exported as it is and said so.
     return {{"ok", true},
-            {"format", "yaml"},
+            {"format", format},
             {"revision", cur->revision},
-            {"content", readText(dir / kExtrinsicsYaml)}};
-  if (format == "json")
-    return {{"ok", true},
-            {"format", "json"},
-            {"revision", cur->revision},
-            {"content", readText(dir / kExtrinsicsJson)}};
-  if (format == "kalibr") {
-    try {
-      return {{"ok", true},
-              {"format", "kalibr"},
-              {"revision", cur->revision},
-              {"content", kalibrCamchain(readExtrinsicsJson(dir / kExtrinsicsJson), config_)}};
-    } catch (const InputError& e) {
-      return {{"ok", false}, {"error", e.what()}};
-    }
+            {"note", e.what()},
+            {"content", readText(dir / (format == "yaml" ? kExtrinsicsYaml : kExtrinsicsJson))}};
+  } catch (const InputError& e) {
+    return {{"ok", false}, {"error", e.what()}};
   }
-  return {{"ok", false}, {"error", "unknown export format '" + format + "' (yaml, json, kalibr)"}};
 }
 
-std::string kalibrCamchain(const ExtrinsicsSolution& s, const DaemonConfig& config) {
+std::string kalibrCamchain(const ExtrinsicsSolution& s) {
   std::ostringstream y;
   y.precision(17);
   y << "# Kalibr camchain exported by spancald (T_cn_cnm1 maps camera n-1 into camera n, m)\n";
@@ -166,23 +222,13 @@ std::string kalibrCamchain(const ExtrinsicsSolution& s, const DaemonConfig& conf
   const Pose* previous = nullptr;
   for (std::size_t n = 0; n < s.cameras.size(); ++n) {
     const auto& c = s.cameras[n];
-    // The intrinsics the extrinsics were solved with, as committed; a revision written before
-    // they were committed has only the configured ones, and the export says so.
-    const bool committed = c.intrinsics.fx > 0 && c.intrinsics.width > 0;
-    const int idx = config.cameraIndex(c.camera);
-    if (!committed && idx < 0)
-      throw InputError("export: camera '" + c.camera +
-                       "' has no committed intrinsics and is not in the configuration");
-    const CameraIntrinsics& k =
-        committed ? c.intrinsics : config.cameras[static_cast<std::size_t>(idx)].intrinsics;
+    // The intrinsics the extrinsics were solved with: the result record's.
+    const CameraIntrinsics& k = c.intrinsics;
     if (k.dist.k3 != 0 || k.skew != 0)
       throw InputError("export: camera '" + c.camera +
                        "' has k3 or skew, which Kalibr's pinhole-radtan model cannot express");
     y << "# cam" << n << " = spancal camera '" << c.camera << "', intrinsics "
-      << (committed ? intrinsicsSource(c)
-                    : "as configured (the revision predates committed "
-                      "intrinsics)")
-      << "\n";
+      << intrinsicsSource(c) << "\n";
     y << "cam" << n << ":\n";
     y << "  camera_model: pinhole\n";
     y << "  intrinsics: [" << k.fx << ", " << k.fy << ", " << k.cx << ", " << k.cy << "]\n";

@@ -10,6 +10,7 @@
 #include "calib/io/session.hpp"
 #include "calib/report/html_report.hpp"
 #include "calib/report/report_builder.hpp"
+#include "daemon/spancald/revision_files.hpp"
 
 namespace spancal::daemon {
 
@@ -43,6 +44,33 @@ std::vector<std::string> cameraNames(const Session& s) {
   std::vector<std::string> names;
   for (const auto& c : s.cameras) names.push_back(c.name);
   return names;
+}
+
+// The diff against the revision `previous` names, from its result record. A revision that
+// predates the record, or a loose extrinsics.json, is diffed from its extrinsics.json (T_base_cam
+// is all a diff needs), and the diff's source says so: never silently.
+report::PreviousDiff previousDiff(const fs::path& previous, const ExtrinsicsSolution& now) {
+  std::error_code ec;
+  const bool loose = fs::is_regular_file(previous, ec) &&
+                     !fs::is_regular_file(fs::canonical(previous, ec).parent_path() / kManifestFile);
+  if (loose) {
+    ExtrinsicsMetadata meta;
+    const ExtrinsicsSolution p = readExtrinsicsJson(previous, &meta);
+    return report::diffExtrinsics(
+        p, meta, previous.string() + " (a loose file, not a committed revision)", now);
+  }
+  const fs::path dir = resolveRevisionDir(previous);
+  try {
+    const CommittedResult c = readCommittedResult(dir);
+    const ExtrinsicsMetadata meta{c.commit.session_id, c.commit.created, c.commit.revision};
+    return report::diffExtrinsics(c.record.solution, meta, (dir / kResultRecordFile).string(), now);
+  } catch (const RevisionPredatesRecord&) {
+    ExtrinsicsMetadata meta;
+    const ExtrinsicsSolution p = readExtrinsicsJson(dir / kExtrinsicsJson, &meta);
+    return report::diffExtrinsics(
+        p, meta, (dir / kExtrinsicsJson).string() + " (the revision predates the result record)",
+        now);
+  }
 }
 
 }  // namespace
@@ -84,6 +112,32 @@ std::optional<ResultRecord> solvedRecord(const Session& s, std::string* why) {
   return rec;
 }
 
+ResultRecord recordToCommit(const fs::path& session_dir, const ExtrinsicsSolution& judged) {
+  const std::string refused = "commit refused (nothing committed): ";
+  std::string why;
+  std::optional<ResultRecord> rec;
+  try {
+    rec = solvedRecord(loadSession(session_dir), &why);
+  } catch (const std::exception& e) {
+    throw InputError(refused + e.what());
+  }
+  if (!rec)
+    throw InputError(refused + session_dir.string() + ": " + why +
+                     "; a revision holds its session's result record (the log says why the solve "
+                     "wrote none): calibrate again");
+  const fs::path file = session_dir / kResultRecordFile;
+  if (rec->solution.cameras.size() != judged.cameras.size())
+    throw InputError(refused + file.string() + ": its cameras are not the solve's the gates judged");
+  for (const auto& c : judged.cameras) {
+    const CameraExtrinsics* r = rec->camera(c.camera);
+    if (!r || r->T_base_cam.matrix() != c.T_base_cam.matrix())
+      throw InputError(refused + file.string() + ": camera '" + c.camera +
+                       "': not the solution the quality gates judged (the file was replaced or "
+                       "edited after the solve)");
+  }
+  return *rec;
+}
+
 fs::path writeSolveRecord(const Session& s, const CalibrationResult& result,
                           const QualityGates& gates, const std::string& source) {
   ResultRecord rec = result.record;
@@ -121,11 +175,7 @@ report::CalibrationReport writeSessionReport(const Session& s, const ResultRecor
       r.committed_source = (s.dir / "result.json").string();
     }
   }
-  if (options.previous) {
-    ExtrinsicsMetadata meta;
-    const ExtrinsicsSolution p = readExtrinsicsJson(*options.previous, &meta);
-    r.previous = report::diffExtrinsics(p, meta, options.previous->string(), r.solution);
-  }
+  if (options.previous) r.previous = previousDiff(*options.previous, r.solution);
   report::writeHtml(options.out.empty() ? s.dir / "report.html" : options.out, r);
   return r;
 }

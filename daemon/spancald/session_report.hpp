@@ -16,7 +16,10 @@ namespace spancal::daemon {
 
 struct SessionReportOptions {
   std::filesystem::path out;                       // default: <session>/report.html
-  std::optional<std::filesystem::path> previous;   // extrinsics.json to diff against
+  // The revision to diff against: a revision folder, a file in one, or spancald's [output] dir
+  // (resolveRevisionDir); a loose extrinsics.json (no SHA256SUMS beside it) is read as a file,
+  // and the report's diff says so.
+  std::optional<std::filesystem::path> previous;
   QualityGates gates;                              // the limits the report judges by
   std::string gates_source = "spancald defaults";  // where they came from (shown)
   bool images = true;
@@ -39,6 +42,13 @@ SolveDiagnostics diagnosticsOf(const ResultRecord& record);
 // with `why` ("no solution.json", or why it is not this session's) otherwise. Throws InputError
 // naming the file and key when there is one that cannot be read.
 std::optional<ResultRecord> solvedRecord(const Session& session, std::string* why);
+
+// The result record a commit of the session in `session_dir` puts into the revision: its
+// solution.json, when it is the session's (recordMismatch) and holds the solution the quality
+// gates judged (`judged`). Throws InputError saying why not ("commit refused: …"): a revision is
+// never written without its record.
+ResultRecord recordToCommit(const std::filesystem::path& session_dir,
+                            const ExtrinsicsSolution& judged);
 
 // Writes the solve's result record into the session folder with the quality gates `gates`
 // evaluated into it (source: where their limits came from); returns the file.

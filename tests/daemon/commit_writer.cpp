@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   if (::write(1, &ready, 1) != 1) return 3;
   for (int k = 0;; ++k) {
     if (!inplace) {
-      store.commit(spancal::testing::testSolution(k), "crash-" + std::to_string(k));
+      store.commit(spancal::testing::testRecord(k, "crash-" + std::to_string(k)));
       continue;
     }
     spancal::ExtrinsicsMetadata meta{"crash-" + std::to_string(k), spancal::utcNowIso8601(), k};

@@ -1,9 +1,11 @@
 #pragma once
-// A plausible three-camera extrinsics solution, varied by `k` so successive commits differ.
+// A plausible three-camera extrinsics solution, varied by `k` so successive commits differ, and
+// the result record a commit of it writes (recordOf, testRecord).
 #include <string>
 
 #include "calib/core/extrinsics.hpp"
 #include "calib/core/pose.hpp"
+#include "calib/io/result_record.hpp"
 
 namespace spancal::testing {
 
@@ -37,6 +39,29 @@ inline ExtrinsicsSolution testSolution(int k = 0) {
     for (int p = 0; p < 6; ++p) s.views.push_back({p, c.camera, 49, 0.04, 0.12});
   }
   return s;
+}
+
+// The result record of session `session_id` whose solution is `s`: what a commit writes
+// (CommitStore::commit); its inputs are the solution's intrinsics, as given.
+inline ResultRecord recordOf(const ExtrinsicsSolution& s, const std::string& session_id) {
+  ResultRecord r;
+  r.written_by = "spancal test";
+  r.created = "2026-01-01T00:00:00Z";
+  r.session_id = session_id;
+  r.session_fingerprint = "fnv1a64:0000000000000000";
+  r.solution = s;
+  for (const auto& c : s.cameras) {
+    RecordInputCamera in;
+    in.name = c.camera;
+    in.intrinsics_file = c.camera + ".yaml";
+    in.intrinsics = c.intrinsics;
+    r.inputs.push_back(in);
+  }
+  return r;
+}
+
+inline ResultRecord testRecord(int k, const std::string& session_id) {
+  return recordOf(testSolution(k), session_id);
 }
 
 }  // namespace spancal::testing

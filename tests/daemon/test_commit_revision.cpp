@@ -43,8 +43,8 @@ int sha256sumCheck(const fs::path& dir) {
 TEST(CommitRevision, IsAFolderOfCameraModelsWithAManifestSha256sumChecks) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
-  store.commit(testSolution(1), "one");
-  store.commit(testSolution(2), "two");
+  store.commit(spancal::testing::testRecord(1, "one"));
+  store.commit(spancal::testing::testRecord(2, "two"));
   EXPECT_TRUE(fs::is_symlink(dir.path() / "current"));
   EXPECT_EQ(fs::read_symlink(dir.path() / "current"), "history/r000002");
   EXPECT_EQ(fs::read_symlink(dir.path() / "extrinsics.json"), "current/extrinsics.json");
@@ -56,11 +56,12 @@ TEST(CommitRevision, IsAFolderOfCameraModelsWithAManifestSha256sumChecks) {
   EXPECT_EQ(names, (std::vector<std::string>{
                        "SHA256SUMS", "camera_cam1.cameramodel", "camera_cam1.yaml",
                        "camera_cam2.cameramodel", "camera_cam2.yaml", "camera_cam3.cameramodel",
-                       "camera_cam3.yaml", "extrinsics.json", "extrinsics.yaml"}));
-  // The standard tool checks it; every file is listed.
+                       "camera_cam3.yaml", "extrinsics.json", "extrinsics.yaml", "solution.json"}));
+  // The standard tool checks it; every file is listed, the result record included.
   EXPECT_EQ(sha256sumCheck(cur), 0);
   const std::string manifest = slurp(cur / "SHA256SUMS");
-  EXPECT_EQ(std::count(manifest.begin(), manifest.end(), '\n'), 8);
+  EXPECT_EQ(std::count(manifest.begin(), manifest.end(), '\n'), 9);
+  EXPECT_NE(manifest.find("  solution.json\n"), std::string::npos) << manifest;
   // One byte of a camera model changed: sha256sum and the store both say so.
   std::string m = slurp(cur / "camera_cam2.yaml");
   m[m.find("camera_matrix") + 2] ^= 0x01;
@@ -83,7 +84,7 @@ TEST(CommitRevision, CameraModelFilesHoldTheIntrinsicsTheExtrinsicsGoWith) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
   const ExtrinsicsSolution s = testSolution(4);
-  store.commit(s, "s");
+  store.commit(spancal::testing::recordOf(s, "s"));
   const fs::path cur = dir.path() / "current";
   for (const auto& c : s.cameras) {
     const fs::path f = cur / (cameraModelStem(c.camera) + ".yaml");
@@ -137,7 +138,7 @@ TEST(CommitRevision, ACameraWithSkewGetsNoMrcalModelAndTheJsonSaysWhy) {
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
   ExtrinsicsSolution s = testSolution(1);
   s.cameras[2].intrinsics.skew = -0.12;
-  store.commit(s, "skew");
+  store.commit(spancal::testing::recordOf(s, "skew"));
   const fs::path cur = dir.path() / "current";
   EXPECT_FALSE(fs::exists(cur / "camera_cam3.cameramodel"));
   EXPECT_TRUE(fs::exists(cur / "camera_cam3.yaml"));
@@ -154,10 +155,10 @@ TEST(CommitRevision, ACameraWithSkewGetsNoMrcalModelAndTheJsonSaysWhy) {
 TEST(CommitRevision, AReaderHoldingCurrentReadsOneRevision) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
-  store.commit(testSolution(1), "one");
+  store.commit(spancal::testing::testRecord(1, "one"));
   const int fd = ::open((dir.path() / "current").c_str(), O_RDONLY | O_DIRECTORY);
   ASSERT_GE(fd, 0);
-  store.commit(testSolution(2), "two");
+  store.commit(spancal::testing::testRecord(2, "two"));
   const int f = ::openat(fd, "extrinsics.json", O_RDONLY);
   ASSERT_GE(f, 0);
   std::string text(65536, '\0');
@@ -202,7 +203,7 @@ TEST(CommitRevision, TheOldLayoutIsMigratedAtStart) {
   EXPECT_NE(log.find("migrated revision 2"), std::string::npos) << log;
   EXPECT_NE(log.find("moved to history/legacy/r000003.json"), std::string::npos) << log;
   // Numbers go on above the old ones.
-  EXPECT_EQ(store.commit(testSolution(5), "new").revision, 4);
+  EXPECT_EQ(store.commit(spancal::testing::testRecord(5, "new")).revision, 4);
   CommitStore again({out, 0640, std::nullopt, 5});
   EXPECT_TRUE(again.repairLog().empty());
 }
@@ -213,7 +214,7 @@ TEST(CommitRevision, TheOldLayoutIsMigratedAtStart) {
 TEST(CommitRevision, ACommitChangesTheFolderOnlyByMovingCurrentIn) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 2});
-  store.commit(testSolution(1), "one");  // the first also makes the extrinsics.* links
+  store.commit(spancal::testing::testRecord(1, "one"));  // the first also makes the extrinsics.* links
   const int fd = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
   ASSERT_GE(fd, 0);
   const std::uint32_t path_changed = IN_DELETE_SELF | IN_MOVE_SELF | IN_ATTRIB | IN_CLOSE_WRITE |
@@ -221,7 +222,7 @@ TEST(CommitRevision, ACommitChangesTheFolderOnlyByMovingCurrentIn) {
   ASSERT_GE(::inotify_add_watch(fd, dir.path().c_str(), path_changed), 0);
   std::vector<std::string> seen;
   for (int k = 2; k <= 4; ++k) {  // 3 and 4 prune as well (history = 2)
-    store.commit(testSolution(k), "s" + std::to_string(k));
+    store.commit(spancal::testing::testRecord(k, "s" + std::to_string(k)));
     alignas(inotify_event) char buf[4096];
     for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;)
       for (ssize_t at = 0; at < n;) {
@@ -251,7 +252,7 @@ TEST(CommitRevision, TheReadingExamplesCheckTheManifestAndLoadEveryCamera) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
   const ExtrinsicsSolution s = testSolution(1);
-  store.commit(s, "s");
+  store.commit(spancal::testing::recordOf(s, "s"));
   int rc = 0;
   std::string out = run(std::string(READ_REVISION_EXAMPLE) + " " + dir.path().string(), &rc);
   EXPECT_EQ(rc, 0) << out;
@@ -297,7 +298,7 @@ TEST(CommitRevision, MrcalProjectsAsSpancalDoes) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
   const ExtrinsicsSolution s = testSolution(2);
-  store.commit(s, "s");
+  store.commit(spancal::testing::recordOf(s, "s"));
   const CameraExtrinsics& c = s.cameras[2];
   std::vector<Eigen::Vector3d> p;
   for (int i = 0; i < 100; ++i) {

@@ -31,7 +31,7 @@ TEST(CommitStore, CommitsNumberedRevisionsWithHistoryAndChecksums) {
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
   EXPECT_FALSE(store.current().has_value());
   for (int k = 1; k <= 5; ++k) {
-    const CommitRecord r = store.commit(testSolution(k), "s" + std::to_string(k));
+    const CommitRecord r = store.commit(spancal::testing::testRecord(k, "s" + std::to_string(k)));
     EXPECT_EQ(r.revision, k);
     EXPECT_EQ(r.session_id, "s" + std::to_string(k));
   }
@@ -57,15 +57,15 @@ TEST(CommitStore, CommitsNumberedRevisionsWithHistoryAndChecksums) {
 
 TEST(CommitStore, RevisionContinuesAcrossRestarts) {
   TempDir dir;
-  { CommitStore({dir.path(), 0640, std::nullopt, 3}).commit(testSolution(1), "a"); }
+  { CommitStore({dir.path(), 0640, std::nullopt, 3}).commit(spancal::testing::testRecord(1, "a")); }
   CommitStore again({dir.path(), 0640, std::nullopt, 3});
-  EXPECT_EQ(again.commit(testSolution(2), "b").revision, 2);
+  EXPECT_EQ(again.commit(spancal::testing::testRecord(2, "b")).revision, 2);
 }
 
 TEST(CommitStore, ChecksumCatchesAnyEdit) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
-  store.commit(testSolution(1), "s");
+  store.commit(spancal::testing::testRecord(1, "s"));
   for (const char* name : {"extrinsics.json", "extrinsics.yaml"}) {
     std::string text = slurp(dir.path() / name);
     EXPECT_NO_THROW(verifyCommittedJson(slurp(dir.path() / "extrinsics.json"), "x"));
@@ -92,7 +92,7 @@ TEST(CommitStore, FilesGetTheModeAndTheGroup) {
   TempDir dir;
   const ::gid_t gid = ::getgid();
   CommitStore store({dir.path() / "out", 0640, gid, 3});
-  store.commit(testSolution(1), "s");
+  store.commit(spancal::testing::testRecord(1, "s"));
   struct stat st {};
   ASSERT_EQ(::stat((dir.path() / "out" / "extrinsics.json").c_str(), &st), 0);
   EXPECT_EQ(st.st_mode & 07777, 0640u);
@@ -111,7 +111,7 @@ TEST(CommitStore, FilesGetTheModeAndTheGroup) {
 
 TEST(CommitStore, StaleTemporariesRemovedAtStart) {
   TempDir dir;
-  { CommitStore({dir.path(), 0640, std::nullopt, 3}).commit(testSolution(1), "s"); }
+  { CommitStore({dir.path(), 0640, std::nullopt, 3}).commit(spancal::testing::testRecord(1, "s")); }
   dir.write(std::string(kAtomicTempPrefix) + "extrinsics.json-123", "{partial");
   dir.write(std::string("history/") + std::string(kAtomicTempPrefix) + "r000002-9/extrinsics.json",
             "{");
@@ -128,8 +128,8 @@ TEST(CommitStore, InterruptedCommitIsFinishedFromHistoryAtStart) {
   TempDir dir;
   {
     CommitStore s({dir.path(), 0640, std::nullopt, 3});
-    s.commit(testSolution(1), "one");
-    s.commit(testSolution(2), "two");
+    s.commit(spancal::testing::testRecord(1, "one"));
+    s.commit(spancal::testing::testRecord(2, "two"));
   }
   // As if killed after revision 2's folder was renamed into place, before `current` was
   // swapped.
@@ -148,16 +148,16 @@ TEST(CommitStore, InterruptedCommitIsFinishedFromHistoryAtStart) {
 TEST(CommitStore, RefusesSolutionsThatCannotBeRight) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 3});
-  store.commit(testSolution(1), "good");
+  store.commit(spancal::testing::testRecord(1, "good"));
   ExtrinsicsSolution bad = testSolution(2);
   bad.cameras[1].T_base_cam.translation().x() = std::nan("");
-  EXPECT_THROW(store.commit(bad, "nan"), InputError);
-  EXPECT_THROW(store.commit(ExtrinsicsSolution{}, "empty"), InputError);
+  EXPECT_THROW(store.commit(spancal::testing::recordOf(bad, "nan")), InputError);
+  EXPECT_THROW(store.commit(spancal::testing::recordOf(ExtrinsicsSolution{}, "empty")), InputError);
   // Without the intrinsics its extrinsics were solved with: refused, naming the camera.
   ExtrinsicsSolution bare = testSolution(3);
   bare.cameras[2].intrinsics = CameraIntrinsics{};
   try {
-    store.commit(bare, "bare");
+    store.commit(spancal::testing::recordOf(bare, "bare"));
     ADD_FAILURE() << "committed a solution without intrinsics";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("camera 'cam3'"), std::string::npos) << e.what();

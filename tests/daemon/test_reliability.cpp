@@ -205,8 +205,8 @@ TEST(CommitRepair, ADamagedCurrentRevisionIsNeverRolledBackWhileAnyOfItVerifies)
     TempDir dir;
     {
       CommitStore s(storeAt(dir));
-      s.commit(spancal::testing::testSolution(1), "one");
-      s.commit(spancal::testing::testSolution(2), "two");
+      s.commit(spancal::testing::testRecord(1, "one"));
+      s.commit(spancal::testing::testRecord(2, "two"));
     }
     const fs::path out = dir.path() / "out";
     const fs::path r2 = out / "history/r000002";
@@ -225,8 +225,8 @@ TEST(CommitRepair, ADamagedCurrentRevisionIsNeverRolledBackWhileAnyOfItVerifies)
   TempDir dir;
   {
     CommitStore s(storeAt(dir));
-    s.commit(spancal::testing::testSolution(1), "one");
-    s.commit(spancal::testing::testSolution(2), "two");
+    s.commit(spancal::testing::testRecord(1, "one"));
+    s.commit(spancal::testing::testRecord(2, "two"));
   }
   const fs::path out = dir.path() / "out";
   fs::remove(out / "history/r000002/extrinsics.yaml");
@@ -242,8 +242,8 @@ TEST(CommitRepair, ChecksumsChooseTheNewestValidRevision) {
   TempDir dir;
   {
     CommitStore s(storeAt(dir));
-    s.commit(spancal::testing::testSolution(1), "one");
-    s.commit(spancal::testing::testSolution(2), "two");
+    s.commit(spancal::testing::testRecord(1, "one"));
+    s.commit(spancal::testing::testRecord(2, "two"));
   }
   const fs::path out = dir.path() / "out";
   // `current` names revision 1 (killed between the folder's rename and the link's): the newest
@@ -277,13 +277,13 @@ TEST(CommitRepair, RevisionNumbersAreNeverReused) {
   const fs::path out = dir.path() / "out";
   {
     CommitStore s(storeAt(dir));
-    s.commit(spancal::testing::testSolution(1), "one");
+    s.commit(spancal::testing::testRecord(1, "one"));
   }
   // Revision 2 written, but damaged before `current` moved on (its JSON gone): it is no
   // revision, yet its number is spent.
   {
     CommitStore s(storeAt(dir));
-    s.commit(spancal::testing::testSolution(2), "two");
+    s.commit(spancal::testing::testRecord(2, "two"));
   }
   fs::remove(out / "history/r000002/extrinsics.json");
   fs::remove(out / "current");
@@ -291,7 +291,7 @@ TEST(CommitRepair, RevisionNumbersAreNeverReused) {
   {
     CommitStore s(storeAt(dir));
     EXPECT_EQ(s.current()->revision, 1);
-    const CommitRecord r = s.commit(spancal::testing::testSolution(3), "three");
+    const CommitRecord r = s.commit(spancal::testing::testRecord(3, "three"));
     EXPECT_EQ(r.revision, 3) << "revision 2 was started once: its number is spent";
   }
   // Even with every trace of revisions 2 and 3 gone but the persisted mark, 3 is not given again.
@@ -301,7 +301,7 @@ TEST(CommitRepair, RevisionNumbersAreNeverReused) {
   fs::create_symlink("history/r000001", out / "current");
   CommitStore s(storeAt(dir));
   EXPECT_EQ(s.highWaterMark(), 3);
-  EXPECT_EQ(s.commit(spancal::testing::testSolution(4), "four").revision, 4);
+  EXPECT_EQ(s.commit(spancal::testing::testRecord(4, "four")).revision, 4);
 }
 
 TEST(CommitRepair, AnInterruptedPruningLeavesNothingForGood) {
@@ -310,7 +310,7 @@ TEST(CommitRepair, AnInterruptedPruningLeavesNothingForGood) {
   {
     CommitStore s(storeAt(dir, 2));
     for (int k = 1; k <= 3; ++k)
-      s.commit(spancal::testing::testSolution(k), "s" + std::to_string(k));
+      s.commit(spancal::testing::testRecord(k, "s" + std::to_string(k)));
   }
   // As if pruning had been killed while deleting revision 1 (renamed to a temporary name
   // first), and an old folder holding only part of a revision.
@@ -319,7 +319,7 @@ TEST(CommitRepair, AnInterruptedPruningLeavesNothingForGood) {
   fs::create_directories(out / "history/r000000");
   std::ofstream(out / "history/r000000/extrinsics.yaml") << "orphan";
   CommitStore s(storeAt(dir, 2));
-  s.commit(spancal::testing::testSolution(4), "s4");
+  s.commit(spancal::testing::testRecord(4, "s4"));
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(out / "history"))
     names.push_back(e.path().filename().string());

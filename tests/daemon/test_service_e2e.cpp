@@ -110,7 +110,7 @@ TEST(ServiceEndToEnd, CameraLostMidSessionAndFailingGateKeepTheCommittedFile) {
                              sol.cameras.resize(2);
                              sol.cameras[0].camera = "cam1";
                              sol.cameras[1].camera = "cam2";
-                             store.commit(sol, "earlier-session");
+                             store.commit(spancal::testing::recordOf(sol, "earlier-session"));
                            });
   const std::string committed = readText(r.config.output.dir / kExtrinsicsJson);
   ASSERT_NE(committed.find("earlier-session"), std::string::npos);

@@ -43,7 +43,7 @@ DaemonConfig faultConfig(const TempDir& dir) {
                      "socket = \"" + (dir.path() / "control.sock").string() + "\"");
   DaemonConfig c = parseConfig(text, dir.path() / "spancald.toml");
   CommitStore store({c.output.dir, c.output.mode, std::nullopt, 5});
-  store.commit(testSolution(2), "earlier-session");
+  store.commit(spancal::testing::testRecord(2, "earlier-session"));
   return c;
 }
 

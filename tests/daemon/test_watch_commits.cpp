@@ -91,15 +91,15 @@ bool has(const std::string& s, const std::string& part) {
 TEST(WatchCommits, PrintsTheCurrentRevisionThenOneLinePerCommit) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 5});
-  store.commit(testSolution(1), "first");
+  store.commit(spancal::testing::testRecord(1, "first"));
   Watcher w({SPANCAL_BINARY, "watch", "--commits", "--dir", dir.path().string(), "--count", "3"});
   const std::string l1 = w.line();
   EXPECT_TRUE(has(l1, "revision 1  session first")) << l1;
-  store.commit(testSolution(2), "second");
+  store.commit(spancal::testing::testRecord(2, "second"));
   const std::string l2 = w.line();
   EXPECT_TRUE(has(l2, "revision 2  session second")) << l2;
   EXPECT_TRUE(has(l2, "history/r000002")) << l2;
-  store.commit(testSolution(3), "third");
+  store.commit(spancal::testing::testRecord(3, "third"));
   EXPECT_TRUE(has(w.line(), "revision 3  session third"));
   EXPECT_EQ(w.exitStatus(), 0);
 }
@@ -111,7 +111,7 @@ TEST(WatchCommits, JsonLinesFromTheFirstCommit) {
              "--count", "1"});
   // Nothing committed yet: nothing printed until the first commit.
   EXPECT_EQ(w.line(300), "");
-  store.commit(testSolution(1), "one");
+  store.commit(spancal::testing::testRecord(1, "one"));
   const std::string l = w.line();
   const auto j = nlohmann::json::parse(l);
   EXPECT_EQ(j["event"], "commit");
@@ -138,7 +138,7 @@ TEST(WatchCommits, WorksForAUserInTheReadOnlyGroupOnly) {
   const std::uint32_t read_gid = 4243;  // stands in for spancal-read
   const fs::path out = dir.path() / "extrinsics";
   CommitStore store({out, 0640, read_gid, 5});
-  store.commit(testSolution(1), "one");
+  store.commit(spancal::testing::testRecord(1, "one"));
   auto as = [&](const std::string& gid) {
     return std::vector<std::string>{
         "setpriv", "--reuid=4242", "--regid=" + gid, "--clear-groups", SPANCAL_BINARY,
@@ -147,7 +147,7 @@ TEST(WatchCommits, WorksForAUserInTheReadOnlyGroupOnly) {
   };
   Watcher member(as(std::to_string(read_gid)));
   EXPECT_TRUE(has(member.line(), "revision 1  session one"));
-  store.commit(testSolution(2), "two");
+  store.commit(spancal::testing::testRecord(2, "two"));
   EXPECT_TRUE(has(member.line(), "revision 2  session two"));
   EXPECT_EQ(member.exitStatus(), 0);
   Watcher stranger(as("4244"));
