@@ -47,8 +47,21 @@ const CameraIntrinsics& modelOf(const Session& s,
 }
 
 // The intrinsics notes first: they say which model every figure after them was computed with.
-void addNotes(SessionCheck& out, const CheckIntrinsics& ci) {
+// And what the check held of the committed calibration, for its record.
+void addNotes(SessionCheck& out, const CheckIntrinsics& ci, const ExtrinsicsSolution& committed,
+              const std::map<std::string, CameraIntrinsics>& used) {
   out.check.notes.insert(out.check.notes.begin(), ci.notes.begin(), ci.notes.end());
+  std::vector<std::string> unused;
+  for (const auto& c : committed.cameras) {
+    const auto it = used.find(c.camera);
+    const bool committed_model = c.intrinsics.fx > 0 && c.intrinsics.width > 0;
+    out.committed_inputs.push_back({c.camera, c.T_base_cam,
+                                    it != used.end() ? it->second : c.intrinsics,
+                                    !committed_model       ? "check session"
+                                    : c.intrinsics_refined ? "refined"
+                                                           : "given",
+                                    committedChangeCovariance(c, unused)});
+  }
 }
 
 }  // namespace
@@ -89,7 +102,7 @@ SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committ
     }
   out.method = "R";
   out.check = checkRodRig(input, sigma, committed, options);
-  addNotes(out, ci);
+  addNotes(out, ci, committed, K);
   explainUnseen(out);
   return out;
 }
@@ -128,7 +141,7 @@ SessionCheck checkLineSession(const Session& s, const ExtrinsicsSolution& commit
     }
   out.method = "L";
   out.check = checkLineRig(input, committed, options);
-  addNotes(out, ci);
+  addNotes(out, ci, committed, K);
   explainUnseen(out);
   return out;
 }
@@ -187,6 +200,22 @@ nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_f
                      {"reason", d.reason},
                      {"circles", d.circles},
                      {"centre_sigma_px", d.centre_sigma_px}});
+  json inputs = json::array();
+  for (const auto& in : c.committed_inputs) {
+    const CameraIntrinsics& k = in.intrinsics;
+    json rows = json::array(), cov = json::array();
+    for (int r = 0; r < 4; ++r)
+      rows.push_back(vec(Eigen::RowVector4d(in.T_base_cam.matrix().row(r))));
+    for (int r = 0; r < 6; ++r)
+      cov.push_back(vec(Eigen::Matrix<double, 1, 6>(in.covariance.row(r))));
+    inputs.push_back(
+        {{"name", in.camera},
+         {"T_base_cam", rows},
+         {"intrinsics",
+          {k.fx, k.fy, k.cx, k.cy, k.skew, k.dist.k1, k.dist.k2, k.dist.p1, k.dist.p2, k.dist.k3}},
+         {"intrinsics_source", in.intrinsics_source},
+         {"covariance", cov}});
+  }
   return {{"format", "spancal-check"},
           {"method", c.method},
           {"format_version", 1},
@@ -195,6 +224,7 @@ nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_f
           {"notes", c.check.notes},
           {"committed_file", committed_file},
           {"committed_revision", committed_revision},
+          {"committed_inputs", inputs},
           {"placements", c.check.placements},
           {"tests", c.check.tests},
           {"cameras", cams},

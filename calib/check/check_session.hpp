@@ -24,10 +24,22 @@ struct CheckViewDetection {
   double centre_sigma_px = 0;  // RMS of the detector's predicted centre σ
 };
 
+// What the check held of the committed calibration, per committed camera (check.json's
+// committed_inputs): its T_base_cam, the camera model the check used (the committed one:
+// check_inputs.hpp) and the covariance its change is tested against.
+struct CheckCommittedInput {
+  std::string camera;
+  Pose T_base_cam = Pose::Identity();
+  CameraIntrinsics intrinsics;
+  std::string intrinsics_source;  // refined | given (committed), check session (none committed)
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+};
+
 struct SessionCheck {
   std::string method;  // "R", "L"
   RigCheck check;
   std::vector<CheckViewDetection> detections;
+  std::vector<CheckCommittedInput> committed_inputs;
 };
 
 // Throws InputError for a session that is not method R, unreadable images, or a committed file

@@ -162,11 +162,10 @@ void printSigma(const nlohmann::json& cameras) {
     if (c.is_object() && c.contains("sigma_translation_mm") &&
         c["sigma_translation_mm"].is_number() && c.contains("sigma_rotation_arcsec") &&
         c["sigma_rotation_arcsec"].is_number())
-      std::printf("  %s 1σ %.4f mm / %.2f″%s\n", str(c, "name").c_str(),
-                  c["sigma_translation_mm"].get<double>(), c["sigma_rotation_arcsec"].get<double>(),
-                  str(c, "intrinsics").empty()
-                      ? ""
-                      : (", intrinsics " + str(c, "intrinsics")).c_str());
+      std::printf(
+          "  %s 1σ %.4f mm / %.2f″%s\n", str(c, "name").c_str(),
+          c["sigma_translation_mm"].get<double>(), c["sigma_rotation_arcsec"].get<double>(),
+          str(c, "intrinsics").empty() ? "" : (", intrinsics " + str(c, "intrinsics")).c_str());
 }
 
 // One revision of `history` as its result record says (the service's historyJson).
@@ -433,9 +432,9 @@ std::vector<std::pair<CLI::App*, Runner>> addClientCommands(CLI::App& app) {
       if (*as_json) return 0;
       if (verb == "export") {
         std::fputs(answer.value("content", std::string()).c_str(), stdout);
-      // Not in the content (a script's file stays the revision's bytes): on stderr.
-      if (!str(answer, "note").empty())
-        std::fprintf(stderr, "spancal export: %s\n", str(answer, "note").c_str());
+        // Not in the content (a script's file stays the revision's bytes): on stderr.
+        if (!str(answer, "note").empty())
+          std::fprintf(stderr, "spancal export: %s\n", str(answer, "note").c_str());
       } else if (verb == "status") {
         printStatus(answer.contains("status") ? answer["status"] : answer);
       } else if (verb == "history") {

@@ -17,7 +17,8 @@ Runner addCompareCommand(CLI::App& app) {
   auto max_mm = std::make_shared<double>(-1);
   auto max_sigma = std::make_shared<double>(5);
   auto revision = std::make_shared<std::string>();
-  cmd->add_option("DIR", *dir, "Session directory (its ground truth; its solution.json unless --revision)")
+  cmd->add_option("DIR", *dir,
+                  "Session directory (its ground truth; its solution.json unless --revision)")
       ->required();
   cmd->add_option("--revision", *revision,
                   "Compare a committed revision instead (its folder, a file in it, or spancald's "
@@ -32,8 +33,8 @@ Runner addCompareCommand(CLI::App& app) {
     const fs::path d(*dir);
     const GroundTruth truth = readGroundTruth(d / kGroundTruthFile);
     // The result record's solution, as every consumer reads it (result_source.hpp).
-    const ResultSource result = readResultSource(revision->empty() ? d : fs::path(*revision),
-                                                 "compare");
+    const ResultSource result =
+        readResultSource(revision->empty() ? d : fs::path(*revision), "compare");
     const ExtrinsicsSolution& sol = result.record.solution;
     // Truth is in the frame of its first camera; the result in its base camera's frame.
     auto truthIndex = [&](const std::string& name) {

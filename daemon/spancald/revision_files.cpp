@@ -213,7 +213,8 @@ std::string manifestText(const std::vector<std::pair<std::string, std::string>>&
 namespace {
 
 // verifyRevisionDir, and the names its SHA256SUMS lists.
-CommitRecord verifyRevision(const fs::path& dir, int expect_revision, std::set<std::string>& listed) {
+CommitRecord verifyRevision(const fs::path& dir, int expect_revision,
+                            std::set<std::string>& listed) {
   const fs::path manifest = dir / kManifestFile;
   std::error_code ec;
   if (!fs::is_regular_file(manifest, ec)) throw InputError(manifest.string() + ": missing");
@@ -285,7 +286,7 @@ CommittedResult readCommittedResult(const fs::path& dir, int expect_revision) {
     throw InputError(file.string() + ": its cameras or base camera are not extrinsics.json's");
   for (std::size_t k = 0; k < rs.cameras.size(); ++k) {
     const CameraExtrinsics &a = rs.cameras[k], &b = ext.cameras[k];
-    const std::string what = a.camera != b.camera                         ? "name"
+    const std::string what = a.camera != b.camera                             ? "name"
                              : a.T_base_cam.matrix() != b.T_base_cam.matrix() ? "T_base_cam"
                              : !sameIntrinsics(a.intrinsics, b.intrinsics)    ? "intrinsics"
                              : a.intrinsics_refined != b.intrinsics_refined   ? "intrinsics source"

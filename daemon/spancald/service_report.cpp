@@ -187,7 +187,8 @@ nlohmann::json Service::exportJson(const std::string& format) const {
   const auto cur = store_.current();
   if (!cur) return {{"ok", false}, {"error", "nothing committed yet"}};
   if (format != "yaml" && format != "json" && format != "kalibr")
-    return {{"ok", false}, {"error", "unknown export format '" + format + "' (yaml, json, kalibr)"}};
+    return {{"ok", false},
+            {"error", "unknown export format '" + format + "' (yaml, json, kalibr)"}};
   // The revision folder, not the links: the files exported are of the revision verified.
   const auto dir = store_.revisionDir(cur->revision);
   try {

@@ -51,13 +51,14 @@ std::vector<std::string> cameraNames(const Session& s) {
 // is all a diff needs), and the diff's source says so: never silently.
 report::PreviousDiff previousDiff(const fs::path& previous, const ExtrinsicsSolution& now) {
   std::error_code ec;
-  const bool loose = fs::is_regular_file(previous, ec) &&
-                     !fs::is_regular_file(fs::canonical(previous, ec).parent_path() / kManifestFile);
+  const bool loose =
+      fs::is_regular_file(previous, ec) &&
+      !fs::is_regular_file(fs::canonical(previous, ec).parent_path() / kManifestFile);
   if (loose) {
     ExtrinsicsMetadata meta;
     const ExtrinsicsSolution p = readExtrinsicsJson(previous, &meta);
     return report::diffExtrinsics(
-        p, meta, previous.string() + " (a loose file, not a committed revision)", now);
+        p, meta, previous.string() + " — a loose file, not a committed revision", now);
   }
   const fs::path dir = resolveRevisionDir(previous);
   try {
@@ -68,7 +69,7 @@ report::PreviousDiff previousDiff(const fs::path& previous, const ExtrinsicsSolu
     ExtrinsicsMetadata meta;
     const ExtrinsicsSolution p = readExtrinsicsJson(dir / kExtrinsicsJson, &meta);
     return report::diffExtrinsics(
-        p, meta, (dir / kExtrinsicsJson).string() + " (the revision predates the result record)",
+        p, meta, (dir / kExtrinsicsJson).string() + " — the revision predates the result record",
         now);
   }
 }
@@ -127,7 +128,8 @@ ResultRecord recordToCommit(const fs::path& session_dir, const ExtrinsicsSolutio
                      "wrote none): calibrate again");
   const fs::path file = session_dir / kResultRecordFile;
   if (rec->solution.cameras.size() != judged.cameras.size())
-    throw InputError(refused + file.string() + ": its cameras are not the solve's the gates judged");
+    throw InputError(refused + file.string() +
+                     ": its cameras are not the solve's the gates judged");
   for (const auto& c : judged.cameras) {
     const CameraExtrinsics* r = rec->camera(c.camera);
     if (!r || r->T_base_cam.matrix() != c.T_base_cam.matrix())

@@ -15,7 +15,7 @@
 namespace spancal::daemon {
 
 struct SessionReportOptions {
-  std::filesystem::path out;                       // default: <session>/report.html
+  std::filesystem::path out;  // default: <session>/report.html
   // The revision to diff against: a revision folder, a file in one, or spancald's [output] dir
   // (resolveRevisionDir); a loose extrinsics.json (no SHA256SUMS beside it) is read as a file,
   // and the report's diff says so.

@@ -86,7 +86,9 @@ TEST(CliReport, ADaemonSessionGivesTheCommittedRevisionAndItsHistoryTheDiff) {
   const std::string html = slurp(s / "report.html");
   EXPECT_NE(html.find("data-key=\"committed_revision\">revision 9<"), std::string::npos);
   EXPECT_NE(html.find("data-key=\"diff.cam2.mm\">1.0000<"), std::string::npos);
-  EXPECT_NE(html.find("r000008.json (revision 8"), std::string::npos);
+  // Not a committed revision (no SHA256SUMS beside it, no result record): the diff says so.
+  EXPECT_NE(html.find("r000008.json — a loose file, not a committed revision (revision 8"),
+            std::string::npos);
 }
 
 // The solve's record is the report's source: a solved session reports without solving — with its

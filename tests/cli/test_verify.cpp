@@ -1,9 +1,13 @@
 // spancal verify as an operator runs it: an unmoved rig holds (exit 0), a camera moved in the
-// committed file is named (exit 3), a camera the check cannot judge says so (exit 4), and the
-// committed file is never touched; for method R and method L sessions.
+// calibration's result record is named (exit 3), a camera the check cannot judge says so (exit
+// 4), and the calibration is never touched; for method R and method L sessions. The calibration
+// is a solved session here (its solution.json: daemon/cli/result_source.hpp); a committed
+// revision is tested in tests/daemon/test_service_committed_result.cpp.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "calib/io/extrinsics_file.hpp"
@@ -46,6 +50,34 @@ fs::path subSession(const fs::path& from, const fs::path& to, const std::functio
   s["placements"] = kept;
   writeJson(to / "session.json", s);
   return to;
+}
+
+// A copy of the solved session `calib` whose result record's cameras `edit` changed: a
+// calibration that says something else than the images (recordMismatch cannot tell: the
+// session and its images are the same).
+fs::path editedRecord(const fs::path& calib, const fs::path& to,
+                      const std::function<void(nlohmann::json& cameras)>& edit) {
+  fs::copy(calib, to, fs::copy_options::recursive);
+  nlohmann::json r = readJson(to / "solution.json");
+  edit(r["solution"]["cameras"]);
+  writeJson(to / "solution.json", r);
+  return to;
+}
+
+// cam `name` 0.1 mm along base x and 20″ about it from where the record says.
+void moveCamera(nlohmann::json& cameras, const std::string& name) {
+  for (auto& c : cameras)
+    if (c["name"] == name) {
+      const double a = 20.0 / 206264.806;
+      auto T = c["T_base_cam"];
+      for (int col = 0; col < 3; ++col) {  // rotate about base x: rows 1, 2
+        const double r1 = T[1][col], r2 = T[2][col];
+        T[1][col] = std::cos(a) * r1 - std::sin(a) * r2;
+        T[2][col] = std::sin(a) * r1 + std::cos(a) * r2;
+      }
+      T[0][3] = T[0][3].get<double>() + 0.1;
+      c["T_base_cam"] = T;
+    }
 }
 
 class Verify : public ::testing::Test {
@@ -97,24 +129,9 @@ TEST_F(Verify, UnmovedRigHoldsAndTheCommittedFileIsUntouched) {
 
 TEST_F(Verify, MovedCameraIsNamed) {
   const fs::path check = checkSession("moved");
-  nlohmann::json e = readJson(calib_ / kExtrinsicsJson);
-  // cam3 is now 0.1 mm / 20″ from where the file says.
-  for (auto& c : e["cameras"])
-    if (c["name"] == cameras_[2]) {
-      const double a = 20.0 / 206264.806;
-      auto T = c["T_base_cam"];
-      for (int col = 0; col < 4; ++col) {  // rotate about base x: rows 1, 2
-        const double r1 = T[1][col], r2 = T[2][col];
-        if (col < 3) {
-          T[1][col] = std::cos(a) * r1 - std::sin(a) * r2;
-          T[2][col] = std::sin(a) * r1 + std::cos(a) * r2;
-        }
-      }
-      T[0][3] = T[0][3].get<double>() + 0.1;
-      c["T_base_cam"] = T;
-    }
-  const fs::path moved = dir_->path() / "moved-extrinsics.json";
-  writeJson(moved, e);
+  // cam3 is now 0.1 mm / 20″ from where the calibration says.
+  const fs::path moved = editedRecord(calib_, dir_->path() / "moved-calib",
+                                      [](nlohmann::json& c) { moveCamera(c, cameras_[2]); });
   const CliRun r = testing::runCli("verify " + check.string() + " --against " + moved.string());
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find(cameras_[2] + " moved"), std::string::npos) << r.output;
@@ -139,11 +156,10 @@ TEST_F(Verify, BadInputNamesTheFileAndWritesNothing) {
   EXPECT_EQ(missing.exit_code, 1) << missing.output;
   EXPECT_NE(missing.output.find("nope.json"), std::string::npos) << missing.output;
   EXPECT_FALSE(fs::exists(check / "check.json"));
-  // A committed file from before covariances were written cannot be checked against its 1σ.
-  nlohmann::json e = readJson(calib_ / kExtrinsicsJson);
-  for (auto& c : e["cameras"]) c.erase("covariance");
-  const fs::path old = dir_->path() / "old-extrinsics.json";
-  writeJson(old, e);
+  // A record without its covariances is refused, naming the key.
+  const fs::path old = editedRecord(calib_, dir_->path() / "old-calib", [](nlohmann::json& cams) {
+    for (auto& c : cams) c.erase("covariance");
+  });
   const CliRun r = testing::runCli("verify " + check.string() + " --against " + old.string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("covariance"), std::string::npos) << r.output;
@@ -192,22 +208,9 @@ TEST_F(VerifyLine, UnmovedRigHoldsAMovedCameraIsNamed) {
   EXPECT_EQ(rec["verdict"], "holds");
   EXPECT_EQ(rec["placements"], 2);
 
-  // cam3 is now 0.1 mm along base x and 20″ about it from where the file says.
-  nlohmann::json moved = e;
-  for (auto& c : moved["cameras"])
-    if (c["name"] == "cam3") {
-      const double a = 20.0 / 206264.806;
-      auto T = c["T_base_cam"];
-      for (int col = 0; col < 3; ++col) {
-        const double r1 = T[1][col], r2 = T[2][col];
-        T[1][col] = std::cos(a) * r1 - std::sin(a) * r2;
-        T[2][col] = std::sin(a) * r1 + std::cos(a) * r2;
-      }
-      T[0][3] = T[0][3].get<double>() + 0.1;
-      c["T_base_cam"] = T;
-    }
-  const fs::path file = dir_->path() / "moved-extrinsics.json";
-  writeJson(file, moved);
+  // cam3 is now 0.1 mm along base x and 20″ about it from where the calibration says.
+  const fs::path file = editedRecord(calib_, dir_->path() / "moved-calib",
+                                     [](nlohmann::json& c) { moveCamera(c, "cam3"); });
   r = testing::runCli("verify " + check.string() + " --against " + file.string());
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find("cam3 moved"), std::string::npos) << r.output;

@@ -4,6 +4,7 @@ spancal_add_test(test_daemon_config SOURCES test_config.cpp test_config_toleranc
                  LIBS spancald_core)
 target_compile_definitions(test_daemon_config PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 spancal_add_test(test_daemon_commit SOURCES test_commit_store.cpp test_commit_revision.cpp
+                                            test_committed_result.cpp
                  LIBS spancald_core)
 # The reading example of docs/output-format.md, built as a reader would build it, run by the test.
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
@@ -74,3 +75,9 @@ add_dependencies(test_daemon_control_operator spancald spancal)
 spancal_add_test(test_daemon_review SOURCES test_service_review.cpp LIBS spancald_core)
 target_compile_definitions(test_daemon_review PRIVATE SPANCAL_CLI="$<TARGET_FILE:spancal>")
 add_dependencies(test_daemon_review spancal)
+# Issue 19 item 1: the committed revision's result record, read alike by every consumer; a commit
+# without its record refused; a revision from before the record. Runs the real `spancal`.
+spancal_add_test(test_daemon_committed_result SOURCES test_service_committed_result.cpp
+                 LIBS spancald_core)
+target_compile_definitions(test_daemon_committed_result PRIVATE SPANCAL_CLI="$<TARGET_FILE:spancal>")
+add_dependencies(test_daemon_committed_result spancal)

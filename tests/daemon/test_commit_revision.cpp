@@ -214,7 +214,8 @@ TEST(CommitRevision, TheOldLayoutIsMigratedAtStart) {
 TEST(CommitRevision, ACommitChangesTheFolderOnlyByMovingCurrentIn) {
   TempDir dir;
   CommitStore store({dir.path(), 0640, std::nullopt, 2});
-  store.commit(spancal::testing::testRecord(1, "one"));  // the first also makes the extrinsics.* links
+  store.commit(
+      spancal::testing::testRecord(1, "one"));  // the first also makes the extrinsics.* links
   const int fd = ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
   ASSERT_GE(fd, 0);
   const std::uint32_t path_changed = IN_DELETE_SELF | IN_MOVE_SELF | IN_ATTRIB | IN_CLOSE_WRITE |

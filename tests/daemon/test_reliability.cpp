@@ -309,8 +309,7 @@ TEST(CommitRepair, AnInterruptedPruningLeavesNothingForGood) {
   const fs::path out = dir.path() / "out";
   {
     CommitStore s(storeAt(dir, 2));
-    for (int k = 1; k <= 3; ++k)
-      s.commit(spancal::testing::testRecord(k, "s" + std::to_string(k)));
+    for (int k = 1; k <= 3; ++k) s.commit(spancal::testing::testRecord(k, "s" + std::to_string(k)));
   }
   // As if pruning had been killed while deleting revision 1 (renamed to a temporary name
   // first), and an old folder holding only part of a revision.

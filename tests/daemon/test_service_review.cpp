@@ -221,12 +221,9 @@ TEST_F(ServiceReview, OneSigmaEverywhereReportBeforeCommitAndAStaleCheck) {
               std::chrono::seconds(60)))
       << cell(readText(report_path), "committed_revision");
 
-  // --- `spancal compare` on the committed file and the rendered truth.
-  const fs::path cmp = rig.dir.path() / "compare";
-  fs::create_directories(cmp);
-  fs::copy_file(running->config.output.dir / kExtrinsicsJson, cmp / kExtrinsicsJson);
-  fs::copy_file(rig.session.dir / kGroundTruthFile, cmp / kGroundTruthFile);
-  const CliRun compared = runCli("compare " + cmp.string());
+  // --- `spancal compare` on the committed revision and the rendered truth.
+  const CliRun compared = runCli("compare " + rig.session.dir.string() + " --revision " +
+                                 running->config.output.dir.string());
   EXPECT_EQ(compared.exit_code, 0) << compared.output;
   EXPECT_NE(compared.output.find("t err mm"), std::string::npos) << compared.output;
   const auto cr =
