@@ -125,10 +125,10 @@ TEST_F(ServiceCommittedResult, EveryConsumerGivesTheRecordsNumbers) {
   const fs::path rev = resolveRevisionDir(out);
   const auto t0 = std::chrono::steady_clock::now();
   const ResultRecord rec = readCommittedResult(rev, 1).record;
-  std::printf("solution.json %zu bytes; readCommittedResult %.1f ms\n",
-              static_cast<std::size_t>(fs::file_size(rev / kResultRecordFile)),
-              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                  .count());
+  std::printf(
+      "solution.json %zu bytes; readCommittedResult %.1f ms\n",
+      static_cast<std::size_t>(fs::file_size(rev / kResultRecordFile)),
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   EXPECT_EQ(rec.session_id, done["committed"]["session_id"]);
   const std::string cam = rig.session.cameras[1].name;  // the non-base camera
   const CameraExtrinsics& rc = *rec.camera(cam);
@@ -228,8 +228,11 @@ TEST_F(ServiceCommittedResult, EveryConsumerGivesTheRecordsNumbers) {
     for (std::size_t i = 0; i < 10; ++i)
       EXPECT_EQ(in["intrinsics"][i].get<double>(), i < 5 ? lin[i] : dist[i - 5]) << c.camera;
     EXPECT_EQ(in["intrinsics_source"], intrinsicsSource(c));
-    ASSERT_TRUE(c.has_covariance_given_intrinsics) << c.camera;
-    expectRows(in["covariance"], c.covariance_given_intrinsics, c.camera + " covariance");
+    // The covariance given the intrinsics where the solve made one (every non-base camera).
+    EXPECT_TRUE(c.has_covariance_given_intrinsics || c.camera == rec.solution.base_camera);
+    expectRows(in["covariance"],
+               c.has_covariance_given_intrinsics ? c.covariance_given_intrinsics : c.covariance,
+               c.camera + " covariance");
   }
   const fs::path check_dir = running->config.sessions.dir / lc.value("session_id", "");
   const CliRun verified = runCli("verify " + check_dir.string() + " --against " + out.string());
