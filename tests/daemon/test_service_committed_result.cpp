@@ -1,7 +1,7 @@
 // Issue 19 item 1 through the real service on the rendered two-camera rod rig
 // (rendered_rod_rig.hpp), [session] auto_commit = false:
-// - a session whose solution.json is gone when `commit` comes is refused, naming the file, and
-//   nothing is committed;
+// - a session whose solution.json is gone when `commit` comes, or was edited after the solve, is
+//   refused, naming the file, and nothing is committed;
 // - for one committed revision, every consumer gives its result record's numbers: status'
 //   committed 1σ, history (the request and the client), the Kalibr and JSON exports,
 //   extrinsics.json, `spancal compare`, the rig check's committed inputs (check.json) and
@@ -99,6 +99,23 @@ class ServiceCommittedResult : public ::testing::Test {
 
 TEST_F(ServiceCommittedResult, EveryConsumerGivesTheRecordsNumbers) {
   const fs::path out = running->config.output.dir;
+  // --- A record edited after the solve (its session's still, by id and fingerprint): refused.
+  const json edited = solveToReview();
+  ASSERT_EQ(edited["phase"], "awaiting-commit") << edited.dump();
+  const fs::path file =
+      running->config.sessions.dir / edited["session_id"].get<std::string>() / kResultRecordFile;
+  json doc = json::parse(slurp(file));
+  auto& t = doc["solution"]["cameras"][1]["T_base_cam"][0][3];
+  t = t.get<double>() + 0.5;
+  std::ofstream(file, std::ios::trunc) << doc.dump(1);
+  request(*client, R"({"cmd":"commit"})");
+  const json not_judged = waitStatus(
+      *client, [](const json& j) { return j["phase"] == "idle"; }, 60);
+  EXPECT_TRUE(not_judged["committed"].is_null()) << not_judged.dump();
+  EXPECT_NE(not_judged.value("message", "").find("not the solution the quality gates judged"),
+            std::string::npos)
+      << not_judged.dump();
+
   // --- No record, no commit.
   const json first = solveToReview();
   ASSERT_EQ(first["phase"], "awaiting-commit") << first.dump();
