@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -188,7 +189,7 @@ void printSummary(const ResultRecord& r) {
 // extrinsics.{json,yaml}, a model file per camera, SHA256SUMS), so an offline calibration gives a
 // measurement system the same set as the service. The one call of revisionContent here.
 RevisionContent offlineRevision(const Session& s, const ResultRecord& record) {
-  return revisionContent(record.solution, {s.id, utcNowIso8601(), 1});
+  return revisionContent(record, {s.id, utcNowIso8601(), 1});
 }
 
 }  // namespace
@@ -237,8 +238,12 @@ Runner addSolveCommand(CLI::App& app) {
     }
     // Both made before anything is written: a record or model file that cannot be made refuses
     // the solve.
-    const std::string record_text = resultRecordToJson(record).dump(1) + "\n";
-    const RevisionContent files = offlineRevision(s, record);
+    const RevisionContent files = offlineRevision(s, record);  // solution.json among them
+    const auto record_file =
+        std::find_if(files.files.begin(), files.files.end(),
+                     [](const auto& f) { return f.first == kResultRecordFile; });
+    if (record_file == files.files.end())
+      throw std::logic_error("revisionContent() made no " + std::string(kResultRecordFile));
     std::error_code ec;
     std::filesystem::create_directories(out, ec);
     if (!std::filesystem::is_directory(out))
@@ -252,9 +257,13 @@ Runner addSolveCommand(CLI::App& app) {
       std::printf("wrote %s\n", (out / name).c_str());
     }
     for (const auto& n : files.notes) std::printf("note: %s\n", n.c_str());
-    writeFileAtomically(s.dir / kResultRecordFile, record_text);
-    std::printf("wrote %s (the result record: `spancal report` reads it)\n",
-                (s.dir / kResultRecordFile).c_str());
+    // `spancal report DIR` reads the record in the session folder: the same bytes as the set's.
+    std::error_code same_ec;
+    if (!std::filesystem::equivalent(out, s.dir, same_ec)) {
+      writeFileAtomically(s.dir / kResultRecordFile, record_file->second);
+      std::printf("wrote %s (the result record: `spancal report` reads it)\n",
+                  (s.dir / kResultRecordFile).c_str());
+    }
     for (const auto& f : writeRefinedIntrinsics(out, record.solution))
       std::printf("wrote %s (refined intrinsics)\n", f.c_str());
     return 0;
