@@ -1,8 +1,11 @@
 // Detection on rendered 1282×1026 frames of method R's rig (issue 2), on one core:
 //  - ours: detectCircleGrid (EdgeEllipse and GreyMoments centres), then cv::solvePnP;
+//  - baseline: the same with the detector as it was before issue 23 (bench/detect/baseline),
+//    so old and new are timed in one run (--benchmark_enable_random_interleaving=true);
 //  - peer: cv::findCirclesGrid (SimpleBlobDetector) + cv::solvePnP on the same frames.
-// Counters: per-stage time of ours (ms), circles found, and the centre error RMS / max against
-// the exact area centroid of each imaged disc (the quantity both detectors measure).
+// Counters: per-stage time of ours (ms, wall), circles found, the centre error RMS / max against
+// the exact area centroid of each imaged disc (the quantity both detectors measure), and for
+// ours the largest centre difference to the baseline (same ids).
 #include <benchmark/benchmark.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -11,6 +14,7 @@
 #include <cmath>
 #include <vector>
 
+#include "bench/detect/baseline/baseline.hpp"
 #include "calib/detect/circle_grid_detector.hpp"
 #include "calib/render/disc_image.hpp"
 #include "calib/render/render.hpp"
@@ -81,7 +85,10 @@ void setErrorCounters(benchmark::State& st, const ErrorStats& e, int frames_run)
   st.counters["centre_max_px"] = e.max;
 }
 
-void BM_Ours(benchmark::State& st, CentreMethod method) {
+using Detector = CircleGridDetection (*)(const cv::Mat&, const CircleGridTarget&,
+                                         const CircleGridDetectorOptions&);
+
+void BM_Ours(benchmark::State& st, CentreMethod method, Detector detect) {
   const auto& fs = frames();
   CircleGridDetectorOptions opt;
   opt.blob.method = method;
@@ -90,7 +97,7 @@ void BM_Ours(benchmark::State& st, CentreMethod method) {
   size_t k = 0;
   for (auto _ : st) {
     const Frame& f = fs[k++ % fs.size()];
-    const CircleGridDetection d = detectCircleGrid(f.image, target(), opt);
+    const CircleGridDetection d = detect(f.image, target(), opt);
     std::vector<cv::Point3f> obj;
     std::vector<cv::Point2f> img;
     for (const auto& c : d.circles) {
@@ -110,10 +117,26 @@ void BM_Ours(benchmark::State& st, CentreMethod method) {
   st.counters["measure_ms"] = meas / n;
   st.counters["identify_ms"] = ident / n;
   ErrorStats e;  // accuracy, outside the timed loop
-  for (const Frame& f : fs)
-    for (const auto& c : detectCircleGrid(f.image, target(), opt).circles)
+  double to_baseline = 0;
+  int unmatched = 0;  // circles found by one detector and not the other
+  for (const Frame& f : fs) {
+    const CircleGridDetection d = detect(f.image, target(), opt);
+    const CircleGridDetection b = baseline::detectCircleGrid(f.image, target(), opt);
+    std::vector<const DetectedCircle*> by_id(f.truth.size(), nullptr);
+    for (const auto& c : b.circles) by_id[static_cast<size_t>(c.id)] = &c;
+    int common = 0;
+    for (const auto& c : d.circles) {
       e.add((c.centre_px - f.truth[static_cast<size_t>(c.id)]).norm());
+      if (const DetectedCircle* o = by_id[static_cast<size_t>(c.id)]) {
+        to_baseline = std::max(to_baseline, (c.centre_px - o->centre_px).norm());
+        ++common;
+      }
+    }
+    unmatched += static_cast<int>(d.circles.size() + b.circles.size()) - 2 * common;
+  }
   setErrorCounters(st, e, static_cast<int>(fs.size()));
+  st.counters["to_baseline_max_px"] = to_baseline;
+  st.counters["unmatched"] = unmatched;
 }
 
 cv::Ptr<cv::SimpleBlobDetector> peerBlobDetector() {
@@ -176,8 +199,16 @@ void BM_PeerFindCirclesGrid(benchmark::State& st) {
   setErrorCounters(st, e, static_cast<int>(fs.size()));
 }
 
-BENCHMARK_CAPTURE(BM_Ours, EdgeEllipse, CentreMethod::EdgeEllipse)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Ours, GreyMoments, CentreMethod::GreyMoments)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Ours, EdgeEllipse, CentreMethod::EdgeEllipse, &detectCircleGrid)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Ours, GreyMoments, CentreMethod::GreyMoments, &detectCircleGrid)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Ours, BaselineEdgeEllipse, CentreMethod::EdgeEllipse,
+                  &baseline::detectCircleGrid)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Ours, BaselineGreyMoments, CentreMethod::GreyMoments,
+                  &baseline::detectCircleGrid)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PeerFindCirclesGrid)->Unit(benchmark::kMillisecond);
 
 }  // namespace
