@@ -173,9 +173,10 @@ std::vector<BlobSeed> seeds(const Segmentation& s, const BlobOptions& o) {
 std::vector<Blob> detectBlobs(const cv::Mat& image, Polarity polarity, const BlobOptions& o) {
   const detail::Segmentation seg = detail::segment(image, polarity, o);
   std::vector<Blob> blobs;
+  detail::MeasureScratch scratch;
   for (const auto& seed : detail::seeds(seg, o)) {
     Blob b;
-    if (detail::measureBlob(image, seg.labels, seed, polarity, o, seg.full_scale, b))
+    if (detail::measureBlob(image, seg.labels, seed, polarity, o, seg.full_scale, scratch, b))
       blobs.push_back(b);
   }
   std::sort(blobs.begin(), blobs.end(),

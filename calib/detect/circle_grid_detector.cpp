@@ -182,9 +182,10 @@ CircleGridDetection detectCircleGrid(const cv::Mat& image, const CircleGridTarge
   const detail::Segmentation seg = detail::segment(image, pol, opt.blob);
   const auto t1 = Clock::now();
   std::vector<Blob> blobs;
+  detail::MeasureScratch scratch;
   for (const auto& seed : detail::seeds(seg, opt.blob)) {
     Blob b;
-    if (detail::measureBlob(image, seg.labels, seed, pol, opt.blob, seg.full_scale, b))
+    if (detail::measureBlob(image, seg.labels, seed, pol, opt.blob, seg.full_scale, scratch, b))
       blobs.push_back(b);
   }
   const auto t2 = Clock::now();
