@@ -114,9 +114,16 @@ Segmentation segment(const cv::Mat& image, Polarity polarity, const BlobOptions&
   std::vector<int> x0(static_cast<size_t>(n), std::numeric_limits<int>::max()),
       y0 = x0, x1(static_cast<size_t>(n), -1), y1 = x1, area(static_cast<size_t>(n), 0);
   std::vector<int64_t> sx(static_cast<size_t>(n), 0), sy = sx;
+  const int cols = s.labels.cols;
   for (int y = 0; y < s.labels.rows; ++y) {
     const int* lv = s.labels.ptr<int>(y);
-    for (int x = 0; x < s.labels.cols; ++x) {
+    for (int x = 0; x < cols; ++x) {
+      // Most of the image is background: skip it eight labels at a time.
+      if (x + 8 <= cols && (lv[x] | lv[x + 1] | lv[x + 2] | lv[x + 3] | lv[x + 4] | lv[x + 5] |
+                            lv[x + 6] | lv[x + 7]) == 0) {
+        x += 7;
+        continue;
+      }
       const auto l = static_cast<size_t>(lv[x]);
       if (l == 0) continue;
       x0[l] = std::min(x0[l], x);
