@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   for (int k = 0; k < 2; ++k)
     std::printf(
         "all conditions, %-8s n %d/%d  rms %.5f (old %.5f)  max %.4f (old %.4f)  "
-        "largest new-old centre difference %.4f px\n",
+        "largest new-old centre difference %.1e px\n",
         k == 0 ? "moments" : "ellipse", total_new[k].n, total_old[k].n, total_new[k].rms(),
         total_old[k].rms(), total_new[k].mx, total_old[k].mx, d_all[k]);
   return 0;

@@ -10,3 +10,7 @@ target_sources(spancal_calib PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/circle_grid_det
 set_source_files_properties(
   ${CMAKE_CURRENT_SOURCE_DIR}/band_classify.cpp ${CMAKE_CURRENT_SOURCE_DIR}/blob_measure.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/blob_detector.cpp TARGET_DIRECTORY spancal_calib PROPERTIES COMPILE_OPTIONS "-O3")
+# Floating-point sums that may be reassociated say so with `#pragma omp simd reduction`
+# (OpenMP's SIMD directives only: no threads, no runtime).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/blob_measure.cpp TARGET_DIRECTORY
+                            spancal_calib PROPERTIES COMPILE_OPTIONS "-O3;-fopenmp-simd")

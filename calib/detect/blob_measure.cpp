@@ -157,6 +157,8 @@ bool bandMoments(const cv::Mat& I, const cv::Mat& other, const RimEllipse& rim, 
   const float* bx = sc.band_x.data();
   const float* by = sc.band_y.data();
   const float* bi = sc.band_i.data();
+  // Vectorised (the reduction reassociates: the sums move by rounding only, ~1e-16).
+#pragma omp simd reduction(+ : s0, sx, sy, sxx, sxy, syy)
   for (size_t i = 0; i < sc.n_band; ++i) {
     const double dx = bx[i], dy = by[i];
     const double bl = B0 + B1 * dx + B2 * dy;
@@ -342,19 +344,20 @@ bool measure(const cv::Mat& image, const cv::Mat& labels, const BlobSeed& seed, 
   // After the single (widest-band) pass of the edge ellipse, over the pixels of the band the
   // blur needs, as the second pass would have measured them.
   const bool narrow = ellipse_centre && band < bm.band;
-  const double band2 = static_cast<double>(band) * band;
-  const Eigen::Matrix2d& Q1 = rim1.Q;
+  const double lim2 = 4.0 * band * band;  // beyond the band: f² > band² |∇f|² (Sampson)
+  const double q00 = rim1.Q(0, 0), q01 = rim1.Q(0, 1), q10 = rim1.Q(1, 0), q11 = rim1.Q(1, 1);
+  const double r1x = rim1.c.x(), r1y = rim1.c.y(), cx = c.x(), cy = c.y();
+  const float* bx = sc.band_x.data();
+  const float* by = sc.band_y.data();
   double vx = 0, vy = 0;
+#pragma omp simd reduction(+ : vx, vy)
   for (size_t i = 0; i < sc.n_band; ++i) {
-    const double qx = sc.band_x[i], qy = sc.band_y[i];
-    if (narrow) {
-      const Eigen::Vector2d dq = Eigen::Vector2d(qx, qy) - rim1.c;
-      const Eigen::Vector2d g = Q1 * dq;
-      const double f = dq.dot(g) - 1;
-      if (f * f > band2 * 4 * g.squaredNorm()) continue;  // Sampson distance beyond the band
-    }
-    vx += (qx - c.x()) * (qx - c.x());
-    vy += (qy - c.y()) * (qy - c.y());
+    const double qx = bx[i], qy = by[i], dx = qx - r1x, dy = qy - r1y;
+    const double gx = q00 * dx + q01 * dy, gy = q10 * dx + q11 * dy;
+    const double f = dx * gx + dy * gy - 1;
+    const bool keep = !narrow || !(f * f > lim2 * (gx * gx + gy * gy));
+    vx += keep ? (qx - cx) * (qx - cx) : 0.0;
+    vy += keep ? (qy - cy) * (qy - cy) : 0.0;
   }
   b.centre_sigma_px = bm.noise / contrast / bm.s0 * std::sqrt((vx + vy) / 2);
 
