@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
               d_all[k] = std::max(d_all[k], d_max);
               std::printf(
                   "%-5s %5.0f %3d %5.1f %4.1f %-8s %6d %8.4f %8.4f %8.4f %8.4f %8.4f %8.4f "
-                  "%8.4f%s\n",
+                  "%8.1e%s\n",
                   pol == Polarity::WhiteOnBlack ? "WoB" : "BoW", tilt * 180 / M_PI, bits, noise,
                   blur, k == 0 ? "moments" : "ellipse", now.n,
                   std::hypot(now.sx / now.n, now.sy / now.n), now.rms(), now.mx,

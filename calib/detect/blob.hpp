@@ -19,9 +19,10 @@
 // the lower RMS error overall (0.0065 px vs 0.0083 px) and wins at noise ≥ 1 and blur ≥ 1;
 // the grey moments win at noise 0.5 (0.0026 vs 0.0043 px) and have the smaller systematic
 // error on noise-free images (the mid-level contour of a blurred, distorted disc image is not
-// quite an ellipse about the area centroid). EdgeEllipse is the default. Both take ~4.5 ms
-// per 1282×1026 frame on one core (bench/detect/bench_detect; docs/performance.md): the edge
-// ellipse needs one measuring pass where the moments need two, and spends it on the rays.
+// quite an ellipse about the area centroid). EdgeEllipse is the default. Both take ~3.9 ms
+// per 1282×1026 frame on one loaded core (bench/detect/bench_detect; docs/performance.md):
+// the edge ellipse needs one measuring pass where the moments need two, and spends it on the
+// rays.
 //
 // Segmentation: half-resolution image, local threshold midway between the local minimum and
 // maximum over tiles (uneven light), 8-connected components.
