@@ -4,12 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <opencv2/core.hpp>
 
 #include <cmath>
 #include <random>
 
 #include "calib/detect/band_classify.hpp"
+#include "calib/detect/blob.hpp"
+#include "calib/render/render.hpp"
+#include "tests/calib/render/rig.hpp"
 
 namespace spancal::detail {
 namespace {
@@ -126,3 +130,46 @@ TEST(BandClassify, SinglePrecisionEqualsTheDoubleSampsonClassOnRandomRims16Bit) 
 
 }  // namespace
 }  // namespace spancal::detail
+
+namespace spancal {
+namespace {
+
+// The background ring's robust fit rejects a foreign speck (the median of the residuals is
+// skipped only when no pixel could be rejected): a bright speck on the plate inside one
+// circle's ring hardly moves that circle's grey-moment centre.
+TEST(BackgroundRing, ASpeckInTheRingIsRejected) {
+  CircleGridTargetConfig cfg;
+  cfg.polarity = Polarity::BlackOnWhite;  // a bright speck on the plate is not segmented
+  const CircleGridTarget tg(cfg);
+  const Pose T = testrig::targetPose(800, 0.3, 0.3, 0.1, 10, -20);
+  RenderOptions o;
+  o.noise_sigma = 1.0;
+  o.blur_sigma_px = 1.0;
+  o.seed = 3;
+  const cv::Mat clean = render(testrig::referenceCamera(), T, sceneFromCircleGrid(tg), o);
+  BlobOptions bo;
+  bo.method = CentreMethod::GreyMoments;
+  const auto before = detectBlobs(clean, cfg.polarity, bo);
+  ASSERT_GE(before.size(), 40u);
+  int checked = 0;
+  for (size_t k = 0; k < before.size(); k += 7) {
+    const Blob& b = before[k];
+    // 7 px beyond the rim along +x: inside the ring (band 5, ring 4).
+    const double rx = 1 / std::sqrt((4 * b.second_moments_px).inverse()(0, 0));
+    const cv::Point at(static_cast<int>(std::lround(b.centre_px.x() + rx + 7)),
+                       static_cast<int>(std::lround(b.centre_px.y())));
+    cv::Mat img = clean.clone();
+    img(cv::Rect(at.x - 1, at.y - 1, 3, 3)) += cv::Scalar(80);
+    const auto after = detectBlobs(img, cfg.polarity, bo);
+    const Blob* same = nullptr;
+    for (const auto& a : after)
+      if ((a.centre_px - b.centre_px).norm() < 1) same = &a;
+    ASSERT_NE(same, nullptr) << "blob " << k;
+    EXPECT_LT((same->centre_px - b.centre_px).norm(), 0.002) << "blob " << k;
+    ++checked;
+  }
+  EXPECT_GE(checked, 6);
+}
+
+}  // namespace
+}  // namespace spancal
