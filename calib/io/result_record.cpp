@@ -97,6 +97,18 @@ json viewJson(const RecordView& v) {
   return j;
 }
 
+json jointJson(const JointCovariance& jc) {
+  if (jc.matrix.rows() != static_cast<Eigen::Index>(jc.parameters.size()) ||
+      jc.matrix.cols() != jc.matrix.rows())
+    throw InputError("result record: joint_covariance: " + std::to_string(jc.parameters.size()) +
+                     " parameters for a " + std::to_string(jc.matrix.rows()) + "x" +
+                     std::to_string(jc.matrix.cols()) + " matrix");
+  json params = json::array();
+  for (const auto& p : jc.parameters)
+    params.push_back({{"block", p.block}, {"component", p.component}, {"unit", p.unit}});
+  return {{"parameters", params}, {"matrix", rows(jc.matrix)}};
+}
+
 // A NaN or infinity would be written as null and the file refused on reading: refuse it here,
 // where the solve can still say which figure it is.
 void requireFinite(const json& j, const std::string& path) {
@@ -243,6 +255,70 @@ RecordView readView(const JsonNode& n, const std::vector<CameraExtrinsics>& came
   return v;
 }
 
+// The rows a block of the joint covariance must have, from its name; empty for a name that
+// is none of joint_covariance.hpp's (or a camera's that is not a non-base camera).
+std::vector<JointParameter> expectedRows(const std::string& block,
+                                         const std::vector<CameraExtrinsics>& cams,
+                                         const std::string& base) {
+  static const char* pose[6] = {"dtheta_x", "dtheta_y", "dtheta_z", "dt_x", "dt_y", "dt_z"};
+  std::vector<JointParameter> out;
+  for (const auto& c : cams) {
+    if (block == poseBlockName(c.camera) && c.camera != base)
+      for (int i = 0; i < 6; ++i) out.push_back({block, pose[i], i < 3 ? "rad" : "mm"});
+    if (block == intrinsicsBlockName(c.camera))
+      for (int i = 0; i < 10; ++i) out.push_back({block, kIntrinsicNames[i], i < 5 ? "px" : "1"});
+  }
+  if (block == kTargetScaleBlock) out.push_back({block, "scale", "1"});
+  const std::string g = "rod/offset_g";
+  if (block.rfind(g, 0) == 0 && block.size() > g.size() && block.size() <= g.size() + 3 &&
+      block.find_first_not_of("0123456789", g.size()) == std::string::npos &&
+      block != rodOffsetBlockName(0))  // group 0 is the rod's origin
+    out.push_back({block, "offset_mm", "mm"});
+  return out;
+}
+
+JointCovariance readJoint(const JsonNode& n, const std::vector<CameraExtrinsics>& cams,
+                          const std::string& base) {
+  JointCovariance jc;
+  const JsonNode ps = n.at("parameters");
+  const size_t np = boundedSize(ps, kMaxJointParameters);
+  for (size_t i = 0; i < np;) {
+    const JsonNode p0 = ps.at(i);
+    const std::string block = p0.at("block").string();
+    if (jc.find(block) >= 0) p0.at("block").fail("block '" + block + "' appears twice");
+    const std::vector<JointParameter> want = expectedRows(block, cams, base);
+    if (want.empty())
+      p0.at("block").fail("'" + block +
+                          "' is not a block of the joint covariance (<non-base camera>/T_base_cam, "
+                          "<camera>/intrinsics, rod/offset_g<group>, target/scale)");
+    for (size_t k = 0; k < want.size(); ++k, ++i) {
+      if (i >= np) ps.fail("block '" + block + "' ends early");
+      const JsonNode p = ps.at(i);
+      if (p.at("block").string() != block || p.at("component").string() != want[k].component ||
+          p.at("unit").string() != want[k].unit)
+        p.fail("expected {block: " + block + ", component: " + want[k].component +
+               ", unit: " + want[k].unit + "}");
+      jc.parameters.push_back(want[k]);
+    }
+  }
+  const JsonNode m = n.at("matrix");
+  const int dim = static_cast<int>(np);
+  jc.matrix = readRows(m, dim, dim);
+  for (int i = 0; i < dim; ++i) {
+    if (!(jc.matrix(i, i) >= 0))
+      m.at(static_cast<size_t>(i))
+          .fail("negative variance on the diagonal (row " + std::to_string(i) + ")");
+    for (int k = 0; k < i; ++k) {
+      const double a = jc.matrix(i, k), b = jc.matrix(k, i);
+      if (std::abs(a - b) > 1e-9 * std::sqrt(jc.matrix(i, i) * jc.matrix(k, k)))
+        m.fail("not symmetric: [" + std::to_string(i) + "][" + std::to_string(k) + "] " +
+               std::to_string(a) + " but [" + std::to_string(k) + "][" + std::to_string(i) + "] " +
+               std::to_string(b));
+    }
+  }
+  return jc;
+}
+
 std::vector<std::string> readStrings(const JsonNode& n, size_t max) {
   std::vector<std::string> out;
   const size_t s = boundedSize(n, max);
@@ -264,6 +340,35 @@ const CameraExtrinsics* ResultRecord::camera(const std::string& name) const {
   for (const auto& c : solution.cameras)
     if (c.camera == name) return &c;
   return nullptr;
+}
+
+RelativePoseSigma relativePoseSigma(const ResultRecord& r, const std::string& a,
+                                    const std::string& b) {
+  const CameraExtrinsics* ca = r.camera(a);
+  const CameraExtrinsics* cb = r.camera(b);
+  for (const auto& [name, c] : {std::pair{a, ca}, {b, cb}})
+    if (!c) throw InputError("result record: camera '" + name + "' is not in the solution");
+  using M6 = Eigen::Matrix<double, 6, 6>;
+  // A non-base camera's block, or zero for the base camera (held at the identity).
+  auto cross = [&](const std::string& x, const std::string& y) -> M6 {
+    if (x == r.solution.base_camera || y == r.solution.base_camera) return M6::Zero();
+    return r.joint_covariance.block(poseBlockName(x), poseBlockName(y));
+  };
+  for (const std::string& name : {a, b})
+    if (name != r.solution.base_camera && r.joint_covariance.find(poseBlockName(name)) < 0)
+      throw InputError("result record: camera '" + name +
+                       "' has no block in the joint covariance (solved with method L's pair-wise "
+                       "scheme or without covariance): solve the session again with the joint "
+                       "scheme");
+  RelativePoseSigma out;
+  out.T_a_b = ca->T_base_cam.inverse() * cb->T_base_cam;
+  out.covariance =
+      relativePoseCovariance(ca->T_base_cam, cb->T_base_cam, cross(a, a), cross(a, b), cross(b, b));
+  out.sigma_rotation_arcsec =
+      out.covariance.diagonal().head<3>().cwiseMax(0).cwiseSqrt() * kRadToArcsec;
+  out.sigma_translation_mm = out.covariance.diagonal().tail<3>().cwiseMax(0).cwiseSqrt();
+  out.sigma = cameraSigma(out.covariance);
+  return out;
 }
 
 std::string sessionFingerprint(const Session& s) {
@@ -326,6 +431,7 @@ json resultRecordToJson(const ResultRecord& r) {
   j["solution"] = {{"method", s.method},       {"base_camera", s.base_camera},
                    {"sigma0_px", s.sigma0_px}, {"dof", s.dof},
                    {"cameras", cams},          {"view_residuals", vres}};
+  j["joint_covariance"] = jointJson(r.joint_covariance);
   j["refined_inputs"] = {{"target_scale", r.refined.target_scale},
                          {"target_scale_shift_sigma", r.refined.target_scale_shift_sigma},
                          {"group_offsets_mm", r.refined.group_offsets_mm},
@@ -454,6 +560,8 @@ ResultRecord resultRecordFromJson(const json& doc, const std::string& file) {
     s.views.push_back({count(v.at("placement")), v.at("camera").string(), count(v.at("points")),
                        nonNegative(v.at("rms_px")), nonNegative(v.at("max_px"))});
   }
+
+  r.joint_covariance = readJoint(root.at("joint_covariance"), s.cameras, s.base_camera);
 
   const JsonNode ref = root.at("refined_inputs");
   r.refined.target_scale = ref.at("target_scale").number();

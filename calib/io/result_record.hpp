@@ -7,10 +7,9 @@
 // every check with its verdict; the software version. The report (calib/report) is built from
 // it and nothing else of the solve, so `spancal report` on a solved session does not solve.
 //
-// Joint covariance: what the solvers keep is per camera — the 6×6 of T_base_cam (marginal over
-// every refined input), the same given the intrinsics, and the intrinsics' 10×10 — not the
-// cross-camera blocks nor those between a camera's pose and its intrinsics (docs/output-format.md
-// says so).
+// Joint covariance (version 2): besides each camera's 6×6 and 10×10 blocks the record holds the
+// joint covariance of everything estimated (calib/optim/joint_covariance.hpp), from which
+// relativePoseSigma() gives the 1σ of the transform between any two cameras.
 #include <Eigen/Core>
 #include <filesystem>
 #include <optional>
@@ -23,6 +22,7 @@
 #include "calib/core/extrinsics.hpp"
 #include "calib/core/method.hpp"
 #include "calib/core/pose.hpp"
+#include "calib/optim/joint_covariance.hpp"
 
 namespace spancal {
 
@@ -30,11 +30,14 @@ struct Session;
 
 inline constexpr const char* kResultRecordFile = "solution.json";
 inline constexpr const char* kResultRecordFormat = "spancal-result";
-inline constexpr int kResultRecordVersion = 1;
+// 2: the joint covariance (a version-1 record has none: solve the session again).
+inline constexpr int kResultRecordVersion = 2;
 // Bounds of what a record may hold (a broken or hostile file is refused before it sizes loops):
 // the session's own limits (calib/io/session.hpp) and a grid's or bar's worth of points.
 inline constexpr int kMaxRecordViews = 64 * 500;
 inline constexpr int kMaxRecordViewPoints = 99 * 99;
+// Rows of the joint covariance: a pose and a camera model per camera, and the rod's offsets.
+inline constexpr int kMaxJointParameters = 16 * 64 + 64 + 1;
 
 // One observed point of a view and the solver's residual there (predicted − observed, px).
 struct RecordPoint {
@@ -145,6 +148,8 @@ struct ResultRecord {
   // Every camera: T_base_cam, covariances, the intrinsics the extrinsics were solved with
   // (intrinsics_refined says which), residual scale and dof, error budget; per view RMS.
   ExtrinsicsSolution solution;
+  // Of everything estimated, with the cross blocks (empty: method L's pair-wise scheme).
+  JointCovariance joint_covariance;
   RecordRefinedInputs refined;
   std::vector<RecordView> views;
   RecordModelFit model_fit;
@@ -157,6 +162,22 @@ struct ResultRecord {
 
   const CameraExtrinsics* camera(const std::string& name) const;
 };
+
+// The transform between two cameras of a record and its 1σ from the joint covariance
+// (relativePoseCovariance, joint_covariance.hpp): what a measurement system using cameras a
+// and b together needs; the per-camera blocks alone miss the correlation the shared placements
+// give them.
+struct RelativePoseSigma {
+  Pose T_a_b = Pose::Identity();
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // [δθ, δt], a
+  Eigen::Vector3d sigma_rotation_arcsec = Eigen::Vector3d::Zero();  // per axis of frame a
+  Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();
+  CameraSigma sigma;  // the norm (docs/conventions.md "A camera's 1σ")
+};
+// Throws InputError naming the camera when it is not in the record, or when the record holds no
+// joint covariance for a non-base camera (re-solve with the joint scheme).
+RelativePoseSigma relativePoseSigma(const ResultRecord& record, const std::string& camera_a,
+                                    const std::string& camera_b);
 
 // "fnv1a64:<16 hex>" of session.json's bytes and of every view's placement, camera and image:
 // which session (and which images) a record was solved from. Throws InputError when

@@ -283,13 +283,22 @@ Built build(const BarTarget& target, const std::vector<NamedCamera>& cameras,
 
 // (J^T J)^-1 of the camera blocks, marginal over the placements (calib/optim/covariance.hpp),
 // in the perturbation convention of extrinsics.hpp.
-std::map<std::string, Eigen::Matrix<double, 6, 6>> cameraCovariances(Built& b,
-                                                                     const std::string& who) {
-  std::vector<double*> blocks;
-  for (auto& [name, p6] : b.cams) blocks.push_back(p6.data());
+// `joint`: their joint covariance, times `scale`.
+std::map<std::string, Eigen::Matrix<double, 6, 6>> cameraCovariances(
+    Built& b, const std::string& who, JointCovariance* joint = nullptr, double scale = 1) {
+  CovarianceRequest req;
+  std::vector<JointBlockSpec> specs;
+  for (auto& [name, p6] : b.cams) {
+    specs.push_back(
+        {JointBlockSpec::Kind::CameraPose, name, 0, p6, static_cast<int>(req.blocks.size())});
+    req.blocks.push_back(p6.data());
+  }
   std::vector<Matrix6d> c;
   try {
-    c = poseCovariances(*b.problem, blocks, who);
+    const CovarianceResult cr = normalEquationCovariance(*b.problem, req, who);
+    for (size_t i = 0; i < specs.size(); ++i)
+      c.push_back(pose6CovarianceToPerturbation(specs[i].pose6, cr.block(i, i)));
+    if (joint) *joint = jointCovarianceOf(cr, specs, scale);
   } catch (const SolveError& e) {
     throw SolveError(std::string(e.what()) +
                      "; check that each camera sees each of its placements with 3 or more points "
@@ -456,13 +465,28 @@ void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out)
     names.push_back(name);
   }
   const size_t n_pose = req.blocks.size();
+  std::vector<JointBlockSpec> specs;
+  for (size_t i = 0; i < names.size(); ++i)
+    specs.push_back(
+        {JointBlockSpec::Kind::CameraPose, names[i], 0, b.cams.at(names[i]), static_cast<int>(i)});
+  auto estimated = [&](const double* blk) {
+    return b.problem->HasParameterBlock(blk) && !b.problem->IsParameterBlockConstant(blk);
+  };
   std::vector<std::string> cams_k;
   for (auto& [name, l] : b.lin)
     if (b.problem->HasParameterBlock(l.data())) {
+      if (estimated(l.data()) || estimated(b.dist.at(name).data()))
+        specs.push_back(
+            {JointBlockSpec::Kind::Intrinsics, name, 0, {}, static_cast<int>(req.blocks.size())});
       req.blocks.push_back(l.data());
       req.blocks.push_back(b.dist.at(name).data());
       cams_k.push_back(name);
     }
+  const size_t n_before_scale = req.blocks.size();
+  if (estimated(b.scale.get())) {  // joint covariance only
+    specs.push_back({JointBlockSpec::Kind::Scale, "", 0, {}, static_cast<int>(req.blocks.size())});
+    req.blocks.push_back(b.scale.get());
+  }
   req.sources.push_back({b.image_residuals, 1.0});
   req.sources.push_back({book.intrinsics, 1.0});
   req.sources.push_back({book.spacing, 1.0});
@@ -475,12 +499,17 @@ void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out)
                      "; check that each camera sees each of its placements with 3 or more points "
                      "and that the placements are not all parallel");
   }
+  out.joint_covariance = jointCovarianceOf(cr, specs);
   // Held intrinsics' consider terms out: the joint covariance given the intrinsics' values.
   Eigen::MatrixXd held = cr.covariance;
   for (size_t k = 0; k < book.considered.size(); ++k)
     if (book.considered_source[k] == 1) held -= cr.by_source[3 + k];
-  const Eigen::Index u0 = n_pose < cr.offset.size() ? cr.offset[n_pose] : held.rows();
-  const Eigen::Index nu = held.rows() - u0;
+  // The intrinsics' rows (not the scale's after them): what "given the intrinsics" conditions on.
+  const Eigen::Index end = n_before_scale < cr.offset.size()
+                               ? cr.offset[n_before_scale]
+                               : static_cast<Eigen::Index>(held.rows());
+  const Eigen::Index u0 = n_pose < cr.offset.size() ? cr.offset[n_pose] : end;
+  const Eigen::Index nu = end - u0;
   for (size_t i = 0; i < names.size(); ++i) {
     const Pose6& p = b.cams.at(names[i]);
     auto part = [&](const Eigen::MatrixXd& M) {
@@ -572,8 +601,10 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCame
                     options.huber_px, false, options.disc_centroid_model, options.roll_prior_rad);
     LineBundleResult out = solveBuilt(b, cameras, base, options, target);
     if (options.covariance && !options.fix_cameras && !b.cams.empty()) {
-      for (const auto& [name, C] : cameraCovariances(b, "method L bundle adjustment"))
-        out.covariance[name] = C * (out.sigma0_px * out.sigma0_px);
+      const double s2 = out.sigma0_px * out.sigma0_px;
+      for (const auto& [name, C] :
+           cameraCovariances(b, "method L bundle adjustment", &out.joint_covariance, s2))
+        out.covariance[name] = C * s2;
       noiseOnlyBudget(out);
     }
     return out;

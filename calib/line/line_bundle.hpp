@@ -45,6 +45,7 @@
 
 #include "calib/core/extrinsics.hpp"
 #include "calib/line/line_types.hpp"
+#include "calib/optim/joint_covariance.hpp"
 
 namespace spancal {
 
@@ -89,6 +90,10 @@ struct LineBundleResult {
   bool converged = false;
   LineRefinedInputs refined;
   std::vector<ErrorBudget> budget;  // per non-base camera (with covariance)
+  // With covariance: every non-base camera's T_base_cam, the refined intrinsics and bar scale,
+  // with their cross blocks (joint_covariance.hpp; the placements marginalised); its diagonal
+  // blocks are `covariance` and refined.intrinsics_covariance.
+  JointCovariance joint_covariance;
 };
 
 // cameras[0..]: the cameras (with intrinsics) that appear in `views`; `base`: the base camera's

@@ -237,6 +237,7 @@ LineSolveReport solveLineDetailed(const LineSolveInput& input, const LineSolveOp
     rep.placements = b.placements;
     rep.refined = b.refined;
     rep.budget = b.budget;
+    rep.joint_covariance = b.joint_covariance;
     recordInputs(rep);
     return rep;
   }

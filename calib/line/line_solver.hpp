@@ -37,6 +37,9 @@ struct LineSolveReport {
   // differs per pair and is not reported).
   LineRefinedInputs refined;
   std::vector<ErrorBudget> budget;
+  // Joint scheme: the joint covariance of the adjustment (line_bundle.hpp). Pair-wise: empty
+  // (the pairs are adjusted apart, their cross blocks are never formed).
+  JointCovariance joint_covariance;
 };
 
 // Throws InputError for malformed input (unknown camera, duplicate view or point, point off

@@ -1,2 +1,2 @@
 # Sources of calib/optim are added here with target_sources(spancal_calib PRIVATE ...).
-target_sources(spancal_calib PRIVATE covariance.cpp pose_refinement.cpp)
+target_sources(spancal_calib PRIVATE covariance.cpp joint_covariance.cpp pose_refinement.cpp)

@@ -121,6 +121,7 @@ ResultRecord rodResultRecord(const Session& s, const RodPipelineResult& res, boo
                              CentreModel model) {
   const RodSolution& sol = res.joint;
   ResultRecord r = recordBase(s, res.detections, sol.extrinsics, leave_one_out);
+  r.joint_covariance = sol.joint_covariance;
   r.projected_centre_model = model == CentreModel::ProjectedCentre;
   // The problem as the adjustment left it: what its residuals were computed with.
   const RodInput in = refinedRodInput(res.input, sol.refined);
@@ -226,6 +227,7 @@ ResultRecord rodResultRecord(const Session& s, const RodPipelineResult& res, boo
 ResultRecord lineResultRecord(const Session& s, const LinePipelineResult& res, bool leave_one_out) {
   const ExtrinsicsSolution& sol = res.report.adjusted;
   ResultRecord r = recordBase(s, res.detections, sol, leave_one_out);
+  r.joint_covariance = res.report.joint_covariance;
   const LineRefinedInputs& ref = res.report.refined;
   r.refined.target_scale = ref.spacing_scale;
   r.refined.target_scale_shift_sigma = ref.spacing_shift_sigma;

@@ -340,18 +340,25 @@ Pose alignCameras(const RodInput& in, const Prepared& pp, const std::vector<RodV
   }
 }
 
-void fillCovariance(ExtrinsicsSolution& s, JointProblem& jp, int base, double scale) {
-  std::vector<double*> blocks;
+// Exact inputs: the joint covariance of the poses (σ0² `scale`), each camera's block from it.
+void fillCovariance(ExtrinsicsSolution& s, JointProblem& jp, int base, double scale,
+                    JointCovariance& joint) {
+  CovarianceRequest req;
+  std::vector<JointBlockSpec> specs;
   std::vector<size_t> which;
   for (size_t c = 0; c < jp.cam.size(); ++c)
     if (static_cast<int>(c) != base) {
-      blocks.push_back(jp.cam[c].data());
+      specs.push_back({JointBlockSpec::Kind::CameraPose, s.cameras[c].camera, 0, jp.cam[c],
+                       static_cast<int>(req.blocks.size())});
+      req.blocks.push_back(jp.cam[c].data());
       which.push_back(c);
     }
-  const auto covs = poseCovariances(jp.problem, blocks, "method R joint adjustment");
+  const CovarianceResult cr =
+      normalEquationCovariance(jp.problem, req, "method R joint adjustment");
+  joint = jointCovarianceOf(cr, specs, scale);
   for (size_t k = 0; k < which.size(); ++k) {
     CameraExtrinsics& e = s.cameras[which[k]];
-    e.covariance = covs[k] * scale;
+    e.covariance = pose6CovarianceToPerturbation(jp.cam[which[k]], cr.block(k, k)) * scale;
     e.sigma_rotation_arcsec = sigmaRotationArcsec(e.covariance);
     e.sigma_translation_mm = sigmaTranslationMm(e.covariance);
   }
@@ -452,9 +459,36 @@ void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook&
     }
   // Then every camera's intrinsics (lin, dist): their covariance after the adjustment.
   const size_t n_pose = req.blocks.size();
+  std::vector<JointBlockSpec> specs;
+  for (size_t i = 0; i < which.size(); ++i)
+    specs.push_back({JointBlockSpec::Kind::CameraPose, sol.extrinsics.cameras[which[i]].camera, 0,
+                     jp.cam[which[i]], static_cast<int>(i)});
+  auto estimated = [&](const double* b) {
+    return jp.problem.HasParameterBlock(b) && !jp.problem.IsParameterBlockConstant(b);
+  };
   for (size_t c = 0; c < jp.cam.size(); ++c) {
+    if (estimated(jp.lin[c].data()) || estimated(jp.dist[c].data()))
+      specs.push_back({JointBlockSpec::Kind::Intrinsics,
+                       sol.extrinsics.cameras[c].camera,
+                       0,
+                       {},
+                       static_cast<int>(req.blocks.size())});
     req.blocks.push_back(jp.lin[c].data());
     req.blocks.push_back(jp.dist[c].data());
+  }
+  // The refined rod offsets and plate scale (joint covariance only).
+  for (size_t g = 0; g < jp.offset.size(); ++g)
+    if (estimated(&jp.offset[g])) {
+      specs.push_back({JointBlockSpec::Kind::Offset,
+                       "",
+                       static_cast<int>(g),
+                       {},
+                       static_cast<int>(req.blocks.size())});
+      req.blocks.push_back(&jp.offset[g]);
+    }
+  if (estimated(&jp.scale)) {
+    specs.push_back({JointBlockSpec::Kind::Scale, "", 0, {}, static_cast<int>(req.blocks.size())});
+    req.blocks.push_back(&jp.scale);
   }
   // Sources: 0 image residuals, 1 intrinsics priors, 2 rod, 3 plate; then the considered.
   req.sources.push_back({jp.image_residuals, 1.0});
@@ -466,11 +500,15 @@ void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook&
   req.considered = book.considered;
   const CovarianceResult cr =
       normalEquationCovariance(jp.problem, req, "method R joint adjustment");
+  sol.joint_covariance = jointCovarianceOf(cr, specs);
   // Held intrinsics' consider terms out: the joint covariance given the intrinsics' values.
   Eigen::MatrixXd held = cr.covariance;
   for (size_t k = 0; k < book.considered.size(); ++k)
     if (book.considered_source[k] == 0) held -= cr.by_source[4 + k];
-  const Eigen::Index u0 = cr.offset[n_pose], nu = held.rows() - u0;
+  // The intrinsics' rows (not the offsets' and scale's after them): what "given the
+  // intrinsics" conditions on.
+  const Eigen::Index u0 = cr.offset[n_pose], nu = cr.offset[n_pose + 2 * jp.cam.size() - 1] +
+                                                  cr.size[n_pose + 2 * jp.cam.size() - 1] - u0;
   for (size_t i = 0; i < which.size(); ++i) {
     const Pose6& p = jp.cam[which[i]];
     auto part = [&](const Eigen::MatrixXd& M) {
@@ -561,7 +599,7 @@ RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
         throw SolveError("method R joint adjustment: no redundancy (dof = " +
                          std::to_string(sol.extrinsics.dof) + "), covariance undefined");
       fillCovariance(sol.extrinsics, jp, pp.base,
-                     sol.extrinsics.sigma0_px * sol.extrinsics.sigma0_px);
+                     sol.extrinsics.sigma0_px * sol.extrinsics.sigma0_px, sol.joint_covariance);
       noiseBudget(sol, pp.base);
     }
     recordInputs(sol, in, opt);
@@ -615,7 +653,7 @@ std::vector<Matrix6d> rodCramerRaoBound(const RodInput& in, const RodParameters&
     fillWeightedCovariance(s, jp, book, pp.base);
   } else {
     buildJoint(jp, in, pp, at, model, 0);
-    fillCovariance(s.extrinsics, jp, pp.base, sigma_px * sigma_px);
+    fillCovariance(s.extrinsics, jp, pp.base, sigma_px * sigma_px, s.joint_covariance);
   }
   std::vector<Matrix6d> out;
   for (const auto& c : s.extrinsics.cameras) out.push_back(c.covariance);

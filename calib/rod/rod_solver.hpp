@@ -38,6 +38,7 @@
 #include "calib/core/extrinsics.hpp"
 #include "calib/optim/covariance.hpp"
 #include "calib/optim/extrinsics_solver.hpp"
+#include "calib/optim/joint_covariance.hpp"
 #include "calib/rod/rod_problem.hpp"
 
 namespace spancal {
@@ -81,6 +82,10 @@ struct RodSolution {
   std::vector<RodViewPose> view_poses;  // per view, input order
   RodRefinedInputs refined;             // the inputs as the joint adjustment left them
   std::vector<ErrorBudget> budget;      // per non-base camera (joint fit with covariance)
+  // Joint fit with covariance: every non-base camera's T_base_cam, the refined intrinsics, rod
+  // offsets and plate scale, with their cross blocks (joint_covariance.hpp); its diagonal
+  // blocks are extrinsics.cameras[].covariance and .intrinsics_covariance.
+  JointCovariance joint_covariance;
 };
 
 // The input with the refined intrinsics, rod offsets and plate scale of `refined` (what the
