@@ -78,6 +78,21 @@ ResultRecord sampleRecord(const Session& s) {
     sol.views.push_back({0, c.camera, 100 + k, 0.0043 + k * 1e-4, 0.012 + k * 1e-3});
   }
   r.refined = {1.00002, 0.2, {0, 2340.01}, {0, 0.5}, 0.0046, 3};
+  // The joint covariance: cam2's pose, cam2's camera model, the second group's offset and the
+  // plate scale, from a random factor (symmetric, positive definite, every entry distinct).
+  const char* intr[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
+  const char* pose[6] = {"dtheta_x", "dtheta_y", "dtheta_z", "dt_x", "dt_y", "dt_z"};
+  JointCovariance& J = r.joint_covariance;
+  for (int i = 0; i < 6; ++i)
+    J.parameters.push_back({"cam2/T_base_cam", pose[i], i < 3 ? "rad" : "mm"});
+  for (int i = 0; i < 10; ++i)
+    J.parameters.push_back({"cam2/intrinsics", intr[i], i < 5 ? "px" : "1"});
+  J.parameters.push_back({"rod/offset_g1", "offset_mm", "mm"});
+  J.parameters.push_back({"target/scale", "scale", "1"});
+  Eigen::MatrixXd F(18, 18);
+  for (int i = 0; i < 18; ++i)
+    for (int k = 0; k < 18; ++k) F(i, k) = std::sin(1.0 + i * 18 + k) + (i == k ? 3 : 0);
+  J.matrix = F * F.transpose();
   for (int k = 0; k < 2; ++k) {
     RecordView v;
     v.placement = 0;
@@ -143,6 +158,61 @@ TEST(ResultRecord, WrittenAndReadBackWhole) {
   EXPECT_EQ(back.inputs[1].covariance_source, "tolerances");
   EXPECT_EQ(back.session_inputs["tolerances"]["plate_scale_sigma"], 1e-4);
   EXPECT_TRUE(recordMismatch(back, s).empty()) << recordMismatch(back, s);
+  EXPECT_EQ(back.joint_covariance.matrix, r.joint_covariance.matrix);
+  EXPECT_EQ(back.joint_covariance.find("rod/offset_g1"), 16);
+  EXPECT_EQ(back.joint_covariance.parameters[3].unit, "mm");
+}
+
+// The 1σ of the transform between two cameras from the record's joint covariance: with the
+// base camera it is the camera's own block (in the other camera's frame); between two non-base
+// cameras the cross block enters.
+TEST(ResultRecord, RelativePoseSigmaUsesTheCrossBlock) {
+  ResultRecord r;
+  r.solution.base_camera = "cam1";
+  const char* pose[6] = {"dtheta_x", "dtheta_y", "dtheta_z", "dt_x", "dt_y", "dt_z"};
+  for (int k = 0; k < 3; ++k) {
+    CameraExtrinsics c;
+    c.camera = "cam" + std::to_string(k + 1);
+    c.T_base_cam = Eigen::Translation3d(1000.0 * k, 0, 0) *
+                   Eigen::AngleAxisd(0.05 * k, Eigen::Vector3d::UnitY());
+    r.solution.cameras.push_back(c);
+    if (k == 0) continue;
+    for (int i = 0; i < 6; ++i)
+      r.joint_covariance.parameters.push_back(
+          {c.camera + "/T_base_cam", pose[i], i < 3 ? "rad" : "mm"});
+  }
+  // cam2 and cam3 with the same 1σ, correlated +0.9 on every axis: their relative pose is far
+  // better known than either.
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(12, 12);
+  for (int i = 0; i < 6; ++i) {
+    const double v = i < 3 ? 1e-14 : 1e-4;  // rotation small: little lever arm over 1 m
+    C(i, i) = C(i + 6, i + 6) = v;
+    C(i, i + 6) = C(i + 6, i) = 0.9 * v;
+  }
+  r.joint_covariance.matrix = C;
+  const RelativePoseSigma with_base = relativePoseSigma(r, "cam1", "cam2");
+  EXPECT_NEAR(with_base.sigma_translation_mm.x(), 0.01, 1e-12);
+  EXPECT_NEAR(with_base.sigma.translation_mm, std::sqrt(3e-4), 1e-12);
+  const RelativePoseSigma pair = relativePoseSigma(r, "cam2", "cam3");
+  EXPECT_LT(
+      (pair.T_a_b.translation() - Eigen::Vector3d(1000 * std::cos(0.05), 0, 1000 * std::sin(0.05)))
+          .norm(),
+      1e-9);
+  // Rotation: var(b − a) = 2 (1 − 0.9) v.
+  EXPECT_NEAR(pair.sigma_rotation_arcsec.y(), std::sqrt(0.2e-14) * kRadToArcsec, 1e-9);
+  EXPECT_NEAR(pair.sigma_translation_mm.x(), std::sqrt(0.2e-4), 1e-6);
+  EXPECT_LT(pair.sigma.translation_mm, 0.6 * with_base.sigma.translation_mm);
+  // Without a joint covariance the 1σ between two non-base cameras is refused.
+  r.joint_covariance = {};
+  try {
+    relativePoseSigma(r, "cam2", "cam3");
+    FAIL() << "no joint covariance, yet a relative 1σ";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("camera 'cam2' has no block in the joint covariance"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(relativePoseSigma(r, "cam1", "cam9"), InputError);
 }
 
 // The message of reading `doc` as a record (empty: it was read).
@@ -168,10 +238,10 @@ TEST(ResultRecord, BrokenFilesAreRefusedNamingTheFileAndKey) {
   const std::vector<Case> cases = {
       {"another format", [](json& j) { j["format"] = "spancal-extrinsics"; },
        "/x/solution.json: format: expected \"spancal-result\""},
-      {"a newer version", [](json& j) { j["version"] = 2; },
-       "/x/solution.json: version: version 2 is not one this spancal (1) reads: solve the "
+      {"a version-1 record (no joint covariance)", [](json& j) { j["version"] = 1; },
+       "/x/solution.json: version: version 1 is not one this spancal (2) reads: solve the "
        "session again"},
-      {"version as text", [](json& j) { j["version"] = "1"; },
+      {"version as text", [](json& j) { j["version"] = "2"; },
        "/x/solution.json: version: expected an integer"},
       {"a NaN written as null", [](json& j) { j["solution"]["cameras"][1]["rms_px"] = nullptr; },
        "/x/solution.json: solution.cameras[1].rms_px: expected a number"},
@@ -212,6 +282,55 @@ TEST(ResultRecord, BrokenFilesAreRefusedNamingTheFileAndKey) {
        "/x/solution.json: views[0].points: array of 9804 elements (at most 9801)"},
       {"an unknown method", [](json& j) { j["method"] = "X"; },
        "/x/solution.json: method: expected \"R\" or \"L\""},
+      {"no joint covariance", [](json& j) { j.erase("joint_covariance"); },
+       "/x/solution.json: joint_covariance: missing required key"},
+      {"a NaN in the joint covariance",
+       [](json& j) { j["joint_covariance"]["matrix"][3][5] = nullptr; },
+       "/x/solution.json: joint_covariance.matrix[3][5]: expected a number"},
+      {"an asymmetric joint covariance",
+       [](json& j) {
+         json& m = j["joint_covariance"]["matrix"];
+         m[2][7] = m[2][7].get<double>() * 1.001;
+       },
+       "/x/solution.json: joint_covariance.matrix: not symmetric: [7][2]"},
+      {"a joint covariance short of a row",
+       [](json& j) { j["joint_covariance"]["matrix"].erase(17); },
+       "/x/solution.json: joint_covariance.matrix: expected a 18x18 matrix"},
+      {"a joint covariance row short of a number",
+       [](json& j) { j["joint_covariance"]["matrix"][4].erase(0); },
+       "/x/solution.json: joint_covariance.matrix[4]: expected 18 numbers"},
+      {"a parameter more than the matrix",
+       [](json& j) {
+         j["joint_covariance"]["parameters"].push_back(
+             {{"block", "rod/offset_g2"}, {"component", "offset_mm"}, {"unit", "mm"}});
+       },
+       "/x/solution.json: joint_covariance.matrix: expected a 19x19 matrix"},
+      {"a negative variance", [](json& j) { j["joint_covariance"]["matrix"][17][17] = -1.0; },
+       "/x/solution.json: joint_covariance.matrix[17]: negative variance on the diagonal"},
+      {"a pose in degrees", [](json& j) { j["joint_covariance"]["parameters"][1]["unit"] = "deg"; },
+       "/x/solution.json: joint_covariance.parameters[1]: expected {block: cam2/T_base_cam, "
+       "component: dtheta_y, unit: rad}"},
+      {"the base camera's pose",
+       [](json& j) {
+         for (int i = 0; i < 6; ++i)
+           j["joint_covariance"]["parameters"][i]["block"] = "cam1/T_base_cam";
+       },
+       "/x/solution.json: joint_covariance.parameters[0].block: 'cam1/T_base_cam' is not a block"},
+      {"an unknown camera's model",
+       [](json& j) {
+         for (int i = 6; i < 16; ++i)
+           j["joint_covariance"]["parameters"][i]["block"] = "cam7/intrinsics";
+       },
+       "/x/solution.json: joint_covariance.parameters[6].block: 'cam7/intrinsics' is not a block"},
+      {"a block cut short",
+       [](json& j) { j["joint_covariance"]["parameters"][5]["block"] = "target/scale"; },
+       "/x/solution.json: joint_covariance.parameters[5]: expected {block: cam2/T_base_cam"},
+      {"a huge parameter list",
+       [](json& j) {
+         json& p = j["joint_covariance"]["parameters"];
+         for (int i = 0; i <= kMaxJointParameters; ++i) p.push_back(0);
+       },
+       "/x/solution.json: joint_covariance.parameters: array of 1108 elements (at most 1089)"},
       {"a top level array", [](json& j) { j = json::array(); },
        "/x/solution.json: top level: expected an object"},
   };
@@ -253,6 +372,24 @@ TEST(ResultRecord, ANonFiniteFigureIsRefusedWhenWritten) {
   r = sampleRecord(s);
   r.solution.cameras[0].covariance(2, 3) = std::numeric_limits<double>::infinity();
   EXPECT_THROW(resultRecordToJson(r), InputError);
+  r = sampleRecord(s);
+  r.joint_covariance.matrix(4, 4) = std::numeric_limits<double>::quiet_NaN();
+  try {
+    resultRecordToJson(r);
+    FAIL() << "a NaN in the joint covariance was written";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "result record: joint_covariance.matrix[4][4] is not a finite number");
+  }
+  r = sampleRecord(s);
+  r.joint_covariance.parameters.pop_back();
+  try {
+    resultRecordToJson(r);
+    FAIL() << "a joint covariance of 17 parameters and 18 rows was written";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "result record: joint_covariance: 17 parameters for a 18x18 matrix");
+  }
 }
 
 TEST(ResultRecord, BelongsToItsSessionOnlyAsSolved) {
