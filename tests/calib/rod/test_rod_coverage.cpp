@@ -9,6 +9,7 @@
 #include <cmath>
 #include <random>
 
+#include "calib/io/result_record.hpp"
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 #include "support/coverage.hpp"
@@ -103,6 +104,50 @@ TEST(RodCoverage, ThreeCamerasInAChain) {
       EXPECT_FALSE(w.placement == v.placement && w.camera == "cam1") << v.placement;
   }
   expectCovered(runTrials(sim, 60, 4101), "R, 3 cameras in a chain");
+}
+
+// The transform between the two non-base cameras of the chain, T_cam2_cam3, against its 1σ
+// from the joint covariance (relativePoseSigma, calib/io/result_record.hpp): the quantity a
+// measurement system using cam2 and cam3 together needs. Both are placed through the same
+// placements (cam3 only through cam2), so their errors are strongly correlated and the
+// per-camera blocks alone (cross block zero) overstate it; that figure is printed, not asserted.
+TEST(RodCoverage, RelativePoseOfTwoNonBaseCamerasFromTheJointCovariance) {
+  const RodSimulation sim = chainRig(3, 3, 41);
+  const Pose truth = sim.truth.T_base_cam[1].inverse() * sim.truth.T_base_cam[2];
+  std::vector<double> d2, d2_blocks;
+  double ss_t = 0, pred_t = 0, pred_t_blocks = 0;
+  std::mt19937_64 rng(4301);
+  const int trials = 60;
+  for (int t = 0; t < trials; ++t) {
+    RodInput in = sim.input;
+    addCentreNoise(in.views, kNoisePx, rng);
+    const RodSolution s = solveRodJoint(in);
+    ResultRecord r;
+    r.solution = s.extrinsics;
+    r.joint_covariance = s.joint_covariance;
+    const RelativePoseSigma rel = relativePoseSigma(r, "cam2", "cam3");
+    const auto e = poseError(truth, rel.T_a_b);
+    d2.push_back(mahalanobis2(e, rel.covariance));
+    const CameraExtrinsics &c2 = s.extrinsics.cameras[1], &c3 = s.extrinsics.cameras[2];
+    const Eigen::Matrix<double, 6, 6> blocks =
+        relativePoseCovariance(c2.T_base_cam, c3.T_base_cam, c2.covariance,
+                               Eigen::Matrix<double, 6, 6>::Zero(), c3.covariance);
+    d2_blocks.push_back(mahalanobis2(e, blocks));
+    ss_t += e.tail<3>().squaredNorm();
+    pred_t += rel.covariance.bottomRightCorner<3, 3>().trace();
+    pred_t_blocks += blocks.bottomRightCorner<3, 3>().trace();
+  }
+  const Band band = chiSquareMeanBand(6, trials);
+  const double m = meanOf(d2);
+  printBand("R, 3 cameras in a chain, T_cam2_cam3 mean d² (joint covariance)", m, band, trials);
+  printBand("R, 3 cameras in a chain, T_cam2_cam3 mean d² (per-camera blocks only)",
+            meanOf(d2_blocks), band, trials);
+  std::printf(
+      "coverage: T_cam2_cam3 translation error RMS %.4f mm, predicted 1σ RMS %.4f mm (joint), "
+      "%.4f mm (per-camera blocks only)\n",
+      std::sqrt(ss_t / trials), std::sqrt(pred_t / trials), std::sqrt(pred_t_blocks / trials));
+  EXPECT_TRUE(band.contains(m)) << "T_cam2_cam3: mean Mahalanobis² " << m << " outside [" << band.lo
+                                << ", " << band.hi << "] of N = " << trials << " χ²(6) draws";
 }
 
 TEST(RodCoverage, FourCamerasInAChain) {
