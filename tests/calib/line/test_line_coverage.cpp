@@ -9,6 +9,7 @@
 #include <cmath>
 #include <random>
 
+#include "calib/io/result_record.hpp"
 #include "calib/line/line_simulation.hpp"
 #include "calib/line/line_solver.hpp"
 #include "support/coverage.hpp"
@@ -74,6 +75,44 @@ TEST(LineCoverage, ThreeCamerasInPairsWithTheBase) {
   cfg.placements = 16;
   cfg.seed = 52;
   expectCovered(noiseless(cfg), 40, 5201, "L, 3 cameras");
+}
+
+// T_cam2_cam3 against its 1σ from the joint covariance (relativePoseSigma,
+// calib/io/result_record.hpp) on the 3-camera rig above. cam2 and cam3 each share placements
+// only with the exact base camera, so with exact inputs their cross block is zero and the
+// per-camera blocks give the same 1σ (printed); what is held here is method L's path to it.
+TEST(LineCoverage, RelativePoseOfTwoNonBaseCamerasFromTheJointCovariance) {
+  LineSimConfig cfg;
+  cfg.cameras = paperRig(true);
+  cfg.target.camera_ranges["cam3"] = {11, 20};
+  cfg.placements = 16;
+  cfg.seed = 52;
+  const LineSimSession sim = noiseless(cfg);
+  const Pose truth = sim.truth[1].T_base_cam.inverse() * sim.truth[2].T_base_cam;
+  const int trials = 60;
+  std::vector<double> d2;
+  double ss_t = 0, pred_t = 0;
+  std::mt19937_64 rng(5301);
+  for (int t = 0; t < trials; ++t) {
+    LineSolveInput in = sim.input;
+    addCentreNoise(in.views, kNoisePx, rng);
+    const LineSolveReport rep = solveLineDetailed(in);
+    ResultRecord r;
+    r.solution = rep.adjusted;
+    r.joint_covariance = rep.joint_covariance;
+    const RelativePoseSigma rel = relativePoseSigma(r, sim.truth[1].name, sim.truth[2].name);
+    const auto e = poseError(truth, rel.T_a_b);
+    d2.push_back(mahalanobis2(e, rel.covariance));
+    ss_t += e.tail<3>().squaredNorm();
+    pred_t += rel.covariance.bottomRightCorner<3, 3>().trace();
+  }
+  const Band band = chiSquareMeanBand(6, trials);
+  const double m = meanOf(d2);
+  printBand("L, 3 cameras in pairs with the base, T_cam2_cam3 mean d²", m, band, trials);
+  std::printf("coverage: L T_cam2_cam3 translation error RMS / predicted 1σ RMS = %.3f\n",
+              std::sqrt(ss_t / pred_t));
+  EXPECT_TRUE(band.contains(m)) << "T_cam2_cam3: mean Mahalanobis² " << m << " outside [" << band.lo
+                                << ", " << band.hi << "] of N = " << trials << " χ²(6) draws";
 }
 
 }  // namespace
