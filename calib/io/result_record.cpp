@@ -255,26 +255,19 @@ RecordView readView(const JsonNode& n, const std::vector<CameraExtrinsics>& came
   return v;
 }
 
-// The rows a block of the joint covariance must have, from its name; empty for a name that
-// is none of joint_covariance.hpp's (or a camera's that is not a non-base camera).
+// The rows a block of the joint covariance must have; empty when the name is none of
+// joint_covariance.hpp's or names no camera of the solution (or the exact base camera's pose).
 std::vector<JointParameter> expectedRows(const std::string& block,
                                          const std::vector<CameraExtrinsics>& cams,
                                          const std::string& base) {
-  static const char* pose[6] = {"dtheta_x", "dtheta_y", "dtheta_z", "dt_x", "dt_y", "dt_z"};
-  std::vector<JointParameter> out;
-  for (const auto& c : cams) {
-    if (block == poseBlockName(c.camera) && c.camera != base)
-      for (int i = 0; i < 6; ++i) out.push_back({block, pose[i], i < 3 ? "rad" : "mm"});
-    if (block == intrinsicsBlockName(c.camera))
-      for (int i = 0; i < 10; ++i) out.push_back({block, kIntrinsicNames[i], i < 5 ? "px" : "1"});
+  const size_t slash = block.rfind('/');
+  const std::string owner = block.substr(0, slash);
+  if (owner != "rod" && owner != "target") {
+    bool known = false;
+    for (const auto& c : cams) known = known || c.camera == owner;
+    if (!known || block == poseBlockName(base)) return {};
   }
-  if (block == kTargetScaleBlock) out.push_back({block, "scale", "1"});
-  const std::string g = "rod/offset_g";
-  if (block.rfind(g, 0) == 0 && block.size() > g.size() && block.size() <= g.size() + 3 &&
-      block.find_first_not_of("0123456789", g.size()) == std::string::npos &&
-      block != rodOffsetBlockName(0))  // group 0 is the rod's origin
-    out.push_back({block, "offset_mm", "mm"});
-  return out;
+  return jointBlockRows(block);
 }
 
 JointCovariance readJoint(const JsonNode& n, const std::vector<CameraExtrinsics>& cams,
@@ -344,31 +337,7 @@ const CameraExtrinsics* ResultRecord::camera(const std::string& name) const {
 
 RelativePoseSigma relativePoseSigma(const ResultRecord& r, const std::string& a,
                                     const std::string& b) {
-  const CameraExtrinsics* ca = r.camera(a);
-  const CameraExtrinsics* cb = r.camera(b);
-  for (const auto& [name, c] : {std::pair{a, ca}, {b, cb}})
-    if (!c) throw InputError("result record: camera '" + name + "' is not in the solution");
-  using M6 = Eigen::Matrix<double, 6, 6>;
-  // A non-base camera's block, or zero for the base camera (held at the identity).
-  auto cross = [&](const std::string& x, const std::string& y) -> M6 {
-    if (x == r.solution.base_camera || y == r.solution.base_camera) return M6::Zero();
-    return r.joint_covariance.block(poseBlockName(x), poseBlockName(y));
-  };
-  for (const std::string& name : {a, b})
-    if (name != r.solution.base_camera && r.joint_covariance.find(poseBlockName(name)) < 0)
-      throw InputError("result record: camera '" + name +
-                       "' has no block in the joint covariance (solved with method L's pair-wise "
-                       "scheme or without covariance): solve the session again with the joint "
-                       "scheme");
-  RelativePoseSigma out;
-  out.T_a_b = ca->T_base_cam.inverse() * cb->T_base_cam;
-  out.covariance =
-      relativePoseCovariance(ca->T_base_cam, cb->T_base_cam, cross(a, a), cross(a, b), cross(b, b));
-  out.sigma_rotation_arcsec =
-      out.covariance.diagonal().head<3>().cwiseMax(0).cwiseSqrt() * kRadToArcsec;
-  out.sigma_translation_mm = out.covariance.diagonal().tail<3>().cwiseMax(0).cwiseSqrt();
-  out.sigma = cameraSigma(out.covariance);
-  return out;
+  return relativePoseSigma(r.solution, r.joint_covariance, a, b);
 }
 
 std::string sessionFingerprint(const Session& s) {

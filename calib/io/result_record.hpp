@@ -164,18 +164,9 @@ struct ResultRecord {
 };
 
 // The transform between two cameras of a record and its 1σ from the joint covariance
-// (relativePoseCovariance, joint_covariance.hpp): what a measurement system using cameras a
-// and b together needs; the per-camera blocks alone miss the correlation the shared placements
-// give them.
-struct RelativePoseSigma {
-  Pose T_a_b = Pose::Identity();
-  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // [δθ, δt], a
-  Eigen::Vector3d sigma_rotation_arcsec = Eigen::Vector3d::Zero();  // per axis of frame a
-  Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();
-  CameraSigma sigma;  // the norm (docs/conventions.md "A camera's 1σ")
-};
-// Throws InputError naming the camera when it is not in the record, or when the record holds no
-// joint covariance for a non-base camera (re-solve with the joint scheme).
+// (joint_covariance.hpp): what a measurement system using cameras a and b together needs; the
+// per-camera blocks alone miss the correlation the shared placements give them. Throws
+// InputError naming the camera (not in the record, or no block: re-solve).
 RelativePoseSigma relativePoseSigma(const ResultRecord& record, const std::string& camera_a,
                                     const std::string& camera_b);
 

@@ -38,6 +38,23 @@ Eigen::MatrixXd JointCovariance::block(const std::string& a, const std::string& 
   return matrix.block(ia, ib, blockSize(a), blockSize(b));
 }
 
+std::vector<JointParameter> jointBlockRows(const std::string& b) {
+  const auto ends = [&](const std::string& tail) {
+    return b.size() > tail.size() && b.compare(b.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  std::vector<JointParameter> out;
+  if (ends("/T_base_cam"))
+    for (int i = 0; i < 6; ++i) out.push_back({b, kPoseComponents[i], i < 3 ? "rad" : "mm"});
+  if (ends("/intrinsics"))
+    for (int i = 0; i < 10; ++i) out.push_back({b, kIntrinsicComponents[i], i < 5 ? "px" : "1"});
+  if (b == kTargetScaleBlock) out.push_back({b, "scale", "1"});
+  const std::string g = "rod/offset_g";
+  if (b.rfind(g, 0) == 0 && b.size() > g.size() && b.size() <= g.size() + 3 &&
+      b.find_first_not_of("0123456789", g.size()) == std::string::npos && b[g.size()] != '0')
+    out.push_back({b, "offset_mm", "mm"});  // group 0 is the rod's origin, never refined
+  return out;
+}
+
 std::string poseBlockName(const std::string& camera) { return camera + "/T_base_cam"; }
 std::string intrinsicsBlockName(const std::string& camera) { return camera + "/intrinsics"; }
 std::string rodOffsetBlockName(int group) { return "rod/offset_g" + std::to_string(group); }
@@ -62,24 +79,15 @@ JointCovariance jointCovarianceOf(const CovarianceResult& cr,
       have += cr.size[r0 + static_cast<size_t>(k)];
     }
     if (have != n) throw SolveError("joint covariance: block " + s.name + " has the wrong size");
-    for (int i = 0; i < n; ++i) {
-      switch (s.kind) {
-        case JointBlockSpec::Kind::CameraPose:
-          out.parameters.push_back(
-              {poseBlockName(s.name), kPoseComponents[i], i < 3 ? "rad" : "mm"});
-          break;
-        case JointBlockSpec::Kind::Intrinsics:
-          out.parameters.push_back(
-              {intrinsicsBlockName(s.name), kIntrinsicComponents[i], i < 5 ? "px" : "1"});
-          break;
-        case JointBlockSpec::Kind::Offset:
-          out.parameters.push_back({rodOffsetBlockName(s.group), "offset_mm", "mm"});
-          break;
-        case JointBlockSpec::Kind::Scale:
-          out.parameters.push_back({kTargetScaleBlock, "scale", "1"});
-          break;
-      }
-    }
+    const std::string name = s.kind == JointBlockSpec::Kind::CameraPose ? poseBlockName(s.name)
+                             : s.kind == JointBlockSpec::Kind::Intrinsics
+                                 ? intrinsicsBlockName(s.name)
+                             : s.kind == JointBlockSpec::Kind::Offset ? rodOffsetBlockName(s.group)
+                                                                      : kTargetScaleBlock;
+    const std::vector<JointParameter> r = jointBlockRows(name);
+    if (static_cast<int>(r.size()) != n)
+      throw SolveError("joint covariance: block " + name + " is not one of joint_covariance.hpp");
+    out.parameters.insert(out.parameters.end(), r.begin(), r.end());
   }
   const Eigen::Index n = static_cast<Eigen::Index>(rows.size());
   Eigen::MatrixXd C(n, n);
@@ -98,6 +106,38 @@ JointCovariance jointCovarianceOf(const CovarianceResult& cr,
   }
   const Eigen::MatrixXd M = scale * (J * C * J.transpose());
   out.matrix = 0.5 * (M + M.transpose());
+  return out;
+}
+
+RelativePoseSigma relativePoseSigma(const ExtrinsicsSolution& sol, const JointCovariance& joint,
+                                    const std::string& a, const std::string& b) {
+  const CameraExtrinsics *ca = nullptr, *cb = nullptr;
+  for (const auto& c : sol.cameras) {
+    if (c.camera == a) ca = &c;
+    if (c.camera == b) cb = &c;
+  }
+  for (const auto& [name, c] : {std::pair{a, ca}, {b, cb}}) {
+    if (!c) throw InputError("relative pose: camera '" + name + "' is not in the solution");
+    if (name != sol.base_camera && joint.find(poseBlockName(name)) < 0)
+      throw InputError("relative pose: camera '" + name +
+                       "' has no block in the joint covariance (solved with method L's pair-wise "
+                       "scheme or without covariance): solve the session again with the joint "
+                       "scheme");
+  }
+  using M6 = Eigen::Matrix<double, 6, 6>;
+  // The base camera is held at the identity: its blocks are zero.
+  auto cross = [&](const std::string& x, const std::string& y) -> M6 {
+    if (x == sol.base_camera || y == sol.base_camera) return M6::Zero();
+    return joint.block(poseBlockName(x), poseBlockName(y));
+  };
+  RelativePoseSigma out;
+  out.T_a_b = ca->T_base_cam.inverse() * cb->T_base_cam;
+  out.covariance =
+      relativePoseCovariance(ca->T_base_cam, cb->T_base_cam, cross(a, a), cross(a, b), cross(b, b));
+  out.sigma_rotation_arcsec =
+      out.covariance.diagonal().head<3>().cwiseMax(0).cwiseSqrt() * kRadToArcsec;
+  out.sigma_translation_mm = out.covariance.diagonal().tail<3>().cwiseMax(0).cwiseSqrt();
+  out.sigma = cameraSigma(out.covariance);
   return out;
 }
 

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/core/extrinsics.hpp"
 #include "calib/core/pose.hpp"
 
 namespace spancal {
@@ -42,6 +43,10 @@ struct JointCovariance {
   // Cross block of two named blocks (zero-sized for a missing one).
   Eigen::MatrixXd block(const std::string& a, const std::string& b) const;
 };
+
+// The rows of a block of this name, in order (components and units as above); empty for a
+// name that is none of these. The camera of a camera's block is not checked here.
+std::vector<JointParameter> jointBlockRows(const std::string& block);
 
 // Names of the blocks (one spelling everywhere).
 std::string poseBlockName(const std::string& camera);        // "<camera>/T_base_cam"
@@ -76,5 +81,20 @@ Eigen::Matrix<double, 6, 6> relativePoseCovariance(const Pose& T_base_a, const P
                                                    const Eigen::Matrix<double, 6, 6>& C_aa,
                                                    const Eigen::Matrix<double, 6, 6>& C_ab,
                                                    const Eigen::Matrix<double, 6, 6>& C_bb);
+
+// The transform T_a_b between two cameras of a solution and its 1σ from the solution's joint
+// covariance (relativePoseCovariance).
+struct RelativePoseSigma {
+  Pose T_a_b = Pose::Identity();
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // [δθ, δt], a
+  Eigen::Vector3d sigma_rotation_arcsec = Eigen::Vector3d::Zero();  // per axis of frame a
+  Eigen::Vector3d sigma_translation_mm = Eigen::Vector3d::Zero();
+  CameraSigma sigma;  // the norm (docs/conventions.md "A camera's 1σ")
+};
+// Throws InputError naming the camera when it is not in `solution`, or when `joint` has no block
+// for a non-base camera (re-solve with the joint scheme).
+RelativePoseSigma relativePoseSigma(const ExtrinsicsSolution& solution,
+                                    const JointCovariance& joint, const std::string& camera_a,
+                                    const std::string& camera_b);
 
 }  // namespace spancal
