@@ -340,7 +340,8 @@ Pose alignCameras(const RodInput& in, const Prepared& pp, const std::vector<RodV
   }
 }
 
-// Exact inputs: the joint covariance of the poses (σ0² `scale`), each camera's block from it.
+// Exact inputs: the joint covariance of the poses (times σ0², `scale`) and each camera's 6×6
+// from the same factorisation.
 void fillCovariance(ExtrinsicsSolution& s, JointProblem& jp, int base, double scale,
                     JointCovariance& joint) {
   CovarianceRequest req;
