@@ -97,6 +97,18 @@ json viewJson(const RecordView& v) {
   return j;
 }
 
+json jointJson(const JointCovariance& jc) {
+  if (jc.matrix.rows() != static_cast<Eigen::Index>(jc.parameters.size()) ||
+      jc.matrix.cols() != jc.matrix.rows())
+    throw InputError("result record: joint_covariance: " + std::to_string(jc.parameters.size()) +
+                     " parameters for a " + std::to_string(jc.matrix.rows()) + "x" +
+                     std::to_string(jc.matrix.cols()) + " matrix");
+  json params = json::array();
+  for (const auto& p : jc.parameters)
+    params.push_back({{"block", p.block}, {"component", p.component}, {"unit", p.unit}});
+  return {{"parameters", params}, {"matrix", rows(jc.matrix)}};
+}
+
 // A NaN or infinity would be written as null and the file refused on reading: refuse it here,
 // where the solve can still say which figure it is.
 void requireFinite(const json& j, const std::string& path) {
@@ -243,6 +255,63 @@ RecordView readView(const JsonNode& n, const std::vector<CameraExtrinsics>& came
   return v;
 }
 
+// The rows a block of the joint covariance must have; empty when the name is none of
+// joint_covariance.hpp's or names no camera of the solution (or the exact base camera's pose).
+std::vector<JointParameter> expectedRows(const std::string& block,
+                                         const std::vector<CameraExtrinsics>& cams,
+                                         const std::string& base) {
+  const size_t slash = block.rfind('/');
+  const std::string owner = block.substr(0, slash);
+  if (owner != "rod" && owner != "target") {
+    bool known = false;
+    for (const auto& c : cams) known = known || c.camera == owner;
+    if (!known || block == poseBlockName(base)) return {};
+  }
+  return jointBlockRows(block);
+}
+
+JointCovariance readJoint(const JsonNode& n, const std::vector<CameraExtrinsics>& cams,
+                          const std::string& base) {
+  JointCovariance jc;
+  const JsonNode ps = n.at("parameters");
+  const size_t np = boundedSize(ps, kMaxJointParameters);
+  for (size_t i = 0; i < np;) {
+    const JsonNode p0 = ps.at(i);
+    const std::string block = p0.at("block").string();
+    if (jc.find(block) >= 0) p0.at("block").fail("block '" + block + "' appears twice");
+    const std::vector<JointParameter> want = expectedRows(block, cams, base);
+    if (want.empty())
+      p0.at("block").fail("'" + block +
+                          "' is not a block of the joint covariance (<non-base camera>/T_base_cam, "
+                          "<camera>/intrinsics, rod/offset_g<group>, target/scale)");
+    for (size_t k = 0; k < want.size(); ++k, ++i) {
+      if (i >= np) ps.fail("block '" + block + "' ends early");
+      const JsonNode p = ps.at(i);
+      if (p.at("block").string() != block || p.at("component").string() != want[k].component ||
+          p.at("unit").string() != want[k].unit)
+        p.fail("expected {block: " + block + ", component: " + want[k].component +
+               ", unit: " + want[k].unit + "}");
+      jc.parameters.push_back(want[k]);
+    }
+  }
+  const JsonNode m = n.at("matrix");
+  const int dim = static_cast<int>(np);
+  jc.matrix = readRows(m, dim, dim);
+  for (int i = 0; i < dim; ++i) {
+    if (!(jc.matrix(i, i) >= 0))
+      m.at(static_cast<size_t>(i))
+          .fail("negative variance on the diagonal (row " + std::to_string(i) + ")");
+    for (int k = 0; k < i; ++k) {
+      const double a = jc.matrix(i, k), b = jc.matrix(k, i);
+      if (std::abs(a - b) > 1e-9 * std::sqrt(jc.matrix(i, i) * jc.matrix(k, k)))
+        m.fail("not symmetric: [" + std::to_string(i) + "][" + std::to_string(k) + "] " +
+               std::to_string(a) + " but [" + std::to_string(k) + "][" + std::to_string(i) + "] " +
+               std::to_string(b));
+    }
+  }
+  return jc;
+}
+
 std::vector<std::string> readStrings(const JsonNode& n, size_t max) {
   std::vector<std::string> out;
   const size_t s = boundedSize(n, max);
@@ -264,6 +333,11 @@ const CameraExtrinsics* ResultRecord::camera(const std::string& name) const {
   for (const auto& c : solution.cameras)
     if (c.camera == name) return &c;
   return nullptr;
+}
+
+RelativePoseSigma relativePoseSigma(const ResultRecord& r, const std::string& a,
+                                    const std::string& b) {
+  return relativePoseSigma(r.solution, r.joint_covariance, a, b);
 }
 
 std::string sessionFingerprint(const Session& s) {
@@ -326,6 +400,7 @@ json resultRecordToJson(const ResultRecord& r) {
   j["solution"] = {{"method", s.method},       {"base_camera", s.base_camera},
                    {"sigma0_px", s.sigma0_px}, {"dof", s.dof},
                    {"cameras", cams},          {"view_residuals", vres}};
+  j["joint_covariance"] = jointJson(r.joint_covariance);
   j["refined_inputs"] = {{"target_scale", r.refined.target_scale},
                          {"target_scale_shift_sigma", r.refined.target_scale_shift_sigma},
                          {"group_offsets_mm", r.refined.group_offsets_mm},
@@ -465,6 +540,8 @@ ResultRecord resultRecordFromJson(const json& doc, const std::string& file) {
     s.views.push_back({count(v.at("placement")), v.at("camera").string(), count(v.at("points")),
                        nonNegative(v.at("rms_px")), nonNegative(v.at("max_px"))});
   }
+
+  r.joint_covariance = readJoint(root.at("joint_covariance"), s.cameras, s.base_camera);
 
   const JsonNode ref = root.at("refined_inputs");
   r.refined.target_scale = ref.at("target_scale").number();
