@@ -1,8 +1,10 @@
 #pragma once
 // The detector as it was at commit 64ced65 (before issue 23's speed work), compiled into the
-// benchmarks only: bench_detect times it and bench_detect_accuracy scores it in the same run as
-// the product detector, so old and new are compared on the same frames under the same load.
-// Same types and options as the product (calib/detect/blob.hpp, circle_grid_detector.hpp).
+// benchmarks only from git history (bench/detect/CMakeLists.txt writes its sources into the build
+// tree; nothing of it is kept in the source tree): bench_detect times it and bench_detect_accuracy
+// scores it in the same run as the product detector, so old and new are compared on the same frames
+// under the same load. Same types and options as the product (calib/detect/blob.hpp,
+// circle_grid_detector.hpp).
 #include <optional>
 #include <vector>
 
