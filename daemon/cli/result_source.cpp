@@ -14,7 +14,9 @@ ResultSource readResultSource(const fs::path& path, const std::string& what) {
   if (ec) throw InputError(path.string() + ": " + ec.message());
   if (fs::is_regular_file(dir, ec)) dir = dir.parent_path();
   ResultSource out;
-  // A solved session (no manifest: `spancal solve` wrote it): the session's own record.
+  // A solved session whose files went elsewhere (`spancal solve --out`), or solved before the
+  // offline solve wrote a manifest: the session's own record, checked against the session. With
+  // a manifest (`spancal solve` into the session folder) it is read as a revision is.
   if (!fs::exists(dir / daemon::kManifestFile, ec) && fs::exists(dir / kSessionFile, ec)) {
     const Session s = loadSession(dir);
     out.file = dir / kResultRecordFile;

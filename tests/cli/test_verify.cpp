@@ -58,6 +58,10 @@ fs::path subSession(const fs::path& from, const fs::path& to, const std::functio
 fs::path editedRecord(const fs::path& calib, const fs::path& to,
                       const std::function<void(nlohmann::json& cameras)>& edit) {
   fs::copy(calib, to, fs::copy_options::recursive);
+  // The copy is a session solved with its files written elsewhere (`spancal solve --out`): its
+  // record alone, no manifest. (An edited record under a manifest is refused as damaged:
+  // tests/daemon/test_committed_result.cpp.)
+  fs::remove(to / "SHA256SUMS");
   nlohmann::json r = readJson(to / "solution.json");
   edit(r["solution"]["cameras"]);
   writeJson(to / "solution.json", r);

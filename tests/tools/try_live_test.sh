@@ -14,7 +14,14 @@ tmp=$(mktemp -d)
 out=$tmp/live
 cli=$build/daemon/cli/spancal
 S=$out/control.sock
-fail() { echo "FAIL: $*"; echo "--- try-live output"; cat "$tmp/try-live.log"; for f in "$out"/*.log; do echo "--- $f"; tail -20 "$f"; done; exit 1; }
+# A failure stops what try-live started too (SIGTERM, as a pass does): nothing is left running.
+fail() {
+  echo "FAIL: $*"; echo "--- try-live output"; cat "$tmp/try-live.log"
+  for f in "$out"/*.log; do echo "--- $f"; tail -20 "$f"; done
+  [ -n "${pid:-}" ] && kill -TERM "$pid" 2>/dev/null
+  for _ in $(seq 300); do kill -0 "${pid:-0}" 2>/dev/null || break; sleep 0.1; done
+  exit 1
+}
 "$top/tools/try-live.sh" --out "$out" --build "$build" >"$tmp/try-live.log" 2>&1 &
 pid=$!
 for _ in $(seq 1200); do grep -q "Ctrl-C here" "$tmp/try-live.log" && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done
@@ -50,7 +57,7 @@ grep -q "ended: committed (revision 1)" "$tmp/watch.txt" || fail "watch: $(cat "
 "$cli" check --socket "$S" >/dev/null || fail "spancal check refused"
 run_to idle || fail "the check session did not end"
 "$cli" status --socket "$S" | grep -q "last check: holds" || fail "check: $("$cli" status --socket "$S")"
-"$cli" history --socket "$S" | grep -q "^revision 1  20" || fail "history: $("$cli" history --socket "$S")"
+"$cli" history --socket "$S" | grep -q "^revision 1  committed 20" || fail "history: $("$cli" history --socket "$S")"
 kill -TERM $pid
 for _ in $(seq 300); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
 kill -0 $pid 2>/dev/null && fail "try-live still running 30 s after SIGTERM"
