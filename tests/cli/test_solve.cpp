@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -210,9 +211,13 @@ TEST(CliSolve, MethodLPrintsTheRecordAndWritesTheModelFilesToOut) {
   EXPECT_EQ(r.stages.front().name, "linear solution");
   EXPECT_NE(solve.output.find("bundle adjustment over"), std::string::npos) << solve.output;
   expectPrintsTheRecord(solve.output, r);
-  // --out: the calibration's files there, the record in the session folder only.
+  // --out: the calibration's files there, the record among them (SHA256SUMS lists it) and in
+  // the session folder (where `spancal report` reads it), the same bytes.
   EXPECT_FALSE(fs::exists(d / kExtrinsicsJson));
-  EXPECT_FALSE(fs::exists(out / kResultRecordFile));
+  ASSERT_TRUE(fs::exists(out / kResultRecordFile));
+  std::ifstream a(out / kResultRecordFile), b(d / kResultRecordFile);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}),
+            std::string(std::istreambuf_iterator<char>(b), {}));
   expectModelFiles(out, r, dir.path());
   for (const auto& c : r.solution.cameras) {  // the simulated bar rig's cameras have skew
     if (c.intrinsics.skew == 0) continue;
