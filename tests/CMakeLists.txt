@@ -5,6 +5,13 @@
 # EXCLUDE: tests of the executable that CTest does not run — only a test that fails on a real,
 # documented finding not fixed yet (the reason stands beside each use); run it by hand with
 # --gtest_filter to reproduce the finding.
+# The sanitizer build runs several times slower (a Monte Carlo coverage test passed CTest's
+# 600 s there: docs/reliability.md "Sanitizers"), so its limit is an hour.
+if(SPANCAL_SANITIZE)
+  set(spancal_test_timeout_s 3600)
+else()
+  set(spancal_test_timeout_s 600)
+endif()
 function(spancal_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;SERIAL;EXCLUDE" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -21,14 +28,14 @@ function(spancal_add_test name)
       string(APPEND parallel ":${excluded}")
     endif()
     gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "${parallel}"
-                         PROPERTIES TIMEOUT 600)
+                         PROPERTIES TIMEOUT ${spancal_test_timeout_s})
     gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "${serial}"
-                         PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+                         PROPERTIES TIMEOUT ${spancal_test_timeout_s} RUN_SERIAL TRUE)
   elseif(excluded)
     gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_FILTER "-${excluded}"
-                         PROPERTIES TIMEOUT 600)
+                         PROPERTIES TIMEOUT ${spancal_test_timeout_s})
   else()
-    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 600)
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${spancal_test_timeout_s})
   endif()
 endfunction()
 
