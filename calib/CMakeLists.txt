@@ -4,6 +4,7 @@ add_library(spancal_calib STATIC)
 target_include_directories(spancal_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(spancal_calib
   PUBLIC spancal_version Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres nlohmann_json::nlohmann_json
+         Threads::Threads
   PRIVATE spancal_warnings)
 
 foreach(part core target render detect geometry optim rod io intrinsics line sim pipeline guidance report check)

@@ -1,1 +1,2 @@
-target_sources(spancal_calib PRIVATE camera.cpp extrinsics.cpp method.cpp pose.cpp residual_scale.cpp)
+target_sources(spancal_calib PRIVATE camera.cpp extrinsics.cpp method.cpp parallel.cpp pose.cpp
+                                     residual_scale.cpp)
