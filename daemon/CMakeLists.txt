@@ -1,3 +1,4 @@
 # daemon/: the spancald service and the spancal command-line client.
-add_subdirectory(cli)
+add_subdirectory(common)
 add_subdirectory(spancald)
+add_subdirectory(cli)

@@ -3,6 +3,6 @@ add_executable(spancal main.cpp simulate_command.cpp solve_command.cpp compare_c
                        intrinsics_command.cpp client_command.cpp rig_commands.cpp
                        report_command.cpp focus_command.cpp verify_command.cpp
                        watch_commits.cpp result_source.cpp)
-target_link_libraries(spancal PRIVATE spancal_calib spancald_core spancal_version CLI11::CLI11
+target_link_libraries(spancal PRIVATE spancal_calib spancal_daemon_common spancal_version CLI11::CLI11
                                       spancal_warnings)
 install(TARGETS spancal DESTINATION ${CMAKE_INSTALL_BINDIR})

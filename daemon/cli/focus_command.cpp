@@ -19,8 +19,8 @@
 #include "calib/guidance/image_figures.hpp"
 #include "calib/render/render.hpp"
 #include "daemon/cli/commands.hpp"
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/start_probe.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/start_probe.hpp"
 
 namespace spancal::cli {
 

@@ -1,7 +1,7 @@
 // spancal report SESSION_DIR: the calibration report (HTML with inline SVG plots and images,
 // docs/report.md) of a session, built from its solve's result record (solution.json, written by
 // `spancal solve` and the service); a session without one is solved here, and says so. The quality
-// gates are the daemon's own (daemon/spancald/quality_gates.hpp, limits from --config or the
+// gates are the daemon's own (daemon/common/quality_gates.hpp, limits from --config or the
 // daemon's defaults), so the report says what the service would decide.
 #include <cstdio>
 #include <filesystem>
@@ -10,8 +10,8 @@
 #include "calib/pipeline/calibration_method.hpp"
 
 #include "daemon/cli/commands.hpp"
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/session_report.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/session_report.hpp"
 
 namespace spancal::cli {
 

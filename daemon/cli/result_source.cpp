@@ -2,7 +2,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/session.hpp"
-#include "daemon/spancald/revision_files.hpp"
+#include "daemon/common/revision_files.hpp"
 
 namespace spancal::cli {
 

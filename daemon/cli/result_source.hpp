@@ -1,6 +1,6 @@
 #pragma once
 // Where the offline tools (`spancal verify`, `spancal compare`) take a calibration's result
-// from: a committed revision, through readCommittedResult (daemon/spancald/revision_files.hpp),
+// from: a committed revision, through readCommittedResult (daemon/common/revision_files.hpp),
 // or a session solved by `spancal solve`, its solution.json when recordMismatch says it is that
 // session's. Never an extrinsics.json alone: the record is what every consumer reads.
 #include <filesystem>

@@ -22,7 +22,7 @@
 #include "acquire/gpio_pipe_backend.hpp"
 #include "calib/core/error.hpp"
 #include "daemon/cli/commands.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
 
 namespace spancal::cli {
 

@@ -12,7 +12,7 @@
 #include "calib/pipeline/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/cli/progress.hpp"
-#include "daemon/spancald/revision_files.hpp"
+#include "daemon/common/revision_files.hpp"
 
 namespace spancal::cli {
 
@@ -185,7 +185,7 @@ void printSummary(const ResultRecord& r) {
   for (const auto& n : r.notes) std::printf("note: %s\n", n.c_str());
 }
 
-// The calibration's files as a committed revision holds them (daemon/spancald/revision_files.hpp:
+// The calibration's files as a committed revision holds them (daemon/common/revision_files.hpp:
 // extrinsics.{json,yaml}, a model file per camera, SHA256SUMS), so an offline calibration gives a
 // measurement system the same set as the service. The one call of revisionContent here.
 RevisionContent offlineRevision(const Session& s, const ResultRecord& record) {

@@ -15,7 +15,7 @@
 
 #include "calib/core/error.hpp"
 #include "daemon/cli/commands.hpp"
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 
 namespace spancal::cli {
 

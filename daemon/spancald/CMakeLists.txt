@@ -1,34 +1,21 @@
-# spancald: the calibration service. spancald_core holds everything but main(), so tests link
-# the same code the service runs.
+# spancald: the calibration service. spancald_core holds everything of the service but main(),
+# so tests link the same code the service runs; what the CLI shares with it is in daemon/common.
 add_library(spancald_core STATIC
-  commit_store.cpp
-  revision_files.cpp
-  config.cpp
-  check_run.cpp
-  config_checks.cpp
   control_server.cpp
   notify.cpp
   placement_guidance.cpp
-  quality_gates.cpp
   real_seams.cpp
   request_schema.cpp
   service.cpp
-  worker.cpp
-  input_role.cpp
-  instance_lock.cpp
   service_report.cpp
-  session_report.cpp
-  session_recorder.cpp
   session_machine.cpp
-  start_probe.cpp
-  toml_node.cpp)
+  session_recorder.cpp
+  worker.cpp)
 target_include_directories(spancald_core PUBLIC ${PROJECT_SOURCE_DIR})
-# SHA-256 of the committed files (revision_files.cpp: SHA256SUMS).
-find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 target_link_libraries(spancald_core
-  PUBLIC spancal_calib spancal_acquire PkgConfig::TOMLPP nlohmann_json::nlohmann_json
+  PUBLIC spancal_daemon_common spancal_calib spancal_acquire nlohmann_json::nlohmann_json
          spdlog::spdlog PkgConfig::SYSTEMD
-  PRIVATE OpenSSL::Crypto spancal_version spancal_warnings)
+  PRIVATE spancal_version spancal_warnings)
 
 add_executable(spancald main.cpp)
 target_link_libraries(spancald PRIVATE spancald_core spancal_version CLI11::CLI11 spancal_warnings)

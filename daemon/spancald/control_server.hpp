@@ -38,7 +38,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/socket_path.hpp"
 
 namespace spancal::daemon {
 
@@ -59,16 +60,6 @@ std::optional<nlohmann::json> parseRequestLine(const std::string& line, std::str
 
 // An answer line: JSON with invalid UTF-8 replaced (U+FFFD), newline-terminated.
 std::string answerLine(const nlohmann::json& j);
-
-// Before binding `path`: nothing there, or a socket nobody answers on (a previous run's,
-// removed). Anything else is refused with an InputError naming the path and what it is: a
-// regular file, a directory, a FIFO, a symbolic link… is never removed, and a socket a process
-// answers on (another spancald) is never taken over — the message names that process's pid.
-void clearStaleSocket(const std::string& path);
-
-// What `path` names now if that is not a socket or nothing ("a regular file", "a directory",
-// "a symbolic link to …"): what clearStaleSocket would refuse without connecting (--check).
-std::optional<std::string> nonSocketAt(const std::string& path);
 
 // True when the peer may control the service (the rule above).
 bool peerAllowed(const PeerCredentials& peer, const ControlConfig& cfg, uid_t service_uid);

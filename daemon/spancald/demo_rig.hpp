@@ -22,7 +22,7 @@
 #include "calib/io/session.hpp"
 #include "calib/sim/rig_simulation.hpp"
 #include "calib/sim/rod_session.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
 
 namespace spancal::daemon {
 

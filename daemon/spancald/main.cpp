@@ -14,11 +14,11 @@
 #include "acquire/gpio_pipe_backend.hpp"
 #include "acquire/rig.hpp"
 #include "calib/core/error.hpp"
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/config_checks.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/config_checks.hpp"
+#include "daemon/common/start_probe.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "daemon/spancald/service.hpp"
-#include "daemon/spancald/start_probe.hpp"
 #include "spancal_version.hpp"
 
 namespace {

@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "daemon/spancald/session_plan.hpp"
+#include "daemon/common/session_plan.hpp"
 #include "daemon/spancald/view_outcome.hpp"
 
 namespace spancal::daemon {

@@ -8,7 +8,7 @@
 #include "acquire/errors.hpp"
 #include "calib/core/error.hpp"
 #include "calib/guidance/image_figures.hpp"
-#include "daemon/spancald/session_report.hpp"
+#include "daemon/common/session_report.hpp"
 
 namespace spancal::daemon {
 

@@ -8,7 +8,7 @@
 
 #include "acquire/rig.hpp"
 #include "calib/pipeline/calibration_method.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
 #include "daemon/spancald/seams.hpp"
 
 namespace spancal::daemon {

@@ -12,10 +12,10 @@
 #include <spdlog/spdlog.h>
 
 #include "calib/core/error.hpp"
-#include "daemon/spancald/check_run.hpp"
-#include "daemon/spancald/input_role.hpp"
+#include "daemon/common/check_run.hpp"
+#include "daemon/common/input_role.hpp"
+#include "daemon/common/session_report.hpp"
 #include "daemon/spancald/request_schema.hpp"
-#include "daemon/spancald/session_report.hpp"
 
 namespace spancal::daemon {
 

@@ -18,10 +18,10 @@
 #include <nlohmann/json.hpp>
 
 #include "acquire/gpio_controller.hpp"
-#include "daemon/spancald/commit_store.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/commit_store.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/instance_lock.hpp"
 #include "daemon/spancald/control_server.hpp"
-#include "daemon/spancald/instance_lock.hpp"
 #include "daemon/spancald/notify.hpp"
 #include "daemon/spancald/seams.hpp"
 #include "daemon/spancald/session_machine.hpp"

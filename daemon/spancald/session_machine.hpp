@@ -28,9 +28,9 @@
 #include <vector>
 
 #include "calib/core/extrinsics.hpp"
+#include "daemon/common/quality_gates.hpp"
+#include "daemon/common/session_plan.hpp"
 #include "daemon/spancald/placement_guidance.hpp"
-#include "daemon/spancald/quality_gates.hpp"
-#include "daemon/spancald/session_plan.hpp"
 #include "daemon/spancald/view_outcome.hpp"
 
 namespace spancal {
@@ -87,7 +87,7 @@ struct Solved {
 struct Committed {
   int revision = 0;
 };
-// A check session's answer (daemon/spancald/check_run.hpp).
+// A check session's answer (daemon/common/check_run.hpp).
 struct Checked {
   std::uint64_t job = 0;
   bool ok = false;

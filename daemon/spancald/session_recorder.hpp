@@ -11,7 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/io/session.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
 
 namespace spancal::daemon {
 

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "calib/io/extrinsics_file.hpp"
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 #include "solution_fixture.hpp"
 
 int main(int argc, char** argv) {

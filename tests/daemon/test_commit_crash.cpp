@@ -18,7 +18,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 
 namespace spancal::daemon {
 namespace {

@@ -14,7 +14,7 @@
 #include "calib/core/error.hpp"
 #include "calib/io/camera_model_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 #include "mrcal_check.hpp"
 #include "solution_fixture.hpp"
 #include "support/cannot_run.hpp"

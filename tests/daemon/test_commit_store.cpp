@@ -9,7 +9,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 #include "solution_fixture.hpp"
 #include "support/temp_dir.hpp"
 

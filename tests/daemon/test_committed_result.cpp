@@ -10,8 +10,8 @@
 #include <sstream>
 
 #include "calib/core/error.hpp"
-#include "daemon/spancald/check_run.hpp"
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/check_run.hpp"
+#include "daemon/common/commit_store.hpp"
 #include "daemon/spancald/service.hpp"
 #include "solution_fixture.hpp"
 #include "support/temp_dir.hpp"

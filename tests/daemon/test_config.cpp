@@ -6,9 +6,9 @@
 #include <regex>
 
 #include "calib/core/error.hpp"
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/config_checks.hpp"
-#include "daemon/spancald/input_role.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/config_checks.hpp"
+#include "daemon/common/input_role.hpp"
 #include "daemon_fixture.hpp"
 
 namespace spancal::daemon {

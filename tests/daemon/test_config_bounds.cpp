@@ -6,7 +6,7 @@
 #include <regex>
 
 #include "calib/core/error.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
 #include "daemon_fixture.hpp"
 
 namespace spancal::daemon {

@@ -13,8 +13,8 @@
 #include <random>
 
 #include "calib/core/error.hpp"
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/config_checks.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/config_checks.hpp"
 #include "daemon_fixture.hpp"
 #include "support/mutate.hpp"
 #include "support/temp_dir.hpp"

@@ -9,8 +9,8 @@
 
 #include "calib/core/error.hpp"
 #include "calib/io/intrinsics_file.hpp"
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/config_checks.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/config_checks.hpp"
 #include "daemon/spancald/session_recorder.hpp"
 #include "daemon_fixture.hpp"
 #include "support/tolerance_cases.hpp"

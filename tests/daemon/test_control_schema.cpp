@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "control_client.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
 #include "daemon/spancald/request_schema.hpp"
 #include "daemon/spancald/service.hpp"
 #include "daemon_fixture.hpp"

@@ -16,9 +16,10 @@
 
 #include "calib/core/error.hpp"
 #include "control_client.hpp"
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/instance_lock.hpp"
+#include "daemon/common/socket_path.hpp"
 #include "daemon/spancald/control_server.hpp"
-#include "daemon/spancald/instance_lock.hpp"
 #include "spancald_process.hpp"
 
 namespace spancal::daemon {

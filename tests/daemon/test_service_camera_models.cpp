@@ -17,7 +17,7 @@
 #include "calib/optim/pose_refinement.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/rod/rod_problem.hpp"
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 #include "daemon/spancald/demo_rig.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "mrcal_check.hpp"

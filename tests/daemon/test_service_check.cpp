@@ -11,7 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "calib/io/extrinsics_file.hpp"
-#include "daemon/spancald/check_run.hpp"
+#include "daemon/common/check_run.hpp"
 #include "daemon/spancald/demo_rig.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "service_harness.hpp"

@@ -21,7 +21,7 @@
 #include "calib/io/camera_model_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
 #include "cli/cli_run.hpp"
-#include "daemon/spancald/revision_files.hpp"
+#include "daemon/common/revision_files.hpp"
 #include "rendered_rod_rig.hpp"
 #include "service_harness.hpp"
 

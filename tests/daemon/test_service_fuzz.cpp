@@ -24,7 +24,7 @@
 
 #include <gtest/gtest.h>
 
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 #include "daemon/spancald/demo_rig.hpp"
 #include "daemon/spancald/real_seams.hpp"
 #include "service_harness.hpp"

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 #include "solution_fixture.hpp"
 #include "support/cannot_run.hpp"
 #include "support/temp_dir.hpp"

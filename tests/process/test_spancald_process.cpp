@@ -33,7 +33,7 @@
 
 #include "acquire/clock.hpp"
 #include "calib/io/extrinsics_file.hpp"
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 #include "daemon/spancald/demo_rig.hpp"
 #include "tests/acquire/netns.hpp"
 #include "tests/daemon/control_client.hpp"

@@ -1,4 +1,4 @@
-#include "daemon/spancald/instance_lock.hpp"
+#include "daemon/common/instance_lock.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>

@@ -39,7 +39,7 @@
 
 #include "calib/core/extrinsics.hpp"
 #include "calib/io/extrinsics_file.hpp"
-#include "daemon/spancald/revision_files.hpp"
+#include "daemon/common/revision_files.hpp"
 
 namespace spancal::daemon {
 

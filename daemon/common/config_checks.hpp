@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/toml_node.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/toml_node.hpp"
 
 namespace spancal::daemon {
 

@@ -1,4 +1,4 @@
-#include "daemon/spancald/commit_store.hpp"
+#include "daemon/common/commit_store.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>

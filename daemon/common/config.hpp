@@ -17,7 +17,7 @@
 #include "calib/core/camera.hpp"
 #include "calib/io/session.hpp"
 #include "calib/target/circle_grid_target.hpp"
-#include "daemon/spancald/session_plan.hpp"
+#include "daemon/common/session_plan.hpp"
 
 namespace spancal::daemon {
 

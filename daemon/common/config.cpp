@@ -1,4 +1,4 @@
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
 
 #include <grp.h>
 #include <pwd.h>
@@ -17,10 +17,10 @@
 #include "calib/io/spec_reader.hpp"
 #include "calib/line/bar_target.hpp"
 #include "calib/pipeline/calibration_method.hpp"
-#include "daemon/spancald/check_run.hpp"
-#include "daemon/spancald/config_checks.hpp"
-#include "daemon/spancald/input_role.hpp"
-#include "daemon/spancald/toml_node.hpp"
+#include "daemon/common/check_run.hpp"
+#include "daemon/common/config_checks.hpp"
+#include "daemon/common/input_role.hpp"
+#include "daemon/common/toml_node.hpp"
 
 namespace spancal::daemon {
 

@@ -1,4 +1,4 @@
-#include "daemon/spancald/config_checks.hpp"
+#include "daemon/common/config_checks.hpp"
 
 #include <sys/un.h>
 
@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "calib/io/spec_reader.hpp"
-#include "daemon/spancald/control_server.hpp"
+#include "daemon/common/socket_path.hpp"
 
 namespace spancal::daemon {
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "calib/core/extrinsics.hpp"
-#include "daemon/spancald/session_plan.hpp"
+#include "daemon/common/session_plan.hpp"
 
 namespace spancal::daemon {
 

@@ -1,4 +1,4 @@
-#include "daemon/spancald/session_report.hpp"
+#include "daemon/common/session_report.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -10,7 +10,7 @@
 #include "calib/io/session.hpp"
 #include "calib/report/html_report.hpp"
 #include "calib/report/report_builder.hpp"
-#include "daemon/spancald/revision_files.hpp"
+#include "daemon/common/revision_files.hpp"
 
 namespace spancal::daemon {
 

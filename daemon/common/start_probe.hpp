@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "daemon/spancald/config.hpp"
+#include "daemon/common/config.hpp"
 
 namespace spancal::daemon {
 

@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/io/session.hpp"
-#include "daemon/spancald/config.hpp"
-#include "daemon/spancald/toml_node.hpp"
+#include "daemon/common/config.hpp"
+#include "daemon/common/toml_node.hpp"
 
 namespace spancal::daemon {
 

@@ -1,4 +1,4 @@
-#include "daemon/spancald/input_role.hpp"
+#include "daemon/common/input_role.hpp"
 
 namespace spancal::daemon {
 

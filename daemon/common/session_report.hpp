@@ -10,7 +10,7 @@
 
 #include "calib/pipeline/calibration_method.hpp"
 #include "calib/report/report_model.hpp"
-#include "daemon/spancald/quality_gates.hpp"
+#include "daemon/common/quality_gates.hpp"
 
 namespace spancal::daemon {
 

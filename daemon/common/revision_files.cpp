@@ -1,4 +1,4 @@
-#include "daemon/spancald/revision_files.hpp"
+#include "daemon/common/revision_files.hpp"
 
 #include <openssl/evp.h>
 

@@ -1,4 +1,4 @@
-#include "daemon/spancald/toml_node.hpp"
+#include "daemon/common/toml_node.hpp"
 
 #include <algorithm>
 #include <cmath>

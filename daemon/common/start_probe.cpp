@@ -1,4 +1,4 @@
-#include "daemon/spancald/start_probe.hpp"
+#include "daemon/common/start_probe.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -12,7 +12,7 @@
 #include "acquire/camera.hpp"
 #include "acquire/errors.hpp"
 #include "acquire/gpio_libgpiod.hpp"
-#include "daemon/spancald/instance_lock.hpp"
+#include "daemon/common/instance_lock.hpp"
 
 namespace spancal::daemon {
 

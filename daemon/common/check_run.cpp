@@ -1,4 +1,4 @@
-#include "daemon/spancald/check_run.hpp"
+#include "daemon/common/check_run.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -7,7 +7,7 @@
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/pipeline/calibration_method.hpp"
-#include "daemon/spancald/revision_files.hpp"
+#include "daemon/common/revision_files.hpp"
 
 #include <fstream>
 #include <map>

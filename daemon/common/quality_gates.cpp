@@ -1,4 +1,4 @@
-#include "daemon/spancald/quality_gates.hpp"
+#include "daemon/common/quality_gates.hpp"
 
 #include <cmath>
 #include <cstdio>
