@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "calib/core/error.hpp"
+#include "calib/core/parallel.hpp"
 #include "calib/optim/pose_refinement.hpp"
 
 namespace spancal {
@@ -125,29 +126,40 @@ RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& op
   RodPipelineResult out;
   out.input = rodInputFromSession(s);
   const CircleGridTarget target(s.grid);
-  for (const auto& placement : s.placements) {
-    for (const auto& view : placement.views) {
-      const cv::Mat image = loadViewImage(s, view);
-      CircleGridDetectorOptions det = options.detector;
-      det.camera = s.camera(view.camera).intrinsics;
-      const CircleGridDetection d = detectCircleGrid(image, target, det);
-      ViewDetectionReport rep;
-      rep.placement = placement.index;
-      rep.camera = view.camera;
-      rep.image = view.image.string();
-      rep.found = d.found();
-      rep.reason = d.reason;
-      rep.circles = static_cast<int>(d.circles.size());
-      if (d.found()) {
-        std::vector<double> sig;
-        for (const auto& c : d.circles) sig.push_back(c.centre_sigma_px);
-        std::nth_element(sig.begin(), sig.begin() + static_cast<long>(sig.size() / 2), sig.end());
-        rep.centre_sigma_px = sig.empty() ? 0 : sig[sig.size() / 2];
-        out.input.views.push_back(
-            {placement.index, view.camera, groupIndex(s, view.group), observationsOf(d)});
-      }
-      out.detections.push_back(rep);
+  // Every view is read and detected on its own (a 16-camera session: 160 PNG decodes and
+  // detections, ~20 % of the whole solve's CPU), on the solve's threads; each fills its slot and
+  // the slots are taken in session order, so the result is that of the one-thread loop.
+  std::vector<std::pair<const SessionPlacement*, const SessionView*>> views;
+  for (const auto& placement : s.placements)
+    for (const auto& view : placement.views) views.emplace_back(&placement, &view);
+  std::vector<ViewDetectionReport> reports(views.size());
+  std::vector<CircleObservations> found(views.size());
+  parallelFor(views.size(), options.solver.threads, [&](size_t i) {
+    const auto& [placement, view] = views[i];
+    const cv::Mat image = loadViewImage(s, *view);
+    CircleGridDetectorOptions det = options.detector;
+    det.camera = s.camera(view->camera).intrinsics;
+    const CircleGridDetection d = detectCircleGrid(image, target, det);
+    ViewDetectionReport& rep = reports[i];
+    rep.placement = placement->index;
+    rep.camera = view->camera;
+    rep.image = view->image.string();
+    rep.found = d.found();
+    rep.reason = d.reason;
+    rep.circles = static_cast<int>(d.circles.size());
+    if (d.found()) {
+      std::vector<double> sig;
+      for (const auto& c : d.circles) sig.push_back(c.centre_sigma_px);
+      std::nth_element(sig.begin(), sig.begin() + static_cast<long>(sig.size() / 2), sig.end());
+      rep.centre_sigma_px = sig.empty() ? 0 : sig[sig.size() / 2];
+      found[i] = observationsOf(d);
     }
+  });
+  for (size_t i = 0; i < views.size(); ++i) {
+    if (reports[i].found)
+      out.input.views.push_back({views[i].first->index, views[i].second->camera,
+                                 groupIndex(s, views[i].second->group), std::move(found[i])});
+    out.detections.push_back(std::move(reports[i]));
   }
   // A camera whose every view was refused cannot be calibrated: say which views and why.
   requireEveryCameraDetected(s, out.detections, "the target");

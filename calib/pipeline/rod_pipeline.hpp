@@ -2,7 +2,9 @@
 // Method R from a session on disk to extrinsics: read every image, detect the circle grid,
 // refuse views with the reason, assemble the rod problem, solve closed form then jointly, and
 // run the checks. The controller of the offline tool and of the daemon; no output is written
-// here (the caller decides whether the result is good enough to write).
+// here (the caller decides whether the result is good enough to write). The views' detection and
+// leave-one-out's placements run on options.solver.threads threads (calib/core/parallel.hpp),
+// with the result of one thread.
 #include <string>
 #include <vector>
 

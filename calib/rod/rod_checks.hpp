@@ -9,9 +9,14 @@
 // "≤ 0.002 mm", not an accuracy. With several placements or the joint fit it measures how
 // well one set of extrinsics explains every placement.
 //
-// Leave-one-placement-out: re-solve without placement p, then predict each view of p from the
-// other views of p (rod pose fitted to them with the re-solved extrinsics fixed) and report the
-// prediction RMS in px; also how far the extrinsics move without p. Data not used in the fit.
+// Leave-one-placement-out: re-adjust without placement p, then predict each view of p from the
+// other views of p (rod pose fitted to them with the re-adjusted extrinsics fixed) and report
+// the prediction RMS in px; also how far the extrinsics move without p. Data not used in the fit.
+// The re-adjustment starts from the full joint solution (refineRodJointFrom: its extrinsics, the
+// kept placements' rod poses, its refined inputs), not from the closed form: the same minimum,
+// reached in a few iterations instead of a whole solve (bench/pipeline/bench_solve_scaling
+// compares both on its sessions; docs/performance.md). The placements run in parallel on
+// RodSolveOptions::threads threads, with results bit-identical to one thread.
 #include <string>
 #include <vector>
 
@@ -52,9 +57,15 @@ struct LeaveOneOutReport {
   double max_shift_arcsec = 0, max_shift_mm = 0;
 };
 
+// Where each re-adjustment starts: the full solution (the default), or the whole solve from the
+// closed form without the placement (the exact re-solve; the benchmark and tests compare the
+// two).
+enum class LeaveOneOutStart { FullSolution, ClosedForm };
+
 // Needs >= 2 placements. A placement with a single view, or whose removal disconnects a
 // camera, is reported as skipped with the reason. `full` is the solution on all placements.
 LeaveOneOutReport leaveOnePlacementOut(const RodInput& input, const RodSolution& full,
-                                       const RodSolveOptions& options = {});
+                                       const RodSolveOptions& options = {},
+                                       LeaveOneOutStart start = LeaveOneOutStart::FullSolution);
 
 }  // namespace spancal

@@ -56,6 +56,74 @@ ceres::Problem::Options problemOptions() {
   return o;
 }
 
+// The rod chains with the shared blocks (intrinsics, the group's offset, the plate scale) held
+// as constants rather than constant parameter blocks: autodiff then carries dual parts for the
+// poses only (12, 6 instead of 24, 18), which halves the cost of the disc-centroid model's rim
+// samples (most of every method-R adjustment, issue 23). The same model and chain as
+// RodCameraCost / RodBaseCost, so the same residuals; used wherever those blocks stay constant
+// (the closed form's rod poses, the adjustment with exact inputs, leave-one-out's predictions).
+struct FixedShared {
+  FixedIntrinsics K;
+  double offset = 0, scale = 1;
+};
+
+template <class Model>
+struct RodPosesCost {
+  RodCameraCost<Model> chain;
+  FixedShared f;
+  template <typename T>
+  bool operator()(const T* base_cam6, const T* base_rod6, T* residual) const {
+    T l[5], d[5];
+    f.K.get(l, d);
+    const T offset(f.offset), scale(f.scale);
+    return chain(base_cam6, base_rod6, l, d, &offset, &scale, residual);
+  }
+  static ceres::CostFunction* Create(const Model& model, const Eigen::Vector3d& direction,
+                                     const FixedShared& f) {
+    return new ceres::AutoDiffCostFunction<RodPosesCost, 2, 6, 6>(
+        new RodPosesCost{{model, {direction.x(), direction.y(), direction.z()}}, f});
+  }
+};
+
+template <class Model>
+struct RodBasePoseCost {
+  RodBaseCost<Model> chain;
+  FixedShared f;
+  template <typename T>
+  bool operator()(const T* base_rod6, T* residual) const {
+    T l[5], d[5];
+    f.K.get(l, d);
+    const T offset(f.offset), scale(f.scale);
+    return chain(base_rod6, l, d, &offset, &scale, residual);
+  }
+  static ceres::CostFunction* Create(const Model& model, const Eigen::Vector3d& direction,
+                                     const FixedShared& f) {
+    return new ceres::AutoDiffCostFunction<RodBasePoseCost, 2, 6>(
+        new RodBasePoseCost{{model, {direction.x(), direction.y(), direction.z()}}, f});
+  }
+};
+
+// The rod pose alone, the camera's T_base_cam held as well (fitRodPose).
+template <class Model>
+struct RodPoseOfCameraCost {
+  RodCameraCost<Model> chain;
+  FixedShared f;
+  Pose6 base_cam;
+  template <typename T>
+  bool operator()(const T* base_rod6, T* residual) const {
+    T l[5], d[5], cam[6];
+    f.K.get(l, d);
+    for (size_t i = 0; i < 6; ++i) cam[i] = T(base_cam[i]);
+    const T offset(f.offset), scale(f.scale);
+    return chain(cam, base_rod6, l, d, &offset, &scale, residual);
+  }
+  static ceres::CostFunction* Create(const Model& model, const Eigen::Vector3d& direction,
+                                     const FixedShared& f, const Pose6& base_cam) {
+    return new ceres::AutoDiffCostFunction<RodPoseOfCameraCost, 2, 6>(new RodPoseOfCameraCost{
+        {model, {direction.x(), direction.y(), direction.z()}}, f, base_cam});
+  }
+};
+
 // The joint least-squares problem: camera and rod poses, and the blocks every residual shares
 // that are held constant unless refined (intrinsics per camera, offset per rod group, plate
 // scale). Blocks live in containers sized before any residual is added (stable addresses).
@@ -78,6 +146,9 @@ struct JointProblem {
   ceres::Problem problem{problemOptions()};
   std::vector<ceres::ResidualBlockId> image_residuals;
   int residuals = 0;
+  // The shared blocks stay constant in this problem: its residuals take them as constants
+  // (RodPosesCost), and they are no parameter blocks of it.
+  bool poses_only = false;
 };
 
 void addViewResiduals(JointProblem& jp, const RodInput& in, const Prepared& pp, size_t vi,
@@ -90,6 +161,19 @@ void addViewResiduals(JointProblem& jp, const RodInput& in, const Prepared& pp, 
     const TargetCircle& tc = pp.target.circle(o.id);
     const CirclePoint cp =
         circlePoint(tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm, o.centre_px);
+    if (jp.poses_only) {
+      const FixedShared f{{jp.lin[c], jp.dist[c]}, jp.offset[g], jp.scale};
+      jp.image_residuals.push_back(
+          static_cast<int>(c) == pp.base
+              ? jp.problem.AddResidualBlock(
+                    makeReprojectionCost<RodBasePoseCost>(model, cp, in.rod.direction_target, f),
+                    loss, rod)
+              : jp.problem.AddResidualBlock(
+                    makeReprojectionCost<RodPosesCost>(model, cp, in.rod.direction_target, f), loss,
+                    jp.cam[c].data(), rod));
+      jp.residuals += 2;
+      continue;
+    }
     jp.image_residuals.push_back(
         static_cast<int>(c) == pp.base
             ? jp.problem.AddResidualBlock(
@@ -422,6 +506,7 @@ RodSolution solveRodClosedForm(const RodInput& in, const RodSolveOptions& opt) {
 
   // Residuals with the extrinsics fixed: fit each rod pose to all its views.
   JointProblem jp(in);
+  jp.poses_only = true;
   buildJoint(jp, in, pp, par, opt.centre_model, 0);
   for (size_t c = 0; c < nc; ++c)
     if (static_cast<int>(c) != pp.base && jp.problem.HasParameterBlock(jp.cam[c].data()))
@@ -583,14 +668,19 @@ void noiseBudget(RodSolution& sol, int base) {
 
 }  // namespace
 
-RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
-                           const RodSolveOptions& opt) {
-  const Prepared pp = prepare(in);
+namespace {
+
+// The joint adjustment from the poses `initial` with the shared blocks (intrinsics, rod offsets,
+// plate scale) starting at `state`; with an input with a stated 1σ, weighted passes from the
+// residual scale `sigma_px`. `dof`: the problem's redundancy (the weighted passes need > 0).
+RodSolution adjustJoint(const RodInput& in, const Prepared& pp, const RodParameters& initial,
+                        RodRefinedInputs state, double sigma_px, int dof,
+                        const RodSolveOptions& opt) {
   RodSolution sol;
-  sol.view_poses = initial.view_poses;
   if (!in.uncertainty.any()) {  // exact inputs: the adjustment of poses only
     JointProblem jp(in);
-    buildJoint(jp, in, pp, initial.parameters, opt.centre_model, opt.huber_px);
+    jp.poses_only = true;
+    buildJoint(jp, in, pp, initial, opt.centre_model, opt.huber_px);
     solveJoint(jp, opt.max_iterations, "joint adjustment");
     sol.parameters = parametersOf(jp, pp.base);
     sol.refined = givenInputs(in);
@@ -606,14 +696,12 @@ RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
     recordInputs(sol, in, opt);
     return sol;
   }
-  if (initial.extrinsics.dof <= 0)
-    throw SolveError("method R joint adjustment: no redundancy (dof = " +
-                     std::to_string(initial.extrinsics.dof) +
+  if (dof <= 0)
+    throw SolveError("method R joint adjustment: no redundancy (dof = " + std::to_string(dof) +
                      "): the image residuals give no noise scale to weigh the priors against");
   // Weighted passes until the residual scale the images are weighted with is the fit's own.
-  RodRefinedInputs state = givenInputs(in);
-  RodParameters par = initial.parameters;
-  double sigma = std::max(initial.extrinsics.sigma0_px, 1e-6);
+  RodParameters par = initial;
+  double sigma = std::max(sigma_px, 1e-6);
   std::unique_ptr<JointProblem> jp;
   PriorBook book;
   for (int pass = 1;; ++pass) {
@@ -637,6 +725,45 @@ RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
   return sol;
 }
 
+}  // namespace
+
+RodSolution refineRodJoint(const RodInput& in, const RodSolution& initial,
+                           const RodSolveOptions& opt) {
+  const Prepared pp = prepare(in);
+  RodSolution sol = adjustJoint(in, pp, initial.parameters, givenInputs(in),
+                                initial.extrinsics.sigma0_px, initial.extrinsics.dof, opt);
+  sol.view_poses = initial.view_poses;
+  return sol;
+}
+
+RodSolution refineRodJointFrom(const RodInput& in, const RodSolution& from,
+                               const RodSolveOptions& opt) {
+  const Prepared pp = prepare(in);
+  if (from.parameters.T_base_cam.size() != in.cameras.size() ||
+      from.refined.intrinsics.size() != in.cameras.size() ||
+      from.refined.group_offsets_mm.size() != in.rod.group_offsets_mm.size())
+    throw InputError("method R warm start: the solution is not of these cameras and rod");
+  for (int p : pp.placements)
+    if (!from.parameters.T_base_rod.count(p))
+      throw InputError("method R warm start: the solution has no rod pose for placement " +
+                       std::to_string(p + 1));
+  // The redundancy describe() would give: the weighted passes refuse a problem without any.
+  int points = 0;
+  for (const auto& v : pp.views) points += static_cast<int>(v.circles.size());
+  const int dof = 2 * points - 6 * (static_cast<int>(in.cameras.size()) - 1) -
+                  6 * static_cast<int>(pp.placements.size());
+  // Weighted with the residual scale `from`'s last pass used: on the same views this is that
+  // pass again (the same minimum), and the subset's own scale is within a few % of it, so one
+  // pass usually settles σ_d where the closed form's start takes two or three.
+  const double sigma = from.refined.residual_sigma_px > 0 ? from.refined.residual_sigma_px
+                                                          : from.extrinsics.sigma0_px;
+  RodSolution sol = adjustJoint(in, pp, from.parameters, from.refined, sigma, dof, opt);
+  for (const auto& v : pp.views)
+    for (const auto& vp : from.view_poses)
+      if (vp.placement == v.placement && vp.camera == v.camera) sol.view_poses.push_back(vp);
+  return sol;
+}
+
 RodSolution solveRodJoint(const RodInput& in, const RodSolveOptions& opt) {
   return refineRodJoint(in, solveRodClosedForm(in, opt), opt);
 }
@@ -653,6 +780,7 @@ std::vector<Matrix6d> rodCramerRaoBound(const RodInput& in, const RodParameters&
     const PriorBook book = addPriors(jp, in, options);
     fillWeightedCovariance(s, jp, book, pp.base);
   } else {
+    jp.poses_only = true;
     buildJoint(jp, in, pp, at, model, 0);
     fillCovariance(s.extrinsics, jp, pp.base, sigma_px * sigma_px, s.joint_covariance);
   }
@@ -681,18 +809,17 @@ Pose fitRodPose(const RodInput& in, const std::vector<TargetView>& views,
     checkViewObservations(target, v.circles, viewName(v));
     for (const auto& o : v.circles) {
       const TargetCircle& tc = target.circle(o.id);
-      // Every camera through the camera chain (the base's pose is the identity here).
+      // Every camera through the camera chain (the base's pose is the identity here), the rod
+      // pose the only unknown.
+      const FixedShared f{{jp.lin[c], jp.dist[c]}, jp.offset[static_cast<size_t>(group)], jp.scale};
       jp.problem.AddResidualBlock(
-          makeReprojectionCost<RodCameraCost>(
+          makeReprojectionCost<RodPoseOfCameraCost>(
               model,
               circlePoint(tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm, o.centre_px),
-              in.rod.direction_target),
-          nullptr, jp.cam[c].data(), rod.data(), jp.lin[c].data(), jp.dist[c].data(),
-          &jp.offset[static_cast<size_t>(group)], &jp.scale);
-      jp.problem.SetParameterBlockConstant(jp.cam[c].data());
+              in.rod.direction_target, f, jp.cam[c]),
+          nullptr, rod.data());
     }
   }
-  holdSharedBlocks(jp);
   ceres::Solver::Summary summary;
   ceres::Solve(singleBlockAdjustment().solverOptions(), &jp.problem, &summary);
   if (!summary.IsSolutionUsable())

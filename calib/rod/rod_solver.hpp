@@ -53,6 +53,10 @@ struct RodSolveOptions {
   bool refine_intrinsics = true;
   bool refine_rod_offsets = true;
   bool refine_plate_scale = true;
+  // Threads for independent solves (leave-one-out's placements, rod_checks.hpp): 0 the
+  // hardware's concurrency. Every solve itself stays on one thread, so the results do not
+  // depend on it (calib/core/parallel.hpp).
+  int threads = 0;
 };
 
 // The inputs after the joint refinement, and how far each moved in units of its prior σ
@@ -99,6 +103,15 @@ RodSolution solveRodJoint(const RodInput& input, const RodSolveOptions& options 
 // Joint adjustment from given initial parameters (the view poses are carried over).
 RodSolution refineRodJoint(const RodInput& input, const RodSolution& initial,
                            const RodSolveOptions& options = {});
+// Joint adjustment of `input`, whose views are a subset of those `from` was solved on (the same
+// cameras and rod), warm-started from `from`: its extrinsics, the rod poses of the placements
+// `input` keeps, its refined intrinsics, rod offsets and plate scale, and the residual scale its
+// images were weighted with (the first pass's weight). No closed form. Leave-one-out re-adjusts
+// this way: one placement less moves the minimum little, so the adjustment starts next to it. The
+// priors stay those of input.uncertainty about the given inputs; the view poses are `from`'s of the
+// kept views.
+RodSolution refineRodJointFrom(const RodInput& input, const RodSolution& from,
+                               const RodSolveOptions& options = {});
 
 // Cramér-Rao bound: covariance of every camera's T_base_cam (convention of extrinsics.hpp,
 // base camera zero) at the parameters `at` for i.i.d. N(0, sigma_px²) noise on every observed
