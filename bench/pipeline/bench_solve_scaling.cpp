@@ -46,6 +46,7 @@
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
 #include "daemon/spancald/session_plan.hpp"
+#include "tests/calib/rod/rod_test_util.hpp"  // the accuracy study's stated tolerances
 
 using namespace spancal;
 
@@ -92,17 +93,6 @@ struct LooDiff {
   bool gate_equal = true;     // the daemon's leave-one-out gates: the same verdict
   bool gate_pass[2] = {};     // old, new
 };
-
-// The accuracy study's stated tolerances (docs/accuracy.md; tests/calib/rod/test_rod_tolerances).
-void stateTolerances(RodInput& in) {
-  const double s[10] = {0.3, 0.3, 0.3, 0.3, 0, 0.001, 0, 0.0002, 0.0002, 0};
-  IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
-  for (int i = 0; i < 10; ++i) C(i, i) = s[i] * s[i];
-  in.uncertainty.intrinsics.assign(in.cameras.size(), C);
-  in.uncertainty.group_offset_sigma_mm.assign(in.rod.group_offsets_mm.size(), 0.02);
-  in.uncertainty.group_offset_sigma_mm[0] = 0;
-  in.uncertainty.plate_scale_sigma = 1e-4;
-}
 
 bool gatePass(const LeaveOneOutReport& r) {
   const daemon::QualityGates g;
@@ -196,7 +186,7 @@ Row runConfig(int cameras, int placements, const Config& cfg) {
     o.seed = 7;
     RodSimulation sim = simulateRodRig(o);
     simulateRodObservations(sim.input, sim.truth, CentreModel::AreaCentroid, noise, 11);
-    if (cfg.tolerances) stateTolerances(sim.input);
+    if (cfg.tolerances) stateStudyTolerances(sim.input);
     r.views = static_cast<int>(sim.input.views.size());
     for (const auto& v : sim.input.views) r.circles += static_cast<int>(v.circles.size());
     r.parameters = 6 * (cameras - 1) + 6 * placements;

@@ -32,4 +32,17 @@ inline Eigen::Matrix<double, 6, 1> cameraErrorVector(const Pose& truth, const Po
   return e;
 }
 
+// The accuracy study's stated tolerances (docs/accuracy.md): fx fy cx cy 0.3 px, k1 0.001,
+// p1 p2 0.0002; rod offsets 0.02 mm; plate scale 1e-4. With them the joint adjustment runs its
+// weighted passes with refined intrinsics, rod offsets and plate scale.
+inline void stateStudyTolerances(RodInput& in) {
+  const double s[10] = {0.3, 0.3, 0.3, 0.3, 0, 0.001, 0, 0.0002, 0.0002, 0};
+  IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
+  for (int i = 0; i < 10; ++i) C(i, i) = s[i] * s[i];
+  in.uncertainty.intrinsics.assign(in.cameras.size(), C);
+  in.uncertainty.group_offset_sigma_mm.assign(in.rod.group_offsets_mm.size(), 0.02);
+  in.uncertainty.group_offset_sigma_mm[0] = 0;
+  in.uncertainty.plate_scale_sigma = 1e-4;
+}
+
 }  // namespace spancal

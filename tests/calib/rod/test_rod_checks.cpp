@@ -118,18 +118,6 @@ TEST(RodChecks, LeaveOneOutNeedsTwoPlacementsAndReportsSkips) {
   EXPECT_NE(rep.placements[1].skipped.find("cam3"), std::string::npos) << rep.placements[1].skipped;
 }
 
-// The accuracy study's stated tolerances (docs/accuracy.md): the weighted passes with refined
-// intrinsics, rod offsets and plate scale.
-void stateTolerances(RodInput& in) {
-  const double s[10] = {0.3, 0.3, 0.3, 0.3, 0, 0.001, 0, 0.0002, 0.0002, 0};
-  IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
-  for (int i = 0; i < 10; ++i) C(i, i) = s[i] * s[i];
-  in.uncertainty.intrinsics.assign(in.cameras.size(), C);
-  in.uncertainty.group_offset_sigma_mm.assign(in.rod.group_offsets_mm.size(), 0.02);
-  in.uncertainty.group_offset_sigma_mm[0] = 0;
-  in.uncertainty.plate_scale_sigma = 1e-4;
-}
-
 // The warm-started leave-one-out against the exact re-solve from the closed form: the same
 // placements skipped for the same reasons, the same views predicted, every shift within
 // tol_arcsec / tol_mm and every prediction RMS within tol_px.
@@ -199,7 +187,7 @@ TEST(RodChecks, LeaveOneOutFromTheJointSolutionEqualsTheExactReSolve) {
   // fit's own, from the closed form's scale or from the full solution's, so the two weigh
   // images against priors a few % differently: the same to a tenth of the extrinsics' 1σ.
   RodInput tol = sim.input;
-  stateTolerances(tol);
+  stateStudyTolerances(tol);
   const auto st = solveRodJoint(tol);
   ASSERT_GT(st.refined.passes, 0);
   Tolerance t = tenthOfSigma(st);
@@ -230,7 +218,7 @@ TEST(RodChecks, LeaveOneOutSkipsTheSamePlacementsFromEitherStart) {
 
 TEST(RodChecks, LeaveOneOutOnThreadsIsBitIdenticalToOneThread) {
   RodInput in = makeRodCase(3, 5, 9, 0.05).input;
-  stateTolerances(in);
+  stateStudyTolerances(in);
   const auto sol = solveRodJoint(in);
   RodSolveOptions o;
   o.threads = 1;
@@ -265,7 +253,7 @@ TEST(RodChecks, LeaveOneOutOnThreadsIsBitIdenticalToOneThread) {
 TEST(RodChecks, WarmStartedAdjustmentOfTheSameViewsStaysAtTheSolution) {
   // From the joint solution of the same views the adjustment is already at its minimum.
   RodInput in = makeRodCase(2, 4, 10, 0.05).input;
-  stateTolerances(in);
+  stateStudyTolerances(in);
   const auto sol = solveRodJoint(in);
   RodSolveOptions o;
   o.covariance = false;
