@@ -8,6 +8,7 @@
 
 #include "calib/core/error.hpp"
 #include "calib/geometry/disc_projection.hpp"
+#include "calib/line/disc_centroid_jacobian.hpp"
 #include "calib/optim/covariance.hpp"
 #include "calib/optim/pose_math.hpp"
 #include "calib/optim/prior_costs.hpp"
@@ -113,9 +114,33 @@ struct BarCameraInputsCost {
   }
 };
 
+// The measurement model of a solve: the paper's projected centre, or the disc's area centroid
+// with its rim derivatives in closed form (disc_centroid_jacobian.hpp, 8 rim samples) or, the
+// pre-issue-23 path kept for A/B, on Ceres' Jets through discImageCentroid (16 samples).
+enum class BarModel { Point, DiscFast, DiscJets };
+
+BarModel barModel(bool disc, DiscJacobian j) {
+  if (!disc) return BarModel::Point;
+  return j == DiscJacobian::Analytic ? BarModel::DiscFast : BarModel::DiscJets;
+}
+
+// Chain<Model>::Create(model, args...) for a BarModel (makeReprojectionCost's role).
+template <template <class> class Chain, class... Args>
+ceres::CostFunction* barCost(BarModel m, const CirclePoint& p, const Args&... chain_args) {
+  switch (m) {
+    case BarModel::DiscFast:
+      return Chain<DiscCentroidFast>::Create(DiscCentroidFast{p}, chain_args...);
+    case BarModel::DiscJets:
+      return Chain<DiscCentroidReprojection>::Create(DiscCentroidReprojection{p}, chain_args...);
+    case BarModel::Point:
+      break;
+  }
+  return Chain<PointReprojection>::Create(PointReprojection{p}, chain_args...);
+}
+
 // Residual (px) of one bar point through either chain with plain doubles: predicted − observed
 // (observed (0, 0): the prediction).
-Eigen::Vector2d barResidual(bool disc, const CirclePoint& p, const FixedIntrinsics& K,
+Eigen::Vector2d barResidual(BarModel m, const CirclePoint& p, const FixedIntrinsics& K,
                             const double* cam6, const double* bar5, const double* roll) {
   Eigen::Vector2d r;
   auto eval = [&](auto model) {
@@ -125,10 +150,16 @@ Eigen::Vector2d barResidual(bool disc, const CirclePoint& p, const FixedIntrinsi
     else
       BarBaseCost<Model>{model, K}(bar5, roll, r.data());
   };
-  if (disc)
-    eval(DiscCentroidReprojection{p});
-  else
-    eval(PointReprojection{p});
+  switch (m) {
+    case BarModel::DiscFast:
+      eval(DiscCentroidFast{p});
+      break;
+    case BarModel::DiscJets:
+      eval(DiscCentroidReprojection{p});
+      break;
+    case BarModel::Point:
+      eval(PointReprojection{p});
+  }
   return r;
 }
 
@@ -172,8 +203,9 @@ BarPlacement fromBar5(int placement, const std::array<double, 5>& a, double roll
 Built build(const BarTarget& target, const std::vector<NamedCamera>& cameras,
             const std::string& base, const std::vector<TargetView>& views,
             const std::map<std::string, Pose>& T_base_cam,
-            const std::vector<BarPlacement>& placements, double huber_px, bool exact, bool disc,
-            double roll_prior_rad, const InputStart* inputs = nullptr) {
+            const std::vector<BarPlacement>& placements, double huber_px, bool exact,
+            BarModel model, double roll_prior_rad, const InputStart* inputs = nullptr) {
+  const bool disc = model != BarModel::Point;
   std::map<std::string, const CameraIntrinsics*> intr;
   for (const auto& c : cameras) intr[c.name] = &c.intrinsics;
   if (!intr.count(base))
@@ -234,28 +266,27 @@ Built build(const BarTarget& target, const std::vector<NamedCamera>& cameras,
     double* roll = &b.rolls[v.placement];
     double* cam6 = v.camera == base ? nullptr : b.cams[v.camera].data();
     const FixedIntrinsics K = FixedIntrinsics::of(*intr[v.camera]);
-    const CentreModel model = disc ? CentreModel::AreaCentroid : CentreModel::ProjectedCentre;
     for (const auto& p : v.circles) {
       CirclePoint cp = circlePoint(target.position(p.id), 0, target.diameter(p.id), p.centre_px);
       if (exact) {  // the model's own prediction
         cp.u = cp.v = 0;
-        const Eigen::Vector2d pred = barResidual(disc, cp, K, cam6, bar5, roll);
+        const Eigen::Vector2d pred = barResidual(model, cp, K, cam6, bar5, roll);
         cp.u = pred.x(), cp.v = pred.y();
       }
       if (inputs) {
         double* lin = b.lin[v.camera].data();
         double* dist = b.dist[v.camera].data();
         b.image_residuals.push_back(
-            cam6 ? b.problem->AddResidualBlock(makeReprojectionCost<BarCameraInputsCost>(model, cp),
-                                               loss, cam6, bar5, roll, lin, dist, b.scale.get())
-                 : b.problem->AddResidualBlock(makeReprojectionCost<BarBaseInputsCost>(model, cp),
-                                               loss, bar5, roll, lin, dist, b.scale.get()));
+            cam6 ? b.problem->AddResidualBlock(barCost<BarCameraInputsCost>(model, cp), loss, cam6,
+                                               bar5, roll, lin, dist, b.scale.get())
+                 : b.problem->AddResidualBlock(barCost<BarBaseInputsCost>(model, cp), loss, bar5,
+                                               roll, lin, dist, b.scale.get()));
       } else if (cam6) {
         b.image_residuals.push_back(b.problem->AddResidualBlock(
-            makeReprojectionCost<BarCameraCost>(model, cp, K), loss, cam6, bar5, roll));
+            barCost<BarCameraCost>(model, cp, K), loss, cam6, bar5, roll));
       } else {
-        b.image_residuals.push_back(b.problem->AddResidualBlock(
-            makeReprojectionCost<BarBaseCost>(model, cp, K), loss, bar5, roll));
+        b.image_residuals.push_back(
+            b.problem->AddResidualBlock(barCost<BarBaseCost>(model, cp, K), loss, bar5, roll));
       }
       ++b.observations;
       ++per_cam[v.camera];
@@ -329,12 +360,63 @@ std::vector<Eigen::Vector2d> lineViewResiduals(const BarTarget& target, const Ca
   const FixedIntrinsics K = FixedIntrinsics::of(cam);
   for (const auto& p : view.circles)
     r.push_back(
-        barResidual(true, circlePoint(target.position(p.id), 0, target.diameter(p.id), p.centre_px),
-                    K, cam6.data(), bar5.data(), &roll));
+        barResidual(BarModel::DiscFast,
+                    circlePoint(target.position(p.id), 0, target.diameter(p.id), p.centre_px), K,
+                    cam6.data(), bar5.data(), &roll));
   return r;
 }
 
 namespace {
+
+// Ends the disc model's adjustment once the cameras' poses (and the refined inputs) have
+// settled, instead of when the whole parameter vector has. Why: the display rolls are weakly
+// determined (the bias moves by ~0.01 px per rad of roll) and Gauss-Newton converges on them
+// only linearly (~0.75 per iteration, the neglected second-order term being comparable to
+// JᵀJ along them): 85-90 iterations per 40-placement solve, the last ~half moving the
+// extrinsics by < 1e-3″. Settled: two successive successful steps each moved every camera by
+// < 1e-8 rad and < 1e-6 mm, every refined focal length / principal point by < 1e-6 px,
+// distortion by < 1e-9 and the bar's scale by < 1e-11; at the observed rate the remaining way
+// to the minimum is then ~3 steps: ~5e-3″ / 3e-6 mm, < 1e-3 of the extrinsics' 1σ
+// (bench_line's A/B against the Jet path, run to the full tolerances, prints the difference).
+// Only on the closed-form path (the Jet path stays the pre-issue-23 solve) and only when
+// cameras are estimated.
+class Settled : public ceres::IterationCallback {
+ public:
+  Settled(Built& b, const LineBundleOptions& o) {
+    if (!o.disc_centroid_model || o.disc_jacobian != DiscJacobian::Analytic || o.fix_cameras)
+      return;
+    auto watch = [&](double* p, int n, double tol, bool rot3) {
+      if (!b.problem->HasParameterBlock(p) || b.problem->IsParameterBlockConstant(p)) return;
+      for (int i = 0; i < n; ++i)
+        watched_.push_back({p + i, p[i], rot3 && (i % 6) < 3 ? kRotation : tol});
+    };
+    for (auto& [name, p6] : b.cams) watch(p6.data(), 6, kTranslation, true);
+    for (auto& [name, l] : b.lin) watch(l.data(), 5, kLinear, false);
+    for (auto& [name, d] : b.dist) watch(d.data(), 5, kDistortion, false);
+    watch(b.scale.get(), 1, kScale, false);
+  }
+  bool active() const { return !watched_.empty(); }
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration == 0 || !s.step_is_successful) return ceres::SOLVER_CONTINUE;
+    bool small = true;
+    for (auto& w : watched_) {
+      small = small && std::abs(*w.value - w.last) < w.tol;
+      w.last = *w.value;
+    }
+    quiet_ = small ? quiet_ + 1 : 0;
+    return quiet_ >= 2 ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  static constexpr double kRotation = 1e-8, kTranslation = 1e-6, kLinear = 1e-6, kDistortion = 1e-9,
+                          kScale = 1e-11;
+  struct Watched {
+    const double* value;
+    double last, tol;
+  };
+  std::vector<Watched> watched_;
+  int quiet_ = 0;
+};
 
 // Solves a built problem and reads poses, placements, residuals and σ0 (no covariance).
 LineBundleResult solveBuilt(Built& b, const std::vector<NamedCamera>& cameras,
@@ -347,7 +429,12 @@ LineBundleResult solveBuilt(Built& b, const std::vector<NamedCamera>& cameras,
   // in the extrinsics (mean d² 7.7 for 6, docs/accuracy.md "Coverage tests").
   AdjustmentOptions ao = jointAdjustment(options.max_iterations);
   ao.trust_region = ceres::DOGLEG;
-  const ceres::Solver::Options so = ao.solverOptions();
+  ceres::Solver::Options so = ao.solverOptions();
+  Settled settled(b, options);
+  if (settled.active()) {
+    so.callbacks.push_back(&settled);
+    so.update_state_every_iteration = true;
+  }
   ceres::Solver::Summary summary;
   ceres::Solve(so, b.problem.get(), &summary);
   if (!summary.IsSolutionUsable())
@@ -384,7 +471,7 @@ LineBundleResult solveBuilt(Built& b, const std::vector<NamedCamera>& cameras,
     const double sc = b.input_blocks ? *b.scale : 1.0;
     for (const auto& p : v->circles)
       r.push_back(barResidual(
-          options.disc_centroid_model,
+          barModel(options.disc_centroid_model, options.disc_jacobian),
           circlePoint(sc * target.position(p.id), 0, sc * target.diameter(p.id), p.centre_px), K,
           cam6, b.placements[v->placement].data(), &b.rolls[v->placement]));
     ViewResidual vr{v->placement, v->camera, static_cast<int>(r.size()), 0, 0};
@@ -597,8 +684,10 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCame
                             const std::vector<BarPlacement>& initial_placements,
                             const LineBundleOptions& options, const LineUncertainty& u) {
   if (!u.any() || options.fix_cameras) {
-    Built b = build(target, cameras, base, views, initial_T_base_cam, initial_placements,
-                    options.huber_px, false, options.disc_centroid_model, options.roll_prior_rad);
+    Built b =
+        build(target, cameras, base, views, initial_T_base_cam, initial_placements,
+              options.huber_px, false, barModel(options.disc_centroid_model, options.disc_jacobian),
+              options.roll_prior_rad);
     LineBundleResult out = solveBuilt(b, cameras, base, options, target);
     if (options.covariance && !options.fix_cameras && !b.cams.empty()) {
       const double s2 = out.sigma0_px * out.sigma0_px;
@@ -625,7 +714,8 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCame
   for (int pass = 1;; ++pass) {
     st.sigma_px = sigma;
     b = std::make_unique<Built>(build(target, cameras, base, views, T, P, options.huber_px, false,
-                                      options.disc_centroid_model, options.roll_prior_rad, &st));
+                                      barModel(options.disc_centroid_model, options.disc_jacobian),
+                                      options.roll_prior_rad, &st));
     book = addLinePriors(*b, cameras, u, options);
     out = solveBuilt(*b, cameras, base, options, target);
     readRefined(*b, cameras, u, out.refined);
@@ -652,15 +742,15 @@ std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
     InputStart st;
     st.sigma_px = sigma_px;
     Built b = build(target, cameras, base, views, T_base_cam, placements, 0, true,
-                    disc_centroid_model, 0.0, &st);
+                    barModel(disc_centroid_model, options.disc_jacobian), 0.0, &st);
     const LinePriors book = addLinePriors(b, cameras, u, options);
     LineBundleResult r;
     weightedCovariance(b, book, r);
     return r.covariance;
   }
-  Built b =
-      build(target, cameras, base, views, T_base_cam, placements, 0, true, disc_centroid_model,
-            disc_centroid_model ? LineBundleOptions{}.roll_prior_rad : 0.0);
+  Built b = build(target, cameras, base, views, T_base_cam, placements, 0, true,
+                  barModel(disc_centroid_model, options.disc_jacobian),
+                  disc_centroid_model ? LineBundleOptions{}.roll_prior_rad : 0.0);
   auto out = cameraCovariances(b, "method L Cramer-Rao bound");
   for (auto& [name, C] : out) C *= sigma_px * sigma_px;
   return out;

@@ -49,6 +49,12 @@
 
 namespace spancal {
 
+// How the area-centroid model is differentiated (issue 23): the rim's derivatives in closed form
+// (disc_centroid_jacobian.hpp, 8 rim samples), or the pre-issue-23 path — Ceres' Jets through
+// discImageCentroid's 16 rim samples, ~10x the cost — kept so a benchmark can run both on the
+// same data (bench/line/bench_line). They agree to ~1e-12 px per residual.
+enum class DiscJacobian { Analytic, Jets };
+
 struct LineBundleOptions {
   double huber_px = 0;  // > 0: Huber loss with this scale (px); 0: plain least squares
   int max_iterations = 100;
@@ -57,6 +63,7 @@ struct LineBundleOptions {
   bool disc_centroid_model = true;  // predict area centroids (adds a roll per placement);
                                     // false: the paper's projected circle centres
   double roll_prior_rad = 0;        // > 0: prior on each roll about its start, rad per px (0: none)
+  DiscJacobian disc_jacobian = DiscJacobian::Analytic;
   // Inputs with a stated 1σ are refined unless held here; held, their 1σ still enters the
   // covariance.
   bool refine_intrinsics = true;
@@ -108,7 +115,8 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCame
                             const LineUncertainty& uncertainty = {});
 
 // Residuals (px) of one view under given extrinsics and placement: predicted - observed, the
-// prediction by the given measurement model (the area centroid uses placement.roll).
+// prediction by the given measurement model (the area centroid uses placement.roll; its
+// closed-form evaluation, 8 rim samples).
 std::vector<Eigen::Vector2d> lineViewResiduals(
     const BarTarget& target, const CameraIntrinsics& cam, const Pose& T_base_cam,
     const BarPlacement& placement, const TargetView& view,

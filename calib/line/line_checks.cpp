@@ -4,6 +4,7 @@
 #include <set>
 
 #include "calib/core/error.hpp"
+#include "calib/core/parallel.hpp"
 #include "calib/line/essential.hpp"
 
 namespace spancal {
@@ -53,7 +54,8 @@ DistanceCheck checkPointDistances(const BarTarget& target, const std::vector<Nam
 }
 
 LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSolveOptions& options,
-                                      const LineSolveReport& report, int max_placements) {
+                                      const LineSolveReport& report, int max_placements,
+                                      int threads) {
   const BarTarget target(input.target);
   const std::string base = report.adjusted.base_camera;
   const auto T_full = posesOf(report.adjusted);
@@ -62,21 +64,28 @@ LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSol
   for (const auto& v : report.adjusted.views)
     ss_fit += v.rms_px * v.rms_px * v.points, n_fit += v.points;
   out.fitted_rms_px = n_fit > 0 ? std::sqrt(ss_fit / n_fit) : 0;
-  double ss = 0, n = 0;
+  // Which placements can be left out is decided first, in order; the re-solves then run in
+  // parallel (calib/core/parallel.hpp), each into its own slot, and are combined in placement
+  // order: the result does not depend on the thread count.
+  struct Job {
+    const BarPlacement* left;
+    std::vector<TargetView> rest, held;
+    std::set<std::string> saw;
+  };
+  std::vector<Job> jobs;
   int done = 0;
   for (const auto& left : report.placements) {
     if (max_placements > 0 && done >= max_placements) break;
     ++done;
-    std::vector<TargetView> rest, held;
+    Job job{&left, {}, {}, {}};
     for (const auto& v : input.views) {
       if (v.circles.empty()) continue;  // not seen
-      (v.placement == left.placement ? held : rest).push_back(v);
+      (v.placement == left.placement ? job.held : job.rest).push_back(v);
     }
-    std::set<std::string> saw;
-    for (const auto& v : held) saw.insert(v.camera);
-    if (saw.size() < 2) {
+    for (const auto& v : job.held) job.saw.insert(v.camera);
+    if (job.saw.size() < 2) {
       out.skipped.push_back({left.placement, "placement " + std::to_string(left.placement + 1) +
-                                                 " is seen by " + std::to_string(saw.size()) +
+                                                 " is seen by " + std::to_string(job.saw.size()) +
                                                  " camera(s) of the input; a prediction needs 2"});
       continue;
     }
@@ -85,8 +94,8 @@ LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSol
     std::map<std::string, std::set<int>> shared;
     {
       std::map<int, int> n_cams;
-      for (const auto& v : rest) ++n_cams[v.placement];
-      for (const auto& v : rest)
+      for (const auto& v : job.rest) ++n_cams[v.placement];
+      for (const auto& v : job.rest)
         if (n_cams[v.placement] >= 2) shared[v.camera].insert(v.placement);
     }
     std::string why;
@@ -100,31 +109,45 @@ LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSol
           {left.placement, "without placement " + std::to_string(left.placement + 1) + ": " + why});
       continue;
     }
+    jobs.push_back(std::move(job));
+  }
+  struct Slot {
+    LeaveOneOutCheck::Placement r;
+    double ssp = 0, np = 0;
+  };
+  std::vector<Slot> slots(jobs.size());
+  parallelFor(jobs.size(), threads, [&](std::size_t i) {
+    const Job& job = jobs[i];
+    const BarPlacement& left = *job.left;
     std::vector<BarPlacement> init;
     for (const auto& p : report.placements)
       if (p.placement != left.placement) init.push_back(p);
     LineBundleOptions bo = options.bundle;
     bo.covariance = false;
-    const LineBundleResult b = adjustLine(target, input.cameras, base, rest, T_full, init, bo);
+    const LineBundleResult b = adjustLine(target, input.cameras, base, job.rest, T_full, init, bo);
     // Fit the held-out bar with the extrinsics of the others held fixed, through the cameras
     // that saw it (the base camera is listed for its frame even when it did not).
     std::vector<NamedCamera> held_cams;
     for (const auto& c : input.cameras)
-      if (c.name == base || saw.count(c.name)) held_cams.push_back(c);
+      if (c.name == base || job.saw.count(c.name)) held_cams.push_back(c);
     LineBundleOptions fo = bo;
     fo.fix_cameras = true;
-    const LineBundleResult f = adjustLine(target, held_cams, base, held, b.T_base_cam, {left}, fo);
-    LeaveOneOutCheck::Placement r{left.placement, 0, 0, 0, {saw.begin(), saw.end()}};
-    double ssp = 0, np = 0;
-    for (const auto& v : f.views) ssp += v.rms_px * v.rms_px * v.points, np += v.points;
-    r.predicted_rms_px = std::sqrt(ssp / np);
-    ss += ssp, n += np;
+    const LineBundleResult f =
+        adjustLine(target, held_cams, base, job.held, b.T_base_cam, {left}, fo);
+    Slot& s = slots[i];
+    s.r = {left.placement, 0, 0, 0, {job.saw.begin(), job.saw.end()}};
+    for (const auto& v : f.views) s.ssp += v.rms_px * v.rms_px * v.points, s.np += v.points;
+    s.r.predicted_rms_px = std::sqrt(s.ssp / s.np);
     for (const auto& [name, T] : b.T_base_cam) {
       const auto d = poseDifference(T_full.at(name), T);
-      r.rotation_change_arcsec = std::max(r.rotation_change_arcsec, d.rotation_arcsec);
-      r.translation_change_mm = std::max(r.translation_change_mm, d.translation_mm);
+      s.r.rotation_change_arcsec = std::max(s.r.rotation_change_arcsec, d.rotation_arcsec);
+      s.r.translation_change_mm = std::max(s.r.translation_change_mm, d.translation_mm);
     }
-    out.placements.push_back(r);
+  });
+  double ss = 0, n = 0;
+  for (const Slot& s : slots) {
+    ss += s.ssp, n += s.np;
+    out.placements.push_back(s.r);
   }
   out.predicted_rms_px = n > 0 ? std::sqrt(ss / n) : 0;
   return out;

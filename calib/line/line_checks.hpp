@@ -58,8 +58,11 @@ struct LeaveOneOutCheck {
 
 // report: the full solve of `input` with `options` (its adjusted solution and placements are
 // the starting point of each leave-one-out adjustment). max_placements > 0 limits the number of
-// placements tried (the first ones, skipped ones included), for quick tests.
+// placements tried (the first ones, skipped ones included), for quick tests. The placements'
+// re-solves run on `threads` threads (0: every core; calib/core/parallel.hpp); the result is
+// the same bit for bit on any number.
 LeaveOneOutCheck leaveOnePlacementOut(const LineSolveInput& input, const LineSolveOptions& options,
-                                      const LineSolveReport& report, int max_placements = 0);
+                                      const LineSolveReport& report, int max_placements = 0,
+                                      int threads = 0);
 
 }  // namespace spancal

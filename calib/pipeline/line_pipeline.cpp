@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "calib/core/error.hpp"
+#include "calib/core/parallel.hpp"
 
 namespace spancal {
 
@@ -43,24 +45,37 @@ LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions&
   for (const auto& c : s.cameras) out.input.cameras.push_back({c.name, c.intrinsics});
   out.input.uncertainty = lineUncertaintyOf(s);
   const BarTarget target(s.bar);
-  for (const auto& placement : s.placements) {
-    for (const auto& view : placement.views) {
-      const cv::Mat image = loadViewImage(s, view);
-      ViewDetectionReport rep;
-      rep.placement = placement.index;
-      rep.camera = view.camera;
-      rep.image = view.image.string();
-      try {
-        const LineDetection d = detectBar(image, target, s.camera(view.camera).intrinsics,
-                                          view.camera, placement.index, options.detector);
-        rep.found = true;
-        rep.circles = static_cast<int>(d.view.circles.size());
-        out.input.views.push_back(d.view);
-      } catch (const SolveError& e) {
-        rep.reason = e.what();  // the detector's refusal: this view is left out
-      }
-      out.detections.push_back(rep);
+  // Every view decoded and detected on its own (calib/core/parallel.hpp), into its slot; the
+  // slots are read in session order, so the result does not depend on the thread count.
+  struct Slot {
+    const SessionPlacement* placement;
+    const SessionView* view;
+    ViewDetectionReport rep;
+    std::optional<TargetView> detected;
+  };
+  std::vector<Slot> slots;
+  for (const auto& placement : s.placements)
+    for (const auto& view : placement.views) slots.push_back({&placement, &view, {}, {}});
+  parallelFor(slots.size(), options.threads, [&](std::size_t i) {
+    Slot& slot = slots[i];
+    const cv::Mat image = loadViewImage(s, *slot.view);
+    ViewDetectionReport& rep = slot.rep;
+    rep.placement = slot.placement->index;
+    rep.camera = slot.view->camera;
+    rep.image = slot.view->image.string();
+    try {
+      const LineDetection d = detectBar(image, target, s.camera(slot.view->camera).intrinsics,
+                                        slot.view->camera, slot.placement->index, options.detector);
+      rep.found = true;
+      rep.circles = static_cast<int>(d.view.circles.size());
+      slot.detected = d.view;
+    } catch (const SolveError& e) {
+      rep.reason = e.what();  // the detector's refusal: this view is left out
     }
+  });
+  for (auto& slot : slots) {
+    if (slot.detected) out.input.views.push_back(std::move(*slot.detected));
+    out.detections.push_back(std::move(slot.rep));
   }
   requireEveryCameraDetected(s, out.detections, "the bar");
   LineSolveOptions so = options.solver;
@@ -68,7 +83,7 @@ LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions&
   out.report = solveLineDetailed(out.input, so);
   out.gate = checkLineModelFit(out.input, out.report);
   if (options.leave_one_out && s.placements.size() >= 3)
-    out.leave_one_out = leaveOnePlacementOut(out.input, so, out.report);
+    out.leave_one_out = leaveOnePlacementOut(out.input, so, out.report, 0, options.threads);
   return out;
 }
 

@@ -18,6 +18,9 @@ struct LinePipelineOptions {
   LineDetectorOptions detector;
   LineSolveOptions solver;
   bool leave_one_out = true;
+  // Threads for the views' decoding and detection and the leave-one-out re-solves (0: every
+  // core; calib/core/parallel.hpp). The result is the same on any number.
+  int threads = 0;
 };
 
 struct LinePipelineResult {

@@ -83,3 +83,38 @@ TEST(LineLeaveOneOut, PlacementACameraCannotDoWithoutIsSkippedWithReason) {
 
 }  // namespace
 }  // namespace spancal
+
+namespace spancal {
+namespace {
+
+// The re-solves run on several threads (calib/core/parallel.hpp): every figure equals the
+// one-thread run's bit for bit, skipped placements included, on the three-camera session whose
+// placements are seen in pairs (some skipped).
+TEST(LineLeaveOneOut, ResultsDoNotDependOnTheThreadCount) {
+  const LineSimSession sim = threeCamerasInPairs(12);
+  const LineSolveReport rep = solveLineDetailed(sim.input);
+  const LeaveOneOutCheck one = leaveOnePlacementOut(sim.input, {}, rep, 0, 1);
+  ASSERT_GE(one.placements.size(), 6u);
+  for (const int threads : {2, 3, 16}) {
+    const LeaveOneOutCheck many = leaveOnePlacementOut(sim.input, {}, rep, 0, threads);
+    EXPECT_EQ(many.predicted_rms_px, one.predicted_rms_px) << threads;
+    EXPECT_EQ(many.fitted_rms_px, one.fitted_rms_px);
+    ASSERT_EQ(many.placements.size(), one.placements.size());
+    for (size_t i = 0; i < one.placements.size(); ++i) {
+      const auto &a = one.placements[i], &b = many.placements[i];
+      EXPECT_EQ(a.placement, b.placement);
+      EXPECT_EQ(a.predicted_rms_px, b.predicted_rms_px) << "placement " << a.placement;
+      EXPECT_EQ(a.rotation_change_arcsec, b.rotation_change_arcsec);
+      EXPECT_EQ(a.translation_change_mm, b.translation_change_mm);
+      EXPECT_EQ(a.cameras, b.cameras);
+    }
+    ASSERT_EQ(many.skipped.size(), one.skipped.size());
+    for (size_t i = 0; i < one.skipped.size(); ++i) {
+      EXPECT_EQ(many.skipped[i].placement, one.skipped[i].placement);
+      EXPECT_EQ(many.skipped[i].reason, one.skipped[i].reason);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace spancal

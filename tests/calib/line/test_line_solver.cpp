@@ -174,3 +174,51 @@ TEST(LineSolver, JointUsesPlacementsTheBaseCameraDoesNotSee) {
 
 }  // namespace
 }  // namespace spancal
+
+namespace spancal {
+namespace {
+
+// The disc model's closed-form Jacobian (8 rim samples) against the pre-issue-23 Jets (16),
+// on the same session in one run: the same minimum (extrinsics to < 2e-3" / 1e-5 mm — the
+// closed-form path stops once the extrinsics have settled, line_bundle.cpp's Settled —, far
+// below the 1σ of ~5" / 0.04 mm), the same σ0 and covariance; with exact intrinsics and with
+// stated tolerances (the weighted passes).
+TEST(LineSolver, AnalyticDiscJacobianGivesTheJetPathsSolution) {
+  LineSimConfig cfg;
+  cfg.noise_px = 0.02;
+  cfg.placements = 20;
+  const LineSimSession sim = simulateLineSession(cfg);
+  for (const bool tolerances : {false, true}) {
+    LineSolveInput in = sim.input;
+    if (tolerances) {
+      IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
+      const double s[10] = {0.3, 0.3, 0.3, 0.3, 0, 1e-3, 0, 2e-4, 2e-4, 0};
+      for (int i = 0; i < 10; ++i) C(i, i) = s[i] * s[i];
+      for (const auto& c : in.cameras) in.uncertainty.intrinsics[c.name] = C;
+      in.uncertainty.spacing_scale_sigma = 1e-5;
+    }
+    LineSolveOptions jets;
+    jets.bundle.disc_jacobian = DiscJacobian::Jets;
+    const LineSolveReport a = solveLineDetailed(in), b = solveLineDetailed(in, jets);
+    const auto d = poseDifference(posesOf(a.adjusted).at("cam2"), posesOf(b.adjusted).at("cam2"));
+    const auto& ca = a.adjusted.cameras[1];
+    const auto& cb = b.adjusted.cameras[1];
+    std::printf(
+        "%s: analytic vs Jets %.2e\" %.2e mm; sigma0 %.6f / %.6f px; 1sigma t %.5f / "
+        "%.5f mm; passes %d / %d\n",
+        tolerances ? "stated tolerances" : "exact intrinsics", d.rotation_arcsec, d.translation_mm,
+        a.adjusted.sigma0_px, b.adjusted.sigma0_px, ca.sigma_translation_mm.norm(),
+        cb.sigma_translation_mm.norm(), a.refined.passes, b.refined.passes);
+    EXPECT_LT(d.rotation_arcsec, 2e-3);
+    EXPECT_LT(d.translation_mm, 1e-5);
+    EXPECT_NEAR(a.adjusted.sigma0_px, b.adjusted.sigma0_px, 1e-9);
+    EXPECT_NEAR(ca.sigma_translation_mm.norm(), cb.sigma_translation_mm.norm(),
+                1e-6 * cb.sigma_translation_mm.norm());
+    EXPECT_NEAR(ca.sigma_rotation_arcsec.norm(), cb.sigma_rotation_arcsec.norm(),
+                1e-6 * cb.sigma_rotation_arcsec.norm());
+    EXPECT_EQ(a.refined.passes, b.refined.passes);
+  }
+}
+
+}  // namespace
+}  // namespace spancal
