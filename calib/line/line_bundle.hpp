@@ -51,8 +51,10 @@ namespace spancal {
 
 // How the area-centroid model is differentiated (issue 23): the rim's derivatives in closed form
 // (disc_centroid_jacobian.hpp, 8 rim samples), or the pre-issue-23 path — Ceres' Jets through
-// discImageCentroid's 16 rim samples, ~10x the cost — kept so a benchmark can run both on the
-// same data (bench/line/bench_line). They agree to ~1e-12 px per residual.
+// discImageCentroid's 16 rim samples, ~4x the cost per iteration, run to the full tolerances —
+// kept so a benchmark can run both on the same data (bench/line/bench_line). Their residuals
+// agree to ≤ 2e-11 px, their solutions to < 1e-3″ / 1e-5 mm (the closed-form path stops when
+// the extrinsics have settled, line_bundle.cpp).
 enum class DiscJacobian { Analytic, Jets };
 
 struct LineBundleOptions {
