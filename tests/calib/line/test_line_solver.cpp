@@ -190,12 +190,12 @@ TEST(LineSolver, AnalyticDiscJacobianGivesTheJetPathsSolution) {
   const LineSimSession sim = simulateLineSession(cfg);
   for (const bool tolerances : {false, true}) {
     LineSolveInput in = sim.input;
-    if (tolerances) {
-      IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
-      const double s[10] = {0.3, 0.3, 0.3, 0.3, 0, 1e-3, 0, 2e-4, 2e-4, 0};
-      for (int i = 0; i < 10; ++i) C(i, i) = s[i] * s[i];
-      for (const auto& c : in.cameras) in.uncertainty.intrinsics[c.name] = C;
-      in.uncertainty.spacing_scale_sigma = 1e-5;
+    if (tolerances) {  // the coverage test's (docs/accuracy.md): fx fy cx cy 1 px, k1 0.005
+      Eigen::Matrix<double, 10, 1> sd;
+      sd << 1, 1, 1, 1, 0, 0.005, 0, 0, 0, 0;
+      for (const auto& c : in.cameras)
+        in.uncertainty.intrinsics[c.name] = sd.cwiseAbs2().asDiagonal();
+      in.uncertainty.spacing_scale_sigma = 1e-4;
     }
     LineSolveOptions jets;
     jets.bundle.disc_jacobian = DiscJacobian::Jets;
