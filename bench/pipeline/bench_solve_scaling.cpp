@@ -20,7 +20,7 @@
 // hardware's). The second table compares their results: the largest differences of the
 // prediction RMS (overall and per view) and of the extrinsics' shifts, whether every skipped
 // placement and its reason agree, whether the daemon's leave-one-out gates
-// (daemon/spancald/session_plan.hpp QualityGates: max_leave_one_out_arcsec / _mm) give the same
+// (daemon/common/session_plan.hpp QualityGates: max_leave_one_out_arcsec / _mm) give the same
 // verdict, and whether the threaded run is bit-identical to the one-thread run. --tolerances
 // states the accuracy study's input 1σ (intrinsics, rod offsets, plate scale) so that the
 // weighted passes with refined inputs are compared too.
@@ -45,7 +45,7 @@
 #include "calib/rod/rod_checks.hpp"
 #include "calib/rod/rod_simulation.hpp"
 #include "calib/rod/rod_solver.hpp"
-#include "daemon/spancald/session_plan.hpp"
+#include "daemon/common/session_plan.hpp"
 #include "tests/calib/rod/rod_test_util.hpp"  // the accuracy study's stated tolerances
 
 using namespace spancal;
