@@ -136,7 +136,16 @@ LeaveOneOutReport leaveOnePlacementOut(const RodInput& in, const RodSolution& fu
   std::vector<LeaveOneOutPlacement> done(jobs.size());
   std::vector<std::vector<double>> ssr(jobs.size());
   parallelFor(jobs.size(), options.threads, [&](size_t j) {
-    done[j] = leaveOut(in, full, jobs[j].first, jobs[j].second, base, opt, start, ssr[j]);
+    try {
+      done[j] = leaveOut(in, full, jobs[j].first, jobs[j].second, base, opt, start, ssr[j]);
+    } catch (const SolveError&) {
+      if (start == LeaveOneOutStart::ClosedForm) throw;
+      // A prediction the warm-started extrinsics cannot fit (seen with 2 placements): this
+      // placement as the exact re-solve does it. TODO(issue 23): find why.
+      ssr[j].clear();
+      done[j] = leaveOut(in, full, jobs[j].first, jobs[j].second, base, opt,
+                         LeaveOneOutStart::ClosedForm, ssr[j]);
+    }
   });
 
   LeaveOneOutReport rep;

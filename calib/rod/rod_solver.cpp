@@ -61,7 +61,7 @@ ceres::Problem::Options problemOptions() {
 // poses only (12, 6 instead of 24, 18), which halves the cost of the disc-centroid model's rim
 // samples (most of every method-R adjustment, issue 23). The same model and chain as
 // RodCameraCost / RodBaseCost, so the same residuals; used wherever those blocks stay constant
-// (the closed form's rod poses, the adjustment with exact inputs, leave-one-out's predictions).
+// (the closed form's rod poses, the adjustment with exact inputs).
 struct FixedShared {
   FixedIntrinsics K;
   double offset = 0, scale = 1;
@@ -100,27 +100,6 @@ struct RodBasePoseCost {
                                      const FixedShared& f) {
     return new ceres::AutoDiffCostFunction<RodBasePoseCost, 2, 6>(
         new RodBasePoseCost{{model, {direction.x(), direction.y(), direction.z()}}, f});
-  }
-};
-
-// The rod pose alone, the camera's T_base_cam held as well (fitRodPose).
-template <class Model>
-struct RodPoseOfCameraCost {
-  RodCameraCost<Model> chain;
-  FixedShared f;
-  Pose6 base_cam;
-  template <typename T>
-  bool operator()(const T* base_rod6, T* residual) const {
-    T l[5], d[5], cam[6];
-    f.K.get(l, d);
-    for (size_t i = 0; i < 6; ++i) cam[i] = T(base_cam[i]);
-    const T offset(f.offset), scale(f.scale);
-    return chain(cam, base_rod6, l, d, &offset, &scale, residual);
-  }
-  static ceres::CostFunction* Create(const Model& model, const Eigen::Vector3d& direction,
-                                     const FixedShared& f, const Pose6& base_cam) {
-    return new ceres::AutoDiffCostFunction<RodPoseOfCameraCost, 2, 6>(new RodPoseOfCameraCost{
-        {model, {direction.x(), direction.y(), direction.z()}}, f, base_cam});
   }
 };
 
@@ -809,17 +788,18 @@ Pose fitRodPose(const RodInput& in, const std::vector<TargetView>& views,
     checkViewObservations(target, v.circles, viewName(v));
     for (const auto& o : v.circles) {
       const TargetCircle& tc = target.circle(o.id);
-      // Every camera through the camera chain (the base's pose is the identity here), the rod
-      // pose the only unknown.
-      const FixedShared f{{jp.lin[c], jp.dist[c]}, jp.offset[static_cast<size_t>(group)], jp.scale};
+      // Every camera through the camera chain (the base's pose is the identity here).
       jp.problem.AddResidualBlock(
-          makeReprojectionCost<RodPoseOfCameraCost>(
+          makeReprojectionCost<RodCameraCost>(
               model,
               circlePoint(tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm, o.centre_px),
-              in.rod.direction_target, f, jp.cam[c]),
-          nullptr, rod.data());
+              in.rod.direction_target),
+          nullptr, jp.cam[c].data(), rod.data(), jp.lin[c].data(), jp.dist[c].data(),
+          &jp.offset[static_cast<size_t>(group)], &jp.scale);
+      jp.problem.SetParameterBlockConstant(jp.cam[c].data());
     }
   }
+  holdSharedBlocks(jp);
   ceres::Solver::Summary summary;
   ceres::Solve(singleBlockAdjustment().solverOptions(), &jp.problem, &summary);
   if (!summary.IsSolutionUsable())
