@@ -7,6 +7,7 @@ target_link_libraries(spancal_calib
          Threads::Threads
   PRIVATE spancal_warnings)
 
-foreach(part core target render detect geometry optim rod io intrinsics line sim pipeline guidance report check)
+foreach(part core target render detect geometry optim rod io intrinsics line sim pipeline guidance report check
+             controller)
   add_subdirectory(${part})
 endforeach()

@@ -6,11 +6,11 @@
 #include <cstdio>
 #include <map>
 
+#include "calib/core/intrinsic_names.hpp"
+
 namespace spancal {
 
 namespace {
-
-const char* const kNames[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
 
 std::array<double, 10> valuesOf(const CameraIntrinsics& K) {
   const auto l = K.linearArray();
@@ -90,7 +90,7 @@ CheckIntrinsics checkIntrinsics(const std::vector<NamedCamera>& session,
     }
     out.notes.push_back(
         c.name + ": the check session's intrinsics differ from the committed camera model (" +
-        which + fmt(") by up to %.3f px in the image (most: ", d) + kNames[most] +
+        which + fmt(") by up to %.3f px in the image (most: ", d) + kIntrinsicNames[most] +
         fmt(" %.6g in the session, %.6g committed, %.3f px alone); the check uses the committed "
             "model, the one its extrinsics were solved with",
             given[most], used[most], most_px));

@@ -109,8 +109,8 @@ std::string checkReportHtml(const SessionCheck& c, const Session& s,
        "<th>circles</th><th>detector σ (px)</th><th class=\"l\">found</th></tr>";
   for (const auto& d : c.detections)
     h += "<tr>" + cell(std::to_string(d.placement)) + cell(d.camera, {}, true) +
-         cell(std::to_string(d.circles)) + cell(num(d.centre_sigma_px, 4)) +
-         cell(d.found ? "yes" : "no: " + d.reason, {}, true) + "</tr>";
+         cell(std::to_string(d.detection.circles.size())) + cell(num(checkCentreSigmaPx(d), 4)) +
+         cell(d.detection.found ? "yes" : "no: " + d.detection.reason, {}, true) + "</tr>";
   h += "</table></body></html>\n";
   return h;
 }

@@ -19,9 +19,9 @@ void explainUnseen(SessionCheck& out) {
     if (cc.verdict != CheckVerdict::CannotTell || cc.points > 0) continue;
     std::string why;
     for (const auto& d : out.detections)
-      if (d.camera == cc.camera && !d.found)
+      if (d.camera == cc.camera && !d.detection.found)
         why += (why.empty() ? "" : "; ") + std::string("placement ") + std::to_string(d.placement) +
-               ": " + d.reason;
+               ": " + d.detection.reason;
     if (why.empty()) continue;
     cc.reason = "target not found (" + why + ")";
     cc.message = cc.camera + ": cannot tell (" + cc.reason + ")";
@@ -38,12 +38,12 @@ CheckIntrinsics intrinsicsFor(const Session& s, const ExtrinsicsSolution& commit
   return ci;
 }
 
-// A view's camera model (a camera the session does not list: Session::camera names it).
-const CameraIntrinsics& modelOf(const Session& s,
-                                const std::map<std::string, CameraIntrinsics>& by_name,
-                                const std::string& camera) {
-  const auto it = by_name.find(camera);
-  return it != by_name.end() ? it->second : s.camera(camera).intrinsics;
+// The check's camera models (the committed ones, check_inputs.hpp) for detection; a camera the
+// session lists but the check has no model of keeps the session's.
+CameraModels detectionModels(const Session& s, const std::map<std::string, CameraIntrinsics>& K) {
+  CameraModels m = sessionCameraModels(s);
+  for (const auto& [name, model] : K) m[name] = model;
+  return m;
 }
 
 // The intrinsics notes first: they say which model every figure after them was computed with.
@@ -66,40 +66,22 @@ void addNotes(SessionCheck& out, const CheckIntrinsics& ci, const ExtrinsicsSolu
 
 }  // namespace
 
+double checkCentreSigmaPx(const DetectedView& view) {
+  return view.detection.found ? rmsCentreSigmaPx(view.detection.circles) : 0;
+}
+
 SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committed,
-                             const RigCheckOptions& options,
-                             const CircleGridDetectorOptions& detector) {
+                             const RigCheckOptions& options) {
   SessionCheck out;
   RodInput input = rodInputFromSession(s);
   std::map<std::string, CameraIntrinsics> K;
   const CheckIntrinsics ci = intrinsicsFor(s, committed, K);
   input.cameras = ci.cameras;
-  const CircleGridTarget target(s.grid);
+  out.detections = detectSession(s, *makeGridViewDetector(s.grid), detectionModels(s, K));
+  input.views = targetViewsOf(s, out.detections);
   std::vector<double> sigma;
-  for (const auto& placement : s.placements)
-    for (const auto& view : placement.views) {
-      CircleGridDetectorOptions det = detector;
-      det.camera = modelOf(s, K, view.camera);
-      const CircleGridDetection d = detectCircleGrid(loadViewImage(s, view), target, det);
-      CheckViewDetection rep{placement.index,
-                             view.camera,
-                             view.image.string(),
-                             d.found(),
-                             d.reason,
-                             static_cast<int>(d.circles.size()),
-                             0};
-      if (d.found()) {
-        double s2 = 0;
-        for (const auto& c : d.circles) s2 += c.centre_sigma_px * c.centre_sigma_px;
-        rep.centre_sigma_px = std::sqrt(s2 / static_cast<double>(d.circles.size()));
-        int group = -1;
-        for (size_t g = 0; g < s.rod.groups.size(); ++g)
-          if (s.rod.groups[g].name == view.group) group = static_cast<int>(g);
-        input.views.push_back({placement.index, view.camera, group, observationsOf(d)});
-        sigma.push_back(rep.centre_sigma_px);
-      }
-      out.detections.push_back(rep);
-    }
+  for (const auto& d : out.detections)
+    if (d.detection.found) sigma.push_back(checkCentreSigmaPx(d));
   out.method = "R";
   out.check = checkRodRig(input, sigma, committed, options);
   addNotes(out, ci, committed, K);
@@ -108,7 +90,7 @@ SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committ
 }
 
 SessionCheck checkLineSession(const Session& s, const ExtrinsicsSolution& committed,
-                              const RigCheckOptions& options, const LineDetectorOptions& detector) {
+                              const RigCheckOptions& options) {
   if (s.method != Method::L)
     throw InputError(s.dir.string() + ": session is for method " + methodName(s.method) +
                      ", not L");
@@ -120,25 +102,8 @@ SessionCheck checkLineSession(const Session& s, const ExtrinsicsSolution& commit
   std::map<std::string, CameraIntrinsics> K;
   const CheckIntrinsics ci = intrinsicsFor(s, committed, K);
   input.cameras = ci.cameras;
-  const BarTarget target(s.bar);
-  for (const auto& placement : s.placements)
-    for (const auto& view : placement.views) {
-      CheckViewDetection rep{placement.index, view.camera, view.image.string(), false, "", 0, 0};
-      try {
-        const LineDetection d =
-            detectBar(loadViewImage(s, view), target, modelOf(s, K, view.camera), view.camera,
-                      placement.index, detector);
-        rep.found = true;
-        rep.circles = static_cast<int>(d.view.circles.size());
-        double s2 = 0;
-        for (const auto& p : d.view.circles) s2 += p.sigma_px * p.sigma_px;
-        rep.centre_sigma_px = rep.circles > 0 ? std::sqrt(s2 / rep.circles) : 0;
-        input.views.push_back(d.view);
-      } catch (const SolveError& e) {
-        rep.reason = e.what();  // the detector's refusal: this view is left out
-      }
-      out.detections.push_back(rep);
-    }
+  out.detections = detectSession(s, *makeBarViewDetector(s.bar), detectionModels(s, K));
+  input.views = targetViewsOf(s, out.detections);
   out.method = "L";
   out.check = checkLineRig(input, committed, options);
   addNotes(out, ci, committed, K);
@@ -193,13 +158,14 @@ nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_f
   }
   json views = json::array();
   for (const auto& d : c.detections)
-    views.push_back({{"placement", d.placement},
-                     {"camera", d.camera},
-                     {"image", d.image},
-                     {"found", d.found},
-                     {"reason", d.reason},
-                     {"circles", d.circles},
-                     {"centre_sigma_px", d.centre_sigma_px}});
+    views.push_back(
+        {{"placement", d.placement},
+         {"camera", d.camera},
+         {"image", d.image},
+         {"found", d.detection.found},
+         {"reason", d.detection.reason},
+         {"circles", d.detection.circles.size()},
+         {"centre_sigma_px", checkCentreSigmaPx(d)}});
   json inputs = json::array();
   for (const auto& in : c.committed_inputs) {
     const CameraIntrinsics& k = in.intrinsics;

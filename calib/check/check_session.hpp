@@ -1,28 +1,18 @@
 #pragma once
 // A check session on disk (docs/session-format.md) against a committed extrinsics file: detect
-// every view, then the method's rig check (method R: rig_check.hpp, method L: line_check.hpp).
+// every view (detectSession, with the committed camera models), then the method's rig check (method R: rig_check.hpp, method L: line_check.hpp).
 // Reads images, writes nothing; the caller records the result (checkToJson) — a check never
 // touches the extrinsics. The method's choice is CalibrationMethod::check()
-// (calib/pipeline/calibration_method.hpp).
+// (calib/controller/calibration_method.hpp).
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "calib/check/rig_check.hpp"
-#include "calib/detect/circle_grid_detector.hpp"
 #include "calib/io/session.hpp"
-#include "calib/line/line_detector.hpp"
+#include "calib/pipeline/session_detection.hpp"
 
 namespace spancal {
-
-struct CheckViewDetection {
-  int placement = 0;
-  std::string camera, image;
-  bool found = false;
-  std::string reason;          // why the view was refused
-  int circles = 0;             // circles (method R) or bar points (method L) detected
-  double centre_sigma_px = 0;  // RMS of the detector's predicted centre σ
-};
 
 // What the check held of the committed calibration, per committed camera (check.json's
 // committed_inputs): its T_base_cam, the camera model the check used (the committed one:
@@ -38,22 +28,24 @@ struct CheckCommittedInput {
 struct SessionCheck {
   std::string method;  // "R", "L"
   RigCheck check;
-  std::vector<CheckViewDetection> detections;
+  SessionDetections detections;  // detected with the check's camera models
   std::vector<CheckCommittedInput> committed_inputs;
 };
+
+// A view's centre 1σ as the check weighs it and records it (check.json, the check report): the
+// RMS of the detector's predicted 1σ of its centres; 0 for a view whose target was not found.
+double checkCentreSigmaPx(const DetectedView& view);
 
 // Throws InputError for a session that is not method R, unreadable images, or a committed file
 // the check cannot use (rig_check.hpp). A camera whose every view was refused is "cannot tell",
 // with the detector's reason.
 SessionCheck checkRodSession(const Session& session, const ExtrinsicsSolution& committed,
-                             const RigCheckOptions& options = {},
-                             const CircleGridDetectorOptions& detector = {});
+                             const RigCheckOptions& options = {});
 
 // The same for a method-L session (the bar, line_detector.hpp): a view whose bar is not found
 // is listed with the detector's reason.
 SessionCheck checkLineSession(const Session& session, const ExtrinsicsSolution& committed,
-                              const RigCheckOptions& options = {},
-                              const LineDetectorOptions& detector = {});
+                              const RigCheckOptions& options = {});
 
 // The check's record (docs/session-format.md, check.json).
 nlohmann::json checkToJson(const SessionCheck& check, const std::string& committed_file,

@@ -5,7 +5,7 @@
 //   calib/core/method.hpp         names and facts (data), used by every layer;
 //   calib/io/method_parts.hpp     what a method's part of session.json / spancald.toml holds
 //                                 (target, rod, views' groups, plan shots), over both node types;
-//   calib/pipeline/calibration_method.hpp  what a method computes (detect, solve, check,
+//   calib/controller/calibration_method.hpp  what a method computes (detect, solve, check,
 //                                 report, simulate).
 #include <string>
 #include <string_view>

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/error.hpp"
 #include "calib/core/residual_scale.hpp"
 #include "calib/io/atomic_file.hpp"
@@ -35,8 +36,6 @@ Eigen::Vector3d rotationVector(const Pose& T) {
   const Eigen::AngleAxisd aa(T.rotation());
   return aa.axis() * aa.angle();
 }
-
-const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
 
 // The camera's intrinsics as refined, their shift in prior σ and covariance (issue 12).
 nlohmann::json refinedIntrinsicsJson(const CameraExtrinsics& c) {

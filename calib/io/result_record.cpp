@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/input_file.hpp"
@@ -14,8 +15,6 @@ namespace spancal {
 namespace {
 
 using json = nlohmann::json;
-
-const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
 
 // ---- writing ----
 

@@ -14,6 +14,7 @@
 #include <set>
 #include <string>
 
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/error.hpp"
 #include "calib/core/method.hpp"
 #include "calib/io/session.hpp"
@@ -163,8 +164,7 @@ RodSpec readRod(const Node& r, const char* groups_key, const KnownCamera& known)
 }
 
 // The names of SessionTolerances::intrinsics_sigma, in its order (the intrinsics covariance's).
-inline constexpr std::array<const char*, 10> kIntrinsicsSigmaKeys = {"fx", "fy", "cx", "cy", "skew",
-                                                                     "k1", "k2", "p1", "p2", "k3"};
+inline constexpr const auto& kIntrinsicsSigmaKeys = kIntrinsicNames;
 
 inline std::string shortNumber(double v) {
   char buf[32];

@@ -1,1 +1,2 @@
-target_sources(spancal_calib PRIVATE rod_pipeline.cpp line_pipeline.cpp calibration_method.cpp result_records.cpp)
+target_sources(spancal_calib PRIVATE session_detection.cpp rod_pipeline.cpp line_pipeline.cpp
+                                    result_records.cpp)

@@ -2,12 +2,41 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 #include "calib/core/error.hpp"
-#include "calib/core/parallel.hpp"
 
 namespace spancal {
+
+namespace {
+
+// Method L's detector: the bar, built once. The detector's refusal (no consistent bar, an
+// unusable image) is the view's reason.
+class BarViewDetector final : public ViewDetector {
+ public:
+  explicit BarViewDetector(const BarTargetConfig& bar) : target_(bar) {}
+
+  ViewDetection detect(const std::string& camera, const CameraIntrinsics& intrinsics,
+                       const cv::Mat& image) const override {
+    ViewDetection v;
+    if (const auto why = imageSizeMismatch(intrinsics, image)) {
+      v.reason = *why;
+      return v;
+    }
+    try {
+      LineDetection d = detectBar(image, target_, intrinsics, camera, -1);
+      v.found = true;
+      v.circles = std::move(d.view.circles);
+    } catch (const std::exception& e) {  // SolveError: no consistent bar; InputError: bad image
+      v.reason = std::string("bar not found: ") + e.what();
+    }
+    return v;
+  }
+
+ private:
+  BarTarget target_;
+};
+
+}  // namespace
 
 LineUncertainty lineUncertaintyOf(const Session& s) {
   LineUncertainty u;
@@ -36,47 +65,30 @@ BarTargetConfig lineTargetOf(const Session& s) {
   return b;
 }
 
+std::unique_ptr<ViewDetector> makeBarViewDetector(const BarTargetConfig& bar) {
+  return std::make_unique<BarViewDetector>(bar);
+}
+
 LinePipelineResult solveLineSession(const Session& s, const LinePipelineOptions& options) {
+  // Detected with the nominal bar, as the service does (the detector's tolerances are far wider
+  // than a temperature's stretch); solved with the bar at the session's temperature.
+  return solveLineSession(
+      s, detectSession(s, BarViewDetector(s.bar), sessionCameraModels(s), options.threads),
+      options);
+}
+
+LinePipelineResult solveLineSession(const Session& s, const SessionDetections& detections,
+                                    const LinePipelineOptions& options) {
   if (s.method != Method::L)
     throw InputError(s.dir.string() + ": session is for method " + methodName(s.method) +
                      ", not L");
+  requireDetectionsOf(s, detections);
   LinePipelineResult out;
   out.input.target = lineTargetOf(s);
   for (const auto& c : s.cameras) out.input.cameras.push_back({c.name, c.intrinsics});
   out.input.uncertainty = lineUncertaintyOf(s);
-  const BarTarget target(s.bar);
-  // Every view decoded and detected on its own (calib/core/parallel.hpp), into its slot; the
-  // slots are read in session order, so the result does not depend on the thread count.
-  struct Slot {
-    const SessionPlacement* placement;
-    const SessionView* view;
-    ViewDetectionReport rep;
-    std::optional<TargetView> detected;
-  };
-  std::vector<Slot> slots;
-  for (const auto& placement : s.placements)
-    for (const auto& view : placement.views) slots.push_back({&placement, &view, {}, {}});
-  parallelFor(slots.size(), options.threads, [&](std::size_t i) {
-    Slot& slot = slots[i];
-    const cv::Mat image = loadViewImage(s, *slot.view);
-    ViewDetectionReport& rep = slot.rep;
-    rep.placement = slot.placement->index;
-    rep.camera = slot.view->camera;
-    rep.image = slot.view->image.string();
-    try {
-      const LineDetection d = detectBar(image, target, s.camera(slot.view->camera).intrinsics,
-                                        slot.view->camera, slot.placement->index, options.detector);
-      rep.found = true;
-      rep.circles = static_cast<int>(d.view.circles.size());
-      slot.detected = d.view;
-    } catch (const SolveError& e) {
-      rep.reason = e.what();  // the detector's refusal: this view is left out
-    }
-  });
-  for (auto& slot : slots) {
-    if (slot.detected) out.input.views.push_back(std::move(*slot.detected));
-    out.detections.push_back(std::move(slot.rep));
-  }
+  out.input.views = targetViewsOf(s, detections);
+  out.detections = detections;
   requireEveryCameraDetected(s, out.detections, "the bar");
   LineSolveOptions so = options.solver;
   if (so.base_camera.empty()) so.base_camera = s.base_camera;

@@ -27,7 +27,7 @@ CameraIntrinsics modelOf(const CameraExtrinsics& c, const SessionCamera& given) 
 
 // What every record holds whatever the method: the session, the inputs, the solution (each
 // camera with its model and residual scale) and the views as the detector left them.
-ResultRecord recordBase(const Session& s, const std::vector<ViewDetectionReport>& detections,
+ResultRecord recordBase(const Session& s, const SessionDetections& detections,
                         const ExtrinsicsSolution& solution, bool leave_one_out) {
   ResultRecord r;
   r.written_by = writtenBy();
@@ -65,10 +65,10 @@ ResultRecord recordBase(const Session& s, const std::vector<ViewDetectionReport>
     r.views.push_back({d.placement,
                        d.camera,
                        d.image,
-                       d.found,
-                       d.reason,
-                       d.circles,
-                       d.centre_sigma_px,
+                       d.detection.found,
+                       d.detection.reason,
+                       static_cast<int>(d.detection.circles.size()),
+                       d.detection.found ? medianCentreSigmaPx(d.detection.circles) : 0,
                        false,
                        {},
                        std::nullopt,

@@ -4,10 +4,63 @@
 #include <cmath>
 
 #include "calib/core/error.hpp"
-#include "calib/core/parallel.hpp"
+#include "calib/geometry/planar_pose.hpp"
 #include "calib/optim/pose_refinement.hpp"
 
 namespace spancal {
+
+namespace {
+
+// Method R's detector: the circle grid, built once. The image must be the size the intrinsics
+// were calibrated for; a mismatch is a refusal that names both sizes.
+class GridViewDetector final : public ViewDetector {
+ public:
+  explicit GridViewDetector(const CircleGridTargetConfig& grid) : target_(grid) {}
+
+  ViewDetection detect(const std::string& /*camera*/, const CameraIntrinsics& intrinsics,
+                       const cv::Mat& image) const override {
+    ViewDetection v;
+    if (const auto why = imageSizeMismatch(intrinsics, image)) {
+      v.reason = *why;
+      return v;
+    }
+    CircleGridDetectorOptions opt;
+    opt.camera = intrinsics;
+    try {
+      const CircleGridDetection d = detectCircleGrid(image, target_, opt);
+      v.found = d.found();
+      for (const auto& c : d.circles)
+        v.circles.push_back({c.id, c.centre_px, c.centre_sigma_px, c.area_px});
+      // The detector's reason names the target already ("target absent: …").
+      if (!v.found) v.reason = d.reason.empty() ? "target not found" : d.reason;
+      if (v.found && d.circles.size() >= 4) v.T_cam_target = plateAttitude(intrinsics, d);
+    } catch (const InputError& e) {
+      v.reason = e.what();
+    }
+    return v;
+  }
+
+ private:
+  // The plate's pose from the homography of the detected centres; none for a degenerate one
+  // (the solve refines every pose itself and reports such a view).
+  std::optional<Pose> plateAttitude(const CameraIntrinsics& intrinsics,
+                                    const CircleGridDetection& d) const {
+    std::vector<Eigen::Vector2d> plane, image_px;
+    for (const auto& c : d.circles) {
+      plane.push_back(target_.circle(c.id).centre_target.head<2>());
+      image_px.push_back(c.centre_px);
+    }
+    try {
+      return planarPoseInitial(intrinsics, plane, image_px);
+    } catch (const SolveError&) {
+      return std::nullopt;
+    }
+  }
+
+  CircleGridTarget target_;
+};
+
+}  // namespace
 
 RodInput rodInputFromSession(const Session& s) {
   if (s.method != Method::R)
@@ -25,13 +78,6 @@ RodInput rodInputFromSession(const Session& s) {
   }
   in.uncertainty = rodUncertaintyOf(s, in);
   return in;
-}
-
-CircleObservations observationsOf(const CircleGridDetection& d) {
-  CircleObservations obs;
-  obs.reserve(d.circles.size());
-  for (const auto& c : d.circles) obs.push_back({c.id, c.centre_px, c.centre_sigma_px, c.area_px});
-  return obs;
 }
 
 RodUncertainty rodUncertaintyOf(const Session& s, RodInput& in) {
@@ -71,12 +117,6 @@ RodUncertainty rodUncertaintyOf(const Session& s, RodInput& in) {
 
 namespace {
 
-int groupIndex(const Session& s, const std::string& name) {
-  for (size_t g = 0; g < s.rod.groups.size(); ++g)
-    if (s.rod.groups[g].name == name) return static_cast<int>(g);
-  throw InputError(s.dir.string() + ": unknown rod group '" + name + "'");
-}
-
 // The paper's reverse calculation with the inputs as the joint adjustment left them: each view's
 // own plate pose re-fitted with the refined intrinsics and plate scale (the step-1 poses were
 // fitted with the given ones), the distances against the refined rod offsets. With the given
@@ -105,62 +145,23 @@ std::vector<ReverseCheckPair> refinedReverseCalculation(const RodInput& given,
 
 }  // namespace
 
-void requireEveryCameraDetected(const Session& s,
-                                const std::vector<ViewDetectionReport>& detections,
-                                const std::string& what) {
-  for (const auto& cam : s.cameras) {
-    const bool any = std::any_of(detections.begin(), detections.end(),
-                                 [&](const auto& r) { return r.camera == cam.name && r.found; });
-    if (any) continue;
-    std::string why;
-    for (const auto& r : detections)
-      if (r.camera == cam.name)
-        why +=
-            "\n  placement " + std::to_string(r.placement + 1) + " (" + r.image + "): " + r.reason;
-    throw SolveError("camera '" + cam.name + "': " + what + " was not found in any of its views" +
-                     (why.empty() ? std::string(" (it has no views)") : why));
-  }
+std::unique_ptr<ViewDetector> makeGridViewDetector(const CircleGridTargetConfig& grid) {
+  return std::make_unique<GridViewDetector>(grid);
 }
 
 RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& options) {
+  return solveRodSession(
+      s, detectSession(s, GridViewDetector(s.grid), sessionCameraModels(s), options.solver.threads),
+      options);
+}
+
+RodPipelineResult solveRodSession(const Session& s, const SessionDetections& detections,
+                                  const RodPipelineOptions& options) {
+  requireDetectionsOf(s, detections);
   RodPipelineResult out;
   out.input = rodInputFromSession(s);
-  const CircleGridTarget target(s.grid);
-  // Every view is read and detected on its own (a 16-camera session: 160 PNG decodes and
-  // detections, ~20 % of the whole solve's CPU), on the solve's threads; each fills its slot and
-  // the slots are taken in session order, so the result is that of the one-thread loop.
-  std::vector<std::pair<const SessionPlacement*, const SessionView*>> views;
-  for (const auto& placement : s.placements)
-    for (const auto& view : placement.views) views.emplace_back(&placement, &view);
-  std::vector<ViewDetectionReport> reports(views.size());
-  std::vector<CircleObservations> found(views.size());
-  parallelFor(views.size(), options.solver.threads, [&](size_t i) {
-    const auto& [placement, view] = views[i];
-    const cv::Mat image = loadViewImage(s, *view);
-    CircleGridDetectorOptions det = options.detector;
-    det.camera = s.camera(view->camera).intrinsics;
-    const CircleGridDetection d = detectCircleGrid(image, target, det);
-    ViewDetectionReport& rep = reports[i];
-    rep.placement = placement->index;
-    rep.camera = view->camera;
-    rep.image = view->image.string();
-    rep.found = d.found();
-    rep.reason = d.reason;
-    rep.circles = static_cast<int>(d.circles.size());
-    if (d.found()) {
-      std::vector<double> sig;
-      for (const auto& c : d.circles) sig.push_back(c.centre_sigma_px);
-      std::nth_element(sig.begin(), sig.begin() + static_cast<long>(sig.size() / 2), sig.end());
-      rep.centre_sigma_px = sig.empty() ? 0 : sig[sig.size() / 2];
-      found[i] = observationsOf(d);
-    }
-  });
-  for (size_t i = 0; i < views.size(); ++i) {
-    if (reports[i].found)
-      out.input.views.push_back({views[i].first->index, views[i].second->camera,
-                                 groupIndex(s, views[i].second->group), std::move(found[i])});
-    out.detections.push_back(std::move(reports[i]));
-  }
+  out.input.views = targetViewsOf(s, detections);
+  out.detections = detections;
   // A camera whose every view was refused cannot be calibrated: say which views and why.
   requireEveryCameraDetected(s, out.detections, "the target");
   out.closed_form = solveRodClosedForm(out.input, options.solver);

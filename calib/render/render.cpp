@@ -81,36 +81,15 @@ void validate(const CameraIntrinsics& cam, const PlanarScene& scene, const Rende
   if (scene.plate_mm.isEmpty()) bad("the plate outline is empty");
 }
 
-}  // namespace
-
-cv::Mat render(const CameraIntrinsics& cam, const Pose& T_cam_target, const PlanarScene& scene,
-               const RenderOptions& o) {
-  validate(cam, scene, o);
+// Each disc's image bounding box from 72 rim points (±2 px); a disc whose rim reaches behind the
+// camera or far outside the field of view (where the distortion polynomial is no longer a valid
+// model) is tested against every pixel.
+struct DiscBox {
+  int u0, u1, v0, v1;
+};
+std::vector<DiscBox> discBoxes(const CameraIntrinsics& cam, const Undistorter& und,
+                               const Pose& T_cam_target, const PlanarScene& scene) {
   const int W = cam.width, H = cam.height;
-  const Undistorter und(cam);
-
-  // Plane homography: camera point λ(x, y, 1) = G (X, Y, 1), G = [r1 r2 t]; its inverse maps
-  // normalised coordinates to the plane, and the sign of the third component says whether
-  // the intersection lies in front of the camera.
-  Eigen::Matrix3d G;
-  G.col(0) = T_cam_target.linear().col(0);
-  G.col(1) = T_cam_target.linear().col(1);
-  G.col(2) = T_cam_target.translation();
-  if (std::abs(G.determinant()) < 1e-12 * G.norm())
-    throw InputError("render: the camera lies in the target plane (edge-on view)");
-  const Eigen::Matrix3d Gi = G.inverse();
-  auto toPlane = [&Gi](double x, double y) {
-    const Eigen::Vector3d h = Gi * Eigen::Vector3d(x, y, 1);
-    PlanePoint p;
-    p.front = h.z() > 0;
-    p.X = h.x() / h.z();
-    p.Y = h.y() / h.z();
-    return p;
-  };
-
-  // Disc image bounding boxes from 72 rim points (±2 px); a disc whose rim reaches behind
-  // the camera or far outside the field of view (where the distortion polynomial is no longer
-  // a valid model) is tested against every pixel.
   double r2_max = 0;
   for (const auto& [pu, pv] : {std::pair<double, double>{-0.5, -0.5},
                                {W - 0.5, -0.5},
@@ -120,9 +99,6 @@ cv::Mat render(const CameraIntrinsics& cam, const Pose& T_cam_target, const Plan
     und.solve(pu, pv, xx, yy, 50);
     r2_max = std::max(r2_max, xx * xx + yy * yy);
   }
-  struct DiscBox {
-    int u0, u1, v0, v1;
-  };
   std::vector<DiscBox> boxes;
   for (const Disc& disc : scene.discs) {
     const double r = disc.diameter_mm / 2;
@@ -154,6 +130,68 @@ cv::Mat render(const CameraIntrinsics& cam, const Pose& T_cam_target, const Plan
                        std::min(H - 1, static_cast<int>(std::ceil(bv1)) + 2)});
     }
   }
+  return boxes;
+}
+
+// What the sensor makes of the radiance `img` (0..1 per pixel): illumination, blur, full scale,
+// noise, quantisation.
+cv::Mat sensorImage(cv::Mat& img, const RenderOptions& o) {
+  const int W = img.cols, H = img.rows;
+  if (o.gain_x != 0 || o.gain_y != 0) {
+    for (int v = 0; v < H; ++v) {
+      float* row = img.ptr<float>(v);
+      for (int u = 0; u < W; ++u)
+        row[u] *=
+            static_cast<float>(1 + o.gain_x * (u - W / 2.0) / W + o.gain_y * (v - H / 2.0) / H);
+    }
+  }
+  cv::Mat out_f;
+  if (o.blur_sigma_px > 0)
+    cv::GaussianBlur(img, out_f, cv::Size(0, 0), o.blur_sigma_px, o.blur_sigma_px,
+                     cv::BORDER_REPLICATE);
+  else
+    out_f = img.clone();
+  const double full_scale = o.bit_depth == 8 ? 255.0 : 65535.0;
+  out_f *= full_scale;
+  if (o.noise_sigma > 0) {
+    cv::Mat noise(H, W, CV_32F);
+    cv::RNG rng(o.seed);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, o.noise_sigma);
+    out_f += noise;
+  }
+  cv::Mat out;
+  out_f.convertTo(out, o.bit_depth == 8 ? CV_8U : CV_16U);  // rounds and saturates
+  return out;
+}
+
+}  // namespace
+
+cv::Mat render(const CameraIntrinsics& cam, const Pose& T_cam_target, const PlanarScene& scene,
+               const RenderOptions& o) {
+  validate(cam, scene, o);
+  const int W = cam.width, H = cam.height;
+  const Undistorter und(cam);
+
+  // Plane homography: camera point λ(x, y, 1) = G (X, Y, 1), G = [r1 r2 t]; its inverse maps
+  // normalised coordinates to the plane, and the sign of the third component says whether
+  // the intersection lies in front of the camera.
+  Eigen::Matrix3d G;
+  G.col(0) = T_cam_target.linear().col(0);
+  G.col(1) = T_cam_target.linear().col(1);
+  G.col(2) = T_cam_target.translation();
+  if (std::abs(G.determinant()) < 1e-12 * G.norm())
+    throw InputError("render: the camera lies in the target plane (edge-on view)");
+  const Eigen::Matrix3d Gi = G.inverse();
+  auto toPlane = [&Gi](double x, double y) {
+    const Eigen::Vector3d h = Gi * Eigen::Vector3d(x, y, 1);
+    PlanePoint p;
+    p.front = h.z() > 0;
+    p.X = h.x() / h.z();
+    p.Y = h.y() / h.z();
+    return p;
+  };
+
+  const std::vector<DiscBox> boxes = discBoxes(cam, und, T_cam_target, scene);
 
   // Row by row: corners of rows v and v+1 (normalised coordinates and plane points), then
   // classification of each pixel by its plane footprint (centre and enclosing radius), then
@@ -282,32 +320,7 @@ cv::Mat render(const CameraIntrinsics& cam, const Pose& T_cam_target, const Plan
     std::swap(pc0, pc1);
   }
 
-  // 5. Illumination, blur, full scale, noise, quantisation.
-  if (o.gain_x != 0 || o.gain_y != 0) {
-    for (int v = 0; v < H; ++v) {
-      float* row = img.ptr<float>(v);
-      for (int u = 0; u < W; ++u)
-        row[u] *=
-            static_cast<float>(1 + o.gain_x * (u - W / 2.0) / W + o.gain_y * (v - H / 2.0) / H);
-    }
-  }
-  cv::Mat out_f;
-  if (o.blur_sigma_px > 0)
-    cv::GaussianBlur(img, out_f, cv::Size(0, 0), o.blur_sigma_px, o.blur_sigma_px,
-                     cv::BORDER_REPLICATE);
-  else
-    out_f = img.clone();
-  const double full_scale = o.bit_depth == 8 ? 255.0 : 65535.0;
-  out_f *= full_scale;
-  if (o.noise_sigma > 0) {
-    cv::Mat noise(H, W, CV_32F);
-    cv::RNG rng(o.seed);
-    rng.fill(noise, cv::RNG::NORMAL, 0.0, o.noise_sigma);
-    out_f += noise;
-  }
-  cv::Mat out;
-  out_f.convertTo(out, o.bit_depth == 8 ? CV_8U : CV_16U);  // rounds and saturates
-  return out;
+  return sensorImage(img, o);
 }
 
 }  // namespace spancal

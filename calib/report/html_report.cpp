@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/pose.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
@@ -148,10 +149,9 @@ std::string extrinsics(const CalibrationReport& r) {
     h += "</table>";
   }
   if (any_refined) {
-    static const char* names[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
     h += "<h3>Intrinsics as refined (value, shift in units of the prior σ)</h3><table><tr>" +
          th("camera", true);
-    for (const char* n : names) h += th(n);
+    for (const char* n : kIntrinsicNames) h += th(n);
     h += "</tr>";
     for (const auto& c : r.cameras) {
       if (!c.extrinsics.intrinsics_refined) continue;
@@ -159,7 +159,7 @@ std::string extrinsics(const CalibrationReport& r) {
       const auto dist = c.extrinsics.intrinsics.dist.asArray();
       h += "<tr>" + td(c.name, true);
       for (size_t i = 0; i < 10; ++i)
-        h += keyed("camera." + c.name + ".refined." + names[i],
+        h += keyed("camera." + c.name + ".refined." + kIntrinsicNames[i],
                    num(i < 5 ? lin[i] : dist[i - 5], i < 5 ? 3 : 6) + " (" +
                        num(c.extrinsics.intrinsics_shift_sigma[i], 1) + "σ)");
       h += "</tr>";

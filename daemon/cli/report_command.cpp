@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <optional>
 
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 
 #include "daemon/cli/commands.hpp"
 #include "daemon/common/config.hpp"

@@ -6,10 +6,11 @@
 #include <vector>
 
 #include "calib/core/error.hpp"
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/cli/progress.hpp"
 #include "daemon/common/revision_files.hpp"
@@ -28,9 +29,6 @@ struct SolveArgs {
   bool no_leave_one_out = false;
   bool centre_model = false;
 };
-
-constexpr const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew",
-                                             "k1", "k2", "p1", "p2", "k3"};
 
 void printDetections(const std::vector<RecordView>& views) {
   std::printf("detections:\n");

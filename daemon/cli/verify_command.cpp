@@ -7,7 +7,7 @@
 #include "calib/check/check_session.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/cli/result_source.hpp"
 
@@ -60,9 +60,9 @@ Runner addVerifyCommand(CLI::App& app) {
     opt.min_bar_points = args->min_bar_points;
     const SessionCheck c = checkSession(s, committed, opt);
     for (const auto& d : c.detections)
-      if (!d.found)
+      if (!d.detection.found)
         std::printf("placement %d, %s: %s not found: %s\n", d.placement, d.camera.c_str(),
-                    calibrationMethod(s.method).targetName().c_str(), d.reason.c_str());
+                    calibrationMethod(s.method).targetName().c_str(), d.detection.reason.c_str());
     for (const auto& n : c.check.notes) std::printf("note: %s\n", n.c_str());
     for (const auto& cc : c.check.cameras) {
       std::printf("%s\n", cc.message.c_str());

@@ -10,13 +10,13 @@
 #include <sstream>
 
 #include "acquire/errors.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/io/method_parts.hpp"
 #include "calib/io/spec_reader.hpp"
 #include "calib/line/bar_target.hpp"
-#include "calib/pipeline/calibration_method.hpp"
 #include "daemon/common/check_run.hpp"
 #include "daemon/common/config_checks.hpp"
 #include "daemon/common/input_role.hpp"
@@ -370,6 +370,126 @@ unsigned parseMode(const TomlNode& n) {
   return static_cast<unsigned>(v);
 }
 
+// The [[camera]] entries: 2 to kMaxSessionCameras, names and devices each given once, one base.
+void parseCameras(const TomlNode& cams, const fs::path& file, DaemonConfig& cfg) {
+  if (cams.size() < 2) cams.fail("at least 2 [[camera]] entries are needed");
+  if (cams.size() > static_cast<std::size_t>(kMaxSessionCameras))
+    cams.fail("at most " + std::to_string(kMaxSessionCameras) + " cameras");
+  for (std::size_t i = 0; i < cams.size(); ++i) {
+    CameraEntry e = parseCamera(cams.at(i), file);
+    if (cfg.cameraIndex(e.name) >= 0)
+      cams.at(i).at("name").fail("camera name '" + e.name + "' given twice");
+    for (const auto& other : cfg.cameras)
+      if (other.selector == e.selector)
+        cams.at(i).fail("cameras '" + other.name + "' and '" + e.name +
+                        "' select the same device '" + e.selector + "'");
+    cfg.cameras.push_back(std::move(e));
+  }
+  int bases = 0;
+  for (const auto& c : cfg.cameras) bases += c.base ? 1 : 0;
+  if (bases > 1) cams.fail("more than one camera has role = \"base\"");
+}
+
+// [control]: the socket, who may use it and its limits.
+void parseControl(const TomlNode& c, DaemonConfig& cfg) {
+  c.onlyKeys({"socket", "allowed_users", "allowed_groups", "max_message_bytes", "max_connections",
+              "idle_timeout_s", "max_watchers"});
+  cfg.control.socket = c.stringOr("socket", cfg.control.socket.string());
+  if (c.has("allowed_users"))
+    for (std::size_t i = 0; i < c.at("allowed_users").size(); ++i)
+      if (const auto id = accountId(c.at("allowed_users").at(i), false, cfg.unresolved_accounts))
+        cfg.control.allowed_uids.push_back(*id);
+  if (c.has("allowed_groups"))
+    for (std::size_t i = 0; i < c.at("allowed_groups").size(); ++i)
+      if (const auto id = accountId(c.at("allowed_groups").at(i), true, cfg.unresolved_accounts))
+        cfg.control.allowed_gids.push_back(*id);
+  cfg.control.max_message_bytes = static_cast<std::size_t>(
+      positive(c, "max_message_bytes", static_cast<int>(cfg.control.max_message_bytes), 256));
+  cfg.control.max_connections = static_cast<std::size_t>(
+      positive(c, "max_connections", static_cast<int>(cfg.control.max_connections)));
+  if (cfg.control.max_connections > kMaxControlConnections)
+    c.at("max_connections")
+        .fail("at most " + std::to_string(kMaxControlConnections) +
+              " (the unit's LimitNOFILE leaves room for that many and the cameras)");
+  cfg.control.idle_timeout = std::chrono::seconds(
+      positive(c, "idle_timeout_s", static_cast<int>(cfg.control.idle_timeout.count()), 1, 86400));
+  // At least one slot stays for requests: watchers never hold every connection.
+  const int conns = static_cast<int>(cfg.control.max_connections);
+  cfg.control.max_watchers = static_cast<std::size_t>(
+      positive(c, "max_watchers", std::min(static_cast<int>(cfg.control.max_watchers), conns - 1),
+               0, conns - 1));
+}
+
+// [output] and [sessions]: where revisions and session records go, how many are kept.
+void parseFolders(const TomlNode& root, const fs::path& file, DaemonConfig& cfg) {
+  if (root.has("output")) {
+    const TomlNode o = root.at("output");
+    o.onlyKeys({"dir", "mode", "group", "history"});
+    cfg.output.dir = resolve(o.stringOr("dir", cfg.output.dir.string()), file);
+    if (o.has("mode")) cfg.output.mode = parseMode(o.at("mode"));
+    if (o.has("group")) {
+      cfg.output.gid = accountId(o.at("group"), true, cfg.unresolved_accounts);
+      cfg.output.group_name =
+          o.at("group").isInteger() ? std::to_string(*cfg.output.gid) : o.at("group").string();
+    }
+    cfg.output.history = positive(o, "history", cfg.output.history, 0, kMaxKept);
+  }
+  if (root.has("sessions")) {
+    const TomlNode s = root.at("sessions");
+    s.onlyKeys({"dir", "keep"});
+    cfg.sessions.dir = resolve(s.stringOr("dir", cfg.sessions.dir.string()), file);
+    cfg.sessions.keep = positive(s, "keep", cfg.sessions.keep, 1, kMaxKept);
+  }
+}
+
+// [session]: commit without review, the confirm hold-off, the frame timeout.
+void parseBehaviour(const TomlNode& s, DaemonConfig& cfg) {
+  s.onlyKeys({"auto_commit", "confirm_holdoff_ms", "frame_timeout_ms"});
+  cfg.behaviour.auto_commit = s.booleanOr("auto_commit", cfg.behaviour.auto_commit);
+  cfg.behaviour.confirm_holdoff =
+      std::chrono::milliseconds(positive(s, "confirm_holdoff_ms", 500, 0, kMaxWaitMs));
+  cfg.behaviour.frame_timeout =
+      std::chrono::milliseconds(positive(s, "frame_timeout_ms", 2000, 1, kMaxWaitMs));
+}
+
+// A seated-contact input names a pin group of the rod.
+void requireSeatedGroupsExist(const TomlNode& root, const DaemonConfig& cfg) {
+  for (const auto& in : cfg.gpio.inputs) {
+    const auto role = parseInputRole(in.role);
+    if (!role || role->kind != InputRole::Kind::Seated) continue;
+    const std::string& g = role->group;
+    if (std::none_of(cfg.rod.groups.begin(), cfg.rod.groups.end(),
+                     [&](const RodGroupSpec& s) { return s.name == g; }))
+      root.at("gpio").fail("input role '" + in.role + "' names no pin group '" + g + "'");
+  }
+}
+
+// Every camera is in some shot of the plan, or the session could never calibrate it.
+void requireEveryCameraInPlan(const TomlNode& plan, const DaemonConfig& cfg) {
+  for (const auto& c : cfg.cameras) {
+    bool seen = false;
+    for (const auto& pl : cfg.plan)
+      for (const auto& shot : pl.shots)
+        seen = seen ||
+               std::find(shot.cameras.begin(), shot.cameras.end(), c.name) != shot.cameras.end();
+    if (!seen) plan.fail("camera '" + c.name + "' is in no placement of the plan");
+  }
+}
+
+// The guidance's limits that follow from the rest: a view's points as the gate counts them, and
+// with intrinsics refined (a file's covariance or [tolerances] intrinsics_sigma) the method's
+// call for the motion that makes them observable (method R: the turn about the rod).
+void setGuidanceRules(DaemonConfig& cfg) {
+  cfg.guidance.limits.min_points = cfg.gates.min_points_per_view;
+  bool refined = false;
+  for (const auto& c : cfg.cameras) refined = refined || c.intrinsics_covariance.has_value();
+  for (double s : cfg.tolerances.intrinsics_sigma) refined = refined || s > 0;
+  const MethodTraits& traits = methodTraits(cfg.method);
+  if (traits.roll_about_rod_rule && refined)
+    cfg.guidance.limits.roll_axis_target = cfg.rod.direction_target;
+  cfg.guidance.limits.bar_turn_rule = traits.bar_turn_rule && refined;
+}
+
 }  // namespace
 
 const CameraEntry& DaemonConfig::baseCamera() const {
@@ -398,24 +518,7 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   DaemonConfig cfg;
   cfg.file = file;
 
-  const TomlNode cams = root.at("camera");
-  if (cams.size() < 2) cams.fail("at least 2 [[camera]] entries are needed");
-  if (cams.size() > static_cast<std::size_t>(kMaxSessionCameras))
-    cams.fail("at most " + std::to_string(kMaxSessionCameras) + " cameras");
-  for (std::size_t i = 0; i < cams.size(); ++i) {
-    CameraEntry e = parseCamera(cams.at(i), file);
-    if (cfg.cameraIndex(e.name) >= 0)
-      cams.at(i).at("name").fail("camera name '" + e.name + "' given twice");
-    for (const auto& other : cfg.cameras)
-      if (other.selector == e.selector)
-        cams.at(i).fail("cameras '" + other.name + "' and '" + e.name +
-                        "' select the same device '" + e.selector + "'");
-    cfg.cameras.push_back(std::move(e));
-  }
-  int bases = 0;
-  for (const auto& c : cfg.cameras) bases += c.base ? 1 : 0;
-  if (bases > 1) cams.fail("more than one camera has role = \"base\"");
-
+  parseCameras(root.at("camera"), file, cfg);
   if (root.has("trigger")) {
     const TomlNode t = root.at("trigger");
     cfg.trigger = parseTrigger(t);
@@ -443,93 +546,16 @@ DaemonConfig parseConfig(const std::string& text, const fs::path& file) {
   spec::visitMethod(cfg.method, [&](auto parts) {
     parts.requireEveryCameraSeen(root.at("method"), cfg, camera_names);
   });
-  for (const auto& in : cfg.gpio.inputs) {
-    const auto role = parseInputRole(in.role);
-    if (!role || role->kind != InputRole::Kind::Seated) continue;
-    const std::string& g = role->group;
-    if (std::none_of(cfg.rod.groups.begin(), cfg.rod.groups.end(),
-                     [&](const RodGroupSpec& s) { return s.name == g; }))
-      root.at("gpio").fail("input role '" + in.role + "' names no pin group '" + g + "'");
-  }
+  requireSeatedGroupsExist(root, cfg);
   parsePlan(root.at("plan"), cfg);
-  // And in some shot of the plan.
-  for (const auto& c : cfg.cameras) {
-    bool seen = false;
-    for (const auto& pl : cfg.plan)
-      for (const auto& shot : pl.shots)
-        seen = seen ||
-               std::find(shot.cameras.begin(), shot.cameras.end(), c.name) != shot.cameras.end();
-    if (!seen) root.at("plan").fail("camera '" + c.name + "' is in no placement of the plan");
-  }
+  requireEveryCameraInPlan(root.at("plan"), cfg);
   if (root.has("gates")) parseGates(root.at("gates"), cfg.gates);
   if (root.has("guidance")) parseGuidance(root.at("guidance"), cfg.guidance);
-  cfg.guidance.limits.min_points = cfg.gates.min_points_per_view;
-  // Intrinsics refined (a file's covariance or [tolerances] intrinsics_sigma): method R's
-  // guidance asks for the turn about the rod that makes them observable.
-  bool refined = false;
-  for (const auto& c : cfg.cameras) refined = refined || c.intrinsics_covariance.has_value();
-  for (double s : cfg.tolerances.intrinsics_sigma) refined = refined || s > 0;
-  const MethodTraits& traits = methodTraits(cfg.method);
-  if (traits.roll_about_rod_rule && refined)
-    cfg.guidance.limits.roll_axis_target = cfg.rod.direction_target;
-  cfg.guidance.limits.bar_turn_rule = traits.bar_turn_rule && refined;
+  setGuidanceRules(cfg);
 
-  if (root.has("control")) {
-    const TomlNode c = root.at("control");
-    c.onlyKeys({"socket", "allowed_users", "allowed_groups", "max_message_bytes", "max_connections",
-                "idle_timeout_s", "max_watchers"});
-    cfg.control.socket = c.stringOr("socket", cfg.control.socket.string());
-    if (c.has("allowed_users"))
-      for (std::size_t i = 0; i < c.at("allowed_users").size(); ++i)
-        if (const auto id = accountId(c.at("allowed_users").at(i), false, cfg.unresolved_accounts))
-          cfg.control.allowed_uids.push_back(*id);
-    if (c.has("allowed_groups"))
-      for (std::size_t i = 0; i < c.at("allowed_groups").size(); ++i)
-        if (const auto id = accountId(c.at("allowed_groups").at(i), true, cfg.unresolved_accounts))
-          cfg.control.allowed_gids.push_back(*id);
-    cfg.control.max_message_bytes = static_cast<std::size_t>(
-        positive(c, "max_message_bytes", static_cast<int>(cfg.control.max_message_bytes), 256));
-    cfg.control.max_connections = static_cast<std::size_t>(
-        positive(c, "max_connections", static_cast<int>(cfg.control.max_connections)));
-    if (cfg.control.max_connections > kMaxControlConnections)
-      c.at("max_connections")
-          .fail("at most " + std::to_string(kMaxControlConnections) +
-                " (the unit's LimitNOFILE leaves room for that many and the cameras)");
-    cfg.control.idle_timeout = std::chrono::seconds(positive(
-        c, "idle_timeout_s", static_cast<int>(cfg.control.idle_timeout.count()), 1, 86400));
-    // At least one slot stays for requests: watchers never hold every connection.
-    const int conns = static_cast<int>(cfg.control.max_connections);
-    cfg.control.max_watchers = static_cast<std::size_t>(
-        positive(c, "max_watchers", std::min(static_cast<int>(cfg.control.max_watchers), conns - 1),
-                 0, conns - 1));
-  }
-  if (root.has("output")) {
-    const TomlNode o = root.at("output");
-    o.onlyKeys({"dir", "mode", "group", "history"});
-    cfg.output.dir = resolve(o.stringOr("dir", cfg.output.dir.string()), file);
-    if (o.has("mode")) cfg.output.mode = parseMode(o.at("mode"));
-    if (o.has("group")) {
-      cfg.output.gid = accountId(o.at("group"), true, cfg.unresolved_accounts);
-      cfg.output.group_name =
-          o.at("group").isInteger() ? std::to_string(*cfg.output.gid) : o.at("group").string();
-    }
-    cfg.output.history = positive(o, "history", cfg.output.history, 0, kMaxKept);
-  }
-  if (root.has("sessions")) {
-    const TomlNode s = root.at("sessions");
-    s.onlyKeys({"dir", "keep"});
-    cfg.sessions.dir = resolve(s.stringOr("dir", cfg.sessions.dir.string()), file);
-    cfg.sessions.keep = positive(s, "keep", cfg.sessions.keep, 1, kMaxKept);
-  }
-  if (root.has("session")) {
-    const TomlNode s = root.at("session");
-    s.onlyKeys({"auto_commit", "confirm_holdoff_ms", "frame_timeout_ms"});
-    cfg.behaviour.auto_commit = s.booleanOr("auto_commit", cfg.behaviour.auto_commit);
-    cfg.behaviour.confirm_holdoff =
-        std::chrono::milliseconds(positive(s, "confirm_holdoff_ms", 500, 0, kMaxWaitMs));
-    cfg.behaviour.frame_timeout =
-        std::chrono::milliseconds(positive(s, "frame_timeout_ms", 2000, 1, kMaxWaitMs));
-  }
+  if (root.has("control")) parseControl(root.at("control"), cfg);
+  parseFolders(root, file, cfg);
+  if (root.has("session")) parseBehaviour(root.at("session"), cfg);
   if (root.has("check")) parseCheckSection(root.at("check"), cfg);
   checkConfigPaths(root, cfg);
   checkAgainstTargetAndPlan(root, cfg);

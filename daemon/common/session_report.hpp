@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "calib/report/report_model.hpp"
 #include "daemon/common/quality_gates.hpp"
 

@@ -10,7 +10,7 @@
 #include "acquire/clock.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/method_parts.hpp"
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 
 namespace spancal::daemon {
 

@@ -15,8 +15,10 @@ guidance::PlacementObservation observationOf(int placement, const std::vector<Vi
     o.height = v.height;
     o.found = v.found;
     o.detector_reason = v.reason;
-    o.ids = v.ids;
-    o.points_px = v.points_px;
+    for (const auto& c : v.circles) {
+      o.ids.push_back(c.id);
+      o.points_px.push_back(c.centre_px);
+    }
     o.edge_sigma_px = v.edge_sigma_px;
     if (with_pose) o.T_cam_target = v.T_cam_target;
     p.views.push_back(std::move(o));

@@ -206,19 +206,18 @@ ViewOutcome MethodDetector::detect(const std::string& camera, const cv::Mat& ima
   v.found = d.found;
   v.reason = d.reason;
   v.points = static_cast<int>(d.circles.size());
-  for (const auto& c : d.circles) {
-    v.ids.push_back(c.id);
-    v.points_px.push_back(c.centre_px);
-  }
+  v.circles = d.circles;
   v.T_cam_target = d.T_cam_target;
   if (image.cols == it->second.width && image.rows == it->second.height) addImageFigures(v, image);
   return v;
 }
 
-SolveOutcome MethodSolver::solve(const Session& session) const {
+SolveOutcome MethodSolver::solve(const Session& session,
+                                 const SessionDetections& detections) const {
   SolveOutcome o;
   try {
-    auto result = std::make_shared<CalibrationResult>(calibrateSession(session, options_));
+    auto result = std::make_shared<CalibrationResult>(
+        calibrationMethod(session.method).calibrate(session, detections, options_));
     o.solution = result->record.solution;
     o.diagnostics = diagnosticsOf(*result);
     o.result = std::move(result);

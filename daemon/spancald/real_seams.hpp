@@ -1,13 +1,13 @@
 #pragma once
 // The real implementations of the seams: frame sets from an acquire::CameraRig, and the
-// configured method's detector and calibration (calib/pipeline/calibration_method.hpp).
+// configured method's detector and calibration (calib/controller/calibration_method.hpp).
 #include <condition_variable>
 #include <memory>
 #include <mutex>
 #include <thread>
 
 #include "acquire/rig.hpp"
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "daemon/common/config.hpp"
 #include "daemon/spancald/seams.hpp"
 
@@ -60,7 +60,7 @@ class RigFrameSource : public FrameSource {
   std::thread retry_thread_;
 };
 
-// The configured method's detector (calib/pipeline/calibration_method.hpp) for every camera,
+// The configured method's detector (calib/controller/calibration_method.hpp) for every camera,
 // with the image figures the guidance uses.
 class MethodDetector : public TargetDetector {
  public:
@@ -72,12 +72,13 @@ class MethodDetector : public TargetDetector {
   std::map<std::string, CameraIntrinsics> intrinsics_;
 };
 
-// Calibrates a recorded session by its method; the outcome carries the whole result, so the
-// report is built from it.
+// Calibrates a recorded session by its method from the detections the service made as the shots
+// came (CalibrationMethod::calibrate: no image is read again); the outcome carries the whole
+// result, so the report is built from it.
 class MethodSolver : public SessionSolver {
  public:
   explicit MethodSolver(CalibrationOptions options = {}) : options_(options) {}
-  SolveOutcome solve(const Session& session) const override;
+  SolveOutcome solve(const Session& session, const SessionDetections& detections) const override;
 
  private:
   CalibrationOptions options_;

@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/io/session.hpp"
+#include "calib/pipeline/session_detection.hpp"
 #include "daemon/spancald/session_machine.hpp"
 
 namespace spancal::daemon {
@@ -42,9 +43,11 @@ class TargetDetector {
 class SessionSolver {
  public:
   virtual ~SessionSolver() = default;
-  // Solves a recorded session (session.json and images on disk). Never throws: failures are
-  // an outcome with the reason.
-  virtual SolveOutcome solve(const Session& session) const = 0;
+  // Solves a recorded session (session.json and images on disk) from its views' detections, one
+  // per view in session order (calib/pipeline/session_detection.hpp): those the detector made
+  // when the shots came. Never throws: failures are an outcome with the reason.
+  virtual SolveOutcome solve(const Session& session,
+                             const SessionDetections& detections) const = 0;
 };
 
 }  // namespace spancal::daemon

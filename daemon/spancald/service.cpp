@@ -251,8 +251,12 @@ void Service::on(const act::Keep& k) {
   const auto& group = config_.plan[static_cast<std::size_t>(k.placement)]
                           .shots[static_cast<std::size_t>(k.shot)]
                           .group;
-  for (const auto& img : it->second)
-    if (!img.image.empty()) recorder_->keep(k.placement, k.shot, group, img.camera, img.image);
+  // Each image is kept with what the detector found in it: the solve is handed these and does
+  // not detect the session again.
+  for (const auto& [img, view] : it->second)
+    if (!img.image.empty())
+      recorder_->keep(k.placement, k.shot, group, img.camera, img.image,
+                      {view.found, view.reason, view.circles, view.T_cam_target});
   pending_images_.erase(it);
 }
 
@@ -267,7 +271,7 @@ void Service::on(const act::Solve& s) {
     SolveOutcome o;
     try {
       const Session session = rec->write();
-      o = parts_.solver->solve(session);
+      o = parts_.solver->solve(session, rec->detections());
       if (o.ok && o.result) writeRecord(session, *o.result);
     } catch (const std::exception& e) {
       o.error = std::string("cannot record the session: ") + e.what();
@@ -478,7 +482,16 @@ void Service::captureAndDetect(const act::Capture& c) {
     }
     postJob([this, c, images, d]() mutable {
       // A stale result (the shot was aborted or redone meanwhile) is not kept.
-      if (c.serial == machine_.captureInFlight()) pending_images_[{c.placement, c.shot}] = *images;
+      if (c.serial == machine_.captureInFlight()) {
+        auto& pending = pending_images_[{c.placement, c.shot}];
+        pending.clear();
+        for (const auto& img : *images) {
+          ViewOutcome view{img.camera, false, 0, "not detected"};
+          for (const auto& v : d.views)
+            if (v.camera == img.camera) view = v;
+          pending.emplace_back(img, std::move(view));
+        }
+      }
       handle(std::move(d));
     });
   });

@@ -121,8 +121,10 @@ class Service {
   // once per commit rather than on every status request; a string: why it cannot be read.
   int committed_sigma_revision_ = 0;
   nlohmann::json committed_sigma_;
-  std::map<std::pair<int, int>, std::vector<CapturedImage>>
-      pending_images_;  // by (placement, shot), until the machine keeps or discards them
+  // Each shot's images with what the detector found in them, by (placement, shot), until the
+  // machine keeps or discards them.
+  std::map<std::pair<int, int>, std::vector<std::pair<CapturedImage, ViewOutcome>>>
+      pending_images_;
 
   JobQueue jobs_{"service"};  // run by the service thread (run())
   std::deque<Event> events_;  // raised while handling, processed before the next job

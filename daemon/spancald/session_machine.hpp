@@ -34,7 +34,7 @@
 #include "daemon/spancald/view_outcome.hpp"
 
 namespace spancal {
-struct CalibrationResult;  // calib/pipeline/calibration_method.hpp
+struct CalibrationResult;  // calib/controller/calibration_method.hpp
 }  // namespace spancal
 
 namespace spancal::daemon {

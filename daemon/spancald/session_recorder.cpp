@@ -31,9 +31,32 @@ void SessionRecorder::event(const nlohmann::json& e) {
   std::ofstream(dir_ / "events.jsonl", std::ios::app) << line.dump() << "\n";
 }
 
+namespace {
+
+// A kept view's image file, relative to the session folder.
+fs::path imageOf(int placement, const std::string& camera) {
+  char name[64];
+  std::snprintf(name, sizeof name, "p%03d_%s.png", placement, camera.c_str());
+  return fs::path("images") / name;
+}
+
+}  // namespace
+
 void SessionRecorder::keep(int placement, int shot, const std::string& group,
-                           const std::string& camera, const cv::Mat& image) {
-  views_[{placement, shot, camera}] = {group, image};
+                           const std::string& camera, const cv::Mat& image,
+                           ViewDetection detection) {
+  views_[{placement, shot, camera}] = {group, image, std::move(detection)};
+}
+
+SessionDetections SessionRecorder::detections() const {
+  // write() groups the views by placement in this (ordered) map's order: the same order here.
+  SessionDetections out;
+  for (const auto& [key, view] : views_) {
+    const auto& [placement, shot, camera] = key;
+    out.push_back({placement, camera, view.group, imageOf(placement, camera).string(),
+                   view.detection});
+  }
+  return out;
 }
 
 void SessionRecorder::discard(int placement, int shot) {
@@ -62,9 +85,7 @@ Session SessionRecorder::write() {
   std::map<int, SessionPlacement> placements;
   for (const auto& [key, view] : views_) {
     const auto& [placement, shot, camera] = key;
-    char name[64];
-    std::snprintf(name, sizeof name, "p%03d_%s.png", placement, camera.c_str());
-    const fs::path rel = fs::path("images") / name;
+    const fs::path rel = imageOf(placement, camera);
     if (!cv::imwrite((dir_ / rel).string(), view.image))
       throw InputError((dir_ / rel).string() + ": cannot write the image");
     auto& p = placements[placement];

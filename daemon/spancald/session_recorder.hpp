@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "calib/io/session.hpp"
+#include "calib/pipeline/session_detection.hpp"
 #include "daemon/common/config.hpp"
 
 namespace spancal::daemon {
@@ -22,11 +23,14 @@ class SessionRecorder {
   const std::string& id() const { return id_; }
 
   void event(const nlohmann::json& e);  // appended to events.jsonl with the time
+  // `detection`: what the detector found in `image`, handed to the solve with the session.
   void keep(int placement, int shot, const std::string& group, const std::string& camera,
-            const cv::Mat& image);
+            const cv::Mat& image, ViewDetection detection);
   void discard(int placement, int shot);
   // Writes the images and session.json of the shots kept so far; returns the session.
   Session write();
+  // The kept views' detections, one per view of the session write() returns, in its order.
+  SessionDetections detections() const;
   void result(const nlohmann::json& r);  // result.json
 
  private:
@@ -36,6 +40,7 @@ class SessionRecorder {
   struct View {
     std::string group;
     cv::Mat image;
+    ViewDetection detection;
   };
   std::map<std::tuple<int, int, std::string>, View> views_;  // (placement, shot, camera)
 };

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "calib/core/pose.hpp"
+#include "calib/optim/observation.hpp"
 
 namespace spancal::daemon {
 
@@ -16,10 +17,11 @@ struct ViewOutcome {
   bool found = false;
   int points = 0;
   std::string reason;  // why not found (camera lost, no frame, target not found, …)
-  // For the operator guidance (calib/guidance): the detected ids and their image positions
-  // (same order), the image size and its blur figure when measurable.
-  std::vector<int> ids{};
-  std::vector<Eigen::Vector2d> points_px{};
+  // The detected circles with their 1σ: what the guidance reads (ids, image positions) and
+  // what the solve is handed when the shot is kept (the service does not detect it again).
+  CircleObservations circles{};
+  // For the operator guidance (calib/guidance): the image size and its blur figure when
+  // measurable.
   int width = 0, height = 0;
   std::optional<double> edge_sigma_px{};
   // Method R: the plate's pose from the homography of the detected centres (an initial value,

@@ -162,9 +162,9 @@ TEST(ConfigTolerances, CovarianceAndTolerancesReachTheRecordedSession) {
 
   SessionRecorder rec(c, "20261215T100000Z");
   const cv::Mat blank(1026, 1282, CV_8UC1, cv::Scalar(0));
-  rec.keep(0, 0, "A", "cam1", blank);
-  rec.keep(0, 1, "B", "cam2", blank);
-  rec.keep(0, 1, "B", "cam3", blank);
+  rec.keep(0, 0, "A", "cam1", blank, {});
+  rec.keep(0, 1, "B", "cam2", blank, {});
+  rec.keep(0, 1, "B", "cam3", blank, {});
   const Session given = rec.write();
   const Session reread = loadSession(rec.dir());
   for (const Session* s : {&given, &reread}) {

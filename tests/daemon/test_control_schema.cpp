@@ -86,7 +86,7 @@ class NoTarget : public TargetDetector {
 };
 class NoSolve : public SessionSolver {
  public:
-  SolveOutcome solve(const Session&) const override {
+  SolveOutcome solve(const Session&, const SessionDetections&) const override {
     SolveOutcome o;
     o.error = "not in this test";
     return o;

@@ -388,7 +388,7 @@ class ThrowingDetector : public TargetDetector {
 
 class NoSolver : public SessionSolver {
  public:
-  SolveOutcome solve(const Session&) const override {
+  SolveOutcome solve(const Session&, const SessionDetections&) const override {
     SolveOutcome o;
     o.error = "not in this test";
     return o;

@@ -11,6 +11,7 @@
 
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
+#include "calib/io/result_record.hpp"
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "daemon/spancald/demo_rig.hpp"
@@ -96,12 +97,30 @@ TEST(ServiceFakeCameras, MethodRThreeCamerasAlongALongerRod) {
   expectWithinSigma(rig.truth(), r.committed, {5, 0.005, 0.06, 0.6, 6});
   // Intrinsics held as given: no call for the turn about the rod.
   for (const auto& h : hints) EXPECT_EQ(h.find("about the rod"), std::string::npos) << h;
-  // The record re-solves offline (what `spancal solve` does) to the committed calibration.
+  // The record re-solves offline (what `spancal solve` does: every image read and detected
+  // again) to the committed calibration, to what the file's digits hold: the service solved
+  // from the detections it made shot by shot, and they are the ones the images on disk give (a
+  // centre 1e-6 px off would move a camera by ~1e-8 mm).
   const RodPipelineResult offline = solveRodSession(r.recorded);
   for (std::size_t k = 0; k < r.committed.cameras.size(); ++k) {
     const PoseDifference d = poseDifference(r.committed.cameras[k].T_base_cam,
                                             offline.joint.extrinsics.cameras[k].T_base_cam);
-    EXPECT_LT(d.translation_mm, 1e-6) << k;
+    EXPECT_LT(d.translation_mm, 1e-10) << k;
+    EXPECT_LT(d.rotation_arcsec, 1e-8) << k;
+  }
+  const ResultRecord record = readResultRecord(r.recorded.dir / kResultRecordFile);
+  ASSERT_EQ(record.views.size(), offline.detections.size());
+  for (std::size_t i = 0; i < record.views.size(); ++i) {
+    const RecordView& v = record.views[i];
+    const DetectedView& d = offline.detections[i];
+    EXPECT_EQ(v.camera, d.camera);
+    EXPECT_EQ(v.found, d.detection.found) << v.camera << " " << v.placement;
+    EXPECT_EQ(v.circles, static_cast<int>(d.detection.circles.size()));
+    for (const auto& p : v.points)
+      for (const auto& c : d.detection.circles) {
+        if (c.id != p.id) continue;
+        EXPECT_EQ(p.observed_px, c.centre_px) << v.camera << " circle " << c.id;
+      }
   }
   // The service wrote the session's report (written off the service thread; the service's
   // shutdown at the end of runSession finishes its queued work): the gates passed, and the

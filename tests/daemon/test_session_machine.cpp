@@ -313,10 +313,8 @@ ViewOutcome gridView(const std::string& cam, double dx) {
   ViewOutcome v{cam, true, 30, ""};
   v.width = 1000;
   v.height = 800;
-  for (int i = 0; i < 30; ++i) {
-    v.ids.push_back(i);
-    v.points_px.emplace_back(300 + 10 * (i % 6) + dx, 300 + 10 * (i / 6));
-  }
+  for (int i = 0; i < 30; ++i)
+    v.circles.push_back({i, Eigen::Vector2d(300 + 10 * (i % 6) + dx, 300 + 10 * (i / 6))});
   return v;
 }
 

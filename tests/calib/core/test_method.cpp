@@ -8,7 +8,7 @@
 #include "calib/core/method.hpp"
 #include "calib/io/method_parts.hpp"
 #include "calib/io/session.hpp"
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 
 namespace spancal {
 namespace {

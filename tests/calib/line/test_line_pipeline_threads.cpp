@@ -29,8 +29,8 @@ TEST(LinePipeline, ResultsDoNotDependOnTheThreadCount) {
     for (size_t i = 0; i < a.detections.size(); ++i) {
       EXPECT_EQ(b.detections[i].placement, a.detections[i].placement);
       EXPECT_EQ(b.detections[i].camera, a.detections[i].camera);
-      EXPECT_EQ(b.detections[i].found, a.detections[i].found);
-      EXPECT_EQ(b.detections[i].circles, a.detections[i].circles);
+      EXPECT_EQ(b.detections[i].detection.found, a.detections[i].detection.found);
+      EXPECT_EQ(b.detections[i].detection.circles.size(), a.detections[i].detection.circles.size());
     }
     ASSERT_EQ(b.input.views.size(), a.input.views.size());
     for (size_t i = 0; i < a.input.views.size(); ++i) {

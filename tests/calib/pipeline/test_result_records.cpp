@@ -29,12 +29,12 @@ Session sessionOf(Method m, const std::vector<NamedCamera>& cams) {
   return s;
 }
 
-std::vector<ViewDetectionReport> detectionsOf(const std::vector<TargetView>& views) {
-  std::vector<ViewDetectionReport> d;
+SessionDetections detectionsOf(const std::vector<TargetView>& views) {
+  SessionDetections d;
   for (const auto& v : views)
-    d.push_back({v.placement, v.camera,
-                 "images/p" + std::to_string(v.placement) + v.camera + ".png", true, "",
-                 static_cast<int>(v.circles.size()), 0});
+    d.push_back({v.placement, v.camera, "",
+                 "images/p" + std::to_string(v.placement) + v.camera + ".png",
+                 {true, "", v.circles, std::nullopt}});
   return d;
 }
 

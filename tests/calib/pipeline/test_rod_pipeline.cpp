@@ -46,7 +46,7 @@ TEST(RodPipeline, PaperRigTwoCamerasFromRenderedImages) {
   const RodSimulation sim = renderSession(dir.path() / "s", 2, 3, 11);
   const RodPipelineResult r = solveRodSession(loadSession(dir.path() / "s"));
   ASSERT_EQ(r.detections.size(), 6u);
-  for (const auto& d : r.detections) EXPECT_TRUE(d.found) << d.reason;
+  for (const auto& d : r.detections) EXPECT_TRUE(d.detection.found) << d.detection.reason;
   const Errors joint = worstError(r.joint, sim.truth);
   const Errors closed = worstError(r.closed_form, sim.truth);
   // Over a 2.4 m baseline: a few hundredths of a millimetre is the appliance's promise.
@@ -108,7 +108,7 @@ TEST(RodPipeline, ARefusedViewIsReportedAndTheRestStillSolves) {
   o.leave_one_out = false;
   const RodPipelineResult r = solveRodSession(loadSession(dir.path() / "s"), o);
   int refused = 0;
-  for (const auto& d : r.detections) refused += !d.found;
+  for (const auto& d : r.detections) refused += !d.detection.found;
   EXPECT_EQ(refused, 1);
   EXPECT_EQ(r.input.views.size(), 5u);
   EXPECT_LT(worstError(r.joint, sim.truth).translation_mm, 0.08);

@@ -5,7 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "calib/pipeline/result_records.hpp"
 #include "calib/report/html_report.hpp"
 #include "calib/report/report_builder.hpp"

@@ -1,4 +1,4 @@
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 
 #include <algorithm>
 #include <initializer_list>
@@ -6,9 +6,6 @@
 #include <stdexcept>
 
 #include "calib/core/error.hpp"
-#include "calib/detect/circle_grid_detector.hpp"
-#include "calib/geometry/planar_pose.hpp"
-#include "calib/line/line_detector.hpp"
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/result_records.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
@@ -16,13 +13,6 @@
 namespace spancal {
 
 namespace {
-
-// The image must be the size the intrinsics were calibrated for; a mismatch is named.
-std::optional<std::string> sizeMismatch(const CameraIntrinsics& in, const cv::Mat& image) {
-  if (image.cols == in.width && image.rows == in.height) return std::nullopt;
-  return "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-         ", the intrinsics are for " + std::to_string(in.width) + "x" + std::to_string(in.height);
-}
 
 // The solve's stages in order, the last being the final solution: each camera's fit and how
 // far the final T_base_cam is from the stage's (generic, for every reader of the record).
@@ -47,76 +37,6 @@ std::vector<RecordStage> stagesOf(
   return out;
 }
 
-// Method R's detector: the circle grid, built once.
-class GridViewDetector final : public ViewDetector {
- public:
-  explicit GridViewDetector(const CircleGridTargetConfig& grid) : target_(grid) {}
-
-  ViewDetection detect(const std::string& /*camera*/, const CameraIntrinsics& intrinsics,
-                       const cv::Mat& image) const override {
-    ViewDetection v;
-    if (const auto why = sizeMismatch(intrinsics, image)) {
-      v.reason = *why;
-      return v;
-    }
-    CircleGridDetectorOptions opt;
-    opt.camera = intrinsics;
-    try {
-      const CircleGridDetection d = detectCircleGrid(image, target_, opt);
-      v.found = d.found();
-      for (const auto& c : d.circles)
-        v.circles.push_back({c.id, c.centre_px, c.centre_sigma_px, c.area_px});
-      // The detector's reason names the target already ("target absent: …").
-      if (!v.found) v.reason = d.reason.empty() ? "target not found" : d.reason;
-      if (v.found && d.circles.size() >= 4) {
-        std::vector<Eigen::Vector2d> plane, image_px;
-        for (const auto& c : d.circles) {
-          plane.push_back(target_.circle(c.id).centre_target.head<2>());
-          image_px.push_back(c.centre_px);
-        }
-        try {
-          v.T_cam_target = planarPoseInitial(intrinsics, plane, image_px);
-        } catch (const SolveError&) {
-          // A degenerate homography: no attitude for the guidance (the solve refines every
-          // pose itself and reports such a view).
-        }
-      }
-    } catch (const InputError& e) {
-      v.reason = e.what();
-    }
-    return v;
-  }
-
- private:
-  CircleGridTarget target_;
-};
-
-// Method L's detector: the bar, built once.
-class BarViewDetector final : public ViewDetector {
- public:
-  explicit BarViewDetector(const BarTargetConfig& bar) : target_(bar) {}
-
-  ViewDetection detect(const std::string& camera, const CameraIntrinsics& intrinsics,
-                       const cv::Mat& image) const override {
-    ViewDetection v;
-    if (const auto why = sizeMismatch(intrinsics, image)) {
-      v.reason = *why;
-      return v;
-    }
-    try {
-      LineDetection d = detectBar(image, target_, intrinsics, camera, -1);
-      v.found = true;
-      v.circles = std::move(d.view.circles);
-    } catch (const std::exception& e) {  // SolveError: no consistent bar; InputError: bad image
-      v.reason = std::string("bar not found: ") + e.what();
-    }
-    return v;
-  }
-
- private:
-  BarTarget target_;
-};
-
 // Method R (docs/design.md): the circle-grid plate moved along the rod, calib/pipeline/
 // rod_pipeline.hpp.
 class RodMethod final : public CalibrationMethod {
@@ -124,15 +44,17 @@ class RodMethod final : public CalibrationMethod {
   Method method() const override { return Method::R; }
   std::string targetName() const override { return "the target"; }
   std::unique_ptr<ViewDetector> detector(const TargetSpec& spec) const override {
-    return std::make_unique<GridViewDetector>(spec.grid);
+    return makeGridViewDetector(spec.grid);
   }
   int defaultMinPointsPerView() const override { return 20; }
 
-  CalibrationResult calibrate(const Session& s, const CalibrationOptions& o) const override {
+  CalibrationResult calibrate(const Session& s, const SessionDetections& detections,
+                              const CalibrationOptions& o) const override {
     RodPipelineOptions po;
     po.leave_one_out = o.leave_one_out;
+    po.solver.threads = o.threads;
     if (o.projected_centre_model) po.solver.centre_model = CentreModel::ProjectedCentre;
-    const RodPipelineResult r = solveRodSession(s, po);
+    const RodPipelineResult r = solveRodSession(s, detections, po);
     CalibrationResult out{rodResultRecord(s, r, o.leave_one_out, po.solver.centre_model)};
     out.record.stages = stagesOf(
         {{"closed form", &r.closed_form.extrinsics}, {"joint adjustment", &r.joint.extrinsics}});
@@ -157,16 +79,18 @@ class LineMethod final : public CalibrationMethod {
   std::string targetName() const override { return "the bar"; }
 
   std::unique_ptr<ViewDetector> detector(const TargetSpec& spec) const override {
-    return std::make_unique<BarViewDetector>(spec.bar);
+    return makeBarViewDetector(spec.bar);
   }
   // A camera sees only its range of the bar's points (the paper: 10 of 21): a view counts from
   // 6 (the detector needs 3; the rest check the 1-D projective map through them).
   int defaultMinPointsPerView() const override { return 6; }
 
-  CalibrationResult calibrate(const Session& s, const CalibrationOptions& o) const override {
+  CalibrationResult calibrate(const Session& s, const SessionDetections& detections,
+                              const CalibrationOptions& o) const override {
     LinePipelineOptions po;
     po.leave_one_out = o.leave_one_out;
-    const LinePipelineResult r = solveLineSession(s, po);
+    po.threads = o.threads;
+    const LinePipelineResult r = solveLineSession(s, detections, po);
     CalibrationResult out{lineResultRecord(s, r, o.leave_one_out)};
     out.record.stages = stagesOf(
         {{"linear solution", &r.report.linear}, {"bundle adjustment", &r.report.adjusted}});
@@ -193,6 +117,12 @@ const CalibrationMethod& calibrationMethod(Method m) {
     if (c->method() == m) return *c;
   throw std::logic_error("calibration method " + std::to_string(static_cast<int>(m)) +
                          " is not in the registry");
+}
+
+CalibrationResult calibrateSession(const Session& s, const CalibrationOptions& o) {
+  const CalibrationMethod& m = calibrationMethod(s.method);
+  const auto detector = m.detector({s.grid, s.bar});
+  return m.calibrate(s, detectSession(s, *detector, sessionCameraModels(s), o.threads), o);
 }
 
 }  // namespace spancal

@@ -6,7 +6,9 @@
 //
 //   target --detector()--> ViewDetector (the target's geometry built once)
 //   image --ViewDetector::detect()--> ViewDetection (a refusal is a value, with the reason)
-//   session --calibrate()--> CalibrationResult: the result record (solution + covariance, the
+//   session --detectSession()--> SessionDetections (calib/pipeline/session_detection.hpp: the
+//   views detected once; the service hands over those it made shot by shot)
+//   session + detections --calibrate()--> CalibrationResult: the result record (solution + covariance, the
 //   stages, checks, per-view residuals; calib/pipeline/result_records.hpp), what is written as
 //   solution.json and what the summary and the report are built from (no second solve)
 //   check session + committed extrinsics --check()--> SessionCheck (has the rig moved?
@@ -30,19 +32,10 @@
 #include "calib/io/result_record.hpp"
 #include "calib/io/session.hpp"
 #include "calib/optim/observation.hpp"
+#include "calib/pipeline/session_detection.hpp"
 #include "calib/sim/rig_simulation.hpp"
 
 namespace spancal {
-
-// One camera's image of the target, as any method detects it.
-struct ViewDetection {
-  bool found = false;
-  std::string reason;          // why not (empty when found)
-  CircleObservations circles;  // the target's points seen (ids 0-based)
-  // Method R: the plate's pose from the homography of the detected centres (an initial value,
-  // good to a degree: enough for the guidance's "too oblique"); none for the bar.
-  std::optional<Pose> T_cam_target;
-};
 
 // The target of a session or a configuration; each method reads its own part.
 struct TargetSpec {
@@ -55,6 +48,9 @@ struct CalibrationOptions {
   // Method R: centres modelled as projected circle centres (the papers' biased model) instead
   // of the imaged disc's centroid (docs/accuracy.md).
   bool projected_centre_model = false;
+  // Threads for the views' detection (calibrateSession) and leave-one-out (0: every core); the
+  // result is the same on any number.
+  int threads = 0;
 };
 
 // What calibrate() returns: the result record and nothing method-specific. The record
@@ -64,17 +60,6 @@ struct CalibrationOptions {
 // method. It is what `spancal solve` and the service write as solution.json.
 struct CalibrationResult {
   ResultRecord record;
-};
-
-// Detects one method's target in camera images. Built once per target by
-// CalibrationMethod::detector(); detect() is const and may be called from several threads.
-class ViewDetector {
- public:
-  virtual ~ViewDetector() = default;
-  // `camera` is the camera's name (method L's bar reads its point range by it); `intrinsics`
-  // sizes the image and gives the plate's pose.
-  virtual ViewDetection detect(const std::string& camera, const CameraIntrinsics& intrinsics,
-                               const cv::Mat& image) const = 0;
 };
 
 class CalibrationMethod {
@@ -88,9 +73,10 @@ class CalibrationMethod {
   // Circles a view needs to count, unless the configuration says otherwise: a grid's worth for
   // method R; for method L the bar's points within one camera's range.
   virtual int defaultMinPointsPerView() const = 0;
-  // Throws InputError (session, images) or SolveError (what is left cannot determine the
-  // extrinsics, naming the camera).
-  virtual CalibrationResult calibrate(const Session& session,
+  // The solve of a session from its views' detections (detectSession, or the service's). Reads
+  // no image. Throws InputError (session; detections that are not the session's views) or
+  // SolveError (what is left cannot determine the extrinsics, naming the camera).
+  virtual CalibrationResult calibrate(const Session& session, const SessionDetections& detections,
                                       const CalibrationOptions& options) const = 0;
   // The rig check of a check session against the committed extrinsics (docs/check.md). Throws
   // InputError (session, images, a committed file the check cannot use).
@@ -112,8 +98,8 @@ inline SessionCheck checkSession(const Session& s, const ExtrinsicsSolution& com
   return calibrationMethod(s.method).check(s, committed, o);
 }
 
-inline CalibrationResult calibrateSession(const Session& s, const CalibrationOptions& o = {}) {
-  return calibrationMethod(s.method).calibrate(s, o);
-}
+// The views detected with the session's intrinsics, then calibrate(). Throws InputError for an
+// unreadable image too.
+CalibrationResult calibrateSession(const Session& s, const CalibrationOptions& o = {});
 
 }  // namespace spancal

@@ -6,7 +6,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "calib/pipeline/calibration_method.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/report/report_builder.hpp"
 #include "calib/sim/line_session.hpp"

@@ -1,0 +1,1 @@
+spancal_add_test(test_calib_controller SOURCES test_calibration_method.cpp LIBS spancal_calib)
