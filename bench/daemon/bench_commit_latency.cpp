@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <thread>
@@ -70,10 +71,13 @@ bool waitFor(const std::function<bool()>& pred, int ms) {
   return true;
 }
 
+// The service's status (the reply's "status" object).
 std::optional<json> status(spancal::testing::ControlClient& c) {
   const auto line = c.request(R"({"cmd":"status"})");
   if (!line) return std::nullopt;
-  return json::parse(*line);
+  const json reply = json::parse(*line);
+  if (!reply.contains("status")) return std::nullopt;
+  return reply["status"];
 }
 
 struct SessionTime {
@@ -125,6 +129,7 @@ std::optional<SessionTime> runSession(DemoRig& rig, const DaemonConfig& config, 
             },
             30000))
       break;
+    if (std::getenv("BENCH_DEBUG")) std::fprintf(stderr, "status %s\n", s->dump().c_str());
     if ((*s)["phase"] != "waiting-confirm") break;
     rig.show((*s)["placement"].get<int>() - 1, (*s)["group"].get<std::string>());
     std::this_thread::sleep_for(std::chrono::milliseconds(60));  // past the confirm hold-off
@@ -150,6 +155,7 @@ std::optional<SessionTime> runSession(DemoRig& rig, const DaemonConfig& config, 
   std::optional<json> ended;
   while (auto line = watch.line(120000)) {
     const json e = json::parse(*line);
+    if (std::getenv("BENCH_DEBUG")) std::fprintf(stderr, "event %s\n", line->c_str());
     if (e.value("event", "") == "ended") {
       ended = e;
       break;
