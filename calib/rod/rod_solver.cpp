@@ -808,13 +808,4 @@ Pose fitRodPose(const RodInput& in, const std::vector<TargetView>& views,
   return poseFromPose6(rod);
 }
 
-std::string RodSolver::method() const {
-  return stage_ == Stage::Joint ? "R-joint" : "R-closed-form";
-}
-
-ExtrinsicsSolution RodSolver::solve() const {
-  return stage_ == Stage::Joint ? solveRodJoint(input_, options_).extrinsics
-                                : solveRodClosedForm(input_, options_).extrinsics;
-}
-
 }  // namespace spancal

@@ -37,7 +37,6 @@
 
 #include "calib/core/extrinsics.hpp"
 #include "calib/optim/covariance.hpp"
-#include "calib/optim/extrinsics_solver.hpp"
 #include "calib/optim/joint_covariance.hpp"
 #include "calib/rod/rod_problem.hpp"
 
@@ -129,20 +128,5 @@ std::vector<Matrix6d> rodCramerRaoBound(const RodInput& input, const RodParamete
 Pose fitRodPose(const RodInput& input, const std::vector<TargetView>& views,
                 const std::vector<Pose>& T_base_cam, const Pose& initial,
                 CentreModel model = CentreModel::AreaCentroid);
-
-// The ExtrinsicsSolver interface for method R.
-class RodSolver : public ExtrinsicsSolver {
- public:
-  enum class Stage { ClosedForm, Joint };
-  RodSolver(RodInput input, RodSolveOptions options, Stage stage = Stage::Joint)
-      : input_(std::move(input)), options_(options), stage_(stage) {}
-  std::string method() const override;
-  ExtrinsicsSolution solve() const override;
-
- private:
-  RodInput input_;
-  RodSolveOptions options_;
-  Stage stage_;
-};
 
 }  // namespace spancal

@@ -165,17 +165,14 @@ TEST(RodSolver, HuberLossResistsAnOutlier) {
   EXPECT_LT(er.rotation_arcsec, el.rotation_arcsec);
 }
 
-TEST(RodSolver, SolverInterface) {
+TEST(RodSolver, OnePlacementJointEqualsClosedForm) {
   const auto sim = makeRodCase(2, 1, 7, 0.05);
-  const RodSolver joint(sim.input, {});
-  const RodSolver cf(sim.input, {}, RodSolver::Stage::ClosedForm);
-  const ExtrinsicsSolver& a = joint;
-  EXPECT_EQ(a.method(), "R-joint");
-  EXPECT_EQ(a.solve().method, "R-joint");
-  EXPECT_EQ(cf.solve().method, "R-closed-form");
+  const ExtrinsicsSolution joint = solveRodJoint(sim.input).extrinsics;
+  const ExtrinsicsSolution cf = solveRodClosedForm(sim.input).extrinsics;
+  EXPECT_EQ(joint.method, "R-joint");
+  EXPECT_EQ(cf.method, "R-closed-form");
   // With one placement the joint fit is two independent pose fits: the same as the closed form.
-  EXPECT_LT(poseDifference(a.solve().cameras[1].T_base_cam, cf.solve().cameras[1].T_base_cam)
-                .translation_mm,
+  EXPECT_LT(poseDifference(joint.cameras[1].T_base_cam, cf.cameras[1].T_base_cam).translation_mm,
             1e-4);
 }
 
