@@ -14,6 +14,7 @@
 #include "calib/optim/prior_costs.hpp"
 #include "calib/optim/reprojection_costs.hpp"
 #include "calib/optim/solver_options.hpp"
+#include "calib/optim/weighted_passes.hpp"
 
 namespace spancal {
 
@@ -705,13 +706,12 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCame
       adjustLine(target, cameras, base, views, initial_T_base_cam, initial_placements, held);
   InputStart st;
   for (const auto& c : cameras) st.intrinsics[c.name] = c.intrinsics;
-  double sigma = std::max(first.sigma0_px, 1e-6);
   std::map<std::string, Pose> T = first.T_base_cam;
   std::vector<BarPlacement> P = first.placements;
   std::unique_ptr<Built> b;
   LinePriors book;
   LineBundleResult out;
-  for (int pass = 1;; ++pass) {
+  const WeightedPassesResult passes = runWeightedPasses(first.sigma0_px, [&](double sigma) {
     st.sigma_px = sigma;
     b = std::make_unique<Built>(build(target, cameras, base, views, T, P, options.huber_px, false,
                                       barModel(options.disc_centroid_model, options.disc_jacobian),
@@ -719,16 +719,14 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCame
     book = addLinePriors(*b, cameras, u, options);
     out = solveBuilt(*b, cameras, base, options, target);
     readRefined(*b, cameras, u, out.refined);
-    out.refined.passes = pass;
-    out.refined.residual_sigma_px = sigma;
     st.intrinsics = out.refined.intrinsics;
     st.scale = out.refined.spacing_scale;
     T = out.T_base_cam;
     P = out.placements;
-    const double next = std::max(out.sigma0_px, 1e-6);
-    if (std::abs(next / sigma - 1) < 0.02 || pass == 6) break;
-    sigma = next;
-  }
+    return out.sigma0_px;
+  });
+  out.refined.passes = passes.passes;
+  out.refined.residual_sigma_px = passes.sigma_px;
   if (options.covariance && !b->cams.empty()) weightedCovariance(*b, book, out);
   return out;
 }

@@ -13,6 +13,7 @@
 #include "calib/optim/prior_costs.hpp"
 #include "calib/optim/reprojection_costs.hpp"
 #include "calib/optim/solver_options.hpp"
+#include "calib/optim/weighted_passes.hpp"
 
 namespace spancal {
 namespace {
@@ -680,23 +681,20 @@ RodSolution adjustJoint(const RodInput& in, const Prepared& pp, const RodParamet
                      "): the image residuals give no noise scale to weigh the priors against");
   // Weighted passes until the residual scale the images are weighted with is the fit's own.
   RodParameters par = initial;
-  double sigma = std::max(sigma_px, 1e-6);
   std::unique_ptr<JointProblem> jp;
   PriorBook book;
-  for (int pass = 1;; ++pass) {
+  const WeightedPassesResult passes = runWeightedPasses(sigma_px, [&](double sigma) {
     jp = std::make_unique<JointProblem>(in, &state);
     buildJoint(*jp, in, pp, par, opt.centre_model, opt.huber_px, sigma);
     book = addPriors(*jp, in, opt);
     solveJoint(*jp, opt.max_iterations, "joint adjustment");
     par = parametersOf(*jp, pp.base);
     state = readRefined(*jp, in);
-    state.passes = pass;
-    state.residual_sigma_px = sigma;
     sol.extrinsics = describe(refinedRodInput(in, state), pp, par, opt.centre_model, "R-joint");
-    const double next = std::max(sol.extrinsics.sigma0_px, 1e-6);
-    if (std::abs(next / sigma - 1) < 0.02 || pass == 6) break;
-    sigma = next;
-  }
+    return sol.extrinsics.sigma0_px;
+  });
+  state.passes = passes.passes;
+  state.residual_sigma_px = passes.sigma_px;
   sol.parameters = par;
   sol.refined = state;
   if (opt.covariance) fillWeightedCovariance(sol, *jp, book, pp.base);
