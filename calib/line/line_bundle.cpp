@@ -9,7 +9,7 @@
 #include "calib/core/error.hpp"
 #include "calib/geometry/disc_projection.hpp"
 #include "calib/line/disc_centroid_jacobian.hpp"
-#include "calib/optim/covariance.hpp"
+#include "calib/optim/adjustment_covariance.hpp"
 #include "calib/optim/pose_math.hpp"
 #include "calib/optim/prior_costs.hpp"
 #include "calib/optim/reprojection_costs.hpp"
@@ -313,33 +313,37 @@ Built build(const BarTarget& target, const std::vector<NamedCamera>& cameras,
   return b;
 }
 
-// (J^T J)^-1 of the camera blocks, marginal over the placements (calib/optim/covariance.hpp),
-// in the perturbation convention of extrinsics.hpp.
-// `joint`: their joint covariance, times `scale`.
-std::map<std::string, Eigen::Matrix<double, 6, 6>> cameraCovariances(
-    Built& b, const std::string& who, JointCovariance* joint = nullptr, double scale = 1) {
-  CovarianceRequest req;
-  std::vector<JointBlockSpec> specs;
-  for (auto& [name, p6] : b.cams) {
-    specs.push_back(
-        {JointBlockSpec::Kind::CameraPose, name, 0, p6, static_cast<int>(req.blocks.size())});
-    req.blocks.push_back(p6.data());
-  }
-  std::vector<Matrix6d> c;
+// The adjustment covariance (calib/optim/adjustment_covariance.hpp) with what to check when the
+// data do not determine it.
+template <class F>
+AdjustmentCovariance withHint(F&& f) {
   try {
-    const CovarianceResult cr = normalEquationCovariance(*b.problem, req, who);
-    for (size_t i = 0; i < specs.size(); ++i)
-      c.push_back(pose6CovarianceToPerturbation(specs[i].pose6, cr.block(i, i)));
-    if (joint) *joint = jointCovarianceOf(cr, specs, scale);
+    return f();
   } catch (const SolveError& e) {
     throw SolveError(std::string(e.what()) +
                      "; check that each camera sees each of its placements with 3 or more points "
                      "and that the placements are not all parallel");
   }
-  std::map<std::string, Eigen::Matrix<double, 6, 6>> out;
-  size_t i = 0;
-  for (const auto& [name, p6] : b.cams) out[name] = c[i++];
+}
+
+std::vector<AdjustedPose> adjustedPoses(Built& b) {
+  std::vector<AdjustedPose> out;
+  for (auto& [name, p6] : b.cams) out.push_back({name, p6.data()});
   return out;
+}
+
+// Exact inputs: (JᵀJ)⁻¹ of the camera blocks, marginal over the placements, times `scale`
+// (σ0², or σ² for the bound), into `out`: covariance, given the intrinsics (the same), the
+// noise-only budget, the joint covariance.
+void exactCovariance(Built& b, const std::string& who, double scale, LineBundleResult& out) {
+  const AdjustmentCovariance a = withHint(
+      [&] { return unweightedAdjustmentCovariance(*b.problem, adjustedPoses(b), scale, who); });
+  out.joint_covariance = a.joint;
+  for (const auto& c : a.cameras) {
+    out.covariance[c.camera] = c.covariance;
+    out.covariance_given_intrinsics[c.camera] = c.covariance_given_intrinsics;
+    out.budget.push_back(c.budget);
+  }
 }
 
 }  // namespace
@@ -489,163 +493,44 @@ LineBundleResult solveBuilt(Built& b, const std::vector<NamedCamera>& cameras,
   return out;
 }
 
-// The residual blocks of the priors and the held inputs with a 1σ.
-struct LinePriors {
-  std::vector<ceres::ResidualBlockId> intrinsics, spacing;
-  std::vector<CovarianceRequest::Considered> considered;
-  std::vector<int> considered_source;  // 1 intrinsics, 3 spacing (ErrorBudget order)
-};
-
-LinePriors addLinePriors(Built& b, const std::vector<NamedCamera>& cameras,
-                         const LineUncertainty& u, const LineBundleOptions& opt) {
-  LinePriors book;
+AdjustmentPriors addLinePriors(Built& b, const std::vector<NamedCamera>& cameras,
+                               const LineUncertainty& u, const LineBundleOptions& opt) {
+  AdjustmentPriors book;
   for (const auto& c : cameras) {
     const auto it = u.intrinsics.find(c.name);
     if (it == u.intrinsics.end() || !(it->second.diagonal().maxCoeff() > 0)) continue;
-    const IntrinsicsCovariance& C = it->second;
     double* lin = b.lin.at(c.name).data();
-    double* dist = b.dist.at(c.name).data();
     if (!b.problem->HasParameterBlock(lin)) continue;
-    if (!opt.refine_intrinsics) {
-      book.considered.push_back({lin, C.topLeftCorner<5, 5>()});
-      book.considered.push_back({dist, C.bottomRightCorner<5, 5>()});
-      book.considered_source.insert(book.considered_source.end(), {1, 1});
-      continue;
-    }
-    std::array<double, 10> x0{};
-    const auto l0 = c.intrinsics.linearArray(), d0 = c.intrinsics.dist.asArray();
-    for (size_t i = 0; i < 5; ++i) x0[i] = l0[i], x0[5 + i] = d0[i];
-    for (int half = 0; half < 2; ++half) {
-      double* blk = half == 0 ? lin : dist;
-      std::vector<int> fixed;
-      for (int i = 0; i < 5; ++i)
-        if (!(C(5 * half + i, 5 * half + i) > 0)) fixed.push_back(i);
-      if (fixed.size() == 5) continue;
-      b.problem->SetParameterBlockVariable(blk);
-      if (!fixed.empty()) b.problem->SetManifold(blk, new ceres::SubsetManifold(5, fixed));
-    }
-    book.intrinsics.push_back(
-        b.problem->AddResidualBlock(IntrinsicsPrior::Create(x0, C), nullptr, lin, dist));
+    addIntrinsicsPrior(*b.problem, lin, b.dist.at(c.name).data(), c.intrinsics, it->second,
+                       opt.refine_intrinsics, book);
   }
-  if (u.spacing_scale_sigma > 0 && b.problem->HasParameterBlock(b.scale.get())) {
-    if (!opt.refine_spacing) {
-      book.considered.push_back(
-          {b.scale.get(),
-           Eigen::MatrixXd::Constant(1, 1, u.spacing_scale_sigma * u.spacing_scale_sigma)});
-      book.considered_source.push_back(3);
-    } else {
-      b.problem->SetParameterBlockVariable(b.scale.get());
-      book.spacing.push_back(b.problem->AddResidualBlock(
-          ScalarPrior::Create(1.0, u.spacing_scale_sigma), nullptr, b.scale.get()));
-    }
-  }
+  if (u.spacing_scale_sigma > 0 && b.problem->HasParameterBlock(b.scale.get()))
+    addScalarPrior(*b.problem, b.scale.get(), 1.0, u.spacing_scale_sigma, opt.refine_spacing,
+                   InputSource::Target, book);
   return book;
 }
 
 // Covariance of the weighted problem (image residuals already scaled by 1/σ_d², priors
 // whitened), marginal over every refined input plus the held inputs' consider terms, and the
 // error budget by source.
-void weightedCovariance(Built& b, const LinePriors& book, LineBundleResult& out) {
-  CovarianceRequest req;
-  std::vector<std::string> names;
-  for (auto& [name, p6] : b.cams) {
-    req.blocks.push_back(p6.data());
-    names.push_back(name);
-  }
-  const size_t n_pose = req.blocks.size();
-  std::vector<JointBlockSpec> specs;
-  for (size_t i = 0; i < names.size(); ++i)
-    specs.push_back(
-        {JointBlockSpec::Kind::CameraPose, names[i], 0, b.cams.at(names[i]), static_cast<int>(i)});
-  auto estimated = [&](const double* blk) {
-    return b.problem->HasParameterBlock(blk) && !b.problem->IsParameterBlockConstant(blk);
-  };
-  std::vector<std::string> cams_k;
+void weightedCovariance(Built& b, const AdjustmentPriors& book, LineBundleResult& out) {
+  AdjustedInputs inputs;
   for (auto& [name, l] : b.lin)
-    if (b.problem->HasParameterBlock(l.data())) {
-      if (estimated(l.data()) || estimated(b.dist.at(name).data()))
-        specs.push_back(
-            {JointBlockSpec::Kind::Intrinsics, name, 0, {}, static_cast<int>(req.blocks.size())});
-      req.blocks.push_back(l.data());
-      req.blocks.push_back(b.dist.at(name).data());
-      cams_k.push_back(name);
-    }
-  const size_t n_before_scale = req.blocks.size();
-  if (estimated(b.scale.get())) {  // joint covariance only
-    specs.push_back({JointBlockSpec::Kind::Scale, "", 0, {}, static_cast<int>(req.blocks.size())});
-    req.blocks.push_back(b.scale.get());
+    if (b.problem->HasParameterBlock(l.data()))
+      inputs.intrinsics.push_back({name, l.data(), b.dist.at(name).data()});
+  inputs.scale = b.scale.get();
+  const AdjustmentCovariance a = withHint([&] {
+    return weightedAdjustmentCovariance(*b.problem, adjustedPoses(b), inputs, b.image_residuals,
+                                        book, "method L bundle adjustment");
+  });
+  out.joint_covariance = a.joint;
+  for (const auto& c : a.cameras) {
+    out.covariance[c.camera] = c.covariance;
+    out.covariance_given_intrinsics[c.camera] = c.covariance_given_intrinsics;
+    out.budget.push_back(c.budget);
   }
-  req.sources.push_back({b.image_residuals, 1.0});
-  req.sources.push_back({book.intrinsics, 1.0});
-  req.sources.push_back({book.spacing, 1.0});
-  req.considered = book.considered;
-  CovarianceResult cr;
-  try {
-    cr = normalEquationCovariance(*b.problem, req, "method L bundle adjustment");
-  } catch (const SolveError& e) {
-    throw SolveError(std::string(e.what()) +
-                     "; check that each camera sees each of its placements with 3 or more points "
-                     "and that the placements are not all parallel");
-  }
-  out.joint_covariance = jointCovarianceOf(cr, specs);
-  // Held intrinsics' consider terms out: the joint covariance given the intrinsics' values.
-  Eigen::MatrixXd held = cr.covariance;
-  for (size_t k = 0; k < book.considered.size(); ++k)
-    if (book.considered_source[k] == 1) held -= cr.by_source[3 + k];
-  // The intrinsics' rows (not the scale's after them): what "given the intrinsics" conditions on.
-  const Eigen::Index end = n_before_scale < cr.offset.size()
-                               ? cr.offset[n_before_scale]
-                               : static_cast<Eigen::Index>(held.rows());
-  const Eigen::Index u0 = n_pose < cr.offset.size() ? cr.offset[n_pose] : end;
-  const Eigen::Index nu = end - u0;
-  for (size_t i = 0; i < names.size(); ++i) {
-    const Pose6& p = b.cams.at(names[i]);
-    auto part = [&](const Eigen::MatrixXd& M) {
-      return pose6CovarianceToPerturbation(p, M.block(cr.offset[i], cr.offset[i], 6, 6));
-    };
-    const Matrix6d C = part(cr.covariance);
-    out.covariance[names[i]] = C;
-    out.covariance_given_intrinsics[names[i]] = pose6CovarianceToPerturbation(
-        p, conditionalCovariance(held.block(cr.offset[i], cr.offset[i], 6, 6),
-                                 held.block(cr.offset[i], u0, 6, nu), held.block(u0, u0, nu, nu)));
-    std::array<Matrix6d, 4> by{Matrix6d::Zero(), Matrix6d::Zero(), Matrix6d::Zero(),
-                               Matrix6d::Zero()};
-    by[0] = part(cr.by_source[0]);
-    by[1] = part(cr.by_source[1]);
-    by[3] = part(cr.by_source[2]);
-    for (size_t k = 0; k < book.considered.size(); ++k)
-      by[static_cast<size_t>(book.considered_source[k])] += part(cr.by_source[3 + k]);
-    ErrorBudget e;
-    e.camera = names[i];
-    const CameraSigma s_noise = cameraSigma(by[0]), s_intr = cameraSigma(by[1]),
-                      s_target = cameraSigma(by[3]), s_total = cameraSigma(C);
-    e.noise_arcsec = s_noise.rotation_arcsec, e.noise_mm = s_noise.translation_mm;
-    e.intrinsics_arcsec = s_intr.rotation_arcsec, e.intrinsics_mm = s_intr.translation_mm;
-    e.target_arcsec = s_target.rotation_arcsec, e.target_mm = s_target.translation_mm;
-    e.total_arcsec = s_total.rotation_arcsec, e.total_mm = s_total.translation_mm;
-    out.budget.push_back(e);
-  }
-  for (size_t k = 0; k < cams_k.size(); ++k) {
-    IntrinsicsCovariance K;
-    const size_t l = n_pose + 2 * k, d = l + 1;
-    K.topLeftCorner<5, 5>() = cr.block(l, l);
-    K.topRightCorner<5, 5>() = cr.block(l, d);
-    K.bottomLeftCorner<5, 5>() = cr.block(d, l);
-    K.bottomRightCorner<5, 5>() = cr.block(d, d);
-    out.refined.intrinsics_covariance[cams_k[k]] = K;
-  }
-}
-
-void noiseOnlyBudget(LineBundleResult& out) {
-  for (const auto& [name, C] : out.covariance) {
-    out.covariance_given_intrinsics[name] = C;  // exact intrinsics
-    ErrorBudget e;
-    e.camera = name;
-    const CameraSigma s_total = cameraSigma(C);
-    e.total_arcsec = e.noise_arcsec = s_total.rotation_arcsec;
-    e.total_mm = e.noise_mm = s_total.translation_mm;
-    out.budget.push_back(e);
-  }
+  for (size_t k = 0; k < inputs.intrinsics.size(); ++k)
+    out.refined.intrinsics_covariance[inputs.intrinsics[k].camera] = a.intrinsics[k];
 }
 
 // The refined inputs of a pass with input blocks, and their shifts in prior σ.
@@ -690,13 +575,8 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCame
               options.huber_px, false, barModel(options.disc_centroid_model, options.disc_jacobian),
               options.roll_prior_rad);
     LineBundleResult out = solveBuilt(b, cameras, base, options, target);
-    if (options.covariance && !options.fix_cameras && !b.cams.empty()) {
-      const double s2 = out.sigma0_px * out.sigma0_px;
-      for (const auto& [name, C] :
-           cameraCovariances(b, "method L bundle adjustment", &out.joint_covariance, s2))
-        out.covariance[name] = C * s2;
-      noiseOnlyBudget(out);
-    }
+    if (options.covariance && !options.fix_cameras && !b.cams.empty())
+      exactCovariance(b, "method L bundle adjustment", out.sigma0_px * out.sigma0_px, out);
     return out;
   }
   // The given inputs held first: the residual scale to weigh the priors against, and a start.
@@ -709,7 +589,7 @@ LineBundleResult adjustLine(const BarTarget& target, const std::vector<NamedCame
   std::map<std::string, Pose> T = first.T_base_cam;
   std::vector<BarPlacement> P = first.placements;
   std::unique_ptr<Built> b;
-  LinePriors book;
+  AdjustmentPriors book;
   LineBundleResult out;
   const WeightedPassesResult passes = runWeightedPasses(first.sigma0_px, [&](double sigma) {
     st.sigma_px = sigma;
@@ -741,7 +621,7 @@ std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
     st.sigma_px = sigma_px;
     Built b = build(target, cameras, base, views, T_base_cam, placements, 0, true,
                     barModel(disc_centroid_model, options.disc_jacobian), 0.0, &st);
-    const LinePriors book = addLinePriors(b, cameras, u, options);
+    const AdjustmentPriors book = addLinePriors(b, cameras, u, options);
     LineBundleResult r;
     weightedCovariance(b, book, r);
     return r.covariance;
@@ -749,9 +629,9 @@ std::map<std::string, Eigen::Matrix<double, 6, 6>> lineCramerRao(
   Built b = build(target, cameras, base, views, T_base_cam, placements, 0, true,
                   barModel(disc_centroid_model, options.disc_jacobian),
                   disc_centroid_model ? LineBundleOptions{}.roll_prior_rad : 0.0);
-  auto out = cameraCovariances(b, "method L Cramer-Rao bound");
-  for (auto& [name, C] : out) C *= sigma_px * sigma_px;
-  return out;
+  LineBundleResult r;
+  exactCovariance(b, "method L Cramer-Rao bound", sigma_px * sigma_px, r);
+  return r.covariance;
 }
 
 }  // namespace spancal

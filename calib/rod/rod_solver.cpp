@@ -9,8 +9,8 @@
 
 #include "calib/core/error.hpp"
 #include "calib/geometry/point_set_alignment.hpp"
+#include "calib/optim/adjustment_covariance.hpp"
 #include "calib/optim/pose_refinement.hpp"
-#include "calib/optim/prior_costs.hpp"
 #include "calib/optim/reprojection_costs.hpp"
 #include "calib/optim/solver_options.hpp"
 #include "calib/optim/weighted_passes.hpp"
@@ -193,75 +193,27 @@ void buildJoint(JointProblem& jp, const RodInput& in, const Prepared& pp, const 
   holdSharedBlocks(jp);
 }
 
-// The residual blocks and held blocks of the inputs with a stated 1σ.
-struct PriorBook {
-  std::vector<std::vector<ceres::ResidualBlockId>> intrinsics;  // per camera
-  std::vector<ceres::ResidualBlockId> rod, plate;
-  std::vector<CovarianceRequest::Considered> considered;  // held inputs with a 1σ
-  std::vector<int> considered_source;                     // 0 intrinsics, 1 rod, 2 plate
-  std::vector<std::array<bool, 10>> intrinsics_free;      // per camera: refined components
-};
-
 // Frees the refined inputs with their priors (the problem holds every shared block constant
 // after buildJoint); records the held ones with a 1σ for the covariance.
-PriorBook addPriors(JointProblem& jp, const RodInput& in, const RodSolveOptions& opt) {
+AdjustmentPriors addPriors(JointProblem& jp, const RodInput& in, const RodSolveOptions& opt) {
   const RodUncertainty& u = in.uncertainty;
-  PriorBook book;
-  book.intrinsics.resize(in.cameras.size());
-  book.intrinsics_free.assign(in.cameras.size(), {});
+  AdjustmentPriors book;
   for (size_t k = 0; k < u.intrinsics.size(); ++k) {
     const IntrinsicsCovariance& C = u.intrinsics[k];
     if (!(C.diagonal().maxCoeff() > 0) || !jp.problem.HasParameterBlock(jp.lin[k].data())) continue;
-    if (!opt.refine_intrinsics) {
-      book.considered.push_back({jp.lin[k].data(), C.topLeftCorner<5, 5>()});
-      book.considered_source.push_back(0);
-      book.considered.push_back({jp.dist[k].data(), C.bottomRightCorner<5, 5>()});
-      book.considered_source.push_back(0);
-      continue;
-    }
-    std::array<double, 10> x0{};
-    const CameraIntrinsics& given = in.cameras[k].intrinsics;
-    const auto l0 = given.linearArray(), d0 = given.dist.asArray();
-    for (size_t i = 0; i < 5; ++i) x0[i] = l0[i], x0[5 + i] = d0[i];
-    for (int half = 0; half < 2; ++half) {
-      double* b = half == 0 ? jp.lin[k].data() : jp.dist[k].data();
-      std::vector<int> fixed;
-      for (int i = 0; i < 5; ++i) {
-        const bool free = C(5 * half + i, 5 * half + i) > 0;
-        book.intrinsics_free[k][static_cast<size_t>(5 * half + i)] = free;
-        if (!free) fixed.push_back(i);
-      }
-      if (fixed.size() == 5) continue;  // stays constant
-      jp.problem.SetParameterBlockVariable(b);
-      if (!fixed.empty()) jp.problem.SetManifold(b, new ceres::SubsetManifold(5, fixed));
-    }
-    book.intrinsics[k].push_back(jp.problem.AddResidualBlock(
-        IntrinsicsPrior::Create(x0, C), nullptr, jp.lin[k].data(), jp.dist[k].data()));
+    addIntrinsicsPrior(jp.problem, jp.lin[k].data(), jp.dist[k].data(), in.cameras[k].intrinsics, C,
+                       opt.refine_intrinsics, book);
   }
   for (size_t g = 1; g < u.group_offset_sigma_mm.size(); ++g) {
     const double sg = u.group_offset_sigma_mm[g];
     double* b = &jp.offset[g];
     if (!(sg > 0) || !jp.problem.HasParameterBlock(b)) continue;
-    if (!opt.refine_rod_offsets) {
-      book.considered.push_back({b, Eigen::MatrixXd::Constant(1, 1, sg * sg)});
-      book.considered_source.push_back(1);
-      continue;
-    }
-    jp.problem.SetParameterBlockVariable(b);
-    book.rod.push_back(jp.problem.AddResidualBlock(
-        ScalarPrior::Create(in.rod.group_offsets_mm[g], sg), nullptr, b));
+    addScalarPrior(jp.problem, b, in.rod.group_offsets_mm[g], sg, opt.refine_rod_offsets,
+                   InputSource::Rod, book);
   }
-  if (u.plate_scale_sigma > 0 && jp.problem.HasParameterBlock(&jp.scale)) {
-    if (!opt.refine_plate_scale) {
-      book.considered.push_back(
-          {&jp.scale, Eigen::MatrixXd::Constant(1, 1, u.plate_scale_sigma * u.plate_scale_sigma)});
-      book.considered_source.push_back(2);
-    } else {
-      jp.problem.SetParameterBlockVariable(&jp.scale);
-      book.plate.push_back(jp.problem.AddResidualBlock(
-          ScalarPrior::Create(1.0, u.plate_scale_sigma), nullptr, &jp.scale));
-    }
-  }
+  if (u.plate_scale_sigma > 0 && jp.problem.HasParameterBlock(&jp.scale))
+    addScalarPrior(jp.problem, &jp.scale, 1.0, u.plate_scale_sigma, opt.refine_plate_scale,
+                   InputSource::Target, book);
   return book;
 }
 
@@ -404,29 +356,41 @@ Pose alignCameras(const RodInput& in, const Prepared& pp, const std::vector<RodV
   }
 }
 
-// Exact inputs: the joint covariance of the poses (times σ0², `scale`) and each camera's 6×6
-// from the same factorisation.
-void fillCovariance(ExtrinsicsSolution& s, JointProblem& jp, int base, double scale,
-                    JointCovariance& joint) {
-  CovarianceRequest req;
-  std::vector<JointBlockSpec> specs;
-  std::vector<size_t> which;
+// The non-base cameras' pose blocks, in camera order.
+std::vector<AdjustedPose> adjustedPoses(JointProblem& jp, const ExtrinsicsSolution& s, int base) {
+  std::vector<AdjustedPose> out;
   for (size_t c = 0; c < jp.cam.size(); ++c)
-    if (static_cast<int>(c) != base) {
-      specs.push_back({JointBlockSpec::Kind::CameraPose, s.cameras[c].camera, 0, jp.cam[c],
-                       static_cast<int>(req.blocks.size())});
-      req.blocks.push_back(jp.cam[c].data());
-      which.push_back(c);
-    }
-  const CovarianceResult cr =
-      normalEquationCovariance(jp.problem, req, "method R joint adjustment");
-  joint = jointCovarianceOf(cr, specs, scale);
-  for (size_t k = 0; k < which.size(); ++k) {
-    CameraExtrinsics& e = s.cameras[which[k]];
-    e.covariance = pose6CovarianceToPerturbation(jp.cam[which[k]], cr.block(k, k)) * scale;
+    if (static_cast<int>(c) != base) out.push_back({s.cameras[c].camera, jp.cam[c].data()});
+  return out;
+}
+
+// The covariance, its parts and the budget into the solution's cameras (calib/optim/
+// adjustment_covariance.hpp), the intrinsics' blocks when the problem had them.
+void recordCovariance(RodSolution& sol, const AdjustmentCovariance& a, int base) {
+  sol.joint_covariance = a.joint;
+  for (size_t c = 0, i = 0; c < sol.extrinsics.cameras.size(); ++c) {
+    CameraExtrinsics& e = sol.extrinsics.cameras[c];
+    if (c < a.intrinsics.size()) e.intrinsics_covariance = a.intrinsics[c];
+    if (static_cast<int>(c) == base) continue;
+    const AdjustedCameraCovariance& k = a.cameras[i++];
+    e.covariance = k.covariance;
+    e.covariance_given_intrinsics = k.covariance_given_intrinsics;
+    e.has_covariance_given_intrinsics = true;
     e.sigma_rotation_arcsec = sigmaRotationArcsec(e.covariance);
     e.sigma_translation_mm = sigmaTranslationMm(e.covariance);
+    sol.budget.push_back(k.budget);
+    e.has_budget = true;
+    e.budget = k.budget;
   }
+}
+
+// Exact inputs: the poses' covariance (JᵀJ)⁻¹ times `scale` (σ0², or σ² for the bound).
+void fillCovariance(RodSolution& sol, JointProblem& jp, int base, double scale) {
+  recordCovariance(
+      sol,
+      unweightedAdjustmentCovariance(jp.problem, adjustedPoses(jp, sol.extrinsics, base), scale,
+                                     "method R joint adjustment"),
+      base);
 }
 
 }  // namespace
@@ -512,109 +476,23 @@ RodInput refinedRodInput(const RodInput& in, const RodRefinedInputs& r) {
 
 namespace {
 
-// Covariance of the non-base cameras' T_base_cam of a weighted problem (image residuals already
-// scaled by 1/σ_d² in their loss, priors whitened): H^-1 marginal over every refined input, plus
-// the consider terms of the held ones, split by source into the error budget.
-void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const PriorBook& book, int base) {
-  CovarianceRequest req;
-  std::vector<size_t> which;
+// Covariance of a weighted problem (image residuals already scaled by 1/σ_d² in their loss,
+// priors whitened): H⁻¹ marginal over every refined input, plus the consider terms of the held
+// ones, split by source into the error budget.
+void fillWeightedCovariance(RodSolution& sol, JointProblem& jp, const AdjustmentPriors& book,
+                            int base) {
+  AdjustedInputs inputs;
   for (size_t c = 0; c < jp.cam.size(); ++c)
-    if (static_cast<int>(c) != base) {
-      req.blocks.push_back(jp.cam[c].data());
-      which.push_back(c);
-    }
-  // Then every camera's intrinsics (lin, dist): their covariance after the adjustment.
-  const size_t n_pose = req.blocks.size();
-  std::vector<JointBlockSpec> specs;
-  for (size_t i = 0; i < which.size(); ++i)
-    specs.push_back({JointBlockSpec::Kind::CameraPose, sol.extrinsics.cameras[which[i]].camera, 0,
-                     jp.cam[which[i]], static_cast<int>(i)});
-  auto estimated = [&](const double* b) {
-    return jp.problem.HasParameterBlock(b) && !jp.problem.IsParameterBlockConstant(b);
-  };
-  for (size_t c = 0; c < jp.cam.size(); ++c) {
-    if (estimated(jp.lin[c].data()) || estimated(jp.dist[c].data()))
-      specs.push_back({JointBlockSpec::Kind::Intrinsics,
-                       sol.extrinsics.cameras[c].camera,
-                       0,
-                       {},
-                       static_cast<int>(req.blocks.size())});
-    req.blocks.push_back(jp.lin[c].data());
-    req.blocks.push_back(jp.dist[c].data());
-  }
-  // The refined rod offsets and plate scale (joint covariance only).
+    inputs.intrinsics.push_back(
+        {sol.extrinsics.cameras[c].camera, jp.lin[c].data(), jp.dist[c].data()});
   for (size_t g = 0; g < jp.offset.size(); ++g)
-    if (estimated(&jp.offset[g])) {
-      specs.push_back({JointBlockSpec::Kind::Offset,
-                       "",
-                       static_cast<int>(g),
-                       {},
-                       static_cast<int>(req.blocks.size())});
-      req.blocks.push_back(&jp.offset[g]);
-    }
-  if (estimated(&jp.scale)) {
-    specs.push_back({JointBlockSpec::Kind::Scale, "", 0, {}, static_cast<int>(req.blocks.size())});
-    req.blocks.push_back(&jp.scale);
-  }
-  // Sources: 0 image residuals, 1 intrinsics priors, 2 rod, 3 plate; then the considered.
-  req.sources.push_back({jp.image_residuals, 1.0});
-  std::vector<ceres::ResidualBlockId> intr;
-  for (const auto& v : book.intrinsics) intr.insert(intr.end(), v.begin(), v.end());
-  req.sources.push_back({intr, 1.0});
-  req.sources.push_back({book.rod, 1.0});
-  req.sources.push_back({book.plate, 1.0});
-  req.considered = book.considered;
-  const CovarianceResult cr =
-      normalEquationCovariance(jp.problem, req, "method R joint adjustment");
-  sol.joint_covariance = jointCovarianceOf(cr, specs);
-  // Held intrinsics' consider terms out: the joint covariance given the intrinsics' values.
-  Eigen::MatrixXd held = cr.covariance;
-  for (size_t k = 0; k < book.considered.size(); ++k)
-    if (book.considered_source[k] == 0) held -= cr.by_source[4 + k];
-  // The intrinsics' rows (not the offsets' and scale's after them): what "given the
-  // intrinsics" conditions on.
-  const Eigen::Index u0 = cr.offset[n_pose], nu = cr.offset[n_pose + 2 * jp.cam.size() - 1] +
-                                                  cr.size[n_pose + 2 * jp.cam.size() - 1] - u0;
-  for (size_t i = 0; i < which.size(); ++i) {
-    const Pose6& p = jp.cam[which[i]];
-    auto part = [&](const Eigen::MatrixXd& M) {
-      return pose6CovarianceToPerturbation(p, M.block(cr.offset[i], cr.offset[i], 6, 6));
-    };
-    CameraExtrinsics& e = sol.extrinsics.cameras[which[i]];
-    e.covariance = part(cr.covariance);
-    e.covariance_given_intrinsics = pose6CovarianceToPerturbation(
-        p, conditionalCovariance(held.block(cr.offset[i], cr.offset[i], 6, 6),
-                                 held.block(cr.offset[i], u0, 6, nu), held.block(u0, u0, nu, nu)));
-    e.has_covariance_given_intrinsics = true;
-    e.sigma_rotation_arcsec = sigmaRotationArcsec(e.covariance);
-    e.sigma_translation_mm = sigmaTranslationMm(e.covariance);
-    std::array<Matrix6d, 4> by{Matrix6d::Zero(), Matrix6d::Zero(), Matrix6d::Zero(),
-                               Matrix6d::Zero()};
-    for (size_t k = 0; k < 4; ++k) by[k] = part(cr.by_source[k]);
-    for (size_t k = 0; k < book.considered.size(); ++k)
-      by[static_cast<size_t>(book.considered_source[k]) + 1] += part(cr.by_source[4 + k]);
-    const CameraSigma s_noise = cameraSigma(by[0]), s_intr = cameraSigma(by[1]),
-                      s_rod = cameraSigma(by[2]), s_target = cameraSigma(by[3]),
-                      s_total = cameraSigma(e.covariance);
-    ErrorBudget b;
-    b.camera = e.camera;
-    b.noise_arcsec = s_noise.rotation_arcsec, b.noise_mm = s_noise.translation_mm;
-    b.intrinsics_arcsec = s_intr.rotation_arcsec, b.intrinsics_mm = s_intr.translation_mm;
-    b.rod_arcsec = s_rod.rotation_arcsec, b.rod_mm = s_rod.translation_mm;
-    b.target_arcsec = s_target.rotation_arcsec, b.target_mm = s_target.translation_mm;
-    b.total_arcsec = s_total.rotation_arcsec, b.total_mm = s_total.translation_mm;
-    sol.budget.push_back(b);
-    e.has_budget = true;
-    e.budget = b;
-  }
-  for (size_t c = 0; c < jp.cam.size(); ++c) {
-    IntrinsicsCovariance& K = sol.extrinsics.cameras[c].intrinsics_covariance;
-    const size_t l = n_pose + 2 * c, d = l + 1;
-    K.topLeftCorner<5, 5>() = cr.block(l, l);
-    K.topRightCorner<5, 5>() = cr.block(l, d);
-    K.bottomLeftCorner<5, 5>() = cr.block(d, l);
-    K.bottomRightCorner<5, 5>() = cr.block(d, d);
-  }
+    inputs.group_offsets.push_back({static_cast<int>(g), &jp.offset[g]});
+  inputs.scale = &jp.scale;
+  recordCovariance(
+      sol,
+      weightedAdjustmentCovariance(jp.problem, adjustedPoses(jp, sol.extrinsics, base), inputs,
+                                   jp.image_residuals, book, "method R joint adjustment"),
+      base);
 }
 
 // The refined intrinsics and their shifts into the solution's cameras.
@@ -625,24 +503,6 @@ void recordInputs(RodSolution& sol, const RodInput& in, const RodSolveOptions& o
     e.intrinsics_shift_sigma = sol.refined.intrinsics_shift_sigma[c];
     e.intrinsics_refined = opt.refine_intrinsics && c < in.uncertainty.intrinsics.size() &&
                            in.uncertainty.intrinsics[c].diagonal().maxCoeff() > 0;
-  }
-}
-
-// Noise-only budget of an adjustment without stated input uncertainty.
-void noiseBudget(RodSolution& sol, int base) {
-  for (size_t c = 0; c < sol.extrinsics.cameras.size(); ++c) {
-    if (static_cast<int>(c) == base) continue;
-    const CameraExtrinsics& e = sol.extrinsics.cameras[c];
-    ErrorBudget b;
-    b.camera = e.camera;
-    const CameraSigma s_total = cameraSigma(e.covariance);
-    b.total_arcsec = b.noise_arcsec = s_total.rotation_arcsec;
-    b.total_mm = b.noise_mm = s_total.translation_mm;
-    sol.budget.push_back(b);
-    sol.extrinsics.cameras[c].has_budget = true;
-    sol.extrinsics.cameras[c].budget = b;
-    sol.extrinsics.cameras[c].covariance_given_intrinsics = e.covariance;  // exact intrinsics
-    sol.extrinsics.cameras[c].has_covariance_given_intrinsics = true;
   }
 }
 
@@ -669,9 +529,7 @@ RodSolution adjustJoint(const RodInput& in, const Prepared& pp, const RodParamet
       if (sol.extrinsics.dof <= 0)
         throw SolveError("method R joint adjustment: no redundancy (dof = " +
                          std::to_string(sol.extrinsics.dof) + "), covariance undefined");
-      fillCovariance(sol.extrinsics, jp, pp.base,
-                     sol.extrinsics.sigma0_px * sol.extrinsics.sigma0_px, sol.joint_covariance);
-      noiseBudget(sol, pp.base);
+      fillCovariance(sol, jp, pp.base, sol.extrinsics.sigma0_px * sol.extrinsics.sigma0_px);
     }
     recordInputs(sol, in, opt);
     return sol;
@@ -682,7 +540,7 @@ RodSolution adjustJoint(const RodInput& in, const Prepared& pp, const RodParamet
   // Weighted passes until the residual scale the images are weighted with is the fit's own.
   RodParameters par = initial;
   std::unique_ptr<JointProblem> jp;
-  PriorBook book;
+  AdjustmentPriors book;
   const WeightedPassesResult passes = runWeightedPasses(sigma_px, [&](double sigma) {
     jp = std::make_unique<JointProblem>(in, &state);
     buildJoint(*jp, in, pp, par, opt.centre_model, opt.huber_px, sigma);
@@ -754,12 +612,12 @@ std::vector<Matrix6d> rodCramerRaoBound(const RodInput& in, const RodParameters&
   s.extrinsics = describe(in, pp, at, model, "R-cramer-rao");
   if (in.uncertainty.any()) {
     buildJoint(jp, in, pp, at, model, 0, sigma_px);
-    const PriorBook book = addPriors(jp, in, options);
+    const AdjustmentPriors book = addPriors(jp, in, options);
     fillWeightedCovariance(s, jp, book, pp.base);
   } else {
     jp.poses_only = true;
     buildJoint(jp, in, pp, at, model, 0);
-    fillCovariance(s.extrinsics, jp, pp.base, sigma_px * sigma_px, s.joint_covariance);
+    fillCovariance(s, jp, pp.base, sigma_px * sigma_px);
   }
   std::vector<Matrix6d> out;
   for (const auto& c : s.extrinsics.cameras) out.push_back(c.covariance);

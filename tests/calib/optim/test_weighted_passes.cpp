@@ -64,29 +64,32 @@ TEST(WeightedPasses, StopsAfterTheLastPassWhenItDoesNotSettle) {
   EXPECT_DOUBLE_EQ(r.sigma0_px, 0.01);
 }
 
-TEST(WeightedPasses, NoWeightBelowTheFloor) {
-  // Noise-free data: a start of 0 and fits with σ0 = 0 are weighted with the floor, and the
-  // passes settle there instead of dividing by zero.
+// The weights of the passes from `start` when every fit returns σ0 = 0 (noise-free data).
+std::vector<double> weightsOnNoiseFreeData(double start, WeightedPassesResult& r) {
   std::vector<double> weights;
-  const auto r = runWeightedPasses(0.0, [&](double sigma) {
+  r = runWeightedPasses(start, [&](double sigma) {
     weights.push_back(sigma);
     return 0.0;
   });
-  ASSERT_EQ(weights.size(), 1u);
-  EXPECT_EQ(weights[0], kWeightedPassSigmaFloorPx);
+  return weights;
+}
+
+TEST(WeightedPasses, NoWeightBelowTheFloor) {
+  // A start of 0 and fits with σ0 = 0 are weighted with the floor, and the passes settle there
+  // instead of dividing by zero.
+  WeightedPassesResult r;
+  const std::vector<double> w0 = weightsOnNoiseFreeData(0.0, r);
+  ASSERT_EQ(w0.size(), 1u);
+  EXPECT_EQ(w0[0], kWeightedPassSigmaFloorPx);
   EXPECT_EQ(r.passes, 1);
   EXPECT_EQ(r.sigma_px, kWeightedPassSigmaFloorPx);
   EXPECT_EQ(r.sigma0_px, kWeightedPassSigmaFloorPx);
   // From a real start, a σ0 of 0 sends the next pass to the floor.
-  weights.clear();
-  const auto s = runWeightedPasses(0.03, [&](double sigma) {
-    weights.push_back(sigma);
-    return 0.0;
-  });
-  ASSERT_EQ(weights.size(), 2u);
-  EXPECT_EQ(weights[1], kWeightedPassSigmaFloorPx);
-  EXPECT_EQ(s.passes, 2);
-  EXPECT_TRUE(std::isfinite(1 / (s.sigma_px * s.sigma_px)));
+  const std::vector<double> w1 = weightsOnNoiseFreeData(0.03, r);
+  ASSERT_EQ(w1.size(), 2u);
+  EXPECT_EQ(w1[1], kWeightedPassSigmaFloorPx);
+  EXPECT_EQ(r.passes, 2);
+  EXPECT_TRUE(std::isfinite(1 / (r.sigma_px * r.sigma_px)));
 }
 
 }  // namespace
