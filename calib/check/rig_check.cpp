@@ -11,6 +11,7 @@
 #include "calib/check/check_inputs.hpp"
 #include "calib/check/chi_square.hpp"
 #include "calib/core/error.hpp"
+#include "calib/optim/camera_chain.hpp"
 #include "calib/optim/pose_refinement.hpp"
 
 namespace spancal {
@@ -18,24 +19,22 @@ namespace {
 
 using namespace check_detail;
 
-// Cameras reachable from the base through placements both saw.
+// Cameras reachable from the base through placements both saw (empty when the base saw none).
 std::set<std::string> linkedToBase(const std::vector<TargetView>& views, const std::string& base) {
-  std::map<int, std::set<std::string>> by_placement;
-  for (const auto& v : views) by_placement[v.placement].insert(v.camera);
-  std::set<std::string> reached = {base};
-  for (bool grew = true; grew;) {
-    grew = false;
-    for (const auto& [p, cams] : by_placement) {
-      bool touches = false;
-      for (const auto& c : cams) touches = touches || reached.count(c);
-      if (!touches) continue;
-      for (const auto& c : cams) grew = reached.insert(c).second || grew;
-    }
+  std::vector<std::string> names;
+  std::map<std::string, std::set<int>> seen;
+  for (const auto& v : views) seen[v.camera].insert(v.placement);
+  if (!seen.count(base)) return {};
+  std::vector<std::set<int>> placements;
+  int b = 0;
+  for (const auto& [name, p] : seen) {
+    if (name == base) b = static_cast<int>(names.size());
+    names.push_back(name);
+    placements.push_back(p);
   }
-  // The base counts only if it was seen at all.
-  bool base_seen = false;
-  for (const auto& v : views) base_seen = base_seen || v.camera == base;
-  if (!base_seen) reached.clear();
+  std::set<std::string> reached;
+  for (const CameraLink& l : chainCameras(placements, b))
+    reached.insert(names[static_cast<size_t>(l.camera)]);
   return reached;
 }
 

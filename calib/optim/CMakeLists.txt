@@ -1,3 +1,4 @@
 # Sources of calib/optim are added here with target_sources(spancal_calib PRIVATE ...).
-target_sources(spancal_calib PRIVATE covariance.cpp joint_covariance.cpp adjustment_covariance.cpp pose_refinement.cpp
+target_sources(spancal_calib PRIVATE covariance.cpp joint_covariance.cpp adjustment_covariance.cpp camera_chain.cpp
+               pose_refinement.cpp
                weighted_passes.cpp)

@@ -3,13 +3,13 @@
 #include <ceres/ceres.h>
 
 #include <cmath>
-#include <deque>
 #include <memory>
 #include <set>
 
 #include "calib/core/error.hpp"
 #include "calib/geometry/point_set_alignment.hpp"
 #include "calib/optim/adjustment_covariance.hpp"
+#include "calib/optim/camera_chain.hpp"
 #include "calib/optim/pose_refinement.hpp"
 #include "calib/optim/reprojection_costs.hpp"
 #include "calib/optim/solver_options.hpp"
@@ -405,26 +405,14 @@ RodSolution solveRodClosedForm(const RodInput& in, const RodSolveOptions& opt) {
   std::vector<std::set<int>> cam_placements(nc);
   for (size_t vi = 0; vi < pp.views.size(); ++vi)
     cam_placements[static_cast<size_t>(pp.view_cam[vi])].insert(pp.views[vi].placement);
-  std::vector<int> parent(nc, -2);
   std::vector<Pose> T_base_cam(nc, Pose::Identity());
   std::vector<int> order;
-  parent[static_cast<size_t>(pp.base)] = -1;
-  std::deque<int> queue = {pp.base};
-  while (!queue.empty()) {
-    const int a = queue.front();
-    queue.pop_front();
-    order.push_back(a);
-    for (size_t b = 0; b < nc; ++b) {
-      if (parent[b] != -2) continue;
-      bool linked = false;
-      for (int p : cam_placements[b])
-        linked = linked || cam_placements[static_cast<size_t>(a)].count(p);
-      if (!linked) continue;
-      parent[b] = a;
-      T_base_cam[b] = T_base_cam[static_cast<size_t>(a)] *
-                      alignCameras(in, pp, sol.view_poses, a, static_cast<int>(b));
-      queue.push_back(static_cast<int>(b));
-    }
+  for (const CameraLink& l : chainCameras(cam_placements, pp.base)) {
+    order.push_back(l.camera);
+    if (l.parent < 0) continue;
+    T_base_cam[static_cast<size_t>(l.camera)] =
+        T_base_cam[static_cast<size_t>(l.parent)] *
+        alignCameras(in, pp, sol.view_poses, l.parent, l.camera);
   }
 
   // Rod pose of each placement from the view of the camera nearest the base in the tree.
