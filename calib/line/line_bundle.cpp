@@ -537,26 +537,16 @@ void weightedCovariance(Built& b, const AdjustmentPriors& book, LineBundleResult
 void readRefined(const Built& b, const std::vector<NamedCamera>& cameras, const LineUncertainty& u,
                  LineRefinedInputs& r) {
   for (const auto& c : cameras) {
-    CameraIntrinsics K = c.intrinsics;
-    const auto& l = b.lin.at(c.name);
-    K.fx = l[0], K.fy = l[1], K.cx = l[2], K.cy = l[3], K.skew = l[4];
-    K.dist = Distortion::fromArray(b.dist.at(c.name).data());
-    r.intrinsics[c.name] = K;
-    std::array<double, 10> sh{};
+    const double* l = b.lin.at(c.name).data();
+    const double* d = b.dist.at(c.name).data();
+    r.intrinsics[c.name] = adjustedIntrinsics(c.intrinsics, l, d);
     const auto it = u.intrinsics.find(c.name);
-    if (it != u.intrinsics.end()) {
-      const auto l0 = c.intrinsics.linearArray(), d0 = c.intrinsics.dist.asArray();
-      const auto& d = b.dist.at(c.name);
-      for (size_t i = 0; i < 10; ++i) {
-        const double var = it->second(static_cast<int>(i), static_cast<int>(i));
-        const double now = i < 5 ? l[i] : d[i - 5], was = i < 5 ? l0[i] : d0[i - 5];
-        sh[i] = var > 0 ? (now - was) / std::sqrt(var) : 0;
-      }
-    }
-    r.intrinsics_shift_sigma[c.name] = sh;
+    r.intrinsics_shift_sigma[c.name] = it != u.intrinsics.end()
+                                           ? intrinsicsShiftSigma(c.intrinsics, l, d, it->second)
+                                           : std::array<double, 10>{};
     r.intrinsics_refined[c.name] =
         it != u.intrinsics.end() && it->second.diagonal().maxCoeff() > 0 &&
-        b.problem->HasParameterBlock(l.data()) && !b.problem->IsParameterBlockConstant(l.data());
+        b.problem->HasParameterBlock(l) && !b.problem->IsParameterBlockConstant(l);
   }
   r.spacing_scale = *b.scale;
   r.spacing_shift_sigma = u.spacing_scale_sigma > 0 ? (*b.scale - 1) / u.spacing_scale_sigma : 0;

@@ -3,6 +3,7 @@
 #include <ceres/manifold.h>
 
 #include <array>
+#include <cmath>
 
 #include "calib/optim/prior_costs.hpp"
 
@@ -67,6 +68,26 @@ void addScalarPrior(ceres::Problem& problem, double* block, double given, double
              : source == InputSource::Rod      ? priors.rod
                                                : priors.target;
   to.push_back(problem.AddResidualBlock(ScalarPrior::Create(given, sigma), nullptr, block));
+}
+
+CameraIntrinsics adjustedIntrinsics(const CameraIntrinsics& given, const double* lin,
+                                    const double* dist) {
+  CameraIntrinsics K = given;
+  K.fx = lin[0], K.fy = lin[1], K.cx = lin[2], K.cy = lin[3], K.skew = lin[4];
+  K.dist = Distortion::fromArray(dist);
+  return K;
+}
+
+std::array<double, 10> intrinsicsShiftSigma(const CameraIntrinsics& given, const double* lin,
+                                            const double* dist, const IntrinsicsCovariance& C) {
+  std::array<double, 10> sh{};
+  const auto l0 = given.linearArray(), d0 = given.dist.asArray();
+  for (size_t i = 0; i < 10; ++i) {
+    const double var = C(static_cast<int>(i), static_cast<int>(i));
+    const double now = i < 5 ? lin[i] : dist[i - 5], was = i < 5 ? l0[i] : d0[i - 5];
+    sh[i] = var > 0 ? (now - was) / std::sqrt(var) : 0;
+  }
+  return sh;
 }
 
 AdjustmentCovariance unweightedAdjustmentCovariance(ceres::Problem& problem,

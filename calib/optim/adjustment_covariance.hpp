@@ -19,6 +19,7 @@
 //   held intrinsics' consider terms taken out first (held, they are their given values).
 #include <ceres/problem.h>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,13 @@ void addIntrinsicsPrior(ceres::Problem& problem, double* lin, double* dist,
 // The same for a scalar block (ScalarPrior N(given, sigma²)), of the given source.
 void addScalarPrior(ceres::Problem& problem, double* block, double given, double sigma, bool refine,
                     InputSource source, AdjustmentPriors& priors);
+
+// The refined intrinsics: `given` with the values of the blocks lin, dist as adjusted, and how
+// far each component moved in units of its prior σ ((refined − given) / σ; 0 where σ = 0).
+CameraIntrinsics adjustedIntrinsics(const CameraIntrinsics& given, const double* lin,
+                                    const double* dist);
+std::array<double, 10> intrinsicsShiftSigma(const CameraIntrinsics& given, const double* lin,
+                                            const double* dist, const IntrinsicsCovariance& C);
 
 struct AdjustedCameraCovariance {
   std::string camera;

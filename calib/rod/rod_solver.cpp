@@ -231,19 +231,11 @@ RodRefinedInputs readRefined(const JointProblem& jp, const RodInput& in) {
   RodRefinedInputs r = givenInputs(in);
   const RodUncertainty& u = in.uncertainty;
   for (size_t k = 0; k < in.cameras.size(); ++k) {
-    CameraIntrinsics& K = r.intrinsics[k];
-    K.fx = jp.lin[k][0], K.fy = jp.lin[k][1], K.cx = jp.lin[k][2], K.cy = jp.lin[k][3];
-    K.skew = jp.lin[k][4];
-    K.dist = Distortion::fromArray(jp.dist[k].data());
-    if (k >= u.intrinsics.size()) continue;
-    const auto l0 = in.cameras[k].intrinsics.linearArray();
-    const auto d0 = in.cameras[k].intrinsics.dist.asArray();
-    for (size_t i = 0; i < 10; ++i) {
-      const double var = u.intrinsics[k](static_cast<int>(i), static_cast<int>(i));
-      const double now = i < 5 ? jp.lin[k][i] : jp.dist[k][i - 5];
-      const double was = i < 5 ? l0[i] : d0[i - 5];
-      r.intrinsics_shift_sigma[k][i] = var > 0 ? (now - was) / std::sqrt(var) : 0;
-    }
+    const CameraIntrinsics& given = in.cameras[k].intrinsics;
+    r.intrinsics[k] = adjustedIntrinsics(given, jp.lin[k].data(), jp.dist[k].data());
+    if (k < u.intrinsics.size())
+      r.intrinsics_shift_sigma[k] =
+          intrinsicsShiftSigma(given, jp.lin[k].data(), jp.dist[k].data(), u.intrinsics[k]);
   }
   r.group_offsets_mm = jp.offset;
   for (size_t g = 0; g < u.group_offset_sigma_mm.size(); ++g)
