@@ -22,13 +22,13 @@
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "acquire/clock.hpp"
 #include "acquire/gpio_pipe_backend.hpp"
-#include "calib/io/extrinsics_file.hpp"
 #include "calib/controller/calibration_method.hpp"
+#include "calib/io/extrinsics_file.hpp"
 #include "daemon/control_client.hpp"
 #include "daemon/spancald/demo_rig.hpp"
 #include "daemon/spancald/real_seams.hpp"
@@ -199,8 +199,7 @@ int main(int argc, char** argv) {
   std::printf("rendering method %s, %d cameras x %d placements ...\n", methodName(method).c_str(),
               cameras, placements);
   DemoRig rig(dir.path(), o);
-  const DaemonConfig config =
-      parseConfig(rig.configText(dir.path()), dir.path() / "spancald.toml");
+  const DaemonConfig config = parseConfig(rig.configText(dir.path()), dir.path() / "spancald.toml");
   std::vector<double> handed, again, handed_tail, again_tail;
   std::optional<ExtrinsicsSolution> first_handed, first_again;
   for (int k = 0; k < 2 * sessions; ++k) {
@@ -210,8 +209,9 @@ int main(int argc, char** argv) {
     (redetect ? again : handed).push_back(t->ms);
     (redetect ? again_tail : handed_tail).push_back(t->after_shot);
     (redetect ? first_again : first_handed) = t->committed;
-    std::printf("  session %2d %-12s last confirm -> committed %8.1f ms (after the verdict %8.1f)\n",
-                k + 1, redetect ? "re-detected" : "handed over", t->ms, t->after_shot);
+    std::printf(
+        "  session %2d %-12s last confirm -> committed %8.1f ms (after the verdict %8.1f)\n", k + 1,
+        redetect ? "re-detected" : "handed over", t->ms, t->after_shot);
   }
   double load[3] = {0, 0, 0};
   if (FILE* f = std::fopen("/proc/loadavg", "r")) {
@@ -219,8 +219,7 @@ int main(int argc, char** argv) {
     std::fclose(f);
   }
   std::printf("method %s, %d cameras x %d placements, %d sessions each (load %.2f %.2f %.2f):\n",
-              methodName(method).c_str(), cameras, placements, sessions, load[0], load[1],
-              load[2]);
+              methodName(method).c_str(), cameras, placements, sessions, load[0], load[1], load[2]);
   std::printf("  handed over: median %.1f ms (after the last verdict %.1f ms)\n", median(handed),
               median(handed_tail));
   std::printf("  re-detected: median %.1f ms (after the last verdict %.1f ms)\n", median(again),

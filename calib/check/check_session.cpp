@@ -158,14 +158,13 @@ nlohmann::json checkToJson(const SessionCheck& c, const std::string& committed_f
   }
   json views = json::array();
   for (const auto& d : c.detections)
-    views.push_back(
-        {{"placement", d.placement},
-         {"camera", d.camera},
-         {"image", d.image},
-         {"found", d.detection.found},
-         {"reason", d.detection.reason},
-         {"circles", d.detection.circles.size()},
-         {"centre_sigma_px", checkCentreSigmaPx(d)}});
+    views.push_back({{"placement", d.placement},
+                     {"camera", d.camera},
+                     {"image", d.image},
+                     {"found", d.detection.found},
+                     {"reason", d.detection.reason},
+                     {"circles", d.detection.circles.size()},
+                     {"centre_sigma_px", checkCentreSigmaPx(d)}});
   json inputs = json::array();
   for (const auto& in : c.committed_inputs) {
     const CameraIntrinsics& k = in.intrinsics;

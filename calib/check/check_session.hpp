@@ -1,9 +1,9 @@
 #pragma once
 // A check session on disk (docs/session-format.md) against a committed extrinsics file: detect
-// every view (detectSession, with the committed camera models), then the method's rig check (method R: rig_check.hpp, method L: line_check.hpp).
-// Reads images, writes nothing; the caller records the result (checkToJson) — a check never
-// touches the extrinsics. The method's choice is CalibrationMethod::check()
-// (calib/controller/calibration_method.hpp).
+// every view (detectSession, with the committed camera models), then the method's rig check (method
+// R: rig_check.hpp, method L: line_check.hpp). Reads images, writes nothing; the caller records the
+// result (checkToJson) — a check never touches the extrinsics. The method's choice is
+// CalibrationMethod::check() (calib/controller/calibration_method.hpp).
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>

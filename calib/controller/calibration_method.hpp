@@ -8,9 +8,9 @@
 //   image --ViewDetector::detect()--> ViewDetection (a refusal is a value, with the reason)
 //   session --detectSession()--> SessionDetections (calib/pipeline/session_detection.hpp: the
 //   views detected once; the service hands over those it made shot by shot)
-//   session + detections --calibrate()--> CalibrationResult: the result record (solution + covariance, the
-//   stages, checks, per-view residuals; calib/pipeline/result_records.hpp), what is written as
-//   solution.json and what the summary and the report are built from (no second solve)
+//   session + detections --calibrate()--> CalibrationResult: the result record (solution +
+//   covariance, the stages, checks, per-view residuals; calib/pipeline/result_records.hpp), what is
+//   written as solution.json and what the summary and the report are built from (no second solve)
 //   check session + committed extrinsics --check()--> SessionCheck (has the rig moved?
 //   calib/check; nothing is written)
 //   --simulateRig()--> a rendered rig of the method's target (the daemon's demo and tests)

@@ -8,8 +8,8 @@
 #include <array>
 #include <cmath>
 
-#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/error.hpp"
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/residual_scale.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/camera_model_file.hpp"

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/error.hpp"
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/input_file.hpp"
 #include "calib/io/json_file.hpp"

@@ -14,8 +14,8 @@
 #include <set>
 #include <string>
 
-#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/error.hpp"
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/core/method.hpp"
 #include "calib/io/session.hpp"
 #include "calib/line/bar_target.hpp"

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <map>
 
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/geometry/disc_projection.hpp"
 
 namespace spancal {
@@ -16,8 +17,6 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0) {
   std::snprintf(buf, sizeof buf, f, a, b, c);
   return buf;
 }
-
-const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
 
 // T_cam_bar of a placement: the display frame (bar direction, n × d, plane normal n) at P_f.
 Pose camFromBar(const Pose& T_base_cam, const BarPlacement& p) {

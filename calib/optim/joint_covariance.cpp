@@ -1,6 +1,7 @@
 #include "calib/optim/joint_covariance.hpp"
 
 #include "calib/core/error.hpp"
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/optim/covariance.hpp"
 
 namespace spancal {
@@ -14,8 +15,6 @@ Eigen::Matrix3d hat(const Eigen::Vector3d& v) {
 }
 
 const char* kPoseComponents[6] = {"dtheta_x", "dtheta_y", "dtheta_z", "dt_x", "dt_y", "dt_z"};
-const char* kIntrinsicComponents[10] = {"fx", "fy", "cx", "cy", "skew",
-                                        "k1", "k2", "p1", "p2", "k3"};
 
 }  // namespace
 
@@ -46,7 +45,8 @@ std::vector<JointParameter> jointBlockRows(const std::string& b) {
   if (ends("/T_base_cam"))
     for (int i = 0; i < 6; ++i) out.push_back({b, kPoseComponents[i], i < 3 ? "rad" : "mm"});
   if (ends("/intrinsics"))
-    for (int i = 0; i < 10; ++i) out.push_back({b, kIntrinsicComponents[i], i < 5 ? "px" : "1"});
+    for (int i = 0; i < 10; ++i)
+      out.push_back({b, kIntrinsicNames[static_cast<std::size_t>(i)], i < 5 ? "px" : "1"});
   if (b == kTargetScaleBlock) out.push_back({b, "scale", "1"});
   const std::string g = "rod/offset_g";
   if (b.rfind(g, 0) == 0 && b.size() > g.size() && b.size() <= g.size() + 3 &&

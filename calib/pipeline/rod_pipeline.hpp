@@ -24,7 +24,7 @@ struct RodPipelineOptions {
 
 struct RodPipelineResult {
   SessionDetections detections;  // every view, refused ones with the reason
-  RodInput input;  // the problem as solved (refused views left out)
+  RodInput input;                // the problem as solved (refused views left out)
   RodSolution closed_form;
   RodSolution joint;
   // The paper's reverse calculation of the joint solution, with the refined intrinsics, plate

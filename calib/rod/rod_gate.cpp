@@ -6,6 +6,7 @@
 #include <map>
 #include <optional>
 
+#include "calib/core/intrinsic_names.hpp"
 #include "calib/geometry/disc_projection.hpp"
 #include "calib/optim/pose_refinement.hpp"
 
@@ -30,8 +31,6 @@ double discImageArea(const CameraIntrinsics& cam, const Pose& T, const TargetCir
                                 scale * c.centre_target.x(), scale * c.centre_target.y(),
                                 scale * c.diameter_mm);
 }
-
-const char* kIntrinsicNames[10] = {"fx", "fy", "cx", "cy", "skew", "k1", "k2", "p1", "p2", "k3"};
 
 // Re-solves with one input at a time freed (a wide prior) and keeps the one that brings the
 // residual scale back to the detector's, if any.

@@ -5,12 +5,12 @@
 #include <string>
 #include <vector>
 
+#include "calib/controller/calibration_method.hpp"
 #include "calib/core/error.hpp"
 #include "calib/core/intrinsic_names.hpp"
 #include "calib/io/atomic_file.hpp"
 #include "calib/io/extrinsics_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
-#include "calib/controller/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/cli/progress.hpp"
 #include "daemon/common/revision_files.hpp"

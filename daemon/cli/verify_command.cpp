@@ -5,9 +5,9 @@
 #include <cstdio>
 
 #include "calib/check/check_session.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
-#include "calib/controller/calibration_method.hpp"
 #include "daemon/cli/commands.hpp"
 #include "daemon/cli/result_source.hpp"
 

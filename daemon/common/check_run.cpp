@@ -4,9 +4,9 @@
 
 #include "calib/check/check_report.hpp"
 #include "calib/check/check_session.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/atomic_file.hpp"
-#include "calib/controller/calibration_method.hpp"
 #include "daemon/common/revision_files.hpp"
 
 #include <fstream>

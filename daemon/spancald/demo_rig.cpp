@@ -8,9 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "acquire/clock.hpp"
+#include "calib/controller/calibration_method.hpp"
 #include "calib/core/error.hpp"
 #include "calib/io/method_parts.hpp"
-#include "calib/controller/calibration_method.hpp"
 
 namespace spancal::daemon {
 

@@ -46,8 +46,7 @@ class SessionSolver {
   // Solves a recorded session (session.json and images on disk) from its views' detections, one
   // per view in session order (calib/pipeline/session_detection.hpp): those the detector made
   // when the shots came. Never throws: failures are an outcome with the reason.
-  virtual SolveOutcome solve(const Session& session,
-                             const SessionDetections& detections) const = 0;
+  virtual SolveOutcome solve(const Session& session, const SessionDetections& detections) const = 0;
 };
 
 }  // namespace spancal::daemon

@@ -123,8 +123,7 @@ class Service {
   nlohmann::json committed_sigma_;
   // Each shot's images with what the detector found in them, by (placement, shot), until the
   // machine keeps or discards them.
-  std::map<std::pair<int, int>, std::vector<std::pair<CapturedImage, ViewOutcome>>>
-      pending_images_;
+  std::map<std::pair<int, int>, std::vector<std::pair<CapturedImage, ViewOutcome>>> pending_images_;
 
   JobQueue jobs_{"service"};  // run by the service thread (run())
   std::deque<Event> events_;  // raised while handling, processed before the next job

@@ -53,8 +53,8 @@ SessionDetections SessionRecorder::detections() const {
   SessionDetections out;
   for (const auto& [key, view] : views_) {
     const auto& [placement, shot, camera] = key;
-    out.push_back({placement, camera, view.group, imageOf(placement, camera).string(),
-                   view.detection});
+    out.push_back(
+        {placement, camera, view.group, imageOf(placement, camera).string(), view.detection});
   }
   return out;
 }

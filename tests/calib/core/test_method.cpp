@@ -5,10 +5,10 @@
 #include <set>
 #include <string>
 
+#include "calib/controller/calibration_method.hpp"
 #include "calib/core/method.hpp"
 #include "calib/io/method_parts.hpp"
 #include "calib/io/session.hpp"
-#include "calib/controller/calibration_method.hpp"
 
 namespace spancal {
 namespace {

@@ -32,7 +32,9 @@ Session sessionOf(Method m, const std::vector<NamedCamera>& cams) {
 SessionDetections detectionsOf(const std::vector<TargetView>& views) {
   SessionDetections d;
   for (const auto& v : views)
-    d.push_back({v.placement, v.camera, "",
+    d.push_back({v.placement,
+                 v.camera,
+                 "",
                  "images/p" + std::to_string(v.placement) + v.camera + ".png",
                  {true, "", v.circles, std::nullopt}});
   return d;

@@ -5,8 +5,8 @@
 
 #include <filesystem>
 
-#include "calib/core/error.hpp"
 #include "calib/controller/calibration_method.hpp"
+#include "calib/core/error.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/sim/rod_session.hpp"
 #include "support/temp_dir.hpp"
