@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <fstream>
@@ -152,14 +153,45 @@ void readLoop(const std::filesystem::path& dir, const std::atomic<bool>& stop, R
   }
 }
 
+// When extrinsics.json last changed (the epoch when there is none).
+std::filesystem::file_time_type stampOf(const std::filesystem::path& dir) {
+  std::error_code ec;
+  const auto t = std::filesystem::last_write_time(dir / kExtrinsicsJson, ec);
+  return ec ? std::filesystem::file_time_type{} : t;
+}
+
+// The window after the writer is ready in which it is killed: 20 ms, several commits of a normal
+// build, or four times what this build takes to finish its first write when that is longer (a
+// commit under ASan + UBSan took longer than the whole 20 ms: no kill landed after a commit, and
+// the negative control never caught a write in progress). Measured once with a writer left to
+// finish its first write.
+int killWindowUs(const std::filesystem::path& dir, const char* mode) {
+  const auto before = stampOf(dir);
+  const pid_t pid = startWriter(dir, mode);
+  if (pid <= 0) return 20000;
+  const auto start = std::chrono::steady_clock::now();  // from ready, as the kills are timed
+  while (stampOf(dir) == before &&
+         std::chrono::steady_clock::now() - start < std::chrono::seconds(20))
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  const auto first_us = std::chrono::duration_cast<std::chrono::microseconds>(
+                            std::chrono::steady_clock::now() - start)
+                            .count();
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return static_cast<int>(std::max<long long>(20000, 4 * first_us));
+}
+
 // Counts what the reader saw during `kills` kill -9 of the writer in `mode`.
 void runKillLoop(const std::filesystem::path& dir, const char* mode, int kills, ReaderCounts& n) {
+  const int window_us = killWindowUs(dir, mode);
+  std::printf("%s: kills within %d us of the writer's start\n", mode, window_us);
   std::mutex m;
   std::atomic<bool> stop{false};
   const bool whole = std::string(mode) == "atomic";
   std::thread reader([&] { readLoop(dir, stop, n, m, whole); });
   std::mt19937 rng(42);
-  std::uniform_int_distribution<int> delay_us(0, 20000);
+  std::uniform_int_distribution<int> delay_us(0, window_us);
   for (int k = 0; k < kills; ++k) {
     const pid_t pid = startWriter(dir, mode);
     EXPECT_GT(pid, 0) << "writer did not start: " << COMMIT_WRITER;
