@@ -8,9 +8,10 @@
 //      frame of the target at another group (eq. 5), hence into the other camera;
 //   3. 3-D point-set alignment between the two cameras' point sets (eq. 6,
 //      calib/geometry/point_set_alignment.hpp), pooled over the placements the two share.
-//   With 3+ cameras each camera is aligned to its parent in a breadth-first tree of cameras
+//   With 3+ cameras each camera is aligned to its parent in the shortest chains of cameras
 //   linked by shared placements, rooted at the base (directly to the base when they share a
-//   placement; chained through intermediate cameras otherwise).
+//   placement; otherwise through the camera of the level above sharing the most placements;
+//   calib/optim/camera_chain.hpp).
 //   The closed form carries no covariance (zero): it is not a least-squares estimate of the
 //   image data. Its residuals are those of the image data with the extrinsics held fixed and
 //   the rod pose of each placement fitted.
