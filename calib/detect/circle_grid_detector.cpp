@@ -172,6 +172,150 @@ CircleGridDetection refuse(CircleGridDetection d, GridRefusal why, const std::st
   return d;
 }
 
+// Circle-like blobs only: a partly hidden or merged blob fails the rim checks. Positions in
+// undistorted pixels when the camera is known.
+std::vector<Candidate> circleLike(const std::vector<Blob>& blobs,
+                                  const CircleGridDetectorOptions& opt) {
+  std::vector<Candidate> cands;
+  for (size_t i = 0; i < blobs.size(); ++i) {
+    const Blob& b = blobs[i];
+    if (!(b.ellipse_residual_px <= opt.max_ellipse_residual_px) ||
+        b.edge_coverage < opt.min_edge_coverage || b.fill < 0.75 || b.fill > 1.1)
+      continue;
+    Eigen::Vector2d p = b.centre_px;
+    if (opt.camera) {
+      const Eigen::Vector2d xn = opt.camera->pixelToNormalised(p);
+      p = Eigen::Vector2d(opt.camera->fx * xn.x() + opt.camera->skew * xn.y() + opt.camera->cx,
+                          opt.camera->fy * xn.y() + opt.camera->cy);
+    }
+    cands.push_back({p, b.area_px, static_cast<int>(i)});
+  }
+  return cands;
+}
+
+// Candidates for the small centre circle and the large markers: area against the median area
+// of the 6 nearest candidates.
+struct SizeClasses {
+  std::vector<int> small, large;
+};
+
+SizeClasses sizeClasses(const std::vector<Candidate>& cands) {
+  SizeClasses out;
+  for (size_t i = 0; i < cands.size(); ++i) {
+    std::vector<std::pair<double, double>> nb;  // (distance, area)
+    for (size_t j = 0; j < cands.size(); ++j)
+      if (j != i) nb.emplace_back((cands[j].p - cands[i].p).squaredNorm(), cands[j].area);
+    const size_t k = std::min<size_t>(6, nb.size());
+    std::partial_sort(nb.begin(), nb.begin() + static_cast<long>(k), nb.end());
+    std::vector<double> a;
+    for (size_t j = 0; j < k; ++j) a.push_back(nb[j].second);
+    std::nth_element(a.begin(), a.begin() + static_cast<long>(a.size() / 2), a.end());
+    const double ratio = cands[i].area / a[a.size() / 2];
+    if (ratio < 0.5) out.small.push_back(static_cast<int>(i));
+    if (ratio > 2.0) out.large.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+// Every assignment of the three marker circles grown into a grid, most circles first; at equal
+// counts the paper's rule decides (the marker nearer the origin in the image is the one on the
+// X axis).
+std::vector<Hypothesis> grownHypotheses(const CircleGridTarget& target,
+                                        const std::vector<Candidate>& cands,
+                                        const SizeClasses& sizes, const Grower& grower) {
+  const Eigen::Vector2d Xo = target.circle(target.smallId()).centre_target.head<2>();
+  const Eigen::Vector2d Xa = target.circle(target.largeOnXAxisId()).centre_target.head<2>();
+  const Eigen::Vector2d Xb = target.circle(target.largeCornerId()).centre_target.head<2>();
+  std::vector<Hypothesis> hyps;
+  for (int o : sizes.small)
+    for (int a : sizes.large)
+      for (int b : sizes.large) {
+        if (a == b) continue;
+        Hypothesis h;
+        h.origin = o;
+        h.x_marker = a;
+        h.corner = b;
+        const Eigen::Vector2d X[3] = {Xo, Xa, Xb};
+        const Eigen::Vector2d x[3] = {cands[static_cast<size_t>(o)].p,
+                                      cands[static_cast<size_t>(a)].p,
+                                      cands[static_cast<size_t>(b)].p};
+        if (!affineFrom3(X, x, h.H)) continue;
+        grower.grow(h);
+        if (h.count > 0) hyps.push_back(h);
+      }
+  auto obeysRule = [&](const Hypothesis& h) {
+    const auto& po = cands[static_cast<size_t>(h.origin)].p;
+    return (cands[static_cast<size_t>(h.x_marker)].p - po).norm() <
+           (cands[static_cast<size_t>(h.corner)].p - po).norm();
+  };
+  std::sort(hyps.begin(), hyps.end(), [&](const Hypothesis& p, const Hypothesis& q) {
+    return p.count != q.count ? p.count > q.count : obeysRule(p) && !obeysRule(q);
+  });
+  return hyps;
+}
+
+// A runner-up explaining nearly as many circles with another assignment (0 when none).
+const Hypothesis* rivalOf(const std::vector<Hypothesis>& hyps,
+                          const CircleGridDetectorOptions& opt) {
+  const Hypothesis& best = hyps.front();
+  for (size_t k = 1; k < hyps.size(); ++k) {
+    const Hypothesis& r = hyps[k];
+    if (r.count < opt.ambiguity_ratio * best.count) break;
+    bool differs = false;
+    for (size_t id = 0; id < best.cand_of_id.size(); ++id)
+      differs |= r.cand_of_id[id] >= 0 && r.cand_of_id[id] != best.cand_of_id[id];
+    if (differs) return &r;
+  }
+  return nullptr;
+}
+
+// The final check against the fitted grid: a circle far off it (a centroid pulled by something
+// touching it) is dropped, then the grid refitted without it.
+Hypothesis dropOffGrid(Hypothesis fin, const CircleGridTarget& target,
+                       const std::vector<Candidate>& cands, const Grower& grower,
+                       const CircleGridDetectorOptions& opt) {
+  const double resid_floor = opt.camera ? 1.5 : 3.0;  // perspective bias (+ distortion)
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<double> r;
+    for (int id = 0; id < target.size(); ++id)
+      if (const int c = fin.cand_of_id[static_cast<size_t>(id)]; c >= 0)
+        r.push_back((apply(fin.H, target.circle(id).centre_target.head<2>()) -
+                     cands[static_cast<size_t>(c)].p)
+                        .norm());
+    std::vector<double> sorted = r;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
+                     sorted.end());
+    const double lim = std::max(resid_floor, 5 * sorted[sorted.size() / 2]);
+    size_t k = 0;
+    for (int id = 0; id < target.size(); ++id)
+      if (fin.cand_of_id[static_cast<size_t>(id)] >= 0 && r[k++] > lim)
+        fin.cand_of_id[static_cast<size_t>(id)] = -1;
+    if (!grower.refit(fin)) break;
+  }
+  return fin;
+}
+
+// The identified circles with their blobs and grid residuals.
+void recordCircles(const Hypothesis& fin, const CircleGridTarget& target,
+                   const std::vector<Candidate>& cands, const std::vector<Blob>& blobs,
+                   CircleGridDetection& out) {
+  for (int id = 0; id < target.size(); ++id) {
+    const int c = fin.cand_of_id[static_cast<size_t>(id)];
+    if (c < 0) continue;
+    const Candidate& cd = cands[static_cast<size_t>(c)];
+    const Blob& b = blobs[static_cast<size_t>(cd.blob)];
+    DetectedCircle dc;
+    dc.id = id;
+    dc.centre_px = b.centre_px;
+    dc.area_px = b.area_px;
+    dc.centre_sigma_px = b.centre_sigma_px;
+    dc.grid_residual_px = (apply(fin.H, target.circle(id).centre_target.head<2>()) - cd.p).norm();
+    dc.blob = b;
+    out.circles.push_back(dc);
+  }
+  out.H_image_target = fin.H;
+}
+
 }  // namespace
 
 CircleGridDetection detectCircleGrid(const cv::Mat& image, const CircleGridTarget& target,
@@ -199,144 +343,41 @@ CircleGridDetection detectCircleGrid(const cv::Mat& image, const CircleGridTarge
     return d;
   };
 
-  // Circle-like blobs only: a partly hidden or merged blob fails the rim checks.
-  std::vector<Candidate> cands;
-  for (size_t i = 0; i < blobs.size(); ++i) {
-    const Blob& b = blobs[i];
-    if (!(b.ellipse_residual_px <= opt.max_ellipse_residual_px) ||
-        b.edge_coverage < opt.min_edge_coverage || b.fill < 0.75 || b.fill > 1.1)
-      continue;
-    Eigen::Vector2d p = b.centre_px;
-    if (opt.camera) {
-      const Eigen::Vector2d xn = opt.camera->pixelToNormalised(p);
-      p = Eigen::Vector2d(opt.camera->fx * xn.x() + opt.camera->skew * xn.y() + opt.camera->cx,
-                          opt.camera->fy * xn.y() + opt.camera->cy);
-    }
-    cands.push_back({p, b.area_px, static_cast<int>(i)});
-  }
+  const std::vector<Candidate> cands = circleLike(blobs, opt);
   if (cands.size() < 3)
     return finish(
         refuse(out, GridRefusal::TargetAbsent,
                "target absent: " + std::to_string(cands.size()) + " circle-like blobs found (" +
                    std::to_string(blobs.size()) +
                    " blobs in all); check exposure, focus and that the target is in view"));
-
-  // Local size ratio: area against the median area of the 6 nearest candidates.
-  std::vector<int> small, large;
-  for (size_t i = 0; i < cands.size(); ++i) {
-    std::vector<std::pair<double, double>> nb;  // (distance, area)
-    for (size_t j = 0; j < cands.size(); ++j)
-      if (j != i) nb.emplace_back((cands[j].p - cands[i].p).squaredNorm(), cands[j].area);
-    const size_t k = std::min<size_t>(6, nb.size());
-    std::partial_sort(nb.begin(), nb.begin() + static_cast<long>(k), nb.end());
-    std::vector<double> a;
-    for (size_t j = 0; j < k; ++j) a.push_back(nb[j].second);
-    std::nth_element(a.begin(), a.begin() + static_cast<long>(a.size() / 2), a.end());
-    const double ratio = cands[i].area / a[a.size() / 2];
-    if (ratio < 0.5) small.push_back(static_cast<int>(i));
-    if (ratio > 2.0) large.push_back(static_cast<int>(i));
-  }
-
-  const auto& cfg = target.config();
-  const Eigen::Vector2d Xo = target.circle(target.smallId()).centre_target.head<2>();
-  const Eigen::Vector2d Xa = target.circle(target.largeOnXAxisId()).centre_target.head<2>();
-  const Eigen::Vector2d Xb = target.circle(target.largeCornerId()).centre_target.head<2>();
+  const SizeClasses sizes = sizeClasses(cands);
   const Grower grower(target, cands, opt);
-  std::vector<Hypothesis> hyps;
-  for (int o : small)
-    for (int a : large)
-      for (int b : large) {
-        if (a == b) continue;
-        Hypothesis h;
-        h.origin = o;
-        h.x_marker = a;
-        h.corner = b;
-        const Eigen::Vector2d X[3] = {Xo, Xa, Xb};
-        const Eigen::Vector2d x[3] = {cands[static_cast<size_t>(o)].p,
-                                      cands[static_cast<size_t>(a)].p,
-                                      cands[static_cast<size_t>(b)].p};
-        if (!affineFrom3(X, x, h.H)) continue;
-        grower.grow(h);
-        if (h.count > 0) hyps.push_back(h);
-      }
+  const std::vector<Hypothesis> hyps = grownHypotheses(target, cands, sizes, grower);
   if (hyps.empty()) {
     std::ostringstream s;
     if (cands.size() >= static_cast<size_t>(opt.min_circles)) {
       s << "orientation cannot be established: " << cands.size() << " circles found but the "
-        << "marker pattern is not (" << small.size() << " small-circle and " << large.size()
-        << " large-circle candidates; need the small centre circle and both large markers "
-        << "visible and unoccluded)";
+        << "marker pattern is not (" << sizes.small.size() << " small-circle and "
+        << sizes.large.size() << " large-circle candidates; need the small centre circle and "
+        << "both large markers visible and unoccluded)";
       return finish(refuse(out, GridRefusal::OrientationAmbiguous, s.str()));
     }
-    s << "target absent: " << cands.size() << " circle-like blobs, no " << cfg.cols << "x"
-      << cfg.rows << " grid with its markers among them";
+    s << "target absent: " << cands.size() << " circle-like blobs, no " << target.config().cols
+      << "x" << target.config().rows << " grid with its markers among them";
     return finish(refuse(out, GridRefusal::TargetAbsent, s.str()));
   }
-  // Most circles first; at equal counts the paper's rule decides (the marker nearer the origin
-  // in the image is the one on the X axis).
-  auto obeysRule = [&](const Hypothesis& h) {
-    const auto& po = cands[static_cast<size_t>(h.origin)].p;
-    return (cands[static_cast<size_t>(h.x_marker)].p - po).norm() <
-           (cands[static_cast<size_t>(h.corner)].p - po).norm();
-  };
-  std::sort(hyps.begin(), hyps.end(), [&](const Hypothesis& p, const Hypothesis& q) {
-    return p.count != q.count ? p.count > q.count : obeysRule(p) && !obeysRule(q);
-  });
   const Hypothesis& best = hyps.front();
   if (best.count < opt.min_circles)
     return finish(refuse(out, GridRefusal::TooFewCircles,
                          "too few circles: " + std::to_string(best.count) + " of " +
                              std::to_string(target.size()) + " identified, at least " +
                              std::to_string(opt.min_circles) + " needed"));
-
-  for (size_t k = 1; k < hyps.size(); ++k) {
-    const Hypothesis& r = hyps[k];
-    if (r.count < opt.ambiguity_ratio * best.count) break;
-    bool differs = false;
-    for (size_t id = 0; id < best.cand_of_id.size(); ++id)
-      differs |= r.cand_of_id[id] >= 0 && r.cand_of_id[id] != best.cand_of_id[id];
-    if (differs)
-      return finish(refuse(out, GridRefusal::OrientationAmbiguous,
-                           "orientation ambiguous: two assignments of the marker circles explain " +
-                               std::to_string(best.count) + " and " + std::to_string(r.count) +
-                               " circles; check that the target matches the configuration"));
-  }
-  // Final check against the fitted grid: a circle far off it (a centroid pulled by something
-  // touching it) is dropped, then the grid refitted without it.
-  Hypothesis fin = best;
-  const double resid_floor = opt.camera ? 1.5 : 3.0;  // perspective bias (+ distortion)
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<double> r;
-    for (int id = 0; id < target.size(); ++id)
-      if (const int c = fin.cand_of_id[static_cast<size_t>(id)]; c >= 0)
-        r.push_back((apply(fin.H, target.circle(id).centre_target.head<2>()) -
-                     cands[static_cast<size_t>(c)].p)
-                        .norm());
-    std::vector<double> sorted = r;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2),
-                     sorted.end());
-    const double lim = std::max(resid_floor, 5 * sorted[sorted.size() / 2]);
-    size_t k = 0;
-    for (int id = 0; id < target.size(); ++id)
-      if (fin.cand_of_id[static_cast<size_t>(id)] >= 0 && r[k++] > lim)
-        fin.cand_of_id[static_cast<size_t>(id)] = -1;
-    if (!grower.refit(fin)) break;
-  }
-  for (int id = 0; id < target.size(); ++id) {
-    const int c = fin.cand_of_id[static_cast<size_t>(id)];
-    if (c < 0) continue;
-    const Candidate& cd = cands[static_cast<size_t>(c)];
-    const Blob& b = blobs[static_cast<size_t>(cd.blob)];
-    DetectedCircle dc;
-    dc.id = id;
-    dc.centre_px = b.centre_px;
-    dc.area_px = b.area_px;
-    dc.centre_sigma_px = b.centre_sigma_px;
-    dc.grid_residual_px = (apply(fin.H, target.circle(id).centre_target.head<2>()) - cd.p).norm();
-    dc.blob = b;
-    out.circles.push_back(dc);
-  }
-  out.H_image_target = fin.H;
+  if (const Hypothesis* rival = rivalOf(hyps, opt))
+    return finish(refuse(out, GridRefusal::OrientationAmbiguous,
+                         "orientation ambiguous: two assignments of the marker circles explain " +
+                             std::to_string(best.count) + " and " + std::to_string(rival->count) +
+                             " circles; check that the target matches the configuration"));
+  recordCircles(dropOffGrid(best, target, cands, grower, opt), target, cands, blobs, out);
   if (static_cast<int>(out.circles.size()) < opt.min_circles)
     return finish(refuse(out, GridRefusal::TooFewCircles,
                          "too few circles: " + std::to_string(out.circles.size()) +
