@@ -1,13 +1,27 @@
 # The layers of calib/ and the direction of the top-level folders, checked on the sources
 # (docs/design.md "The layers"): cmake -DROOT=<checkout> -P check_layers.cmake
-# A file may include a calib/ folder below its own in this order, never one above; a folder not
-# in the list is an error (a new folder takes its place here). acquire/ and calib/ never include
-# daemon/, and calib/ never includes acquire/. Exits non-zero naming every offending line.
-set(calib_layers core target geometry render detect optim rod line io intrinsics sim guidance
-                 report pipeline check controller)
+# A file may include a calib/ folder below its own in the order of cmake/calib_layers.cmake,
+# never one above, and only one its floor states in the USES of its CMakeLists.txt (the build
+# links exactly those); a folder not in the list is an error (a new folder takes its place there).
+# acquire/ and calib/ never include daemon/, and calib/ never includes acquire/. Exits non-zero
+# naming every offending line.
+cmake_minimum_required(VERSION 3.25)
+include(${CMAKE_CURRENT_LIST_DIR}/calib_layers.cmake)
+set(calib_layers ${SPANCAL_CALIB_LAYERS})
 if(NOT ROOT)
   message(FATAL_ERROR "check_layers: pass -DROOT=<the checkout>")
 endif()
+# usesOf(<floor> <out>): the floors calib/<floor>/CMakeLists.txt lists after USES.
+function(usesOf floor out)
+  set(file "${ROOT}/calib/${floor}/CMakeLists.txt")
+  set(words)
+  if(EXISTS "${file}")
+    file(READ "${file}" text)
+    string(REGEX MATCH "USES([a-z_ \t\r\n]*)" _ "${text}")
+    string(REGEX REPLACE "[ \t\r\n]+" ";" words "${CMAKE_MATCH_1}")
+  endif()
+  set(${out} ${words} PARENT_SCOPE)
+endfunction()
 set(bad 0)
 file(GLOB_RECURSE sources RELATIVE "${ROOT}" "${ROOT}/calib/*.hpp" "${ROOT}/calib/*.cpp"
      "${ROOT}/acquire/*.hpp" "${ROOT}/acquire/*.cpp")
@@ -32,12 +46,32 @@ foreach(src IN LISTS sources)
       message(NOTICE "check_layers: ${src}: includes ${inc}: ${top}/ never includes ${inc}")
       set(bad 1)
     elseif(top STREQUAL "calib" AND inc MATCHES "^calib/([a-z_]+)/")
-      list(FIND calib_layers "${CMAKE_MATCH_1}" theirs)
+      set(used "${CMAKE_MATCH_1}")
+      list(FIND calib_layers "${used}" theirs)
+      list(GET calib_layers ${own} mine)
       if(theirs GREATER own)
-        list(GET calib_layers ${own} mine)
-        message(NOTICE "check_layers: ${src}: includes ${inc}: calib/${CMAKE_MATCH_1} is above calib/${mine}")
+        message(NOTICE "check_layers: ${src}: includes ${inc}: calib/${used} is above calib/${mine}")
         set(bad 1)
+      elseif(NOT used STREQUAL mine)
+        usesOf(${mine} stated)
+        if(NOT used IN_LIST stated)
+          message(NOTICE "check_layers: ${src}: includes ${inc}: calib/${mine}/CMakeLists.txt does not list ${used} in its USES")
+          set(bad 1)
+        endif()
       endif()
+    endif()
+  endforeach()
+endforeach()
+# Each floor's USES names floors below it only (calib/CMakeLists.txt refuses it at configure
+# time as well; here the fixtures of tests/tools/layers_test.sh can show it).
+foreach(floor IN LISTS calib_layers)
+  list(FIND calib_layers ${floor} own)
+  usesOf(${floor} stated)
+  foreach(used IN LISTS stated)
+    list(FIND calib_layers "${used}" theirs)
+    if(theirs LESS 0 OR NOT theirs LESS own)
+      message(NOTICE "check_layers: calib/${floor}/CMakeLists.txt: USES ${used}, which is not a floor below ${floor}")
+      set(bad 1)
     endif()
   endforeach()
 endforeach()

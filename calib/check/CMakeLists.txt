@@ -1,3 +1,6 @@
-# Sources of calib/check (has the rig moved?) are added here with target_sources().
-target_sources(spancal_calib PRIVATE check_common.cpp check_inputs.cpp check_report.cpp
-                                    check_session.cpp chi_square.cpp line_check.cpp rig_check.cpp)
+# calib/check: has the rig moved? The rig checks of both methods.
+spancal_calib_floor(check
+  SOURCES check_common.cpp check_inputs.cpp check_report.cpp check_session.cpp chi_square.cpp
+          line_check.cpp rig_check.cpp
+  USES core io line optim pipeline report rod
+  LIBS nlohmann_json::nlohmann_json)

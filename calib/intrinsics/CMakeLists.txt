@@ -1,1 +1,3 @@
-target_sources(spancal_calib PRIVATE intrinsics_calibration.cpp)
+# calib/intrinsics: the separate intrinsics calibration (`spancal intrinsics`).
+spancal_calib_floor(intrinsics SOURCES intrinsics_calibration.cpp USES core geometry optim target
+                    LIBS ${OpenCV_LIBS})

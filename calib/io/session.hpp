@@ -15,7 +15,7 @@
 
 #include "calib/core/camera.hpp"
 #include "calib/core/method.hpp"
-#include "calib/line/bar_target.hpp"
+#include "calib/target/bar_target.hpp"
 #include "calib/target/circle_grid_target.hpp"
 
 namespace spancal {

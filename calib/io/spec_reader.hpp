@@ -18,7 +18,7 @@
 #include "calib/core/intrinsic_names.hpp"
 #include "calib/core/method.hpp"
 #include "calib/io/session.hpp"
-#include "calib/line/bar_target.hpp"
+#include "calib/target/bar_target.hpp"
 #include "calib/target/circle_grid_target.hpp"
 
 namespace spancal::spec {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "calib/core/camera.hpp"
-#include "calib/line/bar_target.hpp"
+#include "calib/target/bar_target.hpp"
 #include "calib/optim/observation.hpp"
 
 namespace spancal {

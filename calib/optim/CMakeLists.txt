@@ -1,4 +1,7 @@
-# Sources of calib/optim are added here with target_sources(spancal_calib PRIVATE ...).
-target_sources(spancal_calib PRIVATE covariance.cpp joint_covariance.cpp adjustment_covariance.cpp camera_chain.cpp
-               pose_refinement.cpp
-               weighted_passes.cpp)
+# calib/optim: the adjustment's shared parts: costs, priors, weighted passes, covariance,
+# camera chaining.
+spancal_calib_floor(optim
+  SOURCES covariance.cpp joint_covariance.cpp adjustment_covariance.cpp camera_chain.cpp
+          pose_refinement.cpp weighted_passes.cpp
+  USES core geometry target
+  LIBS Ceres::ceres)

@@ -1,5 +1,5 @@
 # calib/render: exact anti-aliased rendering of planar scenes (tests, simulation, fake cameras).
-target_sources(spancal_calib PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR}/planar_scene.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/render.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/disc_image.cpp)
+spancal_calib_floor(render
+  SOURCES planar_scene.cpp render.cpp disc_image.cpp
+  USES core target
+  LIBS Ceres::ceres ${OpenCV_LIBS})

@@ -1,3 +1,4 @@
-# Sources of calib/rod (method R) are added here with target_sources(spancal_calib PRIVATE ...).
-target_sources(spancal_calib PRIVATE rod_checks.cpp rod_problem.cpp rod_simulation.cpp
-                                     rod_solver.cpp rod_gate.cpp)
+# calib/rod: method R (planar target on a rod with locating pins).
+spancal_calib_floor(rod
+  SOURCES rod_checks.cpp rod_problem.cpp rod_simulation.cpp rod_solver.cpp rod_gate.cpp
+  USES core geometry optim target)

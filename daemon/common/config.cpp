@@ -16,7 +16,7 @@
 #include "calib/io/intrinsics_file.hpp"
 #include "calib/io/method_parts.hpp"
 #include "calib/io/spec_reader.hpp"
-#include "calib/line/bar_target.hpp"
+#include "calib/target/bar_target.hpp"
 #include "daemon/common/check_run.hpp"
 #include "daemon/common/config_checks.hpp"
 #include "daemon/common/input_role.hpp"

@@ -4,7 +4,7 @@
 #include <random>
 
 #include "calib/core/error.hpp"
-#include "calib/line/bar_target.hpp"
+#include "calib/target/bar_target.hpp"
 #include "calib/line/line_map.hpp"
 
 namespace spancal {

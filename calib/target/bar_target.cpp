@@ -1,4 +1,4 @@
-#include "calib/line/bar_target.hpp"
+#include "calib/target/bar_target.hpp"
 
 #include <algorithm>
 #include <cmath>
