@@ -1,7 +1,7 @@
 #pragma once
-// The model-fit gate of a method-L solution (issue 12 step 4), as method R's
-// (calib/rod/rod_gate.hpp): does the model, with the inputs as given and their stated
-// uncertainty, explain the images? Refuses by name:
+// The model-fit gate of a method-L solution (issue 12 step 4), on the core both methods share
+// (calib/optim/model_fit_gate.hpp), as method R's (calib/rod/rod_gate.hpp): does the model, with
+// the inputs as given and their stated uncertainty, explain the images? Refuses by name:
 //   - residual scale: sigma0 per camera against the detector's own predicted centre 1σ
 //     (intrinsics of another camera, a refocused lens);
 //   - refined inputs against their priors: every intrinsic parameter and the bar spacing that
@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "calib/line/line_solver.hpp"
+#include "calib/optim/model_fit_gate.hpp"
 
 namespace spancal {
 
@@ -36,23 +37,8 @@ struct LineGateOptions {
   double max_size_error = 0;
 };
 
-struct LineGateFinding {
-  std::string what;    // "camera cam2", "bar spacing"
-  std::string detail;  // the figures
-  std::string check;   // what the operator should check
-};
-
-struct LineGate {
-  bool pass = true;
-  struct Camera {
-    std::string camera;
-    double sigma0_px = 0, chi2_ratio = 0;  // per axis; chi2_ratio = sigma0 / predicted
-    double size_error = 0;                 // imaged size / predicted − 1 (mean over points)
-  };
-  std::vector<Camera> cameras;
-  std::vector<LineGateFinding> findings;  // empty when it passes
-  std::string message() const;            // every finding, one per line
-};
+using LineGateFinding = GateFinding;
+using LineGate = ModelFitGate;
 
 // given: the input as solved (observations with the detector's sigma_px and area_px, 0 where
 // unknown: that part of the gate is skipped); rep: its joint solution (LineScheme::Joint).

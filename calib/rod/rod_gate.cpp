@@ -2,11 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <optional>
 
-#include "calib/core/intrinsic_names.hpp"
 #include "calib/geometry/disc_projection.hpp"
 #include "calib/optim/pose_refinement.hpp"
 
@@ -14,254 +12,354 @@ namespace spancal {
 
 namespace {
 
-std::string fmt(const char* f, double a, double b = 0, double c = 0) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, f, a, b, c);
-  return buf;
-}
-
-// Area (px²) of the image of a disc at the plate scale `scale` (disc_projection.hpp).
-double discImageArea(const CameraIntrinsics& cam, const Pose& T, const TargetCircle& c,
-                     double scale) {
+// Area (px²) of the image of a disc (disc_projection.hpp).
+double discArea(const CameraIntrinsics& cam, const Pose& T, const TargetCircle& c) {
   const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
   const Eigen::Vector3d t = T.translation();
   const auto lin = cam.linearArray();
   const auto dist = cam.dist.asArray();
-  return spancal::discImageArea(lin.data(), dist.data(), R.data(), t.data(),
-                                scale * c.centre_target.x(), scale * c.centre_target.y(),
-                                scale * c.diameter_mm);
+  return discImageArea(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
+                       c.centre_target.y(), c.diameter_mm);
 }
 
-// Re-solves with one input at a time freed (a wide prior) and keeps the one that brings the
-// residual scale back to the detector's, if any.
-std::optional<RodGateFinding> diagnoseMisfit(const RodInput& given, const RodSolution& sol,
-                                             double predicted_px, const RodGateOptions& o) {
-  struct Candidate {
-    std::string what, check;
-    RodInput input;
-  };
-  std::vector<Candidate> cands;
-  for (size_t gi = 1; gi < given.rod.group_offsets_mm.size(); ++gi) {
-    Candidate c{"rod group " + std::to_string(gi) + " offset",
-                "the pin-group offsets of the rod (offset_mm in session.json)", given};
-    c.input.uncertainty.group_offset_sigma_mm.resize(given.rod.group_offsets_mm.size(), 0);
-    c.input.uncertainty.group_offset_sigma_mm[gi] = 1000;
-    cands.push_back(c);
-  }
-  {
-    Candidate c{"target", "pitch_x_mm / pitch_y_mm and the circle diameters in session.json",
-                given};
-    c.input.uncertainty.plate_scale_sigma = 0.05;
-    cands.push_back(c);
-  }
-  for (size_t k = 0; k < given.cameras.size(); ++k) {
-    Candidate c{"camera " + given.cameras[k].name,
-                "that its intrinsics file belongs to this camera and lens", given};
-    auto& u = c.input.uncertainty.intrinsics;
-    u.resize(given.cameras.size(), IntrinsicsCovariance::Zero());
-    const double wide[10] = {30, 30, 30, 30, 0, 0.05, 0, 0.01, 0.01, 0};
-    for (int i = 0; i < 10; ++i) u[k](i, i) = wide[i] * wide[i];
-    cands.push_back(c);
-  }
-  RodSolveOptions so;
-  so.covariance = false;
-  // Every candidate that lets the images fit, with how far it had to move in units of its wide
-  // prior: a uniform plate scale and a rod offset both scale the whole scene, so they fit
-  // equally well (2000 for 2340 mm is a plate at 0.855 of its size to the images); of
-  // candidates within 2 % in residual scale the most plausible change (the smallest shift in
-  // its wide prior) is named, the other mentioned.
-  struct Fit {
-    double s0 = 0, shift = 0;
-    RodGateFinding finding;
-  };
-  std::vector<Fit> fits;
-  for (const auto& c : cands) {
-    try {
-      const RodSolution s = refineRodJoint(c.input, sol, so);
-      const double s0 = s.extrinsics.sigma0_px;
-      if (!(s0 < sol.extrinsics.sigma0_px && s0 < o.max_chi2_ratio * predicted_px)) continue;
-      std::string detail =
-          fmt("the images fit (residual scale %.4f px, from %.4f px) only when it is freed", s0,
-              sol.extrinsics.sigma0_px);
-      double shift = 0;
-      if (c.what.rfind("rod group", 0) == 0) {
-        const size_t gi = static_cast<size_t>(std::stoi(c.what.substr(10)));
-        detail += fmt(": %.3f mm instead of the %.3f mm given", s.refined.group_offsets_mm[gi],
-                      given.rod.group_offsets_mm[gi]);
-        shift = std::abs(s.refined.offset_shift_sigma[gi]);
-      } else if (c.what == "target") {
-        detail += fmt(": scale %.5f of the given pitch %.3f mm", s.refined.plate_scale,
-                      given.target.pitch_x_mm);
-        shift = std::abs(s.refined.plate_scale_shift_sigma);
-      } else {
-        for (const auto& sh : s.refined.intrinsics_shift_sigma)
-          for (double v : sh) shift = std::max(shift, std::abs(v));
-      }
-      fits.push_back({s0, shift, RodGateFinding{c.what, detail, c.check}});
-    } catch (const std::exception&) {
-      // A candidate the data cannot determine explains nothing.
-    }
-  }
-  if (fits.empty()) return std::nullopt;
-  const double best_s0 =
-      std::min_element(fits.begin(), fits.end(), [](auto& a, auto& b) { return a.s0 < b.s0; })->s0;
-  std::vector<const Fit*> tied;
-  for (const auto& f : fits)
-    if (f.s0 <= 1.02 * best_s0) tied.push_back(&f);
-  std::sort(tied.begin(), tied.end(), [](auto a, auto b) { return a->shift < b->shift; });
-  RodGateFinding out = tied.front()->finding;
-  for (size_t k = 1; k < tied.size(); ++k) {
-    const std::string& d = tied[k]->finding.detail;
-    const size_t colon = d.find(": ");
-    out.detail += "; the images fit as well with " + tied[k]->finding.what + " freed" +
-                  (colon == std::string::npos ? "" : " (" + d.substr(colon + 2) + ")") +
-                  fmt(", a less plausible change (%.1f against %.1f of its wide prior)",
-                      tied[k]->shift, tied.front()->shift);
-  }
-  return out;
-}
-
-}  // namespace
-
-std::string RodGate::message() const {
-  std::string m;
-  for (const auto& f : findings)
-    m += (m.empty() ? "" : "\n") + f.what + ": " + f.detail + "; check " + f.check;
-  return m;
-}
-
-RodGate checkRodModelFit(const RodInput& given, const RodSolution& sol, const RodGateOptions& o) {
-  RodGate g;
-  const RodInput in = refinedRodInput(given, sol.refined);
+// The image residuals of `sol` with the inputs `in` (as refined), and the imaged sizes against
+// the discs of `sizes` (in.target, or the same pitch with other diameters).
+ModelFitTally tallyRod(const RodInput& in, const RodSolution& sol,
+                       const CircleGridTargetConfig& sizes) {
   const std::vector<TargetView> views = validateRodInput(in);
-  const CircleGridTarget target(in.target);
-  const double scale = 1;  // `in` carries the refined scale in its target
-  std::map<std::string, size_t> cam_index;
-  for (size_t k = 0; k < in.cameras.size(); ++k) cam_index[in.cameras[k].name] = k;
-  struct Acc {
-    double chi2 = 0, ssr = 0, size_sum = 0, size_w = 0;
-    int n = 0, n_sigma = 0;
-  };
-  std::vector<Acc> acc(in.cameras.size());
+  const CircleGridTarget target(in.target), sized(sizes);
+  std::map<std::string, size_t> index;
+  std::vector<std::string> names;
+  for (size_t k = 0; k < in.cameras.size(); ++k)
+    index[in.cameras[k].name] = k, names.push_back(in.cameras[k].name);
+  ModelFitTally t(names);
   for (const auto& v : views) {
-    const size_t c = cam_index.at(v.camera);
+    const size_t c = index.at(v.camera);
     const CameraIntrinsics& K = in.cameras[c].intrinsics;
     const Pose T = sol.parameters.T_base_cam[c].inverse() *
                    sol.parameters.T_base_rod.at(v.placement) *
                    Pose(Eigen::Translation3d(in.rod.offset(v.group)));
     for (const auto& ob : v.circles) {
-      const TargetCircle& tc = target.circle(ob.id);
       const double e2 =
-          (predictCircleCentre(K, tc, T, CentreModel::AreaCentroid) - ob.centre_px).squaredNorm();
-      Acc& a = acc[c];
-      a.ssr += e2;
-      ++a.n;
-      if (ob.sigma_px > 0) {
-        a.chi2 += e2 / (ob.sigma_px * ob.sigma_px);
-        ++a.n_sigma;
-      }
-      if (ob.area_px > 0) {
-        // Linear size ratio, weighted by the circle's area (the large circles' rims are
-        // measured more precisely).
-        const double pred = discImageArea(K, T, tc, scale);
-        if (pred > 0) {
-          a.size_sum += ob.area_px * (std::sqrt(ob.area_px / pred) - 1);
-          a.size_w += ob.area_px;
-        }
-      }
+          (predictCircleCentre(K, target.circle(ob.id), T, CentreModel::AreaCentroid) -
+           ob.centre_px)
+              .squaredNorm();
+      t.add(c, v.placement, e2, ob.sigma_px, ob.area_px,
+            ob.area_px > 0 ? discArea(K, T, sized.circle(ob.id)) : 0);
     }
   }
-  // dof per camera: its share of the whole problem's.
-  int n_all = 0;
-  double chi2_all = 0, ssr_all = 0;
-  int n_sigma_all = 0;
-  for (const auto& a : acc)
-    n_all += a.n, chi2_all += a.chi2, ssr_all += a.ssr, n_sigma_all += a.n_sigma;
-  const double dof_frac = n_all > 0 ? static_cast<double>(sol.extrinsics.dof) / (2.0 * n_all) : 0;
-  g.sigma0_px = sol.extrinsics.sigma0_px;
-  const bool have_sigma = n_sigma_all == n_all && n_all > 0 && dof_frac > 0;
-  if (have_sigma)
-    g.predicted_sigma_px = g.sigma0_px / std::sqrt(chi2_all / (2.0 * n_all * dof_frac));
-  for (size_t c = 0; c < in.cameras.size(); ++c) {
-    const Acc& a = acc[c];
-    RodGate::Camera rc;
-    rc.camera = in.cameras[c].name;
-    const double dof_c = 2.0 * a.n * dof_frac;
-    rc.sigma0_px = dof_c > 0 ? std::sqrt(a.ssr / dof_c) : 0;
-    rc.chi2_ratio = have_sigma && dof_c > 0 ? std::sqrt(a.chi2 / dof_c) : 0;
-    rc.size_error = a.size_w > 0 ? a.size_sum / a.size_w : 0;
-    g.cameras.push_back(rc);
+  return t;
+}
+
+CircleGridTargetConfig withDiametersOf(CircleGridTargetConfig t, const CircleGridTargetConfig& d) {
+  t.large_diameter_mm = d.large_diameter_mm;
+  t.normal_diameter_mm = d.normal_diameter_mm;
+  t.small_diameter_mm = d.small_diameter_mm;
+  return t;
+}
+
+struct Candidate {
+  enum Kind { Offset, Plate, Camera, IntrinsicsSwap, ImageSwap, Drop } kind = Offset;
+  size_t a = 0, b = 0;  // group (Offset), camera(s)
+  int placement = -1;
+  RodInput input;
+};
+
+std::vector<Candidate> candidates(const RodInput& given) {
+  std::vector<Candidate> out;
+  auto add = [&](Candidate::Kind k, size_t a, size_t b = 0, int p = -1) -> RodInput& {
+    out.push_back({k, a, b, p, given});
+    return out.back().input;
+  };
+  for (size_t gi = 1; gi < given.rod.group_offsets_mm.size(); ++gi) {
+    RodUncertainty& u = add(Candidate::Offset, gi).uncertainty;
+    u.group_offset_sigma_mm.resize(given.rod.group_offsets_mm.size(), 0);
+    u.group_offset_sigma_mm[gi] = 1000;
   }
+  add(Candidate::Plate, 0).uncertainty.plate_scale_sigma = 0.05;
+  const size_t nc = given.cameras.size();
+  for (size_t k = 0; k < nc; ++k) {
+    auto& u = add(Candidate::Camera, k).uncertainty.intrinsics;
+    u.resize(nc, IntrinsicsCovariance::Zero());
+    const double wide[10] = {30, 30, 30, 30, 0, 0.05, 0, 0.01, 0.01, 0};
+    for (int i = 0; i < 10; ++i) u[k](i, i) = wide[i] * wide[i];
+  }
+  auto sameSize = [&](size_t i, size_t j) {
+    const CameraIntrinsics &a = given.cameras[i].intrinsics, &b = given.cameras[j].intrinsics;
+    return a.width == b.width && a.height == b.height;
+  };
+  // Two cameras' intrinsics files exchanged (only cameras of one image size: the detection
+  // refuses an image of another size already).
+  for (size_t i = 0; i < nc; ++i)
+    for (size_t j = i + 1; j < nc; ++j)
+      if (sameSize(i, j)) {
+        RodInput& in = add(Candidate::IntrinsicsSwap, i, j);
+        std::swap(in.cameras[i].intrinsics, in.cameras[j].intrinsics);
+        if (in.uncertainty.intrinsics.size() == nc)
+          std::swap(in.uncertainty.intrinsics[i], in.uncertainty.intrinsics[j]);
+      }
+  return out;
+}
+
+// A misfit in placement p: two of its images exchanged (cameras of one image size, among the
+// four whose views there fit worst), or the placement on its own (left out).
+std::vector<Candidate> placementCandidates(const RodInput& given, const ModelFitTally& tally,
+                                           int p) {
+  std::vector<std::pair<double, size_t>> worst;
+  for (size_t k = 0; k < given.cameras.size(); ++k)
+    if (const double r = tally.viewRatio(k, p); r > 0) worst.push_back({r, k});
+  std::sort(worst.begin(), worst.end(), [](auto& a, auto& b) { return a.first > b.first; });
+  worst.resize(std::min<size_t>(worst.size(), 4));
+  std::vector<Candidate> out;
+  for (size_t x = 0; x < worst.size(); ++x)
+    for (size_t y = x + 1; y < worst.size(); ++y) {
+      const size_t i = std::min(worst[x].second, worst[y].second);
+      const size_t j = std::max(worst[x].second, worst[y].second);
+      const CameraIntrinsics &a = given.cameras[i].intrinsics, &b = given.cameras[j].intrinsics;
+      if (a.width != b.width || a.height != b.height) continue;
+      Candidate c{Candidate::ImageSwap, i, j, p, given};
+      TargetView *vi = nullptr, *vj = nullptr;
+      for (auto& v : c.input.views)
+        if (v.placement == p) {
+          if (v.camera == given.cameras[i].name) vi = &v;
+          if (v.camera == given.cameras[j].name) vj = &v;
+        }
+      if (!vi || !vj) continue;
+      std::swap(vi->circles, vj->circles);
+      out.push_back(c);
+    }
+  Candidate drop{Candidate::Drop, 0, 0, p, given};
+  std::erase_if(drop.input.views, [&](const TargetView& v) { return v.placement == p; });
+  out.push_back(drop);
+  return out;
+}
+
+struct Fit {
+  double s0 = 0, plausibility = 0;  // shift in units of its wide prior (0: a discrete change)
+  bool fallback = false;            // a placement left out: only when nothing else fits
+  GateFinding finding;
+  std::string how;  // "freed", "exchanged"
+};
+
+std::string cameraChange(const CameraIntrinsics& was, const CameraIntrinsics& now) {
+  const double df = 0.5 * (now.fx / was.fx + now.fy / was.fy) - 1;
+  return gateFmt("a focal length %+.2f %% of the given (fx %.1f px for %.1f)", 100 * df, now.fx,
+                 was.fx) +
+         gateFmt(", centre moved (%+.1f, %+.1f) px", now.cx - was.cx, now.cy - was.cy) +
+         gateFmt(", k1 %+.4f", now.dist.k1 - was.dist.k1);
+}
+
+// Re-solves with each candidate and keeps those that let the images fit, residuals and sizes.
+std::optional<GateFinding> diagnoseMisfit(const RodInput& given, const RodSolution& sol,
+                                          const ModelFitTally& tally, double predicted_px,
+                                          const RodGateOptions& o) {
+  MisfitPattern where = misfitPattern(tally, o.max_chi2_ratio);
+  const bool sizes = tally.haveSizes();
+  const double s0_given = sol.extrinsics.sigma0_px;
+  RodSolveOptions so;
+  so.covariance = false;
+  std::vector<Fit> fits;
+  std::vector<std::string> residual_only;  // fit the residuals, not the sizes
+  // Whether `c` lets the images fit (residuals and sizes); its finding into `fits`.
+  auto tryCandidate = [&](const Candidate& c) -> bool {
+    try {
+      // A changed input far from the solution (images or models exchanged, a placement
+      // missing) starts from the closed form; a freed input from the solution.
+      const RodSolution s = c.kind == Candidate::Drop || c.kind == Candidate::IntrinsicsSwap ||
+                                    c.kind == Candidate::ImageSwap
+                                ? solveRodJoint(c.input, so)
+                                : refineRodJoint(c.input, sol, so);
+      const double s0 = s.extrinsics.sigma0_px;
+      if (!(s0 < s0_given && s0 < o.max_chi2_ratio * predicted_px)) return false;
+      const RodInput in = refinedRodInput(c.input, s.refined);
+      const double size = sizes ? tallyRod(in, s, in.target).sizeError() : 0;
+      const std::string fit =
+          gateFmt("the images fit (residual scale %.4f px, from %.4f px)", s0, s0_given);
+      Fit f{s0, 0, false, {}, "freed"};
+      const bool size_ok = !sizes || std::abs(size) <= o.max_size_error;
+      switch (c.kind) {
+        case Candidate::Offset: {
+          const std::string what = "rod group " + std::to_string(c.a) + " offset";
+          const double now = s.refined.group_offsets_mm[c.a];
+          if (!size_ok) {
+            residual_only.push_back(what + gateFmt(" (%.3f mm)", now));
+            return false;
+          }
+          f.plausibility = std::abs(s.refined.offset_shift_sigma[c.a]);
+          f.finding = {what,
+                       fit + " only when it is freed: " +
+                           gateFmt("%.3f mm instead of the %.3f mm given", now,
+                                   given.rod.group_offsets_mm[c.a]),
+                       "the pin-group offsets of the rod (offset_mm in session.json)"};
+          break;
+        }
+        case Candidate::Plate: {
+          f.plausibility = std::abs(s.refined.plate_scale_shift_sigma);
+          const double scale = s.refined.plate_scale, pitch = given.target.pitch_x_mm;
+          if (size_ok) {
+            f.finding = {"target",
+                         fit + " only when it is freed: " +
+                             gateFmt("scale %.5f of the given pitch %.3f mm", scale, pitch) +
+                             " and diameters together",
+                         "pitch_x_mm / pitch_y_mm and the circle diameters in session.json"};
+            break;
+          }
+          // The scale that fits the residuals, with the diameters as given: a pitch typed wrong.
+          const double at_given =
+              tallyRod(in, s, withDiametersOf(in.target, given.target)).sizeError();
+          if (std::abs(at_given) > o.max_size_error) {
+            residual_only.push_back("the plate's scale");
+            return false;
+          }
+          f.finding = {"target pitch",
+                       fit +
+                           gateFmt(" with a pitch of %.3f mm (%.5f of the %.3f mm given) and ",
+                                   scale * pitch, scale, pitch) +
+                           gateFmt("the circle diameters as given: the imaged circles are then "
+                                   "%+.2f %% the size predicted, %+.2f %% at the given pitch",
+                                   100 * at_given, 100 * tally.sizeError()),
+                       "pitch_x_mm / pitch_y_mm of the target in session.json (the circle "
+                       "diameters agree with the images)"};
+          break;
+        }
+        default: {
+          if (!size_ok) return false;
+          const std::string names = given.cameras[c.a].name + " and " + given.cameras[c.b].name;
+          const std::string placement = "placement " + std::to_string(c.placement + 1);
+          if (c.kind == Candidate::Camera) {
+            for (const auto& sh : s.refined.intrinsics_shift_sigma)
+              for (double v : sh) f.plausibility = std::max(f.plausibility, std::abs(v));
+            f.finding = {"camera " + given.cameras[c.a].name,
+                         fit + " only when its intrinsics are freed: " +
+                             cameraChange(given.cameras[c.a].intrinsics, s.refined.intrinsics[c.a]),
+                         "the intrinsics file of this camera (its focal length: refocused, "
+                         "re-zoomed, or another lens's file)"};
+          } else if (c.kind == Candidate::IntrinsicsSwap) {
+            f.how = "exchanged";
+            f.finding = {"intrinsics files of cameras " + names,
+                         fit + " with the two cameras' intrinsics exchanged",
+                         "the intrinsics file each of them names in session.json "
+                         "(cameras[].intrinsics)"};
+          } else if (c.kind == Candidate::ImageSwap) {
+            f.how = "exchanged";
+            f.finding = {"images of cameras " + names + " in " + placement,
+                         fit + " with the two images exchanged",
+                         "the image files of that placement in session.json (placements[].views)"};
+          } else {
+            f.fallback = true;
+            f.how = "left out";
+            f.finding = {placement, fit + " without it: its views do not fit the other placements",
+                         "that rod, plate and cameras stayed still while it was taken and its "
+                         "images are of it"};
+          }
+        }
+      }
+      fits.push_back(f);
+      return true;
+    } catch (const std::exception&) {
+      return false;  // a candidate the data cannot determine explains nothing
+    }
+  };
+  bool any = false;
+  for (const auto& c : candidates(given)) any = tryCandidate(c) || any;
+  // No input of the scene or a camera explains it: is it one placement? The joint fit spreads
+  // such a misfit over every view, so each placement is left out in turn (the worst first;
+  // with three or more: two must remain), and where that lets the rest fit, its images are
+  // exchanged in pairs.
+  std::vector<int> order = tally.placements();
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return tally.placementRatio(a) > tally.placementRatio(b); });
+  if (!any && order.size() >= 3)
+    for (int p : order) {
+      const std::vector<Candidate> cs = placementCandidates(given, tally, p);
+      if (!tryCandidate(cs.back())) continue;  // the placement left out
+      for (size_t k = 0; k + 1 < cs.size(); ++k) tryCandidate(cs[k]);
+    }
+  if (std::any_of(fits.begin(), fits.end(), [](const Fit& f) { return !f.fallback; }))
+    std::erase_if(fits, [](const Fit& f) { return f.fallback; });
+  if (fits.empty()) {
+    if (where.kind == MisfitPattern::None) return std::nullopt;
+    return GateFinding{
+        "model", "no single input, changed, lets the images fit; the misfit sits " + where.where,
+        "the inputs of the cameras and placements named"};
+  }
+  // Candidates within 5 % of the best residual scale fit equally (its own precision over a few
+  // thousand residuals is ~2 %): every one is said, the most plausible change (the smallest
+  // shift in its wide prior; a rod offset typed wrong before a plate of another size) first.
+  const double best =
+      std::min_element(fits.begin(), fits.end(), [](auto& a, auto& b) { return a.s0 < b.s0; })->s0;
+  std::vector<const Fit*> tied;
+  for (const auto& f : fits)
+    if (f.s0 <= 1.05 * best) tied.push_back(&f);
+  std::stable_sort(tied.begin(), tied.end(),
+                   [](auto a, auto b) { return a->plausibility < b->plausibility; });
+  GateFinding out = tied.front()->finding;
+  for (size_t k = 1; k < tied.size(); ++k) {
+    const std::string& d = tied[k]->finding.detail;
+    const size_t colon = d.find(": ");
+    out.detail += "; the images fit as well with " + tied[k]->finding.what + " " + tied[k]->how +
+                  (colon == std::string::npos ? "" : " (" + d.substr(colon + 2) + ")") +
+                  ": both fit, the images cannot tell them apart; check " + tied[k]->finding.check +
+                  " too";
+  }
+  for (const auto& r : residual_only)
+    out.detail += "; " + r + ", freed, fits the residuals too but not the imaged circle sizes";
+  if (tied.front()->finding.what.rfind("images of", 0) == 0 || tied.front()->fallback)
+    where.where = "in that placement: without it the others fit";
+  out.detail += "; the misfit sits " + where.where;
+  return out;
+}
+
+}  // namespace
+
+RodGate checkRodModelFit(const RodInput& given, const RodSolution& sol, const RodGateOptions& o) {
+  RodGate g;
+  const RodInput in = refinedRodInput(given, sol.refined);
+  ModelFitTally tally = tallyRod(in, sol, in.target);
+  const bool have_sigma = tally.summarise(sol.extrinsics.dof, sol.extrinsics.sigma0_px, g);
 
   // Refined inputs against their priors: the largest shifts first.
-  struct Shift {
-    double sigma;
-    RodGateFinding f;
-  };
-  std::vector<Shift> shifts;
+  std::vector<std::pair<double, GateFinding>> shifts;
   for (size_t k = 0; k < sol.refined.intrinsics_shift_sigma.size(); ++k) {
-    const auto& sh = sol.refined.intrinsics_shift_sigma[k];
-    std::string list;
+    GateFinding f;
     double worst = 0;
-    for (size_t i = 0; i < 10; ++i)
-      if (std::abs(sh[i]) > o.max_shift_sigma) {
-        list +=
-            std::string(list.empty() ? "" : ", ") + kIntrinsicNames[i] + " " + fmt("%+.1fσ", sh[i]);
-        worst = std::max(worst, std::abs(sh[i]));
-      }
-    if (!list.empty())
-      shifts.push_back({worst,
-                        {"camera " + in.cameras[k].name,
-                         "the images move its intrinsics far from the given ones (" + list + ")",
-                         "that its intrinsics file belongs to this camera and lens (not swapped "
-                         "with another camera's, refocused or re-zoomed since)"}});
+    if (intrinsicsShiftFinding(in.cameras[k].name, sol.refined.intrinsics_shift_sigma[k],
+                               o.max_shift_sigma, f, worst))
+      shifts.push_back({worst, f});
   }
   for (size_t gi = 0; gi < sol.refined.offset_shift_sigma.size(); ++gi) {
     const double sh = sol.refined.offset_shift_sigma[gi];
     if (std::abs(sh) > o.max_shift_sigma)
-      shifts.push_back({std::abs(sh),
-                        {"rod group " + std::to_string(gi) + " offset",
-                         fmt("refined to %.3f mm from %.3f mm given (%+.1fσ)",
-                             sol.refined.group_offsets_mm[gi], given.rod.group_offsets_mm[gi], sh),
-                         "the pin-group offsets of the rod (offset_mm in session.json)"}});
+      shifts.push_back(
+          {std::abs(sh),
+           {"rod group " + std::to_string(gi) + " offset",
+            gateFmt("refined to %.3f mm from %.3f mm given (%+.1fσ)",
+                    sol.refined.group_offsets_mm[gi], given.rod.group_offsets_mm[gi], sh),
+            "the pin-group offsets of the rod (offset_mm in session.json)"}});
   }
   if (std::abs(sol.refined.plate_scale_shift_sigma) > o.max_shift_sigma)
     shifts.push_back({std::abs(sol.refined.plate_scale_shift_sigma),
                       {"target",
-                       fmt("plate scale refined to %.6f (%+.1fσ)", sol.refined.plate_scale,
-                           sol.refined.plate_scale_shift_sigma),
+                       gateFmt("plate scale refined to %.6f (%+.1fσ)", sol.refined.plate_scale,
+                               sol.refined.plate_scale_shift_sigma),
                        "the target's pitch and circle diameters"}});
-  std::sort(shifts.begin(), shifts.end(),
-            [](const auto& a, const auto& b) { return a.sigma > b.sigma; });
-  for (auto& s : shifts) g.findings.push_back(s.f);
+  std::stable_sort(shifts.begin(), shifts.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (auto& s : shifts) g.findings.push_back(s.second);
 
   // Imaged circle sizes: the same error in every camera points at the target, not a camera.
-  double size_sum = 0, size_w = 0;
-  for (const auto& a : acc) size_sum += a.size_sum, size_w += a.size_w;
-  if (size_w > 0 && std::abs(size_sum / size_w) > o.max_size_error)
-    g.findings.push_back(
-        {"target",
-         fmt("the imaged circles are %+.2f %% the size the given pitch (%.3f mm) and diameters "
-             "predict at the solved poses",
-             100 * size_sum / size_w, given.target.pitch_x_mm),
-         "pitch_x_mm / pitch_y_mm and the circle diameters of the target in session.json"});
-
+  addSizeFinding(g, tally.sizeError(), o.max_size_error, "target",
+                 gateFmt("the given pitch (%.3f mm) and diameters predict at the solved poses",
+                         given.target.pitch_x_mm),
+                 "pitch_x_mm / pitch_y_mm and the circle diameters of the target in session.json");
   // Residual scale against the detector's own σ.
-  if (have_sigma) {
-    std::vector<const RodGate::Camera*> bad;
-    for (const auto& c : g.cameras)
-      if (c.chi2_ratio > o.max_chi2_ratio) bad.push_back(&c);
-    std::sort(bad.begin(), bad.end(), [](auto a, auto b) { return a->chi2_ratio > b->chi2_ratio; });
-    for (const auto* c : bad)
-      g.findings.push_back(
-          {"camera " + c->camera,
-           fmt("residual scale %.4f px is %.1f× what the detector predicts for its centres",
-               c->sigma0_px, c->chi2_ratio),
-           "its intrinsics file, the rod offsets and the target (a model that does not fit)"});
-  }
-  // A misfit: which single input, freed, lets the images fit? That one is named first.
+  if (have_sigma)
+    addResidualScaleFindings(
+        g, o.max_chi2_ratio,
+        "its intrinsics file, the rod offsets and the target (a model that does not fit)");
+  // A misfit: which single input, changed, lets the images fit? That one is named first.
   if (have_sigma && g.sigma0_px > o.max_chi2_ratio * g.predicted_sigma_px && o.diagnose)
-    if (auto f = diagnoseMisfit(given, sol, g.predicted_sigma_px, o))
+    if (auto f = diagnoseMisfit(given, sol, tally, g.predicted_sigma_px, o))
       g.findings.insert(g.findings.begin(), *f);
   g.pass = g.findings.empty();
   return g;

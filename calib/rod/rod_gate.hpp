@@ -1,6 +1,7 @@
 #pragma once
-// The model-fit gate of a method-R solution (issue 12 step 4): does the model, with the inputs
-// as given and their stated uncertainty, explain the images? Refuses by name:
+// The model-fit gate of a method-R solution (issue 12 step 4, issue 24 item 4), on the core both
+// methods share (calib/optim/model_fit_gate.hpp): does the model, with the inputs as given and
+// their stated uncertainty, explain the images? Refuses by name:
 //   - residual scale: sigma0 against the detector's own predicted centre 1σ, overall and per
 //     camera (chi² over the dof; a camera whose intrinsics belong to another camera, a wrong
 //     rod offset or a wrong plate raise it);
@@ -10,13 +11,22 @@
 //     poses predict for the stated pitch and diameters (a plate of 59 mm pitch typed for a
 //     60 mm plate puts every view 1.7 % closer: rolls about the rod hide that in the poses,
 //     the sizes do not).
-// A misfit the residual scale shows is traced to its input by re-solving with each candidate
-// freed in turn (a wide prior): the one that brings the residual scale back is named first.
+// A misfit is traced to its input by re-solving with each candidate changed in turn: each rod
+// offset freed (a wide prior), the plate scale freed, each camera's intrinsics freed, the
+// intrinsics of two cameras of one image size exchanged, and — when the misfit sits in one
+// placement — two of its images exchanged or the placement left out. A candidate explains the
+// images when its residual scale comes back within max_chi2_ratio of the detector's σ AND the
+// imaged sizes agree with it: a pitch typed wrong with the diameters right is fitted, in the
+// residuals, by a rod offset as well as by the plate's scale, but only a pitch change leaves the
+// sizes right (the freed plate scale with the diameters as given). Where two candidates fit
+// equally (a rod offset and a plate of another size, pitch and diameters together, with two
+// groups: each scales the whole scene) both are said, and what tells them apart.
 // What the data cannot reveal is carried in the 1σ instead (docs/accuracy.md): a uniform scale
 // error of the plate AND its circles, or of the rod, and anything with a single placement.
 #include <string>
 #include <vector>
 
+#include "calib/optim/model_fit_gate.hpp"
 #include "calib/rod/rod_solver.hpp"
 
 namespace spancal {
@@ -28,29 +38,12 @@ struct RodGateOptions {
   double max_chi2_ratio = 3.0;    // sigma0 / predicted detector σ, overall and per camera
   double max_shift_sigma = 5.0;   // refined input vs its prior
   double max_size_error = 0.005;  // |imaged size / predicted − 1| (linear), mean over circles
-  // On a misfit, re-solve with each rod offset, the plate scale and each camera's intrinsics
-  // freed in turn, and name the one that lets the images fit.
+  // On a misfit, re-solve with each candidate (above) and name the one that lets the images fit.
   bool diagnose = true;
 };
 
-struct RodGateFinding {
-  std::string what;    // "camera cam2", "rod group B offset", "plate pitch and diameters"
-  std::string detail;  // the figures
-  std::string check;   // what the operator should check
-};
-
-struct RodGate {
-  bool pass = true;
-  double sigma0_px = 0, predicted_sigma_px = 0;  // per axis
-  struct Camera {
-    std::string camera;
-    double sigma0_px = 0, chi2_ratio = 0;  // per axis; chi2_ratio = (sigma0 / predicted)
-    double size_error = 0;                 // imaged size / predicted − 1 (mean over circles)
-  };
-  std::vector<Camera> cameras;
-  std::vector<RodGateFinding> findings;  // empty when it passes
-  std::string message() const;           // every finding, one per line
-};
+using RodGateFinding = GateFinding;
+using RodGate = ModelFitGate;
 
 // input: the problem as solved (observations with the detector's centre_sigma_px and
 // area_px, 0 where unknown: that part of the gate is then skipped); sol: its joint solution.

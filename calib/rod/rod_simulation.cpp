@@ -1,5 +1,6 @@
 #include "calib/rod/rod_simulation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -128,6 +129,69 @@ RodSimulation simulateRodRig(const RodSimOptions& o) {
                        " keeps the target in view of every camera");
     for (int k = 0; k < o.cameras; ++k)
       in.views.push_back({p, in.cameras[static_cast<size_t>(k)].name, k, {}});
+  }
+  return sim;
+}
+
+RodSimulation simulateRodRig(const RodRigSpec& o) {
+  if (o.cameras.size() < 2 || o.roll_deg.empty())
+    throw InputError("rod simulation: needs >= 2 cameras and >= 1 placement");
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  RodSimulation sim;
+  RodInput& in = sim.input;
+  in.target = o.target;
+  in.rod.group_offsets_mm = o.group_offsets_mm;
+  in.rod.direction_target = o.direction_target.normalized();
+  for (const auto& c : o.cameras) {
+    in.cameras.push_back({c.name, c.intrinsics});
+    in.rod.camera_group[c.name] = c.group;
+  }
+  in.base_camera = o.cameras.front().name;
+  const CircleGridTarget target(in.target);
+  const int min_visible = o.min_visible > 0 ? o.min_visible : target.size();
+  auto view = [](const RodRigCameraSpec& c) {
+    return makePose(c.view_rotation_deg * kDeg,
+                    Eigen::Vector3d(c.offset_mm.x(), c.offset_mm.y(), c.distance_mm));
+  };
+  // T_cam_target = T_cam_base · T_base_rod · Trans(offset): the base camera's view fixes the
+  // rod's nominal attitude, every other camera is placed to see its own view of its group.
+  const Pose T_base_rod0 =
+      view(o.cameras.front()) * Pose(Eigen::Translation3d(-in.rod.offset(o.cameras.front().group)));
+  for (const auto& c : o.cameras)
+    sim.truth.T_base_cam.push_back(
+        T_base_rod0 * Pose(Eigen::Translation3d(in.rod.offset(c.group))) * view(c).inverse());
+  double lo = o.group_offsets_mm.front(), hi = lo;
+  for (double g : o.group_offsets_mm) lo = std::min(lo, g), hi = std::max(hi, g);
+  const Eigen::Vector3d middle = 0.5 * (lo + hi) * in.rod.direction_target;
+  for (int p = 0; p < static_cast<int>(o.roll_deg.size()); ++p) {
+    const Pose roll = makePose(in.rod.direction_target * o.roll_deg[static_cast<size_t>(p)] * kDeg,
+                               Eigen::Vector3d::Zero());
+    bool found = false;
+    for (int attempt = 0; attempt < 1000 && !found; ++attempt) {
+      Pose T = T_base_rod0 * roll;
+      if (p > 0) {
+        const Eigen::Vector3d axis = Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized();
+        const Pose tilt = Pose(Eigen::Translation3d(middle)) *
+                          makePose(axis * o.tilt_max_deg * kDeg * U(rng), Eigen::Vector3d::Zero()) *
+                          Pose(Eigen::Translation3d(-middle));
+        const Eigen::Vector3d shift(U(rng), U(rng), U(rng));
+        T = T_base_rod0 * Pose(Eigen::Translation3d(shift * o.shift_max_mm)) * tilt * roll;
+      }
+      sim.truth.T_base_rod[p] = T;
+      found = true;
+      for (size_t k = 0; k < o.cameras.size() && found; ++k) {
+        const Pose Tct = camTarget(in, sim.truth, static_cast<int>(k), p, o.cameras[k].group);
+        int visible = 0;
+        for (const auto& c : target.circles())
+          visible += circleVisible(in.cameras[k].intrinsics, Tct, c);
+        found = visible >= min_visible;
+      }
+    }
+    if (!found)
+      throw InputError("rod simulation: placement " + std::to_string(p + 1) +
+                       " cannot keep the target in view of every camera");
+    for (const auto& c : o.cameras) in.views.push_back({p, c.name, c.group, {}});
   }
   return sim;
 }

@@ -13,6 +13,7 @@
 // when every camera sees at least min_visible circles wholly inside the image.
 #include <cstdint>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "calib/core/pose.hpp"
@@ -46,6 +47,38 @@ RodSimulation simulateRodRig(const RodSimOptions& options);
 // per axis, drawn from `noise_seed`.
 void simulateRodObservations(RodInput& input, const RodTruth& truth, CentreModel model,
                              double noise_px, uint64_t noise_seed);
+
+// A rig described camera by camera, for sessions unlike simulateRodRig's (issue 24: the gate's
+// diagnosis on other rigs): any number of cameras with their own intrinsics (image size, focal
+// length), each seeing the target at its own pin group from its own distance and angle, pin
+// groups at any offsets along any rod direction, and the roll of every placement about the rod
+// given (so its range and sign pattern are the caller's).
+struct RodRigCameraSpec {
+  std::string name;
+  CameraIntrinsics intrinsics;
+  int group = 0;
+  // The plate in this camera at placement 0 (roll 0): origin at (offset_mm, distance_mm) in the
+  // camera frame, turned by view_rotation_deg (a rotation vector, degrees) from facing it.
+  double distance_mm = 850;
+  Eigen::Vector2d offset_mm = Eigen::Vector2d::Zero();
+  Eigen::Vector3d view_rotation_deg = Eigen::Vector3d::Zero();
+};
+
+struct RodRigSpec {
+  CircleGridTargetConfig target;
+  std::vector<double> group_offsets_mm;  // along direction_target
+  Eigen::Vector3d direction_target = Eigen::Vector3d::UnitX();
+  std::vector<RodRigCameraSpec> cameras;  // the first is the base camera
+  std::vector<double> roll_deg;           // one per placement, about the rod
+  // Placements after the first are also tilted about the rod's middle (up to tilt_max_deg) and
+  // shifted (up to shift_max_mm), drawn from `seed` until every camera sees min_visible circles.
+  double tilt_max_deg = 1.0, shift_max_mm = 20;
+  uint64_t seed = 1;
+  int min_visible = 0;  // 0: every circle of the target
+};
+
+// Throws InputError when a placement cannot keep the target in view of every camera.
+RodSimulation simulateRodRig(const RodRigSpec& spec);
 
 // The paper's Table 1 intrinsics, camera index 0 or 1 (1282×1026).
 CameraIntrinsics paperIntrinsics(int index);

@@ -1,4 +1,4 @@
-spancal_add_test(test_calib_pipeline SOURCES test_rod_pipeline.cpp test_rod_gate.cpp test_result_records.cpp
+spancal_add_test(test_calib_pipeline SOURCES test_rod_pipeline.cpp test_rod_gate.cpp test_rod_gate_rigs.cpp test_result_records.cpp
                  test_session_detection.cpp
                  LIBS spancal_calib)
 # Monte Carlo coverage of the 1σ with stated tolerances, both methods (issue 21).

@@ -1,0 +1,105 @@
+#pragma once
+// The core of both methods' model-fit gates (calib/rod/rod_gate.hpp, calib/line/line_gate.hpp;
+// issue 12 step 4, issue 20): does the model, with the inputs as given and their stated
+// uncertainty, explain the images? What is the same for every method is written here once:
+//   - the tally of image residuals and imaged circle sizes per camera and per view;
+//   - the residual scale against the detector's own predicted centre 1σ (chi² over the dof,
+//     each camera and view taking its share of the adjustment's dof);
+//   - where a misfit sits (which cameras, which placements): one camera in every placement is
+//     its own model (a focal length), two cameras in every placement two models exchanged, two
+//     cameras in one placement two images exchanged, every view the scene (rod, target);
+//   - the findings, the refined-input lines and the message.
+// A method adds what is its own: the prediction of a circle and its size, its inputs' priors,
+// and the candidates its diagnosis re-solves with.
+#include <array>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace spancal {
+
+struct GateFinding {
+  std::string what;    // "camera cam2", "rod group 1 offset", "target pitch"
+  std::string detail;  // the figures
+  std::string check;   // what the operator should check
+};
+
+struct ModelFitGate {
+  bool pass = true;
+  double sigma0_px = 0, predicted_sigma_px = 0;  // per axis; 0 where unknown
+  struct Camera {
+    std::string camera;
+    double sigma0_px = 0, chi2_ratio = 0;  // per axis; chi2_ratio = sigma0 / predicted
+    double size_error = 0;                 // imaged size / predicted − 1 (mean over circles)
+  };
+  std::vector<Camera> cameras;
+  std::vector<GateFinding> findings;  // empty when it passes
+  std::string message() const;        // every finding, one per line
+};
+
+// Residuals and sizes per camera (index into the caller's camera list) and placement.
+class ModelFitTally {
+ public:
+  explicit ModelFitTally(std::vector<std::string> cameras) : names_(std::move(cameras)) {}
+  // One observed circle: squared image residual (px²), the detector's predicted 1σ per axis
+  // and the blob's area (px², 0 where unknown), and the area the model predicts for it.
+  void add(size_t camera, int placement, double e2, double sigma_px, double area_px,
+           double predicted_area_px);
+  // Fills g.cameras, g.sigma0_px (the adjustment's, given) and g.predicted_sigma_px from the
+  // adjustment's dof over every observed coordinate. Returns whether every circle had a σ.
+  bool summarise(int dof, double sigma0_px, ModelFitGate& g);
+  // Area-weighted mean linear size error over every circle (0 where no area is known).
+  double sizeError() const;
+  bool haveSizes() const;
+  // Residual scale over the detector's σ of one view, of every view of a camera, of every view
+  // of a placement (after summarise; 0 without σ or dof).
+  double viewRatio(size_t camera, int placement) const;
+  double cameraRatio(size_t camera) const;
+  double placementRatio(int placement) const;
+  std::vector<int> placements() const;
+  const std::vector<std::string>& names() const { return names_; }
+
+ private:
+  struct Acc {
+    double chi2 = 0, ssr = 0, size_sum = 0, size_w = 0;
+    int n = 0, n_sigma = 0;
+    void add(const Acc& o);
+  };
+  double ratio(const Acc& a) const;
+  std::vector<std::string> names_;
+  std::map<std::pair<size_t, int>, Acc> views_;
+  double dof_frac_ = 0;
+};
+
+// Where the misfit sits, from the views' residual ratios against `limit`: in one placement (its
+// ratio 3× every other placement's: an image that belongs elsewhere, a rod or camera that moved
+// during it), or in every placement of some cameras (their own models), or spread over the
+// scene. `cameras`: the cameras concerned, the worst first; `where`: a sentence with the
+// figures (placements numbered from 1).
+struct MisfitPattern {
+  enum Kind { None, Placement, Cameras, Scene } kind = None;
+  std::vector<size_t> cameras;
+  int placement = -1;
+  std::string where;
+};
+MisfitPattern misfitPattern(const ModelFitTally& tally, double limit);
+
+// printf into a std::string (at most three numbers).
+std::string gateFmt(const char* f, double a, double b = 0, double c = 0);
+
+// "camera NAME: the images move its intrinsics far from the given ones (fx +7.1σ, …)" when any
+// parameter moved by more than max_shift_sigma of its prior; worst: the largest |shift|.
+bool intrinsicsShiftFinding(const std::string& camera, const std::array<double, 10>& shift_sigma,
+                            double max_shift_sigma, GateFinding& out, double& worst);
+
+// The residual-scale finding of every camera over `limit`, the worst first.
+void addResidualScaleFindings(ModelFitGate& g, double limit, const std::string& check);
+
+// The imaged-size finding when limit > 0 and |size error| > limit: "the imaged circles are
+// +1.70 % the size " + what ("the given pitch (59.000 mm) and diameters predict at the solved
+// poses").
+void addSizeFinding(ModelFitGate& g, double size_error, double limit, const std::string& subject,
+                    const std::string& what, const std::string& check);
+
+}  // namespace spancal
