@@ -13,3 +13,8 @@ target_link_libraries(study_rod_tolerances PRIVATE spancal_bench_support spancal
 # Which attitudes make the intrinsics observable (docs/accuracy.md, issue 12 step 5).
 add_executable(study_rod_observability study_rod_observability.cpp)
 target_link_libraries(study_rod_observability PRIVATE spancal_bench_support spancal_warnings)
+
+# The model-fit gate's diagnosis of input mistakes on rigs unlike the default (docs/accuracy.md,
+# issue 24).
+add_executable(study_rod_mistakes study_rod_mistakes.cpp)
+target_link_libraries(study_rod_mistakes PRIVATE spancal_bench_support spancal_warnings)

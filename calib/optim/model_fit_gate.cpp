@@ -55,6 +55,7 @@ bool ModelFitTally::summarise(int dof, double sigma0_px, ModelFitGate& g) {
   // Each camera and view takes its share of the adjustment's dof.
   dof_frac_ = all.n > 0 ? static_cast<double>(dof) / (2.0 * all.n) : 0;
   g.sigma0_px = sigma0_px;
+  g.size_error = sizeError();
   const bool have_sigma = all.n_sigma == all.n && all.n > 0 && dof_frac_ > 0;
   if (have_sigma && sigma0_px > 0)
     g.predicted_sigma_px = sigma0_px / std::sqrt(all.chi2 / (2.0 * all.n * dof_frac_));

@@ -28,6 +28,7 @@ struct GateFinding {
 struct ModelFitGate {
   bool pass = true;
   double sigma0_px = 0, predicted_sigma_px = 0;  // per axis; 0 where unknown
+  double size_error = 0;  // imaged size / predicted − 1, area-weighted mean over every circle
   struct Camera {
     std::string camera;
     double sigma0_px = 0, chi2_ratio = 0;  // per axis; chi2_ratio = sigma0 / predicted

@@ -149,6 +149,51 @@ std::string cameraChange(const CameraIntrinsics& was, const CameraIntrinsics& no
          gateFmt(", k1 %+.4f", now.dist.k1 - was.dist.k1);
 }
 
+// A pitch typed wrong with the diameters right: the scale that fits the residuals, and the sizes
+// with the diameters as given at it.
+GateFinding pitchFinding(const std::string& fit, double scale, double pitch, double at_given,
+                         double at_given_pitch) {
+  return {"target pitch",
+          fit +
+              gateFmt(" with a pitch of %.3f mm (%.5f of the %.3f mm given) and ", scale * pitch,
+                      scale, pitch) +
+              gateFmt("the circle diameters as given: the imaged circles are then %+.2f %% the "
+                      "size predicted, %+.2f %% at the given pitch",
+                      100 * at_given, 100 * at_given_pitch),
+          "pitch_x_mm / pitch_y_mm of the target in session.json (the circle diameters agree "
+          "with the images)"};
+}
+
+// The imaged sizes off while the residuals fit: the pitch or the diameters? With the plate
+// scale freed the rod offsets fix the scene's scale: a pitch typed wrong moves it (and the
+// sizes at the given diameters then agree), wrong diameters leave it and the sizes off.
+std::optional<GateFinding> diagnoseSizes(const RodInput& given, const RodSolution& sol,
+                                         const ModelFitTally& tally, const RodGateOptions& o) {
+  Candidate c{Candidate::Plate, 0, 0, -1, given};
+  c.input.uncertainty.plate_scale_sigma = 0.05;
+  RodSolveOptions so;
+  so.covariance = false;
+  try {
+    const RodSolution s = refineRodJoint(c.input, sol, so);
+    const RodInput in = refinedRodInput(c.input, s.refined);
+    const double at_given = tallyRod(in, s, withDiametersOf(in.target, given.target)).sizeError();
+    const double scale = s.refined.plate_scale;
+    const std::string fit = gateFmt("the images fit (residual scale %.4f px, from %.4f px)",
+                                    s.extrinsics.sigma0_px, sol.extrinsics.sigma0_px);
+    if (std::abs(at_given) <= o.max_size_error)
+      return pitchFinding(fit, scale, given.target.pitch_x_mm, at_given, tally.sizeError());
+    return GateFinding{
+        "target circle diameters",
+        gateFmt("the pitch agrees with the rod (the plate scale, freed, stays at %.5f) but the "
+                "imaged circles are %+.2f %% the size the given diameters predict",
+                scale, 100 * at_given),
+        "the circle diameters of the target in session.json (large_diameter_mm, "
+        "normal_diameter_mm, small_diameter_mm)"};
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
 // Re-solves with each candidate and keeps those that let the images fit, residuals and sizes.
 std::optional<GateFinding> diagnoseMisfit(const RodInput& given, const RodSolution& sol,
                                           const ModelFitTally& tally, double predicted_px,
@@ -211,15 +256,7 @@ std::optional<GateFinding> diagnoseMisfit(const RodInput& given, const RodSoluti
             residual_only.push_back("the plate's scale");
             return false;
           }
-          f.finding = {"target pitch",
-                       fit +
-                           gateFmt(" with a pitch of %.3f mm (%.5f of the %.3f mm given) and ",
-                                   scale * pitch, scale, pitch) +
-                           gateFmt("the circle diameters as given: the imaged circles are then "
-                                   "%+.2f %% the size predicted, %+.2f %% at the given pitch",
-                                   100 * at_given, 100 * tally.sizeError()),
-                       "pitch_x_mm / pitch_y_mm of the target in session.json (the circle "
-                       "diameters agree with the images)"};
+          f.finding = pitchFinding(fit, scale, pitch, at_given, tally.sizeError());
           break;
         }
         default: {
@@ -357,10 +394,14 @@ RodGate checkRodModelFit(const RodInput& given, const RodSolution& sol, const Ro
     addResidualScaleFindings(
         g, o.max_chi2_ratio,
         "its intrinsics file, the rod offsets and the target (a model that does not fit)");
-  // A misfit: which single input, changed, lets the images fit? That one is named first.
-  if (have_sigma && g.sigma0_px > o.max_chi2_ratio * g.predicted_sigma_px && o.diagnose)
-    if (auto f = diagnoseMisfit(given, sol, tally, g.predicted_sigma_px, o))
-      g.findings.insert(g.findings.begin(), *f);
+  // A misfit: which single input, changed, lets the images fit? That one is named first; the
+  // sizes off while the residuals fit: which of pitch and diameters?
+  std::optional<GateFinding> named;
+  if (o.diagnose && have_sigma && g.sigma0_px > o.max_chi2_ratio * g.predicted_sigma_px)
+    named = diagnoseMisfit(given, sol, tally, g.predicted_sigma_px, o);
+  else if (o.diagnose && o.max_size_error > 0 && std::abs(g.size_error) > o.max_size_error)
+    named = diagnoseSizes(given, sol, tally, o);
+  if (named) g.findings.insert(g.findings.begin(), *named);
   g.pass = g.findings.empty();
   return g;
 }

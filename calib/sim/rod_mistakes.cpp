@@ -151,4 +151,47 @@ Session writeRodMistakeSession(const std::filesystem::path& dir, const std::stri
   return loadSession(out);
 }
 
+bool rodGateNamedRight(const RodMistakeRig& rig, RodMistake m, const ModelFitGate& g,
+                       std::string* why) {
+  auto fail = [&](const std::string& w) {
+    if (why) *why = w;
+    return false;
+  };
+  if (m == RodMistake::None) return g.pass || fail("refused a correct session");
+  if (g.pass || g.findings.empty()) return fail("passed");
+  const GateFinding& f = g.findings.front();
+  const std::string pair = rig.swap.first + " and " + rig.swap.second;
+  auto has = [](const std::string& s, const std::string& part) {
+    return s.find(part) != std::string::npos;
+  };
+  switch (m) {
+    case RodMistake::None:
+      break;
+    case RodMistake::Pitch:
+      for (const auto& x : g.findings)
+        if (x.what.rfind("rod group", 0) == 0) return fail("names " + x.what);
+      return f.what == "target pitch" || fail("named " + f.what);
+    case RodMistake::SwappedIntrinsics:
+      return f.what == "intrinsics files of cameras " + pair || fail("named " + f.what);
+    case RodMistake::SwappedImages:
+      return f.what == "images of cameras " + pair + " in placement " +
+                           std::to_string(rig.swap_placement + 1) ||
+             fail("named " + f.what);
+    case RodMistake::FocalLength:
+      for (const auto& x : g.findings)
+        if (x.what.rfind("rod group", 0) == 0) return fail("names " + x.what);
+      return (f.what == "camera " + rig.focal_camera && has(f.detail, "focal length")) ||
+             fail("named " + f.what);
+    case RodMistake::RodOffset: {
+      if (f.what != "rod group " + std::to_string(rig.typo_group) + " offset")
+        return fail("named " + f.what);
+      const bool both = has(f.detail, "as well with target");
+      return both == (rig.spec.group_offsets_mm.size() == 2) ||
+             fail(both ? "said a plate of another size fits too"
+                       : "did not say the plate fits too");
+    }
+  }
+  return fail("unknown mistake");
+}
+
 }  // namespace spancal

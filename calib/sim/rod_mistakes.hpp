@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "calib/io/session.hpp"
+#include "calib/optim/model_fit_gate.hpp"
 #include "calib/render/render.hpp"
 #include "calib/rod/rod_simulation.hpp"
 
@@ -57,5 +58,12 @@ SessionTolerances goodCalibrationTolerances();
 Session writeRodMistakeSession(const std::filesystem::path& dir, const std::string& name,
                                const RodMistakeRig& rig, RodMistake mistake,
                                const RenderOptions& render_options);
+
+// Whether the gate refused `mistake` on `rig` and named it right (the first finding: the pitch,
+// never a rod group, for a pitch; the two cameras, or the two images and their placement, for
+// an exchange; the camera and its focal length; the pin group, and with two groups the plate of
+// another size as fitting as well); for None, whether it passed. `why`: what was wrong.
+bool rodGateNamedRight(const RodMistakeRig& rig, RodMistake mistake, const ModelFitGate& gate,
+                       std::string* why = nullptr);
 
 }  // namespace spancal

@@ -123,6 +123,7 @@ TEST_F(RodGateTest, SwappedIntrinsicsFilesAreRefusedNamingTheCameras) {
     std::swap(j["cameras"][0]["intrinsics"], j["cameras"][1]["intrinsics"]);
   }));
   EXPECT_FALSE(r.gate.pass);
+  std::printf("%s\n", r.gate.message().c_str());
   EXPECT_TRUE(names(r.gate, "camera cam1")) << r.gate.message();
   EXPECT_TRUE(names(r.gate, "camera cam2")) << r.gate.message();
   EXPECT_NE(r.gate.message().find("intrinsics"), std::string::npos) << r.gate.message();
@@ -134,6 +135,7 @@ TEST_F(RodGateTest, PitchOf59ForA60MillimetrePlateIsRefusedNamingTheTarget) {
     j["target"]["pitch_y_mm"] = 59.0;
   }));
   EXPECT_FALSE(r.gate.pass);
+  std::printf("%s\n", r.gate.message().c_str());
   EXPECT_TRUE(names(r.gate, "target")) << r.gate.message();
   EXPECT_NE(r.gate.message().find("pitch"), std::string::npos) << r.gate.message();
 }

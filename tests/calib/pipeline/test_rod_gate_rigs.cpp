@@ -26,19 +26,24 @@ class RodGateRigTest : public ::testing::TestWithParam<int> {
     return rigs.at(static_cast<size_t>(GetParam()));
   }
   // The rig rendered once per suite (small images: a few seconds), the mistake made on a copy.
-  static RodGate gate(RodMistake m) {
+  static Session session(RodMistake m) {
     RenderOptions ro;
     ro.seed = 24;
     ro.blur_sigma_px = 0.8;
     ro.noise_sigma = 2.0;
     ro.supersample = 8;
-    const Session s = writeRodMistakeSession(dir_->path() / rig().name,
-                                             std::to_string(static_cast<int>(m)), rig(), m, ro);
+    return writeRodMistakeSession(dir_->path() / rig().name, std::to_string(static_cast<int>(m)),
+                                  rig(), m, ro);
+  }
+  static RodPipelineResult solve(const Session& s) {
     RodPipelineOptions o;
     o.leave_one_out = false;
-    const RodGate g = solveRodSession(s, o).gate;
-    std::printf("%s, %s: %s (sigma0 %.4f px, predicted %.4f px)\n%s\n", rig().name.c_str(),
-                rodMistakeName(m), g.pass ? "passed" : "refused", g.sigma0_px, g.predicted_sigma_px,
+    return solveRodSession(s, o);
+  }
+  static RodGate gate(RodMistake m) { return print(rodMistakeName(m), solve(session(m)).gate); }
+  static RodGate print(const char* what, const RodGate& g) {
+    std::printf("%s, %s: %s (sigma0 %.4f px, predicted %.4f px)\n%s\n", rig().name.c_str(), what,
+                g.pass ? "passed" : "refused", g.sigma0_px, g.predicted_sigma_px,
                 g.message().c_str());
     return g;
   }
@@ -47,26 +52,60 @@ class RodGateRigTest : public ::testing::TestWithParam<int> {
       if (f.what.find(what) != std::string::npos) return true;
     return false;
   }
+  static bool rodMistakeNamedRight(RodMistake m, const RodGate& g) {
+    std::string why;
+    const bool ok = rodGateNamedRight(rig(), m, g, &why);
+    EXPECT_TRUE(ok) << why;
+    return ok;
+  }
   static testing::TempDir* dir_;
 };
 testing::TempDir* RodGateRigTest::dir_ = nullptr;
 
 TEST_P(RodGateRigTest, CorrectSessionPasses) {
   const RodGate g = gate(RodMistake::None);
+  rodMistakeNamedRight(RodMistake::None, g);  // the study's criterion (rod_mistakes.hpp)
   EXPECT_TRUE(g.pass) << g.message();
   for (const auto& c : g.cameras) EXPECT_LT(std::abs(c.size_error), 0.002) << c.camera;
 }
 
 TEST_P(RodGateRigTest, PitchTypedWrongWithTheDiametersRightIsNamedThePitch) {
   const RodGate g = gate(RodMistake::Pitch);
+  rodMistakeNamedRight(RodMistake::Pitch, g);  // the study's criterion (rod_mistakes.hpp)
   ASSERT_FALSE(g.pass);
   EXPECT_EQ(g.findings.front().what, "target pitch") << g.message();
   // Never advice that breaks a correct rod.
   EXPECT_FALSE(anyNames(g, "rod group")) << g.message();
 }
 
+TEST_P(RodGateRigTest, PitchWhoseResidualMisfitIsUnderTheLimitIsNamedByTheSizes) {
+  // Some placements hide most of a pitch error in the residuals (2.2× on some seeds of
+  // study_rod_mistakes): the gate refuses on the sizes, and its diagnosis must still tell the
+  // pitch from the diameters. Here with the residual limit raised over this session's misfit.
+  const RodPipelineResult r = solve(session(RodMistake::Pitch));
+  RodGateOptions o;
+  o.max_chi2_ratio = 50;
+  const RodGate g = print("pitch, residual limit 50×", checkRodModelFit(r.input, r.joint, o));
+  ASSERT_FALSE(g.pass);
+  EXPECT_EQ(g.findings.front().what, "target pitch") << g.message();
+  EXPECT_FALSE(anyNames(g, "rod group")) << g.message();
+}
+
+TEST_P(RodGateRigTest, DiametersTypedWrongWithThePitchRightAreNamedTheDiameters) {
+  Session s = session(RodMistake::None);
+  s.grid.large_diameter_mm *= 1.03, s.grid.normal_diameter_mm *= 1.03;
+  s.grid.small_diameter_mm *= 1.03;
+  saveSession(s);
+  const RodGate g = print("diameters 3 % large", solve(loadSession(s.dir)).gate);
+  ASSERT_FALSE(g.pass);
+  EXPECT_EQ(g.findings.front().what, "target circle diameters") << g.message();
+  EXPECT_FALSE(anyNames(g, "rod group")) << g.message();
+}
+
 TEST_P(RodGateRigTest, SwappedIntrinsicsFilesAreNamedAsSwapped) {
   const RodGate g = gate(RodMistake::SwappedIntrinsics);
+  rodMistakeNamedRight(RodMistake::SwappedIntrinsics,
+                       g);  // the study's criterion (rod_mistakes.hpp)
   ASSERT_FALSE(g.pass);
   EXPECT_EQ(g.findings.front().what,
             "intrinsics files of cameras " + rig().swap.first + " and " + rig().swap.second)
@@ -75,6 +114,7 @@ TEST_P(RodGateRigTest, SwappedIntrinsicsFilesAreNamedAsSwapped) {
 
 TEST_P(RodGateRigTest, ImagesSwappedWithinAPlacementAreNamedWithThePlacement) {
   const RodGate g = gate(RodMistake::SwappedImages);
+  rodMistakeNamedRight(RodMistake::SwappedImages, g);  // the study's criterion (rod_mistakes.hpp)
   ASSERT_FALSE(g.pass);
   EXPECT_EQ(g.findings.front().what, "images of cameras " + rig().swap.first + " and " +
                                          rig().swap.second + " in placement " +
@@ -84,6 +124,7 @@ TEST_P(RodGateRigTest, ImagesSwappedWithinAPlacementAreNamedWithThePlacement) {
 
 TEST_P(RodGateRigTest, FocalLengthTwoPercentOffIsNamedTheCamerasFocalLength) {
   const RodGate g = gate(RodMistake::FocalLength);
+  rodMistakeNamedRight(RodMistake::FocalLength, g);  // the study's criterion (rod_mistakes.hpp)
   ASSERT_FALSE(g.pass);
   EXPECT_EQ(g.findings.front().what, "camera " + rig().focal_camera) << g.message();
   EXPECT_NE(g.findings.front().detail.find("focal length"), std::string::npos) << g.message();
@@ -92,6 +133,7 @@ TEST_P(RodGateRigTest, FocalLengthTwoPercentOffIsNamedTheCamerasFocalLength) {
 
 TEST_P(RodGateRigTest, RodOffsetTypoIsNamedTheGroup) {
   const RodGate g = gate(RodMistake::RodOffset);
+  rodMistakeNamedRight(RodMistake::RodOffset, g);  // the study's criterion (rod_mistakes.hpp)
   ASSERT_FALSE(g.pass);
   const std::string group = "rod group " + std::to_string(rig().typo_group) + " offset";
   EXPECT_EQ(g.findings.front().what, group) << g.message();
