@@ -26,21 +26,14 @@ RodRigCameraSpec camera(const std::string& name, const CameraIntrinsics& K, int 
 }  // namespace
 
 const char* rodMistakeName(RodMistake m) {
-  switch (m) {
-    case RodMistake::None:
-      return "correct";
-    case RodMistake::Pitch:
-      return "pitch typed wrong (diameters right)";
-    case RodMistake::SwappedIntrinsics:
-      return "intrinsics files of two cameras swapped";
-    case RodMistake::SwappedImages:
-      return "two images swapped within a placement";
-    case RodMistake::FocalLength:
-      return "one camera's focal length 2 % off";
-    case RodMistake::RodOffset:
-      return "rod offset typo";
-  }
-  return "?";
+  // In the enum's order.
+  static constexpr const char* kNames[] = {"correct",
+                                           "pitch typed wrong (diameters right)",
+                                           "intrinsics files of two cameras swapped",
+                                           "two images swapped within a placement",
+                                           "one camera's focal length 2 % off",
+                                           "rod offset typo"};
+  return kNames[static_cast<size_t>(m)];
 }
 
 std::vector<RodMistakeRig> unlikeRodRigs(std::uint64_t seed) {
