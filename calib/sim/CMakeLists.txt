@@ -1,3 +1,4 @@
-# calib/sim: rendered sessions of both methods (studies, tests, the fake cameras).
-spancal_calib_floor(sim SOURCES rod_session.cpp line_session.cpp rig_simulation.cpp
-                    USES core io line render rod LIBS ${OpenCV_LIBS})
+# calib/sim: rendered sessions of both methods (studies, tests, the fake cameras), and input
+# mistakes made on them (rod_mistakes: the model-fit gate's tests and study).
+spancal_calib_floor(sim SOURCES rod_session.cpp line_session.cpp rig_simulation.cpp rod_mistakes.cpp
+                    USES core io line optim render rod LIBS ${OpenCV_LIBS})
