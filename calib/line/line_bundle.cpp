@@ -7,8 +7,7 @@
 #include <set>
 
 #include "calib/core/error.hpp"
-#include "calib/geometry/disc_projection.hpp"
-#include "calib/line/disc_centroid_jacobian.hpp"
+#include "calib/line/bar_costs.hpp"
 #include "calib/optim/adjustment_covariance.hpp"
 #include "calib/optim/pose_math.hpp"
 #include "calib/optim/prior_costs.hpp"
@@ -20,148 +19,10 @@ namespace spancal {
 
 namespace {
 
-// The display frame of a placement, row-major: columns d (the bar, eq. 7: bar5 = [P_f (3),
-// alpha, beta]), n x d, n (plane normal, BarPlacement::planeNormal()). A bar point at s mm is
-// P_f + s d, the target-plane point (s, 0) of T_base_bar = (R, P_f): the circle models of
-// calib/optim (reprojection_costs.hpp) apply unchanged, the point model ignoring the roll.
-template <typename T>
-void barFrame(const T* bar5, const T* roll, T* R) {
-  const T cb = cos(bar5[4]);
-  const T d[3] = {cb * sin(bar5[3]), cb * cos(bar5[3]), sin(bar5[4])};
-  T n0[3] = {d[2] * d[0], d[2] * d[1], T(-1) + d[2] * d[2]};
-  const T len = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]);
-  for (auto& v : n0) v /= len;
-  const T e[3] = {d[1] * n0[2] - d[2] * n0[1], d[2] * n0[0] - d[0] * n0[2],
-                  d[0] * n0[1] - d[1] * n0[0]};
-  const T c = cos(roll[0]), s = sin(roll[0]);
-  const T n[3] = {c * n0[0] + s * e[0], c * n0[1] + s * e[1], c * n0[2] + s * e[2]};
-  const T y[3] = {n[1] * d[2] - n[2] * d[1], n[2] * d[0] - n[0] * d[2], n[0] * d[1] - n[1] * d[0]};
-  for (int i = 0; i < 3; ++i) R[3 * i] = d[i], R[3 * i + 1] = y[i], R[3 * i + 2] = n[i];
-}
-
-// Pose chains of method L (eq. 8). Base camera: T_cam_bar = T_base_bar.
-template <class Model>
-struct BarBaseCost {
-  Model model;
-  FixedIntrinsics K;
-  template <typename T>
-  bool operator()(const T* bar5, const T* roll, T* r) const {
-    T R[9], l[5], d[5];
-    barFrame(bar5, roll, R);
-    K.get(l, d);
-    return model(l, d, R, bar5, T(1), r);  // t = P_f
-  }
-  static ceres::CostFunction* Create(const Model& model, const FixedIntrinsics& K) {
-    return new ceres::AutoDiffCostFunction<BarBaseCost, 2, 5, 1>(new BarBaseCost{model, K});
-  }
-};
-
-// Other camera: T_cam_bar = T_base_cam^-1 T_base_bar.
-template <class Model>
-struct BarCameraCost {
-  Model model;
-  FixedIntrinsics K;
-  template <typename T>
-  bool operator()(const T* base_cam6, const T* bar5, const T* roll, T* r) const {
-    T Rbc[9], tbc[3], Rbt[9], R[9], t[3], l[5], d[5];
-    pose6ToRt(base_cam6, Rbc, tbc);
-    barFrame(bar5, roll, Rbt);
-    mulTransposeA(Rbc, Rbt, R);
-    const T q[3] = {bar5[0] - tbc[0], bar5[1] - tbc[1], bar5[2] - tbc[2]};
-    for (int i = 0; i < 3; ++i) t[i] = Rbc[i] * q[0] + Rbc[3 + i] * q[1] + Rbc[6 + i] * q[2];
-    K.get(l, d);
-    return model(l, d, R, t, T(1), r);
-  }
-  static ceres::CostFunction* Create(const Model& model, const FixedIntrinsics& K) {
-    return new ceres::AutoDiffCostFunction<BarCameraCost, 2, 6, 5, 1>(new BarCameraCost{model, K});
-  }
-};
-
-// The same chains with the inputs as parameter blocks (refined with priors, issue 12): the
-// camera's intrinsics (lin, dist) and the bar's spacing scale.
-template <class Model>
-struct BarBaseInputsCost {
-  Model model;
-  template <typename T>
-  bool operator()(const T* bar5, const T* roll, const T* lin, const T* dist, const T* scale,
-                  T* r) const {
-    T R[9];
-    barFrame(bar5, roll, R);
-    return model(lin, dist, R, bar5, scale[0], r);
-  }
-  static ceres::CostFunction* Create(const Model& model) {
-    return new ceres::AutoDiffCostFunction<BarBaseInputsCost, 2, 5, 1, 5, 5, 1>(
-        new BarBaseInputsCost{model});
-  }
-};
-
-template <class Model>
-struct BarCameraInputsCost {
-  Model model;
-  template <typename T>
-  bool operator()(const T* base_cam6, const T* bar5, const T* roll, const T* lin, const T* dist,
-                  const T* scale, T* r) const {
-    T Rbc[9], tbc[3], Rbt[9], R[9], t[3];
-    pose6ToRt(base_cam6, Rbc, tbc);
-    barFrame(bar5, roll, Rbt);
-    mulTransposeA(Rbc, Rbt, R);
-    const T q[3] = {bar5[0] - tbc[0], bar5[1] - tbc[1], bar5[2] - tbc[2]};
-    for (int i = 0; i < 3; ++i) t[i] = Rbc[i] * q[0] + Rbc[3 + i] * q[1] + Rbc[6 + i] * q[2];
-    return model(lin, dist, R, t, scale[0], r);
-  }
-  static ceres::CostFunction* Create(const Model& model) {
-    return new ceres::AutoDiffCostFunction<BarCameraInputsCost, 2, 6, 5, 1, 5, 5, 1>(
-        new BarCameraInputsCost{model});
-  }
-};
-
-// The measurement model of a solve: the paper's projected centre, or the disc's area centroid
-// with its rim derivatives in closed form (disc_centroid_jacobian.hpp, 8 rim samples) or, the
-// pre-issue-23 path kept for A/B, on Ceres' Jets through discImageCentroid (16 samples).
-enum class BarModel { Point, DiscFast, DiscJets };
-
+// The measurement model of a solve's options (bar_costs.hpp).
 BarModel barModel(bool disc, DiscJacobian j) {
   if (!disc) return BarModel::Point;
   return j == DiscJacobian::Analytic ? BarModel::DiscFast : BarModel::DiscJets;
-}
-
-// Chain<Model>::Create(model, args...) for a BarModel (makeReprojectionCost's role).
-template <template <class> class Chain, class... Args>
-ceres::CostFunction* barCost(BarModel m, const CirclePoint& p, const Args&... chain_args) {
-  switch (m) {
-    case BarModel::DiscFast:
-      return Chain<DiscCentroidFast>::Create(DiscCentroidFast{p}, chain_args...);
-    case BarModel::DiscJets:
-      return Chain<DiscCentroidReprojection>::Create(DiscCentroidReprojection{p}, chain_args...);
-    case BarModel::Point:
-      break;
-  }
-  return Chain<PointReprojection>::Create(PointReprojection{p}, chain_args...);
-}
-
-// Residual (px) of one bar point through either chain with plain doubles: predicted − observed
-// (observed (0, 0): the prediction).
-Eigen::Vector2d barResidual(BarModel m, const CirclePoint& p, const FixedIntrinsics& K,
-                            const double* cam6, const double* bar5, const double* roll) {
-  Eigen::Vector2d r;
-  auto eval = [&](auto model) {
-    using Model = decltype(model);
-    if (cam6)
-      BarCameraCost<Model>{model, K}(cam6, bar5, roll, r.data());
-    else
-      BarBaseCost<Model>{model, K}(bar5, roll, r.data());
-  };
-  switch (m) {
-    case BarModel::DiscFast:
-      eval(DiscCentroidFast{p});
-      break;
-    case BarModel::DiscJets:
-      eval(DiscCentroidReprojection{p});
-      break;
-    case BarModel::Point:
-      eval(PointReprojection{p});
-  }
-  return r;
 }
 
 struct Built {
@@ -172,8 +33,9 @@ struct Built {
   std::map<int, double> rolls;  // estimated with the disc-centroid model, else held constant
   std::vector<const TargetView*> views;  // used ones
   int observations = 0;
-  // With the inputs as blocks (issue 12): per camera lin, dist and the spacing scale, held
-  // constant unless refined; the residual blocks of the images (and roll priors).
+  // The inputs, always blocks (bar_costs.hpp): per camera lin, dist and the spacing scale, held
+  // constant unless refined with priors (issue 12; input_blocks: started from InputStart); the
+  // residual blocks of the images (and roll priors).
   bool input_blocks = false;
   std::map<std::string, std::array<double, 5>> lin, dist;
   std::unique_ptr<double> scale = std::make_unique<double>(1.0);  // stable address
@@ -251,15 +113,13 @@ Built build(const BarTarget& target, const std::vector<NamedCamera>& cameras,
         b.loss.release(), 1 / (inputs->sigma_px * inputs->sigma_px), ceres::TAKE_OWNERSHIP);
   ceres::LossFunction* loss = b.loss.get();
   b.input_blocks = inputs != nullptr;
-  if (inputs) {
-    for (const auto& c : cameras) {
-      const CameraIntrinsics& K =
-          inputs->intrinsics.count(c.name) ? inputs->intrinsics.at(c.name) : c.intrinsics;
-      b.lin[c.name] = K.linearArray();
-      b.dist[c.name] = K.dist.asArray();
-    }
-    *b.scale = inputs->scale;
+  for (const auto& c : cameras) {
+    const CameraIntrinsics& K =
+        inputs && inputs->intrinsics.count(c.name) ? inputs->intrinsics.at(c.name) : c.intrinsics;
+    b.lin[c.name] = K.linearArray();
+    b.dist[c.name] = K.dist.asArray();
   }
+  if (inputs) *b.scale = inputs->scale;
   std::map<std::string, int> per_cam;
   for (const auto& v : views) {
     if (!b.placements.count(v.placement) || v.circles.empty()) continue;
@@ -274,21 +134,13 @@ Built build(const BarTarget& target, const std::vector<NamedCamera>& cameras,
         const Eigen::Vector2d pred = barResidual(model, cp, K, cam6, bar5, roll);
         cp.u = pred.x(), cp.v = pred.y();
       }
-      if (inputs) {
-        double* lin = b.lin[v.camera].data();
-        double* dist = b.dist[v.camera].data();
-        b.image_residuals.push_back(
-            cam6 ? b.problem->AddResidualBlock(barCost<BarCameraInputsCost>(model, cp), loss, cam6,
-                                               bar5, roll, lin, dist, b.scale.get())
-                 : b.problem->AddResidualBlock(barCost<BarBaseInputsCost>(model, cp), loss, bar5,
-                                               roll, lin, dist, b.scale.get()));
-      } else if (cam6) {
-        b.image_residuals.push_back(b.problem->AddResidualBlock(
-            barCost<BarCameraCost>(model, cp, K), loss, cam6, bar5, roll));
-      } else {
-        b.image_residuals.push_back(
-            b.problem->AddResidualBlock(barCost<BarBaseCost>(model, cp, K), loss, bar5, roll));
-      }
+      double* lin = b.lin[v.camera].data();
+      double* dist = b.dist[v.camera].data();
+      b.image_residuals.push_back(
+          cam6 ? b.problem->AddResidualBlock(barCost<BarCameraCost>(model, cp), loss, cam6, bar5,
+                                             roll, lin, dist, b.scale.get())
+               : b.problem->AddResidualBlock(barCost<BarBaseCost>(model, cp), loss, bar5, roll, lin,
+                                             dist, b.scale.get()));
       ++b.observations;
       ++per_cam[v.camera];
     }
@@ -297,15 +149,14 @@ Built build(const BarTarget& target, const std::vector<NamedCamera>& cameras,
   if (!disc)  // the point model does not depend on the roll
     for (auto& [pl, r] : b.rolls)
       if (b.problem->HasParameterBlock(&r)) b.problem->SetParameterBlockConstant(&r);
-  if (inputs) {  // held unless refined (addPriors)
-    for (auto& [name, l] : b.lin)
-      if (b.problem->HasParameterBlock(l.data())) {
-        b.problem->SetParameterBlockConstant(l.data());
-        b.problem->SetParameterBlockConstant(b.dist[name].data());
-      }
-    if (b.problem->HasParameterBlock(b.scale.get()))
-      b.problem->SetParameterBlockConstant(b.scale.get());
-  }
+  // The inputs held unless refined (addLinePriors).
+  for (auto& [name, l] : b.lin)
+    if (b.problem->HasParameterBlock(l.data())) {
+      b.problem->SetParameterBlockConstant(l.data());
+      b.problem->SetParameterBlockConstant(b.dist[name].data());
+    }
+  if (b.problem->HasParameterBlock(b.scale.get()))
+    b.problem->SetParameterBlockConstant(b.scale.get());
   for (const auto& [name, pose] : b.cams)
     if (!per_cam.count(name))
       throw SolveError("method L: camera " + name +

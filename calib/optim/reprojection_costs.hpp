@@ -18,8 +18,8 @@
 //   IntrinsicsViewCost<Model> — blocks lin, dist, T_cam_target (intrinsics calibration).
 // Which blocks are estimated is the problem's configuration (SetParameterBlockConstant,
 // SubsetManifold), not the functor's: the joint adjustment with fixed intrinsics and the one
-// refining them share one cost. Method L's chains (the bar's eq. 7) are in line_bundle.cpp and
-// use the same models. makeReprojectionCost() picks the model for a CentreModel: the one way to
+// refining them share one cost. Method L's chains (the bar's eq. 7) are in calib/line/bar_costs.hpp
+// and use the same models. makeReprojectionCost() picks the model for a CentreModel: the one way to
 // add a reprojection residual. Residual = predicted − observed, px.
 #include <ceres/autodiff_cost_function.h>
 
