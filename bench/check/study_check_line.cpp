@@ -3,7 +3,7 @@
 // detected 95 % of the time, per axis, with one and with three bar placements per camera pair.
 //
 //   study_check_line [--rigs 4] [--checks 30] [--calibration 20] [--noise 1] [--blur 0.7]
-//                    [--seed 1] [--threads 2]
+//                    [--seed 1] [--threads 2] [--dump FILE]
 //
 // Each rig (seeded) is the paper's with a third camera (line_simulation.hpp, paperRig(true)):
 // `calibration` placements alternating cam1–cam2 and cam1–cam3 are the committed calibration
@@ -12,12 +12,16 @@
 // rendered (calib/render) and detected (line_detector.hpp). A movement Δ of the last camera is
 // applied to the committed file: its distance is (δ − Δ)ᵀ W (δ − Δ) with the unmoved check's
 // change δ and weight W (rig_check.hpp's change_weight), the check linearised at the committed
-// pose. Prints Markdown for docs/accuracy.md.
+// pose. Prints Markdown for docs/accuracy.md, with the mean CPU time of one checkLineRig call
+// (its thread's, the renders excluded: robust to a loaded machine). `--dump FILE`: every camera of
+// every check at α = 0.001, one line each (verdict, d², its dof, fit ratio, RMS), to compare two
+// builds check by check.
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <mutex>
 #include <string>
@@ -41,9 +45,16 @@ using namespace spancal::study;
 
 namespace {
 
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 struct Options : RigStudyOptions {
   Options() : RigStudyOptions{4, 30, 1, 0.7, 1} {}
   int calibration = 20, threads = 2;
+  std::string dump;
 };
 
 struct RenderedRig {
@@ -136,7 +147,10 @@ std::vector<double> grid(int axis) { return movementGrid(axis, 2000, 20); }
 int main(int argc, char** argv) {
   Options o;
   CommandLine cl;
-  addRigStudyOptions(cl, o).option("--calibration", o.calibration).option("--threads", o.threads);
+  addRigStudyOptions(cl, o)
+      .option("--calibration", o.calibration)
+      .option("--threads", o.threads)
+      .option("--dump", o.dump);
   if (!cl.parse(argc, argv)) return 2;
   if (o.rigs < 1 || o.checks < 1 || o.calibration < 4 || o.calibration % 2) {
     std::fprintf(stderr, "need --rigs >= 1, --checks >= 1, an even --calibration >= 4\n");
@@ -148,6 +162,12 @@ int main(int argc, char** argv) {
   double det_ss = 0, sig_ss = 0, sigma0_ss = 0, rot_ss = 0, tr_ss = 0;
   int det_n = 0, refused = 0, views = 0, rigs_done = 0;
   const std::string moved_cam = "cam3";
+  std::map<int, std::pair<double, int>> check_time;  // per pair -> (seconds, checks)
+  FILE* dump = o.dump.empty() ? nullptr : std::fopen(o.dump.c_str(), "w");
+  if (!o.dump.empty() && !dump) {
+    std::fprintf(stderr, "study_check_line: cannot write %s\n", o.dump.c_str());
+    return 2;
+  }
   std::map<std::string, double> truth_ss[2], truth_n[2], ref_ss;
   try {
     for (int r = 0; r < o.rigs; ++r) {
@@ -192,11 +212,20 @@ int main(int argc, char** argv) {
           for (const double alpha : alphas) {
             RigCheckOptions opt;
             opt.false_alarm_rate = alpha;
+            const double t0 = threadCpuSeconds();
             const RigCheck c = checkLineRig(check, committed, opt);
+            const double dt = threadCpuSeconds() - t0;
             tallies[{alpha, per_pair}].add(c.verdict);
             if (alpha != 0.001) continue;
+            check_time[per_pair].first += dt;
+            check_time[per_pair].second += 1;
             Stats& s = stats[per_pair];
             for (const auto& cc : c.cameras) {
+              if (dump)
+                std::fprintf(dump, "%d %d %d %s %s %.9e %d %.9e %.9e %.9e\n", r, b,
+                             placements.front(), cc.camera.c_str(),
+                             checkVerdictName(cc.verdict).c_str(), cc.mahalanobis * cc.mahalanobis,
+                             cc.change_dof, cc.fit_ratio, cc.free_rms_px, cc.fixed_rms_px);
               if (cc.change_determined) {
                 const double d2 = cc.mahalanobis * cc.mahalanobis;
                 s.d2.push_back(d2);
@@ -241,6 +270,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "study_check_line: %s\n", e.what());
     return 1;
   }
+  if (dump) std::fclose(dump);
   const int non_base = 2 * rigs_done;
   std::printf(
       "# Rig check on rendered method-L sessions: %d rigs (paper's rig + cam3), %d calibration "
@@ -253,6 +283,10 @@ int main(int argc, char** argv) {
       std::sqrt(det_ss / det_n), std::sqrt(sig_ss / det_n), std::sqrt(sigma0_ss / rigs_done),
       std::sqrt(rot_ss / (3 * non_base)) * kRadToArcsec, std::sqrt(tr_ss / (3 * non_base)), refused,
       views);
+  for (const auto& [P, t] : check_time)
+    std::printf("checkLineRig: %.2f ms CPU per check with %d placement(s) per pair (mean of %d)\n",
+                1e3 * t.first / std::max(1, t.second), P, t.second);
+  std::printf("\n");
   std::printf(
       "Residual at the true poses and bars (px per axis, RMS over rigs): | camera | calibration "
       "views | check views | committed residual scale |\n|---|---|---|---|\n");
