@@ -8,6 +8,7 @@
 
 #include "calib/check/chi_square.hpp"
 #include "calib/core/residual_scale.hpp"
+#include "calib/optim/camera_chain.hpp"
 
 namespace spancal::check_detail {
 
@@ -22,6 +23,33 @@ Eigen::Matrix<double, 6, 1> changeOf(const Pose& committed, const Pose& now) {
   Eigen::Matrix<double, 6, 1> d;
   d << aa.axis() * aa.angle(), now.translation() - committed.translation();
   return d;
+}
+
+Pose changedPose(const Pose& T, const Eigen::Matrix<double, 6, 1>& d) {
+  Pose out = T;
+  const Eigen::Vector3d w = d.head<3>();
+  if (w.norm() > 0)
+    out.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * T.linear();
+  out.translation() = T.translation() + d.tail<3>();
+  return out;
+}
+
+std::set<std::string> linkedToBase(const std::vector<TargetView>& views, const std::string& base) {
+  std::vector<std::string> names;
+  std::map<std::string, std::set<int>> seen;
+  for (const auto& v : views) seen[v.camera].insert(v.placement);
+  if (!seen.count(base)) return {};
+  std::vector<std::set<int>> placements;
+  int b = 0;
+  for (const auto& [name, p] : seen) {
+    if (name == base) b = static_cast<int>(names.size());
+    names.push_back(name);
+    placements.push_back(p);
+  }
+  std::set<std::string> reached;
+  for (const CameraLink& l : chainCameras(placements, b))
+    reached.insert(names[static_cast<size_t>(l.camera)]);
+  return reached;
 }
 
 Eigen::VectorXd rowLeverage(const Eigen::MatrixXd& J) {

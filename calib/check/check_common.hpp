@@ -3,13 +3,16 @@
 // reference per camera, the change of a pose in the covariance convention, and the operator's
 // verdict and summary from the per-camera answers. Internal to calib/check.
 #include <map>
+#include <set>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
 #include "calib/check/rig_check.hpp"
 #include "calib/core/extrinsics.hpp"
 #include "calib/core/pose.hpp"
+#include "calib/optim/observation.hpp"
 
 namespace spancal::check_detail {
 
@@ -17,6 +20,14 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0);
 
 // δ = (dθ, dt) of `now` against `committed` (calib/core/extrinsics.hpp's convention).
 Eigen::Matrix<double, 6, 1> changeOf(const Pose& committed, const Pose& now);
+
+// `T` changed by δ = (dθ, dt) in that convention: R = exp([dθ]×) R_T, t = t_T + dt.
+Pose changedPose(const Pose& T, const Eigen::Matrix<double, 6, 1>& d);
+
+// The cameras a check's free fit can place: those reachable from the base camera through
+// placements seen together (calib/optim/camera_chain.hpp), the base included; empty when the
+// base saw none of `views`.
+std::set<std::string> linkedToBase(const std::vector<TargetView>& views, const std::string& base);
 
 // 1σ of a 3×3 covariance along v (RMS over the axes when v = 0).
 double sigmaAlong(const Eigen::Matrix3d& cov, const Eigen::Vector3d& v);

@@ -11,41 +11,12 @@
 #include "calib/check/check_inputs.hpp"
 #include "calib/check/chi_square.hpp"
 #include "calib/core/error.hpp"
-#include "calib/optim/camera_chain.hpp"
 #include "calib/optim/pose_refinement.hpp"
 
 namespace spancal {
 namespace {
 
 using namespace check_detail;
-
-// Cameras reachable from the base through placements both saw (empty when the base saw none).
-std::set<std::string> linkedToBase(const std::vector<TargetView>& views, const std::string& base) {
-  std::vector<std::string> names;
-  std::map<std::string, std::set<int>> seen;
-  for (const auto& v : views) seen[v.camera].insert(v.placement);
-  if (!seen.count(base)) return {};
-  std::vector<std::set<int>> placements;
-  int b = 0;
-  for (const auto& [name, p] : seen) {
-    if (name == base) b = static_cast<int>(names.size());
-    names.push_back(name);
-    placements.push_back(p);
-  }
-  std::set<std::string> reached;
-  for (const CameraLink& l : chainCameras(placements, b))
-    reached.insert(names[static_cast<size_t>(l.camera)]);
-  return reached;
-}
-
-Pose perturbed(const Pose& T, const Eigen::Matrix<double, 6, 1>& d) {
-  Pose out = T;
-  const Eigen::Vector3d w = d.head<3>();
-  if (w.norm() > 0)
-    out.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * T.linear();
-  out.translation() = T.translation() + d.tail<3>();
-  return out;
-}
 
 // Each camera's leverage in the free fit (check_common.hpp: rowLeverage): the Jacobian of every
 // view's image residuals (equally weighted, as solveRodJoint weighs them; the check's input has
@@ -85,9 +56,9 @@ std::map<std::string, double> freeFitLeverage(const RodCheckFit& fit, CentreMode
       d(i) = h[i];
       if (const auto it = cam_col.find(v.camera); it != cam_col.end())
         J.block(row, it->second + i, n, 1) =
-            (predict(perturbed(cam, d), rod) - predict(perturbed(cam, -d), rod)) / (2 * h[i]);
+            (predict(changedPose(cam, d), rod) - predict(changedPose(cam, -d), rod)) / (2 * h[i]);
       J.block(row, rod_col[v.placement] + i, n, 1) =
-          (predict(cam, perturbed(rod, d)) - predict(cam, perturbed(rod, -d))) / (2 * h[i]);
+          (predict(cam, changedPose(rod, d)) - predict(cam, changedPose(rod, -d))) / (2 * h[i]);
     }
     row += n;
   }
