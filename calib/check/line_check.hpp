@@ -6,13 +6,15 @@
 //   fixed  — the committed T_base_cam held, only the bar of each placement fitted (eq. 7 plus the
 //            display's roll, line_bundle.hpp's area-centroid model): its RMS is how well the
 //            committed calibration still predicts the images (reported, not tested).
-//   free   — Gauss–Newton on the change δ_c of every non-base camera together with the bars,
-//            δ_c = L_c z_c in the Cholesky factor of the committed covariance given the
-//            intrinsics (Σ_c = L_c L_cᵀ; check_inputs.hpp), the
-//            image residuals weighted by each camera's committed residual scale. A bar is a line:
+//   free   — the adjustment (Ceres, line_check_fit.hpp) of the change δ_c of every non-base
+//            camera together with the bars, δ_c = L_c z_c in the Cholesky factor of the committed
+//            covariance given the intrinsics (Σ_c = L_c L_cᵀ; check_inputs.hpp), the image
+//            residuals (calib/line/bar_costs.hpp) weighted by each camera's committed residual
+//            scale; only cameras linked to the base camera through placements seen together
+//            (check_common.hpp, linkedToBase) enter it. A bar is a line:
 //            a camera that sees one placement only can turn about that line without changing what
 //            it sees (its rotation about the bar is fixed only by the display's tilt, through the
-//            area centroids' ~0.01 px bias, 10⁻⁶ of the other directions' information), so the
+//            area centroids' ~0.01 px bias: ~10⁻¹⁰ of the other directions' information), so the
 //            step and the test use the directions the check determines: the eigenvectors of the
 //            check's information A_c (in units of the committed information) above 10⁻⁶ of its
 //            largest. Two placements at different angles determine all 6.
