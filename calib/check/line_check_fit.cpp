@@ -260,7 +260,6 @@ FreeFitResult fitFreeChanges(const BarTarget& target, const std::vector<TargetVi
     p.release();
     out.information = p.information();
   } catch (const SolveError&) {  // not formed: the cameras' changes are not judged
-    out.determined = false;
     out.information.clear();
   }
   for (const auto& [name, c] : cameras)

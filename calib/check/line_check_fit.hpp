@@ -53,10 +53,10 @@ struct FreeFitCamera {
 };
 
 struct FreeFitResult {
-  // False: the check's covariance could not be formed (then no camera's change is judged).
-  bool determined = true;
-  std::map<std::string, Vec6> z;            // free cameras: the change at the fit's minimum
-  std::map<std::string, Mat6> information;  // free cameras: A_c at the minimum
+  std::map<std::string, Vec6> z;  // free cameras: the change at the fit's minimum
+  // Free cameras: A_c at the minimum; empty when the covariance could not be formed (then no
+  // camera's change is judged).
+  std::map<std::string, Mat6> information;
   // Every camera: its image residuals' unweighted sum of squares (px²) and their leverage in
   // the fit (check_common.hpp: rowLeverage).
   std::map<std::string, double> ssr_px2, leverage;
