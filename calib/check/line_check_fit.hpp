@@ -24,8 +24,8 @@
 #include <Eigen/Core>
 
 #include "calib/core/pose.hpp"
-#include "calib/target/bar_target.hpp"
 #include "calib/line/line_types.hpp"
+#include "calib/target/bar_target.hpp"
 
 namespace spancal::check_detail {
 

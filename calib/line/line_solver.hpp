@@ -2,9 +2,10 @@
 // Method L end to end, from per-view detections to extrinsics (Liu, Zhang, Wei 2008):
 // completion of every view (line_map.hpp), the linear solution of each camera against the
 // base camera (line_linear.hpp; a camera that shares fewer than 2 placements with the base is
-// chained through others: calib/optim/camera_chain.hpp's shortest chains), then bundle adjustment (line_bundle.hpp), either the
-// paper's pair-wise scheme (each camera with the base camera alone, section 2.6) or one joint
-// adjustment of every camera and every placement seen by two or more cameras.
+// chained through others: calib/optim/camera_chain.hpp's shortest chains), then bundle adjustment
+// (line_bundle.hpp), either the paper's pair-wise scheme (each camera with the base camera alone,
+// section 2.6) or one joint adjustment of every camera and every placement seen by two or more
+// cameras.
 #include <string>
 #include <vector>
 

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "calib/core/camera.hpp"
-#include "calib/target/bar_target.hpp"
 #include "calib/optim/observation.hpp"
+#include "calib/target/bar_target.hpp"
 
 namespace spancal {
 

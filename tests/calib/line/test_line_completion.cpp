@@ -4,8 +4,8 @@
 #include <random>
 
 #include "calib/core/error.hpp"
-#include "calib/target/bar_target.hpp"
 #include "calib/line/line_map.hpp"
+#include "calib/target/bar_target.hpp"
 
 namespace spancal {
 namespace {
