@@ -163,6 +163,23 @@ TEST(LineCheck, CamerasItCannotJudgeSaySo) {
   EXPECT_EQ(c.verdict, CheckVerdict::CannotTell);
   EXPECT_NE(c.summary.find("too few cameras"), std::string::npos) << c.summary;
 
+  // Cameras that see the bar together but not with the base camera: the check cannot relate
+  // them to the base, and says so for each (before issue 20's rebuild they entered the fit with
+  // a free motion). cam3 is given cam2's views of the cam1-cam2 placements (never fitted).
+  check = r.check;
+  std::erase_if(check.views, [](const TargetView& v) { return v.camera != "cam2"; });
+  for (size_t k = 0, n = check.views.size(); k < n; ++k) {
+    TargetView v = check.views[k];
+    v.camera = "cam3";
+    check.views.push_back(v);
+  }
+  c = checkLineRig(check, r.committed);
+  EXPECT_EQ(c.verdict, CheckVerdict::CannotTell) << c.summary;
+  for (const char* name : {"cam2", "cam3"})
+    EXPECT_NE(camera(c, name).reason.find("the base camera cam1 did not see the bar"),
+              std::string::npos)
+        << camera(c, name).message;
+
   // Too few points.
   check = r.check;
   for (auto& v : check.views)
