@@ -88,9 +88,14 @@ LineGate checkLineModelFit(const LineSolveInput& given, const LineSolveReport& r
                          "placements",
                          given.target.spacing_mm),
                  "spacing_mm of the bar and its circle diameters in session.json");
-  // Residual scale against the detector's own σ.
+  // Residual scale against the detector's own σ, and where the misfit sits (one camera in every
+  // placement: its own model; two: two models exchanged; one placement: its images).
+  const size_t before = g.findings.size();
   addResidualScaleFindings(g, o.max_chi2_ratio,
                            "its intrinsics file and the bar (a model that does not fit)");
+  if (g.findings.size() > before)
+    g.findings[before].detail +=
+        "; the misfit sits " + misfitPattern(tally, o.max_chi2_ratio).where;
   g.pass = g.findings.empty();
   return g;
 }

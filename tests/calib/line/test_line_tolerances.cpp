@@ -103,6 +103,12 @@ TEST(LineTolerances, SwappedIntrinsicsFilesAreRefusedNamingTheCameras) {
   EXPECT_TRUE(names(g, "camera cam1")) << g.message();
   EXPECT_TRUE(names(g, "camera cam2")) << g.message();
   EXPECT_NE(g.message().find("intrinsics"), std::string::npos) << g.message();
+  // Where the misfit sits: with two cameras both off, over the whole scene, both named (not one
+  // placement's images).
+  const std::string m = g.message();
+  const size_t where = m.find("the misfit sits over the whole scene (cameras cam1");
+  ASSERT_NE(where, std::string::npos) << m;
+  EXPECT_NE(m.find("cam2", where), std::string::npos) << m;
 }
 
 TEST(LineTolerances, SpacingTypedWrongIsRefusedNamingTheBarByTheOptInSizeCheck) {
