@@ -33,6 +33,16 @@ struct TargetView {
   CircleObservations circles;  // method L: only the bar points it uses (BarTargetConfig)
 };
 
+// What one camera saw of the target held freely in front of it (issue 24): no rod, no pin, no
+// partner camera — one unknown target pose per view. It informs that camera's intrinsics only
+// (Zhang's set-up); the joint adjustment estimates them from these views and the placements
+// together.
+struct FreeView {
+  std::string camera;
+  int index = 0;  // 0-based, in the order of the session's free views (any camera)
+  CircleObservations circles;
+};
+
 // Which point of a circle the measured centre is modelled as.
 enum class CentreModel {
   AreaCentroid,     // image area centroid of the disc (bias-corrected, disc_projection.hpp)

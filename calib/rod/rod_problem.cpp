@@ -113,6 +113,14 @@ std::vector<TargetView> validateRodInput(const RodInput& in) {
     checkViewObservations(target, v.circles, who);
     placement_cams[v.placement].insert(v.camera);
   }
+  std::set<int> free_index;
+  for (const FreeView& f : in.free_views) {
+    const std::string who = "camera " + f.camera + ", free view " + std::to_string(f.index + 1);
+    if (!cam_index.count(f.camera)) throw InputError(who + ": unknown camera");
+    if (!free_index.insert(f.index).second)
+      throw InputError(who + ": two free views with the same number");
+    checkViewObservations(target, f.circles, who);
+  }
   for (const auto& c : in.cameras) {
     bool any = false;
     for (const auto& v : views) any = any || v.camera == c.name;

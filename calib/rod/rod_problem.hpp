@@ -55,6 +55,10 @@ struct RodInput {
   std::vector<NamedCamera> cameras;
   std::string base_camera;  // empty: the first camera
   std::vector<TargetView> views;
+  // Views of the plate held freely in front of one camera (issue 24). A camera with free views
+  // has its intrinsics estimated in the joint adjustment (about the given values when they have
+  // a stated 1σ; otherwise from the free views alone, the given values being only a start).
+  std::vector<FreeView> free_views;
   RodUncertainty uncertainty;
 };
 
