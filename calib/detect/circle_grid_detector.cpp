@@ -144,7 +144,12 @@ class Grower {
               allowed[static_cast<size_t>(target_.idOf(i, j))] = 1;
           }
       }
-      match(h, allowed, opt_.match_gate_pitch, opt_.area_tolerance);
+      // The start is affine (three markers): one area scale for the whole plate, where a
+      // steeply tilted plate's near circles are twice the area of its far ones. The first match
+      // takes the area tolerance squared; every later one, on a homography, the plain one.
+      const double area_tol =
+          it == 0 ? opt_.area_tolerance * opt_.area_tolerance : opt_.area_tolerance;
+      match(h, allowed, opt_.match_gate_pitch, area_tol);
       if (h.count >= 4 && !refit(h)) break;
       if (h.cand_of_id == prev) {
         if (all) break;
@@ -240,6 +245,11 @@ std::vector<Hypothesis> grownHypotheses(const CircleGridTarget& target,
                                       cands[static_cast<size_t>(a)].p,
                                       cands[static_cast<size_t>(b)].p};
         if (!affineFrom3(X, x, h.H)) continue;
+        // The printed face is seen from its front (the target's -Z side): its X, Y axes keep
+        // their turning sense in the image. A mirrored assignment is the back of the plate —
+        // never seen — yet under strong perspective it can explain more circles than the
+        // true one grown from an affine start (a plate tilted 45°, issue 24's free views).
+        if (!(h.H.topLeftCorner<2, 2>().determinant() > 0)) continue;
         grower.grow(h);
         if (h.count > 0) hyps.push_back(h);
       }

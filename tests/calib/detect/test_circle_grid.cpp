@@ -70,6 +70,47 @@ TEST(CircleGrid, FindsAndNamesEveryCircleUpToFiftyDegrees) {
   }
 }
 
+TEST(CircleGrid, SteepCloseViewsAreNamedRightOrRefused) {
+  // A plate held freely in front of the camera (issue 24's free views): filling most of the
+  // image, tilted 46°, its near circles twice the area of its far ones. The detector once took
+  // the mirrored assignment of the markers for this view (the back of the plate, never seen):
+  // 36 circles named wrongly by up to 780 px. The paper's camera 2 (Table 1).
+  CameraIntrinsics cam;
+  cam.width = 1282, cam.height = 1026;
+  cam.fx = 1605.286, cam.fy = 1605.115, cam.cx = 635.909, cam.cy = 524.713;
+  cam.dist.k1 = -0.07848, cam.dist.p1 = 0.00838;
+  const CircleGridTarget tg{CircleGridTargetConfig{}};
+  Pose T = Pose::Identity();
+  const Eigen::Vector3d r(-0.517004, -0.620787, 0.071742);
+  T.linear() = Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(-13.6296, -8.8857, 693.3562);
+  RenderOptions o;
+  o.supersample = 4, o.noise_sigma = 2, o.blur_sigma_px = 0.8, o.seed = 737292198;
+  CircleGridDetectorOptions opt;
+  opt.camera = cam;
+  const CircleGridDetection d =
+      detectCircleGrid(render(cam, T, sceneFromCircleGrid(tg), o), tg, opt);
+  ASSERT_TRUE(d.found()) << d.reason;
+  EXPECT_GE(d.circles.size(), 48u);
+  for (const auto& c : d.circles) {
+    const auto& tc = tg.circle(c.id);
+    EXPECT_LT(
+        (c.centre_px - imageOfDisc(cam, T, {tc.centre_target, tc.diameter_mm}).centroid_px).norm(),
+        0.1)
+        << "id " << c.id;
+  }
+  // Steep attitudes all round the plate with the reference camera: named right or refused.
+  int found = 0;
+  for (int k = 0; k < 8; ++k) {
+    const Pose Tk = testrig::targetPose(640, 0.80, 0.4 + k * M_PI / 4, 0.3 * (k % 3 - 1));
+    const CircleGridDetection dk = detectCircleGrid(renderView(tg, Tk, 8, 11 + k), tg);
+    if (!dk.found()) continue;  // refusing is allowed (a marker at the border); a wrong name not
+    ++found;
+    EXPECT_EQ(checkIds(dk, tg, Tk), static_cast<int>(dk.circles.size())) << "view " << k;
+  }
+  EXPECT_GE(found, 3);
+}
+
 TEST(CircleGrid, OccludedCirclesAreLeftOutNotGuessed) {
   const CircleGridTarget tg{CircleGridTargetConfig{}};
   const Pose T = testrig::targetPose(800, 0.5, 0.4, 0.2);
