@@ -18,3 +18,7 @@ target_link_libraries(study_rod_observability PRIVATE spancal_bench_support span
 # issue 24).
 add_executable(study_rod_mistakes study_rod_mistakes.cpp)
 target_link_libraries(study_rod_mistakes PRIVATE spancal_bench_support spancal_warnings)
+
+# Method R with free views of the plate per camera (docs/accuracy.md, issue 24).
+add_executable(study_rod_free_views study_rod_free_views.cpp)
+target_link_libraries(study_rod_free_views PRIVATE spancal_bench_support spancal_warnings)

@@ -57,6 +57,14 @@ void addIntrinsicsPrior(ceres::Problem& problem, double* lin, double* dist,
       problem.AddResidualBlock(IntrinsicsPrior::Create(x0, C), nullptr, lin, dist));
 }
 
+int freeIntrinsics(ceres::Problem& problem, double* lin, double* dist) {
+  for (double* b : {lin, dist}) {
+    problem.SetParameterBlockVariable(b);
+    problem.SetManifold(b, new ceres::SubsetManifold(5, {4}));  // skew; k3
+  }
+  return 8;
+}
+
 void addScalarPrior(ceres::Problem& problem, double* block, double given, double sigma, bool refine,
                     InputSource source, AdjustmentPriors& priors) {
   if (!refine) {

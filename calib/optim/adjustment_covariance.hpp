@@ -70,6 +70,11 @@ struct AdjustmentPriors {
 void addIntrinsicsPrior(ceres::Problem& problem, double* lin, double* dist,
                         const CameraIntrinsics& given, const IntrinsicsCovariance& C, bool refine,
                         AdjustmentPriors& priors);
+// Frees a camera's intrinsics blocks without a prior (issue 24: a camera whose free views tell
+// them): fx fy cx cy and k1 k2 p1 p2; skew and k3 stay fixed, as in calibrateIntrinsics'
+// defaults (calib/intrinsics). The blocks must be in the problem. Returns the number of
+// parameters freed (8).
+int freeIntrinsics(ceres::Problem& problem, double* lin, double* dist);
 // The same for a scalar block (ScalarPrior N(given, sigma²)), of the given source.
 void addScalarPrior(ceres::Problem& problem, double* block, double given, double sigma, bool refine,
                     InputSource source, AdjustmentPriors& priors);

@@ -22,6 +22,15 @@ bool RodUncertainty::any() const {
   return plate_scale_sigma > 0;
 }
 
+bool estimatesIntrinsicsFreely(const RodInput& in, size_t k) {
+  if (k < in.uncertainty.intrinsics.size() &&
+      in.uncertainty.intrinsics[k].diagonal().maxCoeff() > 0)
+    return false;
+  for (const FreeView& f : in.free_views)
+    if (f.camera == in.cameras.at(k).name) return true;
+  return false;
+}
+
 namespace {
 
 void validateUncertainty(const RodInput& in) {
@@ -120,6 +129,15 @@ std::vector<TargetView> validateRodInput(const RodInput& in) {
     if (!free_index.insert(f.index).second)
       throw InputError(who + ": two free views with the same number");
     checkViewObservations(target, f.circles, who);
+  }
+  for (size_t k = 0; k < in.cameras.size(); ++k) {
+    int n = 0;
+    for (const FreeView& f : in.free_views) n += f.camera == in.cameras[k].name;
+    if (n > 0 && n < kMinFreeViews && estimatesIntrinsicsFreely(in, k))
+      throw InputError("camera " + in.cameras[k].name + ": " + std::to_string(n) +
+                       " free views and intrinsics without a stated 1σ; their intrinsics are "
+                       "estimated from the free views, which needs at least " +
+                       std::to_string(kMinFreeViews) + " (or state the intrinsics' 1σ)");
   }
   for (const auto& c : in.cameras) {
     bool any = false;

@@ -67,6 +67,7 @@ struct RodInput {
 struct RodParameters {
   std::vector<Pose> T_base_cam;
   std::map<int, Pose> T_base_rod;
+  std::vector<Pose> T_cam_target_free;  // per free view (RodInput::free_views order)
 };
 
 // Checks the input and resolves groups. Throws SolveError (or InputError for a malformed
@@ -75,6 +76,12 @@ struct RodParameters {
 // group out of range, a camera not connected to the base through shared placements.
 // Returns the views with every group resolved.
 std::vector<TargetView> validateRodInput(const RodInput& input);
+
+// Whether the joint adjustment estimates camera k's intrinsics without a prior: it has free
+// views and its intrinsics carry no stated 1σ (the given values are then only a start).
+bool estimatesIntrinsicsFreely(const RodInput& input, size_t k);
+// Free views a camera needs for that: its start is a calibration from them alone.
+inline constexpr int kMinFreeViews = 3;
 
 // Name of the base camera (input.base_camera or the first camera).
 std::string baseCameraName(const RodInput& input);

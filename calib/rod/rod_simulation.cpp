@@ -35,15 +35,36 @@ Pose paperView(int k) {
                 : poseFromPrinted(R2, {-36.864429, -18.533442, 857.684631});
 }
 
-bool circleVisible(const CameraIntrinsics& cam, const Pose& T_cam_target, const TargetCircle& c) {
+bool circleVisible(const CameraIntrinsics& cam, const Pose& T_cam_target, const TargetCircle& c,
+                   double margin_px = 2.0) {
   const double r = 0.5 * c.diameter_mm;
   for (int k = 0; k < 16; ++k) {
     const double a = 2 * M_PI * k / 16;
     const Eigen::Vector3d p =
         T_cam_target * (c.centre_target + Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0));
-    if (p.z() <= 0 || !cam.inImage(cam.project(p), 2.0)) return false;
+    if (p.z() <= 0 || !cam.inImage(cam.project(p), margin_px)) return false;
   }
   return true;
+}
+
+// The model's point of a circle: its disc's area centroid or its centre's projection.
+Eigen::Vector2d centreOf(const CameraIntrinsics& K, const Pose& T, const TargetCircle& c,
+                         CentreModel model) {
+  if (model != CentreModel::AreaCentroid) return K.project(T * c.centre_target);
+  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
+  const Eigen::Vector3d t = T.translation();
+  const auto lin = K.linearArray();
+  const auto dist = K.dist.asArray();
+  Eigen::Vector2d px;
+  discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
+                    c.centre_target.y(), c.diameter_mm, px.data());
+  return px;
+}
+
+int cameraIndex(const RodInput& in, const std::string& name) {
+  for (size_t k = 0; k < in.cameras.size(); ++k)
+    if (in.cameras[k].name == name) return static_cast<int>(k);
+  throw InputError("rod simulation: unknown camera " + name);
 }
 
 Pose camTarget(const RodInput& in, const RodTruth& truth, int cam, int placement, int group) {
@@ -209,20 +230,78 @@ void simulateRodObservations(RodInput& in, const RodTruth& truth, CentreModel mo
     const int group = v.group >= 0 ? v.group : in.rod.camera_group.at(v.camera);
     const CameraIntrinsics& K = in.cameras[static_cast<size_t>(cam)].intrinsics;
     const Pose T = camTarget(in, truth, cam, v.placement, group);
-    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
-    const Eigen::Vector3d t = T.translation();
-    const auto lin = K.linearArray();
-    const auto dist = K.dist.asArray();
     v.circles.clear();
+    for (const auto& c : target.circles())
+      if (circleVisible(K, T, c))
+        v.circles.push_back(
+            {c.id, centreOf(K, T, c, model) + noise_px * Eigen::Vector2d(N(rng), N(rng))});
+  }
+  if (truth.T_cam_target_free.size() != in.free_views.size())
+    throw InputError("rod simulation: " + std::to_string(in.free_views.size()) +
+                     " free views, but the truth has " +
+                     std::to_string(truth.T_cam_target_free.size()) + " poses of them");
+  for (size_t fi = 0; fi < in.free_views.size(); ++fi) {
+    FreeView& f = in.free_views[fi];
+    f.circles.clear();
     for (const auto& c : target.circles()) {
+      const CameraIntrinsics& K =
+          in.cameras[static_cast<size_t>(cameraIndex(in, f.camera))].intrinsics;
+      const Pose& T = truth.T_cam_target_free[fi];
       if (!circleVisible(K, T, c)) continue;
-      Eigen::Vector2d px;
-      if (model == CentreModel::AreaCentroid)
-        discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
-                          c.centre_target.y(), c.diameter_mm, px.data());
-      else
-        px = K.project(T * c.centre_target);
-      v.circles.push_back({c.id, px + noise_px * Eigen::Vector2d(N(rng), N(rng))});
+      f.circles.push_back(
+          {c.id, centreOf(K, T, c, model) + noise_px * Eigen::Vector2d(N(rng), N(rng))});
+    }
+  }
+}
+
+void simulateFreeViews(RodSimulation& sim, const FreeViewSimOptions& o) {
+  RodInput& in = sim.input;
+  const CircleGridTarget target(in.target);
+  Eigen::Vector3d lo = target.circles().front().centre_target, hi = lo;
+  for (const auto& c : target.circles())
+    lo = lo.cwiseMin(c.centre_target), hi = hi.cwiseMax(c.centre_target);
+  const Eigen::Vector3d middle = 0.5 * (lo + hi);
+  const double extent = (hi - lo).head<2>().maxCoeff() + target.circles().front().diameter_mm;
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  // Grid cells: corners, middle, edges.
+  const int cells[9][2] = {{0, 0}, {2, 2}, {0, 2}, {2, 0}, {1, 1}, {0, 1}, {2, 1}, {1, 0}, {1, 2}};
+  const int signs[4][2] = {{1, 1}, {-1, -1}, {1, -1}, {-1, 1}};
+  int index = static_cast<int>(in.free_views.size());
+  for (const NamedCamera& cam : in.cameras) {
+    const CameraIntrinsics& K = cam.intrinsics;
+    for (int j = 0; j < o.per_camera; ++j) {
+      bool found = false;
+      for (int attempt = 0; attempt < 400 && !found; ++attempt) {
+        // Towards the middle of the image after many refusals (a tilted plate near a corner).
+        const double pull = std::min(1.0, attempt / 200.0);
+        const int* cell = cells[j % 9];
+        const double fx = (0.2 + 0.3 * cell[0] + 0.08 * (U(rng) - 0.5)) * (1 - pull) + 0.5 * pull;
+        const double fy = (0.2 + 0.3 * cell[1] + 0.08 * (U(rng) - 0.5)) * (1 - pull) + 0.5 * pull;
+        const int* sg = signs[j % 4];
+        const double a = sg[0] * (0.5 + 0.5 * U(rng)) * o.tilt_max_deg * kDeg;
+        const double b = sg[1] * (0.5 + 0.5 * U(rng)) * o.tilt_max_deg * kDeg;
+        const double roll = (2 * U(rng) - 1) * o.roll_max_deg * kDeg;
+        const double fill = o.fill_min + (o.fill_max - o.fill_min) * U(rng);
+        const double distance = K.fx * extent / (fill * K.width);
+        const Eigen::Matrix3d R = (Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()) *
+                                   Eigen::AngleAxisd(b, Eigen::Vector3d::UnitY()) *
+                                   Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()))
+                                      .toRotationMatrix();
+        const Eigen::Vector2d xn = K.pixelToNormalised({fx * K.width, fy * K.height});
+        Pose T = Pose::Identity();
+        T.linear() = R;
+        T.translation() = distance * Eigen::Vector3d(xn.x(), xn.y(), 1).normalized() - R * middle;
+        found = true;
+        // 12 px clear of the border: the detector measures a band and a ring around each rim.
+        for (const auto& c : target.circles()) found = found && circleVisible(K, T, c, 12.0);
+        if (!found) continue;
+        in.free_views.push_back({cam.name, index++, {}});
+        sim.truth.T_cam_target_free.push_back(T);
+      }
+      if (!found)
+        throw InputError("rod simulation: no free view " + std::to_string(j + 1) + " of camera " +
+                         cam.name + " keeps the plate in the image; lower the tilt or the fill");
     }
   }
 }

@@ -42,9 +42,9 @@ struct RodSimulation {
 // Throws InputError when no attitude satisfies the visibility rule.
 RodSimulation simulateRodRig(const RodSimOptions& options);
 
-// Fills every view's circles from `truth`: each circle wholly inside the image (2 px margin)
-// is observed at the model's point (area centroid or projected centre) plus N(0, noise_px²)
-// per axis, drawn from `noise_seed`.
+// Fills every view's (and free view's) circles from `truth`: each circle wholly inside the image (2
+// px margin) is observed at the model's point (area centroid or projected centre) plus N(0,
+// noise_px²) per axis, drawn from `noise_seed`.
 void simulateRodObservations(RodInput& input, const RodTruth& truth, CentreModel model,
                              double noise_px, uint64_t noise_seed);
 
@@ -79,6 +79,23 @@ struct RodRigSpec {
 
 // Throws InputError when a placement cannot keep the target in view of every camera.
 RodSimulation simulateRodRig(const RodRigSpec& spec);
+
+// Free views of the plate (issue 24): per camera, the plate held freely in front of it. View j
+// puts the plate's middle at a point of a 3×3 grid over the image (corners first, then the
+// middle, then the edges; jittered), tilts it about both image axes by ±(0.5…1)·tilt_max_deg
+// (the four sign pairs in turn) and rolls it by up to ±roll_max_deg about the optical axis, at a
+// distance where the plate spans fill_min…fill_max of the image width; a draw is kept only when
+// every circle lies wholly inside the image, 12 px clear of its border.
+struct FreeViewSimOptions {
+  int per_camera = 15;
+  double tilt_max_deg = 40, roll_max_deg = 30;
+  double fill_min = 0.6, fill_max = 0.9;
+  uint64_t seed = 1;
+};
+
+// Appends the free views (circles empty) to sim.input.free_views, camera by camera, and their
+// poses to sim.truth.T_cam_target_free. Throws InputError when no draw keeps the plate in view.
+void simulateFreeViews(RodSimulation& sim, const FreeViewSimOptions& options);
 
 // The paper's Table 1 intrinsics, camera index 0 or 1 (1282×1026).
 CameraIntrinsics paperIntrinsics(int index);
