@@ -108,7 +108,8 @@ double ModelFitTally::placementRatio(int placement) const {
 
 std::vector<int> ModelFitTally::placements() const {
   std::set<int> p;
-  for (const auto& [key, a] : views_) p.insert(key.second);
+  for (const auto& [key, a] : views_)
+    if (key.second >= 0) p.insert(key.second);
   return {p.begin(), p.end()};
 }
 

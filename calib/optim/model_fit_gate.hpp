@@ -47,6 +47,16 @@ class ModelFitTally {
   // and the blob's area (px², 0 where unknown), and the area the model predicts for it.
   void add(size_t camera, int placement, double e2, double sigma_px, double area_px,
            double predicted_area_px);
+  // The same for a circle of a free view (issue 24): it counts for its camera and for the
+  // adjustment's dof share, never as a placement.
+  void addFree(size_t camera, int free_index, double e2, double sigma_px, double area_px,
+               double predicted_area_px) {
+    add(camera, -1 - free_index, e2, sigma_px, area_px, predicted_area_px);
+  }
+  // Residual scale over the detector's σ of one free view (0 without σ or dof, or unknown).
+  double freeViewRatio(size_t camera, int free_index) const {
+    return viewRatio(camera, -1 - free_index);
+  }
   // Fills g.cameras, g.sigma0_px (the adjustment's, given) and g.predicted_sigma_px from the
   // adjustment's dof over every observed coordinate. Returns whether every circle had a σ.
   bool summarise(int dof, double sigma0_px, ModelFitGate& g);
@@ -58,7 +68,7 @@ class ModelFitTally {
   double viewRatio(size_t camera, int placement) const;
   double cameraRatio(size_t camera) const;
   double placementRatio(int placement) const;
-  std::vector<int> placements() const;
+  std::vector<int> placements() const;  // placements only (no free views)
   const std::vector<std::string>& names() const { return names_; }
 
  private:

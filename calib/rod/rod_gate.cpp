@@ -22,6 +22,13 @@ double discArea(const CameraIntrinsics& cam, const Pose& T, const TargetCircle& 
                        c.centre_target.y(), c.diameter_mm);
 }
 
+CircleGridTargetConfig scaledPlate(CircleGridTargetConfig t, double s) {
+  for (double* v : {&t.pitch_x_mm, &t.pitch_y_mm, &t.large_diameter_mm, &t.normal_diameter_mm,
+                    &t.small_diameter_mm, &t.plate_margin_mm})
+    *v *= s;
+  return t;
+}
+
 // The image residuals of `sol` with the inputs `in` (as refined), and the imaged sizes against
 // the discs of `sizes` (in.target, or the same pitch with other diameters).
 ModelFitTally tallyRod(const RodInput& in, const RodSolution& sol,
@@ -46,6 +53,24 @@ ModelFitTally tallyRod(const RodInput& in, const RodSolution& sol,
               .squaredNorm();
       t.add(c, v.placement, e2, ob.sigma_px, ob.area_px,
             ob.area_px > 0 ? discArea(K, T, sized.circle(ob.id)) : 0);
+    }
+  }
+  // Free views: the plate at scale 1 (their poses absorb the scale; rod_joint_problem.hpp).
+  const double unscale = 1 / sol.refined.plate_scale;
+  const CircleGridTarget plate(scaledPlate(in.target, unscale)),
+      plate_sized(scaledPlate(sizes, unscale));
+  for (size_t fi = 0; fi < in.free_views.size() && fi < sol.parameters.T_cam_target_free.size();
+       ++fi) {
+    const FreeView& f = in.free_views[fi];
+    const size_t c = index.at(f.camera);
+    const CameraIntrinsics& K = in.cameras[c].intrinsics;
+    const Pose& T = sol.parameters.T_cam_target_free[fi];
+    for (const auto& ob : f.circles) {
+      const double e2 =
+          (predictCircleCentre(K, plate.circle(ob.id), T, CentreModel::AreaCentroid) - ob.centre_px)
+              .squaredNorm();
+      t.addFree(c, static_cast<int>(fi), e2, ob.sigma_px, ob.area_px,
+                ob.area_px > 0 ? discArea(K, T, plate_sized.circle(ob.id)) : 0);
     }
   }
   return t;
@@ -394,6 +419,21 @@ RodGate checkRodModelFit(const RodInput& given, const RodSolution& sol, const Ro
     addResidualScaleFindings(
         g, o.max_chi2_ratio,
         "its intrinsics file, the rod offsets and the target (a model that does not fit)");
+  // A free view that stands out from its camera's placements: the plate moved during it, or
+  // its image is not of this camera.
+  if (have_sigma)
+    for (size_t fi = 0; fi < given.free_views.size(); ++fi) {
+      const FreeView& f = given.free_views[fi];
+      size_t c = 0;
+      while (in.cameras[c].name != f.camera) ++c;
+      const double r = tally.freeViewRatio(c, static_cast<int>(fi));
+      if (r > o.max_chi2_ratio)
+        g.findings.push_back(
+            {"camera " + f.camera + ", free view " + std::to_string(f.index + 1),
+             gateFmt("residual scale %.1f× what the detector predicts for its centres", r),
+             "that the plate was still during the exposure and the image is of this camera; "
+             "leave the view out or take it again"});
+    }
   // A misfit: which single input, changed, lets the images fit? That one is named first; the
   // sizes off while the residuals fit: which of pitch and diameters?
   std::optional<GateFinding> named;

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "calib/core/error.hpp"
+#include "calib/optim/detector_weight.hpp"
 #include "calib/optim/pose_refinement.hpp"
 #include "calib/optim/reprojection_costs.hpp"
 #include "calib/optim/solver_options.hpp"
@@ -30,6 +31,10 @@ Prepared prepare(const RodInput& in, const RodSolveOptions& opt) {
     p.free_intrinsics.push_back(opt.refine_intrinsics && estimatesIntrinsicsFreely(in, k));
     if (p.free_intrinsics.back()) p.free_intrinsic_parameters += 8;  // freeIntrinsics()
   }
+  std::vector<const CircleObservations*> all;
+  for (const auto& v : p.views) all.push_back(&v.circles);
+  for (const auto& f : in.free_views) all.push_back(&f.circles);
+  p.sigma_ref_px = medianDetectorSigma(all);
   return p;
 }
 
@@ -117,13 +122,25 @@ JointProblem::JointProblem(const RodInput& in, const RodRefinedInputs* start)
 
 namespace {
 
+// The loss of one circle's residual: `shared` (the problem's robust loss and residual scale),
+// times the circle's detector weight when that is not 1.
+ceres::LossFunction* circleLoss(JointProblem& jp, const Prepared& pp, const CircleObservation& o,
+                                ceres::LossFunction* shared) {
+  const double w = detectorWeight(o, pp.sigma_ref_px);
+  if (w == 1.0) return shared;
+  jp.circle_losses.push_back(
+      std::make_unique<ceres::ScaledLoss>(shared, w, ceres::DO_NOT_TAKE_OWNERSHIP));
+  return jp.circle_losses.back().get();
+}
+
 void addViewResiduals(JointProblem& jp, const RodInput& in, const Prepared& pp, size_t vi,
-                      CentreModel model, ceres::LossFunction* loss) {
+                      CentreModel model, ceres::LossFunction* shared) {
   const TargetView& v = pp.views[vi];
   const size_t c = static_cast<size_t>(pp.view_cam[vi]);
   const size_t g = static_cast<size_t>(v.group);
   double* rod = jp.rod.at(v.placement).data();
   for (const auto& o : v.circles) {
+    ceres::LossFunction* loss = circleLoss(jp, pp, o, shared);
     const TargetCircle& tc = pp.target.circle(o.id);
     const CirclePoint cp =
         circlePoint(tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm, o.centre_px);
@@ -155,9 +172,10 @@ void addViewResiduals(JointProblem& jp, const RodInput& in, const Prepared& pp, 
 
 // The residuals of one free view: that camera's intrinsics and the view's own pose.
 void addFreeViewResiduals(JointProblem& jp, const RodInput& in, const Prepared& pp, size_t fi,
-                          CentreModel model, ceres::LossFunction* loss) {
+                          CentreModel model, ceres::LossFunction* shared) {
   const size_t c = static_cast<size_t>(pp.free_cam[fi]);
   for (const auto& o : in.free_views[fi].circles) {
+    ceres::LossFunction* loss = circleLoss(jp, pp, o, shared);
     const TargetCircle& tc = pp.target.circle(o.id);
     const CirclePoint cp =
         circlePoint(tc.centre_target.x(), tc.centre_target.y(), tc.diameter_mm, o.centre_px);
@@ -279,6 +297,21 @@ RodParameters parametersOf(const JointProblem& jp, int base) {
   return r;
 }
 
+namespace {
+
+// Σ detectorWeight · e² over a view's circles (what σ0 is the scale of).
+double weightedSsr(const CameraIntrinsics& K, const CircleGridTarget& target,
+                   const CircleObservations& obs, const Pose& T, CentreModel model,
+                   double sigma_ref_px) {
+  double ss = 0;
+  for (const auto& o : obs)
+    ss += detectorWeight(o, sigma_ref_px) *
+          (predictCircleCentre(K, target.circle(o.id), T, model) - o.centre_px).squaredNorm();
+  return ss;
+}
+
+}  // namespace
+
 int redundancy(const RodInput& in, const Prepared& pp) {
   int points = 0;
   for (const auto& v : pp.views) points += static_cast<int>(v.circles.size());
@@ -309,7 +342,7 @@ ExtrinsicsSolution describe(const RodInput& in, const Prepared& pp, const RodPar
     s.views.push_back({v.placement, v.camera, f.points, f.rms_px, f.max_px});
     cam_ss[c] += f.ssr_px2;
     cam_n[c] += f.points;
-    ss += f.ssr_px2;
+    ss += weightedSsr(in.cameras[c].intrinsics, target, v.circles, T, model, pp.sigma_ref_px);
     n += f.points;
   }
   for (size_t c = 0; c < in.cameras.size(); ++c) {
@@ -324,9 +357,8 @@ ExtrinsicsSolution describe(const RodInput& in, const Prepared& pp, const RodPar
   if (par.T_cam_target_free.size() == in.free_views.size())
     for (size_t fi = 0; fi < in.free_views.size(); ++fi) {
       const FreeView& f = in.free_views[fi];
-      const ViewFit fit = viewFit(in.cameras[static_cast<size_t>(pp.free_cam[fi])].intrinsics,
-                                  pp.target, f.circles, par.T_cam_target_free[fi], model);
-      ss += fit.ssr_px2;
+      ss += weightedSsr(in.cameras[static_cast<size_t>(pp.free_cam[fi])].intrinsics, pp.target,
+                        f.circles, par.T_cam_target_free[fi], model, pp.sigma_ref_px);
     }
   s.dof = redundancy(in, pp);
   s.sigma0_px = s.dof > 0 ? std::sqrt(ss / s.dof) : 0;

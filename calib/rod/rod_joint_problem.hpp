@@ -35,6 +35,8 @@ struct Prepared {
   // options let them be refined.
   std::vector<char> free_intrinsics;
   int free_intrinsic_parameters = 0;  // what those take from the redundancy
+  // detectorWeight()'s reference (calib/optim/detector_weight.hpp); 0: equal weights.
+  double sigma_ref_px = 0;
 };
 
 Prepared prepare(const RodInput& in, const RodSolveOptions& opt);
@@ -46,7 +48,9 @@ Pose rodOffset(const RodInput& in, int group);
 // The problem. Blocks live in containers sized before any residual is added (stable addresses).
 struct JointProblem {
   explicit JointProblem(const RodInput& in, const RodRefinedInputs* start = nullptr);
-  std::unique_ptr<ceres::LossFunction> loss;     // shared by all residual blocks; outlives problem
+  std::unique_ptr<ceres::LossFunction> loss;  // shared by all residual blocks; outlives problem
+  // Per-circle detector weights around `loss` (calib/optim/detector_weight.hpp; owned here).
+  std::vector<std::unique_ptr<ceres::LossFunction>> circle_losses;
   std::vector<Pose6> cam;                        // per camera (the base's is unused)
   std::map<int, Pose6> rod;                      // per placement
   std::vector<Pose6> free;                       // per free view: T_cam_target

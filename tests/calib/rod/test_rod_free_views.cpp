@@ -9,6 +9,7 @@
 #include <random>
 
 #include "calib/core/error.hpp"
+#include "calib/rod/rod_gate.hpp"
 #include "tests/calib/rod/rod_test_util.hpp"
 
 namespace spancal {
@@ -17,7 +18,8 @@ namespace {
 constexpr CentreModel kModel = CentreModel::ProjectedCentre;  // cheap: the model is not the point
 
 // The paper's rig, 5 placements, with `free` free views per camera, observed at `noise_px`.
-RodSimulation makeFreeViewCase(int free, uint64_t seed, double noise_px) {
+RodSimulation makeFreeViewCase(int free, uint64_t seed, double noise_px,
+                               CentreModel model = kModel) {
   RodSimOptions o;
   o.cameras = 2;
   o.placements = 5;
@@ -27,7 +29,7 @@ RodSimulation makeFreeViewCase(int free, uint64_t seed, double noise_px) {
   fo.per_camera = free;
   fo.seed = seed * 31 + 7;
   simulateFreeViews(sim, fo);
-  simulateRodObservations(sim.input, sim.truth, kModel, noise_px, seed * 7919 + 1);
+  simulateRodObservations(sim.input, sim.truth, model, noise_px, seed * 7919 + 1);
   return sim;
 }
 
@@ -128,13 +130,31 @@ TEST(RodFreeViews, FreeViewsTightenStatedIntrinsics) {
   EXPECT_LT(ss_free, 0.6 * ss_stated);
 }
 
+// Noise of its own on every circle, N(0, σ_i²) with σ_i spread over 0.03-0.15 px, and that σ_i
+// as the detector's prediction (sigma_px): the near and far discs of a tilted plate.
+void heteroscedasticNoise(RodSimulation& sim, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.03, 0.15);
+  std::normal_distribution<double> N;
+  auto noisy = [&](CircleObservations& cs) {
+    for (auto& c : cs) {
+      c.sigma_px = U(rng);
+      c.centre_px += c.sigma_px * Eigen::Vector2d(N(rng), N(rng));
+    }
+  };
+  for (auto& v : sim.input.views) noisy(v.circles);
+  for (auto& f : sim.input.free_views) noisy(f.circles);
+}
+
 TEST(RodFreeViews, OneSigmaMatchesTheScatterTwoSided) {
   // Predicted 1σ against the observed error over many sessions, both ways: the mean of e^T Σ⁻¹ e
   // over 40 sessions is 6 ± 0.6 (χ²(6) / 40: sd √(12/40) ≈ 0.55) when the covariance is right.
+  // Each circle with its own noise and the detector's σ for it: the adjustment weighs them by it.
   double m2 = 0;
   const int n = 40;
   for (int seed = 1; seed <= n; ++seed) {
-    const RodSimulation sim = makeFreeViewCase(8, static_cast<uint64_t>(seed) + 100, 0.1);
+    RodSimulation sim = makeFreeViewCase(8, static_cast<uint64_t>(seed) + 100, 0.0);
+    heteroscedasticNoise(sim, static_cast<uint64_t>(seed) * 13 + 5);
     RodInput in = sim.input;
     for (auto& c : in.cameras) c.intrinsics = nominal(c.intrinsics);
     m2 += mahalanobis2(sim, solveRodJoint(in, options()), 1);
@@ -192,6 +212,36 @@ TEST(RodFreeViews, HeldIntrinsicsIgnoreTheFreeViews) {
   EXPECT_LT(d.rotation_arcsec, 0.01);
   EXPECT_LT(d.translation_mm, 1e-4);
   EXPECT_EQ(a.refined.intrinsics[1].fx, with.cameras[1].intrinsics.fx);
+}
+
+TEST(RodFreeViews, TheGateJudgesFreeViewsToo) {
+  // The detector's σ on every circle (here the simulation's noise), so the gate judges; the
+  // gate's model is the area centroid's.
+  RodSimulation sim = makeFreeViewCase(10, 6, 0.05, CentreModel::AreaCentroid);
+  for (auto& v : sim.input.views)
+    for (auto& c : v.circles) c.sigma_px = 0.05;
+  for (auto& f : sim.input.free_views)
+    for (auto& c : f.circles) c.sigma_px = 0.05;
+  RodGateOptions go;
+  go.diagnose = false;
+  {
+    const RodSolution s = solveRodJoint(sim.input);
+    const RodGate g = checkRodModelFit(sim.input, s, go);
+    EXPECT_TRUE(g.pass) << g.message();
+    // The residual scale is judged over every circle the adjustment fitted: the free views' share
+    // of the dof counted, the predicted σ is the detector's.
+    EXPECT_NEAR(g.predicted_sigma_px, 0.05, 0.003);
+    EXPECT_NEAR(g.sigma0_px, 0.05, 0.005);
+  }
+  // Camera cam2's free view 14 (index 13) with the plate moved during the exposure: half its
+  // circles 0.6 px off.
+  RodInput moved = sim.input;
+  FreeView& f = moved.free_views[13];
+  ASSERT_EQ(f.camera, "cam2");
+  for (size_t k = 0; k < f.circles.size(); k += 2) f.circles[k].centre_px.x() += 0.6;
+  const RodGate g = checkRodModelFit(moved, solveRodJoint(moved), go);
+  EXPECT_FALSE(g.pass);
+  EXPECT_NE(g.message().find("camera cam2, free view 14"), std::string::npos) << g.message();
 }
 
 }  // namespace
