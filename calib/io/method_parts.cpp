@@ -15,6 +15,7 @@ void RodParts::write(const Session& s, nlohmann::json& j) {
       {"small_diameter_mm", g.small_diameter_mm},
       {"plate_margin_mm", g.plate_margin_mm},
       {"polarity", g.polarity == Polarity::WhiteOnBlack ? "white_on_black" : "black_on_white"}};
+  if (s.rod.groups.empty()) return;  // a session of free views only has no rod
   const auto& d = s.rod.direction_target;
   j["rod"]["direction_target"] = {d.x(), d.y(), d.z()};
   for (const auto& grp : s.rod.groups)

@@ -28,6 +28,8 @@ struct PartsFormat {
   // optional (defaults) and so is its type.
   bool target_required = true;
   const char* groups_key = "groups";  // the rod's groups: "groups" (JSON), "group" (TOML)
+  // Method R's rod may be absent from a session of free views only (it has no placements).
+  bool rod_required = true;
 };
 
 // Method R: the circle-grid plate seated on a rod's pin groups.
@@ -45,8 +47,10 @@ struct RodParts {
         t.at("type").fail("method R needs a \"circle_grid\" target");
       p.grid = readCircleGridTarget(t, p.grid);
     }
-    p.rod = readRod(owner.at("rod"), f.groups_key, known);
+    if (f.rod_required || owner.has("rod")) p.rod = readRod(owner.at("rod"), f.groups_key, known);
   }
+  // Why a session of this method cannot hold free views (issue 24); none: it can.
+  static constexpr const char* kNoFreeViews = nullptr;
 
   // Every camera must be seen from some pin group, or it cannot be calibrated.
   template <class Node, class Parts>
@@ -117,6 +121,10 @@ struct BarParts {
   static constexpr const char* kTooManyViews = "more views than cameras";
   static constexpr const char* kDefaultPrompt =
       "Place the bar freely in a new attitude ({k} of {n})";
+  // Method L's solver takes the bar placements only, so far (issue 24 item 1 is method R's).
+  static constexpr const char* kNoFreeViews =
+      "method L does not take free views yet (its solver uses the bar placements only); "
+      "calibrate the intrinsics apart (spancal intrinsics) and list no free views";
 
   template <class Node, class Parts>
   static void read(const Node& owner, Parts& p, const PartsFormat& f, const KnownCamera& known) {

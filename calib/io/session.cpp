@@ -97,6 +97,11 @@ const SessionCamera& Session::camera(const std::string& name) const {
   return cameras[static_cast<size_t>(i)];
 }
 
+namespace {
+void readPlacements(const JsonNode& placements, Session& s);
+void readFreeViews(const JsonNode& list, Session& s);
+}  // namespace
+
 Session loadSession(const std::filesystem::path& dir) {
   const std::filesystem::path file = dir / kSessionFile;
   std::error_code ec;
@@ -107,7 +112,7 @@ Session loadSession(const std::filesystem::path& dir) {
   const nlohmann::json doc = readJsonFile(file);
   const JsonNode root(doc, file.string(), "");
   root.onlyKeys({"format", "version", "id", "created", "method", "base_camera", "cameras", "target",
-                 "rod", "placements", "notes", "tolerances"});
+                 "rod", "placements", "free_views", "notes", "tolerances"});
   if (root.at("format").string() != "spancal-session")
     root.at("format").fail("expected \"spancal-session\"");
   const int version = root.at("version").integer();
@@ -125,8 +130,12 @@ Session loadSession(const std::filesystem::path& dir) {
                            "\"");
   s.method = traits->method;
 
+  // Free views only (issue 24): the intrinsics of each camera, no rod, no partner camera.
+  const bool free_only =
+      root.has("free_views") && (!root.has("placements") || root.at("placements").size() == 0);
   const JsonNode cams = root.at("cameras");
-  if (cams.size() < 2) cams.fail("at least 2 cameras are needed");
+  if (cams.size() < (free_only ? 1u : 2u))
+    cams.fail(free_only ? "no cameras" : "at least 2 cameras are needed");
   if (cams.size() > static_cast<size_t>(kMaxSessionCameras))
     cams.fail(std::to_string(cams.size()) + " cameras; at most " +
               std::to_string(kMaxSessionCameras));
@@ -153,12 +162,19 @@ Session loadSession(const std::filesystem::path& dir) {
     return s.cameraIndex(c) >= 0;
   };
   spec::visitMethod(s.method, [&](auto parts) {
-    parts.read(root, s, spec::PartsFormat{true, "groups"}, known_camera);
+    parts.read(root, s, spec::PartsFormat{true, "groups", !free_only}, known_camera);
   });
 
   if (root.has("tolerances")) s.tolerances = spec::readTolerances(root.at("tolerances"), s.method);
 
-  const JsonNode placements = root.at("placements");
+  if (!free_only) readPlacements(root.at("placements"), s);
+  if (root.has("free_views")) readFreeViews(root.at("free_views"), s);
+  return s;
+}
+
+namespace {
+
+void readPlacements(const JsonNode& placements, Session& s) {
   if (placements.size() == 0) placements.fail("no placements: nothing to solve");
   if (placements.size() > static_cast<size_t>(kMaxPlacements))
     placements.fail(std::to_string(placements.size()) + " placements; at most " +
@@ -194,7 +210,53 @@ Session loadSession(const std::filesystem::path& dir) {
     }
     s.placements.push_back(placement);
   }
-  return s;
+}
+
+// After the placements: a free view's image must not be one of theirs.
+void readFreeViews(const JsonNode& list, Session& s) {
+  if (const char* no = spec::visitMethod(s.method, [](auto parts) { return parts.kNoFreeViews; }))
+    list.fail(no);
+  if (list.size() > static_cast<size_t>(kMaxFreeViews))
+    list.fail(std::to_string(list.size()) + " free views; at most " +
+              std::to_string(kMaxFreeViews));
+  std::set<std::string> images, placed;
+  for (const auto& p : s.placements)
+    for (const auto& v : p.views) {
+      images.insert(v.image.lexically_normal().string());
+      placed.insert(v.camera);
+    }
+  for (size_t i = 0; i < list.size(); ++i) {
+    const JsonNode f = list.at(i);
+    f.onlyKeys({"camera", "image"});
+    SessionFreeView view;
+    view.camera = f.at("camera").string();
+    if (s.cameraIndex(view.camera) < 0)
+      f.at("camera").fail("free view " + std::to_string(i + 1) + ": unknown camera '" +
+                          printableBytes(view.camera) + "'");
+    // A free view refines the intrinsics of a camera the placements calibrate; of a camera in
+    // no placement it would calibrate nothing the solve reports.
+    if (!s.placements.empty() && !placed.count(view.camera))
+      f.at("camera").fail("free view " + std::to_string(i + 1) + ": camera '" + view.camera +
+                          "' has no placement view (free views join the placements of their "
+                          "camera; a session of free views only has no placements)");
+    view.image = insidePath(f.at("image"));
+    if (!images.insert(view.image.lexically_normal().string()).second)
+      f.at("image").fail("free view " + std::to_string(i + 1) + ": image '" + view.image.string() +
+                         "' is listed twice in the session");
+    s.free_views.push_back(view);
+  }
+  if (s.placements.empty() && s.free_views.empty())
+    list.fail("no placements and no free views: nothing to calibrate");
+}
+
+}  // namespace
+
+void requirePlacements(const Session& s) {
+  if (!s.placements.empty()) return;
+  throw InputError(s.dir.string() + ": the session has no placements, only " +
+                   std::to_string(s.free_views.size()) +
+                   " free view(s): they calibrate intrinsics (spancal intrinsics --session " +
+                   s.dir.string() + " --out DIR), not a rig");
 }
 
 nlohmann::json sessionToJson(const Session& s) {
@@ -218,6 +280,11 @@ nlohmann::json sessionToJson(const Session& s) {
     }
     j["placements"].push_back(pj);
   }
+  if (!s.free_views.empty()) {
+    j["free_views"] = nlohmann::json::array();
+    for (const auto& f : s.free_views)
+      j["free_views"].push_back({{"camera", f.camera}, {"image", f.image.string()}});
+  }
   if (s.tolerances.given) j["tolerances"] = tolerancesToJson(s.tolerances, s.method);
   return j;
 }
@@ -235,11 +302,12 @@ void saveSession(const Session& s) {
   writeFileAtomically(s.dir / kSessionFile, sessionToJson(s).dump(2) + "\n");
 }
 
-cv::Mat loadViewImage(const Session& s, const SessionView& view) {
-  const std::filesystem::path file = s.dir / view.image;
-  const std::string who = file.string() + " (camera '" + view.camera + "')";
+cv::Mat loadViewImage(const Session& s, const std::string& camera,
+                      const std::filesystem::path& image) {
+  const std::filesystem::path file = s.dir / image;
+  const std::string who = file.string() + " (camera '" + camera + "')";
   const std::string bytes =
-      readInputFile(file, kMaxImageFileBytes, "image (camera '" + view.camera + "')");
+      readInputFile(file, kMaxImageFileBytes, "image (camera '" + camera + "')");
   if (bytes.empty()) throw InputError(who + ": empty image file");
   cv::Mat img;
   try {
@@ -253,7 +321,7 @@ cv::Mat loadViewImage(const Session& s, const SessionView& view) {
   if (img.channels() != 1 || (img.depth() != CV_8U && img.depth() != CV_16U))
     throw InputError(who + ": expected a one-channel 8- or 16-bit image, got " +
                      std::to_string(img.channels()) + " channels");
-  const auto& cam = s.camera(view.camera).intrinsics;
+  const auto& cam = s.camera(camera).intrinsics;
   if (img.cols != cam.width || img.rows != cam.height)
     throw InputError(who + ": image is " + std::to_string(img.cols) + "x" +
                      std::to_string(img.rows) + " but the camera's intrinsics are for " +

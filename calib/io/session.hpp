@@ -26,6 +26,7 @@ inline constexpr int kSessionFormatVersion = 1;
 // that a broken or hostile file is refused at once instead of sizing allocations and loops.
 inline constexpr int kMaxSessionCameras = 64;
 inline constexpr int kMaxPlacements = 500;
+inline constexpr int kMaxFreeViews = 1000;  // all cameras together (a camera needs ~15-30)
 inline constexpr int kMaxGridSide = 99;     // circles per row or column of the grid
 inline constexpr int kMaxBarPoints = 1000;  // points on the bar
 
@@ -84,6 +85,13 @@ struct SessionView {
   std::filesystem::path image;  // relative to the session directory
 };
 
+// A view of the target held freely in front of one camera (issue 24; no rod, no pin, no partner
+// camera): it informs that camera's intrinsics. Its index is its position in Session::free_views.
+struct SessionFreeView {
+  std::string camera;
+  std::filesystem::path image;  // relative to the session directory
+};
+
 struct SessionPlacement {
   int index = 0;
   std::vector<SessionView> views;
@@ -96,10 +104,11 @@ struct Session {
   Method method = Method::R;
   std::string base_camera;
   std::vector<SessionCamera> cameras;
-  CircleGridTargetConfig grid;  // method R target
-  RodSpec rod;                  // method R
-  BarTargetConfig bar;          // method L target
-  std::vector<SessionPlacement> placements;
+  CircleGridTargetConfig grid;               // method R target
+  RodSpec rod;                               // method R
+  BarTargetConfig bar;                       // method L target
+  std::vector<SessionPlacement> placements;  // none: a session of free views only (intrinsics)
+  std::vector<SessionFreeView> free_views;   // in the order of FreeView::index
   SessionTolerances tolerances;
 
   // Index into `cameras`, or -1.
@@ -108,8 +117,13 @@ struct Session {
 };
 
 // Reads and checks session.json and every intrinsics file it names. Throws InputError naming the
-// file and key (or camera) at fault. Images are not read here.
+// file and key (or camera) at fault. Images are not read here. A session may hold free views
+// only (no placements, one camera or more): `spancal intrinsics --session` calibrates it, a
+// solve refuses it (requirePlacements).
 Session loadSession(const std::filesystem::path& dir);
+// Throws InputError when the session has no placements (free views only: nothing to solve
+// extrinsically), saying what calibrates such a session.
+void requirePlacements(const Session& session);
 // Writes session.json (atomically) and the intrinsics files into session.dir.
 void saveSession(const Session& session);
 nlohmann::json sessionToJson(const Session& session);
@@ -118,7 +132,11 @@ nlohmann::json tolerancesToJson(const SessionTolerances& tolerances, Method m);
 
 // Reads one view's image (8- or 16-bit, one channel) and checks it against the camera's
 // intrinsics; throws InputError naming the file and the camera.
-cv::Mat loadViewImage(const Session& session, const SessionView& view);
+cv::Mat loadViewImage(const Session& session, const std::string& camera,
+                      const std::filesystem::path& image);
+inline cv::Mat loadViewImage(const Session& session, const SessionView& view) {
+  return loadViewImage(session, view.camera, view.image);
+}
 
 class JsonNode;
 // The "target" object of a method-R session (docs/session-format.md) or of a target file given
