@@ -64,6 +64,13 @@ void addNotes(SessionCheck& out, const CheckIntrinsics& ci, const ExtrinsicsSolu
   }
 }
 
+// The rig check tests where the cameras are: a free view (issue 24) tells only its camera's
+// intrinsics, so the check reads the placements' images alone.
+Session placementsOnly(Session s) {
+  s.free_views.clear();
+  return s;
+}
+
 }  // namespace
 
 double checkCentreSigmaPx(const DetectedView& view) {
@@ -77,7 +84,8 @@ SessionCheck checkRodSession(const Session& s, const ExtrinsicsSolution& committ
   std::map<std::string, CameraIntrinsics> K;
   const CheckIntrinsics ci = intrinsicsFor(s, committed, K);
   input.cameras = ci.cameras;
-  out.detections = detectSession(s, *makeGridViewDetector(s.grid), detectionModels(s, K));
+  out.detections =
+      detectSession(placementsOnly(s), *makeGridViewDetector(s.grid), detectionModels(s, K));
   input.views = targetViewsOf(s, out.detections);
   std::vector<double> sigma;
   for (const auto& d : out.detections)

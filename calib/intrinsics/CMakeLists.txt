@@ -1,3 +1,3 @@
 # calib/intrinsics: the separate intrinsics calibration (`spancal intrinsics`).
-spancal_calib_floor(intrinsics SOURCES intrinsics_calibration.cpp USES core geometry optim target
+spancal_calib_floor(intrinsics SOURCES intrinsics_calibration.cpp free_view_poses.cpp USES core geometry optim target
                     LIBS ${OpenCV_LIBS})

@@ -186,6 +186,12 @@ int count(const JsonNode& n) {
   return v;
 }
 
+int boundedCount(const JsonNode& n, int max) {
+  const int v = count(n);
+  if (v > max) n.fail(std::to_string(v) + " is more than " + std::to_string(max));
+  return v;
+}
+
 ErrorBudget readBudget(const JsonNode& n, const std::string& camera) {
   ErrorBudget b;
   b.camera = camera;
@@ -384,7 +390,8 @@ json resultRecordToJson(const ResultRecord& r) {
                       {"intrinsics_file", c.intrinsics_file},
                       {"intrinsics", intrinsicsJson(c.intrinsics)},
                       {"covariance_source", c.covariance_source},
-                      {"covariance", rows(c.covariance)}});
+                      {"covariance", rows(c.covariance)},
+                      {"free_views", c.free_views}});
   j["inputs"] = {{"cameras", inputs}, {"session", r.session_inputs}};
   const ExtrinsicsSolution& s = r.solution;
   json cams = json::array();
@@ -409,6 +416,15 @@ json resultRecordToJson(const ResultRecord& r) {
   json views = json::array();
   for (const auto& v : r.views) views.push_back(viewJson(v));
   j["views"] = views;
+  json free = json::array();
+  for (const auto& f : r.free_views)
+    free.push_back({{"index", f.index},
+                    {"camera", f.camera},
+                    {"image", f.image},
+                    {"found", f.found},
+                    {"reason", f.reason},
+                    {"circles", f.circles}});
+  j["free_views"] = free;
   json mf_cams = json::array();
   for (const auto& c : r.model_fit.cameras)
     mf_cams.push_back({{"camera", c.camera},
@@ -516,6 +532,8 @@ ResultRecord resultRecordFromJson(const json& doc, const std::string& file) {
         ic.covariance_source != "none")
       c.at("covariance_source").fail("expected file, tolerances or none");
     ic.covariance = readRows(c.at("covariance"), 10, 10);
+    // Records written before issue 24 carry no count: no free views.
+    if (c.has("free_views")) ic.free_views = boundedCount(c.at("free_views"), kMaxFreeViews);
     r.inputs.push_back(ic);
   }
   const JsonNode si = inputs.at("session");
@@ -560,6 +578,16 @@ ResultRecord resultRecordFromJson(const json& doc, const std::string& file) {
   const JsonNode views = root.at("views");
   for (size_t i = 0, n = boundedSize(views, kMaxRecordViews); i < n; ++i)
     r.views.push_back(readView(views.at(i), s.cameras));
+  if (root.has("free_views")) {
+    const JsonNode free = root.at("free_views");
+    for (size_t i = 0, n = boundedSize(free, kMaxFreeViews); i < n; ++i) {
+      const JsonNode f = free.at(i);
+      r.free_views.push_back({boundedCount(f.at("index"), kMaxFreeViews - 1),
+                              f.at("camera").string(), f.at("image").string(),
+                              f.at("found").boolean(), f.at("reason").string(),
+                              boundedCount(f.at("circles"), 100000)});
+    }
+  }
 
   const JsonNode checks = root.at("checks");
   const JsonNode mf = checks.at("model_fit");

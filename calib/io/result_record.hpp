@@ -70,6 +70,19 @@ struct RecordInputCamera {
   // (intrinsics_sigma), "none" (taken as exact).
   std::string covariance_source = "none";
   IntrinsicsCovariance covariance = IntrinsicsCovariance::Zero();
+  // Free views of this camera handed to the solve (target found; issue 24): how many views its
+  // intrinsics were estimated from besides the placements.
+  int free_views = 0;
+};
+
+// A free view of the session (issue 24) and what the detector found in it.
+struct RecordFreeView {
+  int index = 0;  // 0-based, in session.json's free_views
+  std::string camera;
+  std::string image;  // relative to the session folder
+  bool found = false;
+  std::string reason;  // why refused (empty when found)
+  int circles = 0;
 };
 
 // The inputs other than the intrinsics as the solve left them (refined − given, in prior σ).
@@ -166,6 +179,7 @@ struct ResultRecord {
   RecordRefinedInputs refined;
   std::vector<RecordStage> stages;
   std::vector<RecordView> views;
+  std::vector<RecordFreeView> free_views;  // in session order
   RecordModelFit model_fit;
   RecordLeaveOneOut leave_one_out;
   RecordCheckTable method_check;

@@ -1,5 +1,7 @@
 #include "calib/pipeline/line_pipeline.hpp"
 
+#include "calib/io/method_parts.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -82,6 +84,11 @@ LinePipelineResult solveLineSession(const Session& s, const SessionDetections& d
   if (s.method != Method::L)
     throw InputError(s.dir.string() + ": session is for method " + methodName(s.method) +
                      ", not L");
+  // loadSession refuses them; a session built in memory (the service's) is refused here.
+  if (!s.free_views.empty())
+    throw InputError(s.dir.string() + ": " + std::to_string(s.free_views.size()) +
+                     " free view(s): " + spec::BarParts::kNoFreeViews);
+  requirePlacements(s);
   requireDetectionsOf(s, detections);
   LinePipelineResult out;
   out.input.target = lineTargetOf(s);

@@ -54,14 +54,22 @@ ResultRecord recordBase(const Session& s, const SessionDetections& detections,
         ic.covariance(i, i) =
             t.intrinsics_sigma[static_cast<size_t>(i)] * t.intrinsics_sigma[static_cast<size_t>(i)];
     }
+    for (const auto& d : detections)
+      ic.free_views += d.isFreeView() && d.detection.found && d.camera == c.name;
     r.inputs.push_back(ic);
   }
   r.session_inputs = sessionToJson(s);
   r.session_inputs.erase("placements");  // the views below say what was seen
+  r.session_inputs.erase("free_views");  // and the free views below
   r.solution = solution;
   setCameraResidualScales(r.solution);
   for (auto& c : r.solution.cameras) c.intrinsics = modelOf(c, s.camera(c.camera));
-  for (const auto& d : detections)
+  for (const auto& d : detections) {
+    if (d.isFreeView()) {
+      r.free_views.push_back({d.free_view, d.camera, d.image, d.detection.found, d.detection.reason,
+                              static_cast<int>(d.detection.circles.size())});
+      continue;
+    }
     r.views.push_back({d.placement,
                        d.camera,
                        d.image,
@@ -73,6 +81,7 @@ ResultRecord recordBase(const Session& s, const SessionDetections& detections,
                        {},
                        std::nullopt,
                        -1});
+  }
   return r;
 }
 

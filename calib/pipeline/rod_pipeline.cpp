@@ -150,6 +150,7 @@ std::unique_ptr<ViewDetector> makeGridViewDetector(const CircleGridTargetConfig&
 }
 
 RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& options) {
+  requirePlacements(s);  // before reading any image
   return solveRodSession(
       s, detectSession(s, GridViewDetector(s.grid), sessionCameraModels(s), options.solver.threads),
       options);
@@ -157,10 +158,12 @@ RodPipelineResult solveRodSession(const Session& s, const RodPipelineOptions& op
 
 RodPipelineResult solveRodSession(const Session& s, const SessionDetections& detections,
                                   const RodPipelineOptions& options) {
+  requirePlacements(s);
   requireDetectionsOf(s, detections);
   RodPipelineResult out;
   out.input = rodInputFromSession(s);
   out.input.views = targetViewsOf(s, detections);
+  out.input.free_views = freeViewsOf(detections);
   out.detections = detections;
   // A camera whose every view was refused cannot be calibrated: say which views and why.
   requireEveryCameraDetected(s, out.detections, "the target");

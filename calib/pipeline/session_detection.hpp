@@ -7,7 +7,7 @@
 //   target --CalibrationMethod::detector()--> ViewDetector (the target's geometry built once)
 //   image --ViewDetector::detect()--> ViewDetection (a refusal is a value, with the reason)
 //   session + detector --detectSession()--> SessionDetections (one DetectedView per view, in
-//   session order)
+//   session order: the placements' views, then the free views)
 #include <map>
 #include <optional>
 #include <string>
@@ -48,16 +48,22 @@ class ViewDetector {
 std::optional<std::string> imageSizeMismatch(const CameraIntrinsics& intrinsics,
                                              const cv::Mat& image);
 
-// One view of a session and what the detector found in it.
+// One view of a session and what the detector found in it: a placement's view, or a free view
+// (issue 24: the target held freely in front of one camera; placement -1, no group).
 struct DetectedView {
-  int placement = 0;  // SessionPlacement::index (0-based)
+  int placement = 0;  // SessionPlacement::index (0-based); -1 for a free view
   std::string camera;
-  std::string group;  // method R: the pin group; empty for L
+  std::string group;  // method R: the pin group; empty for L and for a free view
   std::string image;  // as the session lists it (relative to the session folder)
   ViewDetection detection;
+  int free_view = -1;  // a free view: its index in Session::free_views (FreeView::index)
+
+  bool isFreeView() const { return free_view >= 0; }
+  // "placement 3" or "free view 2" (1-based, as every message numbers them).
+  std::string where() const;
 };
 
-// Every view of a session, in session order (placements, then their views).
+// Every view of a session, in session order (placements and their views, then the free views).
 using SessionDetections = std::vector<DetectedView>;
 
 // The camera models views are detected with, by camera name.
@@ -76,12 +82,16 @@ SessionDetections detectSession(const Session& session, const ViewDetector& dete
 // its order; throws InputError naming the first view that differs.
 void requireDetectionsOf(const Session& session, const SessionDetections& detections);
 
-// The found views as a problem's views (calib/optim/observation.hpp): method R's pin group
-// resolved by name (an unknown one: InputError), -1 without one (method L).
+// The placements' found views as a problem's views (calib/optim/observation.hpp): method R's pin
+// group resolved by name (an unknown one: InputError), -1 without one (method L).
 std::vector<TargetView> targetViewsOf(const Session& session, const SessionDetections& detections);
+// The found free views as a problem's (RodInput::free_views), in session order; a refused one is
+// left out as a refused placement view is (its reason stays in the detections).
+std::vector<FreeView> freeViewsOf(const SessionDetections& detections);
 
-// Throws SolveError naming the first camera with no found view, listing each of its views and
-// why it was refused (`what` names the target: "the target", "the bar").
+// Throws SolveError naming the first camera with no found placement view, listing each of its
+// views and why it was refused (`what` names the target: "the target", "the bar"). Free views do
+// not count: they tell a camera's intrinsics, not where it is.
 void requireEveryCameraDetected(const Session& session, const SessionDetections& detections,
                                 const std::string& what);
 

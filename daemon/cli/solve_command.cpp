@@ -45,6 +45,21 @@ void printDetections(const std::vector<RecordView>& views) {
   }
 }
 
+// Free views (issue 24): each one's detection, then how many each camera's intrinsics took.
+void printFreeViews(const ResultRecord& r) {
+  if (r.free_views.empty()) return;
+  std::printf("free views:\n");
+  for (const auto& f : r.free_views)
+    if (f.found)
+      std::printf("  free view %3d  %-8s %2d circles\n", f.index + 1, f.camera.c_str(), f.circles);
+    else
+      std::printf("  free view %3d  %-8s REFUSED: %s\n", f.index + 1, f.camera.c_str(),
+                  f.reason.c_str());
+  for (const auto& c : r.inputs)
+    if (c.free_views > 0)
+      std::printf("  %-8s %d free view(s) handed to the solve\n", c.name.c_str(), c.free_views);
+}
+
 // The final solution per camera; "vs" is its translation change from the first stage.
 void printCameras(const ResultRecord& r) {
   const ExtrinsicsSolution& sol = r.solution;
@@ -173,6 +188,7 @@ void printCheckTable(const RecordCheckTable& t) {
 // The offline summary, from the result record alone: the same for every method.
 void printSummary(const ResultRecord& r) {
   printDetections(r.views);
+  printFreeViews(r);
   printCameras(r);
   printStages(r.stages);
   printRefined(r);
