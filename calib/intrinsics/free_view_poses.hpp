@@ -17,18 +17,33 @@ namespace spancal {
 
 struct FreeViewPoseOptions {
   double min_tilt_deg = 30, max_tilt_deg = 45;  // about an axis in the plate's plane
-  double fill = 0.45;      // the plate's circles span this fraction of the image's smaller side
-  double reach = 0.55;     // how far towards a corner the plate's centre goes (of the half-size)
-  double margin_px = 4;    // every circle stays this far inside the image
+  double fill = 0.45;    // the plate's circles span this fraction of the image's smaller side
+  double reach = 0.55;   // how far towards a corner the plate's centre goes (of the half-size)
+  double margin_px = 4;  // every circle stays this far inside the image
+  // The plate's normal within this of the ray to its centre: the service's guidance refuses a
+  // view turned more than 50° from facing the camera (guidance::GuidanceLimits).
+  double max_obliquity_deg = 48;
   std::uint64_t seed = 1;  // a small jitter of position, tilt and distance
 };
+
+// Free view k's place in the schedule (0-based): where its plate's centre goes in the image
+// (cell_x, cell_y in {-1, 0, 1}: left/top, middle, right/bottom), the direction of the axis it
+// is tilted about (degrees from the image's x axis, in the plate's plane) and its distance
+// relative to the working distance. freeViewPoses() renders it, the service's prompts ask for it.
+struct FreeViewStep {
+  int cell_x = 0, cell_y = 0;
+  double tilt_axis_deg = 0;
+  double distance_factor = 1;
+};
+FreeViewStep freeViewStep(int k);
 
 // `n` poses T_cam_target, in order: the plate's centre at each corner, each edge's middle and
 // the centre of the image in turn; tilted 30-45° about an axis that turns 135° from one view to
 // the next (image x, the diagonals, image y, both signs); at 0.8, 1 and 1.25 times the distance
-// at which it fills `fill` of the image. Each pose keeps every circle inside the image: a view
-// that would leave it is moved towards the centre (then away from the camera). Throws
-// std::invalid_argument for n < 0.
+// at which it fills `fill` of the image. Each pose keeps every circle inside the image and its
+// obliquity within max_obliquity_deg: the tilt's sense is turned towards the camera where needed,
+// and a view that would leave the image is moved towards the centre (then away from the camera).
+// Throws std::invalid_argument for n < 0.
 std::vector<Pose> freeViewPoses(const CameraIntrinsics& camera, const CircleGridTarget& target,
                                 int n, const FreeViewPoseOptions& options = {});
 

@@ -49,6 +49,7 @@ std::vector<PlanPlacement> checkPlan(const DaemonConfig& config) {
   std::vector<PlanPlacement> plan;
   std::map<std::set<std::string>, int> taken;
   for (const auto& p : config.plan) {
+    if (p.isFreeView()) continue;  // they tell intrinsics, not where a camera is
     std::set<std::string> cams;
     if (methodTraits(config.method).placement_per_camera_set)
       for (const auto& s : p.shots) cams.insert(s.cameras.begin(), s.cameras.end());

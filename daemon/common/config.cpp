@@ -14,6 +14,7 @@
 #include "calib/core/error.hpp"
 #include "calib/io/input_file.hpp"
 #include "calib/io/intrinsics_file.hpp"
+#include "calib/io/json_file.hpp"
 #include "calib/io/method_parts.hpp"
 #include "calib/io/spec_reader.hpp"
 #include "calib/target/bar_target.hpp"
@@ -263,8 +264,39 @@ void parseMethod(const TomlNode& m, DaemonConfig& cfg) {
 // each placement visits pin groups (default every group, in rod order). Method L: each
 // placement is one shot of the bar where a set of cameras (a pair: the base and one other)
 // sees it; `placements = N` takes the pairs in turn.
+// [plan] free_views = { cam1 = 15, … } (issue 24): free views per camera, after the placements,
+// each camera's in turn in [[camera]] order. Their prompts are the service's guidance (what makes
+// intrinsics observable), so a count is all a camera needs.
+void parseFreeViews(const TomlNode& f, DaemonConfig& cfg) {
+  if (const char* no = spec::visitMethod(cfg.method, [](auto parts) { return parts.kNoFreeViews; }))
+    f.fail(no);
+  const std::vector<std::string> keys = f.keys();
+  for (const auto& k : keys)
+    if (cfg.cameraIndex(k) < 0)
+      f.at(k).fail("unknown camera '" + printableBytes(k) + "' (not in [[camera]])");
+  int index = 0;
+  for (const auto& c : cfg.cameras) {
+    if (!f.has(c.name)) continue;
+    const TomlNode n = f.at(c.name);
+    const std::int64_t count = n.integer();
+    if (count < 0 || count > kMaxFreeViews)
+      n.fail("free views of camera '" + c.name + "': " + std::to_string(count) + " is outside 0.." +
+             std::to_string(kMaxFreeViews));
+    if (index + count > kMaxFreeViews)
+      n.fail("more than " + std::to_string(kMaxFreeViews) + " free views in all");
+    for (std::int64_t k = 0; k < count; ++k) cfg.plan.push_back({"", {{"", {c.name}}}, index++});
+  }
+}
+
+void parsePlacements(const TomlNode& p, DaemonConfig& cfg);
+
 void parsePlan(const TomlNode& p, DaemonConfig& cfg) {
-  p.onlyKeys({"placements", "prompt", "placement"});
+  parsePlacements(p, cfg);
+  if (p.has("free_views")) parseFreeViews(p.at("free_views"), cfg);
+}
+
+void parsePlacements(const TomlNode& p, DaemonConfig& cfg) {
+  p.onlyKeys({"placements", "prompt", "placement", "free_views"});
   if (p.has("placements") == p.has("placement"))
     p.fail("give either 'placements' (a count) or [[plan.placement]] entries");
   const std::string default_prompt = p.stringOr(
@@ -470,8 +502,9 @@ void requireEveryCameraInPlan(const TomlNode& plan, const DaemonConfig& cfg) {
     bool seen = false;
     for (const auto& pl : cfg.plan)
       for (const auto& shot : pl.shots)
-        seen = seen ||
-               std::find(shot.cameras.begin(), shot.cameras.end(), c.name) != shot.cameras.end();
+        if (!pl.isFreeView())  // a camera's free views do not place it in the rig
+          seen = seen ||
+                 std::find(shot.cameras.begin(), shot.cameras.end(), c.name) != shot.cameras.end();
     if (!seen) plan.fail("camera '" + c.name + "' is in no placement of the plan");
   }
 }

@@ -18,6 +18,12 @@ using PlanShot = PlacementShot;
 struct PlanPlacement {
   std::string prompt;  // what the operator is told to do
   std::vector<PlanShot> shots;
+  // A free view (issue 24; [plan] free_views): the target held freely in front of the one
+  // camera of its one shot, for that camera's intrinsics; its 0-based number among the plan's
+  // free views (the session's free view index). -1: a placement. Free views follow the
+  // placements in the plan.
+  int free_view = -1;
+  bool isFreeView() const { return free_view >= 0; }
 };
 
 struct QualityGates {

@@ -1,6 +1,9 @@
 #include "daemon/spancald/placement_guidance.hpp"
 
 #include <algorithm>
+#include <cmath>
+
+#include "calib/intrinsics/free_view_poses.hpp"
 
 namespace spancal::daemon {
 
@@ -87,6 +90,35 @@ guidance::CoverageReport followableHints(guidance::CoverageReport coverage,
     if (!coming(cc.camera)) cc.hints.clear();
   coverage.hints = std::move(kept);
   return coverage;
+}
+
+std::string freeViewPrompt(const std::string& camera, int k, int n) {
+  const FreeViewStep step = freeViewStep(k);
+  static const char* rows[3] = {"top", "middle", "bottom"};
+  static const char* cols[3] = {"left", "middle", "right"};
+  std::string where;
+  if (step.cell_x == 0 && step.cell_y == 0)
+    where = "the centre of the image";
+  else if (step.cell_x == 0 || step.cell_y == 0)
+    where = std::string("the middle of the image's ") +
+            (step.cell_x == 0 ? rows[step.cell_y + 1] : cols[step.cell_x + 1]) + " edge";
+  else
+    where = std::string("the image's ") + rows[step.cell_y + 1] + "-" + cols[step.cell_x + 1] +
+            " corner";
+  const int axis = static_cast<int>(std::lround(step.tilt_axis_deg)) % 180;
+  const std::string tilt = axis == 0    ? "about the image's horizontal axis (top edge towards "
+                                          "or away from the camera)"
+                           : axis == 90 ? "about the image's vertical axis (left or right edge "
+                                          "towards the camera)"
+                                        : "about both image axes (one corner towards the camera)";
+  const std::string distance = step.distance_factor < 1   ? "nearer than the working distance"
+                               : step.distance_factor > 1 ? "farther than the working distance"
+                                                          : "at the working distance";
+  return "free view " + std::to_string(k + 1) + " of " + std::to_string(n) + " of " + camera +
+         " (its intrinsics): hold the target freely in front of " + camera +
+         " only, its centre near " + where + ", tilted 30-45° " + tilt + ", " + distance +
+         ", the whole target in view and still. Over its free views: every corner and edge of "
+         "the image, tilts about both axes, near and far";
 }
 
 nlohmann::json guidanceJson(const PlacementVerdict* last, const std::vector<std::string>& reasons,

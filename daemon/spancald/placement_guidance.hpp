@@ -56,6 +56,13 @@ guidance::CoverageReport coverageOf(const GuidanceConfig& config,
 guidance::CoverageReport followableHints(guidance::CoverageReport coverage,
                                          const std::vector<std::string>& to_come);
 
+// The prompt of free view k (0-based) of the n of `camera` (issue 24): hold the target freely in
+// front of that camera only, and where, tilted how and how near — the schedule freeViewStep()
+// gives (calib/intrinsics/free_view_poses.hpp), which covers what makes intrinsics observable:
+// every corner and edge of the image (distortion, principal point), tilts of 30-45° about both
+// image axes (focal length apart from distance: Zhang 2000), near and far views.
+std::string freeViewPrompt(const std::string& camera, int k, int n);
+
 // {"last": {placement, shot, accepted, reasons[], warnings[], closest_placement,
 //  closest_image_shift_px}, "coverage_complete", "coverage_hints": [...]}; "last" is null
 // before the first detected shot. `reasons`: every reason the shot was rejected for (the

@@ -218,10 +218,12 @@ void Service::on(const act::Beep& b) {
 
 void Service::on(const act::Capture& c) {
   // 1-based, as in status, shot events and the log (docs/daemon.md).
-  publish({{"event", "capture"},
-           {"placement", c.placement + 1},
-           {"shot", c.shot + 1},
-           {"group", c.group}});
+  nlohmann::json e{{"event", "capture"},
+                   {"placement", c.placement + 1},
+                   {"shot", c.shot + 1},
+                   {"group", c.group}};
+  if (c.free_view >= 0) e["free_view"] = c.free_view + 1;
+  publish(e);
   // Acquisition takes the frame set; detection runs on its own worker, one task per camera,
   // and answers with ev::Detected.
   acquisition_->post([this, c] { captureAndDetect(c); });
@@ -256,7 +258,7 @@ void Service::on(const act::Keep& k) {
   for (const auto& [img, view] : it->second)
     if (!img.image.empty())
       recorder_->keep(k.placement, k.shot, group, img.camera, img.image,
-                      {view.found, view.reason, view.circles, view.T_cam_target});
+                      {view.found, view.reason, view.circles, view.T_cam_target}, k.free_view);
   pending_images_.erase(it);
 }
 

@@ -125,6 +125,8 @@ nlohmann::json Service::statusJson() const {
                    {"shot", s.shot + 1},
                    {"shots", s.shots},
                    {"group", s.group},
+                   {"free_view", s.free_view + 1},
+                   {"free_views", s.free_views},
                    {"prompt", s.prompt},
                    {"expected_cameras", s.expected_cameras},
                    {"message", s.last_message},

@@ -13,6 +13,12 @@ std::string replaceAll(std::string s, const std::string& from, const std::string
   return s;
 }
 
+// Placements and free views of a plan (free views follow the placements).
+int freeViewsOf(const std::vector<PlanPlacement>& plan) {
+  return static_cast<int>(std::count_if(plan.begin(), plan.end(),
+                                        [](const PlanPlacement& p) { return p.isFreeView(); }));
+}
+
 template <class... F>
 struct Overload : F... {
   using F::operator()...;
@@ -78,15 +84,39 @@ const PlanShot& SessionMachine::currentShot() const {
 
 std::string SessionMachine::where() const {
   const auto& pl = plan_[static_cast<std::size_t>(placement_)];
-  std::string s =
-      "placement " + std::to_string(placement_ + 1) + " of " + std::to_string(plan_.size());
+  const int free = freeViewsOf(plan_);
+  if (pl.isFreeView())
+    return "free view " + std::to_string(pl.free_view + 1) + " of " + std::to_string(free) + " (" +
+           currentShot().cameras.front() + ")";
+  std::string s = "placement " + std::to_string(placement_ + 1) + " of " +
+                  std::to_string(static_cast<int>(plan_.size()) - free);
   if (pl.shots.size() > 1 || !currentShot().group.empty())
     s += ", group " + currentShot().group + " (" + std::to_string(shot_ + 1) + " of " +
          std::to_string(pl.shots.size()) + ")";
   return s;
 }
 
+std::string SessionMachine::freeViewText() const {
+  // The guidance's prompt (placement_guidance): which corner or edge, which tilt, how near —
+  // numbered among this camera's free views, as the schedule is.
+  const std::string& camera = currentShot().cameras.front();
+  int k = 0, n = 0;
+  for (std::size_t i = 0; i < plan_.size(); ++i)
+    if (plan_[i].isFreeView() && plan_[i].shots.front().cameras.front() == camera) {
+      k += static_cast<int>(i) < placement_;
+      ++n;
+    }
+  return freeViewPrompt(camera, k, n);
+}
+
 void SessionMachine::prompt(Reply& r) {
+  if (freeView()) {
+    const std::string msg = where() + ": " + freeViewText() + ". Then confirm.";
+    r.actions.push_back(act::Say{act::Say::Info, msg});
+    r.actions.push_back(act::SetLamp{Lamp::Ready});
+    if (r.message.empty()) r.message = msg;
+    return;
+  }
   std::string text = plan_[static_cast<std::size_t>(placement_)].prompt;
   text = replaceAll(text, "{k}", std::to_string(placement_ + 1));
   text = replaceAll(text, "{n}", std::to_string(plan_.size()));
@@ -146,10 +176,13 @@ Reply SessionMachine::onStart(const ev::Start& e) {
   have_last_confirm_ = false;
   committed_revision_ = 0;
   Reply r;
-  r.actions.push_back(act::Say{act::Say::Info, std::string(check_ ? "check" : "session") + " " +
-                                                   session_id_ + " started by " + e.source + ": " +
-                                                   std::to_string(plan_.size()) + " placement" +
-                                                   (plan_.size() == 1 ? "" : "s")});
+  const int free = freeViewsOf(plan_), placements = static_cast<int>(plan_.size()) - free;
+  r.actions.push_back(act::Say{
+      act::Say::Info,
+      std::string(check_ ? "check" : "session") + " " + session_id_ + " started by " + e.source +
+          ": " + std::to_string(placements) + " placement" + (placements == 1 ? "" : "s") +
+          (free > 0 ? " and " + std::to_string(free) + " free view" + (free == 1 ? "" : "s")
+                    : "")});
   prompt(r);
   return r;
 }
@@ -174,6 +207,9 @@ Reply SessionMachine::onConfirm(const ev::Confirm& e) {
                   std::to_string((e.time_ns - last_confirm_ns_) / 1'000'000) +
                   " ms after the previous confirm (hold-off " +
                   std::to_string(behaviour_.confirm_holdoff.count()) + " ms)");
+  if (!e.seated_group.empty() && freeView())
+    return refuse(who + " ignored: " + where() +
+                  " is held freely, not seated on a pin group (use the foot switch)");
   if (!e.seated_group.empty() && e.seated_group != currentShot().group)
     return refuse(who + " ignored: the target should be seated on group " + currentShot().group +
                   ", not " + e.seated_group);
@@ -183,8 +219,9 @@ Reply SessionMachine::onConfirm(const ev::Confirm& e) {
   Reply r;
   r.message = where() + ": capturing";
   r.actions.push_back(act::SetLamp{Lamp::Busy});
-  r.actions.push_back(
-      act::Capture{++serial_, placement_, shot_, currentShot().group, currentShot().cameras});
+  r.actions.push_back(act::Capture{++serial_, placement_, shot_, currentShot().group,
+                                   currentShot().cameras,
+                                   plan_[static_cast<std::size_t>(placement_)].free_view});
   return r;
 }
 
@@ -240,7 +277,8 @@ Reply SessionMachine::onDetected(const ev::Detected& e) {
   accepted_views_.push_back(e.views);
   const std::string done = where() + " accepted (circles: " + found + ")";
   const int judged_placement = placement_, judged_shot = shot_;
-  r.actions.push_back(act::Keep{placement_, shot_});
+  r.actions.push_back(
+      act::Keep{placement_, shot_, plan_[static_cast<std::size_t>(placement_)].free_view});
   r.actions.push_back(act::Say{act::Say::Info, done});
   if (last_verdict_)
     for (const auto& w : last_verdict_->warnings)
@@ -305,10 +343,12 @@ Reply SessionMachine::onSolved(const ev::Solved& e) {
     r.accepted = false;
     return r;
   }
+  // The coverage gate counts placement views: a free view tells a camera's intrinsics only.
   std::map<std::string, int> views;
-  for (const auto& shot : accepted_views_)
-    for (const auto& v : shot)
-      if (v.found) ++views[v.camera];
+  for (std::size_t i = 0; i < accepted_views_.size(); ++i)
+    if (!plan_[static_cast<std::size_t>(accepted_[i].first)].isFreeView())
+      for (const auto& v : accepted_views_[i])
+        if (v.found) ++views[v.camera];
   gates_report_ = evaluateGates(gates_, e.outcome.solution, views, cameras_, e.outcome.diagnostics);
   if (!gates_report_->pass) {
     std::string why;
@@ -417,6 +457,9 @@ SessionStatus SessionMachine::status() const {
     s.expected_cameras = currentShot().cameras;
     s.prompt = replaceAll(replaceAll(pl.prompt, "{k}", std::to_string(placement_ + 1)), "{n}",
                           std::to_string(plan_.size()));
+    s.free_view = pl.free_view;
+    s.free_views = freeViewsOf(plan_);
+    if (pl.isFreeView()) s.prompt = freeViewText();
   }
   s.last_views = last_views_;
   s.last_rejections = last_rejections_;

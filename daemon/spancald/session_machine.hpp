@@ -121,6 +121,7 @@ struct Capture {
   int shot = 0;
   std::string group;
   std::vector<std::string> cameras;
+  int free_view = -1;  // the plan step's free view number (PlanPlacement::free_view), or -1
 };
 // The shot was judged (accepted or rejected, with the machine's message): for the "shot" event.
 struct ShotJudged {
@@ -134,6 +135,7 @@ struct ShotJudged {
 struct Keep {
   int placement = 0;
   int shot = 0;
+  int free_view = -1;  // a free view (issue 24): recorded as the session's free view this number
 };
 // Forget the images of a shot that is being redone.
 struct Discard {
@@ -177,8 +179,9 @@ struct Reply {
 struct SessionStatus {
   Phase phase = Phase::Idle;
   std::string session_id;
-  bool check = false;                 // the session (running or last) is a check
-  int placement = 0, placements = 0;  // 0-based current placement, plan size
+  bool check = false;                  // the session (running or last) is a check
+  int placement = 0, placements = 0;   // 0-based current plan step, plan size (free views too)
+  int free_view = -1, free_views = 0;  // the current step's free view number (-1: none); total
   int shot = 0, shots = 0;
   std::string group;
   std::string prompt;
@@ -241,7 +244,9 @@ class SessionMachine {
   void prompt(Reply& r);
   void end(Reply& r, const std::string& outcome, const std::string& why);
   const PlanShot& currentShot() const;
-  std::string where() const;  // "placement 2 of 6, group B"
+  std::string where() const;         // "placement 2 of 6, group B", "free view 3 of 30 (cam1)"
+  std::string freeViewText() const;  // the current free view's prompt
+  bool freeView() const { return plan_[static_cast<std::size_t>(placement_)].isFreeView(); }
 
   std::vector<PlanPlacement> plan_;  // of the running session: the calibration's or the check's
   std::vector<PlanPlacement> calibration_plan_, check_plan_;

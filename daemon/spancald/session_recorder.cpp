@@ -33,28 +33,46 @@ void SessionRecorder::event(const nlohmann::json& e) {
 
 namespace {
 
-// A kept view's image file, relative to the session folder.
-fs::path imageOf(int placement, const std::string& camera) {
+// A kept view's image file, relative to the session folder: pNNN_<camera>.png of a placement,
+// fNNN_<camera>.png of a free view.
+fs::path imageOf(int placement, const std::string& camera, int free_view = -1) {
   char name[64];
-  std::snprintf(name, sizeof name, "p%03d_%s.png", placement, camera.c_str());
+  if (free_view >= 0)
+    std::snprintf(name, sizeof name, "f%03d_%s.png", free_view, camera.c_str());
+  else
+    std::snprintf(name, sizeof name, "p%03d_%s.png", placement, camera.c_str());
   return fs::path("images") / name;
 }
 
 }  // namespace
 
 void SessionRecorder::keep(int placement, int shot, const std::string& group,
-                           const std::string& camera, const cv::Mat& image,
-                           ViewDetection detection) {
-  views_[{placement, shot, camera}] = {group, image, std::move(detection)};
+                           const std::string& camera, const cv::Mat& image, ViewDetection detection,
+                           int free_view) {
+  views_[{placement, shot, camera}] = {group, image, std::move(detection), free_view};
+}
+
+std::map<int, std::tuple<int, int, std::string>> SessionRecorder::freeViewKeys() const {
+  std::map<int, std::tuple<int, int, std::string>> keys;
+  for (const auto& [key, view] : views_)
+    if (view.free_view >= 0) keys[view.free_view] = key;
+  return keys;
 }
 
 SessionDetections SessionRecorder::detections() const {
-  // write() groups the views by placement in this (ordered) map's order: the same order here.
+  // write() groups the views by placement in this (ordered) map's order, then lists the free
+  // views by number: the same order here (the session's, detectSession's).
   SessionDetections out;
   for (const auto& [key, view] : views_) {
     const auto& [placement, shot, camera] = key;
-    out.push_back(
-        {placement, camera, view.group, imageOf(placement, camera).string(), view.detection});
+    if (view.free_view < 0)
+      out.push_back(
+          {placement, camera, view.group, imageOf(placement, camera).string(), view.detection, -1});
+  }
+  for (const auto& [index, key] : freeViewKeys()) {
+    const View& view = views_.at(key);
+    const std::string& camera = std::get<2>(key);
+    out.push_back({-1, camera, "", imageOf(0, camera, index).string(), view.detection, index});
   }
   return out;
 }
@@ -85,14 +103,17 @@ Session SessionRecorder::write() {
   std::map<int, SessionPlacement> placements;
   for (const auto& [key, view] : views_) {
     const auto& [placement, shot, camera] = key;
-    const fs::path rel = imageOf(placement, camera);
+    const fs::path rel = imageOf(placement, camera, view.free_view);
     if (!cv::imwrite((dir_ / rel).string(), view.image))
       throw InputError((dir_ / rel).string() + ": cannot write the image");
+    if (view.free_view >= 0) continue;  // listed below, by number
     auto& p = placements[placement];
     p.index = placement;
     p.views.push_back({camera, view.group, rel});
   }
   for (auto& [k, p] : placements) s.placements.push_back(p);
+  for (const auto& [index, key] : freeViewKeys())
+    s.free_views.push_back({std::get<2>(key), imageOf(0, std::get<2>(key), index)});
   saveSession(s);
   return s;
 }

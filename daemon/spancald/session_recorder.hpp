@@ -24,8 +24,10 @@ class SessionRecorder {
 
   void event(const nlohmann::json& e);  // appended to events.jsonl with the time
   // `detection`: what the detector found in `image`, handed to the solve with the session.
+  // `free_view` >= 0: the plan step is that free view (issue 24), recorded in session.json's
+  // free_views (images/fNNN_<camera>.png), not as a placement.
   void keep(int placement, int shot, const std::string& group, const std::string& camera,
-            const cv::Mat& image, ViewDetection detection);
+            const cv::Mat& image, ViewDetection detection, int free_view = -1);
   void discard(int placement, int shot);
   // Writes the images and session.json of the shots kept so far; returns the session.
   Session write();
@@ -41,7 +43,10 @@ class SessionRecorder {
     std::string group;
     cv::Mat image;
     ViewDetection detection;
+    int free_view = -1;
   };
+  // The free views kept, by number: (placement, shot, camera) keys of views_.
+  std::map<int, std::tuple<int, int, std::string>> freeViewKeys() const;
   std::map<std::tuple<int, int, std::string>, View> views_;  // (placement, shot, camera)
 };
 

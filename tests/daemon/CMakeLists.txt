@@ -1,5 +1,5 @@
 # Tests of the spancald service (daemon/spancald).
-spancal_add_test(test_daemon_config SOURCES test_config.cpp test_config_tolerances.cpp
+spancal_add_test(test_daemon_config SOURCES test_config.cpp test_config_tolerances.cpp test_config_free_views.cpp
                                             test_config_bounds.cpp
                  LIBS spancald_core)
 target_compile_definitions(test_daemon_config PRIVATE SPANCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -20,7 +20,8 @@ target_include_directories(commit_writer PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 spancal_add_test(test_daemon_commit_crash SOURCES test_commit_crash.cpp LIBS spancald_core)
 target_compile_definitions(test_daemon_commit_crash PRIVATE COMMIT_WRITER="$<TARGET_FILE:commit_writer>")
 add_dependencies(test_daemon_commit_crash commit_writer)
-spancal_add_test(test_daemon_session SOURCES test_session_machine.cpp LIBS spancald_core)
+spancal_add_test(test_daemon_session SOURCES test_session_machine.cpp test_session_machine_free_views.cpp
+                 LIBS spancald_core)
 spancal_add_test(test_daemon_control SOURCES test_control.cpp test_control_schema.cpp
                  LIBS spancald_core
                  SERIAL Notify.WatchdogPingsAtHalfTheRequestedInterval)  # 8-11 pings in 1 s
