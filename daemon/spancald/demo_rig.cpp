@@ -10,7 +10,9 @@
 #include "acquire/clock.hpp"
 #include "calib/controller/calibration_method.hpp"
 #include "calib/core/error.hpp"
+#include "calib/intrinsics/free_view_poses.hpp"
 #include "calib/io/method_parts.hpp"
+#include "calib/render/render.hpp"
 
 namespace spancal::daemon {
 
@@ -78,6 +80,24 @@ DemoRig::DemoRig(const fs::path& dir, const DemoRigOptions& o) : dir_(dir) {
   session_ = loadSession(rendered);
   truth_ = readGroundTruth(rendered / kGroundTruthFile);
   loadViews(session_, views_);
+  if (o.free_views_per_camera > 0) {
+    if (o.method != Method::R)
+      throw InputError("demo rig: free views are method R's (the circle grid)");
+    const CircleGridTarget target(session_.grid);
+    const PlanarScene scene = sceneFromCircleGrid(target);
+    RenderOptions ro;
+    ro.blur_sigma_px = o.blur_sigma_px;
+    ro.noise_sigma = o.noise_sigma;
+    for (std::size_t i = 0; i < session_.cameras.size(); ++i) {
+      const CameraIntrinsics& K = session_.cameras[i].intrinsics;  // the rendered truth
+      FreeViewPoseOptions po;
+      po.seed = o.seed * 31u + i;
+      for (const Pose& T : freeViewPoses(K, target, o.free_views_per_camera, po)) {
+        ro.seed = o.seed * 7919u + 1000u * i + free_views_.size();
+        free_views_.push_back({static_cast<int>(i), T, render(K, T, scene, ro)});
+      }
+    }
+  }
   for (std::size_t i = 0; i < session_.cameras.size(); ++i) {
     auto c = std::make_unique<acquire::fake::FakeCameraControl>();
     c->camera = static_cast<int>(i);
@@ -112,7 +132,14 @@ std::string DemoRig::configText(const fs::path& dir, const std::string& extra) c
   method.insert("type", methodName(session_.method));
   toml::table doc;
   doc.insert("method", std::move(method));
-  doc.insert("plan", tomlTable(parts.at("plan")));
+  toml::table plan = tomlTable(parts.at("plan"));
+  if (!free_views_.empty()) {
+    toml::table free;
+    for (const auto& c : session_.cameras)
+      free.insert(c.name, static_cast<std::int64_t>(free_views_.size() / session_.cameras.size()));
+    plan.insert("free_views", std::move(free));
+  }
+  doc.insert("plan", std::move(plan));
   // Written as the rest of the file: double-quoted strings, no indentation.
   t << "\n" << toml::toml_formatter(doc, toml::format_flags::allow_unicode_strings) << "\n\n";
   t << "[control]\nsocket = \"" << (dir / "control.sock").string() << "\"\n\n";
@@ -188,7 +215,11 @@ void DemoRig::fill(int camera, std::uint8_t* data, int width, int height) const 
   std::lock_guard lock(mutex_);
   const Shown s = shown_;
   const cv::Mat* view = nullptr;
-  if (s.placement >= 0 && !s.check) {
+  const int free = s.placement - placements();  // plan steps after the placements: free views
+  if (!s.check && free >= 0 && free < static_cast<int>(free_views_.size())) {
+    if (free_views_[static_cast<std::size_t>(free)].camera == camera)
+      view = &free_views_[static_cast<std::size_t>(free)].image;
+  } else if (s.placement >= 0 && !s.check) {
     const auto it = views_.find({s.placement % placements(), camera});
     if (it != views_.end() && (s.all || it->second.second == s.group)) view = &it->second.first;
   } else if (s.placement >= 0) {

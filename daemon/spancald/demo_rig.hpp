@@ -38,6 +38,10 @@ struct DemoRigOptions {
   // check sessions (docs/check.md): showCheck() shows them. Method L: per camera pair, in the
   // plan's order of pairs (the check plan's, config checkPlan()).
   int check_placements = 0;
+  // Method R: free views of the plate per camera (issue 24), rendered where freeViewPoses()
+  // puts them (calib/intrinsics/free_view_poses.hpp); the plan asks for them after the
+  // placements (configText) and show() shows free view k for plan step placements() + k.
+  int free_views_per_camera = 0;
 };
 
 class DemoRig {
@@ -52,6 +56,13 @@ class DemoRig {
   const GroundTruth& truth() const { return truth_; }
   // The plan placement k shows session placement k (as many plan placements as rendered).
   int placements() const { return static_cast<int>(session_.placements.size()); }
+  // The rendered free views in plan order: the camera's index and the true plate pose.
+  struct FreeView {
+    int camera = 0;
+    Pose T_cam_target;
+    cv::Mat image;
+  };
+  const std::vector<FreeView>& freeViews() const { return free_views_; }
 
   // A spancald configuration for this rig: cameras (serial "SN-<name>", the rendered
   // intrinsics), trigger software, GPIO pipe backend (inputs start, foot_switch, check; outputs
@@ -97,6 +108,7 @@ class DemoRig {
   int check_renders_ = 0;
   RenderedViews check_views_;
   RenderedViews views_;  // per (placement index in session order, camera index)
+  std::vector<FreeView> free_views_;
   std::vector<std::unique_ptr<acquire::fake::FakeCameraControl>> ctl_;
   struct Shown {
     int placement = -1;

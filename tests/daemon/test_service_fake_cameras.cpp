@@ -33,8 +33,10 @@ struct Result {
 // Runs a whole session on the fakes; the fakes show, for each prompt, the placement and group
 // the service asks for (the operator put the target there).
 // `hints`, when given, collects the guidance's coverage hints of every status the plan saw.
+// `free_prompts`, when given, collects the prompt of every free view (issue 24) the plan asked for.
 Result runSession(DemoRig& rig, const TempDir& dir, const std::string& extra,
-                  std::vector<std::string>* hints = nullptr) {
+                  std::vector<std::string>* hints = nullptr,
+                  std::vector<std::string>* free_prompts = nullptr) {
   const DaemonConfig config =
       parseConfig(rig.configText(dir.path(), extra), dir.path() / "spancald.toml");
   ServiceParts parts;
@@ -52,6 +54,7 @@ Result runSession(DemoRig& rig, const TempDir& dir, const std::string& extra,
   const int confirms = runPlan(r, c, [&](const json& s) {
     if (hints && s.contains("guidance"))
       for (const auto& h : s["guidance"]["coverage_hints"]) hints->push_back(h);
+    if (free_prompts && s["free_view"].get<int>() > 0) free_prompts->push_back(s["prompt"]);
     rig.show(s["placement"].get<int>() - 1, s["group"].get<std::string>());
   });
   const json s = waitStatus(
@@ -195,6 +198,62 @@ TEST(ServiceFakeCameras, MethodRWithStatedTolerancesRefinesTheIntrinsicsWithThei
                                             offline.joint.extrinsics.cameras[k].T_base_cam);
     EXPECT_LT(d.translation_mm, 1e-6) << k;
   }
+}
+
+// Issue 24: a plan with free views per camera ([plan] free_views), captured by the foot switch
+// like the placements (only the named camera sees the target), each prompt the guidance's, the
+// session solved from the live detections with its free views handed to the solve, committed,
+// and recorded in session.json's free_views.
+TEST(ServiceFakeCameras, MethodRWithFreeViewsPerCamera) {
+  TempDir dir;
+  DemoRigOptions o;
+  o.method = Method::R;
+  o.cameras = 2;
+  o.placements = 3;
+  o.seed = 5;
+  o.free_views_per_camera = 6;
+  DemoRig rig(dir.path(), o);
+  ASSERT_EQ(rig.freeViews().size(), 12u);
+  const std::string config_text = rig.configText(dir.path());
+  EXPECT_NE(config_text.find("[plan.free_views]"), std::string::npos) << config_text;
+  std::vector<std::string> prompts;
+  const Result r = runSession(rig, dir, "[gates]\nmin_views_per_camera = 3\n", nullptr, &prompts);
+  ASSERT_EQ(r.recorded.cameras.size(), 2u);
+  // Every free view was asked for with the guidance: where, which tilt, how near.
+  ASSERT_EQ(prompts.size(), 12u);
+  EXPECT_NE(prompts[0].find("free view 1 of 6 of cam1"), std::string::npos) << prompts[0];
+  EXPECT_NE(prompts[0].find("top-left corner"), std::string::npos) << prompts[0];
+  EXPECT_NE(prompts[0].find("tilted 30-45°"), std::string::npos) << prompts[0];
+  EXPECT_NE(prompts[6].find("free view 1 of 6 of cam2"), std::string::npos) << prompts[6];
+  EXPECT_NE(prompts[4].find("middle of the image's top edge"), std::string::npos) << prompts[4];
+  // session.json lists them in plan order, each image of its camera's size.
+  ASSERT_EQ(r.recorded.free_views.size(), 12u);
+  for (std::size_t k = 0; k < 12; ++k) {
+    const SessionFreeView& f = r.recorded.free_views[k];
+    EXPECT_EQ(f.camera, k < 6 ? "cam1" : "cam2") << k;
+    EXPECT_EQ(loadViewImage(r.recorded, f.camera, f.image).cols,
+              r.recorded.camera(f.camera).intrinsics.width);
+  }
+  // The solve received them: the result record counts each camera's, every one found.
+  const ResultRecord record = readResultRecord(r.recorded.dir / kResultRecordFile);
+  ASSERT_EQ(record.inputs.size(), 2u);
+  EXPECT_EQ(record.inputs[0].free_views, 6);
+  EXPECT_EQ(record.inputs[1].free_views, 6);
+  ASSERT_EQ(record.free_views.size(), 12u);
+  for (const auto& f : record.free_views) EXPECT_TRUE(f.found) << f.image << ": " << f.reason;
+  // The free views do not count as placement views (3 placements: 3 views per camera).
+  int placement_views = 0;
+  for (const auto& v : record.views) placement_views += v.camera == "cam1";
+  EXPECT_EQ(placement_views, 3);
+  // Offline, the recorded session detects the same free views and re-solves to the same.
+  const RodPipelineResult offline = solveRodSession(r.recorded);
+  EXPECT_EQ(offline.input.free_views.size(), 12u);
+  for (std::size_t k = 0; k < r.committed.cameras.size(); ++k) {
+    const PoseDifference d = poseDifference(r.committed.cameras[k].T_base_cam,
+                                            offline.joint.extrinsics.cameras[k].T_base_cam);
+    EXPECT_LT(d.translation_mm, 1e-10) << k;
+  }
+  expectWithinSigma(rig.truth(), r.committed, {5, 0.003, 0.2, 0.3, 20});
 }
 
 // Method L with three cameras: the bar is placed freely where the base camera and one other
