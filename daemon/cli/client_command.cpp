@@ -208,7 +208,10 @@ void printStatus(const nlohmann::json& status) {
   std::printf("phase: %s", phase.c_str());
   if (!str(status, "session_id").empty() && phase != "idle")
     std::printf("  session %s", str(status, "session_id").c_str());
-  if (status.contains("placement") && status.contains("placements") && phase != "idle") {
+  if (status.value("free_view", 0) > 0 && phase != "idle") {  // issue 24: a free view's step
+    std::printf("  free view %s of %s", status["free_view"].dump().c_str(),
+                status.value("free_views", nlohmann::json(0)).dump().c_str());
+  } else if (status.contains("placement") && status.contains("placements") && phase != "idle") {
     std::printf("  placement %s of %s", status["placement"].dump().c_str(),
                 status["placements"].dump().c_str());
     if (status.contains("shot") && status.contains("shots") && status["shots"].is_number() &&

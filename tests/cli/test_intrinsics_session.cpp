@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
@@ -113,6 +114,13 @@ TEST(CliIntrinsicsSession, EveryCameraFromItsFreeViewsMatchesTheTruthItWasRender
           << name << " parameter " << i << ": " << est[i] << " vs " << tru[i] << " (1σ " << sigma
           << ")";
     }
+    // The figures, for the record (docs: what a session of free views reaches).
+    std::printf(
+        "%s: fx %+.3f px (1σ %.3f), cx %+.3f px (1σ %.3f), cy %+.3f px (1σ %.3f), "
+        "k1 %+.5f (1σ %.5f); nominal start fx %+.1f px\n",
+        name.c_str(), c.fx - t.fx, std::sqrt((*cov)(0, 0)), c.cx - t.cx, std::sqrt((*cov)(2, 2)),
+        c.cy - t.cy, std::sqrt((*cov)(3, 3)), c.dist.k1 - t.dist.k1, std::sqrt((*cov)(5, 5)),
+        nominal(t).fx - t.fx);
     EXPECT_LT(std::abs(c.fx - t.fx), given_error / 20) << name;
     EXPECT_NEAR(c.dist.k2, t.dist.k2, 0.05) << name;
     EXPECT_EQ(c.width, t.width);
