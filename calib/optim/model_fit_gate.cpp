@@ -229,4 +229,141 @@ void addSizeFinding(ModelFitGate& g, double size_error, double limit, const std:
          check});
 }
 
+std::string imagesFitSentence(double s0, double s0_given) {
+  return gateFmt("the images fit (residual scale %.4f px, from %.4f px)", s0, s0_given);
+}
+
+IntrinsicsCovariance wideIntrinsicsPrior() {
+  IntrinsicsCovariance C = IntrinsicsCovariance::Zero();
+  const double wide[10] = {30, 30, 30, 30, 0, 0.05, 0, 0.01, 0.01, 0};
+  for (int i = 0; i < 10; ++i) C(i, i) = wide[i] * wide[i];
+  return C;
+}
+
+CandidateFit cameraFreedFit(const std::string& camera, const std::string& fit,
+                            const CameraIntrinsics& was, const CameraIntrinsics& now,
+                            const std::array<double, 10>& shift_sigma) {
+  CandidateFit f;
+  for (double v : shift_sigma) f.plausibility = std::max(f.plausibility, std::abs(v));
+  const double df = 0.5 * (now.fx / was.fx + now.fy / was.fy) - 1;
+  f.finding = {"camera " + camera,
+               fit + " only when its intrinsics are freed: " +
+                   gateFmt("a focal length %+.2f %% of the given (fx %.1f px for %.1f)", 100 * df,
+                           now.fx, was.fx) +
+                   gateFmt(", centre moved (%+.1f, %+.1f) px", now.cx - was.cx, now.cy - was.cy) +
+                   gateFmt(", k1 %+.4f", now.dist.k1 - was.dist.k1),
+               "the intrinsics file of this camera (its focal length: refocused, re-zoomed, or "
+               "another lens's file)"};
+  return f;
+}
+
+CandidateFit intrinsicsSwapFit(const std::string& a, const std::string& b, const std::string& fit) {
+  CandidateFit f;
+  f.how = "exchanged";
+  f.finding = {"intrinsics files of cameras " + a + " and " + b,
+               fit + " with the two cameras' intrinsics exchanged",
+               "the intrinsics file each of them names in session.json (cameras[].intrinsics)"};
+  return f;
+}
+
+CandidateFit imageSwapFit(const std::string& a, const std::string& b, int placement,
+                          const std::string& fit) {
+  CandidateFit f;
+  f.how = "exchanged";
+  f.finding = {
+      "images of cameras " + a + " and " + b + " in placement " + std::to_string(placement + 1),
+      fit + " with the two images exchanged",
+      "the image files of that placement in session.json (placements[].views)"};
+  return f;
+}
+
+CandidateFit placementLeftOutFit(int placement, const std::string& fit, const std::string& still) {
+  CandidateFit f;
+  f.fallback = true;
+  f.how = "left out";
+  f.finding = {"placement " + std::to_string(placement + 1),
+               fit + " without it: its views do not fit the other placements",
+               "that " + still + " stayed still while it was taken and its images are of it"};
+  return f;
+}
+
+namespace {
+
+bool sameSize(const CameraIntrinsics& a, const CameraIntrinsics& b) {
+  return a.width == b.width && a.height == b.height;
+}
+
+}  // namespace
+
+std::vector<std::pair<size_t, size_t>> sameSizePairs(const std::vector<CameraIntrinsics>& cams) {
+  std::vector<std::pair<size_t, size_t>> out;
+  for (size_t i = 0; i < cams.size(); ++i)
+    for (size_t j = i + 1; j < cams.size(); ++j)
+      if (sameSize(cams[i], cams[j])) out.push_back({i, j});
+  return out;
+}
+
+std::vector<std::pair<size_t, size_t>> worstViewPairs(const ModelFitTally& tally, int p,
+                                                      const std::vector<CameraIntrinsics>& cams) {
+  std::vector<std::pair<double, size_t>> worst;
+  for (size_t k = 0; k < cams.size(); ++k)
+    if (const double r = tally.viewRatio(k, p); r > 0) worst.push_back({r, k});
+  std::sort(worst.begin(), worst.end(), [](auto& a, auto& b) { return a.first > b.first; });
+  worst.resize(std::min<size_t>(worst.size(), 4));
+  std::vector<std::pair<size_t, size_t>> out;
+  for (size_t x = 0; x < worst.size(); ++x)
+    for (size_t y = x + 1; y < worst.size(); ++y) {
+      const size_t i = std::min(worst[x].second, worst[y].second);
+      const size_t j = std::max(worst[x].second, worst[y].second);
+      if (sameSize(cams[i], cams[j])) out.push_back({i, j});
+    }
+  return out;
+}
+
+std::vector<int> placementsWorstFirst(const ModelFitTally& tally) {
+  std::vector<int> order = tally.placements();
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return tally.placementRatio(a) > tally.placementRatio(b); });
+  return order;
+}
+
+std::string misfitSitsSentence(const MisfitPattern& where) {
+  return "; the misfit sits " + where.where;
+}
+
+std::optional<GateFinding> nameCulprit(std::vector<CandidateFit> fits,
+                                       const std::vector<std::string>& residual_only,
+                                       MisfitPattern where) {
+  if (std::any_of(fits.begin(), fits.end(), [](const CandidateFit& f) { return !f.fallback; }))
+    std::erase_if(fits, [](const CandidateFit& f) { return f.fallback; });
+  if (fits.empty()) {
+    if (where.kind == MisfitPattern::None) return std::nullopt;
+    return GateFinding{"model",
+                       "no single input, changed, lets the images fit" + misfitSitsSentence(where),
+                       "the inputs of the cameras and placements named"};
+  }
+  const double best =
+      std::min_element(fits.begin(), fits.end(), [](auto& a, auto& b) { return a.s0 < b.s0; })->s0;
+  std::vector<const CandidateFit*> tied;
+  for (const auto& f : fits)
+    if (f.s0 <= 1.05 * best) tied.push_back(&f);
+  std::stable_sort(tied.begin(), tied.end(),
+                   [](auto a, auto b) { return a->plausibility < b->plausibility; });
+  GateFinding out = tied.front()->finding;
+  for (size_t k = 1; k < tied.size(); ++k) {
+    const std::string& d = tied[k]->finding.detail;
+    const size_t colon = d.find(": ");
+    out.detail += "; the images fit as well with " + tied[k]->finding.what + " " + tied[k]->how +
+                  (colon == std::string::npos ? "" : " (" + d.substr(colon + 2) + ")") +
+                  ": both fit, the images cannot tell them apart; check " + tied[k]->finding.check +
+                  " too";
+  }
+  for (const auto& r : residual_only)
+    out.detail += "; " + r + ", freed, fits the residuals too but not the imaged circle sizes";
+  if (tied.front()->finding.what.rfind("images of", 0) == 0 || tied.front()->fallback)
+    where.where = "in that placement: without it the others fit";
+  out.detail += misfitSitsSentence(where);
+  return out;
+}
+
 }  // namespace spancal

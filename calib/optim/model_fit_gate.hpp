@@ -8,14 +8,20 @@
 //   - where a misfit sits (which cameras, which placements): one camera in every placement is
 //     its own model (a focal length), two cameras in every placement two models exchanged, two
 //     cameras in one placement two images exchanged, every view the scene (rod, target);
-//   - the findings, the refined-input lines and the message.
+//   - the findings, the refined-input lines and the message;
+//   - the diagnosis's candidates both methods re-solve with (a camera's intrinsics freed, two
+//     cameras' intrinsics exchanged, two images of one placement exchanged, a placement left
+//     out), their findings, and the naming of the culprit among those that let the images fit.
 // A method adds what is its own: the prediction of a circle and its size, its inputs' priors,
-// and the candidates its diagnosis re-solves with.
+// its own candidates (method R: rod offsets, the plate's scale) and the re-solve.
 #include <array>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "calib/core/camera.hpp"
 
 namespace spancal {
 
@@ -102,5 +108,58 @@ void addResidualScaleFindings(ModelFitGate& g, double limit, const std::string& 
 // poses").
 void addSizeFinding(ModelFitGate& g, double size_error, double limit, const std::string& subject,
                     const std::string& what, const std::string& check);
+
+// ---- The diagnosis: which single input, changed, lets the images fit (issue 24 item 4) ----
+
+// A candidate change that let the images fit: the residual scale it brought back, how plausible
+// the change is (its shift in units of its wide prior; 0 for a discrete change: an exchange),
+// and its finding. A fallback (a placement left out) counts only when nothing else fits.
+struct CandidateFit {
+  double s0 = 0;
+  double plausibility = 0;
+  bool fallback = false;
+  GateFinding finding;
+  std::string how = "freed";  // "freed", "exchanged", "left out"
+};
+
+// "the images fit (residual scale 0.0034 px, from 0.1100 px)"
+std::string imagesFitSentence(double s0_px, double s0_given_px);
+
+// The wide prior a camera's intrinsics are freed with as a candidate (fx fy cx cy 30 px, k1
+// 0.05, p1 p2 0.01; skew, k2, k3 held): wide enough for a focal length several % off.
+IntrinsicsCovariance wideIntrinsicsPrior();
+
+// The findings of the candidates both methods try. `fit`: imagesFitSentence(); `shift_sigma`:
+// the freed camera's intrinsics shifts in units of the wide prior (the plausibility);
+// `still`: what must have stayed still during a placement ("rod, plate and cameras").
+CandidateFit cameraFreedFit(const std::string& camera, const std::string& fit,
+                            const CameraIntrinsics& given, const CameraIntrinsics& freed,
+                            const std::array<double, 10>& shift_sigma);
+CandidateFit intrinsicsSwapFit(const std::string& a, const std::string& b, const std::string& fit);
+CandidateFit imageSwapFit(const std::string& a, const std::string& b, int placement,
+                          const std::string& fit);
+CandidateFit placementLeftOutFit(int placement, const std::string& fit, const std::string& still);
+
+// Pairs (i < j) of cameras of one image size: only those can have their intrinsics files or
+// images exchanged (the detection refuses an image of another size already).
+std::vector<std::pair<size_t, size_t>> sameSizePairs(const std::vector<CameraIntrinsics>& cameras);
+// The same among the four cameras whose views fit worst in placement p (tally's indices).
+std::vector<std::pair<size_t, size_t>> worstViewPairs(const ModelFitTally& tally, int placement,
+                                                      const std::vector<CameraIntrinsics>& cameras);
+// The placements, the worst-fitting first.
+std::vector<int> placementsWorstFirst(const ModelFitTally& tally);
+
+// "; the misfit sits " + where: the one sentence both methods end their diagnosis with.
+std::string misfitSitsSentence(const MisfitPattern& where);
+
+// The diagnosis's finding from the candidates that let the images fit: within 5 % of the best
+// residual scale they fit equally (its own precision over a few thousand residuals is ~2 %) and
+// every one is said, the most plausible first, with "both fit, the images cannot tell them
+// apart"; `residual_only`: inputs that fit the residuals but not the imaged sizes; then where the
+// misfit sits. With no candidate: "no single input, changed, lets the images fit" and where, or
+// nullopt when nothing is over the limit.
+std::optional<GateFinding> nameCulprit(std::vector<CandidateFit> fits,
+                                       const std::vector<std::string>& residual_only,
+                                       MisfitPattern where);
 
 }  // namespace spancal

@@ -65,6 +65,12 @@ struct Candidate {
   RodInput input;
 };
 
+std::vector<CameraIntrinsics> intrinsicsOf(const RodInput& in) {
+  std::vector<CameraIntrinsics> k;
+  for (const auto& c : in.cameras) k.push_back(c.intrinsics);
+  return k;
+}
+
 std::vector<Candidate> candidates(const RodInput& given) {
   std::vector<Candidate> out;
   auto add = [&](Candidate::Kind k, size_t a, size_t b = 0, int p = -1) -> RodInput& {
@@ -81,23 +87,15 @@ std::vector<Candidate> candidates(const RodInput& given) {
   for (size_t k = 0; k < nc; ++k) {
     auto& u = add(Candidate::Camera, k).uncertainty.intrinsics;
     u.resize(nc, IntrinsicsCovariance::Zero());
-    const double wide[10] = {30, 30, 30, 30, 0, 0.05, 0, 0.01, 0.01, 0};
-    for (int i = 0; i < 10; ++i) u[k](i, i) = wide[i] * wide[i];
+    u[k] = wideIntrinsicsPrior();
   }
-  auto sameSize = [&](size_t i, size_t j) {
-    const CameraIntrinsics &a = given.cameras[i].intrinsics, &b = given.cameras[j].intrinsics;
-    return a.width == b.width && a.height == b.height;
-  };
-  // Two cameras' intrinsics files exchanged (only cameras of one image size: the detection
-  // refuses an image of another size already).
-  for (size_t i = 0; i < nc; ++i)
-    for (size_t j = i + 1; j < nc; ++j)
-      if (sameSize(i, j)) {
-        RodInput& in = add(Candidate::IntrinsicsSwap, i, j);
-        std::swap(in.cameras[i].intrinsics, in.cameras[j].intrinsics);
-        if (in.uncertainty.intrinsics.size() == nc)
-          std::swap(in.uncertainty.intrinsics[i], in.uncertainty.intrinsics[j]);
-      }
+  // Two cameras' intrinsics files exchanged.
+  for (const auto& [i, j] : sameSizePairs(intrinsicsOf(given))) {
+    RodInput& in = add(Candidate::IntrinsicsSwap, i, j);
+    std::swap(in.cameras[i].intrinsics, in.cameras[j].intrinsics);
+    if (in.uncertainty.intrinsics.size() == nc)
+      std::swap(in.uncertainty.intrinsics[i], in.uncertainty.intrinsics[j]);
+  }
   return out;
 }
 
@@ -105,48 +103,23 @@ std::vector<Candidate> candidates(const RodInput& given) {
 // four whose views there fit worst), or the placement on its own (left out).
 std::vector<Candidate> placementCandidates(const RodInput& given, const ModelFitTally& tally,
                                            int p) {
-  std::vector<std::pair<double, size_t>> worst;
-  for (size_t k = 0; k < given.cameras.size(); ++k)
-    if (const double r = tally.viewRatio(k, p); r > 0) worst.push_back({r, k});
-  std::sort(worst.begin(), worst.end(), [](auto& a, auto& b) { return a.first > b.first; });
-  worst.resize(std::min<size_t>(worst.size(), 4));
   std::vector<Candidate> out;
-  for (size_t x = 0; x < worst.size(); ++x)
-    for (size_t y = x + 1; y < worst.size(); ++y) {
-      const size_t i = std::min(worst[x].second, worst[y].second);
-      const size_t j = std::max(worst[x].second, worst[y].second);
-      const CameraIntrinsics &a = given.cameras[i].intrinsics, &b = given.cameras[j].intrinsics;
-      if (a.width != b.width || a.height != b.height) continue;
-      Candidate c{Candidate::ImageSwap, i, j, p, given};
-      TargetView *vi = nullptr, *vj = nullptr;
-      for (auto& v : c.input.views)
-        if (v.placement == p) {
-          if (v.camera == given.cameras[i].name) vi = &v;
-          if (v.camera == given.cameras[j].name) vj = &v;
-        }
-      if (!vi || !vj) continue;
-      std::swap(vi->circles, vj->circles);
-      out.push_back(c);
-    }
+  for (const auto& [i, j] : worstViewPairs(tally, p, intrinsicsOf(given))) {
+    Candidate c{Candidate::ImageSwap, i, j, p, given};
+    TargetView *vi = nullptr, *vj = nullptr;
+    for (auto& v : c.input.views)
+      if (v.placement == p) {
+        if (v.camera == given.cameras[i].name) vi = &v;
+        if (v.camera == given.cameras[j].name) vj = &v;
+      }
+    if (!vi || !vj) continue;
+    std::swap(vi->circles, vj->circles);
+    out.push_back(c);
+  }
   Candidate drop{Candidate::Drop, 0, 0, p, given};
   std::erase_if(drop.input.views, [&](const TargetView& v) { return v.placement == p; });
   out.push_back(drop);
   return out;
-}
-
-struct Fit {
-  double s0 = 0, plausibility = 0;  // shift in units of its wide prior (0: a discrete change)
-  bool fallback = false;            // a placement left out: only when nothing else fits
-  GateFinding finding;
-  std::string how;  // "freed", "exchanged"
-};
-
-std::string cameraChange(const CameraIntrinsics& was, const CameraIntrinsics& now) {
-  const double df = 0.5 * (now.fx / was.fx + now.fy / was.fy) - 1;
-  return gateFmt("a focal length %+.2f %% of the given (fx %.1f px for %.1f)", 100 * df, now.fx,
-                 was.fx) +
-         gateFmt(", centre moved (%+.1f, %+.1f) px", now.cx - was.cx, now.cy - was.cy) +
-         gateFmt(", k1 %+.4f", now.dist.k1 - was.dist.k1);
 }
 
 // A pitch typed wrong with the diameters right: the scale that fits the residuals, and the sizes
@@ -178,8 +151,7 @@ std::optional<GateFinding> diagnoseSizes(const RodInput& given, const RodSolutio
     const RodInput in = refinedRodInput(c.input, s.refined);
     const double at_given = tallyRod(in, s, withDiametersOf(in.target, given.target)).sizeError();
     const double scale = s.refined.plate_scale;
-    const std::string fit = gateFmt("the images fit (residual scale %.4f px, from %.4f px)",
-                                    s.extrinsics.sigma0_px, sol.extrinsics.sigma0_px);
+    const std::string fit = imagesFitSentence(s.extrinsics.sigma0_px, sol.extrinsics.sigma0_px);
     if (std::abs(at_given) <= o.max_size_error)
       return pitchFinding(fit, scale, given.target.pitch_x_mm, at_given, tally.sizeError());
     return GateFinding{
@@ -203,7 +175,7 @@ std::optional<GateFinding> diagnoseMisfit(const RodInput& given, const RodSoluti
   const double s0_given = sol.extrinsics.sigma0_px;
   RodSolveOptions so;
   so.covariance = false;
-  std::vector<Fit> fits;
+  std::vector<CandidateFit> fits;
   std::vector<std::string> residual_only;  // fit the residuals, not the sizes
   // Whether `c` lets the images fit (residuals and sizes); its finding into `fits`.
   auto tryCandidate = [&](const Candidate& c) -> bool {
@@ -218,9 +190,8 @@ std::optional<GateFinding> diagnoseMisfit(const RodInput& given, const RodSoluti
       if (!(s0 < s0_given && s0 < o.max_chi2_ratio * predicted_px)) return false;
       const RodInput in = refinedRodInput(c.input, s.refined);
       const double size = sizes ? tallyRod(in, s, in.target).sizeError() : 0;
-      const std::string fit =
-          gateFmt("the images fit (residual scale %.4f px, from %.4f px)", s0, s0_given);
-      Fit f{s0, 0, false, {}, "freed"};
+      const std::string fit = imagesFitSentence(s0, s0_given);
+      CandidateFit f;
       const bool size_ok = !sizes || std::abs(size) <= o.max_size_error;
       switch (c.kind) {
         case Candidate::Offset: {
@@ -261,36 +232,19 @@ std::optional<GateFinding> diagnoseMisfit(const RodInput& given, const RodSoluti
         }
         default: {
           if (!size_ok) return false;
-          const std::string names = given.cameras[c.a].name + " and " + given.cameras[c.b].name;
-          const std::string placement = "placement " + std::to_string(c.placement + 1);
-          if (c.kind == Candidate::Camera) {
-            for (const auto& sh : s.refined.intrinsics_shift_sigma)
-              for (double v : sh) f.plausibility = std::max(f.plausibility, std::abs(v));
-            f.finding = {"camera " + given.cameras[c.a].name,
-                         fit + " only when its intrinsics are freed: " +
-                             cameraChange(given.cameras[c.a].intrinsics, s.refined.intrinsics[c.a]),
-                         "the intrinsics file of this camera (its focal length: refocused, "
-                         "re-zoomed, or another lens's file)"};
-          } else if (c.kind == Candidate::IntrinsicsSwap) {
-            f.how = "exchanged";
-            f.finding = {"intrinsics files of cameras " + names,
-                         fit + " with the two cameras' intrinsics exchanged",
-                         "the intrinsics file each of them names in session.json "
-                         "(cameras[].intrinsics)"};
-          } else if (c.kind == Candidate::ImageSwap) {
-            f.how = "exchanged";
-            f.finding = {"images of cameras " + names + " in " + placement,
-                         fit + " with the two images exchanged",
-                         "the image files of that placement in session.json (placements[].views)"};
-          } else {
-            f.fallback = true;
-            f.how = "left out";
-            f.finding = {placement, fit + " without it: its views do not fit the other placements",
-                         "that rod, plate and cameras stayed still while it was taken and its "
-                         "images are of it"};
-          }
+          const std::string &a = given.cameras[c.a].name, &b = given.cameras[c.b].name;
+          if (c.kind == Candidate::Camera)
+            f = cameraFreedFit(a, fit, given.cameras[c.a].intrinsics, s.refined.intrinsics[c.a],
+                               s.refined.intrinsics_shift_sigma[c.a]);
+          else if (c.kind == Candidate::IntrinsicsSwap)
+            f = intrinsicsSwapFit(a, b, fit);
+          else if (c.kind == Candidate::ImageSwap)
+            f = imageSwapFit(a, b, c.placement, fit);
+          else
+            f = placementLeftOutFit(c.placement, fit, "rod, plate and cameras");
         }
       }
+      f.s0 = s0;
       fits.push_back(f);
       return true;
     } catch (const std::exception&) {
@@ -303,48 +257,13 @@ std::optional<GateFinding> diagnoseMisfit(const RodInput& given, const RodSoluti
   // such a misfit over every view, so each placement is left out in turn (the worst first;
   // with three or more: two must remain), and where that lets the rest fit, its images are
   // exchanged in pairs.
-  std::vector<int> order = tally.placements();
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return tally.placementRatio(a) > tally.placementRatio(b); });
-  if (!any && order.size() >= 3)
-    for (int p : order) {
+  if (!any && tally.placements().size() >= 3)
+    for (int p : placementsWorstFirst(tally)) {
       const std::vector<Candidate> cs = placementCandidates(given, tally, p);
       if (!tryCandidate(cs.back())) continue;  // the placement left out
       for (size_t k = 0; k + 1 < cs.size(); ++k) tryCandidate(cs[k]);
     }
-  if (std::any_of(fits.begin(), fits.end(), [](const Fit& f) { return !f.fallback; }))
-    std::erase_if(fits, [](const Fit& f) { return f.fallback; });
-  if (fits.empty()) {
-    if (where.kind == MisfitPattern::None) return std::nullopt;
-    return GateFinding{
-        "model", "no single input, changed, lets the images fit; the misfit sits " + where.where,
-        "the inputs of the cameras and placements named"};
-  }
-  // Candidates within 5 % of the best residual scale fit equally (its own precision over a few
-  // thousand residuals is ~2 %): every one is said, the most plausible change (the smallest
-  // shift in its wide prior; a rod offset typed wrong before a plate of another size) first.
-  const double best =
-      std::min_element(fits.begin(), fits.end(), [](auto& a, auto& b) { return a.s0 < b.s0; })->s0;
-  std::vector<const Fit*> tied;
-  for (const auto& f : fits)
-    if (f.s0 <= 1.05 * best) tied.push_back(&f);
-  std::stable_sort(tied.begin(), tied.end(),
-                   [](auto a, auto b) { return a->plausibility < b->plausibility; });
-  GateFinding out = tied.front()->finding;
-  for (size_t k = 1; k < tied.size(); ++k) {
-    const std::string& d = tied[k]->finding.detail;
-    const size_t colon = d.find(": ");
-    out.detail += "; the images fit as well with " + tied[k]->finding.what + " " + tied[k]->how +
-                  (colon == std::string::npos ? "" : " (" + d.substr(colon + 2) + ")") +
-                  ": both fit, the images cannot tell them apart; check " + tied[k]->finding.check +
-                  " too";
-  }
-  for (const auto& r : residual_only)
-    out.detail += "; " + r + ", freed, fits the residuals too but not the imaged circle sizes";
-  if (tied.front()->finding.what.rfind("images of", 0) == 0 || tied.front()->fallback)
-    where.where = "in that placement: without it the others fit";
-  out.detail += "; the misfit sits " + where.where;
-  return out;
+  return nameCulprit(std::move(fits), residual_only, std::move(where));
 }
 
 }  // namespace
