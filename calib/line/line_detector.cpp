@@ -18,7 +18,8 @@ struct Candidate {
   Eigen::Vector2d px;     // measured centre
   double area = 0;
   double along = 0;
-  double sigma = 0;  // the blob measurement's predicted centre 1σ
+  double sigma = 0;            // the blob measurement's predicted centre 1σ
+  Eigen::Matrix2d moments_px;  // central second moments (line_gate.cpp)
 };
 
 // placement < 0: not known to the caller (the daemon detects shot by shot).
@@ -169,6 +170,7 @@ void recordIndexed(const std::vector<Candidate>& run, const Indexing& h, const B
     const int id = h.offset + h.step * static_cast<int>(k);
     if (range && !range->contains(id)) continue;
     out.view.circles.push_back({id, run[k].px, run[k].sigma, run[k].area});
+    out.view.circles.back().moments_px = run[k].moments_px;
     s.push_back(target.position(id));
     xn.push_back(run[k].ideal / intrinsics.fx);
   }
@@ -206,7 +208,7 @@ LineDetection detectBar(const cv::Mat& image, const BarTarget& target,
   std::vector<Candidate> c;
   for (const auto& b : blobs)
     c.push_back({intrinsics.pixelToNormalised(b.centre_px) * intrinsics.fx, b.centre_px, b.area_px,
-                 0, b.centre_sigma_px});
+                 0, b.centre_sigma_px, b.second_moments_px});
   const std::vector<size_t> best = ransacLine(c, options);
   if (best.size() < 3)
     throw SolveError(w + "no 3 collinear circles among the " + std::to_string(blobs.size()) +

@@ -26,15 +26,18 @@ namespace spancal {
 struct LineGateOptions {
   double max_chi2_ratio = 3.0;   // sigma0 / predicted detector σ per camera (rod_gate.hpp)
   double max_shift_sigma = 5.0;  // refined input vs its prior
-  // |imaged size / predicted − 1| (linear), mean over points; 0: not checked (default). Off by
-  // default: the blob area depends on the display's roll about the bar, which the images
-  // determine only weakly (through the perspective bias), so on correct rendered sessions
-  // with displays turned up to ±40° the mean size error reached +4.8 % (study_line_tolerances,
-  // docs/accuracy.md) — as large as a wrong spacing. With the roll known well (displays facing
-  // the cameras) 0.02 separates a correct session (−0.7 %) from 16.84 mm typed for 15.84
-  // (+6.3 %; tests/calib/line/test_line_tolerances.cpp). A roll-free check would use the
-  // blobs' extent along the bar (not yet done).
-  double max_size_error = 0;
+  // |imaged size / predicted − 1| (linear), mean over points, with each display's roll about
+  // the bar fitted to the sizes (line_gate.cpp: the adjustment's roll, from the centroids'
+  // perspective bias, is too weak for the sizes: at it, correct rendered sessions with displays
+  // turned up to ±40° reached +5.9 %); 0: not checked.
+  double max_size_error = 0.01;
+  // Circles imaged smaller than this (diameter, px) are left out of the size check: at 10 px
+  // the blobs' moments read +1.8…2.6 % large on rendered images (blur 0.8 px), at 13 px and
+  // more within 0.1 % (the wide-pair and three-cameras rigs of calib/sim/line_mistakes.hpp).
+  double min_size_px = 12;
+  // On a misfit, re-solve with each candidate (above) and name the one that lets the images fit.
+  bool diagnose = true;
+  LineSolveOptions solver;  // how the candidates are re-solved (the pipeline's options)
 };
 
 using LineGateFinding = GateFinding;

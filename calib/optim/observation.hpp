@@ -19,6 +19,10 @@ struct CircleObservation {
   // each centre coordinate and the blob's area, px².
   double sigma_px = 0;
   double area_px = 0;
+  // The blob's central second moments, px² (the image blur adds σ²I; zero: unknown). Method L's
+  // gate reads the circle's extent along the bar from them and the area, which the display's
+  // roll about the bar does not foreshorten (calib/line/line_gate.cpp).
+  Eigen::Matrix2d moments_px = Eigen::Matrix2d::Zero();
 };
 
 using CircleObservations = std::vector<CircleObservation>;

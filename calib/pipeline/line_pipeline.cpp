@@ -93,7 +93,9 @@ LinePipelineResult solveLineSession(const Session& s, const SessionDetections& d
   LineSolveOptions so = options.solver;
   if (so.base_camera.empty()) so.base_camera = s.base_camera;
   out.report = solveLineDetailed(out.input, so);
-  out.gate = checkLineModelFit(out.input, out.report);
+  LineGateOptions gate;
+  gate.solver = so;  // the diagnosis re-solves its candidates as the session was solved
+  out.gate = checkLineModelFit(out.input, out.report, gate);
   if (options.leave_one_out && s.placements.size() >= 3)
     out.leave_one_out = leaveOnePlacementOut(out.input, so, out.report, 0, options.threads);
   return out;

@@ -1,7 +1,8 @@
 // Method L with inputs that carry a stated 1σ (issue 12; line_bundle.hpp, line_gate.hpp), on
 // rendered images of the paper's rig with the bar placed by hand: the refined fit and its
 // covariance, and the model-fit gate refusing the intrinsics files of the two cameras swapped
-// and a bar spacing typed wrong, by name, while the correct session passes.
+// and a bar spacing typed wrong, by name, while the correct session passes. (Rigs unlike the
+// paper's and every mistake of issue 24: tests/calib/pipeline/test_line_gate_rigs.cpp.)
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -103,32 +104,36 @@ TEST(LineTolerances, SwappedIntrinsicsFilesAreRefusedNamingTheCameras) {
   EXPECT_TRUE(names(g, "camera cam1")) << g.message();
   EXPECT_TRUE(names(g, "camera cam2")) << g.message();
   EXPECT_NE(g.message().find("intrinsics"), std::string::npos) << g.message();
-  // Where the misfit sits: with two cameras both off, over the whole scene, both named (not one
-  // placement's images).
+  // Named as exchanged (the paper's two cameras have one image size), and where the misfit sits:
+  // with two cameras both off, over the whole scene, both named (not one placement's images).
+  EXPECT_EQ(g.findings.front().what, "intrinsics files of cameras cam1 and cam2") << g.message();
   const std::string m = g.message();
   const size_t where = m.find("the misfit sits over the whole scene (cameras cam1");
   ASSERT_NE(where, std::string::npos) << m;
   EXPECT_NE(m.find("cam2", where), std::string::npos) << m;
 }
 
-TEST(LineTolerances, SpacingTypedWrongIsRefusedNamingTheBarByTheOptInSizeCheck) {
+TEST(LineTolerances, SpacingTypedWrongIsRefusedNamingTheBarSpacingByTheSizesAlongTheBar) {
   // 16.84 mm typed for the paper's 15.84 mm, the circle diameters right: the residuals cannot
-  // show it (a uniform scale of the scene), the imaged circle sizes do — with the opt-in size
-  // check, reliable only when the display rolls are well determined (line_gate.hpp).
+  // show it (a uniform scale of the scene), the imaged circle sizes along the bar do (the
+  // display's roll does not foreshorten them; line_gate.cpp).
   LineSolveInput in = rendered().input;
   in.target.spacing_mm = 16.84;
   const LineSolveReport r = solveLineDetailed(in);
-  EXPECT_TRUE(checkLineModelFit(in, r).pass);  // the default gate cannot see it
-  LineGateOptions sizes;                       // the opt-in size check (line_gate.hpp)
-  sizes.max_size_error = 0.02;
-  EXPECT_TRUE(checkLineModelFit(rendered().input, solveLineDetailed(rendered().input), sizes).pass);
-  const LineGate g = checkLineModelFit(in, r, sizes);
+  const LineGate g = checkLineModelFit(in, r);
   for (const auto& c : g.cameras)
     std::printf("%s: σ0 %.4f px, %.2f× the detector's σ, size %+.3f %%\n", c.camera.c_str(),
                 c.sigma0_px, c.chi2_ratio, 100 * c.size_error);
   std::printf("spacing scale %.6f; %s\n", r.refined.spacing_scale, g.message().c_str());
-  EXPECT_FALSE(g.pass);
-  EXPECT_TRUE(names(g, "bar spacing")) << g.message();
+  ASSERT_FALSE(g.pass);
+  EXPECT_EQ(g.findings.front().what, "bar spacing") << g.message();
+  // 16.84 / 15.84 − 1 = +6.3 %: the sizes say so, and the spacing that fits them is the true one.
+  EXPECT_NEAR(g.size_error, 16.84 / 15.84 - 1, 0.005) << g.message();
+  EXPECT_NE(g.findings.front().detail.find("a spacing of 15.8"), std::string::npos) << g.message();
+  // Without the size check (max_size_error 0) nothing in the images shows it.
+  LineGateOptions off;
+  off.max_size_error = 0;
+  EXPECT_TRUE(checkLineModelFit(in, r, off).pass);
 }
 
 }  // namespace
