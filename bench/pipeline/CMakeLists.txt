@@ -18,3 +18,7 @@ target_link_libraries(study_rod_observability PRIVATE spancal_bench_support span
 # issue 24).
 add_executable(study_rod_mistakes study_rod_mistakes.cpp)
 target_link_libraries(study_rod_mistakes PRIVATE spancal_bench_support spancal_warnings)
+
+# The same for method L (docs/accuracy.md, issue 24).
+add_executable(study_line_mistakes study_line_mistakes.cpp)
+target_link_libraries(study_line_mistakes PRIVATE spancal_bench_support spancal_warnings)

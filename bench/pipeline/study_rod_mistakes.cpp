@@ -11,27 +11,22 @@
 
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <string>
 
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/sim/rod_mistakes.hpp"
 
-#include "bench/support/command_line.hpp"
+#include "bench/support/gate_rows.hpp"
 
 using namespace spancal;
 
 int main(int argc, char** argv) {
-  int seeds = 3, first = 24;
-  if (!study::CommandLine()
-           .positional("seeds", seeds)
-           .positional("first_seed", first)
-           .parse(argc, argv))
-    return 2;
+  int seeds = 0, first = 0;
+  if (!study::mistakeStudyArgs(argc, argv, seeds, first)) return 2;
   const auto root = std::filesystem::temp_directory_path() /
                     ("spancal-study-rod-mistakes-" + std::to_string(::getpid()));
-  std::map<std::string, std::pair<int, int>> right;  // "rig / mistake" -> (right, runs)
+  study::NamedRightTally right;
   std::printf(
       "| seed | rig | mistake | refused | named first | right | σ0/σ_det | size error | "
       "candidate's σ0/σ_det | s |\n|---|---|---|---|---|---|---|---|---|---|\n");
@@ -47,48 +42,32 @@ int main(int argc, char** argv) {
       all.insert(all.end(), std::begin(kRodMistakes), std::end(kRodMistakes));
       for (RodMistake m : all) {
         const auto t0 = std::chrono::steady_clock::now();
-        std::string named = "—", why;
-        bool refused = false, ok = false;
-        double ratio = 0, size = 0, fixed = 0;
-        try {
-          const Session s =
-              writeRodMistakeSession(dir, std::to_string(static_cast<int>(m)), rig, m, ro);
-          RodPipelineOptions po;
-          po.leave_one_out = false;
-          const RodGate g = solveRodSession(s, po).gate;
-          refused = !g.pass;
-          ok = rodGateNamedRight(rig, m, g, &why);
-          ratio = g.predicted_sigma_px > 0 ? g.sigma0_px / g.predicted_sigma_px : 0;
-          size = g.size_error;
-          if (!g.findings.empty()) {
-            named = g.findings.front().what;
-            const std::string& d = g.findings.front().detail;
-            const size_t at = d.find("residual scale ");
-            if (at != std::string::npos && g.predicted_sigma_px > 0)
-              fixed = std::atof(d.c_str() + at + 15) / g.predicted_sigma_px;
-          }
-          if (!ok)
-            std::fprintf(stderr, "seed %d %s %s: %s\n%s\n", seed, rig.name.c_str(),
-                         rodMistakeName(m), why.c_str(), g.message().c_str());
-        } catch (const std::exception& e) {
-          refused = true;
-          named = std::string("solve refused: ") + e.what();
-        }
+        const study::GateRow row = study::runGateRow(
+            [&] {
+              const Session s =
+                  writeRodMistakeSession(dir, std::to_string(static_cast<int>(m)), rig, m, ro);
+              RodPipelineOptions po;
+              po.leave_one_out = false;
+              return solveRodSession(s, po).gate;
+            },
+            [&](const ModelFitGate& g, std::string* why) {
+              return rodGateNamedRight(rig, m, g, why);
+            },
+            "seed " + std::to_string(seed) + " " + rig.name + " " + rodMistakeName(m));
+        const bool ok = row.right;
         const double secs =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        auto& r = right[rig.name + " / " + rodMistakeName(m)];
-        r.first += ok, ++r.second;
+        right.add(rig.name + " / " + rodMistakeName(m), ok, secs);
         std::printf("| %d | %s | %s | %s | %s | %s | %.1f | %+.2f %% | %s | %.1f |\n", seed,
-                    rig.name.c_str(), rodMistakeName(m), refused ? "yes" : "no", named.c_str(),
-                    ok ? "yes" : "**no**", ratio, 100 * size,
-                    fixed > 0 ? std::to_string(fixed).substr(0, 4).c_str() : "—", secs);
+                    rig.name.c_str(), rodMistakeName(m), row.refused ? "yes" : "no",
+                    row.named.c_str(), ok ? "yes" : "**no**", row.ratio, 100 * row.size,
+                    row.fixedText().c_str(), secs);
         std::fflush(stdout);
       }
       std::filesystem::remove_all(dir);
     }
   }
-  std::printf("\n| rig / mistake | named right (passed, for correct) |\n|---|---|\n");
-  for (const auto& [k, r] : right) std::printf("| %s | %d/%d |\n", k.c_str(), r.first, r.second);
+  right.print();
   std::filesystem::remove_all(root);
   return 0;
 }

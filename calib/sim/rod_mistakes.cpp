@@ -1,8 +1,5 @@
 #include "calib/sim/rod_mistakes.hpp"
 
-#include <algorithm>
-
-#include "calib/core/error.hpp"
 #include "calib/sim/rod_session.hpp"
 
 namespace spancal {
@@ -22,6 +19,13 @@ RodRigCameraSpec camera(const std::string& name, const CameraIntrinsics& K, int 
                         Eigen::Vector2d off, Eigen::Vector3d rot_deg) {
   return {name, K, group, d, off, rot_deg};
 }
+
+// The mistakes both methods share (session_mistakes.hpp), in RodMistake's order; Own: the
+// plate's pitch and the rod's offsets.
+constexpr SharedMistake kShared[] = {
+    SharedMistake::None,          SharedMistake::Own,         SharedMistake::SwappedIntrinsics,
+    SharedMistake::SwappedImages, SharedMistake::FocalLength, SharedMistake::Own};
+SharedMistake shared(RodMistake m) { return kShared[static_cast<size_t>(m)]; }
 
 }  // namespace
 
@@ -99,49 +103,20 @@ Session writeRodMistakeSession(const std::filesystem::path& dir, const std::stri
   const auto base = dir / "base";
   if (!std::filesystem::exists(base / kSessionFile))
     writeSimulatedRodSession(base, simulateRodRig(rig.spec), render_options);
-  const auto out = dir / name;
-  std::filesystem::remove_all(out);
-  std::filesystem::copy(base, out, std::filesystem::copy_options::recursive);
-  Session s = loadSession(out);
-  s.tolerances = goodCalibrationTolerances();
-  auto cam = [&](const std::string& n) -> SessionCamera& {
-    const int k = s.cameraIndex(n);
-    if (k < 0) throw InputError("rod mistake: unknown camera " + n);
-    return s.cameras[static_cast<size_t>(k)];
-  };
+  Session s = copyForMistake(dir, name, goodCalibrationTolerances());
+  makeSharedMistake(s, shared(mistake), rig);
   switch (mistake) {
-    case RodMistake::None:
-      break;
     case RodMistake::Pitch:
       s.grid.pitch_x_mm = s.grid.pitch_y_mm = rig.typed_pitch_mm;
       break;
-    case RodMistake::SwappedIntrinsics:
-      // saveSession writes each camera's intrinsics into its own file: exchanging the values is
-      // exchanging the files.
-      std::swap(cam(rig.swap.first).intrinsics, cam(rig.swap.second).intrinsics);
-      break;
-    case RodMistake::SwappedImages: {
-      auto& views = s.placements.at(static_cast<size_t>(rig.swap_placement)).views;
-      auto view = [&](const std::string& n) -> SessionView& {
-        const auto it = std::find_if(views.begin(), views.end(),
-                                     [&](const SessionView& v) { return v.camera == n; });
-        if (it == views.end()) throw InputError("rod mistake: no view of " + n);
-        return *it;
-      };
-      std::swap(view(rig.swap.first).image, view(rig.swap.second).image);
-      break;
-    }
-    case RodMistake::FocalLength: {
-      CameraIntrinsics& K = cam(rig.focal_camera).intrinsics;
-      K.fx *= rig.focal_factor, K.fy *= rig.focal_factor;
-      break;
-    }
     case RodMistake::RodOffset:
       s.rod.groups.at(static_cast<size_t>(rig.typo_group)).offset_mm = rig.typo_offset_mm;
       break;
+    default:
+      break;
   }
   saveSession(s);
-  return loadSession(out);
+  return loadSession(s.dir);
 }
 
 bool rodGateNamedRight(const RodMistakeRig& rig, RodMistake m, const ModelFitGate& g,
@@ -150,41 +125,20 @@ bool rodGateNamedRight(const RodMistakeRig& rig, RodMistake m, const ModelFitGat
     if (why) *why = w;
     return false;
   };
-  if (m == RodMistake::None) return g.pass || fail("refused a correct session");
+  // Never advice that breaks a correct rod, for a pitch or a focal length.
+  if (m == RodMistake::Pitch || m == RodMistake::FocalLength)
+    for (const auto& x : g.findings)
+      if (x.what.rfind("rod group", 0) == 0) return fail("names " + x.what);
+  if (const auto shared_ok = sharedNamedRight(g, shared(m), rig, why)) return *shared_ok;
   if (g.pass || g.findings.empty()) return fail("passed");
   const GateFinding& f = g.findings.front();
-  const std::string pair = rig.swap.first + " and " + rig.swap.second;
-  auto has = [](const std::string& s, const std::string& part) {
-    return s.find(part) != std::string::npos;
-  };
-  switch (m) {
-    case RodMistake::None:
-      break;
-    case RodMistake::Pitch:
-      for (const auto& x : g.findings)
-        if (x.what.rfind("rod group", 0) == 0) return fail("names " + x.what);
-      return f.what == "target pitch" || fail("named " + f.what);
-    case RodMistake::SwappedIntrinsics:
-      return f.what == "intrinsics files of cameras " + pair || fail("named " + f.what);
-    case RodMistake::SwappedImages:
-      return f.what == "images of cameras " + pair + " in placement " +
-                           std::to_string(rig.swap_placement + 1) ||
-             fail("named " + f.what);
-    case RodMistake::FocalLength:
-      for (const auto& x : g.findings)
-        if (x.what.rfind("rod group", 0) == 0) return fail("names " + x.what);
-      return (f.what == "camera " + rig.focal_camera && has(f.detail, "focal length")) ||
-             fail("named " + f.what);
-    case RodMistake::RodOffset: {
-      if (f.what != "rod group " + std::to_string(rig.typo_group) + " offset")
-        return fail("named " + f.what);
-      const bool both = has(f.detail, "as well with target");
-      return both == (rig.spec.group_offsets_mm.size() == 2) ||
-             fail(both ? "said a plate of another size fits too"
-                       : "did not say the plate fits too");
-    }
-  }
-  return fail("unknown mistake");
+  if (m == RodMistake::Pitch) return f.what == "target pitch" || fail("named " + f.what);
+  // The rod offset typo.
+  if (f.what != "rod group " + std::to_string(rig.typo_group) + " offset")
+    return fail("named " + f.what);
+  const bool both = f.detail.find("as well with target") != std::string::npos;
+  return both == (rig.spec.group_offsets_mm.size() == 2) ||
+         fail(both ? "said a plate of another size fits too" : "did not say the plate fits too");
 }
 
 }  // namespace spancal

@@ -14,6 +14,7 @@
 #include "calib/optim/model_fit_gate.hpp"
 #include "calib/render/render.hpp"
 #include "calib/rod/rod_simulation.hpp"
+#include "calib/sim/session_mistakes.hpp"
 
 namespace spancal {
 
@@ -31,13 +32,9 @@ inline constexpr RodMistake kRodMistakes[] = {RodMistake::Pitch, RodMistake::Swa
                                               RodMistake::RodOffset};
 
 // A rig and where each mistake is made on it.
-struct RodMistakeRig {
+struct RodMistakeRig : MistakeSite {  // swap, focal_camera: session_mistakes.hpp
   std::string name;
   RodRigSpec spec;
-  std::pair<std::string, std::string> swap;  // two cameras of the same image size
-  int swap_placement = 1;                    // 0-based
-  std::string focal_camera;
-  double focal_factor = 1.02;
   int typo_group = 1;
   double typo_offset_mm = 0;
   double typed_pitch_mm = 0;  // for the plate's true pitch

@@ -9,18 +9,13 @@
 
 #include "calib/pipeline/rod_pipeline.hpp"
 #include "calib/sim/rod_mistakes.hpp"
-#include "support/temp_dir.hpp"
+#include "support/suite_dir.hpp"
 
 namespace spancal {
 namespace {
 
-class RodGateRigTest : public ::testing::TestWithParam<int> {
+class RodGateRigTest : public testing::SuiteDirTest<RodGateRigTest, int> {
  protected:
-  static void SetUpTestSuite() { dir_ = new testing::TempDir; }
-  static void TearDownTestSuite() {
-    delete dir_;
-    dir_ = nullptr;
-  }
   static const RodMistakeRig& rig() {
     static const std::vector<RodMistakeRig> rigs = unlikeRodRigs(24);
     return rigs.at(static_cast<size_t>(GetParam()));
@@ -32,7 +27,7 @@ class RodGateRigTest : public ::testing::TestWithParam<int> {
     ro.blur_sigma_px = 0.8;
     ro.noise_sigma = 2.0;
     ro.supersample = 8;
-    return writeRodMistakeSession(dir_->path() / rig().name, std::to_string(static_cast<int>(m)),
+    return writeRodMistakeSession(suiteDir() / rig().name, std::to_string(static_cast<int>(m)),
                                   rig(), m, ro);
   }
   static RodPipelineResult solve(const Session& s) {
@@ -58,9 +53,7 @@ class RodGateRigTest : public ::testing::TestWithParam<int> {
     EXPECT_TRUE(ok) << why;
     return ok;
   }
-  static testing::TempDir* dir_;
 };
-testing::TempDir* RodGateRigTest::dir_ = nullptr;
 
 TEST_P(RodGateRigTest, CorrectSessionPasses) {
   const RodGate g = gate(RodMistake::None);
