@@ -22,3 +22,7 @@ target_link_libraries(study_rod_mistakes PRIVATE spancal_bench_support spancal_w
 # Method R with free views of the plate per camera (docs/accuracy.md, issue 24).
 add_executable(study_rod_free_views study_rod_free_views.cpp)
 target_link_libraries(study_rod_free_views PRIVATE spancal_bench_support spancal_warnings)
+
+# The model-fit gate's diagnosis for method L (docs/accuracy.md, issue 24).
+add_executable(study_line_mistakes study_line_mistakes.cpp)
+target_link_libraries(study_line_mistakes PRIVATE spancal_bench_support spancal_warnings)
