@@ -139,14 +139,6 @@ std::vector<FreeView> firstPerCamera(const std::vector<FreeView>& all, int n) {
   return out;
 }
 
-CameraIntrinsics nominalIntrinsics(const CameraIntrinsics& truth) {
-  CameraIntrinsics K;
-  K.width = truth.width, K.height = truth.height;
-  K.fx = K.fy = 1.02 * truth.fx;
-  K.cx = 0.5 * truth.width, K.cy = 0.5 * truth.height;
-  return K;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -190,7 +182,7 @@ int main(int argc, char** argv) {
     stated.uncertainty.intrinsics.assign(stated.cameras.size(),
                                          diagonalCovariance(kRodIntrinsicsSigma));
     RodInput nominal = exact;
-    for (auto& c : nominal.cameras) c.intrinsics = nominalIntrinsics(c.intrinsics);
+    for (auto& c : nominal.cameras) c.intrinsics = nominalIntrinsics(c.intrinsics, 0.02);
 
     std::vector<std::pair<std::string, RodInput>> rows;
     rows.emplace_back("a. exact inputs, no free views", exact);

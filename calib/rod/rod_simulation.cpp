@@ -7,7 +7,7 @@
 #include <Eigen/SVD>
 
 #include "calib/core/error.hpp"
-#include "calib/geometry/disc_projection.hpp"
+#include "calib/optim/pose_refinement.hpp"
 
 namespace spancal {
 namespace {
@@ -47,20 +47,6 @@ bool circleVisible(const CameraIntrinsics& cam, const Pose& T_cam_target, const 
   return true;
 }
 
-// The model's point of a circle: its disc's area centroid or its centre's projection.
-Eigen::Vector2d centreOf(const CameraIntrinsics& K, const Pose& T, const TargetCircle& c,
-                         CentreModel model) {
-  if (model != CentreModel::AreaCentroid) return K.project(T * c.centre_target);
-  const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> R = T.rotation();
-  const Eigen::Vector3d t = T.translation();
-  const auto lin = K.linearArray();
-  const auto dist = K.dist.asArray();
-  Eigen::Vector2d px;
-  discImageCentroid(lin.data(), dist.data(), R.data(), t.data(), c.centre_target.x(),
-                    c.centre_target.y(), c.diameter_mm, px.data());
-  return px;
-}
-
 int cameraIndex(const RodInput& in, const std::string& name) {
   for (size_t k = 0; k < in.cameras.size(); ++k)
     if (in.cameras[k].name == name) return static_cast<int>(k);
@@ -73,6 +59,14 @@ Pose camTarget(const RodInput& in, const RodTruth& truth, int cam, int placement
 }
 
 }  // namespace
+
+CameraIntrinsics nominalIntrinsics(const CameraIntrinsics& truth, double focal_error) {
+  CameraIntrinsics K;
+  K.width = truth.width, K.height = truth.height;
+  K.fx = K.fy = (1 + focal_error) * truth.fx;
+  K.cx = 0.5 * truth.width, K.cy = 0.5 * truth.height;
+  return K;
+}
 
 CameraIntrinsics paperIntrinsics(int index) {
   CameraIntrinsics c;
@@ -233,8 +227,8 @@ void simulateRodObservations(RodInput& in, const RodTruth& truth, CentreModel mo
     v.circles.clear();
     for (const auto& c : target.circles())
       if (circleVisible(K, T, c))
-        v.circles.push_back(
-            {c.id, centreOf(K, T, c, model) + noise_px * Eigen::Vector2d(N(rng), N(rng))});
+        v.circles.push_back({c.id, predictCircleCentre(K, c, T, model) +
+                                       noise_px * Eigen::Vector2d(N(rng), N(rng))});
   }
   if (truth.T_cam_target_free.size() != in.free_views.size())
     throw InputError("rod simulation: " + std::to_string(in.free_views.size()) +
@@ -249,7 +243,7 @@ void simulateRodObservations(RodInput& in, const RodTruth& truth, CentreModel mo
       const Pose& T = truth.T_cam_target_free[fi];
       if (!circleVisible(K, T, c)) continue;
       f.circles.push_back(
-          {c.id, centreOf(K, T, c, model) + noise_px * Eigen::Vector2d(N(rng), N(rng))});
+          {c.id, predictCircleCentre(K, c, T, model) + noise_px * Eigen::Vector2d(N(rng), N(rng))});
     }
   }
 }

@@ -97,6 +97,11 @@ struct FreeViewSimOptions {
 // poses to sim.truth.T_cam_target_free. Throws InputError when no draw keeps the plate in view.
 void simulateFreeViews(RodSimulation& sim, const FreeViewSimOptions& options);
 
+// What a camera's data sheet gives instead of a calibration (issue 24): the focal length from the
+// lens and the pixel pitch, `focal_error` off (0.02: 2 %), the centre at the image centre, no
+// distortion; the image size of `truth`.
+CameraIntrinsics nominalIntrinsics(const CameraIntrinsics& truth, double focal_error);
+
 // The paper's Table 1 intrinsics, camera index 0 or 1 (1282×1026).
 CameraIntrinsics paperIntrinsics(int index);
 

@@ -1,15 +1,16 @@
 // Free views (issue 24) detected once with the placements' views (detectSession), checked when
 // handed over (requireDetectionsOf), and handed to method R's problem (RodInput::free_views).
-// The solver does not use them yet at this point of the branch: these tests check that they are
-// recorded, detected and handed over, and that the session still solves — not their effect on
-// the numbers.
+// A camera with free views has its intrinsics estimated by the joint adjustment; what reaches
+// the committed camera models is that estimate (issue 24 item 3).
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "calib/controller/calibration_method.hpp"
 #include "calib/core/error.hpp"
+#include "calib/io/camera_model_file.hpp"
 #include "calib/pipeline/line_pipeline.hpp"
 #include "calib/pipeline/result_records.hpp"
 #include "calib/pipeline/rod_pipeline.hpp"
@@ -124,7 +125,16 @@ TEST(SessionFreeViewDetection, HandedOverDetectionsMustHoldTheFreeViewsTooNaming
 
 TEST(SessionFreeViewDetection, TheRodProblemReceivesThemAndTheSessionSolvesAndRecordsThem) {
   testing::TempDir dir;
-  const Session s = rendered(dir.path() / "s");
+  Session s = rendered(dir.path() / "s");
+  // cam1 has only 2 free views found: without a 1σ for its intrinsics that is too few to
+  // calibrate them from (refused, naming it); with one stated they are refined about the given.
+  try {
+    (void)solveRodSession(s, RodPipelineOptions{});
+    ADD_FAILURE() << "2 free views without a stated 1σ were taken";
+  } catch (const InputError& e) {
+    EXPECT_HAS(std::string(e.what()), "camera " + s.cameras[0].name + ": 2 free views");
+  }
+  s.tolerances.intrinsics_sigma = {0.3, 0.3, 0.3, 0.3, 0, 0.001, 0, 0.0002, 0.0002, 0};
   RodPipelineOptions o;
   o.leave_one_out = false;
   const RodPipelineResult r = solveRodSession(s, o);
@@ -145,6 +155,21 @@ TEST(SessionFreeViewDetection, TheRodProblemReceivesThemAndTheSessionSolvesAndRe
   for (const auto& p : s.placements) placement_views += p.views.size();
   EXPECT_EQ(rec.views.size(), placement_views);
   EXPECT_FALSE(rec.session_inputs.contains("free_views"));
+  // What the session estimated is what the committed camera models carry: the record's camera
+  // and its OpenCV file hold the refined intrinsics, flagged refined.
+  for (std::size_t k = 0; k < 2; ++k) {
+    const CameraExtrinsics& c = rec.solution.cameras[k];
+    EXPECT_TRUE(c.intrinsics_refined) << c.camera;
+    EXPECT_EQ(c.intrinsics.fx, r.joint.refined.intrinsics[k].fx) << c.camera;
+    EXPECT_EQ(c.intrinsics.cx, r.joint.refined.intrinsics[k].cx) << c.camera;
+    EXPECT_NE(c.intrinsics.fx, s.cameras[k].intrinsics.fx) << c.camera;
+    cv::FileStorage fs(cameraOpencvYaml(c, {}), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    cv::Mat K;
+    fs["camera_matrix"] >> K;
+    ASSERT_FALSE(K.empty()) << c.camera;
+    EXPECT_NEAR(K.at<double>(0, 0), r.joint.refined.intrinsics[k].fx, 1e-9) << c.camera;
+    EXPECT_NEAR(K.at<double>(0, 2), r.joint.refined.intrinsics[k].cx, 1e-9) << c.camera;
+  }
   // Through the record's file and back: the counts survive.
   const ResultRecord back = resultRecordFromJson(resultRecordToJson(rec), "solution.json");
   EXPECT_EQ(back.inputs[1].free_views, 3);
@@ -152,6 +177,7 @@ TEST(SessionFreeViewDetection, TheRodProblemReceivesThemAndTheSessionSolvesAndRe
   EXPECT_EQ(back.free_views[5].reason, rec.free_views[5].reason);
   // And the service's way: handed-over detections give the same problem.
   const CalibrationResult handed = calibrationMethod(Method::R).calibrate(s, detected(s), {});
+  EXPECT_EQ(handed.record.solution.cameras[1].intrinsics.fx, rec.solution.cameras[1].intrinsics.fx);
   EXPECT_EQ(handed.record.inputs[1].free_views, 3);
 }
 

@@ -39,16 +39,6 @@ RodSolveOptions options() {
   return o;
 }
 
-// What a camera's data sheet gives: focal length from the lens and the pixel pitch (here 2 %
-// off), the centre at the image centre, no distortion.
-CameraIntrinsics nominal(const CameraIntrinsics& truth) {
-  CameraIntrinsics K;
-  K.width = truth.width, K.height = truth.height;
-  K.fx = K.fy = 1.02 * truth.fx;
-  K.cx = 0.5 * truth.width, K.cy = 0.5 * truth.height;
-  return K;
-}
-
 // The study tolerances' intrinsics part drawn once per camera: intrinsics off by 1σ of a good
 // separate calibration, that 1σ stated.
 void drawStatedIntrinsics(RodInput& in, uint64_t seed) {
@@ -74,7 +64,7 @@ double mahalanobis2(const RodSimulation& sim, const RodSolution& s, size_t k) {
 TEST(RodFreeViews, NominalIntrinsicsAreEstimatedFromTheFreeViews) {
   const RodSimulation sim = makeFreeViewCase(15, 3, 0.05);
   RodInput in = sim.input;
-  for (auto& c : in.cameras) c.intrinsics = nominal(c.intrinsics);
+  for (auto& c : in.cameras) c.intrinsics = nominalIntrinsics(c.intrinsics, 0.02);
   const RodSolution s = solveRodJoint(in, options());
   for (size_t k = 0; k < 2; ++k) {
     const CameraIntrinsics& got = s.refined.intrinsics[k];
@@ -156,7 +146,7 @@ TEST(RodFreeViews, OneSigmaMatchesTheScatterTwoSided) {
     RodSimulation sim = makeFreeViewCase(8, static_cast<uint64_t>(seed) + 100, 0.0);
     heteroscedasticNoise(sim, static_cast<uint64_t>(seed) * 13 + 5);
     RodInput in = sim.input;
-    for (auto& c : in.cameras) c.intrinsics = nominal(c.intrinsics);
+    for (auto& c : in.cameras) c.intrinsics = nominalIntrinsics(c.intrinsics, 0.02);
     m2 += mahalanobis2(sim, solveRodJoint(in, options()), 1);
   }
   m2 /= n;
